@@ -1,0 +1,183 @@
+// The thin dispatch layer (Filament's distribution()/visibility()/fresnel()/diffuse()) and the
+// composition of the seed's samples. Which term each role uses is a compile-time #define generated
+// from the Rust enums (src/model), so a material's SPIR-V holds only the terms it uses.
+#ifndef BRDF_BRDF_GLSL
+#define BRDF_BRDF_GLSL
+#include "common.glsl"
+#include "geometry.glsl"
+#include "ndf.glsl"
+#include "visibility.glsl"
+#include "fresnel.glsl"
+#include "diffuse.glsl"
+#include "phong.glsl"
+
+// std430 block; Rust twin: model::GpuParams (layout checked by tests/layout.rs).
+struct Params {
+    vec4 albedo;
+    vec4 f0;
+    vec4 specular;
+    vec4 eta;
+    vec4 k;
+    float f90;
+    float metallic;
+    float ior;
+    float exponent; // < 0: mapped from alpha
+    float gamma;
+    float oren_nayar_l2;
+    float blinn_norm;
+    float pad0;
+};
+
+// One roughness value: perceptual r, alpha, and per-alpha constants precomputed on the host.
+struct Rough {
+    float r;
+    float alpha;
+    float gauss_norm;
+    float pad0;
+};
+
+float distribution(Geom g, Rough re, Params p) {
+#if NDF == NDF_GAUSSIAN
+    return d_gaussian(g.n_dot_h, g.n_cross_h2, re.alpha, re.gauss_norm);
+#elif NDF == NDF_BECKMANN
+    return d_beckmann(g.n_dot_h, g.n_cross_h2, re.alpha);
+#elif NDF == NDF_BERRY
+    return d_berry(g.n_dot_h, g.n_cross_h2, re.alpha);
+#elif NDF == NDF_GGX
+    return d_ggx(g.n_dot_h, g.n_cross_h2, re.alpha);
+#elif NDF == NDF_GTR
+    return d_gtr(g.n_dot_h, g.n_cross_h2, re.alpha, p.gamma);
+#else
+    return 0.0;
+#endif
+}
+
+// μΛ(μ) of the distribution in use: Beckmann's for Beckmann (exact) and Gaussian (approximation),
+// GGX's for GGX (exact) and Berry/GTR (approximation: GTR's own Λ has no closed form here).
+float mu_lambda(float mu, float alpha) {
+#if NDF == NDF_BECKMANN || NDF == NDF_GAUSSIAN
+    return mu_lambda_beckmann(mu, alpha);
+#else
+    return mu_lambda_ggx(mu, alpha);
+#endif
+}
+
+float visibility(Geom g, Rough re) {
+#if GEOM == G_COOK_TORRANCE
+    return v_cook_torrance(g.n_dot_l, g.n_dot_v, g.n_dot_h, g.l_dot_h);
+#elif GEOM == G_SMITH_SEPARABLE
+    return v_smith_separable(g.n_dot_l, g.n_dot_v, mu_lambda(g.n_dot_l, re.alpha), mu_lambda(g.n_dot_v, re.alpha));
+#elif GEOM == G_SCHLICK
+    return v_schlick(g.n_dot_l, g.n_dot_v, 0.5 * re.alpha);
+#elif GEOM == G_SCHLICK_UE4
+    return v_schlick(g.n_dot_l, g.n_dot_v, sq(re.r + 1.0) / 8.0);
+#elif GEOM == G_SMITH_CORRELATED
+    return v_smith_correlated(g.n_dot_l, g.n_dot_v, mu_lambda(g.n_dot_l, re.alpha), mu_lambda(g.n_dot_v, re.alpha));
+#elif GEOM == G_SMITH_CORRELATED_FAST
+    return v_smith_ggx_correlated_fast(g.n_dot_l, g.n_dot_v, re.alpha);
+#else
+    return 0.0;
+#endif
+}
+
+vec3 fresnel(Geom g, Params p) {
+#if FRESNEL == F_SCHLICK
+    return f_schlick(p.f0.rgb, p.f90, g.l_dot_h);
+#elif FRESNEL == F_DIELECTRIC
+    return vec3(f_dielectric(g.l_dot_h, p.ior));
+#elif FRESNEL == F_CONDUCTOR
+    return f_conductor(g.l_dot_h, p.eta.rgb, p.k.rgb);
+#else
+    return vec3(1.0);
+#endif
+}
+
+// The diffuse lobe without albedo (the L1 part for Oren-Nayar).
+float diffuse_lobe(Geom g, Rough re) {
+#if DIFFUSE == DIFFUSE_LAMBERT
+    return fd_lambert();
+#elif DIFFUSE == DIFFUSE_OREN_NAYAR
+    return fd_oren_nayar(g.n_dot_l, g.sin_l, g.n_dot_v, g.sin_v, g.cos_phi, re.r);
+#elif DIFFUSE == DIFFUSE_OREN_NAYAR_FAST
+    return fd_oren_nayar_fast(g.s_on, g.n_dot_l, g.n_dot_v, re.r);
+#elif DIFFUSE == DIFFUSE_BURLEY
+    return fd_burley(g.n_dot_l, g.n_dot_v, g.l_dot_h, re.r);
+#elif DIFFUSE == DIFFUSE_FROSTBITE
+    return fd_frostbite(g.n_dot_l, g.n_dot_v, g.l_dot_h, re.r);
+#else
+    return 0.0;
+#endif
+}
+
+// The diffuse radiance factor with albedo: ρ f1 (+ ρ² f2 for Oren-Nayar with L2 on).
+vec3 diffuse(Geom g, Rough re, Params p, float lobe) {
+    vec3 rho = p.albedo.rgb;
+    vec3 d = rho * lobe;
+#if DIFFUSE == DIFFUSE_OREN_NAYAR
+    if (p.oren_nayar_l2 > 0.5) {
+        d += rho * rho * fd_oren_nayar_l2(g.n_dot_l, g.sin_l, g.n_dot_v, g.sin_v, g.cos_phi, re.r);
+    }
+#endif
+    return d;
+}
+
+float phong_exponent(Rough re, Params p) {
+#if SPECULAR == SPECULAR_PHONG || SPECULAR == SPECULAR_PHONG_NORMALIZED
+    return p.exponent >= 0.0 ? p.exponent : phong_exponent_from_alpha(re.alpha);
+#else
+    return p.exponent >= 0.0 ? p.exponent : blinn_exponent_from_alpha(re.alpha);
+#endif
+}
+
+vec3 specular(Geom g, Rough re, Params p, vec3 f) {
+#if SPECULAR == SPECULAR_MICROFACET
+    return distribution(g, re, p) * visibility(g, re) * f;
+#elif SPECULAR == SPECULAR_PHONG
+    return p.specular.rgb * fs_phong(g.one_minus_r_dot_v, phong_exponent(re, p));
+#elif SPECULAR == SPECULAR_PHONG_NORMALIZED
+    return p.specular.rgb * fs_phong_normalized(g.one_minus_r_dot_v, phong_exponent(re, p));
+#elif SPECULAR == SPECULAR_BLINN_PHONG
+    return p.specular.rgb * fs_blinn_phong(g.one_minus_n_dot_h, phong_exponent(re, p));
+#elif SPECULAR == SPECULAR_BLINN_PHONG_NORMALIZED
+    return p.specular.rgb * fs_blinn_phong_normalized(g.one_minus_n_dot_h, phong_exponent(re, p), p.blinn_norm);
+#else
+    return vec3(0.0);
+#endif
+}
+
+// f_r(l, v) for one roughness. 0 when either direction is at or below the horizon (pbrt's guard
+// order: the cosine-weighted integrand is 0 there, and every term is finite above it).
+vec3 eval_brdf(Geom g, Rough re, Params p) {
+    if (g.n_dot_l <= 0.0 || g.n_dot_v <= 0.0) {
+        return vec3(0.0);
+    }
+#if OUTPUT == OUT_D
+    return vec3(distribution(g, re, p));
+#elif OUTPUT == OUT_G
+    return vec3(visibility(g, re) * 4.0 * g.n_dot_l * g.n_dot_v);
+#elif OUTPUT == OUT_F
+    return fresnel(g, p);
+#elif OUTPUT == OUT_DIFFUSE
+    return diffuse(g, re, p, diffuse_lobe(g, re));
+#elif OUTPUT == OUT_SPECULAR
+    return specular(g, re, p, fresnel(g, p));
+#endif
+    vec3 f = fresnel(g, p);
+    vec3 fs = specular(g, re, p, f);
+    float lobe = diffuse_lobe(g, re);
+    vec3 fd = diffuse(g, re, p, lobe);
+#if WEIGHT == WEIGHT_UE4
+    // Seed sample d (Karis 2013 as in LearnOpenGL): kD = (1 - F)(1 - metallic).
+    fd *= (vec3(1.0) - f) * (1.0 - p.metallic);
+#elif WEIGHT == WEIGHT_ONE_MINUS_FD
+    // Seed sample b: the specular is weighted by 1 - Fd, Fd = the sample's orenNayarDiffuse value
+    // (cosine included, no 1/π). max: Fd exceeds 1 for rough surfaces, which would make f_r < 0.
+    fs *= max(1.0 - PI * lobe * g.n_dot_l, 0.0);
+#else
+    // Metallic workflow: diffuse colour = albedo (1 - metallic).
+    fd *= 1.0 - p.metallic;
+#endif
+    return fd + fs;
+}
+
+#endif

@@ -1,0 +1,58 @@
+// Fresnel reflectance at the microfacet, u = l·h = v·h.
+#ifndef BRDF_FRESNEL_GLSL
+#define BRDF_FRESNEL_GLSL
+#include "common.glsl"
+
+// Schlick 1994 eq. (15) with F90 (Lagarde & de Rousiers 2014 listing 1): F0 + (F90-F0)(1-u)^5,
+// evaluated as F0 (1 - (1-u)^5) + F90 (1-u)^5 so that F90 < F0 does not cancel near grazing.
+// u is clamped to [0,1]: rounding can give u slightly above 1, and (1-u)^5 < 0 would flip the sign.
+vec3 f_schlick(vec3 f0, float f90, float u) {
+    float c = clamp(u, 0.0, 1.0);
+    return f0 * pow5_complement(c) + vec3(f90 * pow5(1.0 - c));
+}
+
+// Exact unpolarised Fresnel for a dielectric of relative IOR eta, Cook & Torrance 1982 eq. (not
+// numbered, p. 10) / Walter et al. 2007 eq. (22), with g - c written as (η²-1)/(g+c) so IOR → 1 does
+// not cancel.
+float f_dielectric(float u, float eta) {
+    float c = clamp(u, 0.0, 1.0);
+    float e21 = (eta - 1.0) * (eta + 1.0);
+    float g2 = e21 + c * c;
+    if (g2 < 0.0) {
+        return 1.0; // total internal reflection (eta < 1)
+    }
+    float g = sqrt(g2);
+    float gpc = g + c;
+    if (gpc == 0.0) {
+        return 0.0; // eta = 1 at grazing: no interface
+    }
+    float gmc = e21 / gpc;
+    float a = gmc / gpc;
+    float b = (c * gpc - 1.0) / (c * gmc + 1.0);
+    return 0.5 * a * a * (1.0 + b * b);
+}
+
+// Exact Fresnel for a conductor with complex IOR η + iκ per channel (Born & Wolf; the form of
+// Lagarde 2013, "Memo on Fresnel equations"), numerators written as sums of squares:
+// Rs = ((a-c)² + b²) / ((a+c)² + b²), Rp = Rs ((ac - s²)² + b²c²) / ((ac + s²)² + b²c²).
+vec3 f_conductor(float u, vec3 eta, vec3 k) {
+    float c = clamp(u, 0.0, 1.0);
+    float c2 = c * c;
+    float s2 = 1.0 - c2;
+    vec3 e2 = eta * eta;
+    vec3 k2 = k * k;
+    vec3 t0 = e2 - k2 - vec3(s2);
+    vec3 a2pb2 = sqrt(t0 * t0 + 4.0 * e2 * k2);
+    // max: rounding can push these a hair below 0, and sqrt would give NaN.
+    vec3 a = sqrt(max(0.5 * (a2pb2 + t0), vec3(0.0)));
+    vec3 b2 = max(0.5 * (a2pb2 - t0), vec3(0.0));
+    vec3 amc = a - vec3(c);
+    vec3 apc = a + vec3(c);
+    vec3 rs = (amc * amc + b2) / (apc * apc + b2);
+    vec3 acm = a * c - vec3(s2);
+    vec3 acp = a * c + vec3(s2);
+    vec3 rp = rs * (acm * acm + b2 * c2) / (acp * acp + b2 * c2);
+    return 0.5 * (rs + rp);
+}
+
+#endif

@@ -1,0 +1,49 @@
+// Direction geometry from the per-axis tables. Local frame, z = normal:
+// l = (sin θi, 0, cos θi), v = (sin θo cos φ, sin θo sin φ, cos θo).
+// Half-vector quantities come from the unnormalised l+v, so 1-(n·h)² is |n×h|² (no cancellation near
+// the specular peak) and no normalize() runs on a near-zero vector.
+#ifndef BRDF_GEOMETRY_GLSL
+#define BRDF_GEOMETRY_GLSL
+#include "common.glsl"
+
+struct Geom {
+    float n_dot_l;
+    float n_dot_v;
+    float sin_l;
+    float sin_v;
+    float cos_phi;
+    float n_dot_h;
+    float n_cross_h2;     // 1 - (n·h)², computed as |n×h|²
+    float l_dot_h;        // = v·h
+    float one_minus_n_dot_h;
+    float one_minus_r_dot_v; // 1 - reflect(l)·v, as |r - v|²/2
+    float s_on;           // l·v - (n·l)(n·v) = sin θi sin θo cos φ (Oren-Nayar)
+};
+
+Geom make_geom(float cti, float sti, float cto, float sto, float cphi, float sphi) {
+    Geom g;
+    g.n_dot_l = cti;
+    g.n_dot_v = cto;
+    g.sin_l = sti;
+    g.sin_v = sto;
+    g.cos_phi = cphi;
+    float hx = sti + sto * cphi;
+    float hy = sto * sphi;
+    float hz = cti + cto;
+    float t2 = hx * hx + hy * hy;
+    float len2 = t2 + hz * hz;
+    // l = -v (only possible with both on the horizon): no half vector; the BRDF is 0 there anyway.
+    float len = sqrt(len2);
+    float inv = len2 > 0.0 ? 1.0 / len : 0.0;
+    g.n_dot_h = hz * inv;
+    g.n_cross_h2 = len2 > 0.0 ? t2 / len2 : 1.0;
+    g.l_dot_h = 0.5 * len;
+    g.one_minus_n_dot_h = g.n_cross_h2 / (1.0 + g.n_dot_h);
+    float dx = -sti - sto * cphi;
+    float dz = cti - cto;
+    g.one_minus_r_dot_v = 0.5 * (dx * dx + hy * hy + dz * dz);
+    g.s_on = sti * sto * cphi;
+    return g;
+}
+
+#endif

@@ -1,0 +1,223 @@
+//! Twin of `shaders/brdf/brdf.glsl`: the dispatch layer and the composition. The shader picks terms
+//! with `#if`; the twin with `match` on the same enums.
+
+use super::diffuse::*;
+use super::fresnel::*;
+use super::geometry::Geom;
+use super::ndf::*;
+use super::phong::*;
+use super::real::{Real, Rgb};
+use super::visibility::*;
+use crate::model::{
+    Diffuse, Fresnel, Geometry, GpuParams, Ndf, Output, Specular, VariantKey, Weighting,
+};
+
+/// Twin of GLSL `Params`, in T.
+#[derive(Clone, Copy, Debug)]
+pub struct Params<T> {
+    /// ρ.
+    pub albedo: Rgb<T>,
+    /// F0.
+    pub f0: Rgb<T>,
+    /// Phong-family colour.
+    pub specular: Rgb<T>,
+    /// Conductor η.
+    pub eta: Rgb<T>,
+    /// Conductor κ.
+    pub k: Rgb<T>,
+    /// F90.
+    pub f90: T,
+    /// Metalness.
+    pub metallic: T,
+    /// Dielectric IOR.
+    pub ior: T,
+    /// Phong exponent (< 0: from α).
+    pub exponent: T,
+    /// GTR γ.
+    pub gamma: T,
+    /// Oren-Nayar L2 switch.
+    pub oren_nayar_l2: T,
+    /// Blinn-Phong normalisation mode.
+    pub blinn_norm: T,
+}
+
+impl<T: Real> Params<T> {
+    /// From the f32 block the GPU reads, so both backends see identical inputs.
+    pub fn from_gpu(p: &GpuParams) -> Self {
+        let rgb = |v: [f32; 4]| Rgb::from_f32([v[0], v[1], v[2]]);
+        Params {
+            albedo: rgb(p.albedo),
+            f0: rgb(p.f0),
+            specular: rgb(p.specular),
+            eta: rgb(p.eta),
+            k: rgb(p.k),
+            f90: T::from_f32(p.f90),
+            metallic: T::from_f32(p.metallic),
+            ior: T::from_f32(p.ior),
+            exponent: T::from_f32(p.exponent),
+            gamma: T::from_f32(p.gamma),
+            oren_nayar_l2: T::from_f32(p.oren_nayar_l2),
+            blinn_norm: T::from_f32(p.blinn_norm),
+        }
+    }
+}
+
+/// Twin of GLSL `Rough`.
+#[derive(Clone, Copy, Debug)]
+pub struct Rough<T> {
+    /// Perceptual roughness r.
+    pub r: T,
+    /// α.
+    pub alpha: T,
+    /// Gaussian D normalisation for this α.
+    pub gauss_norm: T,
+}
+
+/// Twin of `distribution`.
+pub fn distribution<T: Real>(k: &VariantKey, g: &Geom<T>, re: &Rough<T>, p: &Params<T>) -> T {
+    match k.ndf {
+        Ndf::Gaussian => d_gaussian(g.n_dot_h, g.n_cross_h2, re.alpha, re.gauss_norm),
+        Ndf::Beckmann => d_beckmann(g.n_dot_h, g.n_cross_h2, re.alpha),
+        Ndf::Berry => d_berry(g.n_dot_h, g.n_cross_h2, re.alpha),
+        Ndf::Ggx => d_ggx(g.n_dot_h, g.n_cross_h2, re.alpha),
+        Ndf::Gtr => d_gtr(g.n_dot_h, g.n_cross_h2, re.alpha, p.gamma),
+    }
+}
+
+/// Twin of `mu_lambda`.
+pub fn mu_lambda<T: Real>(k: &VariantKey, mu: T, alpha: T) -> T {
+    match k.ndf {
+        Ndf::Beckmann | Ndf::Gaussian => mu_lambda_beckmann(mu, alpha),
+        _ => mu_lambda_ggx(mu, alpha),
+    }
+}
+
+/// Twin of `visibility`.
+pub fn visibility<T: Real>(k: &VariantKey, g: &Geom<T>, re: &Rough<T>) -> T {
+    let (nl, nv) = (g.n_dot_l, g.n_dot_v);
+    match k.geometry {
+        Geometry::CookTorrance => v_cook_torrance(nl, nv, g.n_dot_h, g.l_dot_h),
+        Geometry::SmithSeparable => v_smith_separable(
+            nl,
+            nv,
+            mu_lambda(k, nl, re.alpha),
+            mu_lambda(k, nv, re.alpha),
+        ),
+        Geometry::Schlick => v_schlick(nl, nv, T::lit(0.5) * re.alpha),
+        Geometry::SchlickUe4 => {
+            let r1 = re.r + T::one();
+            v_schlick(nl, nv, r1 * r1 / T::lit(8.0))
+        }
+        Geometry::SmithCorrelated => v_smith_correlated(
+            nl,
+            nv,
+            mu_lambda(k, nl, re.alpha),
+            mu_lambda(k, nv, re.alpha),
+        ),
+        Geometry::SmithCorrelatedFast => v_smith_ggx_correlated_fast(nl, nv, re.alpha),
+    }
+}
+
+/// Twin of `fresnel`.
+pub fn fresnel<T: Real>(k: &VariantKey, g: &Geom<T>, p: &Params<T>) -> Rgb<T> {
+    match k.fresnel {
+        Fresnel::Schlick => f_schlick(p.f0, p.f90, g.l_dot_h),
+        Fresnel::Dielectric => Rgb::splat(f_dielectric(g.l_dot_h, p.ior)),
+        Fresnel::Conductor => f_conductor(g.l_dot_h, p.eta, p.k),
+        Fresnel::None => Rgb::splat(T::one()),
+    }
+}
+
+/// Twin of `diffuse_lobe`.
+pub fn diffuse_lobe<T: Real>(k: &VariantKey, g: &Geom<T>, re: &Rough<T>) -> T {
+    match k.diffuse {
+        Diffuse::Lambert => fd_lambert(),
+        Diffuse::OrenNayar => {
+            fd_oren_nayar(g.n_dot_l, g.sin_l, g.n_dot_v, g.sin_v, g.cos_phi, re.r)
+        }
+        Diffuse::OrenNayarFast => fd_oren_nayar_fast(g.s_on, g.n_dot_l, g.n_dot_v, re.r),
+        Diffuse::Burley => fd_burley(g.n_dot_l, g.n_dot_v, g.l_dot_h, re.r),
+        Diffuse::Frostbite => fd_frostbite(g.n_dot_l, g.n_dot_v, g.l_dot_h, re.r),
+        Diffuse::None => T::zero(),
+    }
+}
+
+/// Twin of `diffuse`.
+pub fn diffuse<T: Real>(
+    k: &VariantKey,
+    g: &Geom<T>,
+    re: &Rough<T>,
+    p: &Params<T>,
+    lobe: T,
+) -> Rgb<T> {
+    let rho = p.albedo;
+    let mut d = rho * lobe;
+    if k.diffuse == Diffuse::OrenNayar && p.oren_nayar_l2 > T::lit(0.5) {
+        let l2 = fd_oren_nayar_l2(g.n_dot_l, g.sin_l, g.n_dot_v, g.sin_v, g.cos_phi, re.r);
+        d = d + rho * rho * l2;
+    }
+    d
+}
+
+/// Twin of `phong_exponent`.
+pub fn phong_exponent<T: Real>(k: &VariantKey, re: &Rough<T>, p: &Params<T>) -> T {
+    if p.exponent >= T::zero() {
+        return p.exponent;
+    }
+    match k.specular {
+        Specular::Phong | Specular::PhongNormalized => phong_exponent_from_alpha(re.alpha),
+        _ => blinn_exponent_from_alpha(re.alpha),
+    }
+}
+
+/// Twin of `specular`.
+pub fn specular<T: Real>(
+    k: &VariantKey,
+    g: &Geom<T>,
+    re: &Rough<T>,
+    p: &Params<T>,
+    f: Rgb<T>,
+) -> Rgb<T> {
+    let n = || phong_exponent(k, re, p);
+    match k.specular {
+        Specular::Microfacet => f * (distribution(k, g, re, p) * visibility(k, g, re)),
+        Specular::Phong => p.specular * fs_phong(g.one_minus_r_dot_v, n()),
+        Specular::PhongNormalized => p.specular * fs_phong_normalized(g.one_minus_r_dot_v, n()),
+        Specular::BlinnPhong => p.specular * fs_blinn_phong(g.one_minus_n_dot_h, n()),
+        Specular::BlinnPhongNormalized => {
+            p.specular * fs_blinn_phong_normalized(g.one_minus_n_dot_h, n(), p.blinn_norm)
+        }
+        Specular::None => Rgb::splat(T::zero()),
+    }
+}
+
+/// Twin of `eval_brdf`: f_r(l, v) for one roughness; 0 at or below either horizon.
+pub fn eval_brdf<T: Real>(k: &VariantKey, g: &Geom<T>, re: &Rough<T>, p: &Params<T>) -> Rgb<T> {
+    let zero = T::zero();
+    if g.n_dot_l <= zero || g.n_dot_v <= zero {
+        return Rgb::splat(zero);
+    }
+    let four = T::lit(4.0);
+    match k.output {
+        Output::D => return Rgb::splat(distribution(k, g, re, p)),
+        Output::G => return Rgb::splat(visibility(k, g, re) * four * g.n_dot_l * g.n_dot_v),
+        Output::F => return fresnel(k, g, p),
+        Output::Diffuse => return diffuse(k, g, re, p, diffuse_lobe(k, g, re)),
+        Output::Specular => return specular(k, g, re, p, fresnel(k, g, p)),
+        Output::Brdf => {}
+    }
+    let f = fresnel(k, g, p);
+    let fs = specular(k, g, re, p, f);
+    let lobe = diffuse_lobe(k, g, re);
+    let mut fd = diffuse(k, g, re, p, lobe);
+    let one = T::one();
+    match k.weighting {
+        Weighting::Ue4 => fd = fd * f.map(|x| one - x) * (one - p.metallic),
+        Weighting::OneMinusFd => {
+            let w = (one - T::PI() * lobe * g.n_dot_l).max(zero);
+            return fd + fs * w;
+        }
+        Weighting::Sum => fd = fd * (one - p.metallic),
+    }
+    fd + fs
+}

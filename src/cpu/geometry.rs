@@ -1,0 +1,59 @@
+//! Twin of `shaders/brdf/geometry.glsl`.
+
+use super::real::Real;
+
+/// Twin of GLSL `Geom`: every dot product a term needs, computed once.
+#[derive(Clone, Copy, Debug)]
+pub struct Geom<T> {
+    /// cos θi.
+    pub n_dot_l: T,
+    /// cos θo.
+    pub n_dot_v: T,
+    /// sin θi.
+    pub sin_l: T,
+    /// sin θo.
+    pub sin_v: T,
+    /// cos φ.
+    pub cos_phi: T,
+    /// cos θh.
+    pub n_dot_h: T,
+    /// 1 - (n·h)², as |n×h|².
+    pub n_cross_h2: T,
+    /// l·h = v·h.
+    pub l_dot_h: T,
+    /// 1 - n·h.
+    pub one_minus_n_dot_h: T,
+    /// 1 - reflect(l)·v.
+    pub one_minus_r_dot_v: T,
+    /// sin θi sin θo cos φ.
+    pub s_on: T,
+}
+
+/// Twin of `make_geom`.
+pub fn make_geom<T: Real>(cti: T, sti: T, cto: T, sto: T, cphi: T, sphi: T) -> Geom<T> {
+    let zero = T::zero();
+    let hx = sti + sto * cphi;
+    let hy = sto * sphi;
+    let hz = cti + cto;
+    let t2 = hx * hx + hy * hy;
+    let len2 = t2 + hz * hz;
+    let len = len2.sqrt();
+    let inv = if len2 > zero { T::one() / len } else { zero };
+    let n_dot_h = hz * inv;
+    let n_cross_h2 = if len2 > zero { t2 / len2 } else { T::one() };
+    let dx = -sti - sto * cphi;
+    let dz = cti - cto;
+    Geom {
+        n_dot_l: cti,
+        n_dot_v: cto,
+        sin_l: sti,
+        sin_v: sto,
+        cos_phi: cphi,
+        n_dot_h,
+        n_cross_h2,
+        l_dot_h: T::lit(0.5) * len,
+        one_minus_n_dot_h: n_cross_h2 / (T::one() + n_dot_h),
+        one_minus_r_dot_v: T::lit(0.5) * (dx * dx + hy * hy + dz * dz),
+        s_on: sti * sto * cphi,
+    }
+}

@@ -1,0 +1,14 @@
+//! The CPU twin: the same functions as `shaders/brdf/*.glsl`, file for file and name for name,
+//! generic over f32 (mirrors the GPU) and f64 (the reference).
+
+pub mod brdf;
+pub mod common;
+pub mod diffuse;
+pub mod fresnel;
+pub mod geometry;
+pub mod ndf;
+pub mod phong;
+pub mod real;
+pub mod visibility;
+
+pub use real::{Real, Rgb};

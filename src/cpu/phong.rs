@@ -1,0 +1,58 @@
+//! Twin of `shaders/brdf/phong.glsl`.
+
+use super::common::log1p_;
+use super::real::Real;
+
+/// Twin of `cos_pow`: (1-d)^n via exp(n log1p(-d)).
+pub fn cos_pow<T: Real>(d: T, n: T) -> T {
+    if n == T::zero() {
+        return T::one();
+    }
+    if d >= T::one() {
+        return T::zero();
+    }
+    (n * log1p_(-d)).exp()
+}
+
+/// Twin of `fs_phong`.
+pub fn fs_phong<T: Real>(one_minus_r_dot_v: T, n: T) -> T {
+    cos_pow(one_minus_r_dot_v, n)
+}
+
+/// Twin of `fs_phong_normalized`: (n+2)/(2π) (r·v)^n.
+pub fn fs_phong_normalized<T: Real>(one_minus_r_dot_v: T, n: T) -> T {
+    (n + T::lit(2.0)) / (T::lit(2.0) * T::PI()) * cos_pow(one_minus_r_dot_v, n)
+}
+
+/// Twin of `fs_blinn_phong`.
+pub fn fs_blinn_phong<T: Real>(one_minus_n_dot_h: T, n: T) -> T {
+    cos_pow(one_minus_n_dot_h, n)
+}
+
+/// Twin of `blinn_phong_norm` (0: exact, 1: (n+8)/(8π), 2: the seed's lobe normalisation).
+pub fn blinn_phong_norm<T: Real>(n: T, mode: T) -> T {
+    let pi = T::PI();
+    if mode < T::lit(0.5) {
+        return (n + T::lit(2.0)) * (n + T::lit(4.0))
+            / (T::lit(8.0) * pi * ((T::lit(-0.5) * n).exp2() + n));
+    }
+    if mode < T::lit(1.5) {
+        return (n + T::lit(8.0)) / (T::lit(8.0) * pi);
+    }
+    (n + T::lit(2.0)) / (T::lit(4.0) * pi * (T::lit(2.0) - (T::lit(-0.5) * n).exp2()))
+}
+
+/// Twin of `fs_blinn_phong_normalized`.
+pub fn fs_blinn_phong_normalized<T: Real>(one_minus_n_dot_h: T, n: T, mode: T) -> T {
+    blinn_phong_norm(n, mode) * cos_pow(one_minus_n_dot_h, n)
+}
+
+/// Twin of `blinn_exponent_from_alpha` (Walter et al. 2007 §5.2).
+pub fn blinn_exponent_from_alpha<T: Real>(alpha: T) -> T {
+    (T::lit(2.0) / (alpha * alpha) - T::lit(2.0)).max(T::zero())
+}
+
+/// Twin of `phong_exponent_from_alpha`.
+pub fn phong_exponent_from_alpha<T: Real>(alpha: T) -> T {
+    T::lit(0.25) * blinn_exponent_from_alpha(alpha)
+}

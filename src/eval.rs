@@ -1,0 +1,409 @@
+//! Evaluation of a model over a grid on the GPU (chunked dispatch, pipelines cached by variant) and
+//! on the CPU twin (rayon, f32 or f64).
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::cpu::brdf::{Params, Rough, eval_brdf};
+use crate::cpu::geometry::make_geom;
+use crate::cpu::real::Real;
+use crate::error::{Error, Result};
+use crate::grid::Grid;
+use crate::model::{Model, VariantKey};
+use crate::vk::{BufferUse, DeviceInfo, DeviceSelector, Gpu, Pipeline};
+
+/// Who evaluates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Backend {
+    /// The Vulkan device, f32.
+    Gpu,
+    /// The CPU twin in f32 (all cores).
+    Cpu,
+    /// The CPU twin in f64 (the reference).
+    CpuF64,
+}
+
+impl std::str::FromStr for Backend {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "gpu" => Ok(Backend::Gpu),
+            "cpu" => Ok(Backend::Cpu),
+            "cpu-f64" => Ok(Backend::CpuF64),
+            _ => Err(Error::invalid(format!(
+                "unknown backend `{s}`; choose gpu, cpu or cpu-f64"
+            ))),
+        }
+    }
+}
+
+impl std::fmt::Display for Backend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Backend::Gpu => "gpu",
+            Backend::Cpu => "cpu",
+            Backend::CpuF64 => "cpu-f64",
+        })
+    }
+}
+
+/// Push constants of `eval.comp` (std430; twin of its `Push` block).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct DispatchPush {
+    /// First direction pair of the chunk.
+    pub dir_offset: u32,
+    /// Direction pairs in the chunk.
+    pub dir_count: u32,
+    /// First roughness of the chunk.
+    pub rough_offset: u32,
+    /// Roughness values in the chunk.
+    pub rough_count: u32,
+    /// θi count.
+    pub n_ti: u32,
+    /// θo count.
+    pub n_to: u32,
+    /// φ count.
+    pub n_phi: u32,
+    /// Invocations per workgroup row (x extent × local size).
+    pub row_invocations: u32,
+}
+
+/// A block of the grid evaluated by one dispatch.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Chunk {
+    /// First direction pair.
+    pub dir0: usize,
+    /// Direction pairs.
+    pub dirs: usize,
+    /// First roughness index.
+    pub rough0: usize,
+    /// Roughness values.
+    pub roughs: usize,
+}
+
+/// Local size of the evaluation kernels.
+pub const LOCAL_SIZE: usize = 64;
+
+/// Splits a grid into chunks whose output fits `cap_bytes` and the workgroup-count limit.
+pub fn plan_chunks(dirs: usize, roughs: usize, cap_bytes: usize, max_groups: usize) -> Vec<Chunk> {
+    let per = 12usize; // RGB f32
+    let max_dirs = (cap_bytes / per).max(1).min(LOCAL_SIZE * max_groups * max_groups);
+    let rough_per = (cap_bytes / (per * dirs.max(1))).clamp(1, roughs.max(1));
+    let dir_per = if rough_per > 1 { dirs } else { dirs.min(max_dirs) };
+    let mut out = Vec::new();
+    let mut r0 = 0;
+    while r0 < roughs {
+        let rn = rough_per.min(roughs - r0);
+        let mut d0 = 0;
+        while d0 < dirs {
+            let dn = dir_per.min(dirs - d0);
+            out.push(Chunk { dir0: d0, dirs: dn, rough0: r0, roughs: rn });
+            d0 += dn;
+        }
+        r0 += rn;
+    }
+    out
+}
+
+/// Workgroup counts for `n` invocations within a per-dimension limit: (x, y, invocations per row).
+pub fn groups_for(n: usize, max: u32) -> ([u32; 3], u32) {
+    let groups = n.div_ceil(LOCAL_SIZE).max(1);
+    let gx = groups.min(max as usize);
+    let gy = groups.div_ceil(gx);
+    ([gx as u32, gy as u32, 1], (gx * LOCAL_SIZE) as u32)
+}
+
+/// Result of a GPU evaluation.
+#[derive(Clone, Debug)]
+pub struct GpuRun {
+    /// f_r, [roughness][dirs][3].
+    pub values: Vec<f32>,
+    /// Sum of kernel times (timestamps), seconds.
+    pub kernel_s: f64,
+    /// Upload + dispatch + readback, seconds.
+    pub wall_s: f64,
+    /// Dispatches used.
+    pub chunks: usize,
+}
+
+/// The GPU evaluator: an open device plus its pipeline cache.
+pub struct Evaluator {
+    gpu: Gpu,
+    pipelines: Mutex<HashMap<String, Arc<Pipeline>>>,
+    /// Largest output bytes per dispatch (device limit and memory budget).
+    pub chunk_bytes: usize,
+}
+
+/// Memory budget of one dispatch's output buffer.
+pub const CHUNK_BUDGET: usize = 256 << 20;
+
+impl Evaluator {
+    /// Opens a device. `VKBRDF_CHUNK_BYTES` lowers the chunk size (tests use it to force chunking).
+    pub fn new(sel: &DeviceSelector) -> Result<Evaluator> {
+        let gpu = Gpu::open(sel)?;
+        let mut chunk_bytes = CHUNK_BUDGET.min(gpu.info().max_storage_buffer_range as usize);
+        if let Some(b) = std::env::var("VKBRDF_CHUNK_BYTES")
+            .ok()
+            .and_then(|v| v.parse::<usize>().ok())
+        {
+            chunk_bytes = chunk_bytes.min(b.max(12));
+        }
+        Ok(Evaluator {
+            gpu,
+            pipelines: Mutex::new(HashMap::new()),
+            chunk_bytes,
+        })
+    }
+
+    /// The device.
+    pub fn device(&self) -> &DeviceInfo {
+        self.gpu.info()
+    }
+
+    /// The underlying device (for other kernels).
+    pub fn gpu(&self) -> &Gpu {
+        &self.gpu
+    }
+
+    /// A cached pipeline for `entry` compiled with `defines`.
+    pub fn pipeline(
+        &self,
+        entry: &str,
+        defines: &str,
+        variant: &str,
+        bindings: u32,
+        push_size: u32,
+    ) -> Result<Arc<Pipeline>> {
+        let key = format!("{entry}|{variant}");
+        if let Some(p) = self.pipelines.lock().ok().and_then(|m| m.get(&key).cloned()) {
+            return Ok(p);
+        }
+        let spirv = crate::shader::compile(entry, defines, variant)?;
+        let p = Arc::new(self.gpu.pipeline(&spirv, bindings, push_size)?);
+        if let Ok(mut m) = self.pipelines.lock() {
+            m.insert(key, p.clone());
+        }
+        Ok(p)
+    }
+
+    /// The evaluation pipeline for a variant.
+    pub fn eval_pipeline(&self, key: &VariantKey) -> Result<Arc<Pipeline>> {
+        self.pipeline(
+            "eval.comp",
+            &key.defines(),
+            &key.to_string(),
+            4,
+            std::mem::size_of::<DispatchPush>() as u32,
+        )
+    }
+
+    /// Evaluates `model` over `grid` in f32 on the device, chunked to its limits.
+    pub fn eval(&self, model: &Model, grid: &Grid) -> Result<GpuRun> {
+        let t = grid.tables();
+        let layout = Layout::Grid {
+            ni: grid.theta_i.count,
+            no: grid.theta_o.count,
+            np: grid.phi.count,
+        };
+        self.run(&model.variant_key(), model, &t.dirs, layout, &t.rough)
+    }
+
+    /// Evaluates a variant at a list of direction pairs (6 floats each: cos/sin θi, θo, φ).
+    pub fn eval_points(
+        &self,
+        key: &VariantKey,
+        model: &Model,
+        points: &[f32],
+        rough: &[[f32; 4]],
+    ) -> Result<GpuRun> {
+        self.run(key, model, points, Layout::Points(points.len() / 6), rough)
+    }
+
+    /// The general dispatch loop over chunks.
+    pub fn run(
+        &self,
+        key: &VariantKey,
+        model: &Model,
+        table: &[f32],
+        layout: Layout,
+        rough: &[[f32; 4]],
+    ) -> Result<GpuRun> {
+        let t0 = Instant::now();
+        let (variant, defines) = match layout {
+            Layout::Grid { .. } => (key.to_string(), key.defines()),
+            Layout::Points(_) => (
+                format!("{key},points"),
+                format!("{}#define POINT_LIST 1\n", key.defines()),
+            ),
+        };
+        let pipe = self.pipeline(
+            "eval.comp",
+            &defines,
+            &variant,
+            4,
+            std::mem::size_of::<DispatchPush>() as u32,
+        )?;
+        let params = model.gpu_params();
+        let g = &self.gpu;
+        let mut pbuf = g.buffer(std::mem::size_of_val(&params) as u64, BufferUse::Upload, "params")?;
+        pbuf.write(bytemuck::bytes_of(&params))?;
+        let mut tbuf = g.buffer((table.len() * 4) as u64, BufferUse::Upload, "direction tables")?;
+        tbuf.write(bytemuck::cast_slice(table))?;
+        let mut rbuf = g.buffer((rough.len() * 16) as u64, BufferUse::Upload, "roughness table")?;
+        rbuf.write(bytemuck::cast_slice(rough))?;
+        let (dirs, n) = match layout {
+            Layout::Grid { ni, no, np } => (ni * no * np, [ni, no, np]),
+            Layout::Points(p) => (p, [p, 1, 1]),
+        };
+        let roughs = rough.len();
+        let chunks = plan_chunks(dirs, roughs, self.chunk_bytes, g.info().max_workgroup_count_x as usize);
+        let max_out = chunks.iter().map(|c| c.dirs * c.roughs * 12).max().unwrap_or(12);
+        let obuf = g.buffer(max_out as u64, BufferUse::Readback, "output")?;
+        let total = dirs * roughs * 3;
+        let mut values = Vec::new();
+        values
+            .try_reserve_exact(total)
+            .map_err(|_| Error::invalid(format!("cannot allocate {} bytes of host memory", total * 4)))?;
+        values.resize(total, 0.0f32);
+        let bar = progress(chunks.len() as u64, "gpu");
+        let mut kernel_s = 0.0;
+        for c in &chunks {
+            let (groups, row) = groups_for(c.dirs, g.info().max_workgroup_count_x);
+            let push = DispatchPush {
+                dir_offset: c.dir0 as u32,
+                dir_count: c.dirs as u32,
+                rough_offset: c.rough0 as u32,
+                rough_count: c.roughs as u32,
+                n_ti: n[0] as u32,
+                n_to: n[1] as u32,
+                n_phi: n[2] as u32,
+                row_invocations: row,
+            };
+            kernel_s += g.dispatch(&pipe, &[&pbuf, &tbuf, &rbuf, &obuf], bytemuck::bytes_of(&push), groups)?;
+            let out: &[f32] = bytemuck::cast_slice(&obuf.read()?[..c.dirs * c.roughs * 12]);
+            for j in 0..c.roughs {
+                let dst = ((c.rough0 + j) * dirs + c.dir0) * 3;
+                let src = j * c.dirs * 3;
+                values[dst..dst + c.dirs * 3].copy_from_slice(&out[src..src + c.dirs * 3]);
+            }
+            bar.inc(1);
+        }
+        bar.finish_and_clear();
+        Ok(GpuRun {
+            values,
+            kernel_s,
+            wall_s: t0.elapsed().as_secs_f64(),
+            chunks: chunks.len(),
+        })
+    }
+}
+
+/// How the direction table is laid out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Layout {
+    /// Separable axes: cos/sin of θi (ni), θo (no), φ (np).
+    Grid {
+        /// θi count.
+        ni: usize,
+        /// θo count.
+        no: usize,
+        /// φ count.
+        np: usize,
+    },
+    /// One 6-float record per direction pair.
+    Points(usize),
+}
+
+/// A progress bar on stderr, drawn only when stderr is a terminal.
+pub fn progress(len: u64, what: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::with_draw_target(Some(len), indicatif::ProgressDrawTarget::stderr());
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{prefix} [{bar:30}] {pos}/{len} {per_sec} eta {eta}",
+    ) {
+        bar.set_style(style);
+    }
+    bar.set_prefix(what.to_string());
+    bar
+}
+
+/// Evaluates on the CPU twin in T at the given direction table (f32-rounded for parity, or exact
+/// f64 to measure input rounding). Output layout [roughness][dirs][3].
+pub fn eval_cpu<T: Real>(model: &Model, grid: &Grid, dirs_table: &[f64]) -> Vec<T> {
+    let layout = Layout::Grid {
+        ni: grid.theta_i.count,
+        no: grid.theta_o.count,
+        np: grid.phi.count,
+    };
+    eval_cpu_key(&model.variant_key(), model, dirs_table, layout, &grid.tables().rough)
+}
+
+/// The CPU twin for any variant and layout.
+pub fn eval_cpu_key<T: Real>(
+    key: &VariantKey,
+    model: &Model,
+    table: &[f64],
+    layout: Layout,
+    rough_table: &[[f32; 4]],
+) -> Vec<T> {
+    let params: Params<T> = Params::from_gpu(&model.gpu_params());
+    let rough: Vec<Rough<T>> = rough_table
+        .iter()
+        .map(|r| Rough {
+            r: T::from_f32(r[0]),
+            alpha: T::from_f32(r[1]),
+            gauss_norm: if std::mem::size_of::<T>() == 8 {
+                T::lit(crate::cpu::ndf::gaussian_norm(f64::from(r[1])))
+            } else {
+                T::from_f32(r[2])
+            },
+        })
+        .collect();
+    let t = |i: usize| T::lit(table[i]);
+    let dirs = match layout {
+        Layout::Grid { ni, no, np } => ni * no * np,
+        Layout::Points(p) => p,
+    };
+    let mut out = vec![T::zero(); dirs * rough.len() * 3];
+    const BLOCK: usize = 4096;
+    for (j, plane) in out.chunks_mut((dirs * 3).max(1)).enumerate() {
+        let re = rough[j];
+        plane.par_chunks_mut(BLOCK * 3).enumerate().for_each(|(b, blk)| {
+            for (k, px) in blk.chunks_mut(3).enumerate() {
+                let d = b * BLOCK + k;
+                let g = match layout {
+                    Layout::Grid { ni, no, np } => {
+                        let (iti, ito, iphi) = (d / (np * no), (d / np) % no, d % np);
+                        let o_to = 2 * ni;
+                        let o_phi = o_to + 2 * no;
+                        make_geom(
+                            t(iti),
+                            t(ni + iti),
+                            t(o_to + ito),
+                            t(o_to + no + ito),
+                            t(o_phi + iphi),
+                            t(o_phi + np + iphi),
+                        )
+                    }
+                    Layout::Points(_) => {
+                        let b = 6 * d;
+                        make_geom(t(b), t(b + 1), t(b + 2), t(b + 3), t(b + 4), t(b + 5))
+                    }
+                };
+                let f = eval_brdf(key, &g, &re, &params);
+                px.copy_from_slice(&f.0);
+            }
+        });
+    }
+    out
+}
+
+/// The f32-rounded direction table as f64 (what both backends evaluate at).
+pub fn rounded_dirs(grid: &Grid) -> Vec<f64> {
+    grid.tables().dirs.iter().map(|&x| f64::from(x)).collect()
+}

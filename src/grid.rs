@@ -1,0 +1,342 @@
+//! The evaluation grid: three angle axes (θi, θo, φ) and a roughness list, the f64→f32 direction
+//! tables both backends read, and index ↔ coordinate maps.
+//!
+//! Conventions (recorded in every output): local frame with z = normal;
+//! ωi = (sin θi, 0, cos θi), ωo = (sin θo cos φ, sin θo sin φ, cos θo); φ = 180° is the mirror plane;
+//! the value is f_r (no cosine factor); layout [roughness, θi, θo, φ, rgb], C order.
+
+use serde::Serialize;
+
+use crate::cpu::ndf::gaussian_norm;
+use crate::error::{Error, Result};
+
+/// The conventions string every output carries.
+pub const CONVENTIONS: &str = "local frame z = normal; wi = (sin ti, 0, cos ti); wo = (sin to cos phi, sin to sin phi, cos to); phi = 180 deg is the mirror plane; value = f_r (no cosine), RGB f32; layout [roughness, theta_i, theta_o, phi, rgb] C order; alpha = r^2 unless given directly";
+
+/// Smallest α evaluated: below it D's peak 1/(πα²) passes 3e23 and α² leaves f32's normal range; a
+/// delta lobe has no pointwise value, so smaller α (including 0) is evaluated at this one.
+pub const ALPHA_MIN: f64 = 1e-12;
+
+/// One angle axis in degrees.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Axis {
+    /// First value (or start of the range for midpoints).
+    pub start: f64,
+    /// Last value (or end of the range).
+    pub end: f64,
+    /// Number of samples.
+    pub count: usize,
+    /// Midpoint rule: (k + 0.5)/count of the range instead of endpoints included.
+    pub midpoints: bool,
+}
+
+impl Axis {
+    /// Parses `START:END:COUNT` (degrees), or a single value `V` (count 1).
+    ///
+    /// ```
+    /// let a = vkbrdf::grid::Axis::parse("theta-i", "0:90:91", false, (0.0, 90.0)).unwrap();
+    /// assert_eq!(a.value(90), 90.0);
+    /// assert!(vkbrdf::grid::Axis::parse("theta-i", "0:90:0", false, (0.0, 90.0)).is_err());
+    /// ```
+    pub fn parse(name: &str, s: &str, midpoints: bool, range: (f64, f64)) -> Result<Axis> {
+        let parts: Vec<&str> = s.split(':').map(str::trim).collect();
+        let num = |p: &str| -> Result<f64> {
+            p.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| Error::invalid(format!("--{name}: `{p}` is not a finite number")))
+        };
+        let axis = match parts.as_slice() {
+            [v] => {
+                let v = num(v)?;
+                Axis { start: v, end: v, count: 1, midpoints: false }
+            }
+            [a, b, n] => {
+                let count = n.parse::<usize>().map_err(|_| {
+                    Error::invalid(format!("--{name}: COUNT `{n}` is not a non-negative integer"))
+                })?;
+                Axis { start: num(a)?, end: num(b)?, count, midpoints }
+            }
+            _ => {
+                return Err(Error::invalid(format!(
+                    "--{name}: `{s}` is not START:END:COUNT (degrees) or a single value"
+                )));
+            }
+        };
+        if axis.count == 0 {
+            return Err(Error::invalid(format!("--{name}: COUNT must be at least 1")));
+        }
+        if axis.start > axis.end {
+            return Err(Error::invalid(format!(
+                "--{name}: START {} is greater than END {}",
+                axis.start, axis.end
+            )));
+        }
+        if axis.start < range.0 || axis.end > range.1 {
+            return Err(Error::invalid(format!(
+                "--{name}: {}..{} is outside {}..{} degrees",
+                axis.start, axis.end, range.0, range.1
+            )));
+        }
+        if axis.count > 1 && axis.start == axis.end && !axis.midpoints {
+            return Err(Error::invalid(format!(
+                "--{name}: COUNT {} over an empty range repeats one value",
+                axis.count
+            )));
+        }
+        Ok(axis)
+    }
+
+    /// The k-th value in degrees.
+    pub fn value(&self, k: usize) -> f64 {
+        let k = k as f64;
+        let n = self.count as f64;
+        if self.midpoints {
+            self.start + (self.end - self.start) * (k + 0.5) / n
+        } else if self.count == 1 {
+            self.start
+        } else {
+            self.start + (self.end - self.start) * k / (n - 1.0)
+        }
+    }
+
+    /// All values in degrees.
+    pub fn values(&self) -> Vec<f64> {
+        (0..self.count).map(|k| self.value(k)).collect()
+    }
+}
+
+/// cos and sin of an angle in degrees, exact at multiples of 90° (cos 90° = 0 exactly).
+pub fn cos_sin_deg(deg: f64) -> (f64, f64) {
+    let r = deg.rem_euclid(360.0);
+    let q = (r / 90.0).round();
+    let rem = (r - 90.0 * q).to_radians(); // in [-45°, 45°]
+    let (s, c) = rem.sin_cos();
+    match (q as i64).rem_euclid(4) {
+        0 => (c, s),
+        1 => (-s, c),
+        2 => (-c, -s),
+        _ => (s, -c),
+    }
+}
+
+/// How roughness values were given.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RoughnessKind {
+    /// Perceptual r, α = r².
+    Perceptual,
+    /// α given directly, r = √α.
+    Alpha,
+}
+
+/// One roughness value as both conventions.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct RoughValue {
+    /// Perceptual roughness r.
+    pub r: f64,
+    /// α as given or r².
+    pub alpha: f64,
+    /// α evaluated (α clamped to [`ALPHA_MIN`]).
+    pub alpha_eval: f64,
+}
+
+/// Parses `0.1,0.5,1` or `START:END:COUNT` (endpoints included).
+pub fn parse_values(name: &str, s: &str) -> Result<Vec<f64>> {
+    let bad = |p: &str| Error::invalid(format!("--{name}: `{p}` is not a number"));
+    let parts: Vec<&str> = s.split(':').map(str::trim).collect();
+    let vals = if parts.len() == 3 {
+        let a: f64 = parts[0].parse().map_err(|_| bad(parts[0]))?;
+        let b: f64 = parts[1].parse().map_err(|_| bad(parts[1]))?;
+        let n: usize = parts[2].parse().map_err(|_| {
+            Error::invalid(format!("--{name}: COUNT `{}` is not an integer", parts[2]))
+        })?;
+        if n == 0 {
+            return Err(Error::invalid(format!("--{name}: COUNT must be at least 1")));
+        }
+        if a > b {
+            return Err(Error::invalid(format!("--{name}: START {a} is greater than END {b}")));
+        }
+        if n == 1 {
+            vec![a]
+        } else {
+            (0..n).map(|k| a + (b - a) * k as f64 / (n - 1) as f64).collect()
+        }
+    } else if parts.len() == 1 {
+        s.split(',')
+            .map(|p| p.trim().parse::<f64>().map_err(|_| bad(p.trim())))
+            .collect::<Result<Vec<_>>>()?
+    } else {
+        return Err(Error::invalid(format!(
+            "--{name}: `{s}` is not a list V,V,… or START:END:COUNT"
+        )));
+    };
+    for &v in &vals {
+        if !v.is_finite() || !(0.0..=1.0).contains(&v) {
+            return Err(Error::invalid(format!("--{name}: {v} is outside [0, 1]")));
+        }
+    }
+    if vals.is_empty() {
+        return Err(Error::invalid(format!("--{name}: no values")));
+    }
+    Ok(vals)
+}
+
+/// The f32 roughness table (r, α, Gaussian normalisation, pad) both backends read.
+pub fn rough_table(values: &[RoughValue]) -> Vec<[f32; 4]> {
+    values
+        .iter()
+        .map(|r| {
+            let a32 = r.alpha_eval as f32;
+            [r.r as f32, a32, gaussian_norm(f64::from(a32)) as f32, 0.0]
+        })
+        .collect()
+}
+
+/// Roughness values from perceptual r (`alpha == false`) or α.
+pub fn rough_values(values: &[f64], alpha: bool) -> Vec<RoughValue> {
+    values
+        .iter()
+        .map(|&v| {
+            let (r, a) = if alpha { (v.sqrt(), v) } else { (v, v * v) };
+            RoughValue { r, alpha: a, alpha_eval: a.max(ALPHA_MIN) }
+        })
+        .collect()
+}
+
+/// The grid: angle axes and roughness values.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Grid {
+    /// Incident polar angle θi (degrees, 0..90).
+    pub theta_i: Axis,
+    /// Outgoing polar angle θo (degrees, 0..90).
+    pub theta_o: Axis,
+    /// Relative azimuth φ (degrees, 0..360).
+    pub phi: Axis,
+    /// How roughness was given.
+    pub roughness_kind: RoughnessKind,
+    /// Roughness values.
+    pub roughness: Vec<RoughValue>,
+}
+
+/// The f32 tables both backends evaluate at.
+#[derive(Clone, Debug)]
+pub struct Tables {
+    /// cos θi, sin θi, cos θo, sin θo, cos φ, sin φ, concatenated.
+    pub dirs: Vec<f32>,
+    /// (r, α, gaussian norm, pad) per roughness.
+    pub rough: Vec<[f32; 4]>,
+}
+
+impl Grid {
+    /// Builds a grid; `alpha` says whether `values` are α (else perceptual r).
+    ///
+    /// ```
+    /// use vkbrdf::grid::{Axis, Grid};
+    /// let ax = |s| Axis::parse("x", s, false, (0.0, 360.0)).unwrap();
+    /// let g = Grid::new(ax("0:90:10"), ax("0:90:10"), ax("0:360:8"), &[0.5], false).unwrap();
+    /// assert_eq!(g.points(), 10 * 10 * 8);
+    /// assert_eq!(g.roughness[0].alpha, 0.25);
+    /// ```
+    pub fn new(theta_i: Axis, theta_o: Axis, phi: Axis, values: &[f64], alpha: bool) -> Result<Grid> {
+        if values.is_empty() {
+            return Err(Error::invalid("no roughness values"));
+        }
+        let roughness = rough_values(values, alpha);
+        let g = Grid {
+            theta_i,
+            theta_o,
+            phi,
+            roughness_kind: if alpha { RoughnessKind::Alpha } else { RoughnessKind::Perceptual },
+            roughness,
+        };
+        g.check_size()?;
+        Ok(g)
+    }
+
+    /// The default grid: θi, θo 0:90:91, φ 0:360:180 (endpoints), r = 0.05:1:16.
+    pub fn default_grid() -> Grid {
+        let ax = |e: f64, n| Axis { start: 0.0, end: e, count: n, midpoints: false };
+        let vals: Vec<f64> = (0..16).map(|k| 0.05 + 0.95 * k as f64 / 15.0).collect();
+        // Sizes are fixed and small: construction cannot fail.
+        Grid::new(ax(90.0, 91), ax(90.0, 91), ax(360.0, 180), &vals, false)
+            .unwrap_or_else(|_| unreachable!("default grid is valid"))
+    }
+
+    fn check_size(&self) -> Result<()> {
+        let dirs = (self.theta_i.count as u128) * (self.theta_o.count as u128) * (self.phi.count as u128);
+        let points = dirs * self.roughness.len() as u128;
+        if dirs > u32::MAX as u128 {
+            return Err(Error::invalid(format!(
+                "grid has {dirs} direction pairs; at most {} per roughness are supported",
+                u32::MAX
+            )));
+        }
+        let bytes = points * 12;
+        if bytes > usize::MAX as u128 / 2 {
+            return Err(Error::invalid(format!("grid of {points} points ({bytes} bytes) overflows memory")));
+        }
+        Ok(())
+    }
+
+    /// Direction pairs per roughness value.
+    pub fn dirs(&self) -> usize {
+        self.theta_i.count * self.theta_o.count * self.phi.count
+    }
+
+    /// Total points (directions × roughness).
+    pub fn points(&self) -> usize {
+        self.dirs() * self.roughness.len()
+    }
+
+    /// The f64 → f32 direction and roughness tables.
+    pub fn tables(&self) -> Tables {
+        let mut dirs = Vec::with_capacity(2 * (self.theta_i.count + self.theta_o.count + self.phi.count));
+        for ax in [&self.theta_i, &self.theta_o, &self.phi] {
+            let cs: Vec<(f64, f64)> = ax.values().into_iter().map(cos_sin_deg).collect();
+            dirs.extend(cs.iter().map(|c| c.0 as f32));
+            dirs.extend(cs.iter().map(|c| c.1 as f32));
+        }
+        Tables { dirs, rough: rough_table(&self.roughness) }
+    }
+
+    /// Flat index → (roughness, θi, θo, φ) indices.
+    pub fn unflatten(&self, idx: usize) -> [usize; 4] {
+        let np = self.phi.count;
+        let no = self.theta_o.count;
+        let ni = self.theta_i.count;
+        let d = idx % (np * no * ni);
+        [idx / (np * no * ni), d / (np * no), (d / np) % no, d % np]
+    }
+
+    /// The direction tables in exact f64 (to measure what rounding them to f32 costs).
+    pub fn dirs_f64(&self) -> Vec<f64> {
+        let mut dirs = Vec::new();
+        for ax in [&self.theta_i, &self.theta_o, &self.phi] {
+            let cs: Vec<(f64, f64)> = ax.values().into_iter().map(cos_sin_deg).collect();
+            dirs.extend(cs.iter().map(|c| c.0));
+            dirs.extend(cs.iter().map(|c| c.1));
+        }
+        dirs
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn exact_quadrants() {
+        assert_eq!(cos_sin_deg(90.0), (0.0, 1.0));
+        assert_eq!(cos_sin_deg(0.0), (1.0, 0.0));
+        assert_eq!(cos_sin_deg(180.0), (-1.0, 0.0));
+        assert_eq!(cos_sin_deg(360.0), (1.0, 0.0));
+        let (c, s) = cos_sin_deg(30.0);
+        assert!((c - 3f64.sqrt() / 2.0).abs() < 1e-16 && (s - 0.5).abs() < 1e-16);
+    }
+    #[test]
+    fn midpoints() {
+        let a = Axis::parse("x", "0:90:90", true, (0.0, 90.0)).unwrap();
+        assert_eq!(a.value(0), 0.5);
+        assert_eq!(a.value(89), 89.5);
+    }
+}

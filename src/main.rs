@@ -1,0 +1,693 @@
+//! The `vkbrdf` command line.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand};
+use serde_json::json;
+
+use vkbrdf::eval::{Layout, eval_cpu, eval_cpu_key, rounded_dirs};
+use vkbrdf::grid::{Axis, CONVENTIONS, Grid, parse_values, rough_table, rough_values};
+use vkbrdf::model::{Output, PARAMS, PRESETS, TermEnum};
+use vkbrdf::output::exr_out::Slice;
+use vkbrdf::output::{check_writable, png_out, write_json, write_npy};
+use vkbrdf::vk::DeviceSelector;
+use vkbrdf::{Backend, Evaluator, Model};
+
+#[derive(Parser)]
+#[command(name = "vkbrdf", version, about = "Headless Vulkan compute BRDF evaluator with a CPU f64 reference")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// List Vulkan devices.
+    Devices {
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// List every term, parameter and preset.
+    Models {
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Evaluate a model over a grid and write a .npy with a JSON sidecar.
+    Eval {
+        #[command(flatten)]
+        m: ModelArgs,
+        #[command(flatten)]
+        g: GridArgs,
+        /// Who evaluates: gpu, cpu (f32) or cpu-f64.
+        #[arg(long, default_value = "gpu")]
+        backend: Backend,
+        /// Output .npy (float32, shape [roughness, theta_i, theta_o, phi, 3]).
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        d: DeviceArgs,
+    },
+    /// Compare GPU f32 against the CPU f64 reference over a grid.
+    Parity {
+        #[command(flatten)]
+        m: ModelArgs,
+        #[command(flatten)]
+        g: GridArgs,
+        /// Write the report as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        #[command(flatten)]
+        d: DeviceArgs,
+    },
+    /// Write a 2-D slice as EXR (any two axes, or the Rusinkiewicz (θh, θd) slice).
+    Slice(SliceArgs),
+    /// Render a sphere lit by one directional light (EXR and/or PNG).
+    Sphere {
+        #[command(flatten)]
+        m: ModelArgs,
+        /// Light polar angle from the view axis, degrees.
+        #[arg(long, default_value_t = 45.0)]
+        light_theta: f64,
+        /// Light azimuth, degrees.
+        #[arg(long, default_value_t = 0.0)]
+        light_phi: f64,
+        /// Perceptual roughness.
+        #[arg(long, default_value_t = 0.5)]
+        roughness: f64,
+        /// Image size in pixels.
+        #[arg(long, default_value_t = 256)]
+        size: usize,
+        /// Output .exr or .png (both written when the other is given with --png).
+        #[arg(long)]
+        out: PathBuf,
+        /// Also write a tone-mapped PNG here.
+        #[arg(long)]
+        png: Option<PathBuf>,
+        #[command(flatten)]
+        d: DeviceArgs,
+    },
+    /// Probe every GLSL term alone against its Rust twin.
+    Probe {
+        /// Write the table as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        #[command(flatten)]
+        d: DeviceArgs,
+    },
+    /// The main job on an embedded default: ue4 and frostbite parity, throughput, EXR/.npy outputs.
+    Demo {
+        /// Output folder.
+        #[arg(long, default_value = "vkbrdf-out")]
+        out: PathBuf,
+        #[command(flatten)]
+        d: DeviceArgs,
+    },
+}
+
+#[derive(Args, Clone)]
+struct ModelArgs {
+    /// Preset (ue4, frostbite, classic, oren-nayar-blinn) or terms, e.g. diffuse=lambert,d=ggx,g=smith-correlated,f=schlick.
+    #[arg(long, default_value = "ue4")]
+    model: String,
+    /// Parameter NAME=V[,V,V] (repeatable), e.g. --set albedo=0.8,0.6,0.4 --set metallic=1.
+    #[arg(long = "set", value_name = "NAME=V")]
+    set: Vec<String>,
+}
+
+impl ModelArgs {
+    fn build(&self) -> Result<Model> {
+        let mut m = Model::parse(&self.model)?;
+        for s in &self.set {
+            m.set_str(s)?;
+        }
+        Ok(m)
+    }
+}
+
+#[derive(Args, Clone)]
+struct GridArgs {
+    /// θi axis START:END:COUNT in degrees (0..90).
+    #[arg(long, default_value = "0:90:91", allow_hyphen_values = true)]
+    theta_i: String,
+    /// θo axis START:END:COUNT in degrees (0..90).
+    #[arg(long, default_value = "0:90:91", allow_hyphen_values = true)]
+    theta_o: String,
+    /// φ (relative azimuth) axis START:END:COUNT in degrees (0..360; 180 = mirror plane).
+    #[arg(long, default_value = "0:360:180", allow_hyphen_values = true)]
+    phi: String,
+    /// Midpoint rule ((k+0.5)/COUNT) instead of endpoints included.
+    #[arg(long)]
+    midpoints: bool,
+    /// Perceptual roughness r (α = r²): list 0.1,0.5,1 or range START:END:COUNT.
+    #[arg(long, default_value = "0.05:1:16", conflicts_with = "alpha", allow_hyphen_values = true)]
+    roughness: String,
+    /// α given directly: list or range.
+    #[arg(long, allow_hyphen_values = true)]
+    alpha: Option<String>,
+}
+
+impl GridArgs {
+    fn build(&self) -> Result<Grid> {
+        let ti = Axis::parse("theta-i", &self.theta_i, self.midpoints, (0.0, 90.0))?;
+        let to = Axis::parse("theta-o", &self.theta_o, self.midpoints, (0.0, 90.0))?;
+        let ph = Axis::parse("phi", &self.phi, self.midpoints, (0.0, 360.0))?;
+        let (vals, alpha) = match &self.alpha {
+            Some(a) => (parse_values("alpha", a)?, true),
+            None => (parse_values("roughness", &self.roughness)?, false),
+        };
+        Ok(Grid::new(ti, to, ph, &vals, alpha)?)
+    }
+}
+
+#[derive(Args, Clone)]
+struct DeviceArgs {
+    /// Vulkan device: INDEX or NAME-SUBSTRING (default: a GPU if present, else a CPU device).
+    #[arg(long, default_value = "auto")]
+    device: String,
+}
+
+impl DeviceArgs {
+    fn open(&self) -> Result<Evaluator> {
+        let sel: DeviceSelector = self.device.parse()?;
+        Ok(Evaluator::new(&sel)?)
+    }
+}
+
+#[derive(Args)]
+struct SliceArgs {
+    #[command(flatten)]
+    m: ModelArgs,
+    #[command(flatten)]
+    g: GridArgs,
+    /// Horizontal axis: theta-i, theta-o, phi or roughness (its samples come from the grid flags).
+    #[arg(long, default_value = "theta-o")]
+    x: String,
+    /// Vertical axis (row k = k-th sample).
+    #[arg(long, default_value = "phi")]
+    y: String,
+    /// Fixed value of another axis, AXIS=VALUE (degrees, or r for roughness); repeatable.
+    /// Defaults: theta-i=45, theta-o=45, phi=180, roughness=0.5.
+    #[arg(long = "fix", value_name = "AXIS=VALUE")]
+    fix: Vec<String>,
+    /// The Rusinkiewicz (θh across, θd down) slice at --phi-d, as BRDF Explorer shows it.
+    #[arg(long)]
+    rusinkiewicz: bool,
+    /// φd of the Rusinkiewicz slice, degrees.
+    #[arg(long, default_value_t = 90.0)]
+    phi_d: f64,
+    /// Samples per axis of the Rusinkiewicz slice.
+    #[arg(long, default_value_t = 256)]
+    size: usize,
+    /// One term alone: d, g, f, diffuse or specular (default: the full BRDF).
+    #[arg(long)]
+    term: Option<String>,
+    /// Add layers cpu.* (f64 reference) and diff.* (|gpu - cpu|).
+    #[arg(long)]
+    layers: bool,
+    /// Output .exr.
+    #[arg(long)]
+    out: PathBuf,
+    /// Also write a tone-mapped PNG preview.
+    #[arg(long)]
+    png: Option<PathBuf>,
+    #[command(flatten)]
+    d: DeviceArgs,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            let msg = format!("{e:#}").replace('\n', " ");
+            eprintln!("vkbrdf: error: {msg}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<ExitCode> {
+    match cli.cmd {
+        Cmd::Devices { json } => devices(json),
+        Cmd::Models { json } => models(json),
+        Cmd::Eval { m, g, backend, out, d } => eval(&m.build()?, &g.build()?, backend, &out, &d),
+        Cmd::Parity { m, g, json, d } => {
+            let model = m.build()?;
+            let grid = g.build()?;
+            if let Some(j) = &json {
+                check_writable(j)?;
+            }
+            let ev = d.open()?;
+            let rep = parity(&ev, &model, &grid)?;
+            print_parity(&rep);
+            if let Some(j) = &json {
+                write_json(j, &rep)?;
+            }
+            Ok(if rep.pass { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+        }
+        Cmd::Slice(a) => slice(&a),
+        Cmd::Sphere { m, light_theta, light_phi, roughness, size, out, png, d } => {
+            sphere(&m.build()?, light_theta, light_phi, roughness, size, &out, png.as_deref(), &d)
+        }
+        Cmd::Probe { json, d } => {
+            if let Some(j) = &json {
+                check_writable(j)?;
+            }
+            let ev = d.open()?;
+            let reps = vkbrdf::probe::run(&ev)?;
+            println!("per-term probe on {} (GPU f32 vs Rust twin f64)", ev.device().name);
+            println!("{:<30} {:>8} {:>12} {:>8} {:>10}  ok", "term", "samples", "max_rel", "ulp_p99", "tolerance");
+            for r in &reps {
+                println!(
+                    "{:<30} {:>8} {:>12.3e} {:>8} {:>10.1e}  {}",
+                    r.term, r.samples, r.max_rel_err, r.ulp_p99, r.tolerance, if r.pass { "yes" } else { "NO" }
+                );
+            }
+            if let Some(j) = &json {
+                write_json(j, &reps)?;
+            }
+            Ok(if reps.iter().all(|r| r.pass) { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+        }
+        Cmd::Demo { out, d } => demo(&out, &d),
+    }
+}
+
+fn devices(json: bool) -> Result<ExitCode> {
+    let list = vkbrdf::vk::list_devices()?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&list)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    if list.is_empty() {
+        bail!("no Vulkan device found; install a driver (for a CPU device: `apt-get install mesa-vulkan-drivers`)");
+    }
+    for d in &list {
+        println!(
+            "{}: {} ({}, Vulkan {}, {}) maxStorageBufferRange {} MiB, maxWorkGroupCount.x {}, timestamps {}, f64 {}, subgroup {}",
+            d.index,
+            d.name,
+            d.kind,
+            d.api_version,
+            d.driver,
+            d.max_storage_buffer_range >> 20,
+            d.max_workgroup_count_x,
+            if d.timestamps { format!("{} ns/tick", d.timestamp_period_ns) } else { "no".into() },
+            d.float64,
+            d.subgroup_size
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn family<E: TermEnum>() -> serde_json::Value {
+    E::ALL
+        .iter()
+        .map(|v| json!({"name": v.name(), "citation": v.citation(), "params": v.params()}))
+        .collect()
+}
+
+fn models(json_out: bool) -> Result<ExitCode> {
+    use vkbrdf::model::{Diffuse, Fresnel, Geometry, Ndf, Specular, Weighting};
+    if json_out {
+        let presets: Vec<_> = PRESETS
+            .iter()
+            .map(|p| json!({"name": p.name, "what": p.what, "terms": p.spec, "sets": p.sets}))
+            .collect();
+        let v = json!({
+            "diffuse": family::<Diffuse>(), "specular": family::<Specular>(), "d": family::<Ndf>(),
+            "g": family::<Geometry>(), "f": family::<Fresnel>(), "weight": family::<Weighting>(),
+            "term": family::<Output>(), "params": PARAMS, "presets": presets,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    fn list<E: TermEnum>(title: &str) {
+        println!("{title} ({}=):", E::KEY);
+        for v in E::ALL {
+            let p = v.params();
+            let ps = if p.is_empty() { String::new() } else { format!("  [params: {}]", p.join(", ")) };
+            println!("  {:<24} {}{}", v.name(), v.citation(), ps);
+        }
+    }
+    list::<Diffuse>("diffuse lobes");
+    list::<Specular>("specular lobes (specular=microfacet is implied by d=/g=/f=)");
+    list::<Ndf>("microfacet distributions");
+    list::<Geometry>("masking-shadowing (as visibility V = G/(4 n.l n.v))");
+    list::<Fresnel>("Fresnel");
+    list::<Weighting>("composition");
+    println!("parameters (--set NAME=V[,V,V]):");
+    for p in PARAMS {
+        let lo = if p.min_exclusive { "(" } else { "[" };
+        println!(
+            "  {:<14} {} {lo}{}, {}]  {}",
+            p.name,
+            if p.channels == 3 { "rgb   " } else { "scalar" },
+            p.min,
+            p.max,
+            p.help
+        );
+    }
+    println!("roughness is a grid axis: --roughness r (alpha = r^2) or --alpha; alpha below {} is evaluated at {}", vkbrdf::grid::ALPHA_MIN, vkbrdf::grid::ALPHA_MIN);
+    println!("presets (--model NAME):");
+    for p in PRESETS {
+        let sets: Vec<String> = p.sets.iter().map(|(k, v)| format!("{k}={v:?}")).collect();
+        println!("  {:<18} {}\n  {:<18} terms: {} {}", p.name, p.what, "", p.spec, sets.join(" "));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn sidecar(model: &Model, grid: &Grid, backend: Backend, device: Option<&str>, extra: serde_json::Value) -> serde_json::Value {
+    json!({
+        "model": model.name,
+        "variant": model.variant_key().to_string(),
+        "terms": model.terms_used().iter().map(|(r, n, c)| json!({"role": r, "term": n, "citation": c})).collect::<Vec<_>>(),
+        "params": model.params,
+        "f0_used": model.f0(),
+        "grid": grid,
+        "shape": [grid.roughness.len(), grid.theta_i.count, grid.theta_o.count, grid.phi.count, 3],
+        "axes_degrees": {"theta_i": grid.theta_i.values(), "theta_o": grid.theta_o.values(), "phi": grid.phi.values()},
+        "conventions": CONVENTIONS,
+        "backend": backend,
+        "device": device,
+        "dtype": "float32",
+        "extra": extra,
+    })
+}
+
+fn eval(model: &Model, grid: &Grid, backend: Backend, out: &Path, d: &DeviceArgs) -> Result<ExitCode> {
+    check_writable(out)?;
+    let side = out.with_extension("json");
+    check_writable(&side)?;
+    let t0 = Instant::now();
+    let (values, device, extra) = match backend {
+        Backend::Gpu => {
+            let ev = d.open()?;
+            let run = ev.eval(model, grid)?;
+            let extra = json!({"gpu_kernel_s": run.kernel_s, "gpu_wall_s": run.wall_s, "chunks": run.chunks});
+            (run.values, Some(ev.device().name.clone()), extra)
+        }
+        Backend::Cpu => (eval_cpu::<f32>(model, grid, &rounded_dirs(grid)), None, json!({})),
+        Backend::CpuF64 => {
+            let v: Vec<f64> = eval_cpu(model, grid, &rounded_dirs(grid));
+            (v.into_iter().map(|x| x as f32).collect(), None, json!({}))
+        }
+    };
+    let secs = t0.elapsed().as_secs_f64();
+    let shape = [grid.roughness.len() as u64, grid.theta_i.count as u64, grid.theta_o.count as u64, grid.phi.count as u64, 3];
+    write_npy(out, &shape, &values)?;
+    write_json(&side, &sidecar(model, grid, backend, device.as_deref(), extra))?;
+    println!(
+        "{}: {} points by {} in {:.3} s ({:.3e} evals/s) -> {} (+ {})",
+        model.name,
+        grid.points(),
+        backend,
+        secs,
+        grid.points() as f64 / secs,
+        out.display(),
+        side.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn parity(ev: &Evaluator, model: &Model, grid: &Grid) -> Result<vkbrdf::parity::ParityReport> {
+    let run = ev.eval(model, grid)?;
+    let t = Instant::now();
+    let reference: Vec<f64> = eval_cpu(model, grid, &rounded_dirs(grid));
+    let cpu_s = t.elapsed().as_secs_f64();
+    let exact: Vec<f64> = eval_cpu(model, grid, &grid.dirs_f64());
+    let input = vkbrdf::parity::max_rel(&reference, &exact, grid.dirs(), grid.roughness.len());
+    Ok(vkbrdf::parity::compare(model, &ev.device().name, grid, &run.values, &reference, input, run.kernel_s, cpu_s))
+}
+
+fn print_parity(r: &vkbrdf::parity::ParityReport) {
+    println!("parity {} [{}] on {}: {} points", r.model, r.variant, r.device, r.points);
+    println!(
+        "  max abs err {:.3e}, max rel err {:.3e} (floor {:.0e} of each roughness slice's max), tolerance {:.1e}",
+        r.max_abs_err, r.max_rel_err, r.rel_floor, r.tolerance
+    );
+    println!("  ulp p50 {} p99 {} max {}", r.ulp_p50, r.ulp_p99, r.ulp_max);
+    println!(
+        "  gpu nan/inf/neg {}/{}/{}, cpu nan/inf/neg {}/{}/{}",
+        r.gpu_nan, r.gpu_inf, r.gpu_negative, r.cpu_nan, r.cpu_inf, r.cpu_negative
+    );
+    println!("  input rounding alone (f32 direction tables vs exact f64): {:.3e} relative", r.input_rounding_rel_err);
+    println!("  worst points (r, theta_i, theta_o, phi, channel: gpu vs ref, rel, ulp):");
+    for w in &r.worst {
+        println!(
+            "    r={:.4} ti={:.3} to={:.3} phi={:.3} c{}: {:.9e} vs {:.9e}  rel {:.2e}  ulp {}",
+            w.roughness, w.theta_i, w.theta_o, w.phi, w.channel, w.gpu, w.reference, w.rel_err, w.ulp
+        );
+    }
+    println!("  {}", if r.pass { "PASS" } else { "FAIL" });
+}
+
+fn axis_of(name: &str) -> Result<usize> {
+    match name {
+        "theta-i" | "theta_i" => Ok(0),
+        "theta-o" | "theta_o" => Ok(1),
+        "phi" => Ok(2),
+        "roughness" => Ok(3),
+        _ => bail!("unknown axis `{name}`; axes: theta-i, theta-o, phi, roughness"),
+    }
+}
+
+fn slice(a: &SliceArgs) -> Result<ExitCode> {
+    let model = a.m.build()?;
+    let output = match &a.term {
+        Some(t) => vkbrdf::model::terms::parse_term::<Output>(t)?,
+        None => Output::Brdf,
+    };
+    let key = model.variant_key().with_output(output)?;
+    check_writable(&a.out)?;
+    if let Some(p) = &a.png {
+        check_writable(p)?;
+    }
+    let mut fixed = [45.0, 45.0, 180.0, 0.5];
+    for f in &a.fix {
+        let (k, v) = f.split_once('=').with_context(|| format!("--fix `{f}` is not AXIS=VALUE"))?;
+        let v: f64 = v.trim().parse().ok().filter(|v: &f64| v.is_finite()).with_context(|| format!("--fix {k}: `{v}` is not a number"))?;
+        fixed[axis_of(k.trim())?] = v;
+    }
+    let (points, w, h, attrs, rough) = if a.rusinkiewicz {
+        let pts = vkbrdf::slice::rusinkiewicz_points(a.size, a.size, a.phi_d, true)?;
+        let rv = rough_values(&[fixed[3]], false);
+        let attrs = vec![
+            ("axes".to_string(), format!("x = theta_h in [0, 90] deg with MERL's square-root spacing (theta_h = 90 (k/(n-1))^2); y = theta_d in [0, 90] deg; phi_d = {} deg; r = {}", a.phi_d, fixed[3])),
+        ];
+        (pts, a.size, a.size, attrs, rv)
+    } else {
+        let (xa, ya) = (axis_of(&a.x)?, axis_of(&a.y)?);
+        if xa == ya {
+            bail!("--x and --y must be different axes");
+        }
+        let grid = a.g.build()?;
+        let axis_vals = |i: usize| -> Vec<f64> {
+            match i {
+                0 => grid.theta_i.values(),
+                1 => grid.theta_o.values(),
+                2 => grid.phi.values(),
+                _ => grid.roughness.iter().map(|r| r.r).collect(),
+            }
+        };
+        let (xs, ys) = (axis_vals(xa), axis_vals(ya));
+        let rough_axis = xa == 3 || ya == 3;
+        let rvals: Vec<f64> = if rough_axis { grid.roughness.iter().map(|r| r.alpha).collect() } else { vec![if grid.roughness_kind == vkbrdf::grid::RoughnessKind::Alpha { fixed[3] } else { fixed[3] * fixed[3] }] };
+        if !(0.0..=90.0).contains(&fixed[0]) || !(0.0..=90.0).contains(&fixed[1]) || !(0.0..=1.0).contains(&fixed[3]) {
+            bail!("--fix values out of range (theta in 0..90 degrees, roughness in 0..1)");
+        }
+        let rv = rough_values(&rvals, true);
+        // One record per (x, y) for the angle axes; roughness varies through the roughness table.
+        let (w, h) = (xs.len(), ys.len());
+        let (nx_pts, ny_pts) = (if xa == 3 { 1 } else { w }, if ya == 3 { 1 } else { h });
+        let mut pts = Vec::with_capacity(nx_pts * ny_pts * 6);
+        for j in 0..ny_pts {
+            for i in 0..nx_pts {
+                let mut c = fixed;
+                if xa != 3 { c[xa] = xs[i]; }
+                if ya != 3 { c[ya] = ys[j]; }
+                let (cti, sti) = vkbrdf::grid::cos_sin_deg(c[0]);
+                let (cto, sto) = vkbrdf::grid::cos_sin_deg(c[1]);
+                let (cp, sp) = vkbrdf::grid::cos_sin_deg(c[2]);
+                pts.extend([cti, sti, cto, sto, cp, sp].map(|x| x as f32));
+            }
+        }
+        let attrs = vec![(
+            "axes".to_string(),
+            format!("x = {} ({} samples {:?}..{:?}), y = {} (row k = k-th sample), fixed theta_i={} theta_o={} phi={} r={}", a.x, w, xs.first(), xs.last(), a.y, fixed[0], fixed[1], fixed[2], fixed[3]),
+        )];
+        (pts, w, h, attrs, rv)
+    };
+    let rt = rough_table(&rough);
+    let ev = a.d.open()?;
+    let run = ev.eval_points(&key, &model, &points, &rt)?;
+    let npts = points.len() / 6;
+    let reference: Vec<f64> = eval_cpu_key(&key, &model, &points.iter().map(|&x| f64::from(x)).collect::<Vec<_>>(), Layout::Points(npts), &rt);
+    // Values are [rough][points][3]: arrange into rows of the image.
+    let rough_on_x = !a.rusinkiewicz && axis_of(&a.x)? == 3;
+    let rough_on_y = !a.rusinkiewicz && axis_of(&a.y)? == 3;
+    let pick = |src: &dyn Fn(usize) -> f32| -> Vec<f32> {
+        let mut img = vec![0f32; w * h * 3];
+        for j in 0..h {
+            for i in 0..w {
+                let (ri, pi) = if rough_on_x { (i, j) } else if rough_on_y { (j, i) } else { (0, j * w + i) };
+                for c in 0..3 {
+                    img[(j * w + i) * 3 + c] = src((ri * npts + pi) * 3 + c);
+                }
+            }
+        }
+        img
+    };
+    let gpu_img = pick(&|k| run.values[k]);
+    let mut layers = vec![(String::new(), gpu_img.clone())];
+    if a.layers {
+        layers.push(("cpu".into(), pick(&|k| reference[k] as f32)));
+        layers.push(("diff".into(), pick(&|k| (f64::from(run.values[k]) - reference[k]).abs() as f32)));
+    }
+    let mut attributes = attrs;
+    attributes.push(("model".into(), model.name.clone()));
+    attributes.push(("variant".into(), key.to_string()));
+    attributes.push(("params".into(), serde_json::to_string(&model.params)?));
+    attributes.push(("conventions".into(), CONVENTIONS.into()));
+    attributes.push(("device".into(), ev.device().name.clone()));
+    attributes.push(("value".into(), format!("{} ({})", output.name(), output.citation())));
+    Slice { width: w, height: h, layers, attributes }.write(&a.out)?;
+    if let Some(p) = &a.png {
+        png_out::write_png(p, w, h, &gpu_img, auto_exposure(&gpu_img))?;
+    }
+    println!("{} [{}]: {}x{} slice -> {}", model.name, key, w, h, a.out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Exposure mapping the 99th-percentile value to 1 (BRDF slices span many decades).
+fn auto_exposure(img: &[f32]) -> f32 {
+    let mut v: Vec<f32> = img.iter().copied().filter(|x| x.is_finite() && *x > 0.0).collect();
+    if v.is_empty() {
+        return 1.0;
+    }
+    v.sort_by(f32::total_cmp);
+    1.0 / v[(v.len() - 1) * 99 / 100].max(1e-12)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn sphere(model: &Model, lt: f64, lp: f64, r: f64, size: usize, out: &Path, png: Option<&Path>, d: &DeviceArgs) -> Result<ExitCode> {
+    if !(0.0..=1.0).contains(&r) || !lt.is_finite() || !lp.is_finite() {
+        bail!("--roughness must be in [0, 1] and light angles finite");
+    }
+    if !(8..=4096).contains(&size) {
+        bail!("--size must be in 8..=4096");
+    }
+    check_writable(out)?;
+    if let Some(p) = png {
+        check_writable(p)?;
+    }
+    let px = vkbrdf::slice::sphere_points(size, lt, lp);
+    let pts: Vec<f32> = px.iter().flat_map(|p| p.map_or([0.0, 1.0, 1.0, 0.0, 1.0, 0.0], |(rec, _)| rec).map(|x| x as f32)).collect();
+    let rt = rough_table(&rough_values(&[r], false));
+    let ev = d.open()?;
+    let run = ev.eval_points(&model.variant_key(), model, &pts, &rt)?;
+    // L_o = f_r E n.l with irradiance E = π (a white Lambertian facing the light has radiance 1).
+    let mut img = vec![0f32; size * size * 3];
+    for (i, p) in px.iter().enumerate() {
+        if let Some((_, nl)) = p {
+            for c in 0..3 {
+                img[i * 3 + c] = run.values[i * 3 + c] * std::f32::consts::PI * *nl as f32;
+            }
+        }
+    }
+    let is_png = out.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if is_png {
+        png_out::write_png(out, size, size, &img, 1.0)?;
+    } else {
+        Slice {
+            width: size,
+            height: size,
+            layers: vec![(String::new(), img.clone())],
+            attributes: vec![
+                ("model".into(), model.name.clone()),
+                ("variant".into(), model.variant_key().to_string()),
+                ("params".into(), serde_json::to_string(&model.params)?),
+                ("view".into(), format!("orthographic camera on +z; directional light theta={lt} phi={lp} deg; L_o = f_r * pi * n.l; r = {r}")),
+                ("device".into(), ev.device().name.clone()),
+            ],
+        }
+        .write(out)?;
+        if let Some(p) = png {
+            png_out::write_png(p, size, size, &img, 1.0)?;
+        }
+    }
+    println!("{}: sphere {size}x{size} -> {}", model.name, out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn demo(out: &Path, d: &DeviceArgs) -> Result<ExitCode> {
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let ev = d.open()?;
+    let dev = ev.device().clone();
+    println!("vkbrdf demo on {} ({}, {})", dev.name, dev.kind, dev.driver);
+    let ax = |e: f64, n| Axis { start: 0.0, end: e, count: n, midpoints: false };
+    let rvals: Vec<f64> = (0..8).map(|k| 0.01 + 0.99 * f64::from(k) / 7.0).collect();
+    let grid = Grid::new(ax(90.0, 46), ax(90.0, 46), ax(360.0, 73), &rvals, false)?;
+    println!("grid: theta_i 0:90:46, theta_o 0:90:46, phi 0:360:73, r 0.01:1:8 = {} points", grid.points());
+    let mut all_pass = true;
+    let mut summary = Vec::new();
+    for name in ["ue4", "frostbite"] {
+        let model = Model::preset(name)?;
+        let rep = parity(&ev, &model, &grid)?;
+        print_parity(&rep);
+        all_pass &= rep.pass;
+        // Throughput of each backend on the same grid, side by side.
+        let run = ev.eval(&model, &grid)?;
+        let t = Instant::now();
+        let _f32: Vec<f32> = eval_cpu(&model, &grid, &rounded_dirs(&grid));
+        let cpu32 = t.elapsed().as_secs_f64();
+        let n = grid.points() as f64;
+        println!(
+            "  throughput: gpu kernel {:.3e}/s, gpu end-to-end {:.3e}/s, cpu f32 {:.3e}/s ({} threads), cpu f64 {:.3e}/s",
+            n / run.kernel_s,
+            n / run.wall_s,
+            n / cpu32,
+            rayon::current_num_threads(),
+            n / rep.cpu_f64_s
+        );
+        let shape = [grid.roughness.len() as u64, 46, 46, 73, 3];
+        let npy = out.join(format!("{name}.npy"));
+        write_npy(&npy, &shape, &run.values)?;
+        write_json(&npy.with_extension("json"), &sidecar(&model, &grid, Backend::Gpu, Some(&dev.name), json!({"gpu_kernel_s": run.kernel_s})))?;
+        write_json(&out.join(format!("{name}-parity.json")), &rep)?;
+        for (suffix, rus) in [("rusinkiewicz", true), ("theta-o-phi", false)] {
+            let args = SliceArgs {
+                m: ModelArgs { model: name.into(), set: vec![] },
+                g: GridArgs {
+                    theta_i: "0:90:91".into(),
+                    theta_o: "0:90:181".into(),
+                    phi: "0:360:361".into(),
+                    midpoints: false,
+                    roughness: "0.5".into(),
+                    alpha: None,
+                },
+                x: "theta-o".into(),
+                y: "phi".into(),
+                fix: vec!["theta-i=45".into(), "roughness=0.5".into()],
+                rusinkiewicz: rus,
+                phi_d: 90.0,
+                size: 256,
+                term: None,
+                layers: true,
+                out: out.join(format!("{name}-{suffix}.exr")),
+                png: Some(out.join(format!("{name}-{suffix}.png"))),
+                d: d.clone(),
+            };
+            slice(&args)?;
+        }
+        sphere(&model, 45.0, 0.0, 0.5, 256, &out.join(format!("{name}-sphere.exr")), Some(&out.join(format!("{name}-sphere.png"))), d)?;
+        summary.push(json!({"model": name, "pass": rep.pass, "max_rel_err": rep.max_rel_err, "gpu_kernel_evals_per_s": n / run.kernel_s, "cpu_f64_evals_per_s": n / rep.cpu_f64_s}));
+    }
+    write_json(&out.join("summary.json"), &json!({"device": dev.name, "models": summary}))?;
+    println!("outputs in {}/", out.display());
+    Ok(if all_pass { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+}
