@@ -146,7 +146,12 @@ pub const CHUNK_BUDGET: usize = 256 << 20;
 impl Evaluator {
     /// Opens a device. `VKBRDF_CHUNK_BYTES` lowers the chunk size (tests use it to force chunking).
     pub fn new(sel: &DeviceSelector) -> Result<Evaluator> {
-        let gpu = Gpu::open(sel)?;
+        Evaluator::with_validation(sel, false)
+    }
+
+    /// Like [`Evaluator::new`], with the Khronos validation layer on when it is installed.
+    pub fn with_validation(sel: &DeviceSelector, validation: bool) -> Result<Evaluator> {
+        let gpu = Gpu::open_with(sel, validation)?;
         let mut chunk_bytes = CHUNK_BUDGET.min(gpu.info().max_storage_buffer_range as usize);
         if let Some(b) = std::env::var("VKBRDF_CHUNK_BYTES")
             .ok()

@@ -63,7 +63,11 @@ float expm1_over_x(float x) {
 }
 
 // (a-1)/ln(a), continuous at a = 1 (the GTR/Berry normalisation is 0/0 there as usually written).
-float a_minus_1_over_log_a(float a) { return 1.0 / log1p_over_x(a - 1.0); }
+// Far from 1, log(a) directly: 1 + (a-1) would lose a (for a = 1e-8, a-1 rounds to -1 in f32).
+float a_minus_1_over_log_a(float a) {
+    float u = a - 1.0;
+    return abs(u) < 0.25 ? 1.0 / log1p_over_x(u) : u / log(a);
+}
 
 // atan(t) for 0 <= t <= 1: Cephes' atanf (S. L. Moshier), argument reduction at tan(π/8) and a
 // degree-9 odd polynomial, ~2 ulp; the built-in atan is only bounded by 4096 ulp (Vulkan precision

@@ -60,7 +60,12 @@ pub fn expm1_over_x<T: Real>(x: T) -> T {
 
 /// Twin of `a_minus_1_over_log_a`: (a-1)/ln a, 1 at a = 1.
 pub fn a_minus_1_over_log_a<T: Real>(a: T) -> T {
-    T::one() / log1p_over_x(a - T::one())
+    let u = a - T::one();
+    if u.abs() < T::lit(0.25) {
+        T::one() / log1p_over_x(u)
+    } else {
+        u / a.ln()
+    }
 }
 
 /// Twin of `atan_unit` (Cephes atanf polynomial in f32; the library atan in f64).

@@ -41,6 +41,11 @@ fn resolve(requester: &str, name: &str) -> String {
 /// Compiles `entry` (a path in [`SOURCES`]) with `defines` inserted after `#version`.
 /// Targets Vulkan 1.2 (1.3 would emit LocalSizeId, which needs maintenance4).
 pub fn compile(entry: &str, defines: &str, variant: &str) -> Result<Vec<u32>> {
+    compile_with(entry, defines, variant, true)
+}
+
+/// [`compile`] with the optimizer on or off (off keeps OpName debug names, which tests read).
+pub fn compile_with(entry: &str, defines: &str, variant: &str, optimize: bool) -> Result<Vec<u32>> {
     let err = |log: String| Error::Shader {
         name: entry.to_string(),
         variant: variant.to_string(),
@@ -54,7 +59,11 @@ pub fn compile(entry: &str, defines: &str, variant: &str) -> Result<Vec<u32>> {
     let compiler = shaderc::Compiler::new().map_err(|e| err(e.to_string()))?;
     let mut opts = shaderc::CompileOptions::new().map_err(|e| err(e.to_string()))?;
     opts.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_2 as u32);
-    opts.set_optimization_level(shaderc::OptimizationLevel::Performance);
+    opts.set_optimization_level(if optimize {
+        shaderc::OptimizationLevel::Performance
+    } else {
+        shaderc::OptimizationLevel::Zero
+    });
     opts.set_include_callback(|name, _ty, requester, _depth| {
         let path = resolve(requester, name);
         source(&path)

@@ -338,6 +338,8 @@ pub struct Gpu {
     fence: vk::Fence,
     queries: Option<vk::QueryPool>,
     validation: bool,
+    // One command buffer and fence: dispatches from several threads take turns.
+    submit: Mutex<()>,
     shared: Arc<Shared>,
 }
 
@@ -399,8 +401,15 @@ fn pick(infos: &[DeviceInfo], sel: &DeviceSelector) -> Result<usize> {
 impl Gpu {
     /// Opens the selected device. Validation is on when `VKBRDF_VALIDATION=1` and the layer exists.
     pub fn open(sel: &DeviceSelector) -> Result<Gpu> {
+        Gpu::open_with(sel, false)
+    }
+
+    /// Opens the selected device, with the validation layer if `validation` (or `VKBRDF_VALIDATION=1`)
+    /// and the layer is installed.
+    pub fn open_with(sel: &DeviceSelector, validation: bool) -> Result<Gpu> {
         let entry = load_entry()?;
-        let validation = want_validation(&entry);
+        let validation = (validation && has_layer(&entry, c"VK_LAYER_KHRONOS_validation"))
+            || want_validation(&entry);
         let instance = create_instance(&entry, validation)?;
         let messages: Box<Mutex<Vec<String>>> = Box::default();
         // From here on, failures must destroy what was made: `Partial` does that on drop.
@@ -568,6 +577,7 @@ impl Gpu {
             fence,
             queries,
             validation,
+            submit: Mutex::new(()),
             shared,
         })
     }
@@ -589,6 +599,25 @@ impl Gpu {
             .lock()
             .map(|mut v| std::mem::take(&mut *v))
             .unwrap_or_default()
+    }
+
+    /// Makes one deliberately invalid call (vkCreateBuffer with size 0, VUID-VkBufferCreateInfo-size-00912)
+    /// and returns what the validation layer reported: proves that messages reach the tests.
+    #[doc(hidden)]
+    pub fn validation_self_test(&self) -> Vec<String> {
+        let d = &self.shared.device;
+        let info = vk::BufferCreateInfo::default()
+            .size(0)
+            .usage(vk::BufferUsageFlags::STORAGE_BUFFER)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: the call is invalid only in its size, which the layer reports before the driver
+        // sees it; a buffer that does get created is destroyed at once and never bound.
+        unsafe {
+            if let Ok(b) = d.create_buffer(&info, None) {
+                d.destroy_buffer(b, None);
+            }
+        }
+        self.take_validation_messages()
     }
 
     /// A host-visible storage buffer of `size` bytes (at least 16).
@@ -727,6 +756,10 @@ impl Gpu {
                 "workgroup count {groups:?} outside the device limit 1..={max}"
             )));
         }
+        let _turn = self
+            .submit
+            .lock()
+            .map_err(|_| Error::invalid("a previous dispatch panicked"))?;
         let d = &self.shared.device;
         let sizes = [vk::DescriptorPoolSize::default()
             .ty(vk::DescriptorType::STORAGE_BUFFER)

@@ -1,0 +1,52 @@
+//! Shared test helpers: one validated device per test binary, grids, and the skip rule.
+#![allow(dead_code)]
+
+use std::sync::OnceLock;
+
+use vkbrdf::Evaluator;
+use vkbrdf::grid::{Axis, Grid};
+use vkbrdf::vk::DeviceSelector;
+
+/// The device under test (lavapipe in CI), with VK_LAYER_KHRONOS_validation on when installed.
+/// Without a device the test fails saying what to install, unless VKBRDF_SKIP_GPU_TESTS=1.
+pub fn evaluator() -> Option<&'static Evaluator> {
+    static EV: OnceLock<Result<Evaluator, String>> = OnceLock::new();
+    let ev = EV.get_or_init(|| {
+        Evaluator::with_validation(&DeviceSelector::Auto, true).map_err(|e| e.to_string())
+    });
+    match ev {
+        Ok(e) => Some(e),
+        Err(e) if std::env::var("VKBRDF_SKIP_GPU_TESTS").is_ok_and(|v| v == "1") => {
+            eprintln!("skipping GPU test (VKBRDF_SKIP_GPU_TESTS=1): {e}");
+            None
+        }
+        Err(e) => panic!(
+            "no Vulkan device for the GPU tests: {e}\n\
+             install one: sudo apt-get install mesa-vulkan-drivers libvulkan1 vulkan-validationlayers\n\
+             (or set VKBRDF_SKIP_GPU_TESTS=1 to skip the GPU tests)"
+        ),
+    }
+}
+
+/// Fails if the validation layer reported anything.
+pub fn assert_no_validation_messages(ev: &Evaluator) {
+    let msgs = ev.gpu().take_validation_messages();
+    assert!(msgs.is_empty(), "validation layer messages:\n{}", msgs.join("\n"));
+}
+
+/// A grid from axis strings and α values.
+pub fn grid(ti: &str, to: &str, phi: &str, alphas: &[f64]) -> Grid {
+    Grid::new(
+        Axis::parse("theta-i", ti, false, (0.0, 90.0)).unwrap(),
+        Axis::parse("theta-o", to, false, (0.0, 90.0)).unwrap(),
+        Axis::parse("phi", phi, false, (0.0, 360.0)).unwrap(),
+        alphas,
+        true,
+    )
+    .unwrap()
+}
+
+/// The hard grid of the parity requirement: 0° and 90° included, α from 1e-4 to 1.
+pub fn hard_grid() -> Grid {
+    grid("0:90:31", "0:90:31", "0:360:37", &[1e-4, 1e-3, 1e-2, 0.1, 0.3, 0.6, 1.0])
+}

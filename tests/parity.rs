@@ -1,0 +1,148 @@
+//! GPU (f32) against the CPU f64 twin, through the same code path as `vkbrdf parity`.
+
+mod common;
+
+use vkbrdf::eval::{eval_cpu, rounded_dirs};
+use vkbrdf::model::{Diffuse, Fresnel, Geometry, Ndf, Specular, TermEnum};
+use vkbrdf::parity::{compare, max_rel};
+use vkbrdf::{Grid, Model};
+
+fn check(model: &Model, grid: &Grid) -> vkbrdf::parity::ParityReport {
+    let ev = common::evaluator().expect("device");
+    let run = ev.eval(model, grid).unwrap();
+    let reference: Vec<f64> = eval_cpu(model, grid, &rounded_dirs(grid));
+    let exact: Vec<f64> = eval_cpu(model, grid, &grid.dirs_f64());
+    let input = max_rel(&reference, &exact, grid.dirs(), grid.roughness.len());
+    let rep = compare(model, &ev.device().name, grid, &run.values, &reference, input, run.kernel_s, 0.0);
+    common::assert_no_validation_messages(ev);
+    rep
+}
+
+fn assert_pass(rep: &vkbrdf::parity::ParityReport) {
+    assert!(
+        rep.pass,
+        "{} [{}]: max_rel {:.3e} > tol {:.1e} or bad values (gpu nan/inf/neg {}/{}/{}, cpu {}/{}/{}); worst {:?}",
+        rep.model, rep.variant, rep.max_rel_err, rep.tolerance, rep.gpu_nan, rep.gpu_inf, rep.gpu_negative,
+        rep.cpu_nan, rep.cpu_inf, rep.cpu_negative, rep.worst.first()
+    );
+}
+
+#[test]
+fn presets_pass_on_the_hard_grid() {
+    if common::evaluator().is_none() {
+        return;
+    }
+    for p in vkbrdf::model::PRESETS {
+        let rep = check(&Model::preset(p.name).unwrap(), &common::hard_grid());
+        assert_pass(&rep);
+    }
+}
+
+#[test]
+fn ue4_and_frostbite_meet_1e_5() {
+    if common::evaluator().is_none() {
+        return;
+    }
+    for name in ["ue4", "frostbite"] {
+        let rep = check(&Model::preset(name).unwrap(), &common::hard_grid());
+        assert!(rep.max_rel_err <= 1e-5, "{name}: {:.3e}", rep.max_rel_err);
+        assert_eq!(rep.gpu_nan + rep.gpu_inf + rep.gpu_negative, 0);
+    }
+}
+
+#[test]
+fn every_d_g_f_combination_passes() {
+    if common::evaluator().is_none() {
+        return;
+    }
+    let grid = common::grid("0:90:13", "0:90:13", "0:360:13", &[1e-4, 1e-2, 0.2, 0.6, 1.0]);
+    for d in Ndf::ALL {
+        for g in Geometry::ALL {
+            for f in Fresnel::ALL {
+                let spec = format!("diffuse=burley,d={},g={},f={}", d.name(), g.name(), f.name());
+                let mut m = Model::parse(&spec).unwrap();
+                if *d == Ndf::Gtr {
+                    m.set("gamma", &[1.5]).unwrap();
+                }
+                assert_pass(&check(&m, &grid));
+            }
+        }
+    }
+}
+
+#[test]
+fn every_diffuse_and_phong_lobe_passes() {
+    if common::evaluator().is_none() {
+        return;
+    }
+    let grid = common::grid("0:90:19", "0:90:19", "0:360:19", &[1e-4, 1e-2, 0.2, 0.6, 1.0]);
+    for d in Diffuse::ALL.iter().filter(|d| **d != Diffuse::None) {
+        for l2 in [0.0, 1.0] {
+            let mut m = Model::parse(&format!("diffuse={}", d.name())).unwrap();
+            m.set("oren_nayar_l2", &[l2]).unwrap();
+            assert_pass(&check(&m, &grid));
+        }
+    }
+    for s in Specular::ALL.iter().filter(|s| !matches!(s, Specular::None | Specular::Microfacet)) {
+        for exp in [None, Some(0.0), Some(32.0), Some(1e4)] {
+            let mut m = Model::parse(&format!("diffuse=lambert,specular={}", s.name())).unwrap();
+            if let Some(e) = exp {
+                m.set("exponent", &[e]).unwrap();
+            }
+            for mode in [0.0, 1.0, 2.0] {
+                m.set("blinn_norm", &[mode]).unwrap();
+                assert_pass(&check(&m, &grid));
+            }
+        }
+    }
+}
+
+#[test]
+fn chunked_dispatch_equals_one_dispatch() {
+    let Some(ev) = common::evaluator() else { return };
+    let grid = common::grid("0:90:23", "0:90:17", "0:360:29", &[0.01, 0.3, 1.0]);
+    let model = Model::preset("frostbite").unwrap();
+    let whole = ev.eval(&model, &grid).unwrap();
+    assert_eq!(whole.chunks, 1);
+    // A second evaluator with a tiny chunk budget forces many dispatches (roughness and directions).
+    let mut small = vkbrdf::Evaluator::with_validation(&Default::default(), true).unwrap();
+    small.chunk_bytes = 12 * 1000;
+    let parts = small.eval(&model, &grid).unwrap();
+    assert!(parts.chunks > 3, "{} chunks", parts.chunks);
+    assert_eq!(whole.values, parts.values);
+    assert!(small.gpu().take_validation_messages().is_empty());
+}
+
+#[test]
+fn chunk_plan_covers_the_grid_exactly() {
+    use vkbrdf::eval::plan_chunks;
+    for (dirs, roughs, cap) in [(1000, 7, 12 * 100), (10, 100, 12 * 35), (5, 3, 1 << 20), (1 << 20, 1, 12 * 65535)] {
+        let chunks = plan_chunks(dirs, roughs, cap, 65535);
+        let mut seen = vec![0u8; dirs * roughs];
+        for c in &chunks {
+            assert!(c.dirs * c.roughs * 12 <= cap.max(12));
+            for r in c.rough0..c.rough0 + c.roughs {
+                for d in c.dir0..c.dir0 + c.dirs {
+                    seen[r * dirs + d] += 1;
+                }
+            }
+        }
+        assert!(seen.iter().all(|&s| s == 1), "every point exactly once");
+    }
+}
+
+#[test]
+fn midpoint_rule_and_alpha_axis() {
+    if common::evaluator().is_none() {
+        return;
+    }
+    let grid = Grid::new(
+        vkbrdf::grid::Axis::parse("theta-i", "0:90:30", true, (0.0, 90.0)).unwrap(),
+        vkbrdf::grid::Axis::parse("theta-o", "0:90:30", true, (0.0, 90.0)).unwrap(),
+        vkbrdf::grid::Axis::parse("phi", "0:360:36", true, (0.0, 360.0)).unwrap(),
+        &[0.05, 0.5, 1.0],
+        false,
+    )
+    .unwrap();
+    assert_pass(&check(&Model::preset("ue4").unwrap(), &grid));
+}
