@@ -1,7 +1,8 @@
 //! Links shaderc's static dependencies in one group (Debian ships them as separate archives).
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
-    let dir = std::env::var("SHADERC_LIB_DIR").unwrap_or_else(|_| "/usr/lib/x86_64-linux-gnu".into());
+    let dir =
+        std::env::var("SHADERC_LIB_DIR").unwrap_or_else(|_| "/usr/lib/x86_64-linux-gnu".into());
     println!("cargo:rustc-link-search=native={dir}");
     let libs = [
         "SPIRV",

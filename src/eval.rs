@@ -93,9 +93,15 @@ pub const LOCAL_SIZE: usize = 64;
 /// Splits a grid into chunks whose output fits `cap_bytes` and the workgroup-count limit.
 pub fn plan_chunks(dirs: usize, roughs: usize, cap_bytes: usize, max_groups: usize) -> Vec<Chunk> {
     let per = 12usize; // RGB f32
-    let max_dirs = (cap_bytes / per).max(1).min(LOCAL_SIZE * max_groups * max_groups);
+    let max_dirs = (cap_bytes / per)
+        .max(1)
+        .min(LOCAL_SIZE * max_groups * max_groups);
     let rough_per = (cap_bytes / (per * dirs.max(1))).clamp(1, roughs.max(1));
-    let dir_per = if rough_per > 1 { dirs } else { dirs.min(max_dirs) };
+    let dir_per = if rough_per > 1 {
+        dirs
+    } else {
+        dirs.min(max_dirs)
+    };
     let mut out = Vec::new();
     let mut r0 = 0;
     while r0 < roughs {
@@ -103,7 +109,12 @@ pub fn plan_chunks(dirs: usize, roughs: usize, cap_bytes: usize, max_groups: usi
         let mut d0 = 0;
         while d0 < dirs {
             let dn = dir_per.min(dirs - d0);
-            out.push(Chunk { dir0: d0, dirs: dn, rough0: r0, roughs: rn });
+            out.push(Chunk {
+                dir0: d0,
+                dirs: dn,
+                rough0: r0,
+                roughs: rn,
+            });
             d0 += dn;
         }
         r0 += rn;
@@ -186,7 +197,12 @@ impl Evaluator {
         push_size: u32,
     ) -> Result<Arc<Pipeline>> {
         let key = format!("{entry}|{variant}");
-        if let Some(p) = self.pipelines.lock().ok().and_then(|m| m.get(&key).cloned()) {
+        if let Some(p) = self
+            .pipelines
+            .lock()
+            .ok()
+            .and_then(|m| m.get(&key).cloned())
+        {
             return Ok(p);
         }
         let spirv = crate::shader::compile(entry, defines, variant)?;
@@ -256,25 +272,49 @@ impl Evaluator {
         )?;
         let params = model.gpu_params();
         let g = &self.gpu;
-        let mut pbuf = g.buffer(std::mem::size_of_val(&params) as u64, BufferUse::Upload, "params")?;
+        let mut pbuf = g.buffer(
+            std::mem::size_of_val(&params) as u64,
+            BufferUse::Upload,
+            "params",
+        )?;
         pbuf.write(bytemuck::bytes_of(&params))?;
-        let mut tbuf = g.buffer((table.len() * 4) as u64, BufferUse::Upload, "direction tables")?;
+        let mut tbuf = g.buffer(
+            (table.len() * 4) as u64,
+            BufferUse::Upload,
+            "direction tables",
+        )?;
         tbuf.write(bytemuck::cast_slice(table))?;
-        let mut rbuf = g.buffer((rough.len() * 16) as u64, BufferUse::Upload, "roughness table")?;
+        let mut rbuf = g.buffer(
+            (rough.len() * 16) as u64,
+            BufferUse::Upload,
+            "roughness table",
+        )?;
         rbuf.write(bytemuck::cast_slice(rough))?;
         let (dirs, n) = match layout {
             Layout::Grid { ni, no, np } => (ni * no * np, [ni, no, np]),
             Layout::Points(p) => (p, [p, 1, 1]),
         };
         let roughs = rough.len();
-        let chunks = plan_chunks(dirs, roughs, self.chunk_bytes, g.info().max_workgroup_count_x as usize);
-        let max_out = chunks.iter().map(|c| c.dirs * c.roughs * 12).max().unwrap_or(12);
+        let chunks = plan_chunks(
+            dirs,
+            roughs,
+            self.chunk_bytes,
+            g.info().max_workgroup_count_x as usize,
+        );
+        let max_out = chunks
+            .iter()
+            .map(|c| c.dirs * c.roughs * 12)
+            .max()
+            .unwrap_or(12);
         let obuf = g.buffer(max_out as u64, BufferUse::Readback, "output")?;
         let total = dirs * roughs * 3;
         let mut values = Vec::new();
-        values
-            .try_reserve_exact(total)
-            .map_err(|_| Error::invalid(format!("cannot allocate {} bytes of host memory", total * 4)))?;
+        values.try_reserve_exact(total).map_err(|_| {
+            Error::invalid(format!(
+                "cannot allocate {} bytes of host memory",
+                total * 4
+            ))
+        })?;
         values.resize(total, 0.0f32);
         let bar = progress(chunks.len() as u64, "gpu");
         let mut kernel_s = 0.0;
@@ -290,7 +330,12 @@ impl Evaluator {
                 n_phi: n[2] as u32,
                 row_invocations: row,
             };
-            kernel_s += g.dispatch(&pipe, &[&pbuf, &tbuf, &rbuf, &obuf], bytemuck::bytes_of(&push), groups)?;
+            kernel_s += g.dispatch(
+                &pipe,
+                &[&pbuf, &tbuf, &rbuf, &obuf],
+                bytemuck::bytes_of(&push),
+                groups,
+            )?;
             let out: &[f32] = bytemuck::cast_slice(&obuf.read()?[..c.dirs * c.roughs * 12]);
             for j in 0..c.roughs {
                 let dst = ((c.rough0 + j) * dirs + c.dir0) * 3;
@@ -327,7 +372,10 @@ pub enum Layout {
 
 /// A progress bar on stderr, drawn only when stderr is a terminal.
 pub fn progress(len: u64, what: &str) -> indicatif::ProgressBar {
-    let bar = indicatif::ProgressBar::with_draw_target(Some(len), indicatif::ProgressDrawTarget::stderr());
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some(len),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
     if let Ok(style) = indicatif::ProgressStyle::with_template(
         "{prefix} [{bar:30}] {pos}/{len} {per_sec} eta {eta}",
     ) {
@@ -345,7 +393,13 @@ pub fn eval_cpu<T: Real>(model: &Model, grid: &Grid, dirs_table: &[f64]) -> Vec<
         no: grid.theta_o.count,
         np: grid.phi.count,
     };
-    eval_cpu_key(&model.variant_key(), model, dirs_table, layout, &grid.tables().rough)
+    eval_cpu_key(
+        &model.variant_key(),
+        model,
+        dirs_table,
+        layout,
+        &grid.tables().rough,
+    )
 }
 
 /// The CPU twin for any variant and layout.
@@ -378,32 +432,35 @@ pub fn eval_cpu_key<T: Real>(
     const BLOCK: usize = 4096;
     for (j, plane) in out.chunks_mut((dirs * 3).max(1)).enumerate() {
         let re = rough[j];
-        plane.par_chunks_mut(BLOCK * 3).enumerate().for_each(|(b, blk)| {
-            for (k, px) in blk.chunks_mut(3).enumerate() {
-                let d = b * BLOCK + k;
-                let g = match layout {
-                    Layout::Grid { ni, no, np } => {
-                        let (iti, ito, iphi) = (d / (np * no), (d / np) % no, d % np);
-                        let o_to = 2 * ni;
-                        let o_phi = o_to + 2 * no;
-                        make_geom(
-                            t(iti),
-                            t(ni + iti),
-                            t(o_to + ito),
-                            t(o_to + no + ito),
-                            t(o_phi + iphi),
-                            t(o_phi + np + iphi),
-                        )
-                    }
-                    Layout::Points(_) => {
-                        let b = 6 * d;
-                        make_geom(t(b), t(b + 1), t(b + 2), t(b + 3), t(b + 4), t(b + 5))
-                    }
-                };
-                let f = eval_brdf(key, &g, &re, &params);
-                px.copy_from_slice(&f.0);
-            }
-        });
+        plane
+            .par_chunks_mut(BLOCK * 3)
+            .enumerate()
+            .for_each(|(b, blk)| {
+                for (k, px) in blk.chunks_mut(3).enumerate() {
+                    let d = b * BLOCK + k;
+                    let g = match layout {
+                        Layout::Grid { ni, no, np } => {
+                            let (iti, ito, iphi) = (d / (np * no), (d / np) % no, d % np);
+                            let o_to = 2 * ni;
+                            let o_phi = o_to + 2 * no;
+                            make_geom(
+                                t(iti),
+                                t(ni + iti),
+                                t(o_to + ito),
+                                t(o_to + no + ito),
+                                t(o_phi + iphi),
+                                t(o_phi + np + iphi),
+                            )
+                        }
+                        Layout::Points(_) => {
+                            let b = 6 * d;
+                            make_geom(t(b), t(b + 1), t(b + 2), t(b + 3), t(b + 4), t(b + 5))
+                        }
+                    };
+                    let f = eval_brdf(key, &g, &re, &params);
+                    px.copy_from_slice(&f.0);
+                }
+            });
     }
     out
 }

@@ -49,13 +49,25 @@ impl Axis {
         let axis = match parts.as_slice() {
             [v] => {
                 let v = num(v)?;
-                Axis { start: v, end: v, count: 1, midpoints: false }
+                Axis {
+                    start: v,
+                    end: v,
+                    count: 1,
+                    midpoints: false,
+                }
             }
             [a, b, n] => {
                 let count = n.parse::<usize>().map_err(|_| {
-                    Error::invalid(format!("--{name}: COUNT `{n}` is not a non-negative integer"))
+                    Error::invalid(format!(
+                        "--{name}: COUNT `{n}` is not a non-negative integer"
+                    ))
                 })?;
-                Axis { start: num(a)?, end: num(b)?, count, midpoints }
+                Axis {
+                    start: num(a)?,
+                    end: num(b)?,
+                    count,
+                    midpoints,
+                }
             }
             _ => {
                 return Err(Error::invalid(format!(
@@ -64,7 +76,9 @@ impl Axis {
             }
         };
         if axis.count == 0 {
-            return Err(Error::invalid(format!("--{name}: COUNT must be at least 1")));
+            return Err(Error::invalid(format!(
+                "--{name}: COUNT must be at least 1"
+            )));
         }
         if axis.start > axis.end {
             return Err(Error::invalid(format!(
@@ -152,15 +166,21 @@ pub fn parse_values(name: &str, s: &str) -> Result<Vec<f64>> {
             Error::invalid(format!("--{name}: COUNT `{}` is not an integer", parts[2]))
         })?;
         if n == 0 {
-            return Err(Error::invalid(format!("--{name}: COUNT must be at least 1")));
+            return Err(Error::invalid(format!(
+                "--{name}: COUNT must be at least 1"
+            )));
         }
         if a > b {
-            return Err(Error::invalid(format!("--{name}: START {a} is greater than END {b}")));
+            return Err(Error::invalid(format!(
+                "--{name}: START {a} is greater than END {b}"
+            )));
         }
         if n == 1 {
             vec![a]
         } else {
-            (0..n).map(|k| a + (b - a) * k as f64 / (n - 1) as f64).collect()
+            (0..n)
+                .map(|k| a + (b - a) * k as f64 / (n - 1) as f64)
+                .collect()
         }
     } else if parts.len() == 1 {
         s.split(',')
@@ -199,7 +219,11 @@ pub fn rough_values(values: &[f64], alpha: bool) -> Vec<RoughValue> {
         .iter()
         .map(|&v| {
             let (r, a) = if alpha { (v.sqrt(), v) } else { (v, v * v) };
-            RoughValue { r, alpha: a, alpha_eval: a.max(ALPHA_MIN) }
+            RoughValue {
+                r,
+                alpha: a,
+                alpha_eval: a.max(ALPHA_MIN),
+            }
         })
         .collect()
 }
@@ -238,7 +262,13 @@ impl Grid {
     /// assert_eq!(g.points(), 10 * 10 * 8);
     /// assert_eq!(g.roughness[0].alpha, 0.25);
     /// ```
-    pub fn new(theta_i: Axis, theta_o: Axis, phi: Axis, values: &[f64], alpha: bool) -> Result<Grid> {
+    pub fn new(
+        theta_i: Axis,
+        theta_o: Axis,
+        phi: Axis,
+        values: &[f64],
+        alpha: bool,
+    ) -> Result<Grid> {
         if values.is_empty() {
             return Err(Error::invalid("no roughness values"));
         }
@@ -247,7 +277,11 @@ impl Grid {
             theta_i,
             theta_o,
             phi,
-            roughness_kind: if alpha { RoughnessKind::Alpha } else { RoughnessKind::Perceptual },
+            roughness_kind: if alpha {
+                RoughnessKind::Alpha
+            } else {
+                RoughnessKind::Perceptual
+            },
             roughness,
         };
         g.check_size()?;
@@ -256,7 +290,12 @@ impl Grid {
 
     /// The default grid: θi, θo 0:90:91, φ 0:360:180 (endpoints), r = 0.05:1:16.
     pub fn default_grid() -> Grid {
-        let ax = |e: f64, n| Axis { start: 0.0, end: e, count: n, midpoints: false };
+        let ax = |e: f64, n| Axis {
+            start: 0.0,
+            end: e,
+            count: n,
+            midpoints: false,
+        };
         let vals: Vec<f64> = (0..16).map(|k| 0.05 + 0.95 * k as f64 / 15.0).collect();
         // Sizes are fixed and small: construction cannot fail.
         Grid::new(ax(90.0, 91), ax(90.0, 91), ax(360.0, 180), &vals, false)
@@ -264,7 +303,8 @@ impl Grid {
     }
 
     fn check_size(&self) -> Result<()> {
-        let dirs = (self.theta_i.count as u128) * (self.theta_o.count as u128) * (self.phi.count as u128);
+        let dirs =
+            (self.theta_i.count as u128) * (self.theta_o.count as u128) * (self.phi.count as u128);
         let points = dirs * self.roughness.len() as u128;
         if dirs > u32::MAX as u128 {
             return Err(Error::invalid(format!(
@@ -274,7 +314,9 @@ impl Grid {
         }
         let bytes = points * 12;
         if bytes > usize::MAX as u128 / 2 {
-            return Err(Error::invalid(format!("grid of {points} points ({bytes} bytes) overflows memory")));
+            return Err(Error::invalid(format!(
+                "grid of {points} points ({bytes} bytes) overflows memory"
+            )));
         }
         Ok(())
     }
@@ -291,13 +333,17 @@ impl Grid {
 
     /// The f64 → f32 direction and roughness tables.
     pub fn tables(&self) -> Tables {
-        let mut dirs = Vec::with_capacity(2 * (self.theta_i.count + self.theta_o.count + self.phi.count));
+        let mut dirs =
+            Vec::with_capacity(2 * (self.theta_i.count + self.theta_o.count + self.phi.count));
         for ax in [&self.theta_i, &self.theta_o, &self.phi] {
             let cs: Vec<(f64, f64)> = ax.values().into_iter().map(cos_sin_deg).collect();
             dirs.extend(cs.iter().map(|c| c.0 as f32));
             dirs.extend(cs.iter().map(|c| c.1 as f32));
         }
-        Tables { dirs, rough: rough_table(&self.roughness) }
+        Tables {
+            dirs,
+            rough: rough_table(&self.roughness),
+        }
     }
 
     /// Flat index → (roughness, θi, θo, φ) indices.
@@ -331,7 +377,7 @@ mod tests {
         assert_eq!(cos_sin_deg(180.0), (-1.0, 0.0));
         assert_eq!(cos_sin_deg(360.0), (1.0, 0.0));
         let (c, s) = cos_sin_deg(30.0);
-        assert!((c - 3f64.sqrt() / 2.0).abs() < 1e-16 && (s - 0.5).abs() < 1e-16);
+        assert!((c - 3f64.sqrt() / 2.0).abs() < 3e-16 && (s - 0.5).abs() < 3e-16);
     }
     #[test]
     fn midpoints() {

@@ -17,7 +17,11 @@ use vkbrdf::vk::DeviceSelector;
 use vkbrdf::{Backend, Evaluator, Model};
 
 #[derive(Parser)]
-#[command(name = "vkbrdf", version, about = "Headless Vulkan compute BRDF evaluator with a CPU f64 reference")]
+#[command(
+    name = "vkbrdf",
+    version,
+    about = "Headless Vulkan compute BRDF evaluator with a CPU f64 reference"
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -144,7 +148,12 @@ struct GridArgs {
     #[arg(long)]
     midpoints: bool,
     /// Perceptual roughness r (α = r²): list 0.1,0.5,1 or range START:END:COUNT.
-    #[arg(long, default_value = "0.05:1:16", conflicts_with = "alpha", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        default_value = "0.05:1:16",
+        conflicts_with = "alpha",
+        allow_hyphen_values = true
+    )]
     roughness: String,
     /// α given directly: list or range.
     #[arg(long, allow_hyphen_values = true)]
@@ -235,7 +244,13 @@ fn run(cli: Cli) -> Result<ExitCode> {
     match cli.cmd {
         Cmd::Devices { json } => devices(json),
         Cmd::Models { json } => models(json),
-        Cmd::Eval { m, g, backend, out, d } => eval(&m.build()?, &g.build()?, backend, &out, &d),
+        Cmd::Eval {
+            m,
+            g,
+            backend,
+            out,
+            d,
+        } => eval(&m.build()?, &g.build()?, backend, &out, &d),
         Cmd::Parity { m, g, json, d } => {
             let model = m.build()?;
             let grid = g.build()?;
@@ -248,30 +263,65 @@ fn run(cli: Cli) -> Result<ExitCode> {
             if let Some(j) = &json {
                 write_json(j, &rep)?;
             }
-            Ok(if rep.pass { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+            Ok(if rep.pass {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            })
         }
         Cmd::Slice(a) => slice(&a),
-        Cmd::Sphere { m, light_theta, light_phi, roughness, size, out, png, d } => {
-            sphere(&m.build()?, light_theta, light_phi, roughness, size, &out, png.as_deref(), &d)
-        }
+        Cmd::Sphere {
+            m,
+            light_theta,
+            light_phi,
+            roughness,
+            size,
+            out,
+            png,
+            d,
+        } => sphere(
+            &m.build()?,
+            light_theta,
+            light_phi,
+            roughness,
+            size,
+            &out,
+            png.as_deref(),
+            &d,
+        ),
         Cmd::Probe { json, d } => {
             if let Some(j) = &json {
                 check_writable(j)?;
             }
             let ev = d.open()?;
             let reps = vkbrdf::probe::run(&ev)?;
-            println!("per-term probe on {} (GPU f32 vs Rust twin f64)", ev.device().name);
-            println!("{:<30} {:>8} {:>12} {:>8} {:>10}  ok", "term", "samples", "max_rel", "ulp_p99", "tolerance");
+            println!(
+                "per-term probe on {} (GPU f32 vs Rust twin f64)",
+                ev.device().name
+            );
+            println!(
+                "{:<30} {:>8} {:>12} {:>8} {:>10}  ok",
+                "term", "samples", "max_rel", "ulp_p99", "tolerance"
+            );
             for r in &reps {
                 println!(
                     "{:<30} {:>8} {:>12.3e} {:>8} {:>10.1e}  {}",
-                    r.term, r.samples, r.max_rel_err, r.ulp_p99, r.tolerance, if r.pass { "yes" } else { "NO" }
+                    r.term,
+                    r.samples,
+                    r.max_rel_err,
+                    r.ulp_p99,
+                    r.tolerance,
+                    if r.pass { "yes" } else { "NO" }
                 );
             }
             if let Some(j) = &json {
                 write_json(j, &reps)?;
             }
-            Ok(if reps.iter().all(|r| r.pass) { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+            Ok(if reps.iter().all(|r| r.pass) {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            })
         }
         Cmd::Demo { out, d } => demo(&out, &d),
     }
@@ -284,7 +334,9 @@ fn devices(json: bool) -> Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     if list.is_empty() {
-        bail!("no Vulkan device found; install a driver (for a CPU device: `apt-get install mesa-vulkan-drivers`)");
+        bail!(
+            "no Vulkan device found; install a driver (for a CPU device: `apt-get install mesa-vulkan-drivers`)"
+        );
     }
     for d in &list {
         println!(
@@ -296,7 +348,11 @@ fn devices(json: bool) -> Result<ExitCode> {
             d.driver,
             d.max_storage_buffer_range >> 20,
             d.max_workgroup_count_x,
-            if d.timestamps { format!("{} ns/tick", d.timestamp_period_ns) } else { "no".into() },
+            if d.timestamps {
+                format!("{} ns/tick", d.timestamp_period_ns)
+            } else {
+                "no".into()
+            },
             d.float64,
             d.subgroup_size
         );
@@ -330,7 +386,11 @@ fn models(json_out: bool) -> Result<ExitCode> {
         println!("{title} ({}=):", E::KEY);
         for v in E::ALL {
             let p = v.params();
-            let ps = if p.is_empty() { String::new() } else { format!("  [params: {}]", p.join(", ")) };
+            let ps = if p.is_empty() {
+                String::new()
+            } else {
+                format!("  [params: {}]", p.join(", "))
+            };
             println!("  {:<24} {}{}", v.name(), v.citation(), ps);
         }
     }
@@ -352,16 +412,33 @@ fn models(json_out: bool) -> Result<ExitCode> {
             p.help
         );
     }
-    println!("roughness is a grid axis: --roughness r (alpha = r^2) or --alpha; alpha below {} is evaluated at {}", vkbrdf::grid::ALPHA_MIN, vkbrdf::grid::ALPHA_MIN);
+    println!(
+        "roughness is a grid axis: --roughness r (alpha = r^2) or --alpha; alpha below {} is evaluated at {}",
+        vkbrdf::grid::ALPHA_MIN,
+        vkbrdf::grid::ALPHA_MIN
+    );
     println!("presets (--model NAME):");
     for p in PRESETS {
         let sets: Vec<String> = p.sets.iter().map(|(k, v)| format!("{k}={v:?}")).collect();
-        println!("  {:<18} {}\n  {:<18} terms: {} {}", p.name, p.what, "", p.spec, sets.join(" "));
+        println!(
+            "  {:<18} {}\n  {:<18} terms: {} {}",
+            p.name,
+            p.what,
+            "",
+            p.spec,
+            sets.join(" ")
+        );
     }
     Ok(ExitCode::SUCCESS)
 }
 
-fn sidecar(model: &Model, grid: &Grid, backend: Backend, device: Option<&str>, extra: serde_json::Value) -> serde_json::Value {
+fn sidecar(
+    model: &Model,
+    grid: &Grid,
+    backend: Backend,
+    device: Option<&str>,
+    extra: serde_json::Value,
+) -> serde_json::Value {
     json!({
         "model": model.name,
         "variant": model.variant_key().to_string(),
@@ -379,7 +456,13 @@ fn sidecar(model: &Model, grid: &Grid, backend: Backend, device: Option<&str>, e
     })
 }
 
-fn eval(model: &Model, grid: &Grid, backend: Backend, out: &Path, d: &DeviceArgs) -> Result<ExitCode> {
+fn eval(
+    model: &Model,
+    grid: &Grid,
+    backend: Backend,
+    out: &Path,
+    d: &DeviceArgs,
+) -> Result<ExitCode> {
     check_writable(out)?;
     let side = out.with_extension("json");
     check_writable(&side)?;
@@ -391,16 +474,29 @@ fn eval(model: &Model, grid: &Grid, backend: Backend, out: &Path, d: &DeviceArgs
             let extra = json!({"gpu_kernel_s": run.kernel_s, "gpu_wall_s": run.wall_s, "chunks": run.chunks});
             (run.values, Some(ev.device().name.clone()), extra)
         }
-        Backend::Cpu => (eval_cpu::<f32>(model, grid, &rounded_dirs(grid)), None, json!({})),
+        Backend::Cpu => (
+            eval_cpu::<f32>(model, grid, &rounded_dirs(grid)),
+            None,
+            json!({}),
+        ),
         Backend::CpuF64 => {
             let v: Vec<f64> = eval_cpu(model, grid, &rounded_dirs(grid));
             (v.into_iter().map(|x| x as f32).collect(), None, json!({}))
         }
     };
     let secs = t0.elapsed().as_secs_f64();
-    let shape = [grid.roughness.len() as u64, grid.theta_i.count as u64, grid.theta_o.count as u64, grid.phi.count as u64, 3];
+    let shape = [
+        grid.roughness.len() as u64,
+        grid.theta_i.count as u64,
+        grid.theta_o.count as u64,
+        grid.phi.count as u64,
+        3,
+    ];
     write_npy(out, &shape, &values)?;
-    write_json(&side, &sidecar(model, grid, backend, device.as_deref(), extra))?;
+    write_json(
+        &side,
+        &sidecar(model, grid, backend, device.as_deref(), extra),
+    )?;
     println!(
         "{}: {} points by {} in {:.3} s ({:.3e} evals/s) -> {} (+ {})",
         model.name,
@@ -421,26 +517,52 @@ fn parity(ev: &Evaluator, model: &Model, grid: &Grid) -> Result<vkbrdf::parity::
     let cpu_s = t.elapsed().as_secs_f64();
     let exact: Vec<f64> = eval_cpu(model, grid, &grid.dirs_f64());
     let input = vkbrdf::parity::max_rel(&reference, &exact, grid.dirs(), grid.roughness.len());
-    Ok(vkbrdf::parity::compare(model, &ev.device().name, grid, &run.values, &reference, input, run.kernel_s, cpu_s))
+    Ok(vkbrdf::parity::compare(
+        model,
+        &ev.device().name,
+        grid,
+        &run.values,
+        &reference,
+        input,
+        run.kernel_s,
+        cpu_s,
+    ))
 }
 
 fn print_parity(r: &vkbrdf::parity::ParityReport) {
-    println!("parity {} [{}] on {}: {} points", r.model, r.variant, r.device, r.points);
+    println!(
+        "parity {} [{}] on {}: {} points",
+        r.model, r.variant, r.device, r.points
+    );
     println!(
         "  max abs err {:.3e}, max rel err {:.3e} (floor {:.0e} of each roughness slice's max), tolerance {:.1e}",
         r.max_abs_err, r.max_rel_err, r.rel_floor, r.tolerance
     );
-    println!("  ulp p50 {} p99 {} max {}", r.ulp_p50, r.ulp_p99, r.ulp_max);
+    println!(
+        "  ulp p50 {} p99 {} max {}",
+        r.ulp_p50, r.ulp_p99, r.ulp_max
+    );
     println!(
         "  gpu nan/inf/neg {}/{}/{}, cpu nan/inf/neg {}/{}/{}",
         r.gpu_nan, r.gpu_inf, r.gpu_negative, r.cpu_nan, r.cpu_inf, r.cpu_negative
     );
-    println!("  input rounding alone (f32 direction tables vs exact f64): {:.3e} relative", r.input_rounding_rel_err);
+    println!(
+        "  input rounding alone (f32 direction tables vs exact f64): {:.3e} relative",
+        r.input_rounding_rel_err
+    );
     println!("  worst points (r, theta_i, theta_o, phi, channel: gpu vs ref, rel, ulp):");
     for w in &r.worst {
         println!(
             "    r={:.4} ti={:.3} to={:.3} phi={:.3} c{}: {:.9e} vs {:.9e}  rel {:.2e}  ulp {}",
-            w.roughness, w.theta_i, w.theta_o, w.phi, w.channel, w.gpu, w.reference, w.rel_err, w.ulp
+            w.roughness,
+            w.theta_i,
+            w.theta_o,
+            w.phi,
+            w.channel,
+            w.gpu,
+            w.reference,
+            w.rel_err,
+            w.ulp
         );
     }
     println!("  {}", if r.pass { "PASS" } else { "FAIL" });
@@ -469,16 +591,27 @@ fn slice(a: &SliceArgs) -> Result<ExitCode> {
     }
     let mut fixed = [45.0, 45.0, 180.0, 0.5];
     for f in &a.fix {
-        let (k, v) = f.split_once('=').with_context(|| format!("--fix `{f}` is not AXIS=VALUE"))?;
-        let v: f64 = v.trim().parse().ok().filter(|v: &f64| v.is_finite()).with_context(|| format!("--fix {k}: `{v}` is not a number"))?;
+        let (k, v) = f
+            .split_once('=')
+            .with_context(|| format!("--fix `{f}` is not AXIS=VALUE"))?;
+        let v: f64 = v
+            .trim()
+            .parse()
+            .ok()
+            .filter(|v: &f64| v.is_finite())
+            .with_context(|| format!("--fix {k}: `{v}` is not a number"))?;
         fixed[axis_of(k.trim())?] = v;
     }
     let (points, w, h, attrs, rough) = if a.rusinkiewicz {
         let pts = vkbrdf::slice::rusinkiewicz_points(a.size, a.size, a.phi_d, true)?;
         let rv = rough_values(&[fixed[3]], false);
-        let attrs = vec![
-            ("axes".to_string(), format!("x = theta_h in [0, 90] deg with MERL's square-root spacing (theta_h = 90 (k/(n-1))^2); y = theta_d in [0, 90] deg; phi_d = {} deg; r = {}", a.phi_d, fixed[3])),
-        ];
+        let attrs = vec![(
+            "axes".to_string(),
+            format!(
+                "x = theta_h in [0, 90] deg with MERL's square-root spacing (theta_h = 90 (k/(n-1))^2); y = theta_d in [0, 90] deg; phi_d = {} deg; r = {}",
+                a.phi_d, fixed[3]
+            ),
+        )];
         (pts, a.size, a.size, attrs, rv)
     } else {
         let (xa, ya) = (axis_of(&a.x)?, axis_of(&a.y)?);
@@ -496,8 +629,21 @@ fn slice(a: &SliceArgs) -> Result<ExitCode> {
         };
         let (xs, ys) = (axis_vals(xa), axis_vals(ya));
         let rough_axis = xa == 3 || ya == 3;
-        let rvals: Vec<f64> = if rough_axis { grid.roughness.iter().map(|r| r.alpha).collect() } else { vec![if grid.roughness_kind == vkbrdf::grid::RoughnessKind::Alpha { fixed[3] } else { fixed[3] * fixed[3] }] };
-        if !(0.0..=90.0).contains(&fixed[0]) || !(0.0..=90.0).contains(&fixed[1]) || !(0.0..=1.0).contains(&fixed[3]) {
+        let rvals: Vec<f64> = if rough_axis {
+            grid.roughness.iter().map(|r| r.alpha).collect()
+        } else {
+            vec![
+                if grid.roughness_kind == vkbrdf::grid::RoughnessKind::Alpha {
+                    fixed[3]
+                } else {
+                    fixed[3] * fixed[3]
+                },
+            ]
+        };
+        if !(0.0..=90.0).contains(&fixed[0])
+            || !(0.0..=90.0).contains(&fixed[1])
+            || !(0.0..=1.0).contains(&fixed[3])
+        {
             bail!("--fix values out of range (theta in 0..90 degrees, roughness in 0..1)");
         }
         let rv = rough_values(&rvals, true);
@@ -505,11 +651,15 @@ fn slice(a: &SliceArgs) -> Result<ExitCode> {
         let (w, h) = (xs.len(), ys.len());
         let (nx_pts, ny_pts) = (if xa == 3 { 1 } else { w }, if ya == 3 { 1 } else { h });
         let mut pts = Vec::with_capacity(nx_pts * ny_pts * 6);
-        for j in 0..ny_pts {
-            for i in 0..nx_pts {
+        for &yv in ys.iter().take(ny_pts) {
+            for &xv in xs.iter().take(nx_pts) {
                 let mut c = fixed;
-                if xa != 3 { c[xa] = xs[i]; }
-                if ya != 3 { c[ya] = ys[j]; }
+                if xa != 3 {
+                    c[xa] = xv;
+                }
+                if ya != 3 {
+                    c[ya] = yv;
+                }
                 let (cti, sti) = vkbrdf::grid::cos_sin_deg(c[0]);
                 let (cto, sto) = vkbrdf::grid::cos_sin_deg(c[1]);
                 let (cp, sp) = vkbrdf::grid::cos_sin_deg(c[2]);
@@ -518,7 +668,18 @@ fn slice(a: &SliceArgs) -> Result<ExitCode> {
         }
         let attrs = vec![(
             "axes".to_string(),
-            format!("x = {} ({} samples {:?}..{:?}), y = {} (row k = k-th sample), fixed theta_i={} theta_o={} phi={} r={}", a.x, w, xs.first(), xs.last(), a.y, fixed[0], fixed[1], fixed[2], fixed[3]),
+            format!(
+                "x = {} ({} samples {:?}..{:?}), y = {} (row k = k-th sample), fixed theta_i={} theta_o={} phi={} r={}",
+                a.x,
+                w,
+                xs.first(),
+                xs.last(),
+                a.y,
+                fixed[0],
+                fixed[1],
+                fixed[2],
+                fixed[3]
+            ),
         )];
         (pts, w, h, attrs, rv)
     };
@@ -526,7 +687,13 @@ fn slice(a: &SliceArgs) -> Result<ExitCode> {
     let ev = a.d.open()?;
     let run = ev.eval_points(&key, &model, &points, &rt)?;
     let npts = points.len() / 6;
-    let reference: Vec<f64> = eval_cpu_key(&key, &model, &points.iter().map(|&x| f64::from(x)).collect::<Vec<_>>(), Layout::Points(npts), &rt);
+    let reference: Vec<f64> = eval_cpu_key(
+        &key,
+        &model,
+        &points.iter().map(|&x| f64::from(x)).collect::<Vec<_>>(),
+        Layout::Points(npts),
+        &rt,
+    );
     // Values are [rough][points][3]: arrange into rows of the image.
     let rough_on_x = !a.rusinkiewicz && axis_of(&a.x)? == 3;
     let rough_on_y = !a.rusinkiewicz && axis_of(&a.y)? == 3;
@@ -534,7 +701,13 @@ fn slice(a: &SliceArgs) -> Result<ExitCode> {
         let mut img = vec![0f32; w * h * 3];
         for j in 0..h {
             for i in 0..w {
-                let (ri, pi) = if rough_on_x { (i, j) } else if rough_on_y { (j, i) } else { (0, j * w + i) };
+                let (ri, pi) = if rough_on_x {
+                    (i, j)
+                } else if rough_on_y {
+                    (j, i)
+                } else {
+                    (0, j * w + i)
+                };
                 for c in 0..3 {
                     img[(j * w + i) * 3 + c] = src((ri * npts + pi) * 3 + c);
                 }
@@ -546,7 +719,10 @@ fn slice(a: &SliceArgs) -> Result<ExitCode> {
     let mut layers = vec![(String::new(), gpu_img.clone())];
     if a.layers {
         layers.push(("cpu".into(), pick(&|k| reference[k] as f32)));
-        layers.push(("diff".into(), pick(&|k| (f64::from(run.values[k]) - reference[k]).abs() as f32)));
+        layers.push((
+            "diff".into(),
+            pick(&|k| (f64::from(run.values[k]) - reference[k]).abs() as f32),
+        ));
     }
     let mut attributes = attrs;
     attributes.push(("model".into(), model.name.clone()));
@@ -554,18 +730,38 @@ fn slice(a: &SliceArgs) -> Result<ExitCode> {
     attributes.push(("params".into(), serde_json::to_string(&model.params)?));
     attributes.push(("conventions".into(), CONVENTIONS.into()));
     attributes.push(("device".into(), ev.device().name.clone()));
-    attributes.push(("value".into(), format!("{} ({})", output.name(), output.citation())));
-    Slice { width: w, height: h, layers, attributes }.write(&a.out)?;
+    attributes.push((
+        "value".into(),
+        format!("{} ({})", output.name(), output.citation()),
+    ));
+    Slice {
+        width: w,
+        height: h,
+        layers,
+        attributes,
+    }
+    .write(&a.out)?;
     if let Some(p) = &a.png {
         png_out::write_png(p, w, h, &gpu_img, auto_exposure(&gpu_img))?;
     }
-    println!("{} [{}]: {}x{} slice -> {}", model.name, key, w, h, a.out.display());
+    println!(
+        "{} [{}]: {}x{} slice -> {}",
+        model.name,
+        key,
+        w,
+        h,
+        a.out.display()
+    );
     Ok(ExitCode::SUCCESS)
 }
 
 /// Exposure mapping the 99th-percentile value to 1 (BRDF slices span many decades).
 fn auto_exposure(img: &[f32]) -> f32 {
-    let mut v: Vec<f32> = img.iter().copied().filter(|x| x.is_finite() && *x > 0.0).collect();
+    let mut v: Vec<f32> = img
+        .iter()
+        .copied()
+        .filter(|x| x.is_finite() && *x > 0.0)
+        .collect();
     if v.is_empty() {
         return 1.0;
     }
@@ -574,7 +770,16 @@ fn auto_exposure(img: &[f32]) -> f32 {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn sphere(model: &Model, lt: f64, lp: f64, r: f64, size: usize, out: &Path, png: Option<&Path>, d: &DeviceArgs) -> Result<ExitCode> {
+fn sphere(
+    model: &Model,
+    lt: f64,
+    lp: f64,
+    r: f64,
+    size: usize,
+    out: &Path,
+    png: Option<&Path>,
+    d: &DeviceArgs,
+) -> Result<ExitCode> {
     if !(0.0..=1.0).contains(&r) || !lt.is_finite() || !lp.is_finite() {
         bail!("--roughness must be in [0, 1] and light angles finite");
     }
@@ -586,7 +791,13 @@ fn sphere(model: &Model, lt: f64, lp: f64, r: f64, size: usize, out: &Path, png:
         check_writable(p)?;
     }
     let px = vkbrdf::slice::sphere_points(size, lt, lp);
-    let pts: Vec<f32> = px.iter().flat_map(|p| p.map_or([0.0, 1.0, 1.0, 0.0, 1.0, 0.0], |(rec, _)| rec).map(|x| x as f32)).collect();
+    let pts: Vec<f32> = px
+        .iter()
+        .flat_map(|p| {
+            p.map_or([0.0, 1.0, 1.0, 0.0, 1.0, 0.0], |(rec, _)| rec)
+                .map(|x| x as f32)
+        })
+        .collect();
     let rt = rough_table(&rough_values(&[r], false));
     let ev = d.open()?;
     let run = ev.eval_points(&model.variant_key(), model, &pts, &rt)?;
@@ -599,7 +810,9 @@ fn sphere(model: &Model, lt: f64, lp: f64, r: f64, size: usize, out: &Path, png:
             }
         }
     }
-    let is_png = out.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    let is_png = out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
     if is_png {
         png_out::write_png(out, size, size, &img, 1.0)?;
     } else {
@@ -629,10 +842,18 @@ fn demo(out: &Path, d: &DeviceArgs) -> Result<ExitCode> {
     let ev = d.open()?;
     let dev = ev.device().clone();
     println!("vkbrdf demo on {} ({}, {})", dev.name, dev.kind, dev.driver);
-    let ax = |e: f64, n| Axis { start: 0.0, end: e, count: n, midpoints: false };
+    let ax = |e: f64, n| Axis {
+        start: 0.0,
+        end: e,
+        count: n,
+        midpoints: false,
+    };
     let rvals: Vec<f64> = (0..8).map(|k| 0.01 + 0.99 * f64::from(k) / 7.0).collect();
     let grid = Grid::new(ax(90.0, 46), ax(90.0, 46), ax(360.0, 73), &rvals, false)?;
-    println!("grid: theta_i 0:90:46, theta_o 0:90:46, phi 0:360:73, r 0.01:1:8 = {} points", grid.points());
+    println!(
+        "grid: theta_i 0:90:46, theta_o 0:90:46, phi 0:360:73, r 0.01:1:8 = {} points",
+        grid.points()
+    );
     let mut all_pass = true;
     let mut summary = Vec::new();
     for name in ["ue4", "frostbite"] {
@@ -657,11 +878,23 @@ fn demo(out: &Path, d: &DeviceArgs) -> Result<ExitCode> {
         let shape = [grid.roughness.len() as u64, 46, 46, 73, 3];
         let npy = out.join(format!("{name}.npy"));
         write_npy(&npy, &shape, &run.values)?;
-        write_json(&npy.with_extension("json"), &sidecar(&model, &grid, Backend::Gpu, Some(&dev.name), json!({"gpu_kernel_s": run.kernel_s})))?;
+        write_json(
+            &npy.with_extension("json"),
+            &sidecar(
+                &model,
+                &grid,
+                Backend::Gpu,
+                Some(&dev.name),
+                json!({"gpu_kernel_s": run.kernel_s}),
+            ),
+        )?;
         write_json(&out.join(format!("{name}-parity.json")), &rep)?;
         for (suffix, rus) in [("rusinkiewicz", true), ("theta-o-phi", false)] {
             let args = SliceArgs {
-                m: ModelArgs { model: name.into(), set: vec![] },
+                m: ModelArgs {
+                    model: name.into(),
+                    set: vec![],
+                },
                 g: GridArgs {
                     theta_i: "0:90:91".into(),
                     theta_o: "0:90:181".into(),
@@ -684,10 +917,26 @@ fn demo(out: &Path, d: &DeviceArgs) -> Result<ExitCode> {
             };
             slice(&args)?;
         }
-        sphere(&model, 45.0, 0.0, 0.5, 256, &out.join(format!("{name}-sphere.exr")), Some(&out.join(format!("{name}-sphere.png"))), d)?;
+        sphere(
+            &model,
+            45.0,
+            0.0,
+            0.5,
+            256,
+            &out.join(format!("{name}-sphere.exr")),
+            Some(&out.join(format!("{name}-sphere.png"))),
+            d,
+        )?;
         summary.push(json!({"model": name, "pass": rep.pass, "max_rel_err": rep.max_rel_err, "gpu_kernel_evals_per_s": n / run.kernel_s, "cpu_f64_evals_per_s": n / rep.cpu_f64_s}));
     }
-    write_json(&out.join("summary.json"), &json!({"device": dev.name, "models": summary}))?;
+    write_json(
+        &out.join("summary.json"),
+        &json!({"device": dev.name, "models": summary}),
+    )?;
     println!("outputs in {}/", out.display());
-    Ok(if all_pass { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+    Ok(if all_pass {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
 }

@@ -107,7 +107,10 @@ pub fn floors(reference: &[f64], dirs: usize, roughs: usize) -> Vec<f64> {
     (0..roughs)
         .map(|j| {
             let s = &reference[j * dirs * 3..(j + 1) * dirs * 3];
-            let m = s.iter().filter(|x| x.is_finite()).fold(0.0f64, |a, &b| a.max(b.abs()));
+            let m = s
+                .iter()
+                .filter(|x| x.is_finite())
+                .fold(0.0f64, |a, &b| a.max(b.abs()));
             (REL_FLOOR * m).max(f64::MIN_POSITIVE)
         })
         .collect()
@@ -159,7 +162,10 @@ pub fn compare(
         let (rel, ulp) = if g64.is_finite() && c.is_finite() {
             let abs = (g64 - c).abs();
             max_abs = max_abs.max(abs);
-            (abs / c.abs().max(fl[i / (dirs * 3)]), ulp_distance(g, c as f32))
+            (
+                abs / c.abs().max(fl[i / (dirs * 3)]),
+                ulp_distance(g, c as f32),
+            )
         } else if g64.to_bits() == c.to_bits() || (g64.is_nan() && c.is_nan()) {
             (0.0, 0)
         } else {

@@ -3,7 +3,7 @@
 
 use serde::Serialize;
 
-use crate::cpu::{common, diffuse, fresnel, ndf, phong, visibility, Rgb};
+use crate::cpu::{Rgb, common, diffuse, fresnel, ndf, phong, visibility};
 use crate::error::Result;
 use crate::eval::{Evaluator, groups_for};
 use crate::parity::ulp_distance;
@@ -24,31 +24,156 @@ pub struct ProbeTerm {
 
 /// Every probed term.
 pub const TERMS: &[ProbeTerm] = &[
-    ProbeTerm { id: 0, name: "d_gaussian", family: "ndf", tolerance: 2e-4 },
-    ProbeTerm { id: 1, name: "d_beckmann", family: "ndf", tolerance: 3e-5 },
-    ProbeTerm { id: 2, name: "d_berry", family: "ndf", tolerance: 1e-5 },
-    ProbeTerm { id: 3, name: "d_ggx", family: "ndf", tolerance: 1e-5 },
-    ProbeTerm { id: 4, name: "d_gtr", family: "ndf", tolerance: 3e-5 },
-    ProbeTerm { id: 5, name: "v_cook_torrance", family: "visibility", tolerance: 1e-5 },
-    ProbeTerm { id: 6, name: "v_smith_separable(ggx)", family: "visibility", tolerance: 1e-5 },
-    ProbeTerm { id: 7, name: "v_smith_separable(beckmann)", family: "visibility", tolerance: 1e-5 },
-    ProbeTerm { id: 8, name: "v_schlick", family: "visibility", tolerance: 1e-5 },
-    ProbeTerm { id: 9, name: "v_smith_correlated(ggx)", family: "visibility", tolerance: 1e-5 },
-    ProbeTerm { id: 10, name: "v_smith_correlated(beckmann)", family: "visibility", tolerance: 1e-5 },
-    ProbeTerm { id: 11, name: "v_smith_ggx_correlated_fast", family: "visibility", tolerance: 1e-5 },
-    ProbeTerm { id: 12, name: "f_schlick", family: "fresnel", tolerance: 1e-5 },
-    ProbeTerm { id: 13, name: "f_dielectric", family: "fresnel", tolerance: 1e-5 },
-    ProbeTerm { id: 14, name: "f_conductor", family: "fresnel", tolerance: 1e-5 },
-    ProbeTerm { id: 15, name: "fd_lambert", family: "diffuse", tolerance: 1e-6 },
-    ProbeTerm { id: 16, name: "fd_burley", family: "diffuse", tolerance: 1e-5 },
-    ProbeTerm { id: 17, name: "fd_frostbite", family: "diffuse", tolerance: 1e-5 },
-    ProbeTerm { id: 18, name: "fd_oren_nayar", family: "diffuse", tolerance: 2e-5 },
-    ProbeTerm { id: 19, name: "fd_oren_nayar_l2", family: "diffuse", tolerance: 2e-5 },
-    ProbeTerm { id: 20, name: "fd_oren_nayar_fast", family: "diffuse", tolerance: 1e-5 },
-    ProbeTerm { id: 21, name: "fs_phong", family: "phong", tolerance: 3e-5 },
-    ProbeTerm { id: 22, name: "fs_phong_normalized", family: "phong", tolerance: 3e-5 },
-    ProbeTerm { id: 23, name: "fs_blinn_phong", family: "phong", tolerance: 3e-5 },
-    ProbeTerm { id: 24, name: "fs_blinn_phong_normalized", family: "phong", tolerance: 3e-5 },
+    ProbeTerm {
+        id: 0,
+        name: "d_gaussian",
+        family: "ndf",
+        tolerance: 2e-4,
+    },
+    ProbeTerm {
+        id: 1,
+        name: "d_beckmann",
+        family: "ndf",
+        tolerance: 3e-5,
+    },
+    ProbeTerm {
+        id: 2,
+        name: "d_berry",
+        family: "ndf",
+        tolerance: 1e-5,
+    },
+    ProbeTerm {
+        id: 3,
+        name: "d_ggx",
+        family: "ndf",
+        tolerance: 1e-5,
+    },
+    ProbeTerm {
+        id: 4,
+        name: "d_gtr",
+        family: "ndf",
+        tolerance: 3e-5,
+    },
+    ProbeTerm {
+        id: 5,
+        name: "v_cook_torrance",
+        family: "visibility",
+        tolerance: 1e-5,
+    },
+    ProbeTerm {
+        id: 6,
+        name: "v_smith_separable(ggx)",
+        family: "visibility",
+        tolerance: 1e-5,
+    },
+    ProbeTerm {
+        id: 7,
+        name: "v_smith_separable(beckmann)",
+        family: "visibility",
+        tolerance: 1e-5,
+    },
+    ProbeTerm {
+        id: 8,
+        name: "v_schlick",
+        family: "visibility",
+        tolerance: 1e-5,
+    },
+    ProbeTerm {
+        id: 9,
+        name: "v_smith_correlated(ggx)",
+        family: "visibility",
+        tolerance: 1e-5,
+    },
+    ProbeTerm {
+        id: 10,
+        name: "v_smith_correlated(beckmann)",
+        family: "visibility",
+        tolerance: 1e-5,
+    },
+    ProbeTerm {
+        id: 11,
+        name: "v_smith_ggx_correlated_fast",
+        family: "visibility",
+        tolerance: 1e-5,
+    },
+    ProbeTerm {
+        id: 12,
+        name: "f_schlick",
+        family: "fresnel",
+        tolerance: 1e-5,
+    },
+    ProbeTerm {
+        id: 13,
+        name: "f_dielectric",
+        family: "fresnel",
+        tolerance: 1e-5,
+    },
+    ProbeTerm {
+        id: 14,
+        name: "f_conductor",
+        family: "fresnel",
+        tolerance: 1e-5,
+    },
+    ProbeTerm {
+        id: 15,
+        name: "fd_lambert",
+        family: "diffuse",
+        tolerance: 1e-6,
+    },
+    ProbeTerm {
+        id: 16,
+        name: "fd_burley",
+        family: "diffuse",
+        tolerance: 1e-5,
+    },
+    ProbeTerm {
+        id: 17,
+        name: "fd_frostbite",
+        family: "diffuse",
+        tolerance: 1e-5,
+    },
+    ProbeTerm {
+        id: 18,
+        name: "fd_oren_nayar",
+        family: "diffuse",
+        tolerance: 2e-5,
+    },
+    ProbeTerm {
+        id: 19,
+        name: "fd_oren_nayar_l2",
+        family: "diffuse",
+        tolerance: 2e-5,
+    },
+    ProbeTerm {
+        id: 20,
+        name: "fd_oren_nayar_fast",
+        family: "diffuse",
+        tolerance: 1e-5,
+    },
+    ProbeTerm {
+        id: 21,
+        name: "fs_phong",
+        family: "phong",
+        tolerance: 3e-5,
+    },
+    ProbeTerm {
+        id: 22,
+        name: "fs_phong_normalized",
+        family: "phong",
+        tolerance: 3e-5,
+    },
+    ProbeTerm {
+        id: 23,
+        name: "fs_blinn_phong",
+        family: "phong",
+        tolerance: 3e-5,
+    },
+    ProbeTerm {
+        id: 24,
+        name: "fs_blinn_phong_normalized",
+        family: "phong",
+        tolerance: 3e-5,
+    },
 ];
 
 const ALPHAS: &[f64] = &[1e-4, 1e-3, 0.01, 0.05, 0.1, 0.25, 0.5, 0.75, 1.0];
@@ -70,7 +195,11 @@ pub fn inputs(t: &ProbeTerm) -> Vec<Vec<[f64; 8]>> {
     let mut groups = Vec::new();
     match t.family {
         "ndf" => {
-            let gammas: &[f64] = if t.id == 4 { &[0.5, 1.0, 1.5, 2.0, 3.0, 10.0] } else { &[2.0] };
+            let gammas: &[f64] = if t.id == 4 {
+                &[0.5, 1.0, 1.5, 2.0, 3.0, 10.0]
+            } else {
+                &[2.0]
+            };
             for &g in gammas {
                 for &a in ALPHAS {
                     // θh from 0 outwards on a scale of α (the peak) and then to 90°.
@@ -96,8 +225,17 @@ pub fn inputs(t: &ProbeTerm) -> Vec<Vec<[f64; 8]>> {
                 for &(cl, _) in &th {
                     for &(cv, _) in th.iter().step_by(4) {
                         // A half vector in the plane of l and v, mirror configuration.
-                        let nh = ((cl + cv) / (2.0 + 2.0 * (cl * cv - (1.0 - cl * cl).sqrt() * (1.0 - cv * cv).sqrt()).max(-1.0 + 1e-9)).sqrt()).min(1.0);
-                        let vh = (0.5 * (1.0 + cl * cv - (1.0 - cl * cl).sqrt() * (1.0 - cv * cv).sqrt())).max(1e-6).sqrt();
+                        let nh = ((cl + cv)
+                            / (2.0
+                                + 2.0
+                                    * (cl * cv - (1.0 - cl * cl).sqrt() * (1.0 - cv * cv).sqrt())
+                                        .max(-1.0 + 1e-9))
+                            .sqrt())
+                        .min(1.0);
+                        let vh = (0.5
+                            * (1.0 + cl * cv - (1.0 - cl * cl).sqrt() * (1.0 - cv * cv).sqrt()))
+                        .max(1e-6)
+                        .sqrt();
                         let third = match t.id {
                             5 => nh,
                             8 => a / 2.0,
@@ -162,7 +300,11 @@ pub fn inputs(t: &ProbeTerm) -> Vec<Vec<[f64; 8]>> {
                 let mut grp = Vec::new();
                 for k in 0..=400 {
                     // d = 1 - cos on a log scale from 1e-9 to 2.
-                    let d = if k == 0 { 0.0 } else { 1e-9 * (2e9f64).powf(f64::from(k) / 400.0) };
+                    let d = if k == 0 {
+                        0.0
+                    } else {
+                        1e-9 * (2e9f64).powf(f64::from(k) / 400.0)
+                    };
                     grp.push([d, n, (k % 3) as f64, 0.0, 0.0, 0.0, 0.0, 0.0]);
                 }
                 groups.push(grp);
@@ -190,11 +332,31 @@ pub fn cpu_term(id: u32, a: &[f64; 8]) -> [f64; 3] {
         3 => s(ndf::d_ggx(a[0], a[1], a[2])),
         4 => s(ndf::d_gtr(a[0], a[1], a[2], a[3])),
         5 => s(visibility::v_cook_torrance(a[0], a[1], a[2], a[3])),
-        6 => s(visibility::v_smith_separable(a[0], a[1], visibility::mu_lambda_ggx(a[0], a[2]), visibility::mu_lambda_ggx(a[1], a[2]))),
-        7 => s(visibility::v_smith_separable(a[0], a[1], visibility::mu_lambda_beckmann(a[0], a[2]), visibility::mu_lambda_beckmann(a[1], a[2]))),
+        6 => s(visibility::v_smith_separable(
+            a[0],
+            a[1],
+            visibility::mu_lambda_ggx(a[0], a[2]),
+            visibility::mu_lambda_ggx(a[1], a[2]),
+        )),
+        7 => s(visibility::v_smith_separable(
+            a[0],
+            a[1],
+            visibility::mu_lambda_beckmann(a[0], a[2]),
+            visibility::mu_lambda_beckmann(a[1], a[2]),
+        )),
         8 => s(visibility::v_schlick(a[0], a[1], a[2])),
-        9 => s(visibility::v_smith_correlated(a[0], a[1], visibility::mu_lambda_ggx(a[0], a[2]), visibility::mu_lambda_ggx(a[1], a[2]))),
-        10 => s(visibility::v_smith_correlated(a[0], a[1], visibility::mu_lambda_beckmann(a[0], a[2]), visibility::mu_lambda_beckmann(a[1], a[2]))),
+        9 => s(visibility::v_smith_correlated(
+            a[0],
+            a[1],
+            visibility::mu_lambda_ggx(a[0], a[2]),
+            visibility::mu_lambda_ggx(a[1], a[2]),
+        )),
+        10 => s(visibility::v_smith_correlated(
+            a[0],
+            a[1],
+            visibility::mu_lambda_beckmann(a[0], a[2]),
+            visibility::mu_lambda_beckmann(a[1], a[2]),
+        )),
         11 => s(visibility::v_smith_ggx_correlated_fast(a[0], a[1], a[2])),
         12 => fresnel::f_schlick(Rgb([a[4], a[5], a[6]]), a[1], a[0]).0,
         13 => s(fresnel::f_dielectric(a[0], a[1])),
@@ -203,7 +365,9 @@ pub fn cpu_term(id: u32, a: &[f64; 8]) -> [f64; 3] {
         16 => s(diffuse::fd_burley(a[0], a[1], a[2], a[3])),
         17 => s(diffuse::fd_frostbite(a[0], a[1], a[2], a[3])),
         18 => s(diffuse::fd_oren_nayar(a[0], a[1], a[2], a[3], a[4], a[5])),
-        19 => s(diffuse::fd_oren_nayar_l2(a[0], a[1], a[2], a[3], a[4], a[5])),
+        19 => s(diffuse::fd_oren_nayar_l2(
+            a[0], a[1], a[2], a[3], a[4], a[5],
+        )),
         20 => s(diffuse::fd_oren_nayar_fast(a[0], a[1], a[2], a[3])),
         21 => s(phong::fs_phong(a[0], a[1])),
         22 => s(phong::fs_phong_normalized(a[0], a[1])),
@@ -245,10 +409,19 @@ pub fn run(ev: &Evaluator) -> Result<Vec<ProbeReport>> {
         let args: Vec<f32> = flat.iter().flat_map(|r| r.map(|x| x as f32)).collect();
         let mut abuf = g.buffer((args.len() * 4) as u64, BufferUse::Upload, "probe args")?;
         abuf.write(bytemuck::cast_slice(&args))?;
-        let rbuf = g.buffer((flat.len() * 16) as u64, BufferUse::Readback, "probe results")?;
+        let rbuf = g.buffer(
+            (flat.len() * 16) as u64,
+            BufferUse::Readback,
+            "probe results",
+        )?;
         let (groups_xyz, row) = groups_for(flat.len(), g.info().max_workgroup_count_x);
         let push: [u32; 3] = [flat.len() as u32, row, t.id];
-        g.dispatch(&pipe, &[&abuf, &rbuf], bytemuck::cast_slice(&push), groups_xyz)?;
+        g.dispatch(
+            &pipe,
+            &[&abuf, &rbuf],
+            bytemuck::cast_slice(&push),
+            groups_xyz,
+        )?;
         let out: &[f32] = bytemuck::cast_slice(rbuf.read()?);
         let mut max_rel: f64 = 0.0;
         let mut ulps = Vec::new();
@@ -273,7 +446,10 @@ pub fn run(ev: &Evaluator) -> Result<Vec<ProbeReport>> {
             }
         }
         ulps.sort_unstable();
-        let p99 = ulps.get(((ulps.len().max(1) - 1) as f64 * 0.99) as usize).copied().unwrap_or(0);
+        let p99 = ulps
+            .get(((ulps.len().max(1) - 1) as f64 * 0.99) as usize)
+            .copied()
+            .unwrap_or(0);
         reports.push(ProbeReport {
             term: t.name,
             family: t.family,

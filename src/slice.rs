@@ -25,7 +25,11 @@ pub fn record(wi: DVec3, wo: DVec3) -> [f64; 6] {
 /// The (ωi, ωo) pair of Rusinkiewicz coordinates (θh, θd, φd in radians, φh = 0), as in the MERL
 /// reader: ωi is the difference vector rotated by θh about y; ωo its mirror about h.
 pub fn rusinkiewicz(theta_h: f64, theta_d: f64, phi_d: f64) -> (DVec3, DVec3) {
-    let d = DVec3::new(theta_d.sin() * phi_d.cos(), theta_d.sin() * phi_d.sin(), theta_d.cos());
+    let d = DVec3::new(
+        theta_d.sin() * phi_d.cos(),
+        theta_d.sin() * phi_d.sin(),
+        theta_d.cos(),
+    );
     let (s, c) = theta_h.sin_cos();
     // Rotation about y by θh maps the half-frame z axis to h = (sin θh, 0, cos θh).
     let wi = DVec3::new(c * d.x + s * d.z, d.y, -s * d.x + c * d.z);
@@ -39,7 +43,9 @@ pub fn rusinkiewicz(theta_h: f64, theta_d: f64, phi_d: f64) -> (DVec3, DVec3) {
 /// `sqrt_h` (θh = 90° (k/(n-1))²), which resolves the specular peak.
 pub fn rusinkiewicz_points(nh: usize, nd: usize, phi_d_deg: f64, sqrt_h: bool) -> Result<Vec<f32>> {
     if nh < 2 || nd < 2 {
-        return Err(Error::invalid("a Rusinkiewicz slice needs at least 2 samples per axis"));
+        return Err(Error::invalid(
+            "a Rusinkiewicz slice needs at least 2 samples per axis",
+        ));
     }
     let mut out = Vec::with_capacity(nh * nd * 6);
     for j in 0..nd {
@@ -56,7 +62,11 @@ pub fn rusinkiewicz_points(nh: usize, nd: usize, phi_d_deg: f64, sqrt_h: bool) -
 
 /// A lit sphere seen by an orthographic camera on +z: for each pixel on the disc, the record of
 /// (light, view) in the surface's local frame, and n·l; pixels off the disc or unlit get None.
-pub fn sphere_points(size: usize, light_theta_deg: f64, light_phi_deg: f64) -> Vec<Option<([f64; 6], f64)>> {
+pub fn sphere_points(
+    size: usize,
+    light_theta_deg: f64,
+    light_phi_deg: f64,
+) -> Vec<Option<([f64; 6], f64)>> {
     let (lt, lp) = (light_theta_deg.to_radians(), light_phi_deg.to_radians());
     let light = DVec3::new(lt.sin() * lp.cos(), lt.sin() * lp.sin(), lt.cos());
     let view = DVec3::Z;

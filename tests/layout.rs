@@ -15,7 +15,9 @@ fn struct_offsets(words: &[u32]) -> HashMap<String, Vec<u32>> {
     let mut names = HashMap::new();
     for i in &module.debug_names {
         if i.class.opcode == Op::Name {
-            if let (Some(Operand::IdRef(id)), Some(Operand::LiteralString(n))) = (i.operands.first(), i.operands.get(1)) {
+            if let (Some(Operand::IdRef(id)), Some(Operand::LiteralString(n))) =
+                (i.operands.first(), i.operands.get(1))
+            {
                 names.insert(*id, n.clone());
             }
         }
@@ -23,7 +25,13 @@ fn struct_offsets(words: &[u32]) -> HashMap<String, Vec<u32>> {
     let mut offsets: HashMap<u32, Vec<(u32, u32)>> = HashMap::new();
     for a in &module.annotations {
         if a.class.opcode == Op::MemberDecorate {
-            if let [Operand::IdRef(id), Operand::LiteralBit32(m), Operand::Decoration(Decoration::Offset), Operand::LiteralBit32(off)] = a.operands.as_slice() {
+            if let [
+                Operand::IdRef(id),
+                Operand::LiteralBit32(m),
+                Operand::Decoration(Decoration::Offset),
+                Operand::LiteralBit32(off),
+            ] = a.operands.as_slice()
+            {
                 offsets.entry(*id).or_default().push((*m, *off));
             }
         }
@@ -32,7 +40,9 @@ fn struct_offsets(words: &[u32]) -> HashMap<String, Vec<u32>> {
         .into_iter()
         .filter_map(|(id, mut v)| {
             v.sort();
-            names.get(&id).map(|n| (n.clone(), v.into_iter().map(|x| x.1).collect()))
+            names
+                .get(&id)
+                .map(|n| (n.clone(), v.into_iter().map(|x| x.1).collect()))
         })
         .collect()
 }
@@ -40,7 +50,8 @@ fn struct_offsets(words: &[u32]) -> HashMap<String, Vec<u32>> {
 #[test]
 fn params_and_push_blocks_match_std430() {
     let key = Model::preset("ue4").unwrap().variant_key();
-    let spirv = vkbrdf::shader::compile_with("eval.comp", &key.defines(), "layout-test", false).unwrap();
+    let spirv =
+        vkbrdf::shader::compile_with("eval.comp", &key.defines(), "layout-test", false).unwrap();
     let s = struct_offsets(&spirv);
     let params = s.get("Params").expect("Params struct in SPIR-V");
     let rust = [

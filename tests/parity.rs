@@ -13,7 +13,16 @@ fn check(model: &Model, grid: &Grid) -> vkbrdf::parity::ParityReport {
     let reference: Vec<f64> = eval_cpu(model, grid, &rounded_dirs(grid));
     let exact: Vec<f64> = eval_cpu(model, grid, &grid.dirs_f64());
     let input = max_rel(&reference, &exact, grid.dirs(), grid.roughness.len());
-    let rep = compare(model, &ev.device().name, grid, &run.values, &reference, input, run.kernel_s, 0.0);
+    let rep = compare(
+        model,
+        &ev.device().name,
+        grid,
+        &run.values,
+        &reference,
+        input,
+        run.kernel_s,
+        0.0,
+    );
     common::assert_no_validation_messages(ev);
     rep
 }
@@ -22,8 +31,17 @@ fn assert_pass(rep: &vkbrdf::parity::ParityReport) {
     assert!(
         rep.pass,
         "{} [{}]: max_rel {:.3e} > tol {:.1e} or bad values (gpu nan/inf/neg {}/{}/{}, cpu {}/{}/{}); worst {:?}",
-        rep.model, rep.variant, rep.max_rel_err, rep.tolerance, rep.gpu_nan, rep.gpu_inf, rep.gpu_negative,
-        rep.cpu_nan, rep.cpu_inf, rep.cpu_negative, rep.worst.first()
+        rep.model,
+        rep.variant,
+        rep.max_rel_err,
+        rep.tolerance,
+        rep.gpu_nan,
+        rep.gpu_inf,
+        rep.gpu_negative,
+        rep.cpu_nan,
+        rep.cpu_inf,
+        rep.cpu_negative,
+        rep.worst.first()
     );
 }
 
@@ -55,11 +73,21 @@ fn every_d_g_f_combination_passes() {
     if common::evaluator().is_none() {
         return;
     }
-    let grid = common::grid("0:90:13", "0:90:13", "0:360:13", &[1e-4, 1e-2, 0.2, 0.6, 1.0]);
+    let grid = common::grid(
+        "0:90:13",
+        "0:90:13",
+        "0:360:13",
+        &[1e-4, 1e-2, 0.2, 0.6, 1.0],
+    );
     for d in Ndf::ALL {
         for g in Geometry::ALL {
             for f in Fresnel::ALL {
-                let spec = format!("diffuse=burley,d={},g={},f={}", d.name(), g.name(), f.name());
+                let spec = format!(
+                    "diffuse=burley,d={},g={},f={}",
+                    d.name(),
+                    g.name(),
+                    f.name()
+                );
                 let mut m = Model::parse(&spec).unwrap();
                 if *d == Ndf::Gtr {
                     m.set("gamma", &[1.5]).unwrap();
@@ -75,7 +103,12 @@ fn every_diffuse_and_phong_lobe_passes() {
     if common::evaluator().is_none() {
         return;
     }
-    let grid = common::grid("0:90:19", "0:90:19", "0:360:19", &[1e-4, 1e-2, 0.2, 0.6, 1.0]);
+    let grid = common::grid(
+        "0:90:19",
+        "0:90:19",
+        "0:360:19",
+        &[1e-4, 1e-2, 0.2, 0.6, 1.0],
+    );
     for d in Diffuse::ALL.iter().filter(|d| **d != Diffuse::None) {
         for l2 in [0.0, 1.0] {
             let mut m = Model::parse(&format!("diffuse={}", d.name())).unwrap();
@@ -83,7 +116,10 @@ fn every_diffuse_and_phong_lobe_passes() {
             assert_pass(&check(&m, &grid));
         }
     }
-    for s in Specular::ALL.iter().filter(|s| !matches!(s, Specular::None | Specular::Microfacet)) {
+    for s in Specular::ALL
+        .iter()
+        .filter(|s| !matches!(s, Specular::None | Specular::Microfacet))
+    {
         for exp in [None, Some(0.0), Some(32.0), Some(1e4)] {
             let mut m = Model::parse(&format!("diffuse=lambert,specular={}", s.name())).unwrap();
             if let Some(e) = exp {
@@ -99,7 +135,9 @@ fn every_diffuse_and_phong_lobe_passes() {
 
 #[test]
 fn chunked_dispatch_equals_one_dispatch() {
-    let Some(ev) = common::evaluator() else { return };
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
     let grid = common::grid("0:90:23", "0:90:17", "0:360:29", &[0.01, 0.3, 1.0]);
     let model = Model::preset("frostbite").unwrap();
     let whole = ev.eval(&model, &grid).unwrap();
@@ -116,7 +154,12 @@ fn chunked_dispatch_equals_one_dispatch() {
 #[test]
 fn chunk_plan_covers_the_grid_exactly() {
     use vkbrdf::eval::plan_chunks;
-    for (dirs, roughs, cap) in [(1000, 7, 12 * 100), (10, 100, 12 * 35), (5, 3, 1 << 20), (1 << 20, 1, 12 * 65535)] {
+    for (dirs, roughs, cap) in [
+        (1000, 7, 12 * 100),
+        (10, 100, 12 * 35),
+        (5, 3, 1 << 20),
+        (1 << 20, 1, 12 * 65535),
+    ] {
         let chunks = plan_chunks(dirs, roughs, cap, 65535);
         let mut seen = vec![0u8; dirs * roughs];
         for c in &chunks {

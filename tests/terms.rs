@@ -26,11 +26,15 @@ fn d_at(d: impl Fn(f64, f64) -> f64) -> impl Fn(f64) -> f64 {
 #[test]
 fn every_ndf_is_normalised() {
     for &a in &[0.05f64, 0.2, 0.5, 0.9, 1.0] {
-        let cases: Vec<(&str, Box<dyn Fn(f64, f64) -> f64>)> = vec![
+        type Ndf = Box<dyn Fn(f64, f64) -> f64>;
+        let cases: Vec<(&str, Ndf)> = vec![
             ("ggx", Box::new(move |c, s2| d_ggx(c, s2, a))),
             ("beckmann", Box::new(move |c, s2| d_beckmann(c, s2, a))),
             ("berry", Box::new(move |c, s2| d_berry(c, s2, a))),
-            ("gaussian", Box::new(move |c, s2| d_gaussian(c, s2, a, gaussian_norm(a)))),
+            (
+                "gaussian",
+                Box::new(move |c, s2| d_gaussian(c, s2, a, gaussian_norm(a))),
+            ),
             ("gtr0.5", Box::new(move |c, s2| d_gtr(c, s2, a, 0.5))),
             ("gtr1.5", Box::new(move |c, s2| d_gtr(c, s2, a, 1.5))),
             ("gtr3", Box::new(move |c, s2| d_gtr(c, s2, a, 3.0))),
@@ -40,7 +44,11 @@ fn every_ndf_is_normalised() {
             let i = hemisphere(d_at(d));
             // Beckmann's and the Gaussian's tails extend past 90° for α ≳ 0.5: not normalised there
             // over the hemisphere by construction (Walter et al. 2007 normalise over slopes).
-            let tol = if (name == "beckmann" || name == "gaussian") && a > 0.45 { 0.1 } else { 2e-4 };
+            let tol = if (name == "beckmann" || name == "gaussian") && a > 0.45 {
+                0.1
+            } else {
+                2e-4
+            };
             assert!((i - 1.0).abs() < tol, "{name} at alpha {a}: ∫D cos = {i}");
         }
     }
@@ -53,12 +61,21 @@ fn gtr_is_continuous_and_contains_berry_and_ggx() {
             let s2 = 1.0 - c * c;
             let ggx = d_ggx(c, s2, a);
             let g2 = d_gtr(c, s2, a, 2.0);
-            assert!((g2 - ggx).abs() <= 1e-12 * ggx.abs().max(1e-300), "gamma 2 = GGX at a {a} c {c}: {g2} vs {ggx}");
+            assert!(
+                (g2 - ggx).abs() <= 1e-12 * ggx.abs().max(1e-300),
+                "gamma 2 = GGX at a {a} c {c}: {g2} vs {ggx}"
+            );
             let berry = d_berry(c, s2, a);
-            assert!((d_gtr(c, s2, a, 1.0) - berry).abs() <= 1e-12 * berry, "gamma 1 = Berry");
+            assert!(
+                (d_gtr(c, s2, a, 1.0) - berry).abs() <= 1e-12 * berry,
+                "gamma 1 = Berry"
+            );
             for g in [0.9999f64, 1.0001] {
                 let v = d_gtr(c, s2, a, g);
-                assert!((v - berry).abs() <= 1e-3 * berry, "continuous at gamma = 1: {v} vs {berry}");
+                assert!(
+                    (v - berry).abs() <= 1e-3 * berry,
+                    "continuous at gamma = 1: {v} vs {berry}"
+                );
             }
         }
     }
@@ -75,7 +92,8 @@ fn visibility_stable_forms_equal_the_textbook_forms() {
         for &(nl, nv) in &[(0.9f64, 0.3f64), (0.05, 0.8), (1.0, 1.0), (0.2, 0.2)] {
             let k = a * a;
             // Lagarde & de Rousiers 2014 eq. 72 (height-correlated GGX).
-            let lag = 0.5 / (nv * (nl * nl * (1.0 - k) + k).sqrt() + nl * (nv * nv * (1.0 - k) + k).sqrt());
+            let lag = 0.5
+                / (nv * (nl * nl * (1.0 - k) + k).sqrt() + nl * (nv * nv * (1.0 - k) + k).sqrt());
             let ours = v_smith_correlated(nl, nv, mu_lambda_ggx(nl, a), mu_lambda_ggx(nv, a));
             assert!((ours - lag).abs() < 1e-12 * lag);
             // Separable: G1 = 2μ / (μ + sqrt(μ² + α²(1-μ²))).
@@ -99,9 +117,16 @@ fn beckmann_lambda_matches_its_integral_definition() {
         for &mu in &[0.1f64, 0.3, 0.6, 0.9] {
             let lam = mu_lambda_beckmann(mu, alpha) / mu;
             let a = mu / (alpha * (1.0 - mu * mu).sqrt());
-            let approx_g1 = if a < 1.6 { (3.535 * a + 2.181 * a * a) / (1.0 + 2.276 * a + 2.577 * a * a) } else { 1.0 };
+            let approx_g1 = if a < 1.6 {
+                (3.535 * a + 2.181 * a * a) / (1.0 + 2.276 * a + 2.577 * a * a)
+            } else {
+                1.0
+            };
             let g1 = 1.0 / (1.0 + lam);
-            assert!((g1 - approx_g1).abs() < 5e-3, "alpha {alpha} mu {mu}: {g1} vs {approx_g1}");
+            assert!(
+                (g1 - approx_g1).abs() < 5e-3,
+                "alpha {alpha} mu {mu}: {g1} vs {approx_g1}"
+            );
         }
     }
 }
@@ -115,7 +140,10 @@ fn fresnel_limits() {
         for &u in &[1.0f64, 0.8, 0.3, 0.01] {
             let d = f_dielectric(u, eta);
             let c = f_conductor(u, Rgb([eta; 3]), Rgb([0.0; 3])).0[0];
-            assert!((d - c).abs() <= 1e-12 + 1e-9 * d, "k = 0 conductor = dielectric at eta {eta}, u {u}: {c} vs {d}");
+            assert!(
+                (d - c).abs() <= 1e-12 + 1e-9 * d,
+                "k = 0 conductor = dielectric at eta {eta}, u {u}: {c} vs {d}"
+            );
         }
         let n = f_dielectric(1.0, eta);
         let r0 = ((eta - 1.0) / (eta + 1.0)).powi(2);
@@ -139,13 +167,22 @@ fn phong_normalisations_do_what_they_claim() {
     for n in [0.0f64, 1.0, 8.0, 32.0, 128.0] {
         // Normal incidence v = n: r·v = cos θl, so the albedo of the normalised Phong BRDF is 1.
         let a = hemisphere(|t| fs_phong_normalized(1.0 - t.cos(), n) * t.cos());
-        assert!((a - 1.0).abs() < 1e-4, "phong-normalized albedo at n = {n}: {a}");
+        assert!(
+            (a - 1.0).abs() < 1e-4,
+            "phong-normalized albedo at n = {n}: {a}"
+        );
         // Blinn-Phong at v = n: n·h = cos(θl/2). Exact normalisation: albedo 1.
         let b = hemisphere(|t| fs_blinn_phong_normalized(1.0 - (t / 2.0).cos(), n, 0.0) * t.cos());
-        assert!((b - 1.0).abs() < 1e-4, "exact Blinn-Phong albedo at n = {n}: {b}");
+        assert!(
+            (b - 1.0).abs() < 1e-4,
+            "exact Blinn-Phong albedo at n = {n}: {b}"
+        );
         // The seed's constant normalises the lobe without the cosine factor.
         let s = hemisphere(|t| fs_blinn_phong_normalized(1.0 - (t / 2.0).cos(), n, 2.0));
-        assert!((s - 1.0).abs() < 1e-4, "seed Blinn-Phong lobe integral at n = {n}: {s}");
+        assert!(
+            (s - 1.0).abs() < 1e-4,
+            "seed Blinn-Phong lobe integral at n = {n}: {s}"
+        );
         // (n+8)/(8π) is an approximation: within 10% of exact for n ≥ 8.
         if n >= 8.0 {
             let r = blinn_phong_norm(n, 1.0) / blinn_phong_norm(n, 0.0);
@@ -162,7 +199,11 @@ fn cos_pow_is_accurate_for_huge_exponents() {
     assert!((v - exact).abs() < 1e-15);
     let v32 = cos_pow(1e-7f32, 1e6f32) as f64;
     assert!((v32 - exact).abs() / exact < 1e-6, "f32 {v32} vs {exact}");
-    assert_eq!(cos_pow(0.5f64, 0.0), 1.0, "pow(x, 0) = 1, including the constant lobe");
+    assert_eq!(
+        cos_pow(0.5f64, 0.0),
+        1.0,
+        "pow(x, 0) = 1, including the constant lobe"
+    );
     assert_eq!(cos_pow(1.5f64, 4.0), 0.0, "below the lobe's horizon");
 }
 

@@ -26,7 +26,11 @@ fn is_f64<T: Real>() -> bool {
 /// Twin of `log1p_over_x`: log(1+x)/x, 1 at x = 0.
 pub fn log1p_over_x<T: Real>(x: T) -> T {
     if is_f64::<T>() {
-        return if x == T::zero() { T::one() } else { x.ln_1p() / x };
+        return if x == T::zero() {
+            T::one()
+        } else {
+            x.ln_1p() / x
+        };
     }
     if x.abs() < T::lit(0.25) {
         let mut s = T::one() / T::lit(13.0);
@@ -46,7 +50,11 @@ pub fn log1p_<T: Real>(x: T) -> T {
 /// Twin of `expm1_over_x`: (exp(x)-1)/x, 1 at x = 0.
 pub fn expm1_over_x<T: Real>(x: T) -> T {
     if is_f64::<T>() {
-        return if x == T::zero() { T::one() } else { x.exp_m1() / x };
+        return if x == T::zero() {
+            T::one()
+        } else {
+            x.exp_m1() / x
+        };
     }
     if x.abs() < T::lit(0.5) {
         let mut s = T::one() + x / T::lit(11.0);
@@ -93,7 +101,11 @@ pub fn atan_unit<T: Real>(t: T) -> T {
 /// Twin of `atan2_`.
 pub fn atan2_<T: Real>(y: T, x: T) -> T {
     if is_f64::<T>() {
-        return if y == T::zero() && x == T::zero() { T::zero() } else { y.atan2(x) };
+        return if y == T::zero() && x == T::zero() {
+            T::zero()
+        } else {
+            y.atan2(x)
+        };
     }
     let (ay, ax) = (y.abs(), x.abs());
     if ay == T::zero() && ax == T::zero() {
@@ -120,15 +132,25 @@ mod tests {
     use super::*;
     #[test]
     fn f32_series_match_f64_library() {
-        for &x in &[-0.9f64, -0.3, -0.2499, -1e-3, -1e-8, 0.0, 1e-8, 0.1, 0.24, 0.3, 2.0] {
+        for &x in &[
+            -0.9f64, -0.3, -0.2499, -1e-3, -1e-8, 0.0, 1e-8, 0.1, 0.24, 0.3, 2.0,
+        ] {
             let a = log1p_over_x(x as f32) as f64;
             let b = log1p_over_x(x);
-            assert!((a - b).abs() <= 3e-7 * b.abs(), "log1p_over_x({x}) {a} vs {b}");
+            assert!(
+                (a - b).abs() <= 3e-7 * b.abs(),
+                "log1p_over_x({x}) {a} vs {b}"
+            );
         }
-        for &x in &[-40.0f64, -2.0, -0.49, -1e-6, 0.0, 1e-6, 0.3, 0.49, 0.51, 20.0] {
+        for &x in &[
+            -40.0f64, -2.0, -0.49, -1e-6, 0.0, 1e-6, 0.3, 0.49, 0.51, 20.0,
+        ] {
             let a = expm1_over_x(x as f32) as f64;
             let b = expm1_over_x(x);
-            assert!((a - b).abs() <= 5e-7 * b.abs(), "expm1_over_x({x}) {a} vs {b}");
+            assert!(
+                (a - b).abs() <= 5e-7 * b.abs(),
+                "expm1_over_x({x}) {a} vs {b}"
+            );
         }
         assert_eq!(a_minus_1_over_log_a(1.0f64), 1.0);
     }

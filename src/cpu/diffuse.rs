@@ -42,7 +42,14 @@ fn wider<T: Real>(n_dot_l: T, sin_l: T, n_dot_v: T, sin_v: T) -> (T, T, T, T) {
 }
 
 /// Twin of `fd_oren_nayar` (Oren & Nayar 1994 eq. 30-32, L1 term, stable form).
-pub fn fd_oren_nayar<T: Real>(n_dot_l: T, sin_l: T, n_dot_v: T, sin_v: T, cos_phi: T, sigma: T) -> T {
+pub fn fd_oren_nayar<T: Real>(
+    n_dot_l: T,
+    sin_l: T,
+    n_dot_v: T,
+    sin_v: T,
+    cos_phi: T,
+    sigma: T,
+) -> T {
     let s2 = sigma * sigma;
     let (cos_a, sin_a, cos_b, sin_b) = wider(n_dot_l, sin_l, n_dot_v, sin_v);
     let alpha = atan2_(sin_a, cos_a);

@@ -63,7 +63,11 @@ impl<T: Real> Rgb<T> {
     }
     /// Channel-wise combination.
     pub fn zip(self, o: Self, f: impl Fn(T, T) -> T) -> Self {
-        Rgb([f(self.0[0], o.0[0]), f(self.0[1], o.0[1]), f(self.0[2], o.0[2])])
+        Rgb([
+            f(self.0[0], o.0[0]),
+            f(self.0[1], o.0[1]),
+            f(self.0[2], o.0[2]),
+        ])
     }
     /// Converts from the GPU's f32 triple.
     pub fn from_f32(v: [f32; 3]) -> Self {

@@ -76,18 +76,102 @@ pub struct ParamSpec {
 
 /// Every parameter.
 pub const PARAMS: &[ParamSpec] = &[
-    ParamSpec { name: "albedo", channels: 3, min: 0.0, max: 1.0, min_exclusive: false, help: "base colour rho (default 0.8,0.6,0.4)" },
-    ParamSpec { name: "metallic", channels: 1, min: 0.0, max: 1.0, min_exclusive: false, help: "metalness (default 0)" },
-    ParamSpec { name: "f0", channels: 3, min: 0.0, max: 1.0, min_exclusive: false, help: "Schlick F0 (default mix(0.04, albedo, metallic))" },
-    ParamSpec { name: "f90", channels: 1, min: 0.0, max: 1.0, min_exclusive: false, help: "Schlick F90 (default 1)" },
-    ParamSpec { name: "ior", channels: 1, min: 0.0, max: 100.0, min_exclusive: true, help: "dielectric relative IOR (default 1.5)" },
-    ParamSpec { name: "eta", channels: 3, min: 0.0, max: 100.0, min_exclusive: true, help: "conductor IOR real part (default gold 0.183,0.421,1.373)" },
-    ParamSpec { name: "k", channels: 3, min: 0.0, max: 100.0, min_exclusive: false, help: "conductor extinction (default gold 3.424,2.346,1.770)" },
-    ParamSpec { name: "exponent", channels: 1, min: 0.0, max: 1e7, min_exclusive: false, help: "Phong-family exponent n (default: Blinn n = 2/alpha^2 - 2, Phong n/4)" },
-    ParamSpec { name: "gamma", channels: 1, min: 0.0, max: 50.0, min_exclusive: true, help: "GTR exponent gamma (default 2 = GGX)" },
-    ParamSpec { name: "oren_nayar_l2", channels: 1, min: 0.0, max: 1.0, min_exclusive: false, help: "Oren-Nayar inter-reflection term: 0 off, 1 on (default 0)" },
-    ParamSpec { name: "specular", channels: 3, min: 0.0, max: 100.0, min_exclusive: false, help: "Phong-family specular colour (default 1,1,1)" },
-    ParamSpec { name: "blinn_norm", channels: 1, min: 0.0, max: 2.0, min_exclusive: false, help: "Blinn-Phong normalisation: 0 exact, 1 (n+8)/(8 pi), 2 seed (default 0)" },
+    ParamSpec {
+        name: "albedo",
+        channels: 3,
+        min: 0.0,
+        max: 1.0,
+        min_exclusive: false,
+        help: "base colour rho (default 0.8,0.6,0.4)",
+    },
+    ParamSpec {
+        name: "metallic",
+        channels: 1,
+        min: 0.0,
+        max: 1.0,
+        min_exclusive: false,
+        help: "metalness (default 0)",
+    },
+    ParamSpec {
+        name: "f0",
+        channels: 3,
+        min: 0.0,
+        max: 1.0,
+        min_exclusive: false,
+        help: "Schlick F0 (default mix(0.04, albedo, metallic))",
+    },
+    ParamSpec {
+        name: "f90",
+        channels: 1,
+        min: 0.0,
+        max: 1.0,
+        min_exclusive: false,
+        help: "Schlick F90 (default 1)",
+    },
+    ParamSpec {
+        name: "ior",
+        channels: 1,
+        min: 0.0,
+        max: 100.0,
+        min_exclusive: true,
+        help: "dielectric relative IOR (default 1.5)",
+    },
+    ParamSpec {
+        name: "eta",
+        channels: 3,
+        min: 0.0,
+        max: 100.0,
+        min_exclusive: true,
+        help: "conductor IOR real part (default gold 0.183,0.421,1.373)",
+    },
+    ParamSpec {
+        name: "k",
+        channels: 3,
+        min: 0.0,
+        max: 100.0,
+        min_exclusive: false,
+        help: "conductor extinction (default gold 3.424,2.346,1.770)",
+    },
+    ParamSpec {
+        name: "exponent",
+        channels: 1,
+        min: 0.0,
+        max: 1e7,
+        min_exclusive: false,
+        help: "Phong-family exponent n (default: Blinn n = 2/alpha^2 - 2, Phong n/4)",
+    },
+    ParamSpec {
+        name: "gamma",
+        channels: 1,
+        min: 0.0,
+        max: 50.0,
+        min_exclusive: true,
+        help: "GTR exponent gamma (default 2 = GGX)",
+    },
+    ParamSpec {
+        name: "oren_nayar_l2",
+        channels: 1,
+        min: 0.0,
+        max: 1.0,
+        min_exclusive: false,
+        help: "Oren-Nayar inter-reflection term: 0 off, 1 on (default 0)",
+    },
+    ParamSpec {
+        name: "specular",
+        channels: 3,
+        min: 0.0,
+        max: 100.0,
+        min_exclusive: false,
+        help: "Phong-family specular colour (default 1,1,1)",
+    },
+    ParamSpec {
+        name: "blinn_norm",
+        channels: 1,
+        min: 0.0,
+        max: 2.0,
+        min_exclusive: false,
+        help: "Blinn-Phong normalisation: 0 exact, 1 (n+8)/(8 pi), 2 seed (default 0)",
+    },
 ];
 
 /// A complete BRDF: one term per role plus its numbers.
@@ -269,7 +353,11 @@ impl Model {
                 .unwrap_or_default();
             Error::invalid(format!(
                 "unknown preset `{name}`{hint}; presets: {}",
-                PRESETS.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+                PRESETS
+                    .iter()
+                    .map(|p| p.name)
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ))
         })?;
         let mut m = Model::parse_terms(p.spec)?;
@@ -303,9 +391,9 @@ impl Model {
         let mut fresnel = None;
         let mut weighting = None;
         for part in spec.split(',').map(str::trim).filter(|p| !p.is_empty()) {
-            let (k, v) = part.split_once('=').ok_or_else(|| {
-                Error::invalid(format!("model term `{part}` is not KEY=VALUE"))
-            })?;
+            let (k, v) = part
+                .split_once('=')
+                .ok_or_else(|| Error::invalid(format!("model term `{part}` is not KEY=VALUE")))?;
             let dup = |set: bool| {
                 if set {
                     Err(Error::invalid(format!("model term `{k}` given twice")))

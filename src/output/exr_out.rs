@@ -20,7 +20,10 @@ pub struct Slice {
 }
 
 fn text(s: &str) -> Text {
-    let ascii: String = s.chars().map(|c| if c.is_ascii() { c } else { '?' }).collect();
+    let ascii: String = s
+        .chars()
+        .map(|c| if c.is_ascii() { c } else { '?' })
+        .collect();
     Text::new_or_none(ascii.as_str()).unwrap_or_else(|| Text::from("?"))
 }
 
@@ -34,20 +37,37 @@ impl Slice {
                 return Err(Error::invalid("EXR layer size does not match the slice"));
             }
             for (c, name) in ["R", "G", "B"].iter().enumerate() {
-                let full = if prefix.is_empty() { name.to_string() } else { format!("{prefix}.{name}") };
+                let full = if prefix.is_empty() {
+                    name.to_string()
+                } else {
+                    format!("{prefix}.{name}")
+                };
                 let samples: Vec<f32> = (0..n).map(|i| data[i * 3 + c]).collect();
                 channels.push(AnyChannel::new(text(&full), FlatSamples::F32(samples)));
             }
         }
         let mut attrs = LayerAttributes::named(text("vkbrdf"));
         for (k, v) in &self.attributes {
-            attrs.other.insert(text(&format!("vkbrdf:{k}")), AttributeValue::Text(text(v)));
+            attrs
+                .other
+                .insert(text(&format!("vkbrdf:{k}")), AttributeValue::Text(text(v)));
         }
-        let encoding = Encoding { compression: Compression::ZIP16, ..Encoding::default() };
-        let layer = Layer::new((self.width, self.height), attrs, encoding, AnyChannels::sort(channels.into()));
+        let encoding = Encoding {
+            compression: Compression::ZIP16,
+            ..Encoding::default()
+        };
+        let layer = Layer::new(
+            (self.width, self.height),
+            attrs,
+            encoding,
+            AnyChannels::sort(channels.into()),
+        );
         let image = Image::from_layer(layer);
         let mut bytes = std::io::Cursor::new(Vec::new());
-        image.write().to_buffered(&mut bytes).map_err(|e| Error::io(path, e))?;
+        image
+            .write()
+            .to_buffered(&mut bytes)
+            .map_err(|e| Error::io(path, e))?;
         super::write_bytes(path, bytes.get_ref())
     }
 }
@@ -56,7 +76,13 @@ impl Slice {
 pub fn read_rgb(path: &Path) -> Result<(usize, usize, Vec<f32>)> {
     let img = read_first_rgba_layer_from_file(
         path,
-        |res, _| (res.width(), res.height(), vec![0f32; res.width() * res.height() * 3]),
+        |res, _| {
+            (
+                res.width(),
+                res.height(),
+                vec![0f32; res.width() * res.height() * 3],
+            )
+        },
         |(w, _, v), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
             let i = (pos.y() * *w + pos.x()) * 3;
             v[i] = r;

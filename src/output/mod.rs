@@ -13,22 +13,41 @@ use crate::error::{Error, Result};
 
 /// Writes a file atomically: `fill` writes into a temporary file beside `path`, then it is synced
 /// and renamed over `path`.
-pub fn atomic_write(path: &Path, fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<()> {
+pub fn atomic_write(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<()> {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
     if !dir.is_dir() {
-        return Err(Error::io(path, format!("folder {} does not exist", dir.display())));
+        return Err(Error::io(
+            path,
+            format!("folder {} does not exist", dir.display()),
+        ));
     }
     let mut tmp = tempfile::Builder::new()
         .prefix(".vkbrdf-partial-")
         .tempfile_in(dir)
-        .map_err(|e| Error::io(path, format!("cannot create a file in {}: {e}", dir.display())))?;
+        .map_err(|e| {
+            Error::io(
+                path,
+                format!("cannot create a file in {}: {e}", dir.display()),
+            )
+        })?;
     {
         let mut w = std::io::BufWriter::new(tmp.as_file_mut());
         fill(&mut w).map_err(|e| Error::io(path, e))?;
         w.flush().map_err(|e| Error::io(path, e))?;
+    }
+    // tempfile creates 0600; results are ordinary files (0644 before the umask).
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = tmp
+            .as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644));
     }
     tmp.as_file().sync_all().map_err(|e| Error::io(path, e))?;
     tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
@@ -70,7 +89,10 @@ pub fn check_writable(path: &Path) -> Result<()> {
         _ => Path::new("."),
     };
     if !dir.is_dir() {
-        return Err(Error::io(path, format!("folder {} does not exist", dir.display())));
+        return Err(Error::io(
+            path,
+            format!("folder {} does not exist", dir.display()),
+        ));
     }
     if path.is_dir() {
         return Err(Error::io(path, "is a folder"));

@@ -6,14 +6,35 @@ use crate::error::{Error, Result};
 
 /// Every shader source, by path relative to `shaders/`.
 pub const SOURCES: &[(&str, &str)] = &[
-    ("brdf/common.glsl", include_str!("../../shaders/brdf/common.glsl")),
-    ("brdf/geometry.glsl", include_str!("../../shaders/brdf/geometry.glsl")),
+    (
+        "brdf/common.glsl",
+        include_str!("../../shaders/brdf/common.glsl"),
+    ),
+    (
+        "brdf/geometry.glsl",
+        include_str!("../../shaders/brdf/geometry.glsl"),
+    ),
     ("brdf/ndf.glsl", include_str!("../../shaders/brdf/ndf.glsl")),
-    ("brdf/visibility.glsl", include_str!("../../shaders/brdf/visibility.glsl")),
-    ("brdf/fresnel.glsl", include_str!("../../shaders/brdf/fresnel.glsl")),
-    ("brdf/diffuse.glsl", include_str!("../../shaders/brdf/diffuse.glsl")),
-    ("brdf/phong.glsl", include_str!("../../shaders/brdf/phong.glsl")),
-    ("brdf/brdf.glsl", include_str!("../../shaders/brdf/brdf.glsl")),
+    (
+        "brdf/visibility.glsl",
+        include_str!("../../shaders/brdf/visibility.glsl"),
+    ),
+    (
+        "brdf/fresnel.glsl",
+        include_str!("../../shaders/brdf/fresnel.glsl"),
+    ),
+    (
+        "brdf/diffuse.glsl",
+        include_str!("../../shaders/brdf/diffuse.glsl"),
+    ),
+    (
+        "brdf/phong.glsl",
+        include_str!("../../shaders/brdf/phong.glsl"),
+    ),
+    (
+        "brdf/brdf.glsl",
+        include_str!("../../shaders/brdf/brdf.glsl"),
+    ),
     ("eval.comp", include_str!("../../shaders/eval.comp")),
     ("probe.comp", include_str!("../../shaders/probe.comp")),
 ];
@@ -58,7 +79,10 @@ pub fn compile_with(entry: &str, defines: &str, variant: &str, optimize: bool) -
     let full = format!("{version}\n{defines}#line 2\n{body}");
     let compiler = shaderc::Compiler::new().map_err(|e| err(e.to_string()))?;
     let mut opts = shaderc::CompileOptions::new().map_err(|e| err(e.to_string()))?;
-    opts.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_2 as u32);
+    opts.set_target_env(
+        shaderc::TargetEnv::Vulkan,
+        shaderc::EnvVersion::Vulkan1_2 as u32,
+    );
     opts.set_optimization_level(if optimize {
         shaderc::OptimizationLevel::Performance
     } else {
@@ -74,7 +98,13 @@ pub fn compile_with(entry: &str, defines: &str, variant: &str, optimize: bool) -
             .ok_or_else(|| format!("cannot resolve #include \"{name}\" from {requester}"))
     });
     let art = compiler
-        .compile_into_spirv(&full, shaderc::ShaderKind::Compute, entry, "main", Some(&opts))
+        .compile_into_spirv(
+            &full,
+            shaderc::ShaderKind::Compute,
+            entry,
+            "main",
+            Some(&opts),
+        )
         .map_err(|e| err(e.to_string()))?;
     Ok(art.as_binary().to_vec())
 }
@@ -83,8 +113,14 @@ pub fn compile_with(entry: &str, defines: &str, variant: &str, optimize: bool) -
 mod tests {
     #[test]
     fn include_paths_resolve_relative_to_the_includer() {
-        assert_eq!(super::resolve("eval.comp", "brdf/brdf.glsl"), "brdf/brdf.glsl");
-        assert_eq!(super::resolve("brdf/brdf.glsl", "common.glsl"), "brdf/common.glsl");
+        assert_eq!(
+            super::resolve("eval.comp", "brdf/brdf.glsl"),
+            "brdf/brdf.glsl"
+        );
+        assert_eq!(
+            super::resolve("brdf/brdf.glsl", "common.glsl"),
+            "brdf/common.glsl"
+        );
         assert_eq!(super::resolve("brdf/x.glsl", "../eval.comp"), "eval.comp");
     }
 }

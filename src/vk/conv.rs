@@ -64,7 +64,10 @@ mod tests {
     use super::*;
     #[test]
     fn versions() {
-        assert_eq!(version_string(vk::make_api_version(0, 1, 3, 238)), "1.3.238");
+        assert_eq!(
+            version_string(vk::make_api_version(0, 1, 3, 238)),
+            "1.3.238"
+        );
         assert!(at_least_1_2("1.2.0") && at_least_1_2("1.3.1") && !at_least_1_2("1.1.9"));
     }
 }

@@ -106,7 +106,8 @@ unsafe extern "system" fn debug_callback(
     user: *mut c_void,
 ) -> vk::Bool32 {
     if severity.intersects(
-        vk::DebugUtilsMessageSeverityFlagsEXT::WARNING | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+        vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
+            | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
     ) && !data.is_null()
         && !user.is_null()
     {
@@ -116,7 +117,9 @@ unsafe extern "system" fn debug_callback(
             let msg = if (*data).p_message.is_null() {
                 "(no message)".to_string()
             } else {
-                CStr::from_ptr((*data).p_message).to_string_lossy().into_owned()
+                CStr::from_ptr((*data).p_message)
+                    .to_string_lossy()
+                    .into_owned()
             };
             let sink = &*(user as *const Mutex<Vec<String>>);
             if let Ok(mut v) = sink.lock() {
@@ -155,10 +158,7 @@ pub fn validation_layer_installed() -> bool {
     load_entry().is_ok_and(|e| has_layer(&e, c"VK_LAYER_KHRONOS_validation"))
 }
 
-fn create_instance(
-    entry: &ash::Entry,
-    validation: bool,
-) -> Result<ash::Instance> {
+fn create_instance(entry: &ash::Entry, validation: bool) -> Result<ash::Instance> {
     let app = vk::ApplicationInfo::default()
         .application_name(c"vkbrdf")
         .engine_name(c"vkbrdf")
@@ -493,8 +493,8 @@ impl Gpu {
             .queue_create_infos(&qinfo)
             .enabled_features(&enabled);
         // SAFETY: all pointers in dinfo refer to locals alive for the call.
-        let device = unsafe { instance.create_device(pd, &dinfo, None) }
-            .map_err(vkerr("vkCreateDevice"))?;
+        let device =
+            unsafe { instance.create_device(pd, &dinfo, None) }.map_err(vkerr("vkCreateDevice"))?;
         let allocator = match Allocator::new(&AllocatorCreateDesc {
             instance: instance.clone(),
             device: device.clone(),
@@ -530,8 +530,8 @@ impl Gpu {
             .queue_family_index(family)
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
         // SAFETY: valid device and create info.
-        let pool = unsafe { d.create_command_pool(&pinfo, None) }
-            .map_err(vkerr("vkCreateCommandPool"))?;
+        let pool =
+            unsafe { d.create_command_pool(&pinfo, None) }.map_err(vkerr("vkCreateCommandPool"))?;
         let ainfo = vk::CommandBufferAllocateInfo::default()
             .command_pool(pool)
             .level(vk::CommandBufferLevel::PRIMARY)
@@ -685,8 +685,8 @@ impl Gpu {
         let d = &self.shared.device;
         let minfo = vk::ShaderModuleCreateInfo::default().code(spirv);
         // SAFETY: `spirv` is a complete module produced by shaderc.
-        let module =
-            unsafe { d.create_shader_module(&minfo, None) }.map_err(vkerr("vkCreateShaderModule"))?;
+        let module = unsafe { d.create_shader_module(&minfo, None) }
+            .map_err(vkerr("vkCreateShaderModule"))?;
         let binds: Vec<_> = (0..bindings)
             .map(|b| {
                 vk::DescriptorSetLayoutBinding::default()
@@ -729,12 +729,11 @@ impl Gpu {
             .stage(stage)
             .layout(p.layout)];
         // SAFETY: module and layout are valid and match the shader's interface.
-        p.pipeline =
-            unsafe { d.create_compute_pipelines(vk::PipelineCache::null(), &cinfo, None) }
-                .map_err(|(_, r)| Error::Vk {
-                    call: "vkCreateComputePipelines",
-                    result: r,
-                })?[0];
+        p.pipeline = unsafe { d.create_compute_pipelines(vk::PipelineCache::null(), &cinfo, None) }
+            .map_err(|(_, r)| Error::Vk {
+                call: "vkCreateComputePipelines",
+                result: r,
+            })?[0];
         Ok(p)
     }
 
@@ -748,7 +747,9 @@ impl Gpu {
         groups: [u32; 3],
     ) -> Result<f64> {
         if buffers.len() != p.bindings as usize || push.len() > p.push_size.max(4) as usize {
-            return Err(Error::invalid("dispatch does not match its pipeline layout"));
+            return Err(Error::invalid(
+                "dispatch does not match its pipeline layout",
+            ));
         }
         let max = self.info.max_workgroup_count_x;
         if groups.iter().any(|&g| g == 0 || g > max) {
@@ -883,11 +884,12 @@ impl Gpu {
         if let Some(q) = self.queries {
             let mut ts = [0u64; 2];
             // SAFETY: both queries were written by the finished submission.
-            let ok = unsafe {
-                d.get_query_pool_results(q, 0, &mut ts, vk::QueryResultFlags::TYPE_64)
-            };
+            let ok =
+                unsafe { d.get_query_pool_results(q, 0, &mut ts, vk::QueryResultFlags::TYPE_64) };
             if ok.is_ok() && ts[1] >= ts[0] {
-                return Ok((ts[1] - ts[0]) as f64 * f64::from(self.info.timestamp_period_ns) * 1e-9);
+                return Ok((ts[1] - ts[0]) as f64
+                    * f64::from(self.info.timestamp_period_ns)
+                    * 1e-9);
             }
         }
         Ok(wall)

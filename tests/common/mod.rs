@@ -31,7 +31,11 @@ pub fn evaluator() -> Option<&'static Evaluator> {
 /// Fails if the validation layer reported anything.
 pub fn assert_no_validation_messages(ev: &Evaluator) {
     let msgs = ev.gpu().take_validation_messages();
-    assert!(msgs.is_empty(), "validation layer messages:\n{}", msgs.join("\n"));
+    assert!(
+        msgs.is_empty(),
+        "validation layer messages:\n{}",
+        msgs.join("\n")
+    );
 }
 
 /// A grid from axis strings and α values.
@@ -48,5 +52,10 @@ pub fn grid(ti: &str, to: &str, phi: &str, alphas: &[f64]) -> Grid {
 
 /// The hard grid of the parity requirement: 0° and 90° included, α from 1e-4 to 1.
 pub fn hard_grid() -> Grid {
-    grid("0:90:31", "0:90:31", "0:360:37", &[1e-4, 1e-3, 1e-2, 0.1, 0.3, 0.6, 1.0])
+    grid(
+        "0:90:31",
+        "0:90:31",
+        "0:360:37",
+        &[1e-4, 1e-3, 1e-2, 0.1, 0.3, 0.6, 1.0],
+    )
 }

@@ -1,0 +1,69 @@
+//! Throughput of every preset, side by side in one run on the same grid: GPU kernel only
+//! (timestamp queries), GPU end to end (upload, dispatch, readback), CPU f32 on all cores, CPU f64.
+//!
+//! `cargo bench --bench throughput`; set VKBRDF_BENCH_GRID=small for a quick pass.
+
+use std::time::Duration;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use vkbrdf::eval::{eval_cpu, rounded_dirs};
+use vkbrdf::grid::{Axis, Grid};
+use vkbrdf::model::PRESETS;
+use vkbrdf::{Evaluator, Model};
+
+fn grid() -> Grid {
+    let small = std::env::var("VKBRDF_BENCH_GRID").is_ok_and(|v| v == "small");
+    let (n, p, r) = if small { (23, 37, 4) } else { (46, 73, 8) };
+    let ax = |e: f64, n| Axis {
+        start: 0.0,
+        end: e,
+        count: n,
+        midpoints: false,
+    };
+    let vals: Vec<f64> = (0..r)
+        .map(|k| 0.05 + 0.95 * k as f64 / (r - 1) as f64)
+        .collect();
+    Grid::new(ax(90.0, n), ax(90.0, n), ax(360.0, p), &vals, false).expect("bench grid")
+}
+
+fn bench(c: &mut Criterion) {
+    let grid = grid();
+    let ev = Evaluator::new(&Default::default()).ok();
+    let dirs = rounded_dirs(&grid);
+    for p in PRESETS {
+        let model = Model::preset(p.name).expect("preset");
+        let mut g = c.benchmark_group(p.name);
+        g.throughput(Throughput::Elements(grid.points() as u64));
+        g.sample_size(10)
+            .measurement_time(Duration::from_secs(3))
+            .warm_up_time(Duration::from_millis(500));
+        if let Some(ev) = &ev {
+            let name = format!("gpu_kernel ({})", ev.device().name);
+            g.bench_function(name, |b| {
+                b.iter_custom(|iters| {
+                    let mut t = 0.0;
+                    for _ in 0..iters {
+                        t += ev.eval(&model, &grid).expect("gpu eval").kernel_s;
+                    }
+                    Duration::from_secs_f64(t)
+                })
+            });
+            g.bench_function("gpu_end_to_end", |b| {
+                b.iter(|| ev.eval(&model, &grid).expect("gpu eval"))
+            });
+        } else {
+            eprintln!("no Vulkan device: GPU benchmarks skipped");
+        }
+        g.bench_function(
+            format!("cpu_f32 ({} threads)", rayon::current_num_threads()),
+            |b| b.iter(|| eval_cpu::<f32>(&model, &grid, &dirs)),
+        );
+        g.bench_function("cpu_f64", |b| {
+            b.iter(|| eval_cpu::<f64>(&model, &grid, &dirs))
+        });
+        g.finish();
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
