@@ -196,7 +196,7 @@ struct SliceArgs {
     /// Horizontal axis: theta-i, theta-o, phi or roughness (its samples come from the grid flags).
     #[arg(long, default_value = "theta-o")]
     x: String,
-    /// Vertical axis (row k = k-th sample).
+    /// Vertical axis (bottom row = first sample; y grows upwards).
     #[arg(long, default_value = "phi")]
     y: String,
     /// Fixed value of another axis, AXIS=VALUE (degrees, or r for roughness); repeatable.
@@ -608,7 +608,7 @@ fn slice(a: &SliceArgs) -> Result<ExitCode> {
         let attrs = vec![(
             "axes".to_string(),
             format!(
-                "x = theta_h in [0, 90] deg with MERL's square-root spacing (theta_h = 90 (k/(n-1))^2); y = theta_d in [0, 90] deg; phi_d = {} deg; r = {}",
+                "x = theta_h in [0, 90] deg with MERL's square-root spacing (theta_h = 90 (k/(n-1))^2); y = theta_d in [0, 90] deg, bottom row 0; phi_d = {} deg; r = {}",
                 a.phi_d, fixed[3]
             ),
         )];
@@ -669,7 +669,7 @@ fn slice(a: &SliceArgs) -> Result<ExitCode> {
         let attrs = vec![(
             "axes".to_string(),
             format!(
-                "x = {} ({} samples {:?}..{:?}), y = {} (row k = k-th sample), fixed theta_i={} theta_o={} phi={} r={}",
+                "x = {} ({} samples {:?}..{:?}), y = {} (bottom row = first sample), fixed theta_i={} theta_o={} phi={} r={}",
                 a.x,
                 w,
                 xs.first(),
@@ -708,8 +708,11 @@ fn slice(a: &SliceArgs) -> Result<ExitCode> {
                 } else {
                     (0, j * w + i)
                 };
+                // Row 0 is the top of the image: the last y sample (y grows upwards, as in a plot
+                // and in BRDF Explorer's image slice).
+                let row = h - 1 - j;
                 for c in 0..3 {
-                    img[(j * w + i) * 3 + c] = src((ri * npts + pi) * 3 + c);
+                    img[(row * w + i) * 3 + c] = src((ri * npts + pi) * 3 + c);
                 }
             }
         }
@@ -742,7 +745,7 @@ fn slice(a: &SliceArgs) -> Result<ExitCode> {
     }
     .write(&a.out)?;
     if let Some(p) = &a.png {
-        png_out::write_png(p, w, h, &gpu_img, auto_exposure(&gpu_img))?;
+        png_out::write_png_log(p, w, h, &gpu_img, 4.0)?;
     }
     println!(
         "{} [{}]: {}x{} slice -> {}",
@@ -753,20 +756,6 @@ fn slice(a: &SliceArgs) -> Result<ExitCode> {
         a.out.display()
     );
     Ok(ExitCode::SUCCESS)
-}
-
-/// Exposure mapping the 99th-percentile value to 1 (BRDF slices span many decades).
-fn auto_exposure(img: &[f32]) -> f32 {
-    let mut v: Vec<f32> = img
-        .iter()
-        .copied()
-        .filter(|x| x.is_finite() && *x > 0.0)
-        .collect();
-    if v.is_empty() {
-        return 1.0;
-    }
-    v.sort_by(f32::total_cmp);
-    1.0 / v[(v.len() - 1) * 99 / 100].max(1e-12)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -814,7 +803,7 @@ fn sphere(
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("png"));
     if is_png {
-        png_out::write_png(out, size, size, &img, 1.0)?;
+        png_out::write_png_clamped(out, size, size, &img)?;
     } else {
         Slice {
             width: size,
@@ -830,7 +819,7 @@ fn sphere(
         }
         .write(out)?;
         if let Some(p) = png {
-            png_out::write_png(p, size, size, &img, 1.0)?;
+            png_out::write_png_clamped(p, size, size, &img)?;
         }
     }
     println!("{}: sphere {size}x{size} -> {}", model.name, out.display());

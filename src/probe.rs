@@ -28,7 +28,7 @@ pub const TERMS: &[ProbeTerm] = &[
         id: 0,
         name: "d_gaussian",
         family: "ndf",
-        tolerance: 2e-4,
+        tolerance: 3e-5,
     },
     ProbeTerm {
         id: 1,
@@ -136,13 +136,13 @@ pub const TERMS: &[ProbeTerm] = &[
         id: 18,
         name: "fd_oren_nayar",
         family: "diffuse",
-        tolerance: 2e-5,
+        tolerance: 1e-5,
     },
     ProbeTerm {
         id: 19,
         name: "fd_oren_nayar_l2",
         family: "diffuse",
-        tolerance: 2e-5,
+        tolerance: 1e-5,
     },
     ProbeTerm {
         id: 20,

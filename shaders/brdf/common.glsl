@@ -21,6 +21,19 @@ float pow5_complement(float x) {
     return x * (5.0 + x * (-10.0 + x * (10.0 + x * (-5.0 + x))));
 }
 
+// 1 - cos(x) for |x| <= π/2 by its Taylor series (truncation < 1e-8): no cancellation for small x,
+// and no dependence on the built-in sin/cos, whose Vulkan bound is an absolute 2^-11.
+float one_minus_cos(float x) {
+    float z = x * x;
+    float s = 1.0 / 479001600.0;
+    s = 1.0 / 3628800.0 - z * s;
+    s = 1.0 / 40320.0 - z * s;
+    s = 1.0 / 720.0 - z * s;
+    s = 1.0 / 24.0 - z * s;
+    s = 0.5 - z * s;
+    return z * s;
+}
+
 // log(1+x)/x, continuous at x = 0. Series below |x| < 0.25 (truncation < 5e-9), else direct.
 float log1p_over_x(float x) {
     if (abs(x) < 0.25) {

@@ -36,7 +36,7 @@ float fd_frostbite(float n_dot_l, float n_dot_v, float l_dot_h, float linear_rou
 // f1 = (1/π)[C1 + cos φ C2 tan β + (1 - |cos φ|) C3 tan((α+β)/2)], α = max(θi,θo), β = min(θi,θo).
 // Stable forms: tan((α+β)/2) = (sin α + sin β)/(cos α + cos β); the C2 factor sin α - (2β/π)³, which
 // cancels as both angles reach 90°, is written with the complements δ = π/2 - θ (from atan2(cos, sin))
-// as (cos δa - 1) + u(3 - 3u + u²), u = 2δb/π.
+// as -(1 - cos δa) + u(3 - 3u + u²), u = 2δb/π.
 float fd_oren_nayar(float n_dot_l, float sin_l, float n_dot_v, float sin_v, float cos_phi, float sigma) {
     float s2 = sigma * sigma;
     bool l_wider = n_dot_l < n_dot_v; // θi > θo
@@ -54,7 +54,7 @@ float fd_oren_nayar(float n_dot_l, float sin_l, float n_dot_v, float sin_v, floa
     } else {
         float da = atan2_(cos_a, sin_a);
         float u = 2.0 * atan2_(cos_b, sin_b) / PI;
-        c2 = 0.45 * b_frac * (-2.0 * sq(sin(0.5 * da)) + u * (3.0 + u * (-3.0 + u)));
+        c2 = 0.45 * b_frac * (-one_minus_cos(da) + u * (3.0 + u * (-3.0 + u)));
     }
     float c3 = 0.125 * b_frac * sq(4.0 * alpha * beta / (PI * PI));
     float tan_b = sin_b / cos_b;

@@ -19,6 +19,20 @@ pub fn pow5_complement<T: Real>(x: T) -> T {
     x * (T::lit(5.0) + x * (T::lit(-10.0) + x * (T::lit(10.0) + x * (T::lit(-5.0) + x))))
 }
 
+/// Twin of `one_minus_cos` (2 sin²(x/2) in f64; the shader's series in f32).
+pub fn one_minus_cos<T: Real>(x: T) -> T {
+    if is_f64::<T>() {
+        let h = (T::lit(0.5) * x).sin();
+        return T::lit(2.0) * h * h;
+    }
+    let z = x * x;
+    let mut s = T::one() / T::lit(479_001_600.0);
+    for d in [3_628_800.0, 40320.0, 720.0, 24.0, 2.0] {
+        s = T::one() / T::lit(d) - z * s;
+    }
+    z * s
+}
+
 fn is_f64<T: Real>() -> bool {
     std::mem::size_of::<T>() == 8
 }

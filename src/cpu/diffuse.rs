@@ -1,6 +1,6 @@
 //! Twin of `shaders/brdf/diffuse.glsl`.
 
-use super::common::{atan2_, pow5, pow5_complement, sq};
+use super::common::{atan2_, one_minus_cos, pow5, pow5_complement, sq};
 use super::real::Real;
 
 /// Twin of `schlick_scalar`: F_Schlick(1, f90, u) without cancellation.
@@ -64,8 +64,7 @@ pub fn fd_oren_nayar<T: Real>(
         let u = T::lit(2.0) * atan2_(cos_b, sin_b) / pi;
         T::lit(0.45)
             * b_frac
-            * (T::lit(-2.0) * sq((T::lit(0.5) * da).sin())
-                + u * (T::lit(3.0) + u * (T::lit(-3.0) + u)))
+            * (-one_minus_cos(da) + u * (T::lit(3.0) + u * (T::lit(-3.0) + u)))
     };
     let c3 = T::lit(0.125) * b_frac * sq(T::lit(4.0) * alpha * beta / (pi * pi));
     let tan_b = sin_b / cos_b;

@@ -632,14 +632,11 @@ impl Model {
         let mut t: f64 = 1e-5;
         if k.specular == Specular::Microfacet {
             t = t.max(match k.ndf {
-                Ndf::Gaussian => 2e-4,
+                Ndf::Gaussian => 3e-5,
                 Ndf::Beckmann => 3e-5,
                 Ndf::Gtr => 3e-5,
                 _ => 1e-5,
             });
-        }
-        if matches!(k.diffuse, Diffuse::OrenNayar) {
-            t = t.max(2e-5);
         }
         if !matches!(k.specular, Specular::None | Specular::Microfacet) {
             t = t.max(3e-5);

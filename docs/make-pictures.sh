@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Regenerates the README's pictures (PNG previews of the EXR outputs) on the default device.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+B=target/release/vkbrdf
+cargo build --release -q
+out=docs/img
+tmp=$(mktemp -d)
+for m in classic oren-nayar-blinn frostbite ue4; do
+  $B sphere --model $m --light-theta 45 --roughness 0.4 --size 192 --out "$tmp/$m.exr" --png "$out/sphere-$m.png" >/dev/null
+done
+for m in ue4 frostbite; do
+  $B slice --model $m --rusinkiewicz --phi-d 90 --size 192 --fix roughness=0.4 --out "$tmp/r-$m.exr" --png "$out/rusinkiewicz-$m.png" >/dev/null
+done
+for d in gaussian beckmann ggx berry; do
+  $B slice --model "d=$d,g=smith-correlated,f=none" --term d --rusinkiewicz --size 192 --fix roughness=0.4 --out "$tmp/d-$d.exr" --png "$out/d-$d.png" >/dev/null
+done
+$B slice --model ue4 --x theta-o --y phi --theta-o 0:90:181 --phi 0:360:361 --fix theta-i=60 --fix roughness=0.3 --out "$tmp/ue4-to-phi.exr" --png "$out/ue4-theta-o-phi.png" >/dev/null
+rm -rf "$tmp"
+echo "pictures in $out/"
