@@ -48,10 +48,10 @@ void main() {
     case 18u: r.x = fd_oren_nayar(a.x, a.y, a.z, a.w, b.x, b.y); break;
     case 19u: r.x = fd_oren_nayar_l2(a.x, a.y, a.z, a.w, b.x, b.y); break;
     case 20u: r.x = fd_oren_nayar_fast(a.x, a.y, a.z, a.w); break;
-    case 21u: r.x = fs_phong(a.x, a.y); break;
-    case 22u: r.x = fs_phong_normalized(a.x, a.y); break;
-    case 23u: r.x = fs_blinn_phong(a.x, a.y); break;
-    case 24u: r.x = fs_blinn_phong_normalized(a.x, a.y, a.z); break;
+    case 21u: r.x = fs_phong(a.x, a.y, a.z); break;
+    case 22u: r.x = fs_phong_normalized(a.x, a.y, a.z); break;
+    case 23u: r.x = fs_blinn_phong(a.x, a.y, a.z); break;
+    case 24u: r.x = fs_blinn_phong_normalized(a.x, a.y, a.z, a.w); break;
     default: r = vec3(-1.0); break;
     }
     res[i] = vec4(r, 0.0);

@@ -35,6 +35,7 @@ pub mod parity;
 pub mod probe;
 pub mod shader;
 pub mod slice;
+pub mod stress;
 #[allow(unsafe_code)]
 pub mod vk;
 

@@ -103,6 +103,22 @@ enum Cmd {
         #[command(flatten)]
         d: DeviceArgs,
     },
+    /// The stability suite: hard cases on the GPU (f32) against the CPU (f64), with properties.
+    Stress {
+        #[command(flatten)]
+        m: ModelArgs,
+        /// Every term and preset instead of --model.
+        #[arg(long)]
+        all: bool,
+        /// Write the report as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Print every row, not only the failures and a per-model summary.
+        #[arg(long)]
+        verbose: bool,
+        #[command(flatten)]
+        d: DeviceArgs,
+    },
     /// The main job on an embedded default: ue4 and frostbite parity, throughput, EXR/.npy outputs.
     Demo {
         /// Output folder.
@@ -324,6 +340,33 @@ fn run(cli: Cli) -> Result<ExitCode> {
             })
         }
         Cmd::Demo { out, d } => demo(&out, &d),
+        Cmd::Stress {
+            m,
+            all,
+            json,
+            verbose,
+            d,
+        } => {
+            if let Some(j) = &json {
+                check_writable(j)?;
+            }
+            let models = if all {
+                vkbrdf::stress::all_models()
+            } else {
+                vec![m.build()?]
+            };
+            let ev = d.open()?;
+            let rep = vkbrdf::stress::run(&ev, &models, all)?;
+            print_stress(&rep, verbose);
+            if let Some(j) = &json {
+                write_json(j, &rep)?;
+            }
+            Ok(if rep.failures == 0 {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            })
+        }
     }
 }
 
@@ -566,6 +609,86 @@ fn print_parity(r: &vkbrdf::parity::ParityReport) {
         );
     }
     println!("  {}", if r.pass { "PASS" } else { "FAIL" });
+}
+
+fn print_stress(r: &vkbrdf::stress::Report, verbose: bool) {
+    println!(
+        "stability suite on {}: GPU f32 vs CPU f64 (rel floor 1e-6 of each case's max)",
+        r.device
+    );
+    println!(
+        "{:<44} {:<36} {:>7} {:>10} {:>8} {:>9} {:>10}  result",
+        "model", "case", "points", "max_rel", "tol", "nan/inf/-", "recip"
+    );
+    let mut last = String::new();
+    let mut model_rows = (0, 0);
+    for row in &r.rows {
+        if row.model != last {
+            if !last.is_empty() && !verbose {
+                println!(
+                    "{:<44} {} cases, {} failed",
+                    last, model_rows.0, model_rows.1
+                );
+            }
+            last = row.model.clone();
+            model_rows = (0, 0);
+        }
+        model_rows.0 += 1;
+        if !row.pass {
+            model_rows.1 += 1;
+        }
+        if verbose || !row.pass {
+            let recip = row
+                .reciprocity_max_rel
+                .map_or("n/a".to_string(), |x| format!("{x:.1e}"));
+            let failed: Vec<&str> = row
+                .properties
+                .iter()
+                .filter(|p| !p.1)
+                .map(|p| p.0.as_str())
+                .collect();
+            println!(
+                "{:<44} {:<36} {:>7} {:>10.2e} {:>8.0e} {:>4}/{:<4} {:>10}  {}",
+                row.model,
+                row.case,
+                row.points,
+                row.max_rel_err,
+                row.tolerance,
+                row.gpu_bad,
+                row.cpu_bad,
+                recip,
+                if row.pass {
+                    "ok".to_string()
+                } else {
+                    format!("FAIL: {}", failed.join("; "))
+                }
+            );
+            if let (false, Some((rec, a, g, c))) = (row.pass, row.worst) {
+                println!(
+                    "    worst at cos/sin ti {:e}/{:e} to {:e}/{:e} phi {:e}/{:e}, alpha {a:e}: gpu {g:.9e} ref {c:.9e}",
+                    rec[0], rec[1], rec[2], rec[3], rec[4], rec[5]
+                );
+            }
+        }
+    }
+    if !last.is_empty() && !verbose {
+        println!(
+            "{:<44} {} cases, {} failed",
+            last, model_rows.0, model_rows.1
+        );
+    }
+    for (name, ok, detail) in &r.limits {
+        println!(
+            "limit: {name}: {} ({detail})",
+            if *ok { "ok" } else { "FAIL" }
+        );
+    }
+    println!(
+        "{} rows, {} limits, {} failures",
+        r.rows.len(),
+        r.limits.len(),
+        r.failures
+    );
 }
 
 fn axis_of(name: &str) -> Result<usize> {

@@ -305,7 +305,17 @@ pub fn inputs(t: &ProbeTerm) -> Vec<Vec<[f64; 8]>> {
                     } else {
                         1e-9 * (2e9f64).powf(f64::from(k) / 400.0)
                     };
-                    grp.push([d, n, (k % 3) as f64, 0.0, 0.0, 0.0, 0.0, 0.0]);
+                    // x and d both exact to f32 (as the geometry provides them): pick d, then
+                    // take x = 1 - d in f32 where that is exact, else pick x and derive d.
+                    let d32 = d as f32;
+                    let x32 = 1.0f32 - d32;
+                    let (x, dd) = if f64::from(x32) == 1.0 - f64::from(d32) {
+                        (f64::from(x32), f64::from(d32))
+                    } else {
+                        let x = f64::from((1.0 - d) as f32);
+                        (x, f64::from((1.0 - x) as f32))
+                    };
+                    grp.push([x, dd, n, (k % 3) as f64, 0.0, 0.0, 0.0, 0.0]);
                 }
                 groups.push(grp);
             }
@@ -369,10 +379,10 @@ pub fn cpu_term(id: u32, a: &[f64; 8]) -> [f64; 3] {
             a[0], a[1], a[2], a[3], a[4], a[5],
         )),
         20 => s(diffuse::fd_oren_nayar_fast(a[0], a[1], a[2], a[3])),
-        21 => s(phong::fs_phong(a[0], a[1])),
-        22 => s(phong::fs_phong_normalized(a[0], a[1])),
-        23 => s(phong::fs_blinn_phong(a[0], a[1])),
-        24 => s(phong::fs_blinn_phong_normalized(a[0], a[1], a[2])),
+        21 => s(phong::fs_phong(a[0], a[1], a[2])),
+        22 => s(phong::fs_phong_normalized(a[0], a[1], a[2])),
+        23 => s(phong::fs_blinn_phong(a[0], a[1], a[2])),
+        24 => s(phong::fs_blinn_phong_normalized(a[0], a[1], a[2], a[3])),
         _ => s(common::sq(-1.0)),
     }
 }
@@ -398,31 +408,34 @@ pub struct ProbeReport {
     pub pass: bool,
 }
 
-/// Runs every term's probe on the device.
-pub fn run(ev: &Evaluator) -> Result<Vec<ProbeReport>> {
+/// Evaluates one probed term on the device at f32-rounded argument records.
+pub fn eval_term(ev: &Evaluator, id: u32, records: &[[f64; 8]]) -> Result<Vec<[f32; 3]>> {
     let pipe = ev.pipeline("probe.comp", "", "probe", 2, 12)?;
     let g = ev.gpu();
+    let args: Vec<f32> = records.iter().flat_map(|r| r.map(|x| x as f32)).collect();
+    let mut abuf = g.buffer((args.len() * 4) as u64, BufferUse::Upload, "probe args")?;
+    abuf.write(bytemuck::cast_slice(&args))?;
+    let rbuf = g.buffer(
+        (records.len() * 16) as u64,
+        BufferUse::Readback,
+        "probe results",
+    )?;
+    let (groups, row) = groups_for(records.len(), g.info().max_workgroup_count_x);
+    let push: [u32; 3] = [records.len() as u32, row, id];
+    g.dispatch(&pipe, &[&abuf, &rbuf], bytemuck::cast_slice(&push), groups)?;
+    let out: &[f32] = bytemuck::cast_slice(rbuf.read()?);
+    Ok((0..records.len())
+        .map(|i| [out[i * 4], out[i * 4 + 1], out[i * 4 + 2]])
+        .collect())
+}
+
+/// Runs every term's probe on the device.
+pub fn run(ev: &Evaluator) -> Result<Vec<ProbeReport>> {
     let mut reports = Vec::new();
     for t in TERMS {
         let groups = inputs(t);
         let flat: Vec<[f64; 8]> = groups.iter().flatten().copied().collect();
-        let args: Vec<f32> = flat.iter().flat_map(|r| r.map(|x| x as f32)).collect();
-        let mut abuf = g.buffer((args.len() * 4) as u64, BufferUse::Upload, "probe args")?;
-        abuf.write(bytemuck::cast_slice(&args))?;
-        let rbuf = g.buffer(
-            (flat.len() * 16) as u64,
-            BufferUse::Readback,
-            "probe results",
-        )?;
-        let (groups_xyz, row) = groups_for(flat.len(), g.info().max_workgroup_count_x);
-        let push: [u32; 3] = [flat.len() as u32, row, t.id];
-        g.dispatch(
-            &pipe,
-            &[&abuf, &rbuf],
-            bytemuck::cast_slice(&push),
-            groups_xyz,
-        )?;
-        let out: &[f32] = bytemuck::cast_slice(rbuf.read()?);
+        let out = eval_term(ev, t.id, &flat)?;
         let mut max_rel: f64 = 0.0;
         let mut ulps = Vec::new();
         let mut bad = 0;
@@ -433,7 +446,7 @@ pub fn run(ev: &Evaluator) -> Result<Vec<ProbeReport>> {
             let floor = (1e-6 * peak).max(f64::MIN_POSITIVE);
             for r in &refs {
                 for c in 0..3 {
-                    let gv = out[i * 4 + c];
+                    let gv = out[i][c];
                     if !gv.is_finite() || gv < 0.0 {
                         bad += 1;
                         continue;

@@ -166,19 +166,23 @@ fn oren_nayar_at_sigma_zero_is_lambert() {
 fn phong_normalisations_do_what_they_claim() {
     for n in [0.0f64, 1.0, 8.0, 32.0, 128.0] {
         // Normal incidence v = n: r·v = cos θl, so the albedo of the normalised Phong BRDF is 1.
-        let a = hemisphere(|t| fs_phong_normalized(1.0 - t.cos(), n) * t.cos());
+        let a = hemisphere(|t| fs_phong_normalized(t.cos(), 1.0 - t.cos(), n) * t.cos());
         assert!(
             (a - 1.0).abs() < 1e-4,
             "phong-normalized albedo at n = {n}: {a}"
         );
         // Blinn-Phong at v = n: n·h = cos(θl/2). Exact normalisation: albedo 1.
-        let b = hemisphere(|t| fs_blinn_phong_normalized(1.0 - (t / 2.0).cos(), n, 0.0) * t.cos());
+        let b = hemisphere(|t| {
+            fs_blinn_phong_normalized((t / 2.0).cos(), 1.0 - (t / 2.0).cos(), n, 0.0) * t.cos()
+        });
         assert!(
             (b - 1.0).abs() < 1e-4,
             "exact Blinn-Phong albedo at n = {n}: {b}"
         );
         // The seed's constant normalises the lobe without the cosine factor.
-        let s = hemisphere(|t| fs_blinn_phong_normalized(1.0 - (t / 2.0).cos(), n, 2.0));
+        let s = hemisphere(|t| {
+            fs_blinn_phong_normalized((t / 2.0).cos(), 1.0 - (t / 2.0).cos(), n, 2.0)
+        });
         assert!(
             (s - 1.0).abs() < 1e-4,
             "seed Blinn-Phong lobe integral at n = {n}: {s}"
@@ -194,17 +198,17 @@ fn phong_normalisations_do_what_they_claim() {
 #[test]
 fn cos_pow_is_accurate_for_huge_exponents() {
     // (1 - d)^n for d = 1e-7, n = 1e6: exp(n ln(1-d)) = exp(-0.1000000050000...)
-    let v: f64 = cos_pow(1e-7, 1e6);
+    let v: f64 = cos_pow(1.0 - 1e-7, 1e-7, 1e6);
     let exact = (1e6f64 * (-1e-7f64).ln_1p()).exp();
     assert!((v - exact).abs() < 1e-15);
-    let v32 = cos_pow(1e-7f32, 1e6f32) as f64;
+    let v32 = cos_pow(1.0 - 1e-7f32, 1e-7f32, 1e6f32) as f64;
     assert!((v32 - exact).abs() / exact < 1e-6, "f32 {v32} vs {exact}");
     assert_eq!(
-        cos_pow(0.5f64, 0.0),
+        cos_pow(0.5f64, 0.5, 0.0),
         1.0,
         "pow(x, 0) = 1, including the constant lobe"
     );
-    assert_eq!(cos_pow(1.5f64, 4.0), 0.0, "below the lobe's horizon");
+    assert_eq!(cos_pow(-0.5f64, 1.5, 4.0), 0.0, "below the lobe's horizon");
 }
 
 #[test]

@@ -133,13 +133,13 @@ vec3 specular(Geom g, Rough re, Params p, vec3 f) {
 #if SPECULAR == SPECULAR_MICROFACET
     return distribution(g, re, p) * visibility(g, re) * f;
 #elif SPECULAR == SPECULAR_PHONG
-    return p.specular.rgb * fs_phong(g.one_minus_r_dot_v, phong_exponent(re, p));
+    return p.specular.rgb * fs_phong(g.r_dot_v, g.one_minus_r_dot_v, phong_exponent(re, p));
 #elif SPECULAR == SPECULAR_PHONG_NORMALIZED
-    return p.specular.rgb * fs_phong_normalized(g.one_minus_r_dot_v, phong_exponent(re, p));
+    return p.specular.rgb * fs_phong_normalized(g.r_dot_v, g.one_minus_r_dot_v, phong_exponent(re, p));
 #elif SPECULAR == SPECULAR_BLINN_PHONG
-    return p.specular.rgb * fs_blinn_phong(g.one_minus_n_dot_h, phong_exponent(re, p));
+    return p.specular.rgb * fs_blinn_phong(g.n_dot_h, g.one_minus_n_dot_h, phong_exponent(re, p));
 #elif SPECULAR == SPECULAR_BLINN_PHONG_NORMALIZED
-    return p.specular.rgb * fs_blinn_phong_normalized(g.one_minus_n_dot_h, phong_exponent(re, p), p.blinn_norm);
+    return p.specular.rgb * fs_blinn_phong_normalized(g.n_dot_h, g.one_minus_n_dot_h, phong_exponent(re, p), p.blinn_norm);
 #else
     return vec3(0.0);
 #endif
@@ -168,11 +168,13 @@ vec3 eval_brdf(Geom g, Rough re, Params p) {
     vec3 fd = diffuse(g, re, p, lobe);
 #if WEIGHT == WEIGHT_UE4
     // Seed sample d (Karis 2013 as in LearnOpenGL): kD = (1 - F)(1 - metallic).
-    fd *= (vec3(1.0) - f) * (1.0 - p.metallic);
+    // max: rounding can put F a hair above 1 (F0 = F90 = 1), which would make f_r < 0.
+    fd *= max(vec3(1.0) - f, vec3(0.0)) * (1.0 - p.metallic);
 #elif WEIGHT == WEIGHT_ONE_MINUS_FD
     // Seed sample b: the specular is weighted by 1 - Fd, Fd = the sample's orenNayarDiffuse value
-    // (cosine included, no 1/π). max: Fd exceeds 1 for rough surfaces, which would make f_r < 0.
-    fs *= max(1.0 - PI * lobe * g.n_dot_l, 0.0);
+    // (cosine included, no 1/π; only with diffuse=oren-nayar-fast). max: Fd exceeds 1 for rough
+    // surfaces, which would make f_r < 0.
+    fs *= max(oren_nayar_fast_one_minus_fd(g.s_on, g.n_dot_l, g.n_dot_v, re.r), 0.0);
 #else
     // Metallic workflow: diffuse colour = albedo (1 - metallic).
     fd *= 1.0 - p.metallic;

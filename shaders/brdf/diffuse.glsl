@@ -77,15 +77,31 @@ float fd_oren_nayar_l2(float n_dot_l, float sin_l, float n_dot_v, float sin_v, f
     return INV_PI * 0.17 * s2 / (s2 + 0.13) * ((1.0 - cos_phi) + cos_phi * u * (2.0 - u));
 }
 
-// The qualitative Oren-Nayar of the seed's sample b (Oren & Nayar 1994 eq. (30) simplified, in the
-// dot-product form): (1/π)(A + B s / t), s = l·v - n·l n·v, t = max(n·l, n·v) if s ≥ 0 else 1,
-// A = 1 - 0.5σ²/(σ²+0.33), B = 0.45σ²/(σ²+0.09). s is passed as sin θi sin θo cos φ (no cancellation).
-float fd_oren_nayar_fast(float s, float n_dot_l, float n_dot_v, float sigma) {
+// A + B s / t of the qualitative model (π f_d / ρ, dimensionless): sample b's weight 1 - Fd needs
+// it without the 1/π round trip, which would leave 1 - Fd = ±1 ulp where it must be 0.
+float oren_nayar_fast_factor(float s, float n_dot_l, float n_dot_v, float sigma) {
     float s2 = sigma * sigma;
     float a = 1.0 - 0.5 * s2 / (s2 + 0.33);
     float b = 0.45 * s2 / (s2 + 0.09);
     float t = s >= 0.0 ? max(n_dot_l, n_dot_v) : 1.0;
-    return INV_PI * (a + b * s / t);
+    return a + b * s / t;
+}
+
+// Sample b's specular weight 1 - Fd = 1 - n·l (A + B s/t), as (1 - n·l) + n·l (0.5σ²/(σ²+0.33) - B s/t):
+// 1 - A is formed exactly, so the weight stays accurate where it is near 0 (smooth, normal incidence).
+float oren_nayar_fast_one_minus_fd(float s, float n_dot_l, float n_dot_v, float sigma) {
+    float s2 = sigma * sigma;
+    float one_minus_a = 0.5 * s2 / (s2 + 0.33);
+    float b = 0.45 * s2 / (s2 + 0.09);
+    float t = s >= 0.0 ? max(n_dot_l, n_dot_v) : 1.0;
+    return (1.0 - n_dot_l) + n_dot_l * (one_minus_a - b * s / t);
+}
+
+// The qualitative Oren-Nayar of the seed's sample b (Oren & Nayar 1994 eq. (30) simplified, in the
+// dot-product form): (1/π)(A + B s / t), s = l·v - n·l n·v, t = max(n·l, n·v) if s ≥ 0 else 1,
+// A = 1 - 0.5σ²/(σ²+0.33), B = 0.45σ²/(σ²+0.09). s is passed as sin θi sin θo cos φ (no cancellation).
+float fd_oren_nayar_fast(float s, float n_dot_l, float n_dot_v, float sigma) {
+    return INV_PI * oren_nayar_fast_factor(s, n_dot_l, n_dot_v, sigma);
 }
 
 #endif

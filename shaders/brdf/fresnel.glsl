@@ -41,12 +41,23 @@ vec3 f_conductor(float u, vec3 eta, vec3 k) {
     float s2 = 1.0 - c2;
     vec3 e2 = eta * eta;
     vec3 k2 = k * k;
-    vec3 t0 = e2 - k2 - vec3(s2);
+    vec3 e21 = (eta - 1.0) * (eta + 1.0);
+    vec3 t0 = e21 - k2 + vec3(c2); // η² - κ² - sin²θ
     vec3 a2pb2 = sqrt(t0 * t0 + 4.0 * e2 * k2);
-    // max: rounding can push these a hair below 0, and sqrt would give NaN.
-    vec3 a = sqrt(max(0.5 * (a2pb2 + t0), vec3(0.0)));
-    vec3 b2 = max(0.5 * (a2pb2 - t0), vec3(0.0));
-    vec3 amc = a - vec3(c);
+    // a² = (|z| + t0)/2 and b² = (|z| - t0)/2, the one that would cancel rationalised by 4η²κ²;
+    // max: rounding can push them a hair below 0, and sqrt would give NaN.
+    vec3 a2, b2;
+    for (int i = 0; i < 3; ++i) {
+        float pos = a2pb2[i] + abs(t0[i]);
+        float other = pos > 0.0 ? 2.0 * e2[i] * k2[i] / pos : 0.0;
+        a2[i] = t0[i] >= 0.0 ? 0.5 * pos : other;
+        b2[i] = t0[i] >= 0.0 ? other : 0.5 * pos;
+    }
+    vec3 a = sqrt(max(a2, vec3(0.0)));
+    b2 = max(b2, vec3(0.0));
+    // a - c = (a² - c²)/(a + c) with a² - c² = b² + η² - 1 - κ²: exact 0 at η = 1, κ = 0.
+    vec3 apc0 = a + vec3(c);
+    vec3 amc = mix((b2 + e21 - k2) / max(apc0, vec3(1e-30)), a - vec3(c), lessThan(apc0, vec3(1e-30)));
     vec3 apc = a + vec3(c);
     vec3 rs = (amc * amc + b2) / (apc * apc + b2);
     vec3 acm = a * c - vec3(s2);

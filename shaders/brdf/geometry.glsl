@@ -16,6 +16,7 @@ struct Geom {
     float n_cross_h2;     // 1 - (n·h)², computed as |n×h|²
     float l_dot_h;        // = v·h
     float one_minus_n_dot_h;
+    float r_dot_v;        // reflect(l)·v = cos θi cos θo - sin θi sin θo cos φ
     float one_minus_r_dot_v; // 1 - reflect(l)·v, as |r - v|²/2
     float s_on;           // l·v - (n·l)(n·v) = sin θi sin θo cos φ (Oren-Nayar)
 };
@@ -27,10 +28,12 @@ Geom make_geom(float cti, float sti, float cto, float sto, float cphi, float sph
     g.sin_l = sti;
     g.sin_v = sto;
     g.cos_phi = cphi;
-    float hx = sti + sto * cphi;
-    float hy = sto * sphi;
+    // |(l+v)_xy|² = sin²θi + sin²θo + 2 sin θi sin θo cos φ, written as
+    // (sin θi - sin θo)² + 2 sin θi sin θo (1 + cos φ): no cancellation at the mirror (cos φ → -1),
+    // and bit-for-bit symmetric in (l, v), so reciprocity holds exactly in f32.
+    float ds = sti - sto;
+    float t2 = ds * ds + 2.0 * sti * sto * (1.0 + cphi);
     float hz = cti + cto;
-    float t2 = hx * hx + hy * hy;
     float len2 = t2 + hz * hz;
     // l = -v (only possible with both on the horizon): no half vector; the BRDF is 0 there anyway.
     float len = sqrt(len2);
@@ -39,9 +42,10 @@ Geom make_geom(float cti, float sti, float cto, float sto, float cphi, float sph
     g.n_cross_h2 = len2 > 0.0 ? t2 / len2 : 1.0;
     g.l_dot_h = 0.5 * len;
     g.one_minus_n_dot_h = g.n_cross_h2 / (1.0 + g.n_dot_h);
-    float dx = -sti - sto * cphi;
+    // |r - v|² with r = reflect(l) = |(l+v)_xy|² + (cos θi - cos θo)².
     float dz = cti - cto;
-    g.one_minus_r_dot_v = 0.5 * (dx * dx + hy * hy + dz * dz);
+    g.one_minus_r_dot_v = 0.5 * (t2 + dz * dz);
+    g.r_dot_v = cti * cto - sti * sto * cphi;
     g.s_on = sti * sto * cphi;
     return g;
 }

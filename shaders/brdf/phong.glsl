@@ -1,32 +1,33 @@
-// The Phong family. Lobes are x^n with x = 1 - d and d passed exactly (d = 1 - r·v or 1 - n·h from
-// the geometry), evaluated as exp(n log1p(-d)): the relative error then stays near |n log x| ulp
-// where pow(x, n) on a rounded x loses n ulp (1e4 ulp at n = 1e4).
+// The Phong family. Lobes are x^n with x = r·v or n·h, given together with d = 1 - x, each computed
+// without cancellation by the geometry: x^n = exp(n log1p(-d)) while d < 1/2, exp(n log x) beyond.
+// The relative error then stays near |n log x| ulp, where pow(x, n) on a rounded x loses n ulp
+// (1e4 ulp at n = 1e4), and neither 1 - x nor 1 - d cancels.
 #ifndef BRDF_PHONG_GLSL
 #define BRDF_PHONG_GLSL
 #include "common.glsl"
 
-// x^n for x = 1 - d, d in [0, 2]; 0 past the lobe's horizon (x ≤ 0). n = 0 gives 1 (pow(0,0) := 1).
-float cos_pow(float d, float n) {
+// x^n for x = 1 - d; 0 past the lobe's horizon (x ≤ 0). n = 0 gives 1 (pow(0,0) := 1).
+float cos_pow(float x, float d, float n) {
     if (n == 0.0) {
         return 1.0;
     }
-    if (d >= 1.0) {
+    if (x <= 0.0 || d >= 1.0) {
         return 0.0;
     }
-    return exp(n * log1p_(-d));
+    return exp(n * (d < 0.5 ? log1p_(-d) : log(x)));
 }
 
 // Phong 1975, the unnormalised lobe (r·v)^n, r = reflect(l).
-float fs_phong(float one_minus_r_dot_v, float n) { return cos_pow(one_minus_r_dot_v, n); }
+float fs_phong(float r_dot_v, float one_minus_r_dot_v, float n) { return cos_pow(r_dot_v, one_minus_r_dot_v, n); }
 
 // Energy-conserving Phong (Lewis 1994): (n+2)/(2π) (r·v)^n; albedo 1 at normal incidence.
 // (The seed's (n+1)/(2π) normalises the lobe alone, without the cosine.)
-float fs_phong_normalized(float one_minus_r_dot_v, float n) {
-    return (n + 2.0) / (2.0 * PI) * cos_pow(one_minus_r_dot_v, n);
+float fs_phong_normalized(float r_dot_v, float one_minus_r_dot_v, float n) {
+    return (n + 2.0) / (2.0 * PI) * cos_pow(r_dot_v, one_minus_r_dot_v, n);
 }
 
 // Blinn 1977, the unnormalised lobe (n·h)^n.
-float fs_blinn_phong(float one_minus_n_dot_h, float n) { return cos_pow(one_minus_n_dot_h, n); }
+float fs_blinn_phong(float n_dot_h, float one_minus_n_dot_h, float n) { return cos_pow(n_dot_h, one_minus_n_dot_h, n); }
 
 // Normalisation of the Blinn-Phong BRDF. mode 0: exact energy conservation at normal incidence,
 // (n+2)(n+4) / (8π (2^(-n/2) + n)) (Giesen 2009, "The Blinn-Phong normalization zoo");
@@ -34,7 +35,8 @@ float fs_blinn_phong(float one_minus_n_dot_h, float n) { return cos_pow(one_minu
 // (n+2) / (4π (2 - 2^(-n/2))), which normalises the lobe without the cosine factor.
 float blinn_phong_norm(float n, float mode) {
     if (mode < 0.5) {
-        return (n + 2.0) * (n + 4.0) / (8.0 * PI * (exp2(-0.5 * n) + n));
+        // (n+2) ((n+4)/(…)): the product (n+2)(n+4) overflows f32 for n ≳ 1.8e19 (α ≲ 3e-10).
+        return (n + 2.0) * ((n + 4.0) / (8.0 * PI * (exp2(-0.5 * n) + n)));
     }
     if (mode < 1.5) {
         return (n + 8.0) / (8.0 * PI);
@@ -42,8 +44,8 @@ float blinn_phong_norm(float n, float mode) {
     return (n + 2.0) / (4.0 * PI * (2.0 - exp2(-0.5 * n)));
 }
 
-float fs_blinn_phong_normalized(float one_minus_n_dot_h, float n, float mode) {
-    return blinn_phong_norm(n, mode) * cos_pow(one_minus_n_dot_h, n);
+float fs_blinn_phong_normalized(float n_dot_h, float one_minus_n_dot_h, float n, float mode) {
+    return blinn_phong_norm(n, mode) * cos_pow(n_dot_h, one_minus_n_dot_h, n);
 }
 
 // Walter et al. 2007 §5.2: Blinn-Phong exponent matching Beckmann of width α, n = 2/α² - 2.

@@ -181,11 +181,14 @@ pub fn specular<T: Real>(
     let n = || phong_exponent(k, re, p);
     match k.specular {
         Specular::Microfacet => f * (distribution(k, g, re, p) * visibility(k, g, re)),
-        Specular::Phong => p.specular * fs_phong(g.one_minus_r_dot_v, n()),
-        Specular::PhongNormalized => p.specular * fs_phong_normalized(g.one_minus_r_dot_v, n()),
-        Specular::BlinnPhong => p.specular * fs_blinn_phong(g.one_minus_n_dot_h, n()),
+        Specular::Phong => p.specular * fs_phong(g.r_dot_v, g.one_minus_r_dot_v, n()),
+        Specular::PhongNormalized => {
+            p.specular * fs_phong_normalized(g.r_dot_v, g.one_minus_r_dot_v, n())
+        }
+        Specular::BlinnPhong => p.specular * fs_blinn_phong(g.n_dot_h, g.one_minus_n_dot_h, n()),
         Specular::BlinnPhongNormalized => {
-            p.specular * fs_blinn_phong_normalized(g.one_minus_n_dot_h, n(), p.blinn_norm)
+            p.specular
+                * fs_blinn_phong_normalized(g.n_dot_h, g.one_minus_n_dot_h, n(), p.blinn_norm)
         }
         Specular::None => Rgb::splat(T::zero()),
     }
@@ -212,9 +215,9 @@ pub fn eval_brdf<T: Real>(k: &VariantKey, g: &Geom<T>, re: &Rough<T>, p: &Params
     let mut fd = diffuse(k, g, re, p, lobe);
     let one = T::one();
     match k.weighting {
-        Weighting::Ue4 => fd = fd * f.map(|x| one - x) * (one - p.metallic),
+        Weighting::Ue4 => fd = fd * f.map(|x| (one - x).max(zero)) * (one - p.metallic),
         Weighting::OneMinusFd => {
-            let w = (one - T::PI() * lobe * g.n_dot_l).max(zero);
+            let w = oren_nayar_fast_one_minus_fd(g.s_on, g.n_dot_l, g.n_dot_v, re.r).max(zero);
             return fd + fs * w;
         }
         Weighting::Sum => fd = fd * (one - p.metallic),

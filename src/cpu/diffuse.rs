@@ -62,9 +62,7 @@ pub fn fd_oren_nayar<T: Real>(
     } else {
         let da = atan2_(cos_a, sin_a);
         let u = T::lit(2.0) * atan2_(cos_b, sin_b) / pi;
-        T::lit(0.45)
-            * b_frac
-            * (-one_minus_cos(da) + u * (T::lit(3.0) + u * (T::lit(-3.0) + u)))
+        T::lit(0.45) * b_frac * (-one_minus_cos(da) + u * (T::lit(3.0) + u * (T::lit(-3.0) + u)))
     };
     let c3 = T::lit(0.125) * b_frac * sq(T::lit(4.0) * alpha * beta / (pi * pi));
     let tan_b = sin_b / cos_b;
@@ -91,6 +89,24 @@ pub fn fd_oren_nayar_l2<T: Real>(
 
 /// Twin of `fd_oren_nayar_fast` (the seed's sample b).
 pub fn fd_oren_nayar_fast<T: Real>(s: T, n_dot_l: T, n_dot_v: T, sigma: T) -> T {
+    T::FRAC_1_PI() * oren_nayar_fast_factor(s, n_dot_l, n_dot_v, sigma)
+}
+
+/// Twin of `oren_nayar_fast_one_minus_fd`: sample b's weight 1 - n·l (A + B s/t), stably.
+pub fn oren_nayar_fast_one_minus_fd<T: Real>(s: T, n_dot_l: T, n_dot_v: T, sigma: T) -> T {
+    let s2 = sigma * sigma;
+    let one_minus_a = T::lit(0.5) * s2 / (s2 + T::lit(0.33));
+    let b = T::lit(0.45) * s2 / (s2 + T::lit(0.09));
+    let t = if s >= T::zero() {
+        n_dot_l.max(n_dot_v)
+    } else {
+        T::one()
+    };
+    (T::one() - n_dot_l) + n_dot_l * (one_minus_a - b * s / t)
+}
+
+/// Twin of `oren_nayar_fast_factor`: A + B s / t.
+pub fn oren_nayar_fast_factor<T: Real>(s: T, n_dot_l: T, n_dot_v: T, sigma: T) -> T {
     let s2 = sigma * sigma;
     let a = T::one() - T::lit(0.5) * s2 / (s2 + T::lit(0.33));
     let b = T::lit(0.45) * s2 / (s2 + T::lit(0.09));
@@ -99,5 +115,5 @@ pub fn fd_oren_nayar_fast<T: Real>(s: T, n_dot_l: T, n_dot_v: T, sigma: T) -> T 
     } else {
         T::one()
     };
-    T::FRAC_1_PI() * (a + b * s / t)
+    a + b * s / t
 }

@@ -43,11 +43,29 @@ pub fn f_conductor<T: Real>(u: T, eta: Rgb<T>, k: Rgb<T>) -> Rgb<T> {
     eta.zip(k, |e, k| {
         let e2 = e * e;
         let k2 = k * k;
-        let t0 = e2 - k2 - s2;
+        let e21 = (e - T::one()) * (e + T::one());
+        let t0 = e21 - k2 + c2;
         let a2pb2 = (t0 * t0 + T::lit(4.0) * e2 * k2).sqrt();
-        let a = (T::lit(0.5) * (a2pb2 + t0)).max(zero).sqrt();
-        let b2 = (T::lit(0.5) * (a2pb2 - t0)).max(zero);
-        let amc = a - c;
+        let pos = a2pb2 + t0.abs();
+        let other = if pos > zero {
+            T::lit(2.0) * e2 * k2 / pos
+        } else {
+            zero
+        };
+        let (a2, b2) = if t0 >= zero {
+            (T::lit(0.5) * pos, other)
+        } else {
+            (other, T::lit(0.5) * pos)
+        };
+        let a = a2.max(zero).sqrt();
+        let b2 = b2.max(zero);
+        let apc0 = a + c;
+        let tiny = T::lit(1e-30);
+        let amc = if apc0 < tiny {
+            a - c
+        } else {
+            (b2 + e21 - k2) / apc0.max(tiny)
+        };
         let apc = a + c;
         let rs = (amc * amc + b2) / (apc * apc + b2);
         let acm = a * c - s2;

@@ -23,6 +23,8 @@ pub struct Geom<T> {
     pub l_dot_h: T,
     /// 1 - n·h.
     pub one_minus_n_dot_h: T,
+    /// reflect(l)·v.
+    pub r_dot_v: T,
     /// 1 - reflect(l)·v.
     pub one_minus_r_dot_v: T,
     /// sin θi sin θo cos φ.
@@ -30,18 +32,16 @@ pub struct Geom<T> {
 }
 
 /// Twin of `make_geom`.
-pub fn make_geom<T: Real>(cti: T, sti: T, cto: T, sto: T, cphi: T, sphi: T) -> Geom<T> {
+pub fn make_geom<T: Real>(cti: T, sti: T, cto: T, sto: T, cphi: T, _sphi: T) -> Geom<T> {
     let zero = T::zero();
-    let hx = sti + sto * cphi;
-    let hy = sto * sphi;
+    let ds = sti - sto;
+    let t2 = ds * ds + T::lit(2.0) * sti * sto * (T::one() + cphi);
     let hz = cti + cto;
-    let t2 = hx * hx + hy * hy;
     let len2 = t2 + hz * hz;
     let len = len2.sqrt();
     let inv = if len2 > zero { T::one() / len } else { zero };
     let n_dot_h = hz * inv;
     let n_cross_h2 = if len2 > zero { t2 / len2 } else { T::one() };
-    let dx = -sti - sto * cphi;
     let dz = cti - cto;
     Geom {
         n_dot_l: cti,
@@ -53,7 +53,8 @@ pub fn make_geom<T: Real>(cti: T, sti: T, cto: T, sto: T, cphi: T, sphi: T) -> G
         n_cross_h2,
         l_dot_h: T::lit(0.5) * len,
         one_minus_n_dot_h: n_cross_h2 / (T::one() + n_dot_h),
-        one_minus_r_dot_v: T::lit(0.5) * (dx * dx + hy * hy + dz * dz),
+        one_minus_r_dot_v: T::lit(0.5) * (t2 + dz * dz),
+        r_dot_v: cti * cto - sti * sto * cphi,
         s_on: sti * sto * cphi,
     }
 }

@@ -468,6 +468,11 @@ impl Model {
                 "model has neither a diffuse nor a specular lobe (give diffuse= or specular=/d=/g=/f=)",
             ));
         }
+        if m.weighting == Weighting::OneMinusFd && m.diffuse != Diffuse::OrenNayarFast {
+            return Err(Error::invalid(
+                "weight=one-minus-fd is sample b's weighting by its Oren-Nayar value and needs diffuse=oren-nayar-fast",
+            ));
+        }
         if m.weighting == Weighting::Ue4 && m.specular != Specular::Microfacet {
             return Err(Error::invalid(
                 "weight=ue4 weights the diffuse by (1 - F) and needs specular=microfacet",

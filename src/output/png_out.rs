@@ -68,7 +68,13 @@ fn viridis(t: f32) -> [u8; 3] {
 
 /// Writes the luminance of RGB f32 data as a false-colour PNG on a log scale spanning `decades`
 /// below the maximum (viridis; zero and values below the range are the darkest colour).
-pub fn write_png_log(path: &Path, width: usize, height: usize, rgb: &[f32], decades: f32) -> Result<()> {
+pub fn write_png_log(
+    path: &Path,
+    width: usize,
+    height: usize,
+    rgb: &[f32],
+    decades: f32,
+) -> Result<()> {
     if rgb.len() != width * height * 3 {
         return Err(Error::invalid("PNG data size does not match the image"));
     }
@@ -76,12 +82,20 @@ pub fn write_png_log(path: &Path, width: usize, height: usize, rgb: &[f32], deca
         .chunks(3)
         .map(|p| 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2])
         .collect();
-    let max = lum.iter().copied().filter(|x| x.is_finite()).fold(0.0f32, f32::max);
+    let max = lum
+        .iter()
+        .copied()
+        .filter(|x| x.is_finite())
+        .fold(0.0f32, f32::max);
     let lo = (max.max(1e-30)).log10() - decades;
     let bytes: Vec<u8> = lum
         .iter()
         .flat_map(|&v| {
-            let t = if v > 0.0 && v.is_finite() { (v.log10() - lo) / decades } else { 0.0 };
+            let t = if v > 0.0 && v.is_finite() {
+                (v.log10() - lo) / decades
+            } else {
+                0.0
+            };
             viridis(t)
         })
         .collect();
@@ -101,7 +115,10 @@ pub fn write_png_clamped(path: &Path, width: usize, height: usize, rgb: &[f32]) 
     if rgb.len() != width * height * 3 {
         return Err(Error::invalid("PNG data size does not match the image"));
     }
-    let bytes: Vec<u8> = rgb.iter().map(|&v| srgb(if v.is_finite() { v } else { 0.0 })).collect();
+    let bytes: Vec<u8> = rgb
+        .iter()
+        .map(|&v| srgb(if v.is_finite() { v } else { 0.0 }))
+        .collect();
     let mut out = Vec::new();
     {
         let mut enc = png::Encoder::new(&mut out, width as u32, height as u32);
