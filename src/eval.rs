@@ -87,6 +87,9 @@ pub struct Chunk {
     pub roughs: usize,
 }
 
+/// Most roughness values one invocation loops over (see [`plan_chunks`]).
+pub const MAX_ROUGH_PER_INVOCATION: usize = 4096;
+
 /// Local size of the evaluation kernels.
 pub const LOCAL_SIZE: usize = 64;
 
@@ -96,7 +99,10 @@ pub fn plan_chunks(dirs: usize, roughs: usize, cap_bytes: usize, max_groups: usi
     let max_dirs = (cap_bytes / per)
         .max(1)
         .min(LOCAL_SIZE * max_groups * max_groups);
-    let rough_per = (cap_bytes / (per * dirs.max(1))).clamp(1, roughs.max(1));
+    // At most MAX_ROUGH_PER_INVOCATION roughness values per invocation: llvmpipe's loop limiter
+    // ends a loop after ~65535 iterations per invocation.
+    let rough_per =
+        (cap_bytes / (per * dirs.max(1))).clamp(1, roughs.clamp(1, MAX_ROUGH_PER_INVOCATION));
     let dir_per = if rough_per > 1 {
         dirs
     } else {

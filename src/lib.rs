@@ -32,6 +32,7 @@ pub mod grid;
 pub mod model;
 pub mod output;
 pub mod parity;
+pub mod physics;
 pub mod probe;
 pub mod shader;
 pub mod slice;

@@ -103,6 +103,27 @@ enum Cmd {
         #[command(flatten)]
         d: DeviceArgs,
     },
+    /// Physical checks on the GPU: positivity census, reciprocity, white furnace (directional albedo).
+    Check {
+        #[command(flatten)]
+        m: ModelArgs,
+        #[command(flatten)]
+        g: GridArgs,
+        /// Monte Carlo samples per albedo value.
+        #[arg(long, default_value_t = 1 << 14)]
+        samples: u32,
+        /// Independently scrambled replicas (the error estimate's sample count).
+        #[arg(long, default_value_t = 16)]
+        replicas: u32,
+        /// Write the report as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Plot E(mu) per roughness with error bars (.png or .svg).
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        #[command(flatten)]
+        d: DeviceArgs,
+    },
     /// The stability suite: hard cases on the GPU (f32) against the CPU (f64), with properties.
     Stress {
         #[command(flatten)]
@@ -340,6 +361,43 @@ fn run(cli: Cli) -> Result<ExitCode> {
             })
         }
         Cmd::Demo { out, d } => demo(&out, &d),
+        Cmd::Check {
+            m,
+            g,
+            samples,
+            replicas,
+            json,
+            plot,
+            d,
+        } => {
+            let model = m.build()?;
+            let grid = g.build()?;
+            for p in json.iter().chain(plot.iter()) {
+                check_writable(p)?;
+            }
+            if replicas < 2 || samples < replicas || samples > (1 << 26) {
+                bail!("--replicas must be at least 2 and --samples between --replicas and 2^26");
+            }
+            let ev = d.open()?;
+            let s = vkbrdf::physics::Sampling {
+                samples,
+                replicas,
+                seed: 0x5eed,
+            };
+            let rep = vkbrdf::physics::check(&ev, &model, &grid, s)?;
+            print_check(&rep);
+            if let Some(j) = &json {
+                write_json(j, &rep)?;
+            }
+            if let Some(p) = &plot {
+                vkbrdf::output::plot::albedo_plot(p, &rep)?;
+            }
+            Ok(if rep.pass {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            })
+        }
         Cmd::Stress {
             m,
             all,
@@ -608,6 +666,62 @@ fn print_parity(r: &vkbrdf::parity::ParityReport) {
             w.ulp
         );
     }
+    println!("  {}", if r.pass { "PASS" } else { "FAIL" });
+}
+
+fn print_check(r: &vkbrdf::physics::CheckReport) {
+    println!(
+        "check {} [{}] on {}: {} points",
+        r.model, r.variant, r.device, r.points
+    );
+    println!(
+        "  census: {} negative, {} NaN, {} Inf",
+        r.negative, r.nan, r.inf
+    );
+    for w in &r.census_worst {
+        println!(
+            "    r={:.4} ti={:.3} to={:.3} phi={:.3} c{}: {:e}",
+            w.0, w.1, w.2, w.3, w.4, w.5
+        );
+    }
+    println!(
+        "  reciprocity: max {:.3e}, p99 {:.3e} relative asymmetry{}",
+        r.reciprocity_max_rel,
+        r.reciprocity_p99_rel,
+        if r.reciprocal_by_design {
+            ""
+        } else {
+            " (not reciprocal by design)"
+        }
+    );
+    println!(
+        "  white furnace: max E = {:.6} ± {:.1e} (1 sigma; {} samples in {} scrambled replicas per value) -> {}",
+        r.max_albedo,
+        r.max_albedo_err,
+        r.sampling.samples,
+        r.sampling.replicas,
+        if r.energy_conserving {
+            "E <= 1 within 3 sigma"
+        } else {
+            "GAINS ENERGY"
+        }
+    );
+    if let Some(why) = r.known_energy_gain {
+        println!("  known to gain energy: {why}");
+    }
+    let mut last = f64::NAN;
+    for a in &r.albedo {
+        if a.roughness != last {
+            print!("\n  r={:.3} (alpha {:.4}):", a.roughness, a.alpha);
+            last = a.roughness;
+        }
+        print!(
+            " {:.0}deg {:.4}",
+            a.theta_o,
+            a.albedo.iter().fold(0.0f64, |m, &x| m.max(x))
+        );
+    }
+    println!();
     println!("  {}", if r.pass { "PASS" } else { "FAIL" });
 }
 

@@ -2,6 +2,7 @@
 //! renamed, so an interrupted run never leaves a truncated file under the final name.
 
 pub mod exr_out;
+pub mod plot;
 pub mod png_out;
 
 use std::io::Write;

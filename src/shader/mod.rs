@@ -37,6 +37,7 @@ pub const SOURCES: &[(&str, &str)] = &[
     ),
     ("eval.comp", include_str!("../../shaders/eval.comp")),
     ("probe.comp", include_str!("../../shaders/probe.comp")),
+    ("albedo.comp", include_str!("../../shaders/albedo.comp")),
 ];
 
 fn source(path: &str) -> Option<&'static str> {

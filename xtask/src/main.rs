@@ -15,6 +15,7 @@ const PACKAGES: &[&str] = &[
     "vulkan-validationlayers",
     "openexr",
     "python3-numpy",
+    "fonts-dejavu-core",
 ];
 
 fn missing() -> Option<Vec<&'static str>> {

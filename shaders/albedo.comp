@@ -1,0 +1,211 @@
+#version 450
+// Directional albedo E(μo) = ∫ f_r(l, v) cos θi dωi by importance sampling: one invocation per
+// (θo, roughness, replica), each an independently Owen-scrambled Sobol' (0,2)-sequence, so the spread
+// of the replica means gives an error estimate. Strategies, mixed by one-sample MIS with the balance
+// heuristic (estimator f cos / Σ c_k p_k): cosine sampling (always, as the defensive strategy), GGX
+// visible normals (Heitz 2018) for microfacet lobes, and the lobe's own density for the Phong family.
+#extension GL_GOOGLE_include_directive : require
+#include "brdf/brdf.glsl"
+
+layout(local_size_x = 64) in;
+layout(std430, set = 0, binding = 0) readonly buffer ParamsBuf { Params params; };
+// cos θo, sin θo per μ value
+layout(std430, set = 0, binding = 1) readonly buffer MuBuf { vec2 mus[]; };
+layout(std430, set = 0, binding = 2) readonly buffer RoughBuf { Rough rough[]; };
+// [rough][mu][replica][part] rgb sum of the part's samples
+layout(std430, set = 0, binding = 3) writeonly buffer OutBuf { vec4 outv[]; };
+
+layout(push_constant) uniform Push {
+    uint n_mu;
+    uint n_rough;
+    uint replicas;
+    uint samples;     // per part
+    uint row_invocations;
+    uint seed;
+    uint parts;       // parts per replica
+} pc;
+
+// Burley 2020, "Practical Hash-based Owen Scrambling" (JCGT 9(4)): Laine-Karras permutation.
+uint laine_karras(uint x, uint seed) {
+    x += seed;
+    x ^= x * 0x6c50b47cu;
+    x ^= x * 0xb82f1e52u;
+    x ^= x * 0xc7afe638u;
+    x ^= x * 0x8d22f6e6u;
+    return x;
+}
+uint nested_uniform_scramble(uint x, uint seed) {
+    return bitfieldReverse(laine_karras(bitfieldReverse(x), seed));
+}
+uint hash_u32(uint x) {
+    x ^= x >> 16; x *= 0x7feb352du; x ^= x >> 15; x *= 0x846ca68bu; x ^= x >> 16;
+    return x;
+}
+// Second Sobol' dimension (direction numbers of x + 1, i.e. Pascal's triangle mod 2); the first is
+// the bit reversal. Unrolled: llvmpipe's loop limiter stops a shader's loops after ~65535 iterations
+// in total per invocation (measured: a 32-step inner loop capped the sample loop near 1922 samples),
+// so no loop here and at most SAMPLES_PER_INVOCATION samples per invocation.
+uint sobol_dim1(uint i) {
+    uint r = 0u;
+    r ^= (0u - ((i >> 0u) & 1u)) & 0x80000000u;
+    r ^= (0u - ((i >> 1u) & 1u)) & 0xc0000000u;
+    r ^= (0u - ((i >> 2u) & 1u)) & 0xa0000000u;
+    r ^= (0u - ((i >> 3u) & 1u)) & 0xf0000000u;
+    r ^= (0u - ((i >> 4u) & 1u)) & 0x88000000u;
+    r ^= (0u - ((i >> 5u) & 1u)) & 0xcc000000u;
+    r ^= (0u - ((i >> 6u) & 1u)) & 0xaa000000u;
+    r ^= (0u - ((i >> 7u) & 1u)) & 0xff000000u;
+    r ^= (0u - ((i >> 8u) & 1u)) & 0x80800000u;
+    r ^= (0u - ((i >> 9u) & 1u)) & 0xc0c00000u;
+    r ^= (0u - ((i >> 10u) & 1u)) & 0xa0a00000u;
+    r ^= (0u - ((i >> 11u) & 1u)) & 0xf0f00000u;
+    r ^= (0u - ((i >> 12u) & 1u)) & 0x88880000u;
+    r ^= (0u - ((i >> 13u) & 1u)) & 0xcccc0000u;
+    r ^= (0u - ((i >> 14u) & 1u)) & 0xaaaa0000u;
+    r ^= (0u - ((i >> 15u) & 1u)) & 0xffff0000u;
+    r ^= (0u - ((i >> 16u) & 1u)) & 0x80008000u;
+    r ^= (0u - ((i >> 17u) & 1u)) & 0xc000c000u;
+    r ^= (0u - ((i >> 18u) & 1u)) & 0xa000a000u;
+    r ^= (0u - ((i >> 19u) & 1u)) & 0xf000f000u;
+    r ^= (0u - ((i >> 20u) & 1u)) & 0x88008800u;
+    r ^= (0u - ((i >> 21u) & 1u)) & 0xcc00cc00u;
+    r ^= (0u - ((i >> 22u) & 1u)) & 0xaa00aa00u;
+    r ^= (0u - ((i >> 23u) & 1u)) & 0xff00ff00u;
+    r ^= (0u - ((i >> 24u) & 1u)) & 0x80808080u;
+    r ^= (0u - ((i >> 25u) & 1u)) & 0xc0c0c0c0u;
+    r ^= (0u - ((i >> 26u) & 1u)) & 0xa0a0a0a0u;
+    r ^= (0u - ((i >> 27u) & 1u)) & 0xf0f0f0f0u;
+    r ^= (0u - ((i >> 28u) & 1u)) & 0x88888888u;
+    r ^= (0u - ((i >> 29u) & 1u)) & 0xccccccccu;
+    r ^= (0u - ((i >> 30u) & 1u)) & 0xaaaaaaaau;
+    r ^= (0u - ((i >> 31u) & 1u)) & 0xffffffffu;
+    return r;
+}
+vec2 sobol_owen(uint i, uint seed) {
+    uint j = nested_uniform_scramble(i, hash_u32(seed));
+    uint a = nested_uniform_scramble(bitfieldReverse(j), hash_u32(seed ^ 0xa511e9b3u));
+    uint b = nested_uniform_scramble(sobol_dim1(j), hash_u32(seed ^ 0x63d83595u));
+    // 24 bits, so the float is exactly representable and < 1.
+    return vec2(float(a >> 8), float(b >> 8)) * (1.0 / 16777216.0);
+}
+
+vec3 sample_cosine(vec2 u) {
+    float r = sqrt(u.x);
+    float phi = 2.0 * PI * u.y;
+    return vec3(r * cos(phi), r * sin(phi), sqrt(max(0.0, 1.0 - u.x)));
+}
+
+// Heitz 2018, "Sampling the GGX Distribution of Visible Normals", JCGT 7(4), listing 1 (isotropic).
+vec3 sample_ggx_vndf(vec3 v, float alpha, vec2 u) {
+    vec3 vh = normalize(vec3(alpha * v.x, alpha * v.y, v.z));
+    float lensq = vh.x * vh.x + vh.y * vh.y;
+    vec3 t1 = lensq > 0.0 ? vec3(-vh.y, vh.x, 0.0) * inversesqrt(lensq) : vec3(1.0, 0.0, 0.0);
+    vec3 t2 = cross(vh, t1);
+    float r = sqrt(u.x);
+    float phi = 2.0 * PI * u.y;
+    float p1 = r * cos(phi);
+    float p2 = r * sin(phi);
+    float s = 0.5 * (1.0 + vh.z);
+    p2 = (1.0 - s) * sqrt(max(0.0, 1.0 - p1 * p1)) + s * p2;
+    vec3 nh = p1 * t1 + p2 * t2 + sqrt(max(0.0, 1.0 - p1 * p1 - p2 * p2)) * vh;
+    return normalize(vec3(alpha * nh.x, alpha * nh.y, max(0.0, nh.z)));
+}
+
+// Density of l = reflect(v, h) with h from the GGX VNDF: G1(v) D(h) / (4 n·v).
+float pdf_ggx_vndf(vec3 v, vec3 h, float alpha) {
+    float d = d_ggx(h.z, h.x * h.x + h.y * h.y, alpha);
+    float g1 = v.z / (v.z + mu_lambda_ggx(v.z, alpha));
+    return g1 * d / (4.0 * v.z);
+}
+
+void frame(vec3 n, out vec3 t, out vec3 b) {
+    // Duff et al. 2017, "Building an Orthonormal Basis, Revisited".
+    float sgn = n.z >= 0.0 ? 1.0 : -1.0;
+    float a = -1.0 / (sgn + n.z);
+    float bb = n.x * n.y * a;
+    t = vec3(1.0 + sgn * n.x * n.x * a, sgn * bb, -sgn * n.x);
+    b = vec3(bb, sgn + n.y * n.y * a, -n.y);
+}
+
+void main() {
+    uint id = gl_GlobalInvocationID.y * pc.row_invocations + gl_GlobalInvocationID.x;
+    uint total = pc.n_mu * pc.n_rough * pc.replicas * pc.parts;
+    if (id >= total) {
+        return;
+    }
+    uint part = id % pc.parts;
+    uint rep = (id / pc.parts) % pc.replicas;
+    uint imu = (id / (pc.parts * pc.replicas)) % pc.n_mu;
+    uint ir = id / (pc.parts * pc.replicas * pc.n_mu);
+    Params p = params;
+    Rough re = rough[ir];
+    vec2 cs = mus[imu];
+    vec3 v = vec3(cs.y, 0.0, cs.x);
+    if (v.z <= 0.0) {
+        outv[id] = vec4(0.0);
+        return;
+    }
+    float n_exp = phong_exponent(re, p);
+#if SPECULAR == SPECULAR_NONE
+    float p_spec = 0.0;
+#elif DIFFUSE == DIFFUSE_NONE
+    float p_spec = 0.85;
+#else
+    float p_spec = 0.6;
+#endif
+    vec3 sum = vec3(0.0);
+    // One scramble per replica; its parts take consecutive index ranges of the same sequence.
+    uint seed = pc.seed ^ (((ir * pc.n_mu + imu) * pc.replicas + rep) * 0x9e3779b9u);
+    for (uint k = 0u; k < pc.samples; ++k) {
+        uint s = part * pc.samples + k;
+        vec2 u = sobol_owen(s, seed);
+        bool spec = u.x < p_spec;
+        // Reuse the selection dimension: remap it to [0, 1) within the chosen strategy.
+        u.x = spec ? u.x / p_spec : (u.x - p_spec) / (1.0 - p_spec);
+        u.x = min(u.x, 0.99999994);
+        vec3 l;
+        vec3 rv = vec3(-v.x, -v.y, v.z); // reflect(v) about n
+        if (!spec) {
+            l = sample_cosine(u);
+        } else {
+#if SPECULAR == SPECULAR_MICROFACET
+            vec3 h = sample_ggx_vndf(v, re.alpha, u);
+            l = 2.0 * dot(v, h) * h - v;
+#elif SPECULAR == SPECULAR_PHONG || SPECULAR == SPECULAR_PHONG_NORMALIZED
+            float c = pow(1.0 - u.x, 1.0 / (n_exp + 1.0));
+            float sn = sqrt(max(0.0, 1.0 - c * c));
+            vec3 t, b;
+            frame(rv, t, b);
+            l = sn * cos(2.0 * PI * u.y) * t + sn * sin(2.0 * PI * u.y) * b + c * rv;
+#else
+            float c = pow(1.0 - u.x, 1.0 / (n_exp + 2.0));
+            float sn = sqrt(max(0.0, 1.0 - c * c));
+            vec3 h = vec3(sn * cos(2.0 * PI * u.y), sn * sin(2.0 * PI * u.y), c);
+            l = 2.0 * dot(v, h) * h - v;
+#endif
+        }
+        if (l.z <= 0.0) {
+            continue;
+        }
+        float pdf = (1.0 - p_spec) * l.z * INV_PI;
+#if SPECULAR == SPECULAR_MICROFACET
+        vec3 hm = normalize(l + v);
+        pdf += p_spec * pdf_ggx_vndf(v, hm, re.alpha);
+#elif SPECULAR == SPECULAR_PHONG || SPECULAR == SPECULAR_PHONG_NORMALIZED
+        float rl = dot(rv, l);
+        pdf += rl > 0.0 ? p_spec * (n_exp + 1.0) / (2.0 * PI) * pow(rl, n_exp) : 0.0;
+#elif SPECULAR != SPECULAR_NONE
+        vec3 hm = normalize(l + v);
+        pdf += p_spec * (n_exp + 2.0) / (2.0 * PI) * pow(hm.z, n_exp + 1.0) / (4.0 * dot(v, hm));
+#endif
+        if (!(pdf > 0.0)) {
+            continue;
+        }
+        float sl = sqrt(l.x * l.x + l.y * l.y);
+        float cphi = sl > 0.0 ? l.x / sl : 1.0;
+        float sphi = sl > 0.0 ? l.y / sl : 0.0;
+        Geom g = make_geom(l.z, sl, v.z, v.x, cphi, sphi);
+        sum += eval_brdf(g, re, p) * (l.z / pdf);
+    }
+    outv[id] = vec4(sum, 0.0);
+}

@@ -1,0 +1,151 @@
+//! Plots (plotters): directional albedo curves E(μ) with error bars.
+
+use std::path::Path;
+use std::sync::OnceLock;
+
+use plotters::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::physics::CheckReport;
+
+/// Font files tried for labels (Debian's fonts-dejavu-core).
+const FONTS: &[&str] = &[
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+];
+
+fn register_font() -> Result<()> {
+    static DONE: OnceLock<std::result::Result<(), String>> = OnceLock::new();
+    DONE.get_or_init(|| {
+        let bytes = FONTS
+            .iter()
+            .find_map(|p| std::fs::read(p).ok())
+            .ok_or_else(|| "no font for plot labels; install fonts-dejavu-core".to_string())?;
+        // plotters keeps registered fonts for the life of the process.
+        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
+            .map_err(|_| "the font file could not be parsed".to_string())
+    })
+    .clone()
+    .map_err(Error::invalid)
+}
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    r: &CheckReport,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| Error::invalid(format!("plot: {x}"));
+    root.fill(&WHITE).map_err(e)?;
+    let ymax = r
+        .albedo
+        .iter()
+        .map(|a| a.albedo.iter().fold(0.0f64, |m, &x| m.max(x)))
+        .fold(1.0f64, f64::max)
+        * 1.05;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("directional albedo E(mu): {}", r.model),
+            ("sans-serif", 22),
+        )
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(56)
+        .build_cartesian_2d(0.0f64..1.0, 0.0f64..ymax)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("mu = cos(theta_o)")
+        .y_desc("E (max over RGB), error bars +-2 sigma")
+        .draw()
+        .map_err(e)?;
+    let mut roughs: Vec<f64> = r.albedo.iter().map(|a| a.roughness).collect();
+    roughs.dedup();
+    for (k, rr) in roughs.iter().enumerate() {
+        let color = Palette99::pick(k).to_rgba();
+        let pts: Vec<(f64, f64, f64)> = r
+            .albedo
+            .iter()
+            .filter(|a| a.roughness == *rr && a.mu > 0.0)
+            .map(|a| {
+                let c = (0..3)
+                    .max_by(|&x, &y| a.albedo[x].total_cmp(&a.albedo[y]))
+                    .unwrap_or(0);
+                (a.mu, a.albedo[c], a.albedo_err[c])
+            })
+            .collect();
+        chart
+            .draw_series(LineSeries::new(
+                pts.iter().map(|p| (p.0, p.1)),
+                color.stroke_width(2),
+            ))
+            .map_err(e)?
+            .label(format!("r = {rr:.3}"))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+            });
+        chart
+            .draw_series(pts.iter().map(|p| {
+                ErrorBar::new_vertical(
+                    p.0,
+                    p.1 - 2.0 * p.2,
+                    p.1,
+                    p.1 + 2.0 * p.2,
+                    color.filled(),
+                    4,
+                )
+            }))
+            .map_err(e)?;
+    }
+    chart
+        .draw_series(LineSeries::new([(0.0, 1.0), (1.0, 1.0)], BLACK.mix(0.4)))
+        .map_err(e)?;
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// Draws E(μ) per roughness to `path` (.png or .svg), written atomically.
+pub fn albedo_plot(path: &Path, r: &CheckReport) -> Result<()> {
+    register_font()?;
+    let svg = path
+        .extension()
+        .is_some_and(|x| x.eq_ignore_ascii_case("svg"));
+    let (w, h) = (900u32, 600u32);
+    if svg {
+        let mut s = String::new();
+        draw(
+            SVGBackend::with_string(&mut s, (w, h)).into_drawing_area(),
+            r,
+        )?;
+        super::write_bytes(path, s.as_bytes())
+    } else {
+        let mut buf = vec![0u8; (w * h * 3) as usize];
+        draw(
+            BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area(),
+            r,
+        )?;
+        let rgb: Vec<f32> = buf
+            .iter()
+            .map(|&b| {
+                // Back to linear for the PNG writer's sRGB encoding.
+                let x = f32::from(b) / 255.0;
+                if x <= 0.04045 {
+                    x / 12.92
+                } else {
+                    ((x + 0.055) / 1.055).powf(2.4)
+                }
+            })
+            .collect();
+        super::png_out::write_png_clamped(path, w as usize, h as usize, &rgb)
+    }
+}

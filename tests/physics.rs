@@ -1,0 +1,215 @@
+//! Physical checks: the GPU white furnace agrees with the CPU quadrature within its own error bound,
+//! closed forms hold, and reciprocity holds where the model promises it.
+
+mod common;
+
+use vkbrdf::Model;
+use vkbrdf::grid::rough_values;
+use vkbrdf::physics::{Sampling, albedo_gpu, albedo_quadrature, check};
+
+fn agree(spec: &str, sets: &[(&str, f64)], alphas: &[f64], thetas: &[f64]) {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let mut m = Model::parse(spec).unwrap();
+    for (k, v) in sets {
+        m.set(k, &[*v]).unwrap();
+    }
+    let rough = rough_values(alphas, true);
+    let rows = albedo_gpu(
+        ev,
+        &m,
+        thetas,
+        &rough,
+        Sampling {
+            samples: 1 << 16,
+            replicas: 16,
+            seed: 7,
+        },
+    )
+    .unwrap();
+    for r in &rows {
+        let rv = rough.iter().find(|x| x.alpha == r.alpha).unwrap();
+        let q = albedo_quadrature(&m, r.theta_o, *rv);
+        for c in 0..3 {
+            let bound = 4.0 * r.albedo_err[c] + 2e-4 * q[c].abs().max(1e-3);
+            assert!(
+                (r.albedo[c] - q[c]).abs() <= bound,
+                "{spec} alpha {} theta_o {}: gpu {} ± {} vs quadrature {}",
+                r.alpha,
+                r.theta_o,
+                r.albedo[c],
+                r.albedo_err[c],
+                q[c]
+            );
+        }
+    }
+    common::assert_no_validation_messages(ev);
+}
+
+#[test]
+fn lambert_furnace_is_the_albedo_exactly() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let mut m = Model::parse("diffuse=lambert").unwrap();
+    m.set("albedo", &[1.0, 0.5, 0.25]).unwrap();
+    let rows = albedo_gpu(
+        ev,
+        &m,
+        &[0.0, 30.0, 60.0, 89.0],
+        &rough_values(&[0.5], false),
+        Sampling::default(),
+    )
+    .unwrap();
+    for r in &rows {
+        // Cosine sampling is exact for Lambert: every sample weighs ρ.
+        for (c, want) in [1.0, 0.5, 0.25].iter().enumerate() {
+            assert!((r.albedo[c] - want).abs() < 1e-6, "{r:?}");
+        }
+        let q = albedo_quadrature(&m, r.theta_o, rough_values(&[0.5], false)[0]);
+        assert!((q[0] - 1.0).abs() < 1e-4, "quadrature of Lambert: {q:?}");
+    }
+}
+
+#[test]
+fn ggx_at_alpha_1_matches_its_closed_form() {
+    // α = 1: D = 1/π; at μo = 1, Λ(v) = 0 and Λ(l) = (1/μ - 1)/2, so f = 1/(2π(1+μ)) and
+    // E(1) = ∫₀¹ μ/(1+μ) dμ = 1 - ln 2.
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let m = Model::parse("d=ggx,g=smith-correlated,f=none").unwrap();
+    let rows = albedo_gpu(
+        ev,
+        &m,
+        &[0.0],
+        &rough_values(&[1.0], true),
+        Sampling {
+            samples: 1 << 16,
+            replicas: 16,
+            seed: 11,
+        },
+    )
+    .unwrap();
+    let want = 1.0 - 2f64.ln();
+    assert!(
+        (rows[0].albedo[0] - want).abs() < 4.0 * rows[0].albedo_err[0] + 1e-5,
+        "{} vs {want}",
+        rows[0].albedo[0]
+    );
+    let q = albedo_quadrature(&m, 0.0, rough_values(&[1.0], true)[0]);
+    assert!((q[0] - want).abs() < 1e-5, "quadrature {} vs {want}", q[0]);
+}
+
+#[test]
+fn ggx_and_beckmann_albedo_agree_with_quadrature() {
+    agree(
+        "d=ggx,g=smith-correlated,f=none",
+        &[],
+        &[0.05, 0.25, 0.6, 1.0],
+        &[0.0, 45.0, 75.0, 87.0],
+    );
+    agree(
+        "d=beckmann,g=smith-separable,f=none",
+        &[],
+        &[0.1, 0.5, 1.0],
+        &[0.0, 60.0, 85.0],
+    );
+}
+
+#[test]
+fn other_lobes_agree_with_quadrature() {
+    agree("ue4", &[], &[0.1, 0.5], &[0.0, 70.0]);
+    agree(
+        "diffuse=oren-nayar",
+        &[("oren_nayar_l2", 1.0)],
+        &[0.3, 1.0],
+        &[10.0, 80.0],
+    );
+    agree(
+        "diffuse=lambert,specular=blinn-phong-normalized",
+        &[("exponent", 64.0)],
+        &[0.5],
+        &[0.0, 50.0],
+    );
+    agree(
+        "specular=phong-normalized",
+        &[("exponent", 20.0)],
+        &[0.5],
+        &[0.0, 40.0],
+    );
+    agree(
+        "d=gtr,g=smith-correlated,f=dielectric",
+        &[("gamma", 1.5)],
+        &[0.3],
+        &[0.0, 60.0],
+    );
+}
+
+#[test]
+fn normalised_phong_has_unit_albedo_at_normal_incidence() {
+    // (n+2)/(2π) (r·v)^n at v = n integrates to exactly 1 (README, Catalogue); the check derives it.
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    for n in [1.0, 16.0, 200.0] {
+        let mut m = Model::parse("specular=phong-normalized").unwrap();
+        m.set("exponent", &[n]).unwrap();
+        m.set("specular", &[1.0]).unwrap();
+        let rows = albedo_gpu(
+            ev,
+            &m,
+            &[0.0],
+            &rough_values(&[0.5], false),
+            Sampling {
+                samples: 1 << 16,
+                replicas: 16,
+                seed: 3,
+            },
+        )
+        .unwrap();
+        let e = rows[0].albedo[0];
+        assert!(
+            (e - 1.0).abs() < 4.0 * rows[0].albedo_err[0] + 1e-4,
+            "n {n}: E = {e} ± {}",
+            rows[0].albedo_err[0]
+        );
+    }
+}
+
+#[test]
+fn check_reports_reciprocity_and_energy() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let grid = common::grid("0:90:10", "0:90:10", "0:360:12", &[0.01, 0.25, 1.0]);
+    let s = Sampling {
+        samples: 1 << 12,
+        replicas: 16,
+        seed: 1,
+    };
+    let r = check(ev, &Model::preset("frostbite").unwrap(), &grid, s).unwrap();
+    assert!(
+        r.pass && r.reciprocal_by_design && r.reciprocity_max_rel <= 1e-5,
+        "{r:?}"
+    );
+    assert!(r.energy_conserving, "frostbite max E {}", r.max_albedo);
+    assert_eq!(r.albedo.len(), 30);
+    // Sample b's (1 - Fd) weighting is not reciprocal, and check says so with a measured asymmetry.
+    let b = check(ev, &Model::preset("oren-nayar-blinn").unwrap(), &grid, s).unwrap();
+    assert!(
+        !b.reciprocal_by_design && b.reciprocity_max_rel > 1e-3,
+        "{}",
+        b.reciprocity_max_rel
+    );
+    // Burley diffuse gains energy at grazing for rough surfaces, and is listed as known to.
+    let mut burley = Model::parse("diffuse=burley").unwrap();
+    burley.set("albedo", &[1.0]).unwrap();
+    let c = check(ev, &burley, &grid, s).unwrap();
+    assert!(
+        c.max_albedo > 1.0 && c.known_energy_gain.is_some() && c.pass,
+        "{}",
+        c.max_albedo
+    );
+}
