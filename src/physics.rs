@@ -240,8 +240,8 @@ pub fn albedo_quadrature(model: &Model, theta_o_deg: f64, rough: RoughValue) -> 
                 let g = make_geom(l[2], sl, co, so, cp, sp);
                 let f = eval_brdf(&key, &g, &re, &params);
                 let jac = 4.0 * vh * l[2] * wq * (2.0 * std::f64::consts::PI / nphi as f64);
-                for c in 0..3 {
-                    sum[c] += f.0[c] * jac;
+                for (acc, v) in sum.iter_mut().zip(f.0) {
+                    *acc += v * jac;
                 }
             }
         }
