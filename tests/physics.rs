@@ -1,4 +1,5 @@
 //! Physical checks: the GPU white furnace agrees with the CPU quadrature within its own error bound,
+#![allow(clippy::needless_range_loop)]
 //! closed forms hold, and reciprocity holds where the model promises it.
 
 mod common;
