@@ -1,6 +1,6 @@
 //! Physical checks: the GPU white furnace agrees with the CPU quadrature within its own error bound,
-#![allow(clippy::needless_range_loop)]
 //! closed forms hold, and reciprocity holds where the model promises it.
+#![allow(clippy::needless_range_loop)]
 
 mod common;
 
