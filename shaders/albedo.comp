@@ -111,11 +111,12 @@ vec3 sample_ggx_vndf(vec3 v, float alpha, vec2 u) {
     return normalize(vec3(alpha * nh.x, alpha * nh.y, max(0.0, nh.z)));
 }
 
-// Density of l = reflect(v, h) with h from the GGX VNDF: G1(v) D(h) / (4 n·v).
-float pdf_ggx_vndf(vec3 v, vec3 h, float alpha) {
-    float d = d_ggx(h.z, h.x * h.x + h.y * h.y, alpha);
-    float g1 = v.z / (v.z + mu_lambda_ggx(v.z, alpha));
-    return g1 * d / (4.0 * v.z);
+// Density of l = reflect(v, h) with h from the GGX VNDF: G1(v) D(h) / (4 n·v). D is evaluated from
+// the same geometry (n·h, |n×h|²) the BRDF sees, so narrow lobes do not see two different D's.
+float pdf_ggx_vndf(float n_dot_v, float n_dot_h, float n_cross_h2, float alpha) {
+    float d = d_ggx(n_dot_h, n_cross_h2, alpha);
+    float g1 = n_dot_v / (n_dot_v + mu_lambda_ggx(n_dot_v, alpha));
+    return g1 * d / (4.0 * n_dot_v);
 }
 
 void frame(vec3 n, out vec3 t, out vec3 b) {
@@ -187,10 +188,13 @@ void main() {
         if (l.z <= 0.0) {
             continue;
         }
+        float sl = sqrt(l.x * l.x + l.y * l.y);
+        float cphi = sl > 0.0 ? l.x / sl : 1.0;
+        float sphi = sl > 0.0 ? l.y / sl : 0.0;
+        Geom g = make_geom(l.z, sl, v.z, v.x, cphi, sphi);
         float pdf = (1.0 - p_spec) * l.z * INV_PI;
 #if SPECULAR == SPECULAR_MICROFACET
-        vec3 hm = normalize(l + v);
-        pdf += p_spec * pdf_ggx_vndf(v, hm, re.alpha);
+        pdf += p_spec * pdf_ggx_vndf(v.z, g.n_dot_h, g.n_cross_h2, re.alpha);
 #elif SPECULAR == SPECULAR_PHONG || SPECULAR == SPECULAR_PHONG_NORMALIZED
         float rl = dot(rv, l);
         pdf += rl > 0.0 ? p_spec * (n_exp + 1.0) / (2.0 * PI) * pow(rl, n_exp) : 0.0;
@@ -201,10 +205,6 @@ void main() {
         if (!(pdf > 0.0)) {
             continue;
         }
-        float sl = sqrt(l.x * l.x + l.y * l.y);
-        float cphi = sl > 0.0 ? l.x / sl : 1.0;
-        float sphi = sl > 0.0 ? l.y / sl : 0.0;
-        Geom g = make_geom(l.z, sl, v.z, v.x, cphi, sphi);
         sum += eval_brdf(g, re, p) * (l.z / pdf);
     }
     outv[id] = vec4(sum, 0.0);

@@ -153,6 +153,7 @@ pub struct GpuRun {
 pub struct Evaluator {
     gpu: Gpu,
     pipelines: Mutex<HashMap<String, Arc<Pipeline>>>,
+    tables: Mutex<HashMap<String, Arc<crate::cpu::lut::LutView>>>,
     /// Largest output bytes per dispatch (device limit and memory budget).
     pub chunk_bytes: usize,
 }
@@ -179,6 +180,7 @@ impl Evaluator {
         Ok(Evaluator {
             gpu,
             pipelines: Mutex::new(HashMap::new()),
+            tables: Mutex::new(HashMap::new()),
             chunk_bytes,
         })
     }
@@ -225,9 +227,58 @@ impl Evaluator {
             "eval.comp",
             &key.defines(),
             &key.to_string(),
-            4,
+            5,
             std::mem::size_of::<DispatchPush>() as u32,
         )
+    }
+
+    /// A table from the in-memory cache, built by `make` on first use.
+    pub fn cached_table(
+        &self,
+        key: &str,
+        make: impl FnOnce() -> Result<crate::cpu::lut::LutView>,
+    ) -> Result<Arc<crate::cpu::lut::LutView>> {
+        if let Some(t) = self.tables.lock().ok().and_then(|m| m.get(key).cloned()) {
+            return Ok(t);
+        }
+        let t = Arc::new(make()?);
+        if let Ok(mut m) = self.tables.lock() {
+            m.insert(key.to_string(), t.clone());
+        }
+        Ok(t)
+    }
+
+    /// The albedo-table buffer of a model (a 16-byte placeholder when it has none).
+    pub fn lut_buffer(&self, model: &Model) -> Result<crate::vk::Buffer> {
+        let key = model.variant_key();
+        match (&model.lut, key.ms) {
+            (_, crate::model::MultiScatter::None) => {
+                self.gpu.buffer(16, BufferUse::Upload, "no albedo table")
+            }
+            (Some(t), _) => {
+                let bytes = crate::lut::lut_bytes(t);
+                let mut b =
+                    self.gpu
+                        .buffer(bytes.len() as u64, BufferUse::Upload, "albedo table")?;
+                b.write(&bytes)?;
+                Ok(b)
+            }
+            (None, _) => Err(Error::invalid(format!(
+                "model {} uses ms={} and needs its albedo table (Evaluator::attach_lut)",
+                model.name, key.ms
+            ))),
+        }
+    }
+
+    /// Builds (or takes from the cache) the albedo table a multiple-scattering model needs and
+    /// attaches it to the model; a no-op for other models.
+    pub fn attach_lut(&self, model: &mut Model) -> Result<()> {
+        if model.variant_key().ms == crate::model::MultiScatter::None || model.lut.is_some() {
+            return Ok(());
+        }
+        let t = crate::lut::for_model(self, model)?;
+        model.lut = Some(std::sync::Arc::new(t));
+        Ok(())
     }
 
     /// Evaluates `model` over `grid` in f32 on the device, chunked to its limits.
@@ -273,9 +324,10 @@ impl Evaluator {
             "eval.comp",
             &defines,
             &variant,
-            4,
+            5,
             std::mem::size_of::<DispatchPush>() as u32,
         )?;
+        let lbuf = self.lut_buffer(model)?;
         let params = model.gpu_params();
         let g = &self.gpu;
         let mut pbuf = g.buffer(
@@ -338,7 +390,7 @@ impl Evaluator {
             };
             kernel_s += g.dispatch(
                 &pipe,
-                &[&pbuf, &tbuf, &rbuf, &obuf],
+                &[&pbuf, &tbuf, &rbuf, &obuf, &lbuf],
                 bytemuck::bytes_of(&push),
                 groups,
             )?;
@@ -463,7 +515,7 @@ pub fn eval_cpu_key<T: Real>(
                             make_geom(t(b), t(b + 1), t(b + 2), t(b + 3), t(b + 4), t(b + 5))
                         }
                     };
-                    let f = eval_brdf(key, &g, &re, &params);
+                    let f = eval_brdf(key, &g, &re, &params, model.lut.as_deref());
                     px.copy_from_slice(&f.0);
                 }
             });

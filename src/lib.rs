@@ -29,6 +29,7 @@ pub mod cpu;
 pub mod error;
 pub mod eval;
 pub mod grid;
+pub mod lut;
 pub mod model;
 pub mod output;
 pub mod parity;

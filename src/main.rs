@@ -124,6 +124,38 @@ enum Cmd {
         #[command(flatten)]
         d: DeviceArgs,
     },
+    /// Albedo tables E(mu, alpha) and E_avg(alpha) of a microfacet D x G pair (F = 1), as EXR and .npy.
+    Lut {
+        /// Model whose d= and g= (and gamma) are tabulated, e.g. d=ggx,g=smith-correlated.
+        #[arg(long, default_value = "d=ggx,g=smith-correlated")]
+        model: String,
+        /// Parameter NAME=V (gamma matters for d=gtr).
+        #[arg(long = "set", value_name = "NAME=V")]
+        set: Vec<String>,
+        /// Nodes per axis (mu and alpha).
+        #[arg(long, default_value_t = 32)]
+        size: usize,
+        /// mu axis: masking (t = mu/(mu + alpha sin theta)), sqrt or linear.
+        #[arg(long, default_value = "masking")]
+        mu_axis: String,
+        /// alpha axis uniform in alpha instead of r = sqrt(alpha).
+        #[arg(long)]
+        linear_alpha: bool,
+        /// Monte Carlo samples per node.
+        #[arg(long, default_value_t = 1 << 14)]
+        samples: u32,
+        /// Measure the bilinear interpolation error at every cell centre against a direct estimate.
+        #[arg(long)]
+        measure: bool,
+        /// Output EXR (R = E, G = E_avg).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Output .npy (E, float32 [alpha, mu]) with a JSON sidecar.
+        #[arg(long)]
+        npy: Option<PathBuf>,
+        #[command(flatten)]
+        d: DeviceArgs,
+    },
     /// The stability suite: hard cases on the GPU (f32) against the CPU (f64), with properties.
     Stress {
         #[command(flatten)]
@@ -287,7 +319,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             backend,
             out,
             d,
-        } => eval(&m.build()?, &g.build()?, backend, &out, &d),
+        } => eval(&mut m.build()?, &g.build()?, backend, &out, &d),
         Cmd::Parity { m, g, json, d } => {
             let model = m.build()?;
             let grid = g.build()?;
@@ -361,6 +393,63 @@ fn run(cli: Cli) -> Result<ExitCode> {
             })
         }
         Cmd::Demo { out, d } => demo(&out, &d),
+        Cmd::Lut {
+            model,
+            set,
+            size,
+            mu_axis,
+            linear_alpha,
+            samples,
+            measure,
+            out,
+            npy,
+            d,
+        } => {
+            let mut m = Model::parse(&model)?;
+            for s in &set {
+                m.set_str(s)?;
+            }
+            if m.specular != vkbrdf::model::Specular::Microfacet {
+                bail!("lut tabulates a microfacet lobe: give d= and g=");
+            }
+            for p in out.iter().chain(npy.iter()) {
+                check_writable(p)?;
+            }
+            if !(2..=1024).contains(&size) || !(16..=1 << 24).contains(&samples) {
+                bail!("--size must be in 2..=1024 and --samples in 16..=2^24");
+            }
+            let spec = vkbrdf::lut::LutSpec {
+                n_mu: size,
+                n_alpha: size,
+                mu_axis: mu_axis.parse()?,
+                alpha_r: !linear_alpha,
+                samples,
+            };
+            let ev = d.open()?;
+            let t0 = Instant::now();
+            let t = vkbrdf::lut::build(&ev, &m, spec)?;
+            println!(
+                "{} [{}]: {size}x{size} table ({} mu axis, alpha axis uniform in {}) in {:.2} s",
+                m.name,
+                vkbrdf::lut::single_scatter(&m).variant_key(),
+                mu_axis,
+                if linear_alpha {
+                    "alpha"
+                } else {
+                    "r = sqrt(alpha)"
+                },
+                t0.elapsed().as_secs_f64()
+            );
+            if measure {
+                let e = vkbrdf::lut::interpolation_error(&ev, &m, &t, (samples * 4).min(1 << 24))?;
+                println!(
+                    "  bilinear interpolation error at cell centres (mu >= 1e-3): max {:.2e} at mu {:.3e} alpha {:.3e}, rms {:.2e} (direct estimate 1 sigma <= {:.1e})",
+                    e.max, e.worst_mu, e.worst_alpha, e.rms, e.mc_sigma
+                );
+            }
+            vkbrdf::lut::write(&t, &m, out.as_deref(), npy.as_deref())?;
+            Ok(ExitCode::SUCCESS)
+        }
         Cmd::Check {
             m,
             g,
@@ -558,7 +647,7 @@ fn sidecar(
 }
 
 fn eval(
-    model: &Model,
+    model: &mut Model,
     grid: &Grid,
     backend: Backend,
     out: &Path,
@@ -567,10 +656,21 @@ fn eval(
     check_writable(out)?;
     let side = out.with_extension("json");
     check_writable(&side)?;
+    // Multiple-scattering models need their albedo table, which the GPU integrates.
+    let needs_table = model.variant_key().ms != vkbrdf::model::MultiScatter::None;
+    let ev = if backend == Backend::Gpu || needs_table {
+        Some(d.open()?)
+    } else {
+        None
+    };
+    if let Some(ev) = &ev {
+        ev.attach_lut(model)?;
+    }
+    let model = &*model;
     let t0 = Instant::now();
     let (values, device, extra) = match backend {
         Backend::Gpu => {
-            let ev = d.open()?;
+            let ev = ev.as_ref().context("no device")?;
             let run = ev.eval(model, grid)?;
             let extra = json!({"gpu_kernel_s": run.kernel_s, "gpu_wall_s": run.wall_s, "chunks": run.chunks});
             (run.values, Some(ev.device().name.clone()), extra)
@@ -612,6 +712,9 @@ fn eval(
 }
 
 fn parity(ev: &Evaluator, model: &Model, grid: &Grid) -> Result<vkbrdf::parity::ParityReport> {
+    let mut owned = model.clone();
+    ev.attach_lut(&mut owned)?;
+    let model = &owned;
     let run = ev.eval(model, grid)?;
     let t = Instant::now();
     let reference: Vec<f64> = eval_cpu(model, grid, &rounded_dirs(grid));
@@ -922,6 +1025,8 @@ fn slice(a: &SliceArgs) -> Result<ExitCode> {
     };
     let rt = rough_table(&rough);
     let ev = a.d.open()?;
+    let mut model = model;
+    ev.attach_lut(&mut model)?;
     let run = ev.eval_points(&key, &model, &points, &rt)?;
     let npts = points.len() / 6;
     let reference: Vec<f64> = eval_cpu_key(
@@ -1026,6 +1131,9 @@ fn sphere(
         .collect();
     let rt = rough_table(&rough_values(&[r], false));
     let ev = d.open()?;
+    let mut owned = model.clone();
+    ev.attach_lut(&mut owned)?;
+    let model = &owned;
     let run = ev.eval_points(&model.variant_key(), model, &pts, &rt)?;
     // L_o = f_r E n.l with irradiance E = π (a white Lambertian facing the light has radiance 1).
     let mut img = vec![0f32; size * size * 3];

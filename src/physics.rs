@@ -12,6 +12,9 @@ use crate::grid::{Grid, RoughValue, rough_table};
 use crate::model::{Model, Specular};
 use crate::vk::BufferUse;
 
+/// Smallest α the albedo integrator evaluates (the smooth-surface threshold; see `albedo_gpu`).
+pub const ALBEDO_ALPHA_MIN: f64 = 1e-5;
+
 /// Most samples one invocation takes (llvmpipe stops loops after ~65535 iterations per invocation).
 pub const SAMPLES_PER_INVOCATION: u32 = 1024;
 
@@ -71,9 +74,10 @@ pub fn albedo_gpu(
         "albedo.comp",
         &key.defines(),
         &format!("albedo|{key}"),
-        4,
+        5,
         28,
     )?;
+    let lbuf = ev.lut_buffer(model)?;
     let g = ev.gpu();
     let params = model.gpu_params();
     let mus: Vec<[f32; 2]> = theta_o_deg
@@ -83,7 +87,16 @@ pub fn albedo_gpu(
             [c as f32, s as f32]
         })
         .collect();
-    let rt = rough_table(rough);
+    // Smooth-surface threshold: below ALBEDO_ALPHA_MIN the lobe is narrower than f32 directions
+    // resolve (1e-7 rad), and the sampled directions no longer follow their density.
+    let clamped: Vec<RoughValue> = rough
+        .iter()
+        .map(|r| RoughValue {
+            alpha_eval: r.alpha_eval.max(ALBEDO_ALPHA_MIN),
+            ..*r
+        })
+        .collect();
+    let rt = rough_table(&clamped);
     let mut pbuf = g.buffer(
         std::mem::size_of_val(&params) as u64,
         BufferUse::Upload,
@@ -113,7 +126,7 @@ pub fn albedo_gpu(
     ];
     g.dispatch(
         &pipe,
-        &[&pbuf, &mbuf, &rbuf, &obuf],
+        &[&pbuf, &mbuf, &rbuf, &obuf, &lbuf],
         bytemuck::cast_slice(&push),
         groups,
     )?;
@@ -238,7 +251,7 @@ pub fn albedo_quadrature(model: &Model, theta_o_deg: f64, rough: RoughValue) -> 
                     (1.0, 0.0)
                 };
                 let g = make_geom(l[2], sl, co, so, cp, sp);
-                let f = eval_brdf(&key, &g, &re, &params);
+                let f = eval_brdf(&key, &g, &re, &params, model.lut.as_deref());
                 let jac = 4.0 * vh * l[2] * wq * (2.0 * std::f64::consts::PI / nphi as f64);
                 for (acc, v) in sum.iter_mut().zip(f.0) {
                     *acc += v * jac;
@@ -412,8 +425,11 @@ pub struct CheckReport {
     pub pass: bool,
 }
 
-/// Runs the checks over a grid.
+/// Runs the checks over a grid (building the model's albedo table first if it needs one).
 pub fn check(ev: &Evaluator, model: &Model, grid: &Grid, s: Sampling) -> Result<CheckReport> {
+    let mut owned = model.clone();
+    ev.attach_lut(&mut owned)?;
+    let model = &owned;
     let run = ev.eval(model, grid)?;
     let c = census(grid, &run.values);
     let (rmax, rp99) = reciprocity(ev, model, grid, &run.values)?;

@@ -210,6 +210,9 @@ pub fn all_models() -> Vec<Model> {
     for f in Fresnel::ALL {
         specs.push(format!("d=ggx,g=smith-correlated,f={}", f.name()));
     }
+    for ms in ["kulla-conty", "turquin"] {
+        specs.push(format!("d=ggx,g=smith-correlated,f=schlick,ms={ms}"));
+    }
     for d in Diffuse::ALL.iter().filter(|d| **d != Diffuse::None) {
         specs.push(format!("diffuse={}", d.name()));
     }
@@ -570,6 +573,30 @@ fn limits(ev: &Evaluator) -> Result<Vec<(String, bool, String)>> {
             format!("max rel {r:.2e}"),
         ));
     }
+    // Albedo continuous as α → 0: the integrator's smooth-surface threshold (α ≥ 1e-5) must not make
+    // a jump; for F = 1 the smooth limit is exactly 1 (G → 1), so E(α) for α ≤ 1e-4 stays within 1e-4.
+    let ggx = Model::parse("d=ggx,g=smith-correlated,f=none")?;
+    let al = [0.0, 1e-7, 9e-6, 1e-5, 1.1e-5, 1e-4];
+    let rows = crate::physics::albedo_gpu(
+        ev,
+        &ggx,
+        &[0.0, 60.0, 84.0],
+        &rough_values(&al, true),
+        crate::physics::Sampling {
+            samples: 1 << 14,
+            replicas: 16,
+            seed: 42,
+        },
+    )?;
+    let worst = rows
+        .iter()
+        .map(|r| (r.albedo[0] - 1.0).abs() - 3.0 * r.albedo_err[0])
+        .fold(0.0f64, f64::max);
+    out.push((
+        "albedo continuous as alpha -> 0 (|E - 1| <= 1e-4 for alpha <= 1e-4, mu >= 0.1, across the 1e-5 threshold)".into(),
+        worst <= 1e-4,
+        format!("max |E - 1| beyond 3 sigma: {worst:.2e}"),
+    ));
     // Schlick F(1) = F0 and F(0) = F90, through the term probe at u = 1 and u = 0.
     let recs = [
         [1.0, 0.7, 0.0, 0.0, 0.04, 0.5, 0.95, 0.0],
@@ -595,6 +622,9 @@ fn limits(ev: &Evaluator) -> Result<Vec<(String, bool, String)>> {
 pub fn run(ev: &Evaluator, models: &[Model], with_limits: bool) -> Result<Report> {
     let mut rows = Vec::new();
     for m in models {
+        let mut owned = m.clone();
+        ev.attach_lut(&mut owned)?;
+        let m = &owned;
         for case in direction_cases().iter().chain(parameter_cases(m).iter()) {
             rows.push(row(ev, m, case)?);
         }

@@ -34,7 +34,7 @@ fn stress_all_passes() {
         )
         .collect();
     assert!(failed.is_empty(), "{}", failed.join("\n"));
-    assert_eq!(rep.limits.len(), 10);
+    assert_eq!(rep.limits.len(), 11);
     common::assert_no_validation_messages(ev);
 }
 

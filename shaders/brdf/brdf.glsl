@@ -10,6 +10,10 @@
 #include "fresnel.glsl"
 #include "diffuse.glsl"
 #include "phong.glsl"
+#include "multiscatter.glsl"
+#if MS != MS_NONE
+#include "lut.glsl"
+#endif
 
 // std430 block; Rust twin: model::GpuParams (layout checked by tests/layout.rs).
 struct Params {
@@ -131,7 +135,14 @@ float phong_exponent(Rough re, Params p) {
 
 vec3 specular(Geom g, Rough re, Params p, vec3 f) {
 #if SPECULAR == SPECULAR_MICROFACET
-    return distribution(g, re, p) * visibility(g, re) * f;
+    vec3 fss = distribution(g, re, p) * visibility(g, re) * f;
+#if MS == MS_KULLA_CONTY
+    fss += f_ms_kulla_conty(lut_c(g.n_dot_v, re.alpha), lut_c(g.n_dot_l, re.alpha), lut_c_avg(re.alpha),
+                            lut_f_avg.rgb);
+#elif MS == MS_TURQUIN
+    fss *= ms_turquin_factor(lut_c(g.n_dot_v, re.alpha), lut_f0.rgb);
+#endif
+    return fss;
 #elif SPECULAR == SPECULAR_PHONG
     return p.specular.rgb * fs_phong(g.r_dot_v, g.one_minus_r_dot_v, phong_exponent(re, p));
 #elif SPECULAR == SPECULAR_PHONG_NORMALIZED

@@ -4,12 +4,15 @@
 use super::diffuse::*;
 use super::fresnel::*;
 use super::geometry::Geom;
+use super::lut::{LutView, lut_c, lut_c_avg};
+use super::multiscatter::{f_ms_kulla_conty, ms_turquin_factor};
 use super::ndf::*;
 use super::phong::*;
 use super::real::{Real, Rgb};
 use super::visibility::*;
 use crate::model::{
-    Diffuse, Fresnel, Geometry, GpuParams, Ndf, Output, Specular, VariantKey, Weighting,
+    Diffuse, Fresnel, Geometry, GpuParams, MultiScatter, Ndf, Output, Specular, VariantKey,
+    Weighting,
 };
 
 /// Twin of GLSL `Params`, in T.
@@ -170,17 +173,32 @@ pub fn phong_exponent<T: Real>(k: &VariantKey, re: &Rough<T>, p: &Params<T>) -> 
     }
 }
 
-/// Twin of `specular`.
+/// Twin of `specular`. `lut` is the albedo table of multiple-scattering variants.
 pub fn specular<T: Real>(
     k: &VariantKey,
     g: &Geom<T>,
     re: &Rough<T>,
     p: &Params<T>,
     f: Rgb<T>,
+    lut: Option<&LutView>,
 ) -> Rgb<T> {
     let n = || phong_exponent(k, re, p);
     match k.specular {
-        Specular::Microfacet => f * (distribution(k, g, re, p) * visibility(k, g, re)),
+        Specular::Microfacet => {
+            let fss = f * (distribution(k, g, re, p) * visibility(k, g, re));
+            match (k.ms, lut) {
+                (MultiScatter::KullaConty, Some(t)) => {
+                    let fa = Rgb::from_f32(t.f_avg);
+                    let c_o = lut_c(t, g.n_dot_v, re.alpha);
+                    let c_i = lut_c(t, g.n_dot_l, re.alpha);
+                    fss + f_ms_kulla_conty(c_o, c_i, lut_c_avg(t, re.alpha), fa)
+                }
+                (MultiScatter::Turquin, Some(t)) => {
+                    fss * ms_turquin_factor(lut_c(t, g.n_dot_v, re.alpha), Rgb::from_f32(t.f0))
+                }
+                _ => fss,
+            }
+        }
         Specular::Phong => p.specular * fs_phong(g.r_dot_v, g.one_minus_r_dot_v, n()),
         Specular::PhongNormalized => {
             p.specular * fs_phong_normalized(g.r_dot_v, g.one_minus_r_dot_v, n())
@@ -194,8 +212,15 @@ pub fn specular<T: Real>(
     }
 }
 
-/// Twin of `eval_brdf`: f_r(l, v) for one roughness; 0 at or below either horizon.
-pub fn eval_brdf<T: Real>(k: &VariantKey, g: &Geom<T>, re: &Rough<T>, p: &Params<T>) -> Rgb<T> {
+/// Twin of `eval_brdf`: f_r(l, v) for one roughness; 0 at or below either horizon. `lut` is needed
+/// by multiple-scattering variants (without it they evaluate single scattering).
+pub fn eval_brdf<T: Real>(
+    k: &VariantKey,
+    g: &Geom<T>,
+    re: &Rough<T>,
+    p: &Params<T>,
+    lut: Option<&LutView>,
+) -> Rgb<T> {
     let zero = T::zero();
     if g.n_dot_l <= zero || g.n_dot_v <= zero {
         return Rgb::splat(zero);
@@ -206,11 +231,11 @@ pub fn eval_brdf<T: Real>(k: &VariantKey, g: &Geom<T>, re: &Rough<T>, p: &Params
         Output::G => return Rgb::splat(visibility(k, g, re) * four * g.n_dot_l * g.n_dot_v),
         Output::F => return fresnel(k, g, p),
         Output::Diffuse => return diffuse(k, g, re, p, diffuse_lobe(k, g, re)),
-        Output::Specular => return specular(k, g, re, p, fresnel(k, g, p)),
+        Output::Specular => return specular(k, g, re, p, fresnel(k, g, p), lut),
         Output::Brdf => {}
     }
     let f = fresnel(k, g, p);
-    let fs = specular(k, g, re, p, f);
+    let fs = specular(k, g, re, p, f, lut);
     let lobe = diffuse_lobe(k, g, re);
     let mut fd = diffuse(k, g, re, p, lobe);
     let one = T::one();

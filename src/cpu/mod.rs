@@ -6,6 +6,8 @@ pub mod common;
 pub mod diffuse;
 pub mod fresnel;
 pub mod geometry;
+pub mod lut;
+pub mod multiscatter;
 pub mod ndf;
 pub mod phong;
 pub mod real;

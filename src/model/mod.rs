@@ -6,7 +6,9 @@ pub mod terms;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-pub use terms::{Diffuse, Fresnel, Geometry, Ndf, Output, Specular, TermEnum, Weighting};
+pub use terms::{
+    Diffuse, Fresnel, Geometry, MultiScatter, Ndf, Output, Specular, TermEnum, Weighting,
+};
 
 /// Numeric parameters (f64 as given; rounded to f32 once for both backends).
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -191,8 +193,13 @@ pub struct Model {
     pub fresnel: Fresnel,
     /// Diffuse/specular composition.
     pub weighting: Weighting,
+    /// Multiple-scattering compensation.
+    pub ms: MultiScatter,
     /// Numbers.
     pub params: Params,
+    /// The albedo table multiple-scattering terms read ([`crate::Evaluator::attach_lut`] fills it).
+    #[serde(skip)]
+    pub lut: Option<std::sync::Arc<crate::cpu::lut::LutView>>,
 }
 
 /// A preset: a seed sample with its typos corrected.
@@ -251,6 +258,8 @@ pub struct VariantKey {
     pub fresnel: Fresnel,
     /// Composition.
     pub weighting: Weighting,
+    /// Multiple-scattering compensation (none when unused).
+    pub ms: MultiScatter,
     /// Full BRDF or one term.
     pub output: Output,
 }
@@ -262,6 +271,9 @@ impl std::fmt::Display for VariantKey {
             write!(f, ",d={},g={},f={}", self.ndf, self.geometry, self.fresnel)?;
         }
         write!(f, ",weight={}", self.weighting)?;
+        if self.ms != MultiScatter::None {
+            write!(f, ",ms={}", self.ms)?;
+        }
         if self.output != Output::Brdf {
             write!(f, ",term={}", self.output)?;
         }
@@ -279,6 +291,7 @@ impl VariantKey {
         s.push_str(&terms::defines(self.geometry));
         s.push_str(&terms::defines(self.fresnel));
         s.push_str(&terms::defines(self.weighting));
+        s.push_str(&terms::defines(self.ms));
         s.push_str(&terms::defines(self.output));
         s
     }
@@ -390,6 +403,7 @@ impl Model {
         let mut geometry = None;
         let mut fresnel = None;
         let mut weighting = None;
+        let mut ms = None;
         for part in spec.split(',').map(str::trim).filter(|p| !p.is_empty()) {
             let (k, v) = part
                 .split_once('=')
@@ -426,8 +440,12 @@ impl Model {
                     dup(weighting.is_some())?;
                     weighting = Some(terms::parse_term::<Weighting>(v.trim())?)
                 }
+                "ms" => {
+                    dup(ms.is_some())?;
+                    ms = Some(terms::parse_term::<MultiScatter>(v.trim())?)
+                }
                 other => {
-                    let keys = ["diffuse", "specular", "d", "g", "f", "weight"];
+                    let keys = ["diffuse", "specular", "d", "g", "f", "weight", "ms"];
                     let hint = terms::nearest(other, keys)
                         .map(|n| format!(" (did you mean `{n}`?)"))
                         .unwrap_or_default();
@@ -438,7 +456,7 @@ impl Model {
                 }
             }
         }
-        let micro_given = ndf.is_some() || geometry.is_some() || fresnel.is_some();
+        let micro_given = ndf.is_some() || geometry.is_some() || fresnel.is_some() || ms.is_some();
         let specular = specular.unwrap_or(if micro_given {
             Specular::Microfacet
         } else {
@@ -446,7 +464,7 @@ impl Model {
         });
         if specular != Specular::Microfacet && micro_given {
             return Err(Error::invalid(format!(
-                "d=, g= and f= apply to specular=microfacet only (got specular={specular})"
+                "d=, g=, f= and ms= apply to specular=microfacet only (got specular={specular})"
             )));
         }
         let m = Model {
@@ -461,7 +479,9 @@ impl Model {
                 Fresnel::None
             }),
             weighting: weighting.unwrap_or(Weighting::Sum),
+            ms: ms.unwrap_or(MultiScatter::None),
             params: Params::default(),
+            lut: None,
         };
         if m.diffuse == Diffuse::None && m.specular == Specular::None {
             return Err(Error::invalid(
@@ -578,6 +598,7 @@ impl Model {
             },
             fresnel: if micro { self.fresnel } else { Fresnel::None },
             weighting: self.weighting,
+            ms: if micro { self.ms } else { MultiScatter::None },
             output: Output::Brdf,
         }
     }
@@ -619,6 +640,7 @@ impl Model {
             v.push(("d", k.ndf.name(), k.ndf.citation()));
             v.push(("g", k.geometry.name(), k.geometry.citation()));
             v.push(("f", k.fresnel.name(), k.fresnel.citation()));
+            v.push(("ms", k.ms.name(), k.ms.citation()));
         }
         v.push(("weight", k.weighting.name(), k.weighting.citation()));
         v
@@ -626,7 +648,7 @@ impl Model {
 
     /// Whether f(l, v) = f(v, l) by construction.
     pub fn reciprocal(&self) -> bool {
-        self.weighting != Weighting::OneMinusFd
+        self.weighting != Weighting::OneMinusFd && self.variant_key().ms != MultiScatter::Turquin
     }
 
     /// The documented GPU-f32-vs-CPU-f64 tolerance on the relative error (see README, Parity).
@@ -642,6 +664,10 @@ impl Model {
                 Ndf::Gtr => 3e-5,
                 _ => 1e-5,
             });
+            if k.ms != MultiScatter::None {
+                // sqrt in the table coordinate and the bilinear weights.
+                t = t.max(2e-5);
+            }
         }
         if !matches!(k.specular, Specular::None | Specular::Microfacet) {
             t = t.max(3e-5);

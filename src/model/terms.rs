@@ -143,6 +143,17 @@ term_enum!(
 ]);
 
 term_enum!(
+    /// Multiple-scattering compensation of the microfacet lobe.
+    MultiScatter, "ms", "MS", [
+    /// Single scattering only.
+    None = ("none", "MS_NONE", "single scattering only", []),
+    /// Kulla & Conty 2017.
+    KullaConty = ("kulla-conty", "MS_KULLA_CONTY", "Kulla & Conty 2017: + (1-E(mu_o))(1-E(mu_i))/(pi(1-E_avg)) F_avg^2 E_avg/(1-F_avg(1-E_avg)); reciprocal", []),
+    /// Turquin 2019.
+    Turquin = ("turquin", "MS_TURQUIN", "Turquin 2019: f_ss (1 + F0 (1-E(mu_o))/E(mu_o)); not reciprocal", []),
+]);
+
+term_enum!(
     /// What the kernel returns: the full BRDF or one term alone (`slice --term`).
     Output, "term", "OUTPUT", [
     /// f_r.

@@ -31,6 +31,11 @@ pub const SOURCES: &[(&str, &str)] = &[
         "brdf/phong.glsl",
         include_str!("../../shaders/brdf/phong.glsl"),
     ),
+    ("brdf/lut.glsl", include_str!("../../shaders/brdf/lut.glsl")),
+    (
+        "brdf/multiscatter.glsl",
+        include_str!("../../shaders/brdf/multiscatter.glsl"),
+    ),
     (
         "brdf/brdf.glsl",
         include_str!("../../shaders/brdf/brdf.glsl"),

@@ -1,0 +1,67 @@
+// Albedo table lookups (binding 4 of the kernels that evaluate multiple-scattering terms). The table
+// holds the complement C = 1 - E(μ, α) of the single-scattering lobe's albedo with F = 1 (the terms
+// need 1 - E, which would cancel in f32 as E → 1), on an endpoint grid over √μ (or μ) × r = √α (or
+// α), and C_avg(α) = 2∫C(μ)μ dμ = 1 - E_avg of the same interpolant, so a compensated white furnace
+// closes exactly up to the table's own interpolation error. Layout: src/lut.rs (`lut_bytes`).
+#ifndef BRDF_LUT_GLSL
+#define BRDF_LUT_GLSL
+#include "common.glsl"
+
+layout(std430, set = 0, binding = 4) readonly buffer LutBuf {
+    uint lut_n_mu;
+    uint lut_n_alpha;
+    uint lut_mu_axis;   // 0: uniform in μ, 1: in √μ, 2: in √t, t = μ / (μ + α sin θ) (see lut_t)
+    uint lut_alpha_r;   // 1: the α axis is uniform in r = √α
+    vec4 lut_f_avg;     // hemispherical average of the model's Fresnel, per channel
+    vec4 lut_f0;        // its normal-incidence value (Turquin's F0)
+    float lut_data[];   // C[n_alpha][n_mu], then C_avg[n_alpha]
+};
+
+// Continuous table coordinate of x in [0, 1] on an n-node endpoint axis: index and weight.
+void lut_coord(float x, uint n, out uint i0, out float w) {
+    float t = clamp(x, 0.0, 1.0) * float(n - 1u);
+    float f = min(floor(t), float(n - 2u));
+    i0 = uint(f);
+    w = t - f;
+}
+
+// The masking coordinate t = a / (1 + a), a = μ / (α sin θ) = cot θ / α: Smith's Λ for GGX is a
+// function of a alone, so C varies smoothly in (t, α) where it is steep in (μ, α) near μ ~ α.
+// Written as μ / (μ + α sqrt(1 - μ²)) (no 1/0 at α → 0: t → 1).
+float lut_t(float mu, float alpha) {
+    float m = max(mu, 0.0);
+    return m / max(m + alpha * sqrt(max(1.0 - m * m, 0.0)), 1e-30);
+}
+
+// The μ-axis coordinate of the table.
+float lut_x(float mu, float alpha) {
+    if (lut_mu_axis == 2u) {
+        return sqrt(lut_t(mu, alpha)); // √t: also resolves the steep grazing end at large α
+    }
+    return lut_mu_axis == 1u ? sqrt(max(mu, 0.0)) : mu;
+}
+
+// Bilinear C(μ, α) = 1 - E(μ, α).
+float lut_c(float mu, float alpha) {
+    uint i, j;
+    float wi, wj;
+    lut_coord(lut_x(mu, alpha), lut_n_mu, i, wi);
+    lut_coord(lut_alpha_r == 1u ? sqrt(alpha) : alpha, lut_n_alpha, j, wj);
+    uint n = lut_n_mu;
+    float e00 = lut_data[j * n + i];
+    float e01 = lut_data[j * n + i + 1u];
+    float e10 = lut_data[(j + 1u) * n + i];
+    float e11 = lut_data[(j + 1u) * n + i + 1u];
+    return mix(mix(e00, e01, wi), mix(e10, e11, wi), wj);
+}
+
+// Linear C_avg(α) = 1 - E_avg(α).
+float lut_c_avg(float alpha) {
+    uint j;
+    float wj;
+    lut_coord(lut_alpha_r == 1u ? sqrt(alpha) : alpha, lut_n_alpha, j, wj);
+    uint base = lut_n_alpha * lut_n_mu;
+    return mix(lut_data[base + j], lut_data[base + j + 1u], wj);
+}
+
+#endif

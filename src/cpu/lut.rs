@@ -1,0 +1,73 @@
+//! Twin of `shaders/brdf/lut.glsl`: bilinear lookups in an albedo table.
+
+use super::real::Real;
+
+/// The table as both backends read it (f32 data, the same layout as the shader's `LutBuf`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct LutView {
+    /// Nodes on the μ axis.
+    pub n_mu: usize,
+    /// Nodes on the α axis.
+    pub n_alpha: usize,
+    /// μ axis: 0 uniform in μ, 1 in √μ, 2 in √t with the masking coordinate t (`lut_t`).
+    pub mu_axis: u32,
+    /// α axis uniform in r = √α.
+    pub alpha_r: bool,
+    /// Hemispherical average of the Fresnel term, per channel.
+    pub f_avg: [f32; 3],
+    /// Normal-incidence Fresnel, per channel.
+    pub f0: [f32; 3],
+    /// C = 1 - E: C[n_alpha][n_mu] then C_avg[n_alpha].
+    pub data: Vec<f32>,
+}
+
+/// Twin of `lut_coord`.
+pub fn lut_coord<T: Real>(x: T, n: usize) -> (usize, T) {
+    let t = x.max(T::zero()).min(T::one()) * T::lit((n - 1) as f64);
+    let f = t.floor().min(T::lit((n - 2) as f64));
+    (f.to_f64() as usize, t - f)
+}
+
+/// Twin of `lut_t`: μ / (μ + α sqrt(1 - μ²)).
+pub fn lut_t<T: Real>(mu: T, alpha: T) -> T {
+    let m = mu.max(T::zero());
+    m / (m + alpha * (T::one() - m * m).max(T::zero()).sqrt()).max(T::lit(1e-30))
+}
+
+/// Twin of `lut_x`.
+pub fn lut_x<T: Real>(t: &LutView, mu: T, alpha: T) -> T {
+    match t.mu_axis {
+        2 => lut_t(mu, alpha).sqrt(),
+        1 => mu.max(T::zero()).sqrt(),
+        _ => mu,
+    }
+}
+
+fn mix<T: Real>(a: T, b: T, w: T) -> T {
+    a + (b - a) * w
+}
+
+/// Twin of `lut_c`: bilinear 1 - E(μ, α).
+pub fn lut_c<T: Real>(t: &LutView, mu: T, alpha: T) -> T {
+    let x = lut_x(t, mu, alpha);
+    let y = if t.alpha_r { alpha.sqrt() } else { alpha };
+    let (i, wi) = lut_coord(x, t.n_mu);
+    let (j, wj) = lut_coord(y, t.n_alpha);
+    let n = t.n_mu;
+    let d = |k: usize| T::from_f32(t.data[k]);
+    let e0 = mix(d(j * n + i), d(j * n + i + 1), wi);
+    let e1 = mix(d((j + 1) * n + i), d((j + 1) * n + i + 1), wi);
+    mix(e0, e1, wj)
+}
+
+/// Twin of `lut_c_avg`: linear 1 - E_avg(α).
+pub fn lut_c_avg<T: Real>(t: &LutView, alpha: T) -> T {
+    let y = if t.alpha_r { alpha.sqrt() } else { alpha };
+    let (j, wj) = lut_coord(y, t.n_alpha);
+    let base = t.n_alpha * t.n_mu;
+    mix(
+        T::from_f32(t.data[base + j]),
+        T::from_f32(t.data[base + j + 1]),
+        wj,
+    )
+}

@@ -1,0 +1,174 @@
+//! Albedo tables and multiple-scattering compensation: the compensated white furnace closes, the
+//! tables' interpolation error is what the README says, Kulla-Conty is reciprocal and Turquin is not.
+
+mod common;
+
+use vkbrdf::Model;
+use vkbrdf::grid::rough_values;
+use vkbrdf::lut::{LutSpec, MuAxis, build, interpolation_error};
+use vkbrdf::physics::{Sampling, albedo_gpu, check};
+
+#[test]
+fn compensated_ggx_furnace_stays_within_2e_3() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let mut m = Model::parse("d=ggx,g=smith-correlated,f=none,ms=kulla-conty").unwrap();
+    ev.attach_lut(&mut m).unwrap();
+    let alphas = [0.0, 1e-4, 1e-3, 0.01, 0.1, 0.3, 0.5, 0.8, 1.0];
+    let thetas: Vec<f64> = [1e-3f64, 0.01, 0.1, 0.5, 1.0]
+        .iter()
+        .map(|mu| mu.acos().to_degrees())
+        .collect();
+    let rows = albedo_gpu(
+        ev,
+        &m,
+        &thetas,
+        &rough_values(&alphas, true),
+        Sampling {
+            samples: 1 << 17,
+            replicas: 16,
+            seed: 99,
+        },
+    )
+    .unwrap();
+    for r in &rows {
+        let e = r.albedo[0];
+        assert!(e.is_finite(), "alpha {} mu {}: {e}", r.alpha, r.mu);
+        assert!(
+            (e - 1.0).abs() <= 2e-3 + 3.0 * r.albedo_err[0],
+            "alpha {} mu {}: E = {e} ± {}",
+            r.alpha,
+            r.mu,
+            r.albedo_err[0]
+        );
+    }
+    common::assert_no_validation_messages(ev);
+}
+
+#[test]
+fn uncompensated_ggx_loses_energy_that_compensation_restores() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let s = Sampling {
+        samples: 1 << 14,
+        replicas: 16,
+        seed: 5,
+    };
+    let plain = Model::parse("d=ggx,g=smith-correlated,f=none").unwrap();
+    let e = albedo_gpu(ev, &plain, &[0.0], &rough_values(&[1.0], true), s).unwrap()[0].albedo[0];
+    assert!(e < 0.35, "single scattering at alpha 1 keeps {e}");
+    // With a coloured conductor the compensation adds F_avg-weighted energy: E_ms > E_ss.
+    let mut gold = Model::parse("d=ggx,g=smith-correlated,f=conductor").unwrap();
+    let ss = albedo_gpu(ev, &gold, &[30.0], &rough_values(&[0.8], true), s).unwrap()[0].albedo;
+    gold.ms = vkbrdf::model::MultiScatter::KullaConty;
+    ev.attach_lut(&mut gold).unwrap();
+    let ms = albedo_gpu(ev, &gold, &[30.0], &rough_values(&[0.8], true), s).unwrap()[0].albedo;
+    for c in 0..3 {
+        assert!(
+            ms[c] > ss[c] && ms[c] < 1.0,
+            "channel {c}: {} -> {}",
+            ss[c],
+            ms[c]
+        );
+    }
+}
+
+#[test]
+fn kulla_conty_is_reciprocal_and_turquin_is_not() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let grid = common::grid("0:90:10", "0:90:10", "0:360:8", &[0.0, 0.05, 0.5, 1.0]);
+    let s = Sampling {
+        samples: 1 << 10,
+        replicas: 16,
+        seed: 2,
+    };
+    for spec in [
+        "d=ggx,g=smith-correlated,f=schlick,ms=kulla-conty",
+        "d=beckmann,g=smith-separable,f=dielectric,ms=kulla-conty",
+    ] {
+        let r = check(ev, &Model::parse(spec).unwrap(), &grid, s).unwrap();
+        assert!(
+            r.reciprocal_by_design && r.reciprocity_max_rel <= 2e-5,
+            "{spec}: {}",
+            r.reciprocity_max_rel
+        );
+        assert_eq!(
+            r.nan + r.inf + r.negative,
+            0,
+            "{spec}: alpha -> 0 gives no 0/0"
+        );
+    }
+    let t = check(
+        ev,
+        &Model::parse("d=ggx,g=smith-correlated,f=schlick,ms=turquin").unwrap(),
+        &grid,
+        s,
+    )
+    .unwrap();
+    assert!(
+        !t.reciprocal_by_design && t.reciprocity_max_rel > 1e-3,
+        "{}",
+        t.reciprocity_max_rel
+    );
+    assert_eq!(t.nan + t.inf + t.negative, 0);
+}
+
+#[test]
+fn compensated_models_pass_parity() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let grid = common::hard_grid();
+    for spec in [
+        "d=ggx,g=smith-correlated,f=schlick,ms=kulla-conty",
+        "diffuse=lambert,d=ggx,g=schlick-ue4,f=schlick,weight=ue4,ms=kulla-conty",
+        "d=gtr,g=smith-correlated,f=conductor,ms=kulla-conty",
+        "d=ggx,g=smith-correlated,f=dielectric,ms=turquin",
+    ] {
+        let mut m = Model::parse(spec).unwrap();
+        ev.attach_lut(&mut m).unwrap();
+        let run = ev.eval(&m, &grid).unwrap();
+        let reference: Vec<f64> =
+            vkbrdf::eval::eval_cpu(&m, &grid, &vkbrdf::eval::rounded_dirs(&grid));
+        let rep = vkbrdf::parity::compare(&m, "", &grid, &run.values, &reference, 0.0, 0.0, 0.0);
+        assert!(
+            rep.pass,
+            "{spec}: {:.3e} > {:.1e}; {:?}",
+            rep.max_rel_err,
+            rep.tolerance,
+            rep.worst.first()
+        );
+    }
+}
+
+#[test]
+fn default_table_interpolation_error_is_below_2e_3() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let m = Model::parse("d=ggx,g=smith-correlated").unwrap();
+    let t = build(ev, &m, LutSpec::default()).unwrap();
+    assert_eq!(LutSpec::default().mu_axis, MuAxis::Masking);
+    let e = interpolation_error(ev, &m, &t, 1 << 15).unwrap();
+    assert!(e.max < 2e-3, "{e:?}");
+    // E_avg from the table: E_avg(α=1) of GGX with height-correlated Smith, F = 1, is about 0.42.
+    let e_avg_1 = 1.0 - t.data[t.n_alpha * t.n_mu + t.n_alpha - 1];
+    assert!((0.38..0.46).contains(&e_avg_1), "{e_avg_1}");
+    let dir = tempfile::tempdir().unwrap();
+    vkbrdf::lut::write(
+        &t,
+        &m,
+        Some(&dir.path().join("t.exr")),
+        Some(&dir.path().join("t.npy")),
+    )
+    .unwrap();
+    let (w, h, _) = vkbrdf::output::exr_out::read_rgb(&dir.path().join("t.exr")).unwrap();
+    assert_eq!((w, h), (32, 32));
+    let side: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("t.json")).unwrap()).unwrap();
+    assert_eq!(side["shape"], serde_json::json!([32, 32]));
+}
