@@ -380,6 +380,11 @@ pub fn known_energy_gain(model: &Model) -> Option<&'static str> {
     if k.specular == Specular::Microfacet && k.geometry == crate::model::Geometry::CookTorrance {
         return Some("the V-cavity G grows as 1/cos at grazing mirror directions");
     }
+    if k.diffuse != Diffuse::None && k.specular != Specular::None {
+        return Some(
+            "diffuse and specular are combined without energy coupling (the seed samples' weightings: plain sum, (1 - F) at the half vector, (1 - Fd)): with a bright albedo their sum exceeds 1",
+        );
+    }
     None
 }
 
