@@ -30,6 +30,7 @@ pub mod error;
 pub mod eval;
 pub mod grid;
 pub mod lut;
+pub mod merl;
 pub mod model;
 pub mod output;
 pub mod parity;

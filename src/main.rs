@@ -156,6 +156,41 @@ enum Cmd {
         #[command(flatten)]
         d: DeviceArgs,
     },
+    /// Write a model in the MERL measured-BRDF format (90x90x180, f64, channel-planar, scaled).
+    ExportMerl {
+        #[command(flatten)]
+        m: ModelArgs,
+        /// Perceptual roughness r (alpha = r^2).
+        #[arg(long, default_value_t = 0.5)]
+        roughness: f64,
+        /// Who evaluates: gpu, cpu or cpu-f64.
+        #[arg(long, default_value = "gpu")]
+        backend: Backend,
+        /// Output .binary.
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        d: DeviceArgs,
+    },
+    /// Compare a model with a MERL file: relative-error statistics and an EXR of the (theta_h, theta_d) difference.
+    Compare {
+        /// MERL .binary file.
+        #[arg(long)]
+        merl: PathBuf,
+        #[command(flatten)]
+        m: ModelArgs,
+        /// Perceptual roughness r (alpha = r^2).
+        #[arg(long, default_value_t = 0.5)]
+        roughness: f64,
+        /// Write the statistics as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Write |model - merl| on the (theta_h, theta_d) slice at phi_d = 90 deg, with merl.* and model.* layers.
+        #[arg(long)]
+        exr: Option<PathBuf>,
+        #[command(flatten)]
+        d: DeviceArgs,
+    },
     /// The stability suite: hard cases on the GPU (f32) against the CPU (f64), with properties.
     Stress {
         #[command(flatten)]
@@ -448,6 +483,94 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 );
             }
             vkbrdf::lut::write(&t, &m, out.as_deref(), npy.as_deref())?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::ExportMerl {
+            m,
+            roughness,
+            backend,
+            out,
+            d,
+        } => {
+            let mut model = m.build()?;
+            check_writable(&out)?;
+            let values = merl_values(&mut model, roughness, backend, &d)?;
+            let merl = vkbrdf::merl::Merl {
+                values: (0..3)
+                    .flat_map(|c| values.chunks(3).map(move |p| f64::from(p[c])))
+                    .collect(),
+            };
+            merl.write(&out)?;
+            println!(
+                "{}: MERL 90x90x180 ({backend}) -> {}",
+                model.name,
+                out.display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::Compare {
+            merl,
+            m,
+            roughness,
+            json,
+            exr,
+            d,
+        } => {
+            let mut model = m.build()?;
+            for p in json.iter().chain(exr.iter()) {
+                check_writable(p)?;
+            }
+            let table = vkbrdf::merl::Merl::read(&merl)?;
+            let values = merl_values(&mut model, roughness, Backend::Gpu, &d)?;
+            let c = vkbrdf::merl::compare(&model.name, &values, &table);
+            println!(
+                "{} vs {}: {} samples ({} skipped: unmeasured or below a horizon); relative error median {:.3e}, p90 {:.3e}, p99 {:.3e}; rms log ratio {:.3e}; max abs {:.3e}",
+                c.model,
+                merl.display(),
+                c.samples,
+                c.skipped,
+                c.rel_median,
+                c.rel_p90,
+                c.rel_p99,
+                c.rms_log,
+                c.max_abs
+            );
+            if let Some(j) = &json {
+                write_json(j, &c)?;
+            }
+            if let Some(e) = &exr {
+                use vkbrdf::merl::{N, N_PD, N_TD, N_TH, index};
+                let k = N_PD / 2;
+                let (mut diff, mut mv, mut fv) = (
+                    vec![0f32; N_TH * N_TD * 3],
+                    vec![0f32; N_TH * N_TD * 3],
+                    vec![0f32; N_TH * N_TD * 3],
+                );
+                for j in 0..N_TD {
+                    for i in 0..N_TH {
+                        let p = index(i, j, k);
+                        let o = ((N_TD - 1 - j) * N_TH + i) * 3;
+                        for ch in 0..3 {
+                            let a = table.values[ch * N + p];
+                            let b = f64::from(values[p * 3 + ch]);
+                            mv[o + ch] = a as f32;
+                            fv[o + ch] = b as f32;
+                            diff[o + ch] = if a >= 0.0 { (b - a).abs() as f32 } else { 0.0 };
+                        }
+                    }
+                }
+                Slice {
+                    width: N_TH,
+                    height: N_TD,
+                    layers: vec![(String::new(), diff), ("merl".into(), mv), ("model".into(), fv)],
+                    attributes: vec![
+                        ("model".into(), model.name.clone()),
+                        ("merl".into(), merl.display().to_string()),
+                        ("axes".into(), "x = theta_h index (theta_h = 90 deg (i/90)^2), y = theta_d index (bottom row 0), phi_d = 90 deg; main layer |model - merl|".into()),
+                    ],
+                }
+                .write(e)?;
+            }
             Ok(ExitCode::SUCCESS)
         }
         Cmd::Check {
@@ -770,6 +893,43 @@ fn print_parity(r: &vkbrdf::parity::ParityReport) {
         );
     }
     println!("  {}", if r.pass { "PASS" } else { "FAIL" });
+}
+
+/// A model's values at the MERL sample directions, RGB interleaved.
+fn merl_values(
+    model: &mut Model,
+    roughness: f64,
+    backend: Backend,
+    d: &DeviceArgs,
+) -> Result<Vec<f32>> {
+    if !(0.0..=1.0).contains(&roughness) {
+        bail!("--roughness must be in [0, 1]");
+    }
+    let recs = vkbrdf::merl::sample_records();
+    let pts: Vec<f32> = recs.iter().flat_map(|r| r.map(|x| x as f32)).collect();
+    let rt = rough_table(&rough_values(&[roughness], false));
+    let needs_table = model.variant_key().ms != vkbrdf::model::MultiScatter::None;
+    let ev = if backend == Backend::Gpu || needs_table {
+        Some(d.open()?)
+    } else {
+        None
+    };
+    if let Some(ev) = &ev {
+        ev.attach_lut(model)?;
+    }
+    let key = model.variant_key();
+    Ok(match (backend, &ev) {
+        (Backend::Gpu, Some(ev)) => ev.eval_points(&key, model, &pts, &rt)?.values,
+        _ => {
+            let p64: Vec<f64> = pts.iter().map(|&x| f64::from(x)).collect();
+            if backend == Backend::Cpu {
+                eval_cpu_key::<f32>(&key, model, &p64, Layout::Points(recs.len()), &rt)
+            } else {
+                let v: Vec<f64> = eval_cpu_key(&key, model, &p64, Layout::Points(recs.len()), &rt);
+                v.into_iter().map(|x| x as f32).collect()
+            }
+        }
+    })
 }
 
 fn print_check(r: &vkbrdf::physics::CheckReport) {
