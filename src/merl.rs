@@ -4,6 +4,9 @@
 //! reciprocity), stored divided by the per-channel scales 1/1500, 1.15/1500, 1.66/1500. Index and
 //! scale conventions follow MERL's reference reader (BRDFRead.cpp).
 
+// Channel and index loops mirror the file layout.
+#![allow(clippy::needless_range_loop)]
+
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::path::Path;
 
