@@ -24,7 +24,7 @@ pub enum Error {
         available: String,
     },
     /// A Vulkan call failed.
-    #[error("Vulkan call {call} failed: {result:?}")]
+    #[error("Vulkan call {call} failed: {result:?}{}", if *result == ash::vk::Result::ERROR_DEVICE_LOST { " (the device was lost: the driver reset or crashed; results of this run are incomplete and were not written)" } else { "" })]
     Vk {
         /// The failing entry point.
         call: &'static str,

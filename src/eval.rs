@@ -147,6 +147,8 @@ pub struct GpuRun {
     pub wall_s: f64,
     /// Dispatches used.
     pub chunks: usize,
+    /// Times the output allocation failed and was retried with smaller chunks.
+    pub alloc_retries: usize,
 }
 
 /// The GPU evaluator: an open device plus its pipeline cache.
@@ -157,6 +159,9 @@ pub struct Evaluator {
     /// Largest output bytes per dispatch (device limit and memory budget).
     pub chunk_bytes: usize,
 }
+
+/// Smallest chunk an allocation failure retries down to.
+pub const MIN_CHUNK_BYTES: usize = 64 << 10;
 
 /// Memory budget of one dispatch's output buffer.
 pub const CHUNK_BUDGET: usize = 256 << 20;
@@ -353,18 +358,25 @@ impl Evaluator {
             Layout::Points(p) => (p, [p, 1, 1]),
         };
         let roughs = rough.len();
-        let chunks = plan_chunks(
-            dirs,
-            roughs,
-            self.chunk_bytes,
-            g.info().max_workgroup_count_x as usize,
-        );
-        let max_out = chunks
-            .iter()
-            .map(|c| c.dirs * c.roughs * 12)
-            .max()
-            .unwrap_or(12);
-        let obuf = g.buffer(max_out as u64, BufferUse::Readback, "output")?;
+        // An allocation failure first retries with smaller chunks (a quarter each time).
+        let mut cap = self.chunk_bytes;
+        let mut alloc_retries = 0;
+        let (chunks, obuf) = loop {
+            let chunks = plan_chunks(dirs, roughs, cap, g.info().max_workgroup_count_x as usize);
+            let max_out = chunks
+                .iter()
+                .map(|c| c.dirs * c.roughs * 12)
+                .max()
+                .unwrap_or(12);
+            match g.buffer(max_out as u64, BufferUse::Readback, "output") {
+                Ok(b) => break (chunks, b),
+                Err(Error::Alloc { .. }) if cap > MIN_CHUNK_BYTES => {
+                    cap = (cap / 4).max(MIN_CHUNK_BYTES);
+                    alloc_retries += 1;
+                }
+                Err(e) => return Err(e),
+            }
+        };
         let total = dirs * roughs * 3;
         let mut values = Vec::new();
         values.try_reserve_exact(total).map_err(|_| {
@@ -408,6 +420,7 @@ impl Evaluator {
             kernel_s,
             wall_s: t0.elapsed().as_secs_f64(),
             chunks: chunks.len(),
+            alloc_retries,
         })
     }
 }

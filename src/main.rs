@@ -795,7 +795,7 @@ fn eval(
         Backend::Gpu => {
             let ev = ev.as_ref().context("no device")?;
             let run = ev.eval(model, grid)?;
-            let extra = json!({"gpu_kernel_s": run.kernel_s, "gpu_wall_s": run.wall_s, "chunks": run.chunks});
+            let extra = json!({"gpu_kernel_s": run.kernel_s, "gpu_wall_s": run.wall_s, "chunks": run.chunks, "alloc_retries": run.alloc_retries});
             (run.values, Some(ev.device().name.clone()), extra)
         }
         Backend::Cpu => (

@@ -540,6 +540,11 @@ impl Model {
             } else {
                 v < spec.min
             };
+            if v != 0.0 && v.abs() < f64::from(f32::MIN_POSITIVE) {
+                return Err(Error::invalid(format!(
+                    "parameter `{name}` = {v:e} is below f32's smallest normal number (1.2e-38): give 0 or a larger value"
+                )));
+            }
             if !v.is_finite() || low_bad || v > spec.max {
                 let lo = if spec.min_exclusive { "(" } else { "[" };
                 return Err(Error::invalid(format!(

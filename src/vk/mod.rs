@@ -3,6 +3,7 @@
 //! by one RAII value; [`Shared`] is dropped last, after every buffer and pipeline that holds it.
 
 mod conv;
+pub mod fault;
 
 use std::ffi::{CStr, c_void};
 use std::mem::ManuallyDrop;
@@ -636,18 +637,21 @@ impl Gpu {
             BufferUse::Upload => MemoryLocation::CpuToGpu,
             BufferUse::Readback => MemoryLocation::GpuToCpu,
         };
-        let alloc = self
-            .shared
-            .allocator
-            .lock()
-            .map_err(|_| Error::invalid("allocator lock poisoned"))?
-            .allocate(&AllocationCreateDesc {
-                name: what,
-                requirements,
-                location,
-                linear: true,
-                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-            });
+        let alloc = if fault::hit(fault::Fault::Alloc) {
+            Err(gpu_allocator::AllocationError::OutOfMemory)
+        } else {
+            self.shared
+                .allocator
+                .lock()
+                .map_err(|_| Error::invalid("allocator lock poisoned"))?
+                .allocate(&AllocationCreateDesc {
+                    name: what,
+                    requirements,
+                    location,
+                    linear: true,
+                    allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+                })
+        };
         let alloc = match alloc {
             Ok(a) => a,
             Err(e) => {
@@ -859,9 +863,21 @@ impl Gpu {
         let t0 = std::time::Instant::now();
         // SAFETY: the command buffer is fully recorded; the fence is unsignalled and owned by us.
         unsafe {
+            if fault::hit(fault::Fault::Submit) {
+                return Err(Error::Vk {
+                    call: "vkQueueSubmit",
+                    result: vk::Result::ERROR_DEVICE_LOST,
+                });
+            }
             d.queue_submit(self.queue, &submit, self.fence)
                 .map_err(vkerr("vkQueueSubmit"))?;
-            let waited = d.wait_for_fences(&[self.fence], true, FENCE_TIMEOUT_S * 1_000_000_000);
+            let mut waited =
+                d.wait_for_fences(&[self.fence], true, FENCE_TIMEOUT_S * 1_000_000_000);
+            if fault::hit(fault::Fault::Fence) {
+                waited = Err(vk::Result::TIMEOUT);
+            } else if fault::hit(fault::Fault::Lost) {
+                waited = Err(vk::Result::ERROR_DEVICE_LOST);
+            }
             match waited {
                 Ok(()) => {}
                 Err(vk::Result::TIMEOUT) => {
