@@ -334,7 +334,14 @@ struct SliceArgs {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match run(cli) {
+    let result = run(cli);
+    // Under VKBRDF_VALIDATION=1 any validation message fails the run (the CLI tests rely on it).
+    let n = vkbrdf::vk::validation_message_count();
+    if n > 0 {
+        eprintln!("vkbrdf: error: the Vulkan validation layer reported {n} message(s)");
+        return ExitCode::FAILURE;
+    }
+    match result {
         Ok(code) => code,
         Err(e) => {
             let msg = format!("{e:#}").replace('\n', " ");

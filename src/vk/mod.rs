@@ -99,6 +99,13 @@ impl Drop for Shared {
     }
 }
 
+static VALIDATION_MESSAGES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// Validation messages received by any device in this process (the CLI fails when it is not 0).
+pub fn validation_message_count() -> usize {
+    VALIDATION_MESSAGES.load(std::sync::atomic::Ordering::SeqCst)
+}
+
 /// Collects validation messages; each is a test failure.
 unsafe extern "system" fn debug_callback(
     severity: vk::DebugUtilsMessageSeverityFlagsEXT,
@@ -122,6 +129,7 @@ unsafe extern "system" fn debug_callback(
                     .to_string_lossy()
                     .into_owned()
             };
+            VALIDATION_MESSAGES.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
             let sink = &*(user as *const Mutex<Vec<String>>);
             if let Ok(mut v) = sink.lock() {
                 v.push(msg);
@@ -165,15 +173,34 @@ fn create_instance(entry: &ash::Entry, validation: bool) -> Result<ash::Instance
         .engine_name(c"vkbrdf")
         .api_version(vk::API_VERSION_1_2);
     let layers = [c"VK_LAYER_KHRONOS_validation".as_ptr()];
-    let exts = [ash::ext::debug_utils::NAME.as_ptr()];
+    // VkValidationFeaturesEXT (synchronisation validation) needs the layer's extension.
+    let layer_exts = if validation {
+        // SAFETY: plain enumeration on a loaded entry.
+        unsafe {
+            entry.enumerate_instance_extension_properties(Some(c"VK_LAYER_KHRONOS_validation"))
+        }
+        .unwrap_or_default()
+    } else {
+        Vec::new()
+    };
+    let has_features = layer_exts.iter().any(|e| {
+        e.extension_name_as_c_str()
+            .is_ok_and(|n| n == ash::ext::validation_features::NAME)
+    });
+    let mut exts = vec![ash::ext::debug_utils::NAME.as_ptr()];
+    if has_features {
+        exts.push(ash::ext::validation_features::NAME.as_ptr());
+    }
     let sync = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
     let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&sync);
     let mut info = vk::InstanceCreateInfo::default().application_info(&app);
     if validation {
         info = info
             .enabled_layer_names(&layers)
-            .enabled_extension_names(&exts)
-            .push_next(&mut features);
+            .enabled_extension_names(&exts);
+        if has_features {
+            info = info.push_next(&mut features);
+        }
     }
     // SAFETY: every pointer in `info` refers to locals that outlive the call.
     unsafe { entry.create_instance(&info, None) }.map_err(|r| match r {
