@@ -146,6 +146,18 @@ fn other_lobes_agree_with_quadrature() {
         &[0.3],
         &[0.0, 60.0],
     );
+    agree(
+        "d=gaussian,g=smith-correlated,f=schlick",
+        &[],
+        &[0.1, 0.4],
+        &[0.0, 70.0],
+    );
+    agree(
+        "d=berry,g=cook-torrance,f=none",
+        &[],
+        &[0.2, 0.7],
+        &[0.0, 50.0],
+    );
 }
 
 #[test]
