@@ -26,6 +26,7 @@
 #![deny(unsafe_code)]
 
 pub mod cpu;
+pub mod cull;
 pub mod error;
 pub mod eval;
 pub mod grid;
@@ -36,6 +37,7 @@ pub mod output;
 pub mod parity;
 pub mod physics;
 pub mod probe;
+pub mod scene;
 pub mod shader;
 pub mod slice;
 pub mod stress;

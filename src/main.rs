@@ -191,6 +191,22 @@ enum Cmd {
         #[command(flatten)]
         d: DeviceArgs,
     },
+    /// Evaluate every material of a scene file and write its outputs and a JSON report.
+    Run {
+        /// Scene file (TOML; see examples/scene.toml).
+        scene: PathBuf,
+        /// Print, per material, the terms compiled in and why, and the functions in its SPIR-V.
+        #[arg(long)]
+        explain: bool,
+        /// Accuracy budget for automatic culling (overrides the scene's [budget] tolerance).
+        #[arg(long)]
+        tolerance: Option<f64>,
+        /// Output folder.
+        #[arg(long, default_value = "vkbrdf-run")]
+        out: PathBuf,
+        #[command(flatten)]
+        d: DeviceArgs,
+    },
     /// The stability suite: hard cases on the GPU (f32) against the CPU (f64), with properties.
     Stress {
         #[command(flatten)]
@@ -580,6 +596,13 @@ fn run(cli: Cli) -> Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
+        Cmd::Run {
+            scene,
+            explain,
+            tolerance,
+            out,
+            d,
+        } => run_scene(&scene, explain, tolerance, &out, &d),
         Cmd::Check {
             m,
             g,
@@ -939,6 +962,174 @@ fn merl_values(
     })
 }
 
+fn run_scene(
+    path: &Path,
+    explain: bool,
+    tolerance: Option<f64>,
+    out: &Path,
+    d: &DeviceArgs,
+) -> Result<ExitCode> {
+    let scene = vkbrdf::scene::Scene::load(path)?;
+    if let Some(t) = tolerance {
+        if !(t.is_finite() && t > 0.0 && t < 1.0) {
+            bail!("--tolerance {t} must be in (0, 1)");
+        }
+    }
+    let tolerance = tolerance.or(scene.tolerance);
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    check_writable(&out.join("report.json"))?;
+    let ev = d.open()?;
+    let grid = &scene.grid;
+    println!(
+        "scene {}: {} materials, {} points each, on {}",
+        path.display(),
+        scene.materials.len(),
+        grid.points(),
+        ev.device().name
+    );
+    let mut report = Vec::new();
+    let mut all_pass = true;
+    for mat in &scene.materials {
+        let mut model = mat.model.clone();
+        println!(
+            "material {} ({}) [{}]",
+            mat.name,
+            mat.spec,
+            model.variant_key()
+        );
+        if explain {
+            for (role, term, why) in vkbrdf::scene::explain_roles(&mat.spec, &model) {
+                println!("  {role:<8} {term:<22} {why}");
+            }
+            let key = model.variant_key();
+            let spirv =
+                vkbrdf::shader::compile_with("eval.comp", &key.defines(), &key.to_string(), false)?;
+            let fns = vkbrdf::shader::function_names(&spirv)?;
+            let opt = vkbrdf::shader::compile("eval.comp", &key.defines(), &key.to_string())?;
+            println!(
+                "  SPIR-V: {} words optimised ({} unoptimised); functions compiled in: {}",
+                opt.len(),
+                spirv.len(),
+                fns.join(", ")
+            );
+        }
+        let mut decisions = Vec::new();
+        if let Some(t) = tolerance {
+            let (chosen, ds) = vkbrdf::cull::cull(&ev, &model, grid, t)?;
+            for dcs in &ds {
+                println!(
+                    "  cull [{}] {}: error {:.2e} -> {} ({})",
+                    dcs.axis,
+                    dcs.change,
+                    dcs.error,
+                    if dcs.kept { "kept" } else { "not kept" },
+                    dcs.why
+                );
+            }
+            model = chosen;
+            decisions = ds;
+        }
+        ev.attach_lut(&mut model)?;
+        let rep = parity(&ev, &model, grid)?;
+        all_pass &= rep.pass;
+        println!(
+            "  [{}] max rel err {:.2e} (tol {:.0e}), kernel {:.1} ms, {:.3e} evals/s: {}",
+            rep.variant,
+            rep.max_rel_err,
+            rep.tolerance,
+            rep.gpu_kernel_s * 1e3,
+            grid.points() as f64 / rep.gpu_kernel_s.max(1e-12),
+            if rep.pass { "PASS" } else { "FAIL" }
+        );
+        let mut files = Vec::new();
+        if scene.npy || !scene.slices.is_empty() {
+            let run = ev.eval(&model, grid)?;
+            if scene.npy {
+                let shape = [
+                    grid.roughness.len() as u64,
+                    grid.theta_i.count as u64,
+                    grid.theta_o.count as u64,
+                    grid.phi.count as u64,
+                    3,
+                ];
+                let npy = out.join(format!("{}.npy", mat.name));
+                write_npy(&npy, &shape, &run.values)?;
+                write_json(
+                    &npy.with_extension("json"),
+                    &sidecar(
+                        &model,
+                        grid,
+                        Backend::Gpu,
+                        Some(&ev.device().name),
+                        json!({"gpu_kernel_s": run.kernel_s, "material": mat.name}),
+                    ),
+                )?;
+                files.push(npy.display().to_string());
+            }
+        }
+        for s in &scene.slices {
+            let rus = *s == vkbrdf::scene::SliceKind::Rusinkiewicz;
+            let stem = format!(
+                "{}-{}",
+                mat.name,
+                if rus { "rusinkiewicz" } else { "theta-o-phi" }
+            );
+            let mid_r = grid.roughness[grid.roughness.len() / 2].r;
+            let args = SliceArgs {
+                m: ModelArgs {
+                    model: "diffuse=lambert".into(),
+                    set: vec![],
+                },
+                g: GridArgs {
+                    theta_i: "0:90:91".into(),
+                    theta_o: "0:90:181".into(),
+                    phi: "0:360:361".into(),
+                    midpoints: false,
+                    roughness: format!("{mid_r}"),
+                    alpha: None,
+                },
+                x: "theta-o".into(),
+                y: "phi".into(),
+                fix: vec!["theta-i=45".into(), format!("roughness={mid_r}")],
+                rusinkiewicz: rus,
+                phi_d: 90.0,
+                size: 256,
+                term: None,
+                layers: true,
+                out: out.join(format!("{stem}.exr")),
+                png: Some(out.join(format!("{stem}.png"))),
+                d: d.clone(),
+            };
+            slice_model(&args, model.clone())?;
+            files.push(args.out.display().to_string());
+        }
+        report.push(json!({
+            "material": mat.name,
+            "model": mat.spec,
+            "variant": rep.variant,
+            "terms": model.terms_used().iter().map(|(r, n, c)| json!({"role": r, "term": n, "citation": c})).collect::<Vec<_>>(),
+            "params": model.params,
+            "parity": {"max_rel_err": rep.max_rel_err, "ulp_p99": rep.ulp_p99, "tolerance": rep.tolerance, "pass": rep.pass},
+            "gpu_kernel_s": rep.gpu_kernel_s,
+            "gpu_evals_per_s": grid.points() as f64 / rep.gpu_kernel_s.max(1e-12),
+            "culling": decisions,
+            "outputs": files,
+        }));
+    }
+    if scene.report {
+        write_json(
+            &out.join("report.json"),
+            &json!({"scene": path.display().to_string(), "device": ev.device().name, "grid": grid, "tolerance": tolerance, "materials": report, "conventions": CONVENTIONS}),
+        )?;
+    }
+    println!("outputs in {}/", out.display());
+    Ok(if all_pass {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
 fn print_check(r: &vkbrdf::physics::CheckReport) {
     println!(
         "check {} [{}] on {}: {} points",
@@ -1086,7 +1277,10 @@ fn axis_of(name: &str) -> Result<usize> {
 }
 
 fn slice(a: &SliceArgs) -> Result<ExitCode> {
-    let model = a.m.build()?;
+    slice_model(a, a.m.build()?)
+}
+
+fn slice_model(a: &SliceArgs, model: Model) -> Result<ExitCode> {
     let output = match &a.term {
         Some(t) => vkbrdf::model::terms::parse_term::<Output>(t)?,
         None => Output::Brdf,

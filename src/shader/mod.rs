@@ -130,3 +130,35 @@ mod tests {
         assert_eq!(super::resolve("brdf/x.glsl", "../eval.comp"), "eval.comp");
     }
 }
+
+/// Names of the functions defined in a SPIR-V module (from its OpName debug names, so compile with
+/// `compile_with(…, false)`): what a variant's code actually contains.
+pub fn function_names(spirv: &[u32]) -> Result<Vec<String>> {
+    use rspirv::dr::Operand;
+    use rspirv::spirv::Op;
+    let module = rspirv::dr::load_words(spirv).map_err(|e| Error::Shader {
+        name: "spirv".into(),
+        variant: String::new(),
+        log: e.to_string(),
+    })?;
+    let funcs: std::collections::HashSet<u32> = module
+        .functions
+        .iter()
+        .filter_map(|f| f.def.as_ref()?.result_id)
+        .collect();
+    let mut names: Vec<String> = module
+        .debug_names
+        .iter()
+        .filter(|i| i.class.opcode == Op::Name)
+        .filter_map(|i| match (i.operands.first(), i.operands.get(1)) {
+            (Some(Operand::IdRef(id)), Some(Operand::LiteralString(n))) if funcs.contains(id) => {
+                // glslang mangles as name(args: keep the name.
+                Some(n.split('(').next().unwrap_or(n).to_string())
+            }
+            _ => None,
+        })
+        .collect();
+    names.sort();
+    names.dedup();
+    Ok(names)
+}
