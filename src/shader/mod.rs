@@ -115,22 +115,6 @@ pub fn compile_with(entry: &str, defines: &str, variant: &str, optimize: bool) -
     Ok(art.as_binary().to_vec())
 }
 
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn include_paths_resolve_relative_to_the_includer() {
-        assert_eq!(
-            super::resolve("eval.comp", "brdf/brdf.glsl"),
-            "brdf/brdf.glsl"
-        );
-        assert_eq!(
-            super::resolve("brdf/brdf.glsl", "common.glsl"),
-            "brdf/common.glsl"
-        );
-        assert_eq!(super::resolve("brdf/x.glsl", "../eval.comp"), "eval.comp");
-    }
-}
-
 /// Names of the functions defined in a SPIR-V module (from its OpName debug names, so compile with
 /// `compile_with(…, false)`): what a variant's code actually contains.
 pub fn function_names(spirv: &[u32]) -> Result<Vec<String>> {
@@ -161,4 +145,20 @@ pub fn function_names(spirv: &[u32]) -> Result<Vec<String>> {
     names.sort();
     names.dedup();
     Ok(names)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn include_paths_resolve_relative_to_the_includer() {
+        assert_eq!(
+            super::resolve("eval.comp", "brdf/brdf.glsl"),
+            "brdf/brdf.glsl"
+        );
+        assert_eq!(
+            super::resolve("brdf/brdf.glsl", "common.glsl"),
+            "brdf/common.glsl"
+        );
+        assert_eq!(super::resolve("brdf/x.glsl", "../eval.comp"), "eval.comp");
+    }
 }
