@@ -25,6 +25,7 @@
 #![warn(missing_docs)]
 #![deny(unsafe_code)]
 
+pub mod cache;
 pub mod cpu;
 pub mod cull;
 pub mod error;

@@ -83,6 +83,12 @@ pub fn compile_with(entry: &str, defines: &str, variant: &str, optimize: bool) -
         .split_once('\n')
         .ok_or_else(|| err("empty shader".into()))?;
     let full = format!("{version}\n{defines}#line 2\n{body}");
+    // The whole embedded source tree is part of the key, so an edited include invalidates it.
+    let tree: String = SOURCES.iter().map(|(p, s)| format!("{p}\n{s}")).collect();
+    let cache_key = format!("{entry}|{optimize}|{tree}");
+    if let Some(words) = crate::cache::load_spirv(&cache_key, &full) {
+        return Ok(words);
+    }
     let compiler = shaderc::Compiler::new().map_err(|e| err(e.to_string()))?;
     let mut opts = shaderc::CompileOptions::new().map_err(|e| err(e.to_string()))?;
     opts.set_target_env(
@@ -112,7 +118,9 @@ pub fn compile_with(entry: &str, defines: &str, variant: &str, optimize: bool) -
             Some(&opts),
         )
         .map_err(|e| err(e.to_string()))?;
-    Ok(art.as_binary().to_vec())
+    let words = art.as_binary().to_vec();
+    crate::cache::store_spirv(&cache_key, &full, &words);
+    Ok(words)
 }
 
 /// Names of the functions defined in a SPIR-V module (from its OpName debug names, so compile with

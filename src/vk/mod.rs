@@ -366,6 +366,8 @@ pub struct Gpu {
     fence: vk::Fence,
     queries: Option<vk::QueryPool>,
     validation: bool,
+    pipeline_cache: vk::PipelineCache,
+    identity: crate::cache::DeviceIdentity,
     // One command buffer and fence: dispatches from several threads take turns.
     submit: Mutex<()>,
     shared: Arc<Shared>,
@@ -378,6 +380,12 @@ impl Drop for Gpu {
         unsafe {
             let d = &self.shared.device;
             let _ = d.queue_wait_idle(self.queue);
+            if self.pipeline_cache != vk::PipelineCache::null() {
+                if let Ok(blob) = d.get_pipeline_cache_data(self.pipeline_cache) {
+                    crate::cache::store_pipeline_cache(&self.identity, &blob);
+                }
+                d.destroy_pipeline_cache(self.pipeline_cache, None);
+            }
             if let Some(q) = self.queries {
                 d.destroy_query_pool(q, None);
             }
@@ -597,9 +605,29 @@ impl Gpu {
         } else {
             None
         };
+        // SAFETY: pd belongs to this instance.
+        let props = unsafe { shared.instance.get_physical_device_properties(pd) };
+        let identity = crate::cache::DeviceIdentity {
+            vendor_id: props.vendor_id,
+            device_id: props.device_id,
+            driver_version: props.driver_version,
+            uuid: props.pipeline_cache_uuid,
+        };
+        let initial = crate::cache::load_pipeline_cache(&identity).unwrap_or_default();
+        let pcinfo = vk::PipelineCacheCreateInfo::default().initial_data(&initial);
+        // SAFETY: the initial data passed our header and Vulkan-header checks for this device; a
+        // driver may still reject it, in which case we start empty.
+        let pipeline_cache = unsafe { d.create_pipeline_cache(&pcinfo, None) }
+            .or_else(|_| {
+                // SAFETY: as above, without initial data.
+                unsafe { d.create_pipeline_cache(&vk::PipelineCacheCreateInfo::default(), None) }
+            })
+            .unwrap_or(vk::PipelineCache::null());
         Ok(Gpu {
             info,
             queue,
+            pipeline_cache,
+            identity,
             pool,
             cmd,
             fence,
@@ -760,7 +788,7 @@ impl Gpu {
             .stage(stage)
             .layout(p.layout)];
         // SAFETY: module and layout are valid and match the shader's interface.
-        p.pipeline = unsafe { d.create_compute_pipelines(vk::PipelineCache::null(), &cinfo, None) }
+        p.pipeline = unsafe { d.create_compute_pipelines(self.pipeline_cache, &cinfo, None) }
             .map_err(|(_, r)| Error::Vk {
                 call: "vkCreateComputePipelines",
                 result: r,
