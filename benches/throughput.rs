@@ -65,5 +65,47 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench);
+/// A Lambert-only material against a minimal hand-written Lambert kernel on the same grid
+/// (specialisation: the generated kernel holds only what the material uses), and the full model.
+fn specialization(c: &mut Criterion) {
+    let Ok(ev) = Evaluator::new(&Default::default()) else {
+        eprintln!("no Vulkan device: specialisation benchmark skipped");
+        return;
+    };
+    let grid = grid();
+    let mut g = c.benchmark_group("specialization");
+    g.throughput(Throughput::Elements(grid.points() as u64));
+    g.sample_size(10)
+        .measurement_time(Duration::from_secs(3))
+        .warm_up_time(Duration::from_millis(500));
+    let kernel_time = |m: &Model, k: vkbrdf::eval::Kernel<'static>| {
+        move |b: &mut criterion::Bencher| {
+            b.iter_custom(|iters| {
+                let mut t = 0.0;
+                for _ in 0..iters {
+                    t += ev.eval_kernel(k, m, &grid).expect("gpu eval").kernel_s;
+                }
+                Duration::from_secs_f64(t)
+            })
+        }
+    };
+    let lambert = Model::parse("diffuse=lambert").expect("model");
+    let full = Model::parse("diffuse=burley,d=gtr,g=smith-correlated,f=conductor").expect("model");
+    let hand = vkbrdf::eval::Kernel {
+        entry: "bench_lambert.comp",
+        defines: "",
+    };
+    g.bench_function(
+        "lambert (generated)",
+        kernel_time(&lambert, vkbrdf::eval::Kernel::default()),
+    );
+    g.bench_function("lambert (hand-written)", kernel_time(&lambert, hand));
+    g.bench_function(
+        "burley+gtr+smith+conductor (generated)",
+        kernel_time(&full, vkbrdf::eval::Kernel::default()),
+    );
+    g.finish();
+}
+
+criterion_group!(benches, bench, specialization);
 criterion_main!(benches);

@@ -317,6 +317,38 @@ impl Evaluator {
         layout: Layout,
         rough: &[[f32; 4]],
     ) -> Result<GpuRun> {
+        self.run_with(Kernel::default(), key, model, table, layout, rough)
+    }
+
+    /// Evaluates `model` over `grid` with a kernel variant (another entry point with the same
+    /// interface, or extra defines such as `USE_POW` for the cost report).
+    pub fn eval_kernel(&self, kernel: Kernel<'_>, model: &Model, grid: &Grid) -> Result<GpuRun> {
+        let t = grid.tables();
+        let layout = Layout::Grid {
+            ni: grid.theta_i.count,
+            no: grid.theta_o.count,
+            np: grid.phi.count,
+        };
+        self.run_with(
+            kernel,
+            &model.variant_key(),
+            model,
+            &t.dirs,
+            layout,
+            &t.rough,
+        )
+    }
+
+    /// [`Evaluator::run`] with a kernel variant.
+    pub fn run_with(
+        &self,
+        kernel: Kernel<'_>,
+        key: &VariantKey,
+        model: &Model,
+        table: &[f32],
+        layout: Layout,
+        rough: &[[f32; 4]],
+    ) -> Result<GpuRun> {
         let t0 = Instant::now();
         let (variant, defines) = match layout {
             Layout::Grid { .. } => (key.to_string(), key.defines()),
@@ -325,14 +357,17 @@ impl Evaluator {
                 format!("{}#define POINT_LIST 1\n", key.defines()),
             ),
         };
+        let variant = format!("{variant}|{}|{}", kernel.entry, kernel.defines);
+        let defines = format!("{defines}{}", kernel.defines);
         let pipe = self.pipeline(
-            "eval.comp",
+            kernel.entry,
             &defines,
             &variant,
             5,
             std::mem::size_of::<DispatchPush>() as u32,
         )?;
         let lbuf = self.lut_buffer(model)?;
+        let _ = &kernel;
         let params = model.gpu_params();
         let g = &self.gpu;
         let mut pbuf = g.buffer(
@@ -422,6 +457,24 @@ impl Evaluator {
             chunks: chunks.len(),
             alloc_retries,
         })
+    }
+}
+
+/// Which entry point evaluates, with extra defines.
+#[derive(Clone, Copy, Debug)]
+pub struct Kernel<'a> {
+    /// Entry point in `shaders/` (same bindings and push block as `eval.comp`).
+    pub entry: &'a str,
+    /// Extra `#define` lines.
+    pub defines: &'a str,
+}
+
+impl Default for Kernel<'_> {
+    fn default() -> Self {
+        Kernel {
+            entry: "eval.comp",
+            defines: "",
+        }
     }
 }
 

@@ -170,3 +170,27 @@ proptest! {
         let _ = load_str(Path::new("f.toml"), &s);
     }
 }
+
+#[test]
+fn the_hand_written_lambert_kernel_gives_the_same_values() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let grid = common::grid("0:90:10", "0:90:10", "0:360:12", &[0.1, 0.5]);
+    let m = Model::parse("diffuse=lambert").unwrap();
+    let ours = ev.eval(&m, &grid).unwrap().values;
+    let hand = ev
+        .eval_kernel(
+            vkbrdf::eval::Kernel {
+                entry: "bench_lambert.comp",
+                defines: "",
+            },
+            &m,
+            &grid,
+        )
+        .unwrap()
+        .values;
+    for (a, b) in ours.iter().zip(&hand) {
+        assert!((a - b).abs() <= 1e-7 * b.abs(), "{a} vs {b}");
+    }
+}

@@ -11,8 +11,12 @@ float sq(float x) { return x * x; }
 
 // Integer power by multiplication: pow() would inherit exp2/log2's error (Vulkan precision table).
 float pow5(float x) {
+#ifdef USE_POW
+    return pow(x, 5.0); // the cost report's pow() variant
+#else
     float x2 = x * x;
     return x2 * x2 * x;
+#endif
 }
 
 // 1 - (1-x)^5 without cancellation for small x (Schlick's weights near grazing angles):

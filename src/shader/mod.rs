@@ -43,6 +43,10 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("eval.comp", include_str!("../../shaders/eval.comp")),
     ("probe.comp", include_str!("../../shaders/probe.comp")),
     ("albedo.comp", include_str!("../../shaders/albedo.comp")),
+    (
+        "bench_lambert.comp",
+        include_str!("../../shaders/bench_lambert.comp"),
+    ),
 ];
 
 fn source(path: &str) -> Option<&'static str> {

@@ -1,0 +1,67 @@
+//! Side-by-side kernel times (medians of 15 runs, one process): a Lambert-only material, a minimal
+//! hand-written Lambert kernel, and a full model, on the same 90x90x180x16 grid.
+//! `cargo run --release --example specialization`
+
+use vkbrdf::eval::Kernel;
+use vkbrdf::grid::{Axis, Grid};
+use vkbrdf::{Evaluator, Model};
+
+fn main() -> anyhow::Result<()> {
+    let ev = Evaluator::new(&Default::default())?;
+    let ax = |e: f64, n| Axis {
+        start: 0.0,
+        end: e,
+        count: n,
+        midpoints: false,
+    };
+    let vals: Vec<f64> = (0..16).map(|k| 0.05 + 0.95 * k as f64 / 15.0).collect();
+    let grid = Grid::new(ax(90.0, 90), ax(90.0, 90), ax(360.0, 180), &vals, false)?;
+    let cases: [(&str, Model, Kernel); 3] = [
+        (
+            "lambert, generated",
+            Model::parse("diffuse=lambert")?,
+            Kernel::default(),
+        ),
+        (
+            "lambert, hand-written",
+            Model::parse("diffuse=lambert")?,
+            Kernel {
+                entry: "bench_lambert.comp",
+                defines: "",
+            },
+        ),
+        (
+            "burley+gtr+smith-correlated+conductor",
+            Model::parse("diffuse=burley,d=gtr,g=smith-correlated,f=conductor")?,
+            Kernel::default(),
+        ),
+    ];
+    let mut times: Vec<Vec<f64>> = vec![Vec::new(); cases.len()];
+    for _ in 0..15 {
+        // Interleaved, so drift on a shared machine hits every case alike.
+        for (i, (_, m, k)) in cases.iter().enumerate() {
+            times[i].push(ev.eval_kernel(*k, m, &grid)?.kernel_s);
+        }
+    }
+    println!(
+        "device: {}; grid {} points",
+        ev.device().name,
+        grid.points()
+    );
+    let base = {
+        let mut t = times[1].clone();
+        t.sort_by(f64::total_cmp);
+        t[t.len() / 2]
+    };
+    for ((name, _, _), t) in cases.iter().zip(&mut times) {
+        t.sort_by(f64::total_cmp);
+        let med = t[t.len() / 2];
+        println!(
+            "{name:<40} median kernel {:.2} ms, {:.3e} evals/s, {:.3}x hand-written Lambert",
+            med * 1e3,
+            grid.points() as f64 / med,
+            med / base
+        );
+    }
+    Ok(())
+}
