@@ -78,8 +78,27 @@ fn specialization(c: &mut Criterion) {
     g.sample_size(10)
         .measurement_time(Duration::from_secs(3))
         .warm_up_time(Duration::from_millis(500));
-    let kernel_time = |m: &Model, k: vkbrdf::eval::Kernel<'static>| {
-        move |b: &mut criterion::Bencher| {
+    let lambert = Model::parse("diffuse=lambert").expect("model");
+    let full = Model::parse("diffuse=burley,d=gtr,g=smith-correlated,f=conductor").expect("model");
+    let hand = vkbrdf::eval::Kernel {
+        entry: "bench_lambert.comp",
+        defines: "",
+    };
+    let cases = [
+        (
+            "lambert (generated)",
+            &lambert,
+            vkbrdf::eval::Kernel::default(),
+        ),
+        ("lambert (hand-written)", &lambert, hand),
+        (
+            "burley+gtr+smith+conductor (generated)",
+            &full,
+            vkbrdf::eval::Kernel::default(),
+        ),
+    ];
+    for (name, m, k) in cases {
+        g.bench_function(name, |b| {
             b.iter_custom(|iters| {
                 let mut t = 0.0;
                 for _ in 0..iters {
@@ -87,23 +106,8 @@ fn specialization(c: &mut Criterion) {
                 }
                 Duration::from_secs_f64(t)
             })
-        }
-    };
-    let lambert = Model::parse("diffuse=lambert").expect("model");
-    let full = Model::parse("diffuse=burley,d=gtr,g=smith-correlated,f=conductor").expect("model");
-    let hand = vkbrdf::eval::Kernel {
-        entry: "bench_lambert.comp",
-        defines: "",
-    };
-    g.bench_function(
-        "lambert (generated)",
-        kernel_time(&lambert, vkbrdf::eval::Kernel::default()),
-    );
-    g.bench_function("lambert (hand-written)", kernel_time(&lambert, hand));
-    g.bench_function(
-        "burley+gtr+smith+conductor (generated)",
-        kernel_time(&full, vkbrdf::eval::Kernel::default()),
-    );
+        });
+    }
     g.finish();
 }
 
