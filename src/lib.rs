@@ -26,6 +26,7 @@
 #![deny(unsafe_code)]
 
 pub mod cache;
+pub mod cost;
 pub mod cpu;
 pub mod cull;
 pub mod error;

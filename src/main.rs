@@ -207,6 +207,35 @@ enum Cmd {
         #[command(flatten)]
         d: DeviceArgs,
     },
+    /// What accuracy costs in time: error vs f64 and GPU time for every approximation axis.
+    Cost {
+        /// θi axis.
+        #[arg(long, default_value = "0:90:31", allow_hyphen_values = true)]
+        theta_i: String,
+        /// θo axis.
+        #[arg(long, default_value = "0:90:31", allow_hyphen_values = true)]
+        theta_o: String,
+        /// φ axis.
+        #[arg(long, default_value = "0:360:61", allow_hyphen_values = true)]
+        phi: String,
+        /// Perceptual roughness values.
+        #[arg(long, default_value = "0.05:1:8", allow_hyphen_values = true)]
+        roughness: String,
+        /// Smaller table and sample-count sweeps.
+        #[arg(long)]
+        quick: bool,
+        /// Write the rows as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Write the Markdown table to a file (it is printed either way).
+        #[arg(long)]
+        md: Option<PathBuf>,
+        /// Pareto plot of error against time (.png or .svg).
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        #[command(flatten)]
+        d: DeviceArgs,
+    },
     /// The stability suite: hard cases on the GPU (f32) against the CPU (f64), with properties.
     Stress {
         #[command(flatten)]
@@ -603,6 +632,48 @@ fn run(cli: Cli) -> Result<ExitCode> {
             out,
             d,
         } => run_scene(&scene, explain, tolerance, &out, &d),
+        Cmd::Cost {
+            theta_i,
+            theta_o,
+            phi,
+            roughness,
+            quick,
+            json,
+            md,
+            plot,
+            d,
+        } => {
+            let g = GridArgs {
+                theta_i,
+                theta_o,
+                phi,
+                midpoints: false,
+                roughness,
+                alpha: None,
+            }
+            .build()?;
+            for p in json.iter().chain(md.iter()).chain(plot.iter()) {
+                check_writable(p)?;
+            }
+            let ev = d.open()?;
+            let rows = vkbrdf::cost::report(&ev, &g, quick)?;
+            let table = vkbrdf::cost::markdown(&rows);
+            println!(
+                "cost report on {} ({} points per model evaluation)\n\n{table}",
+                ev.device().name,
+                g.points()
+            );
+            if let Some(p) = &json {
+                write_json(p, &rows)?;
+            }
+            if let Some(p) = &md {
+                vkbrdf::output::write_bytes(p, table.as_bytes())?;
+            }
+            if let Some(p) = &plot {
+                vkbrdf::output::plot::cost_plot(p, &rows)?;
+            }
+            Ok(ExitCode::SUCCESS)
+        }
         Cmd::Check {
             m,
             g,

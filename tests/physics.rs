@@ -226,3 +226,34 @@ fn check_reports_reciprocity_and_energy() {
         c.max_albedo
     );
 }
+
+#[test]
+fn the_cost_report_covers_every_axis() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let grid = common::grid("0:90:7", "0:90:7", "0:360:9", &[0.01, 0.5]);
+    let rows = vkbrdf::cost::report(ev, &grid, true).unwrap();
+    for axis in [
+        "precision",
+        "fresnel (dielectric)",
+        "fresnel (conductor)",
+        "masking-shadowing",
+        "oren-nayar",
+        "integer powers",
+        "albedo table",
+        "albedo samples",
+    ] {
+        assert!(rows.iter().any(|r| r.axis == axis), "missing axis {axis}");
+    }
+    for r in rows.iter().filter(|r| r.config.ends_with("gpu f32")) {
+        assert!(r.max_rel_err <= 3e-5, "{r:?}");
+    }
+    // The exact configuration of an axis is on its Pareto front (nothing is both faster and more accurate).
+    let i = rows
+        .iter()
+        .position(|r| r.axis == "masking-shadowing" && r.config == "smith-correlated")
+        .unwrap();
+    assert!(vkbrdf::cost::pareto(&rows, i));
+    assert!(vkbrdf::cost::markdown(&rows).lines().count() == rows.len() + 2);
+}

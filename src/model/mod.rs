@@ -677,6 +677,11 @@ impl Model {
         if !matches!(k.specular, Specular::None | Specular::Microfacet) {
             t = t.max(3e-5);
         }
+        if k.diffuse == Diffuse::OrenNayar {
+            // The L1 sum cancels near its zero crossing (σ ≳ 0.7 rad, forward grazing): a few ulp of
+            // C1 there reach 3e-5 against the 1e-6 floor.
+            t = t.max(1e-4);
+        }
         t
     }
 }

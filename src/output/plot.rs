@@ -149,3 +149,122 @@ pub fn albedo_plot(path: &Path, r: &CheckReport) -> Result<()> {
         super::png_out::write_png_clamped(path, w as usize, h as usize, &rgb)
     }
 }
+
+/// Draws error against time for the cost report (log-log; one colour per axis; filled points are on
+/// their axis' Pareto front), to .png or .svg.
+pub fn cost_plot(path: &Path, rows: &[crate::cost::CostRow]) -> Result<()> {
+    register_font()?;
+    let svg = path
+        .extension()
+        .is_some_and(|x| x.eq_ignore_ascii_case("svg"));
+    let (w, h) = (1000u32, 650u32);
+    fn draw_cost<DB: DrawingBackend>(
+        root: DrawingArea<DB, plotters::coord::Shift>,
+        rows: &[crate::cost::CostRow],
+    ) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let e = |x: DrawingAreaErrorKind<DB::ErrorType>| Error::invalid(format!("plot: {x}"));
+        root.fill(&WHITE).map_err(e)?;
+        let ms: Vec<f64> = rows.iter().map(|r| (r.time_s * 1e3).max(1e-3)).collect();
+        let errs: Vec<f64> = rows.iter().map(|r| r.max_rel_err.max(1e-9)).collect();
+        let (x0, x1) = (
+            ms.iter().cloned().fold(f64::MAX, f64::min) / 2.0,
+            ms.iter().cloned().fold(0.0, f64::max) * 2.0,
+        );
+        let (y0, y1) = (
+            errs.iter().cloned().fold(f64::MAX, f64::min) / 3.0,
+            errs.iter().cloned().fold(0.0, f64::max) * 3.0,
+        );
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                "what accuracy costs in time (filled: Pareto front of its axis)",
+                ("sans-serif", 22),
+            )
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(64)
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc("time (ms)")
+            .y_desc("max relative error (floored at 1e-9)")
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .x_label_formatter(&|v| format!("{v}"))
+            .draw()
+            .map_err(e)?;
+        let mut axes: Vec<&str> = rows.iter().map(|r| r.axis.as_str()).collect();
+        axes.dedup();
+        for (k, axis) in axes.iter().enumerate() {
+            let color = Palette99::pick(k).to_rgba();
+            let pts: Vec<(usize, (f64, f64))> = rows
+                .iter()
+                .enumerate()
+                .filter(|(_, r)| r.axis == *axis)
+                .map(|(i, _)| (i, (ms[i], errs[i])))
+                .collect();
+            chart
+                .draw_series(pts.iter().map(|&(i, p)| {
+                    let on = crate::cost::pareto(rows, i);
+                    Circle::new(
+                        p,
+                        if on { 6 } else { 4 },
+                        if on {
+                            color.filled()
+                        } else {
+                            color.stroke_width(1)
+                        },
+                    )
+                }))
+                .map_err(e)?
+                .label(axis.to_string())
+                .legend(move |(x, y)| Circle::new((x + 8, y), 4, color.filled()));
+            chart
+                .draw_series(pts.iter().map(|&(i, p)| {
+                    Text::new(
+                        rows[i].config.clone(),
+                        (p.0 * 1.05, p.1),
+                        ("sans-serif", 11).into_font().color(&BLACK.mix(0.7)),
+                    )
+                }))
+                .map_err(e)?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(e)?;
+        root.present().map_err(e)?;
+        Ok(())
+    }
+    if svg {
+        let mut s = String::new();
+        draw_cost(
+            SVGBackend::with_string(&mut s, (w, h)).into_drawing_area(),
+            rows,
+        )?;
+        super::write_bytes(path, s.as_bytes())
+    } else {
+        let mut buf = vec![0u8; (w * h * 3) as usize];
+        draw_cost(
+            BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area(),
+            rows,
+        )?;
+        let rgb: Vec<f32> = buf
+            .iter()
+            .map(|&b| {
+                let x = f32::from(b) / 255.0;
+                if x <= 0.04045 {
+                    x / 12.92
+                } else {
+                    ((x + 0.055) / 1.055).powf(2.4)
+                }
+            })
+            .collect();
+        super::png_out::write_png_clamped(path, w as usize, h as usize, &rgb)
+    }
+}

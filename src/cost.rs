@@ -1,0 +1,299 @@
+//! What accuracy costs in time: for each approximation axis, the error against the f64 reference
+//! (max and RMS relative) and the GPU kernel time, side by side in one run.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::error::Result;
+use crate::eval::{Evaluator, Kernel, eval_cpu, rounded_dirs};
+use crate::grid::{Grid, rough_values};
+use crate::model::Model;
+use crate::parity::floors;
+
+/// One measured configuration.
+#[derive(Clone, Debug, Serialize)]
+pub struct CostRow {
+    /// The approximation axis.
+    pub axis: String,
+    /// The configuration.
+    pub config: String,
+    /// Max relative error against the axis' f64 reference (floor 1e-6 of each roughness slice's max).
+    pub max_rel_err: f64,
+    /// RMS relative error (same floor).
+    pub rms_rel_err: f64,
+    /// Median time, seconds (GPU kernel time unless `note` says otherwise).
+    pub time_s: f64,
+    /// Evaluations (or samples) per second.
+    pub per_s: f64,
+    /// What the time measures and what the error is against.
+    pub note: String,
+}
+
+fn errors(v: &[f32], reference: &[f64], grid: &Grid) -> (f64, f64) {
+    let (dirs, roughs) = (grid.dirs(), grid.roughness.len());
+    let fl = floors(reference, dirs, roughs);
+    let (mut max, mut s2) = (0.0f64, 0.0f64);
+    for (i, (&a, &b)) in v.iter().zip(reference).enumerate() {
+        let r = (f64::from(a) - b).abs() / b.abs().max(fl[i / (dirs * 3)]);
+        max = max.max(r);
+        s2 += r * r;
+    }
+    (max, (s2 / v.len().max(1) as f64).sqrt())
+}
+
+fn median(mut t: Vec<f64>) -> f64 {
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}
+
+/// Median kernel time of `reps` runs and the last values.
+fn timed(
+    ev: &Evaluator,
+    k: Kernel<'_>,
+    m: &Model,
+    grid: &Grid,
+    reps: usize,
+) -> Result<(f64, Vec<f32>)> {
+    let mut times = Vec::new();
+    let mut last = Vec::new();
+    for _ in 0..reps {
+        let r = ev.eval_kernel(k, m, grid)?;
+        times.push(r.kernel_s);
+        last = r.values;
+    }
+    Ok((median(times), last))
+}
+
+/// Runs every axis over `grid`; `quick` trims the table and sample-count axes for tests.
+pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> {
+    let n = grid.points() as f64;
+    let reps = if quick { 3 } else { 5 };
+    let mut rows = Vec::new();
+    let mut row = |axis: &str, config: String, e: (f64, f64), t: f64, per: f64, note: &str| {
+        rows.push(CostRow {
+            axis: axis.into(),
+            config,
+            max_rel_err: e.0,
+            rms_rel_err: e.1,
+            time_s: t,
+            per_s: per,
+            note: note.into(),
+        });
+    };
+    // Precision: GPU f32 against the CPU f64 reference, for every preset.
+    for p in crate::model::PRESETS {
+        let m = Model::preset(p.name)?;
+        let t0 = Instant::now();
+        let reference: Vec<f64> = eval_cpu(&m, grid, &rounded_dirs(grid));
+        let t64 = t0.elapsed().as_secs_f64();
+        let (t, v) = timed(ev, Kernel::default(), &m, grid, reps)?;
+        row(
+            "precision",
+            format!("{} gpu f32", p.name),
+            errors(&v, &reference, grid),
+            t,
+            n / t,
+            "GPU kernel; error vs CPU f64",
+        );
+        row(
+            "precision",
+            format!("{} cpu f64", p.name),
+            (0.0, 0.0),
+            t64,
+            n / t64,
+            "CPU f64 wall time on all cores (no f64 GPU kernel: GLSL has no f64 exp/log/pow)",
+        );
+    }
+    // Exact model vs its approximations, each against the exact model's f64 reference.
+    let families: Vec<(&str, &str, Vec<(String, Model)>)> = {
+        let mut v = Vec::new();
+        let mut diel = Model::parse("d=ggx,g=smith-correlated,f=dielectric")?;
+        diel.set("ior", &[1.5])?;
+        let mut sch = Model::parse("d=ggx,g=smith-correlated,f=schlick")?;
+        sch.set("f0", &[0.04])?;
+        v.push((
+            "fresnel (dielectric)",
+            "exact dielectric IOR 1.5",
+            vec![
+                ("exact".to_string(), diel),
+                ("schlick F0 0.04".to_string(), sch),
+            ],
+        ));
+        let cond = Model::parse("d=ggx,g=smith-correlated,f=conductor")?;
+        let (_, f1) = crate::lut::fresnel_averages(&cond);
+        let mut csch = Model::parse("d=ggx,g=smith-correlated,f=schlick")?;
+        csch.set("f0", &f1.map(f64::from))?;
+        v.push((
+            "fresnel (conductor)",
+            "exact gold",
+            vec![
+                ("exact".to_string(), cond),
+                ("schlick F0 = F(1)".to_string(), csch),
+            ],
+        ));
+        let mut gs = Vec::new();
+        for g in [
+            "smith-correlated",
+            "smith-separable",
+            "smith-correlated-fast",
+            "schlick",
+            "schlick-ue4",
+            "cook-torrance",
+        ] {
+            gs.push((g.to_string(), Model::parse(&format!("d=ggx,g={g},f=none"))?));
+        }
+        v.push(("masking-shadowing", "height-correlated Smith (GGX)", gs));
+        let mut on = Model::parse("diffuse=oren-nayar")?;
+        on.set("albedo", &[0.8])?;
+        let mut onf = Model::parse("diffuse=oren-nayar-fast")?;
+        onf.set("albedo", &[0.8])?;
+        v.push((
+            "oren-nayar",
+            "full Oren-Nayar (L1)",
+            vec![
+                ("full".to_string(), on),
+                ("fast (sample b)".to_string(), onf),
+            ],
+        ));
+        v
+    };
+    for (axis, what, configs) in families {
+        let reference: Vec<f64> = eval_cpu(&configs[0].1, grid, &rounded_dirs(grid));
+        for (name, m) in &configs {
+            let (t, v) = timed(ev, Kernel::default(), m, grid, reps)?;
+            row(
+                axis,
+                name.clone(),
+                errors(&v, &reference, grid),
+                t,
+                n / t,
+                &format!("GPU kernel; error vs f64 {what}"),
+            );
+        }
+    }
+    // Integer powers by multiplication vs pow().
+    for spec in ["ue4", "frostbite"] {
+        let m = Model::preset(spec)?;
+        let reference: Vec<f64> = eval_cpu(&m, grid, &rounded_dirs(grid));
+        for (name, k) in [
+            ("multiplication", Kernel::default()),
+            (
+                "pow()",
+                Kernel {
+                    entry: "eval.comp",
+                    defines: "#define USE_POW 1\n",
+                },
+            ),
+        ] {
+            let (t, v) = timed(ev, k, &m, grid, reps)?;
+            row(
+                "integer powers",
+                format!("{spec} {name}"),
+                errors(&v, &reference, grid),
+                t,
+                n / t,
+                "GPU kernel; error vs CPU f64",
+            );
+        }
+    }
+    // Albedo-table resolution vs its interpolation error (GGX + height-correlated Smith).
+    let ggx = Model::parse("d=ggx,g=smith-correlated")?;
+    let sizes: &[usize] = if quick { &[8, 16] } else { &[16, 32, 64, 128] };
+    for &s in sizes {
+        let spec = crate::lut::LutSpec {
+            n_mu: s,
+            n_alpha: s,
+            samples: 1 << 14,
+            ..Default::default()
+        };
+        let t0 = Instant::now();
+        let t = crate::lut::build(ev, &ggx, spec)?;
+        let tb = t0.elapsed().as_secs_f64();
+        let e = crate::lut::interpolation_error(ev, &ggx, &t, 1 << 15)?;
+        row(
+            "albedo table",
+            format!("{s}x{s} masking axis"),
+            (e.max, e.rms),
+            tb,
+            (s * s) as f64 / tb,
+            "build wall time (2^14 samples per node); absolute interpolation error at cell centres (includes MC noise ~1e-4)",
+        );
+    }
+    // Monte Carlo sample count vs error of the albedo (GGX α = 0.25, θo = 0, 45, 75°).
+    let rough = rough_values(&[0.25], true);
+    let thetas = [0.0, 45.0, 75.0];
+    let ss = crate::lut::single_scatter(&ggx);
+    let exact: Vec<f64> = thetas
+        .iter()
+        .map(|&t| crate::physics::albedo_quadrature(&ss, t, rough[0])[0])
+        .collect();
+    let counts: &[u32] = if quick {
+        &[1 << 8, 1 << 10]
+    } else {
+        &[1 << 8, 1 << 10, 1 << 12, 1 << 14, 1 << 16]
+    };
+    for &c in counts {
+        let t0 = Instant::now();
+        let rows_a = crate::physics::albedo_gpu(
+            ev,
+            &ss,
+            &thetas,
+            &rough,
+            crate::physics::Sampling {
+                samples: c,
+                replicas: 16,
+                seed: 9,
+            },
+        )?;
+        let t = t0.elapsed().as_secs_f64();
+        let errs: Vec<f64> = rows_a
+            .iter()
+            .zip(&exact)
+            .map(|(r, e)| (r.albedo[0] - e).abs())
+            .collect();
+        let max = errs.iter().fold(0.0f64, |a, &b| a.max(b));
+        let rms = (errs.iter().map(|e| e * e).sum::<f64>() / errs.len() as f64).sqrt();
+        row(
+            "albedo samples",
+            format!("2^{}", c.trailing_zeros()),
+            (max, rms),
+            t,
+            f64::from(c) * 3.0 / t,
+            "wall time of the furnace dispatch; absolute error vs f64 quadrature",
+        );
+    }
+    Ok(rows)
+}
+
+/// The table as Markdown.
+pub fn markdown(rows: &[CostRow]) -> String {
+    let mut s = String::from(
+        "| axis | configuration | max rel err | rms rel err | time | per second | measured |\n|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        s.push_str(&format!(
+            "| {} | {} | {:.2e} | {:.2e} | {:.2} ms | {:.3e} | {} |\n",
+            r.axis,
+            r.config,
+            r.max_rel_err,
+            r.rms_rel_err,
+            r.time_s * 1e3,
+            r.per_s,
+            r.note
+        ));
+    }
+    s
+}
+
+/// Whether row `i` is on its axis' Pareto front (no other row of the axis is both faster and more
+/// accurate).
+pub fn pareto(rows: &[CostRow], i: usize) -> bool {
+    let r = &rows[i];
+    !rows.iter().any(|o| {
+        o.axis == r.axis
+            && o.time_s <= r.time_s
+            && o.max_rel_err <= r.max_rel_err
+            && (o.time_s < r.time_s || o.max_rel_err < r.max_rel_err)
+    })
+}
