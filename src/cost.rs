@@ -106,7 +106,8 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
         );
     }
     // Exact model vs its approximations, each against the exact model's f64 reference.
-    let families: Vec<(&str, &str, Vec<(String, Model)>)> = {
+    type Configs = Vec<(String, Model)>;
+    let families: Vec<(&str, &str, Configs)> = {
         let mut v = Vec::new();
         let mut diel = Model::parse("d=ggx,g=smith-correlated,f=dielectric")?;
         diel.set("ior", &[1.5])?;
