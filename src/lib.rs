@@ -25,6 +25,7 @@
 #![warn(missing_docs)]
 #![deny(unsafe_code)]
 
+pub mod bench;
 pub mod cache;
 pub mod cost;
 pub mod cpu;

@@ -236,6 +236,32 @@ enum Cmd {
         #[command(flatten)]
         d: DeviceArgs,
     },
+    /// Throughput of every backend side by side, and the fraction of the device's roofline.
+    Bench {
+        /// Models to benchmark (repeatable; default: every preset).
+        #[arg(long = "model")]
+        models: Vec<String>,
+        /// θi axis.
+        #[arg(long, default_value = "0:90:90", allow_hyphen_values = true)]
+        theta_i: String,
+        /// θo axis.
+        #[arg(long, default_value = "0:90:90", allow_hyphen_values = true)]
+        theta_o: String,
+        /// φ axis.
+        #[arg(long, default_value = "0:360:180", allow_hyphen_values = true)]
+        phi: String,
+        /// Perceptual roughness values.
+        #[arg(long, default_value = "0.05:1:16", allow_hyphen_values = true)]
+        roughness: String,
+        /// Timed runs per figure (after one warm-up); medians are reported.
+        #[arg(long, default_value_t = 3)]
+        runs: usize,
+        /// Write the reports as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        #[command(flatten)]
+        d: DeviceArgs,
+    },
     /// The stability suite: hard cases on the GPU (f32) against the CPU (f64), with properties.
     Stress {
         #[command(flatten)]
@@ -671,6 +697,81 @@ fn run(cli: Cli) -> Result<ExitCode> {
             }
             if let Some(p) = &plot {
                 vkbrdf::output::plot::cost_plot(p, &rows)?;
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::Bench {
+            models,
+            theta_i,
+            theta_o,
+            phi,
+            roughness,
+            runs,
+            json,
+            d,
+        } => {
+            let g = GridArgs {
+                theta_i,
+                theta_o,
+                phi,
+                midpoints: false,
+                roughness,
+                alpha: None,
+            }
+            .build()?;
+            if let Some(p) = &json {
+                check_writable(p)?;
+            }
+            if !(1..=100).contains(&runs) {
+                bail!("--runs must be in 1..=100");
+            }
+            let specs: Vec<String> = if models.is_empty() {
+                PRESETS.iter().map(|p| p.name.to_string()).collect()
+            } else {
+                models
+            };
+            let ms = specs
+                .iter()
+                .map(|s| Model::parse(s))
+                .collect::<vkbrdf::Result<Vec<_>>>()?;
+            let ev = d.open()?;
+            let roof = vkbrdf::bench::roofline(&ev)?;
+            println!(
+                "device {}: roofline {:.3e} FMA flop/s, {:.2} GB/s writes; grid {} points; medians of {runs} runs after a warm-up",
+                ev.device().name,
+                roof.flops_per_s,
+                roof.write_bytes_per_s * 1e-9,
+                g.points()
+            );
+            println!(
+                "{:<20} {:>12} {:>12} {:>12} {:>12} {:>7} {:>12} {:>9}",
+                "model",
+                "gpu kernel/s",
+                "gpu e2e/s",
+                "cpu f32/s",
+                "cpu f64/s",
+                "flops",
+                "roofline/s",
+                "fraction"
+            );
+            let mut reps = Vec::new();
+            for m in &ms {
+                let r = vkbrdf::bench::bench(&ev, m, &g, runs, roof)?;
+                println!(
+                    "{:<20} {:>12.3e} {:>12.3e} {:>12.3e} {:>12.3e} {:>7} {:>12.3e} {:>9.3}",
+                    r.model,
+                    r.gpu_evals_per_s,
+                    r.gpu_end_to_end_evals_per_s,
+                    r.cpu_f32_evals_per_s,
+                    r.cpu_f64_evals_per_s,
+                    r.cost.flops,
+                    r.roofline_evals_per_s,
+                    r.fraction_of_roofline
+                );
+                reps.push(r);
+            }
+            if let Some(p) = &json {
+                write_json(p, &reps)?;
             }
             Ok(ExitCode::SUCCESS)
         }

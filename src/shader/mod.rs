@@ -44,6 +44,14 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("probe.comp", include_str!("../../shaders/probe.comp")),
     ("albedo.comp", include_str!("../../shaders/albedo.comp")),
     (
+        "roofline_fma.comp",
+        include_str!("../../shaders/roofline_fma.comp"),
+    ),
+    (
+        "roofline_write.comp",
+        include_str!("../../shaders/roofline_write.comp"),
+    ),
+    (
         "bench_lambert.comp",
         include_str!("../../shaders/bench_lambert.comp"),
     ),

@@ -1,0 +1,195 @@
+//! `vkbrdf bench`: throughput of every backend side by side (medians after warm-up), and the
+//! device's roofline — measured FMA rate and write bandwidth — against each model's counted cost.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::error::Result;
+use crate::eval::{Evaluator, eval_cpu, groups_for, rounded_dirs};
+use crate::grid::Grid;
+use crate::model::Model;
+use crate::vk::BufferUse;
+
+/// The device's measured ceilings.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Roofline {
+    /// FMA flop/s (2 flops per FMA), median of 5.
+    pub flops_per_s: f64,
+    /// Buffer write bandwidth in bytes/s, median of 5.
+    pub write_bytes_per_s: f64,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Measures the roofline with the two probe kernels.
+pub fn roofline(ev: &Evaluator) -> Result<Roofline> {
+    let g = ev.gpu();
+    let max = g.info().max_workgroup_count_x;
+    let n = 1usize << 16;
+    let iters = 1024u32;
+    let fma = ev.pipeline("roofline_fma.comp", "", "roofline-fma", 1, 12)?;
+    let buf = g.buffer((n * 16) as u64, BufferUse::Readback, "roofline fma")?;
+    let (groups, row) = groups_for(n, max);
+    let push = [n as u32, row, iters];
+    let mut flops = Vec::new();
+    for _ in 0..5 {
+        let t = g.dispatch(&fma, &[&buf], bytemuck::cast_slice(&push), groups)?;
+        flops.push((n as f64) * 2.0 * 4.0 * 8.0 * f64::from(iters) / t);
+    }
+    let per = 16u32;
+    let m = 1usize << 18;
+    let write = ev.pipeline("roofline_write.comp", "", "roofline-write", 1, 12)?;
+    let wbuf = g.buffer(
+        (m * per as usize * 16) as u64,
+        BufferUse::Readback,
+        "roofline write",
+    )?;
+    let (groups, row) = groups_for(m, max);
+    let push = [m as u32, row, per];
+    let mut bw = Vec::new();
+    for k in 0..6 {
+        let t = g.dispatch(&write, &[&wbuf], bytemuck::cast_slice(&push), groups)?;
+        if k > 0 {
+            // The first pass also pays the first-touch page faults of a new buffer.
+            bw.push((m * per as usize * 16) as f64 / t);
+        }
+    }
+    Ok(Roofline {
+        flops_per_s: median(flops),
+        write_bytes_per_s: median(bw),
+    })
+}
+
+/// A model's counted cost per evaluation.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Cost {
+    /// Float arithmetic instructions (add, mul, fma, div, …) in the variant's optimised SPIR-V: the
+    /// per-invocation count, an upper bound on the per-evaluation count (the direction geometry is
+    /// shared by the roughness loop).
+    pub flops: u32,
+    /// Special functions (sqrt, exp, log, pow, atan, …) among them.
+    pub special: u32,
+    /// Bytes written per evaluation (RGB f32).
+    pub bytes: u32,
+}
+
+/// Counts a variant's float instructions in its optimised SPIR-V.
+pub fn counted_cost(model: &Model) -> Result<Cost> {
+    use rspirv::spirv::Op;
+    let key = model.variant_key();
+    let spirv = crate::shader::compile("eval.comp", &key.defines(), &key.to_string())?;
+    let module =
+        rspirv::dr::load_words(&spirv).map_err(|e| crate::Error::invalid(e.to_string()))?;
+    let (mut flops, mut special) = (0u32, 0u32);
+    for f in &module.functions {
+        for b in &f.blocks {
+            for i in &b.instructions {
+                match i.class.opcode {
+                    Op::FAdd
+                    | Op::FSub
+                    | Op::FMul
+                    | Op::FDiv
+                    | Op::FNegate
+                    | Op::VectorTimesScalar
+                    | Op::Dot => flops += 1,
+                    Op::ExtInst => {
+                        flops += 1;
+                        special += 1;
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+    Ok(Cost {
+        flops,
+        special,
+        bytes: 12,
+    })
+}
+
+/// The `vkbrdf bench` report.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchReport {
+    /// Device name.
+    pub device: String,
+    /// Model.
+    pub model: String,
+    /// Grid points.
+    pub points: usize,
+    /// Median kernel time (timestamps), s.
+    pub gpu_kernel_s: f64,
+    /// points / gpu_kernel_s.
+    pub gpu_evals_per_s: f64,
+    /// Including upload, dispatch and readback.
+    pub gpu_end_to_end_evals_per_s: f64,
+    /// CPU twin in f32 on all cores.
+    pub cpu_f32_evals_per_s: f64,
+    /// CPU twin in f64 on all cores.
+    pub cpu_f64_evals_per_s: f64,
+    /// rayon threads.
+    pub cpu_threads: usize,
+    /// min(FMA rate / flops, bandwidth / bytes).
+    pub roofline_evals_per_s: f64,
+    /// gpu_evals_per_s / roofline_evals_per_s.
+    pub fraction_of_roofline: f64,
+    /// The roofline measured.
+    pub roofline: Roofline,
+    /// The counted cost.
+    pub cost: Cost,
+    /// Runs per figure (after one warm-up).
+    pub runs: usize,
+}
+
+/// Benchmarks one model on one grid, every backend side by side.
+pub fn bench(
+    ev: &Evaluator,
+    model: &Model,
+    grid: &Grid,
+    runs: usize,
+    roof: Roofline,
+) -> Result<BenchReport> {
+    let mut model = model.clone();
+    ev.attach_lut(&mut model)?;
+    let n = grid.points() as f64;
+    let dirs = rounded_dirs(grid);
+    let _ = ev.eval(&model, grid)?; // warm-up: compile, first touch
+    let (mut k, mut e2e, mut c32, mut c64) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..runs {
+        // Interleaved so that drift on a shared machine hits every backend alike.
+        let t = Instant::now();
+        let r = ev.eval(&model, grid)?;
+        e2e.push(t.elapsed().as_secs_f64());
+        k.push(r.kernel_s);
+        let t = Instant::now();
+        let _v: Vec<f32> = eval_cpu(&model, grid, &dirs);
+        c32.push(t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        let _v: Vec<f64> = eval_cpu(&model, grid, &dirs);
+        c64.push(t.elapsed().as_secs_f64());
+    }
+    let cost = counted_cost(&model)?;
+    let roof_evals = (roof.flops_per_s / f64::from(cost.flops.max(1)))
+        .min(roof.write_bytes_per_s / f64::from(cost.bytes));
+    let kt = median(k);
+    Ok(BenchReport {
+        device: ev.device().name.clone(),
+        model: model.name.clone(),
+        points: grid.points(),
+        gpu_kernel_s: kt,
+        gpu_evals_per_s: n / kt,
+        gpu_end_to_end_evals_per_s: n / median(e2e),
+        cpu_f32_evals_per_s: n / median(c32),
+        cpu_f64_evals_per_s: n / median(c64),
+        cpu_threads: rayon::current_num_threads(),
+        roofline_evals_per_s: roof_evals,
+        fraction_of_roofline: (n / kt) / roof_evals,
+        roofline: roof,
+        cost,
+        runs,
+    })
+}

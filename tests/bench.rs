@@ -1,0 +1,55 @@
+//! `vkbrdf bench`'s pieces: the roofline probes measure something, the counted cost orders models by
+//! what they compute, and a report has the documented keys.
+
+mod common;
+
+use vkbrdf::Model;
+use vkbrdf::bench::{bench, counted_cost, roofline};
+
+#[test]
+fn counted_costs_follow_the_terms() {
+    let lambert = counted_cost(&Model::parse("diffuse=lambert").unwrap()).unwrap();
+    let ue4 = counted_cost(&Model::preset("ue4").unwrap()).unwrap();
+    let full = counted_cost(
+        &Model::parse("diffuse=oren-nayar,d=gtr,g=smith-correlated,f=conductor").unwrap(),
+    )
+    .unwrap();
+    assert!(
+        lambert.flops < ue4.flops && ue4.flops < full.flops,
+        "{lambert:?} {ue4:?} {full:?}"
+    );
+    assert!(full.special > ue4.special, "{ue4:?} {full:?}");
+    assert_eq!(ue4.bytes, 12);
+}
+
+#[test]
+fn bench_reports_every_key() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let roof = roofline(ev).unwrap();
+    assert!(
+        roof.flops_per_s > 1e8 && roof.write_bytes_per_s > 1e7,
+        "{roof:?}"
+    );
+    let grid = common::grid("0:90:10", "0:90:10", "0:360:12", &[0.1, 0.5]);
+    let r = bench(ev, &Model::preset("ue4").unwrap(), &grid, 1, roof).unwrap();
+    let v = serde_json::to_value(&r).unwrap();
+    for k in [
+        "device",
+        "model",
+        "points",
+        "gpu_kernel_s",
+        "gpu_evals_per_s",
+        "gpu_end_to_end_evals_per_s",
+        "cpu_f32_evals_per_s",
+        "cpu_f64_evals_per_s",
+        "cpu_threads",
+        "roofline_evals_per_s",
+        "fraction_of_roofline",
+    ] {
+        assert!(!v[k].is_null(), "missing {k}");
+    }
+    assert!(r.fraction_of_roofline > 0.0 && r.gpu_evals_per_s > 0.0);
+    common::assert_no_validation_messages(ev);
+}
