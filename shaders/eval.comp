@@ -26,11 +26,11 @@ layout(push_constant) uniform Push {
     uint row_invocations;
 } pc;
 
-void main() {
-    uint local = gl_GlobalInvocationID.y * pc.row_invocations + gl_GlobalInvocationID.x;
-    if (local >= pc.dir_count) {
-        return;
-    }
+#ifndef DIRS_PER_INVOCATION
+#define DIRS_PER_INVOCATION 1u
+#endif
+
+void eval_dir(uint local) {
     uint d = pc.dir_offset + local;
 #ifdef POINT_LIST
     // Per-point directions: tables[6 d ..] = cos θi, sin θi, cos θo, sin θo, cos φ, sin φ.
@@ -54,5 +54,23 @@ void main() {
         outv[o] = f.r;
         outv[o + 1u] = f.g;
         outv[o + 2u] = f.b;
+    }
+}
+
+void main() {
+    // Each invocation takes DIRS_PER_INVOCATION direction pairs, strided by the invocation count so
+    // neighbouring invocations still write neighbouring words (amortises llvmpipe's fixed
+    // per-invocation cost; benches/NOTES.md).
+    uint inv = gl_GlobalInvocationID.y * pc.row_invocations + gl_GlobalInvocationID.x;
+    uint total = (pc.dir_count + DIRS_PER_INVOCATION - 1u) / DIRS_PER_INVOCATION;
+    if (inv >= total) {
+        return;
+    }
+    for (uint q = 0u; q < DIRS_PER_INVOCATION; ++q) {
+        uint local = inv + q * total;
+        if (local >= pc.dir_count) {
+            break;
+        }
+        eval_dir(local);
     }
 }

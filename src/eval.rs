@@ -90,6 +90,9 @@ pub struct Chunk {
 /// Most roughness values one invocation loops over (see [`plan_chunks`]).
 pub const MAX_ROUGH_PER_INVOCATION: usize = 4096;
 
+/// Direction pairs per invocation of `eval.comp` (`VKBRDF_DIRS_PER_INVOCATION` overrides).
+pub const DIRS_PER_INVOCATION: usize = 1;
+
 /// Local size of the evaluation kernels.
 pub const LOCAL_SIZE: usize = 64;
 
@@ -357,8 +360,16 @@ impl Evaluator {
                 format!("{}#define POINT_LIST 1\n", key.defines()),
             ),
         };
-        let variant = format!("{variant}|{}|{}", kernel.entry, kernel.defines);
-        let defines = format!("{defines}{}", kernel.defines);
+        let dirs_per = std::env::var("VKBRDF_DIRS_PER_INVOCATION")
+            .ok()
+            .and_then(|v| v.parse::<usize>().ok())
+            .unwrap_or(DIRS_PER_INVOCATION)
+            .clamp(1, 64);
+        let variant = format!("{variant}|{}|{}|{dirs_per}", kernel.entry, kernel.defines);
+        let defines = format!(
+            "{defines}{}#define DIRS_PER_INVOCATION {dirs_per}u\n",
+            kernel.defines
+        );
         let pipe = self.pipeline(
             kernel.entry,
             &defines,
@@ -424,7 +435,8 @@ impl Evaluator {
         let bar = progress(chunks.len() as u64, "gpu");
         let mut kernel_s = 0.0;
         for c in &chunks {
-            let (groups, row) = groups_for(c.dirs, g.info().max_workgroup_count_x);
+            let (groups, row) =
+                groups_for(c.dirs.div_ceil(dirs_per), g.info().max_workgroup_count_x);
             let push = DispatchPush {
                 dir_offset: c.dir0 as u32,
                 dir_count: c.dirs as u32,
