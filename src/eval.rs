@@ -292,11 +292,7 @@ impl Evaluator {
     /// Evaluates `model` over `grid` in f32 on the device, chunked to its limits.
     pub fn eval(&self, model: &Model, grid: &Grid) -> Result<GpuRun> {
         let t = grid.tables();
-        let layout = Layout::Grid {
-            ni: grid.theta_i.count,
-            no: grid.theta_o.count,
-            np: grid.phi.count,
-        };
+        let layout = Layout::of(grid);
         self.run(&model.variant_key(), model, &t.dirs, layout, &t.rough)
     }
 
@@ -327,11 +323,7 @@ impl Evaluator {
     /// interface, or extra defines such as `USE_POW` for the cost report).
     pub fn eval_kernel(&self, kernel: Kernel<'_>, model: &Model, grid: &Grid) -> Result<GpuRun> {
         let t = grid.tables();
-        let layout = Layout::Grid {
-            ni: grid.theta_i.count,
-            no: grid.theta_o.count,
-            np: grid.phi.count,
-        };
+        let layout = Layout::of(grid);
         self.run_with(
             kernel,
             &model.variant_key(),
@@ -472,6 +464,17 @@ impl Evaluator {
     }
 }
 
+impl Layout {
+    /// The separable layout of a grid's direction tables.
+    pub fn of(grid: &Grid) -> Layout {
+        Layout::Grid {
+            ni: grid.theta_i.count,
+            no: grid.theta_o.count,
+            np: grid.phi.count,
+        }
+    }
+}
+
 /// Which entry point evaluates, with extra defines.
 #[derive(Clone, Copy, Debug)]
 pub struct Kernel<'a> {
@@ -524,11 +527,7 @@ pub fn progress(len: u64, what: &str) -> indicatif::ProgressBar {
 /// Evaluates on the CPU twin in T at the given direction table (f32-rounded for parity, or exact
 /// f64 to measure input rounding). Output layout [roughness][dirs][3].
 pub fn eval_cpu<T: Real>(model: &Model, grid: &Grid, dirs_table: &[f64]) -> Vec<T> {
-    let layout = Layout::Grid {
-        ni: grid.theta_i.count,
-        no: grid.theta_o.count,
-        np: grid.phi.count,
-    };
+    let layout = Layout::of(grid);
     eval_cpu_key(
         &model.variant_key(),
         model,

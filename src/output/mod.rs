@@ -12,12 +12,8 @@ use std::path::Path;
 
 use crate::error::{Error, Result};
 
-/// Writes a file atomically: `fill` writes into a temporary file beside `path`, then it is synced
-/// and renamed over `path`.
-pub fn atomic_write(
-    path: &Path,
-    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-) -> Result<()> {
+/// The folder a file goes to (`.` for a bare name), which must exist.
+fn existing_parent(path: &Path) -> Result<&Path> {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -28,6 +24,16 @@ pub fn atomic_write(
             format!("folder {} does not exist", dir.display()),
         ));
     }
+    Ok(dir)
+}
+
+/// Writes a file atomically: `fill` writes into a temporary file beside `path`, then it is synced
+/// and renamed over `path`.
+pub fn atomic_write(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<()> {
+    let dir = existing_parent(path)?;
     let mut tmp = tempfile::Builder::new()
         .prefix(".vkbrdf-partial-")
         .tempfile_in(dir)
@@ -85,16 +91,7 @@ pub fn write_npy(path: &Path, shape: &[u64], data: &[f32]) -> Result<()> {
 
 /// Fails early (before any work) when `path` cannot be written.
 pub fn check_writable(path: &Path) -> Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    if !dir.is_dir() {
-        return Err(Error::io(
-            path,
-            format!("folder {} does not exist", dir.display()),
-        ));
-    }
+    let dir = existing_parent(path)?;
     if path.is_dir() {
         return Err(Error::io(path, "is a folder"));
     }

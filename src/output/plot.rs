@@ -134,19 +134,7 @@ pub fn albedo_plot(path: &Path, r: &CheckReport) -> Result<()> {
             BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area(),
             r,
         )?;
-        let rgb: Vec<f32> = buf
-            .iter()
-            .map(|&b| {
-                // Back to linear for the PNG writer's sRGB encoding.
-                let x = f32::from(b) / 255.0;
-                if x <= 0.04045 {
-                    x / 12.92
-                } else {
-                    ((x + 0.055) / 1.055).powf(2.4)
-                }
-            })
-            .collect();
-        super::png_out::write_png_clamped(path, w as usize, h as usize, &rgb)
+        super::png_out::write_rgb8(path, w as usize, h as usize, &buf)
     }
 }
 
@@ -254,17 +242,6 @@ pub fn cost_plot(path: &Path, rows: &[crate::cost::CostRow]) -> Result<()> {
             BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area(),
             rows,
         )?;
-        let rgb: Vec<f32> = buf
-            .iter()
-            .map(|&b| {
-                let x = f32::from(b) / 255.0;
-                if x <= 0.04045 {
-                    x / 12.92
-                } else {
-                    ((x + 0.055) / 1.055).powf(2.4)
-                }
-            })
-            .collect();
-        super::png_out::write_png_clamped(path, w as usize, h as usize, &rgb)
+        super::png_out::write_rgb8(path, w as usize, h as usize, &buf)
     }
 }

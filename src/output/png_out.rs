@@ -14,6 +14,22 @@ fn srgb(x: f32) -> u8 {
     (y * 255.0 + 0.5) as u8
 }
 
+/// Writes 8-bit sRGB RGB bytes as a PNG, atomically.
+pub fn write_rgb8(path: &Path, width: usize, height: usize, bytes: &[u8]) -> Result<()> {
+    if bytes.len() != width * height * 3 {
+        return Err(Error::invalid("PNG data size does not match the image"));
+    }
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, width as u32, height as u32);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut w = enc.write_header().map_err(|e| Error::io(path, e))?;
+        w.write_image_data(bytes).map_err(|e| Error::io(path, e))?;
+    }
+    super::write_bytes(path, &out)
+}
+
 /// Writes RGB f32 (row-major, width×height×3) as an 8-bit sRGB PNG: v·exposure, Reinhard v/(1+v).
 pub fn write_png(
     path: &Path,
@@ -36,15 +52,7 @@ pub fn write_png(
             srgb(v / (1.0 + v))
         })
         .collect();
-    let mut out = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut out, width as u32, height as u32);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut w = enc.write_header().map_err(|e| Error::io(path, e))?;
-        w.write_image_data(&bytes).map_err(|e| Error::io(path, e))?;
-    }
-    super::write_bytes(path, &out)
+    write_rgb8(path, width, height, &bytes)
 }
 
 /// Viridis at 5 stops (matplotlib's colormap), interpolated linearly.
@@ -99,15 +107,7 @@ pub fn write_png_log(
             viridis(t)
         })
         .collect();
-    let mut out = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut out, width as u32, height as u32);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut w = enc.write_header().map_err(|e| Error::io(path, e))?;
-        w.write_image_data(&bytes).map_err(|e| Error::io(path, e))?;
-    }
-    super::write_bytes(path, &out)
+    write_rgb8(path, width, height, &bytes)
 }
 
 /// Writes RGB f32 radiance clamped to [0, 1] and sRGB-encoded (no tone curve).
@@ -119,13 +119,5 @@ pub fn write_png_clamped(path: &Path, width: usize, height: usize, rgb: &[f32]) 
         .iter()
         .map(|&v| srgb(if v.is_finite() { v } else { 0.0 }))
         .collect();
-    let mut out = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut out, width as u32, height as u32);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut w = enc.write_header().map_err(|e| Error::io(path, e))?;
-        w.write_image_data(&bytes).map_err(|e| Error::io(path, e))?;
-    }
-    super::write_bytes(path, &out)
+    write_rgb8(path, width, height, &bytes)
 }
