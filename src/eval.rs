@@ -344,6 +344,41 @@ impl Evaluator {
         layout: Layout,
         rough: &[[f32; 4]],
     ) -> Result<GpuRun> {
+        self.run_core(kernel, key, model, table, layout, rough, None)
+    }
+
+    /// Evaluates `model` over `grid` chunk by chunk, handing each chunk's values to `sink` in the
+    /// output's C order ([roughness][θi][θo][φ][rgb]) instead of keeping them: memory stays bounded
+    /// by one chunk whatever the grid. The returned run has no values.
+    pub fn stream(
+        &self,
+        model: &Model,
+        grid: &Grid,
+        sink: &mut dyn FnMut(&[f32]) -> Result<()>,
+    ) -> Result<GpuRun> {
+        let t = grid.tables();
+        self.run_core(
+            Kernel::default(),
+            &model.variant_key(),
+            model,
+            &t.dirs,
+            Layout::of(grid),
+            &t.rough,
+            Some(sink),
+        )
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn run_core(
+        &self,
+        kernel: Kernel<'_>,
+        key: &VariantKey,
+        model: &Model,
+        table: &[f32],
+        layout: Layout,
+        rough: &[[f32; 4]],
+        mut sink: Option<&mut dyn FnMut(&[f32]) -> Result<()>>,
+    ) -> Result<GpuRun> {
         let t0 = Instant::now();
         let (variant, defines) = match layout {
             Layout::Grid { .. } => (key.to_string(), key.defines()),
@@ -417,14 +452,16 @@ impl Evaluator {
         };
         let total = dirs * roughs * 3;
         let mut values = Vec::new();
-        values.try_reserve_exact(total).map_err(|_| {
-            Error::invalid(format!(
-                "cannot allocate {} bytes of host memory",
-                total * 4
-            ))
-        })?;
-        values.resize(total, 0.0f32);
-        let bar = progress(chunks.len() as u64, "gpu");
+        if sink.is_none() {
+            values.try_reserve_exact(total).map_err(|_| {
+                Error::invalid(format!(
+                    "cannot allocate {} bytes of host memory (use --stream to write the grid chunk by chunk)",
+                    total * 4
+                ))
+            })?;
+            values.resize(total, 0.0f32);
+        }
+        let bar = progress((dirs * roughs) as u64, "gpu points");
         let mut kernel_s = 0.0;
         for c in &chunks {
             let (groups, row) =
@@ -447,11 +484,17 @@ impl Evaluator {
             )?;
             let out: &[f32] = bytemuck::cast_slice(&obuf.read()?[..c.dirs * c.roughs * 12]);
             for j in 0..c.roughs {
-                let dst = ((c.rough0 + j) * dirs + c.dir0) * 3;
-                let src = j * c.dirs * 3;
-                values[dst..dst + c.dirs * 3].copy_from_slice(&out[src..src + c.dirs * 3]);
+                let src = &out[j * c.dirs * 3..(j + 1) * c.dirs * 3];
+                match sink.as_mut() {
+                    // Chunks come roughness-major, directions in order: file order.
+                    Some(f) => f(src)?,
+                    None => {
+                        let dst = ((c.rough0 + j) * dirs + c.dir0) * 3;
+                        values[dst..dst + c.dirs * 3].copy_from_slice(src);
+                    }
+                }
             }
-            bar.inc(1);
+            bar.inc((c.dirs * c.roughs) as u64);
         }
         bar.finish_and_clear();
         Ok(GpuRun {

@@ -53,6 +53,9 @@ enum Cmd {
         /// Output .npy (float32, shape [roughness, theta_i, theta_o, phi, 3]).
         #[arg(long)]
         out: PathBuf,
+        /// Stream the grid to the file chunk by chunk (bounded memory; GPU backend).
+        #[arg(long)]
+        stream: bool,
         #[command(flatten)]
         d: DeviceArgs,
     },
@@ -431,6 +434,20 @@ fn run(cli: Cli) -> Result<ExitCode> {
             g,
             backend,
             out,
+            stream: true,
+            d,
+        } => {
+            if backend != Backend::Gpu {
+                bail!("--stream evaluates on the GPU; drop --backend {backend} or --stream");
+            }
+            eval_stream(&mut m.build()?, &g.build()?, &out, &d)
+        }
+        Cmd::Eval {
+            m,
+            g,
+            backend,
+            out,
+            stream: false,
             d,
         } => eval(&mut m.build()?, &g.build()?, backend, &out, &d),
         Cmd::Parity { m, g, json, d } => {
@@ -1030,6 +1047,61 @@ fn eval(
         backend,
         secs,
         grid.points() as f64 / secs,
+        out.display(),
+        side.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `eval --stream`: the .npy is written chunk by chunk as the GPU produces it (memory bounded by one
+/// chunk), atomically like every output.
+fn eval_stream(model: &mut Model, grid: &Grid, out: &Path, d: &DeviceArgs) -> Result<ExitCode> {
+    use npyz::WriterBuilder;
+    check_writable(out)?;
+    let side = out.with_extension("json");
+    check_writable(&side)?;
+    let mut ev = d.open()?;
+    // 64 MiB chunks: the output buffer and the file writer's buffer are all the memory this needs.
+    ev.chunk_bytes = ev.chunk_bytes.min(64 << 20);
+    ev.attach_lut(model)?;
+    let shape = [
+        grid.roughness.len() as u64,
+        grid.theta_i.count as u64,
+        grid.theta_o.count as u64,
+        grid.phi.count as u64,
+        3,
+    ];
+    let t0 = Instant::now();
+    let mut run = None;
+    vkbrdf::output::atomic_write(out, |w| {
+        let mut npy = npyz::WriteOptions::<f32>::new()
+            .default_dtype()
+            .shape(&shape)
+            .writer(w)
+            .begin_nd()?;
+        let r = ev
+            .stream(model, grid, &mut |vals| {
+                npy.extend(vals.iter().copied())
+                    .map_err(|e| vkbrdf::Error::io(out, e))
+            })
+            .map_err(std::io::Error::other)?;
+        run = Some(r);
+        npy.finish()
+    })?;
+    let run = run.context("stream produced no run")?;
+    let secs = t0.elapsed().as_secs_f64();
+    let extra = json!({"gpu_kernel_s": run.kernel_s, "gpu_wall_s": run.wall_s, "chunks": run.chunks, "alloc_retries": run.alloc_retries, "streamed": true});
+    write_json(
+        &side,
+        &sidecar(model, grid, Backend::Gpu, Some(&ev.device().name), extra),
+    )?;
+    println!(
+        "{}: {} points streamed by gpu in {:.3} s ({:.3e} evals/s, {} chunks) -> {} (+ {})",
+        model.name,
+        grid.points(),
+        secs,
+        grid.points() as f64 / secs,
+        run.chunks,
         out.display(),
         side.display()
     );

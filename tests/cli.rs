@@ -460,3 +460,50 @@ fn sphere_renders_exr_and_png() {
     assert!(v[c] > 0.0 && v[c].is_finite());
     assert!(p.exists());
 }
+
+#[test]
+fn streaming_gives_the_same_file_as_one_piece() {
+    if !gpu() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.npy"), dir.path().join("b.npy"));
+    let grid = [
+        "--model",
+        "frostbite",
+        "--theta-i",
+        "0:90:17",
+        "--theta-o",
+        "0:90:13",
+        "--phi",
+        "0:360:29",
+        "--roughness",
+        "0.05:1:5",
+    ];
+    let mut one = vec!["eval", "--out", a.to_str().unwrap()];
+    one.extend(grid);
+    assert!(vkbrdf(&one).status.success());
+    let mut st = vec!["eval", "--stream", "--out", b.to_str().unwrap()];
+    st.extend(grid);
+    // A tiny chunk budget forces many chunks, split over roughness and directions.
+    let r = Command::new(env!("CARGO_BIN_EXE_vkbrdf"))
+        .args(&st)
+        .env("VKBRDF_CHUNK_BYTES", "12000")
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", stderr(&r));
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    let side: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("b.json")).unwrap()).unwrap();
+    assert!(side["extra"]["chunks"].as_u64().unwrap() > 5, "{side}");
+    assert_eq!(side["extra"]["streamed"], true);
+    let r = vkbrdf(&[
+        "eval",
+        "--stream",
+        "--backend",
+        "cpu",
+        "--out",
+        b.to_str().unwrap(),
+    ]);
+    assert!(!r.status.success() && stderr(&r).contains("--stream evaluates on the GPU"));
+}
