@@ -350,12 +350,7 @@ impl Evaluator {
     /// Evaluates `model` over `grid` chunk by chunk, handing each chunk's values to `sink` in the
     /// output's C order ([roughness][θi][θo][φ][rgb]) instead of keeping them: memory stays bounded
     /// by one chunk whatever the grid. The returned run has no values.
-    pub fn stream(
-        &self,
-        model: &Model,
-        grid: &Grid,
-        sink: &mut dyn FnMut(&[f32]) -> Result<()>,
-    ) -> Result<GpuRun> {
+    pub fn stream(&self, model: &Model, grid: &Grid, sink: &mut ChunkSink<'_>) -> Result<GpuRun> {
         let t = grid.tables();
         self.run_core(
             Kernel::default(),
@@ -377,7 +372,7 @@ impl Evaluator {
         table: &[f32],
         layout: Layout,
         rough: &[[f32; 4]],
-        mut sink: Option<&mut dyn FnMut(&[f32]) -> Result<()>>,
+        mut sink: Option<&mut ChunkSink<'_>>,
     ) -> Result<GpuRun> {
         let t0 = Instant::now();
         let (variant, defines) = match layout {
@@ -517,6 +512,9 @@ impl Layout {
         }
     }
 }
+
+/// Receives a streamed evaluation's values, chunk by chunk, in file order.
+pub type ChunkSink<'a> = dyn FnMut(&[f32]) -> Result<()> + 'a;
 
 /// Which entry point evaluates, with extra defines.
 #[derive(Clone, Copy, Debug)]
