@@ -65,6 +65,80 @@ fn timed(
     Ok((median(times), last))
 }
 
+/// Evaluates a model in f64 on the device (`shaders/eval64.comp`) when its terms exist there and
+/// the device has shaderFloat64: (kernel seconds, values).
+pub fn eval_gpu_f64(ev: &Evaluator, m: &Model, grid: &Grid) -> Result<Option<(f64, Vec<f64>)>> {
+    use crate::model::{Diffuse, Fresnel, Geometry, MultiScatter, Ndf, Specular, Weighting};
+    let k = m.variant_key();
+    let supported = ev.device().float64
+        && matches!(
+            k.diffuse,
+            Diffuse::None | Diffuse::Lambert | Diffuse::Burley | Diffuse::Frostbite
+        )
+        && matches!(k.specular, Specular::None | Specular::Microfacet)
+        && (k.specular == Specular::None
+            || (k.ndf == Ndf::Ggx
+                && matches!(
+                    k.geometry,
+                    Geometry::SmithCorrelated
+                        | Geometry::SmithSeparable
+                        | Geometry::Schlick
+                        | Geometry::SchlickUe4
+                )))
+        && matches!(k.fresnel, Fresnel::None | Fresnel::Schlick)
+        && matches!(k.weighting, Weighting::Sum | Weighting::Ue4)
+        && k.ms == MultiScatter::None;
+    let bytes = grid.points() * 24;
+    if !supported || bytes as u64 > ev.device().max_storage_buffer_range {
+        return Ok(None);
+    }
+    let pipe = ev.pipeline("eval64.comp", &k.defines(), &format!("f64|{k}"), 4, 32)?;
+    let g = ev.gpu();
+    let t = grid.tables();
+    let params = m.gpu_params();
+    let mut pbuf = g.buffer(
+        std::mem::size_of_val(&params) as u64,
+        crate::vk::BufferUse::Upload,
+        "params",
+    )?;
+    pbuf.write(bytemuck::bytes_of(&params))?;
+    let mut tbuf = g.buffer(
+        (t.dirs.len() * 4) as u64,
+        crate::vk::BufferUse::Upload,
+        "tables",
+    )?;
+    tbuf.write(bytemuck::cast_slice(&t.dirs))?;
+    let mut rbuf = g.buffer(
+        (t.rough.len() * 16) as u64,
+        crate::vk::BufferUse::Upload,
+        "roughness",
+    )?;
+    rbuf.write(bytemuck::cast_slice(&t.rough))?;
+    let obuf = g.buffer(bytes as u64, crate::vk::BufferUse::Readback, "f64 output")?;
+    let (groups, row) = crate::eval::groups_for(grid.dirs(), g.info().max_workgroup_count_x);
+    let push = crate::eval::DispatchPush {
+        dir_offset: 0,
+        dir_count: grid.dirs() as u32,
+        rough_offset: 0,
+        rough_count: grid.roughness.len() as u32,
+        n_ti: grid.theta_i.count as u32,
+        n_to: grid.theta_o.count as u32,
+        n_phi: grid.phi.count as u32,
+        row_invocations: row,
+    };
+    let mut times = Vec::new();
+    for _ in 0..3 {
+        times.push(g.dispatch(
+            &pipe,
+            &[&pbuf, &tbuf, &rbuf, &obuf],
+            bytemuck::bytes_of(&push),
+            groups,
+        )?);
+    }
+    let v: Vec<f64> = bytemuck::cast_slice::<u8, f64>(&obuf.read()?[..bytes]).to_vec();
+    Ok(Some((median(times), v)))
+}
+
 /// Runs every axis over `grid`; `quick` trims the table and sample-count axes for tests.
 pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> {
     let n = grid.points() as f64;
@@ -96,13 +170,32 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
             n / t,
             "GPU kernel; error vs CPU f64",
         );
+        if let Some((t, v)) = eval_gpu_f64(ev, &m, grid)? {
+            let (dirs, roughs) = (grid.dirs(), grid.roughness.len());
+            let fl = floors(&reference, dirs, roughs);
+            let (mut max, mut s2) = (0.0f64, 0.0f64);
+            for (i, (&a, &b)) in v.iter().zip(&reference).enumerate() {
+                let r = (a - b).abs() / b.abs().max(fl[i / (dirs * 3)]);
+                max = max.max(r);
+                s2 += r * r;
+            }
+            let e = (max, (s2 / v.len().max(1) as f64).sqrt());
+            row(
+                "precision",
+                format!("{} gpu f64", p.name),
+                e,
+                t,
+                n / t,
+                "GPU f64 kernel (shaders/eval64.comp); error vs CPU f64",
+            );
+        }
         row(
             "precision",
             format!("{} cpu f64", p.name),
             (0.0, 0.0),
             t64,
             n / t64,
-            "CPU f64 wall time on all cores (no f64 GPU kernel: GLSL has no f64 exp/log/pow)",
+            "CPU f64 wall time on all cores (the GPU f64 kernel covers the presets without exp/log/pow/atan)",
         );
     }
     // Exact model vs its approximations, each against the exact model's f64 reference.

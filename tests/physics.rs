@@ -249,6 +249,17 @@ fn the_cost_report_covers_every_axis() {
     for r in rows.iter().filter(|r| r.config.ends_with("gpu f32")) {
         assert!(r.max_rel_err <= 3e-5, "{r:?}");
     }
+    // The f64 GPU kernel agrees with the CPU f64 twin to rounding (where the device has f64).
+    if ev.device().float64 {
+        for name in ["ue4 gpu f64", "frostbite gpu f64"] {
+            let r = rows
+                .iter()
+                .find(|r| r.config == name)
+                .unwrap_or_else(|| panic!("{name} missing"));
+            assert!(r.max_rel_err < 1e-12, "{r:?}");
+        }
+    }
+    common::assert_no_validation_messages(ev);
     // The exact configuration of an axis is on its Pareto front (nothing is both faster and more accurate).
     let i = rows
         .iter()

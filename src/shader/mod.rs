@@ -43,6 +43,7 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("eval.comp", include_str!("../../shaders/eval.comp")),
     ("probe.comp", include_str!("../../shaders/probe.comp")),
     ("albedo.comp", include_str!("../../shaders/albedo.comp")),
+    ("eval64.comp", include_str!("../../shaders/eval64.comp")),
     (
         "roofline_fma.comp",
         include_str!("../../shaders/roofline_fma.comp"),
