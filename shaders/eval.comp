@@ -4,7 +4,10 @@
 #extension GL_GOOGLE_include_directive : require
 #include "brdf/brdf.glsl"
 
-layout(local_size_x = 64) in;
+#ifndef EVAL_LOCAL_SIZE
+#define EVAL_LOCAL_SIZE 64
+#endif
+layout(local_size_x = EVAL_LOCAL_SIZE) in;
 
 layout(std430, set = 0, binding = 0) readonly buffer ParamsBuf { Params params; };
 // grid: cos θi[n_ti], sin θi[n_ti], cos θo[n_to], sin θo[n_to], cos φ[n_phi], sin φ[n_phi];

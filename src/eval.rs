@@ -133,10 +133,15 @@ pub fn plan_chunks(dirs: usize, roughs: usize, cap_bytes: usize, max_groups: usi
 
 /// Workgroup counts for `n` invocations within a per-dimension limit: (x, y, invocations per row).
 pub fn groups_for(n: usize, max: u32) -> ([u32; 3], u32) {
-    let groups = n.div_ceil(LOCAL_SIZE).max(1);
+    groups_for_size(n, max, LOCAL_SIZE)
+}
+
+/// [`groups_for`] with another local size.
+pub fn groups_for_size(n: usize, max: u32, local: usize) -> ([u32; 3], u32) {
+    let groups = n.div_ceil(local).max(1);
     let gx = groups.min(max as usize);
     let gy = groups.div_ceil(gx);
-    ([gx as u32, gy as u32, 1], (gx * LOCAL_SIZE) as u32)
+    ([gx as u32, gy as u32, 1], (gx * local) as u32)
 }
 
 /// Result of a GPU evaluation.
@@ -388,8 +393,14 @@ impl Evaluator {
             .unwrap_or(DIRS_PER_INVOCATION)
             .clamp(1, 64);
         let variant = format!("{variant}|{}|{}|{dirs_per}", kernel.entry, kernel.defines);
+        let local = std::env::var("VKBRDF_LOCAL_SIZE")
+            .ok()
+            .and_then(|v| v.parse::<usize>().ok())
+            .filter(|l| [8, 16, 32, 64, 128, 256, 512, 1024].contains(l))
+            .unwrap_or(LOCAL_SIZE);
+        let variant = format!("{variant}|{local}");
         let defines = format!(
-            "{defines}{}#define DIRS_PER_INVOCATION {dirs_per}u\n",
+            "{defines}{}#define DIRS_PER_INVOCATION {dirs_per}u\n#define EVAL_LOCAL_SIZE {local}\n",
             kernel.defines
         );
         let pipe = self.pipeline(
@@ -459,8 +470,11 @@ impl Evaluator {
         let bar = progress((dirs * roughs) as u64, "gpu points");
         let mut kernel_s = 0.0;
         for c in &chunks {
-            let (groups, row) =
-                groups_for(c.dirs.div_ceil(dirs_per), g.info().max_workgroup_count_x);
+            let (groups, row) = groups_for_size(
+                c.dirs.div_ceil(dirs_per),
+                g.info().max_workgroup_count_x,
+                local,
+            );
             let push = DispatchPush {
                 dir_offset: c.dir0 as u32,
                 dir_count: c.dirs as u32,
