@@ -96,24 +96,9 @@ pub fn eval_gpu_f64(ev: &Evaluator, m: &Model, grid: &Grid) -> Result<Option<(f6
     let g = ev.gpu();
     let t = grid.tables();
     let params = m.gpu_params();
-    let mut pbuf = g.buffer(
-        std::mem::size_of_val(&params) as u64,
-        crate::vk::BufferUse::Upload,
-        "params",
-    )?;
-    pbuf.write(bytemuck::bytes_of(&params))?;
-    let mut tbuf = g.buffer(
-        (t.dirs.len() * 4) as u64,
-        crate::vk::BufferUse::Upload,
-        "tables",
-    )?;
-    tbuf.write(bytemuck::cast_slice(&t.dirs))?;
-    let mut rbuf = g.buffer(
-        (t.rough.len() * 16) as u64,
-        crate::vk::BufferUse::Upload,
-        "roughness",
-    )?;
-    rbuf.write(bytemuck::cast_slice(&t.rough))?;
+    let pbuf = g.upload(bytemuck::bytes_of(&params), "params")?;
+    let tbuf = g.upload(bytemuck::cast_slice(&t.dirs), "tables")?;
+    let rbuf = g.upload(bytemuck::cast_slice(&t.rough), "roughness")?;
     let obuf = g.buffer(bytes as u64, crate::vk::BufferUse::Readback, "f64 output")?;
     let (groups, row) = crate::eval::groups_for(grid.dirs(), g.info().max_workgroup_count_x);
     let push = crate::eval::DispatchPush {

@@ -414,24 +414,9 @@ impl Evaluator {
         let _ = &kernel;
         let params = model.gpu_params();
         let g = &self.gpu;
-        let mut pbuf = g.buffer(
-            std::mem::size_of_val(&params) as u64,
-            BufferUse::Upload,
-            "params",
-        )?;
-        pbuf.write(bytemuck::bytes_of(&params))?;
-        let mut tbuf = g.buffer(
-            (table.len() * 4) as u64,
-            BufferUse::Upload,
-            "direction tables",
-        )?;
-        tbuf.write(bytemuck::cast_slice(table))?;
-        let mut rbuf = g.buffer(
-            (rough.len() * 16) as u64,
-            BufferUse::Upload,
-            "roughness table",
-        )?;
-        rbuf.write(bytemuck::cast_slice(rough))?;
+        let pbuf = g.upload(bytemuck::bytes_of(&params), "params")?;
+        let tbuf = g.upload(bytemuck::cast_slice(table), "direction tables")?;
+        let rbuf = g.upload(bytemuck::cast_slice(rough), "roughness table")?;
         let (dirs, n) = match layout {
             Layout::Grid { ni, no, np } => (ni * no * np, [ni, no, np]),
             Layout::Points(p) => (p, [p, 1, 1]),

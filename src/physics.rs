@@ -97,16 +97,9 @@ pub fn albedo_gpu(
         })
         .collect();
     let rt = rough_table(&clamped);
-    let mut pbuf = g.buffer(
-        std::mem::size_of_val(&params) as u64,
-        BufferUse::Upload,
-        "params",
-    )?;
-    pbuf.write(bytemuck::bytes_of(&params))?;
-    let mut mbuf = g.buffer((mus.len() * 8) as u64, BufferUse::Upload, "mu table")?;
-    mbuf.write(bytemuck::cast_slice(&mus))?;
-    let mut rbuf = g.buffer((rt.len() * 16) as u64, BufferUse::Upload, "roughness table")?;
-    rbuf.write(bytemuck::cast_slice(&rt))?;
+    let pbuf = g.upload(bytemuck::bytes_of(&params), "params")?;
+    let mbuf = g.upload(bytemuck::cast_slice(&mus), "mu table")?;
+    let rbuf = g.upload(bytemuck::cast_slice(&rt), "roughness table")?;
     let per_replica = s.samples / s.replicas;
     // Split each replica into parts of at most SAMPLES_PER_INVOCATION samples (llvmpipe's loop
     // limiter, see albedo.comp).

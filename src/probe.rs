@@ -413,8 +413,7 @@ pub fn eval_term(ev: &Evaluator, id: u32, records: &[[f64; 8]]) -> Result<Vec<[f
     let pipe = ev.pipeline("probe.comp", "", "probe", 2, 12)?;
     let g = ev.gpu();
     let args: Vec<f32> = records.iter().flat_map(|r| r.map(|x| x as f32)).collect();
-    let mut abuf = g.buffer((args.len() * 4) as u64, BufferUse::Upload, "probe args")?;
-    abuf.write(bytemuck::cast_slice(&args))?;
+    let abuf = g.upload(bytemuck::cast_slice(&args), "probe args")?;
     let rbuf = g.buffer(
         (records.len() * 16) as u64,
         BufferUse::Readback,

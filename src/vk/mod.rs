@@ -676,6 +676,13 @@ impl Gpu {
         self.take_validation_messages()
     }
 
+    /// A storage buffer holding `data` (host-written, shader-read).
+    pub fn upload(&self, data: &[u8], what: &'static str) -> Result<Buffer> {
+        let mut b = self.buffer(data.len() as u64, BufferUse::Upload, what)?;
+        b.write(data)?;
+        Ok(b)
+    }
+
     /// A host-visible storage buffer of `size` bytes (at least 16).
     pub fn buffer(&self, size: u64, usage: BufferUse, what: &'static str) -> Result<Buffer> {
         let size = size.max(16);
