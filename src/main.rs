@@ -1109,25 +1109,7 @@ fn eval_stream(model: &mut Model, grid: &Grid, out: &Path, d: &DeviceArgs) -> Re
 }
 
 fn parity(ev: &Evaluator, model: &Model, grid: &Grid) -> Result<vkbrdf::parity::ParityReport> {
-    let mut owned = model.clone();
-    ev.attach_lut(&mut owned)?;
-    let model = &owned;
-    let run = ev.eval(model, grid)?;
-    let t = Instant::now();
-    let reference: Vec<f64> = eval_cpu(model, grid, &rounded_dirs(grid));
-    let cpu_s = t.elapsed().as_secs_f64();
-    let exact: Vec<f64> = eval_cpu(model, grid, &grid.dirs_f64());
-    let input = vkbrdf::parity::max_rel(&reference, &exact, grid.dirs(), grid.roughness.len());
-    Ok(vkbrdf::parity::compare(
-        model,
-        &ev.device().name,
-        grid,
-        &run.values,
-        &reference,
-        input,
-        run.kernel_s,
-        cpu_s,
-    ))
+    Ok(vkbrdf::parity::run(ev, model, grid)?)
 }
 
 fn print_parity(r: &vkbrdf::parity::ParityReport) {
@@ -1319,33 +1301,8 @@ fn run_scene(
                 if rus { "rusinkiewicz" } else { "theta-o-phi" }
             );
             let mid_r = grid.roughness[grid.roughness.len() / 2].r;
-            let args = SliceArgs {
-                m: ModelArgs {
-                    model: "diffuse=lambert".into(),
-                    set: vec![],
-                },
-                g: GridArgs {
-                    theta_i: "0:90:91".into(),
-                    theta_o: "0:90:181".into(),
-                    phi: "0:360:361".into(),
-                    midpoints: false,
-                    roughness: format!("{mid_r}"),
-                    alpha: None,
-                },
-                x: "theta-o".into(),
-                y: "phi".into(),
-                fix: vec!["theta-i=45".into(), format!("roughness={mid_r}")],
-                rusinkiewicz: rus,
-                phi_d: 90.0,
-                size: 256,
-                term: None,
-                layers: true,
-                out: out.join(format!("{stem}.exr")),
-                png: Some(out.join(format!("{stem}.png"))),
-                d: d.clone(),
-            };
-            slice_model(&args, model.clone())?;
-            files.push(args.out.display().to_string());
+            let written = standard_slice(&model, rus, mid_r, out, &stem, d)?;
+            files.push(written.display().to_string());
         }
         report.push(json!({
             "material": mat.name,
@@ -1518,6 +1475,45 @@ fn axis_of(name: &str) -> Result<usize> {
         "roughness" => Ok(3),
         _ => bail!("unknown axis `{name}`; axes: theta-i, theta-o, phi, roughness"),
     }
+}
+
+/// The two slices demo and scene runs write: the Rusinkiewicz (θh, θd) slice at φd = 90°, or θo × φ
+/// at θi = 45°, at roughness `r`, as `<stem>.exr` (with cpu and diff layers) and `<stem>.png`.
+fn standard_slice(
+    model: &Model,
+    rusinkiewicz: bool,
+    r: f64,
+    out: &Path,
+    stem: &str,
+    d: &DeviceArgs,
+) -> Result<PathBuf> {
+    let args = SliceArgs {
+        m: ModelArgs {
+            model: model.name.clone(),
+            set: vec![],
+        },
+        g: GridArgs {
+            theta_i: "0:90:91".into(),
+            theta_o: "0:90:181".into(),
+            phi: "0:360:361".into(),
+            midpoints: false,
+            roughness: format!("{r}"),
+            alpha: None,
+        },
+        x: "theta-o".into(),
+        y: "phi".into(),
+        fix: vec!["theta-i=45".into(), format!("roughness={r}")],
+        rusinkiewicz,
+        phi_d: 90.0,
+        size: 256,
+        term: None,
+        layers: true,
+        out: out.join(format!("{stem}.exr")),
+        png: Some(out.join(format!("{stem}.png"))),
+        d: d.clone(),
+    };
+    slice_model(&args, model.clone())?;
+    Ok(args.out)
 }
 
 fn slice(a: &SliceArgs) -> Result<ExitCode> {
@@ -1829,32 +1825,7 @@ fn demo(out: &Path, d: &DeviceArgs) -> Result<ExitCode> {
         )?;
         write_json(&out.join(format!("{name}-parity.json")), &rep)?;
         for (suffix, rus) in [("rusinkiewicz", true), ("theta-o-phi", false)] {
-            let args = SliceArgs {
-                m: ModelArgs {
-                    model: name.into(),
-                    set: vec![],
-                },
-                g: GridArgs {
-                    theta_i: "0:90:91".into(),
-                    theta_o: "0:90:181".into(),
-                    phi: "0:360:361".into(),
-                    midpoints: false,
-                    roughness: "0.5".into(),
-                    alpha: None,
-                },
-                x: "theta-o".into(),
-                y: "phi".into(),
-                fix: vec!["theta-i=45".into(), "roughness=0.5".into()],
-                rusinkiewicz: rus,
-                phi_d: 90.0,
-                size: 256,
-                term: None,
-                layers: true,
-                out: out.join(format!("{name}-{suffix}.exr")),
-                png: Some(out.join(format!("{name}-{suffix}.png"))),
-                d: d.clone(),
-            };
-            slice(&args)?;
+            standard_slice(&model, rus, 0.5, out, &format!("{name}-{suffix}"), d)?;
         }
         sphere(
             &model,

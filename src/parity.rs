@@ -237,6 +237,36 @@ pub fn compare(
     }
 }
 
+/// Evaluates `model` over `grid` on the device and on the CPU f64 twin (at the f32-rounded and at
+/// the exact direction tables) and compares them: what `vkbrdf parity` reports. Builds the model's
+/// albedo table first when it needs one.
+pub fn run(
+    ev: &crate::Evaluator,
+    model: &crate::Model,
+    grid: &Grid,
+) -> crate::Result<ParityReport> {
+    use crate::eval::{eval_cpu, rounded_dirs};
+    let mut owned = model.clone();
+    ev.attach_lut(&mut owned)?;
+    let model = &owned;
+    let gpu = ev.eval(model, grid)?;
+    let t = std::time::Instant::now();
+    let reference: Vec<f64> = eval_cpu(model, grid, &rounded_dirs(grid));
+    let cpu_s = t.elapsed().as_secs_f64();
+    let exact: Vec<f64> = eval_cpu(model, grid, &grid.dirs_f64());
+    let input = max_rel(&reference, &exact, grid.dirs(), grid.roughness.len());
+    Ok(compare(
+        model,
+        &ev.device().name,
+        grid,
+        &gpu.values,
+        &reference,
+        input,
+        gpu.kernel_s,
+        cpu_s,
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -129,12 +129,7 @@ fn compensated_models_pass_parity() {
         "d=gtr,g=smith-correlated,f=conductor,ms=kulla-conty",
         "d=ggx,g=smith-correlated,f=dielectric,ms=turquin",
     ] {
-        let mut m = Model::parse(spec).unwrap();
-        ev.attach_lut(&mut m).unwrap();
-        let run = ev.eval(&m, &grid).unwrap();
-        let reference: Vec<f64> =
-            vkbrdf::eval::eval_cpu(&m, &grid, &vkbrdf::eval::rounded_dirs(&grid));
-        let rep = vkbrdf::parity::compare(&m, "", &grid, &run.values, &reference, 0.0, 0.0, 0.0);
+        let rep = vkbrdf::parity::run(ev, &Model::parse(spec).unwrap(), &grid).unwrap();
         assert!(
             rep.pass,
             "{spec}: {:.3e} > {:.1e}; {:?}",

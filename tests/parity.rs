@@ -2,27 +2,12 @@
 
 mod common;
 
-use vkbrdf::eval::{eval_cpu, rounded_dirs};
 use vkbrdf::model::{Diffuse, Fresnel, Geometry, Ndf, Specular, TermEnum};
-use vkbrdf::parity::{compare, max_rel};
 use vkbrdf::{Grid, Model};
 
 fn check(model: &Model, grid: &Grid) -> vkbrdf::parity::ParityReport {
     let ev = common::evaluator().expect("device");
-    let run = ev.eval(model, grid).unwrap();
-    let reference: Vec<f64> = eval_cpu(model, grid, &rounded_dirs(grid));
-    let exact: Vec<f64> = eval_cpu(model, grid, &grid.dirs_f64());
-    let input = max_rel(&reference, &exact, grid.dirs(), grid.roughness.len());
-    let rep = compare(
-        model,
-        &ev.device().name,
-        grid,
-        &run.values,
-        &reference,
-        input,
-        run.kernel_s,
-        0.0,
-    );
+    let rep = vkbrdf::parity::run(ev, model, grid).unwrap();
     common::assert_no_validation_messages(ev);
     rep
 }
