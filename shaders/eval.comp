@@ -1,6 +1,10 @@
 #version 450
-// Grid evaluation: one invocation per (θi, θo, φ) direction pair, looping over the chunk's
-// roughness values (the geometry and the roughness-free terms are computed once).
+// Grid evaluation. Each invocation takes EVAL_DIRS (4) consecutive direction pairs of the chunk,
+// computes their geometry once and loops over the chunk's roughness values; per roughness it
+// writes the 4 × RGB = 12 floats as three vec4 stores. Small read-only inputs live in uniform
+// buffers. Why: llvmpipe turns every storage-buffer access into a per-lane loop with a bounds
+// check, so fewer, wider stores and no storage-buffer loads in the loop are what make it fast
+// (measured in benches/NOTES.md); on GPUs both are the usual coalesced pattern.
 #extension GL_GOOGLE_include_directive : require
 #include "brdf/brdf.glsl"
 
@@ -9,13 +13,30 @@
 #endif
 layout(local_size_x = EVAL_LOCAL_SIZE) in;
 
-layout(std430, set = 0, binding = 0) readonly buffer ParamsBuf { Params params; };
+// Capacity of the uniform blocks in vec4s (the host pads each uniform buffer to exactly this).
+#ifndef UBO_VEC4S
+#define UBO_VEC4S 4096
+#endif
+
+// std140 here equals the std430 layout of the Rust twin (tests/layout.rs).
+layout(std140, set = 0, binding = 0) uniform ParamsBuf { Params params; };
 // grid: cos θi[n_ti], sin θi[n_ti], cos θo[n_to], sin θo[n_to], cos φ[n_phi], sin φ[n_phi];
-// POINT_LIST: 6 floats per direction pair
+// POINT_LIST: 6 floats per direction pair (large, so a storage buffer).
+#if defined(POINT_LIST) || defined(TABLES_SSBO)
 layout(std430, set = 0, binding = 1) readonly buffer TablesBuf { float tables[]; };
+#define TABLE(i) tables[i]
+#else
+layout(std140, set = 0, binding = 1) uniform TablesBuf { vec4 tables4[UBO_VEC4S]; };
+#define TABLE(i) tables4[(i) >> 2u][(i) & 3u]
+#endif
+#ifdef ROUGH_SSBO
 layout(std430, set = 0, binding = 2) readonly buffer RoughBuf { Rough rough[]; };
-// [rough_count][dir_count][3]
-layout(std430, set = 0, binding = 3) writeonly buffer OutBuf { float outv[]; };
+#else
+layout(std140, set = 0, binding = 2) uniform RoughBuf { Rough rough[UBO_VEC4S]; };
+#endif
+// [rough_count][dir_stride][3] floats, dir_stride = dir_count rounded up to EVAL_DIRS (the host
+// skips the padding); viewed as vec4s: the 12 floats of an invocation are 3 aligned vec4s.
+layout(std430, set = 0, binding = 3) writeonly buffer OutBuf { vec4 outv[]; };
 
 // Rust twin: eval::DispatchPush.
 layout(push_constant) uniform Push {
@@ -29,51 +50,82 @@ layout(push_constant) uniform Push {
     uint row_invocations;
 } pc;
 
-#ifndef DIRS_PER_INVOCATION
-#define DIRS_PER_INVOCATION 1u
+#define EVAL_DIRS 4u
+
+#ifdef POINT_LIST
+// Per-point directions: tables[6 d ..] = cos θi, sin θi, cos θo, sin θo, cos φ, sin φ.
+Geom geom_at(uint d) {
+    uint b = 6u * d;
+    return make_geom(TABLE(b), TABLE(b + 1u), TABLE(b + 2u), TABLE(b + 3u), TABLE(b + 4u),
+                     TABLE(b + 5u));
+}
+#else
+// Direction pair d is (θi, θo, φ) = (iti, ito, iphi) with φ fastest.
+Geom geom_grid(uint iti, uint ito, uint iphi) {
+    uint o_to = 2u * pc.n_ti;
+    uint o_phi = o_to + 2u * pc.n_to;
+    return make_geom(TABLE(iti), TABLE(pc.n_ti + iti), TABLE(o_to + ito),
+                     TABLE(o_to + pc.n_to + ito), TABLE(o_phi + iphi),
+                     TABLE(o_phi + pc.n_phi + iphi));
+}
+
+// The next direction pair's indices (one integer division per invocation instead of four).
+void step_dir(inout uint iti, inout uint ito, inout uint iphi) {
+    iphi += 1u;
+    if (iphi == pc.n_phi) {
+        iphi = 0u;
+        ito += 1u;
+        if (ito == pc.n_to) {
+            ito = 0u;
+            iti += 1u;
+        }
+    }
+}
 #endif
 
-void eval_dir(uint local) {
-    uint d = pc.dir_offset + local;
+void main() {
+    uint inv = gl_GlobalInvocationID.y * pc.row_invocations + gl_GlobalInvocationID.x;
+    uint local0 = inv * EVAL_DIRS;
+    if (local0 >= pc.dir_count) {
+        return;
+    }
+    // The last invocation's lanes past the chunk repeat its last direction into the padding.
+    uint last = pc.dir_count - 1u;
 #ifdef POINT_LIST
-    // Per-point directions: tables[6 d ..] = cos θi, sin θi, cos θo, sin θo, cos φ, sin φ.
-    uint b = 6u * d;
-    Geom g = make_geom(tables[b], tables[b + 1u], tables[b + 2u], tables[b + 3u], tables[b + 4u],
-                       tables[b + 5u]);
+    Geom g0 = geom_at(pc.dir_offset + local0);
+    Geom g1 = geom_at(pc.dir_offset + min(local0 + 1u, last));
+    Geom g2 = geom_at(pc.dir_offset + min(local0 + 2u, last));
+    Geom g3 = geom_at(pc.dir_offset + min(local0 + 3u, last));
 #else
+    uint d = pc.dir_offset + local0;
     uint iphi = d % pc.n_phi;
     uint ito = (d / pc.n_phi) % pc.n_to;
     uint iti = d / (pc.n_phi * pc.n_to);
-    uint o_to = 2u * pc.n_ti;
-    uint o_phi = o_to + 2u * pc.n_to;
-    Geom g = make_geom(tables[iti], tables[pc.n_ti + iti], tables[o_to + ito],
-                       tables[o_to + pc.n_to + ito], tables[o_phi + iphi],
-                       tables[o_phi + pc.n_phi + iphi]);
+    Geom g0 = geom_grid(iti, ito, iphi);
+    if (local0 + 1u <= last) {
+        step_dir(iti, ito, iphi);
+    }
+    Geom g1 = geom_grid(iti, ito, iphi);
+    if (local0 + 2u <= last) {
+        step_dir(iti, ito, iphi);
+    }
+    Geom g2 = geom_grid(iti, ito, iphi);
+    if (local0 + 3u <= last) {
+        step_dir(iti, ito, iphi);
+    }
+    Geom g3 = geom_grid(iti, ito, iphi);
 #endif
+    uint stride4 = (pc.dir_count + EVAL_DIRS - 1u) / EVAL_DIRS * 3u; // vec4s per roughness plane
     Params p = params;
     for (uint j = 0u; j < pc.rough_count; ++j) {
-        vec3 f = eval_brdf(g, rough[pc.rough_offset + j], p);
-        uint o = (j * pc.dir_count + local) * 3u;
-        outv[o] = f.r;
-        outv[o + 1u] = f.g;
-        outv[o + 2u] = f.b;
-    }
-}
-
-void main() {
-    // Each invocation takes DIRS_PER_INVOCATION direction pairs, strided by the invocation count so
-    // neighbouring invocations still write neighbouring words (amortises llvmpipe's fixed
-    // per-invocation cost; benches/NOTES.md).
-    uint inv = gl_GlobalInvocationID.y * pc.row_invocations + gl_GlobalInvocationID.x;
-    uint total = (pc.dir_count + DIRS_PER_INVOCATION - 1u) / DIRS_PER_INVOCATION;
-    if (inv >= total) {
-        return;
-    }
-    for (uint q = 0u; q < DIRS_PER_INVOCATION; ++q) {
-        uint local = inv + q * total;
-        if (local >= pc.dir_count) {
-            break;
-        }
-        eval_dir(local);
+        Rough re = rough[pc.rough_offset + j];
+        vec3 f0 = eval_brdf(g0, re, p);
+        vec3 f1 = eval_brdf(g1, re, p);
+        vec3 f2 = eval_brdf(g2, re, p);
+        vec3 f3 = eval_brdf(g3, re, p);
+        uint o = j * stride4 + inv * 3u;
+        outv[o] = vec4(f0, f1.r);
+        outv[o + 1u] = vec4(f1.gb, f2.rg);
+        outv[o + 2u] = vec4(f2.b, f3);
     }
 }

@@ -6,7 +6,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::error::Result;
-use crate::eval::{Evaluator, eval_cpu, groups_for, rounded_dirs};
+use crate::eval::{DIRS_PER_INVOCATION, Evaluator, eval_cpu, groups_for, rounded_dirs};
 use crate::grid::Grid;
 use crate::model::Model;
 use crate::vk::BufferUse;
@@ -64,52 +64,140 @@ pub fn roofline(ev: &Evaluator) -> Result<Roofline> {
     })
 }
 
-/// A model's counted cost per evaluation.
+/// A model's counted cost, from the float instructions of its optimised `eval.comp` SPIR-V, each
+/// weighted by its result's component count (a vec3 add is 3 flops, an FMA 2 per component).
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct Cost {
-    /// Float arithmetic instructions (add, mul, fma, div, …) in the variant's optimised SPIR-V: the
-    /// per-invocation count, an upper bound on the per-evaluation count (the direction geometry is
-    /// shared by the roughness loop).
-    pub flops: u32,
-    /// Special functions (sqrt, exp, log, pow, atan, …) among them.
-    pub special: u32,
+    /// Flops per evaluation inside the roughness loop (the loop body's count over the
+    /// [`DIRS_PER_INVOCATION`] direction pairs it evaluates).
+    pub flops: f64,
+    /// Special functions (sqrt, inversesqrt, exp, log, pow, trigonometry) per evaluation in the loop.
+    pub special: f64,
+    /// Flops per direction pair outside the loop (geometry), shared by every roughness value.
+    pub setup_flops: f64,
     /// Bytes written per evaluation (RGB f32).
     pub bytes: u32,
 }
 
-/// Counts a variant's float instructions in its optimised SPIR-V.
+impl Cost {
+    /// Flops per evaluation on a grid with `roughs` roughness values per direction pair.
+    pub fn flops_per_eval(&self, roughs: usize) -> f64 {
+        self.flops + self.setup_flops / roughs.max(1) as f64
+    }
+}
+
+/// GLSL.std.450 instructions that are special functions (not single arithmetic instructions).
+fn is_special(ext: u32) -> bool {
+    // 13..=25 trigonometry, 26 pow, 27..=30 exp/log, 31 sqrt, 32 inversesqrt.
+    (13..=32).contains(&ext)
+}
+
+/// Counts a variant's float instructions in its optimised SPIR-V, inside and outside the loop.
 pub fn counted_cost(model: &Model) -> Result<Cost> {
+    use rspirv::dr::Operand;
     use rspirv::spirv::Op;
     let key = model.variant_key();
     let spirv = crate::shader::compile("eval.comp", &key.defines(), &key.to_string())?;
     let module =
         rspirv::dr::load_words(&spirv).map_err(|e| crate::Error::invalid(e.to_string()))?;
-    let (mut flops, mut special) = (0u32, 0u32);
+    // Component count of each float scalar or vector type.
+    let mut width = std::collections::HashMap::new();
+    for t in &module.types_global_values {
+        match (t.class.opcode, t.result_id) {
+            (Op::TypeFloat, Some(id)) => {
+                width.insert(id, 1u32);
+            }
+            (Op::TypeVector, Some(id)) => {
+                if let [Operand::IdRef(c), Operand::LiteralBit32(n)] = t.operands[..] {
+                    if width.contains_key(&c) {
+                        width.insert(id, n);
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    let (mut in_loop, mut outside) = ([0.0f64; 2], [0.0f64; 2]); // [flops, special]
     for f in &module.functions {
+        // The outermost structured loop: from its header block to its merge block.
+        let mut merge: Option<u32> = None;
         for b in &f.blocks {
+            let label = b.label.as_ref().and_then(|l| l.result_id);
+            if merge.is_some() && label == merge {
+                merge = None;
+            }
+            let looped = merge.is_some()
+                || b.instructions
+                    .iter()
+                    .any(|i| i.class.opcode == Op::LoopMerge);
+            if merge.is_none() {
+                if let Some(i) = b
+                    .instructions
+                    .iter()
+                    .find(|i| i.class.opcode == Op::LoopMerge)
+                {
+                    if let Some(Operand::IdRef(m)) = i.operands.first() {
+                        merge = Some(*m);
+                    }
+                }
+            }
+            let acc = if looped { &mut in_loop } else { &mut outside };
             for i in &b.instructions {
+                let n = f64::from(
+                    i.result_type
+                        .and_then(|t| width.get(&t).copied())
+                        .unwrap_or(0),
+                );
                 match i.class.opcode {
                     Op::FAdd
                     | Op::FSub
                     | Op::FMul
                     | Op::FDiv
                     | Op::FNegate
-                    | Op::VectorTimesScalar
-                    | Op::Dot => flops += 1,
+                    | Op::VectorTimesScalar => acc[0] += n,
+                    Op::Dot => acc[0] += 2.0 * dot_width(&i.operands, &module, &width) - 1.0,
                     Op::ExtInst => {
-                        flops += 1;
-                        special += 1;
+                        let ext = match i.operands.get(1) {
+                            Some(Operand::LiteralExtInstInteger(e)) => *e,
+                            _ => 0,
+                        };
+                        // 50: fma.
+                        acc[0] += if ext == 50 { 2.0 * n } else { n };
+                        if is_special(ext) {
+                            acc[1] += n;
+                        }
                     }
                     _ => {}
                 }
             }
         }
     }
+    let q = DIRS_PER_INVOCATION as f64;
     Ok(Cost {
-        flops,
-        special,
+        flops: in_loop[0] / q,
+        special: in_loop[1] / q,
+        setup_flops: outside[0] / q,
         bytes: 12,
     })
+}
+
+/// Component count of a dot product's first operand.
+fn dot_width(
+    ops: &[rspirv::dr::Operand],
+    module: &rspirv::dr::Module,
+    width: &std::collections::HashMap<u32, u32>,
+) -> f64 {
+    let Some(rspirv::dr::Operand::IdRef(a)) = ops.first() else {
+        return 1.0;
+    };
+    module
+        .functions
+        .iter()
+        .flat_map(|f| f.blocks.iter().flat_map(|b| b.instructions.iter()))
+        .find(|i| i.result_id == Some(*a))
+        .and_then(|i| i.result_type)
+        .and_then(|t| width.get(&t).copied())
+        .map_or(1.0, f64::from)
 }
 
 /// The `vkbrdf bench` report.
@@ -133,7 +221,7 @@ pub struct BenchReport {
     pub cpu_f64_evals_per_s: f64,
     /// rayon threads.
     pub cpu_threads: usize,
-    /// min(FMA rate / flops, bandwidth / bytes).
+    /// min(FMA rate / flops per evaluation, bandwidth / bytes per evaluation).
     pub roofline_evals_per_s: f64,
     /// gpu_evals_per_s / roofline_evals_per_s.
     pub fraction_of_roofline: f64,
@@ -173,7 +261,7 @@ pub fn bench(
         c64.push(t.elapsed().as_secs_f64());
     }
     let cost = counted_cost(&model)?;
-    let roof_evals = (roof.flops_per_s / f64::from(cost.flops.max(1)))
+    let roof_evals = (roof.flops_per_s / cost.flops_per_eval(grid.roughness.len()).max(1.0))
         .min(roof.write_bytes_per_s / f64::from(cost.bytes));
     let kt = median(k);
     Ok(BenchReport {

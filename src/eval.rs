@@ -14,7 +14,7 @@ use crate::cpu::real::Real;
 use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::model::{Model, VariantKey};
-use crate::vk::{BufferUse, DeviceInfo, DeviceSelector, Gpu, Pipeline};
+use crate::vk::{Binding, Buffer, BufferUse, DeviceInfo, DeviceSelector, Gpu, Pipeline};
 
 /// Who evaluates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -90,22 +90,39 @@ pub struct Chunk {
 /// Most roughness values one invocation loops over (see [`plan_chunks`]).
 pub const MAX_ROUGH_PER_INVOCATION: usize = 4096;
 
-/// Direction pairs per invocation of `eval.comp` (`VKBRDF_DIRS_PER_INVOCATION` overrides).
-pub const DIRS_PER_INVOCATION: usize = 1;
+/// Consecutive direction pairs per invocation of `eval.comp` (its `EVAL_DIRS`): their 4 × RGB
+/// floats are three vec4 stores per roughness value.
+pub const DIRS_PER_INVOCATION: usize = 4;
 
 /// Local size of the evaluation kernels.
 pub const LOCAL_SIZE: usize = 64;
 
-/// Splits a grid into chunks whose output fits `cap_bytes` and the workgroup-count limit.
+/// Direction pairs a chunk's output plane holds: `dirs` rounded up to whole invocations.
+pub fn dir_stride(dirs: usize) -> usize {
+    dirs.next_multiple_of(DIRS_PER_INVOCATION)
+}
+
+/// Bytes of a chunk's output: `roughs` planes of [`dir_stride`] RGB f32 values.
+pub fn chunk_bytes(c: &Chunk) -> usize {
+    dir_stride(c.dirs) * c.roughs * 12
+}
+
+/// Smallest output a chunk can have (one invocation's directions, one roughness value).
+pub const MIN_OUTPUT_BYTES: usize = DIRS_PER_INVOCATION * 12;
+
+/// Splits a grid into chunks whose output ([`chunk_bytes`]) fits `cap_bytes` (at least
+/// [`MIN_OUTPUT_BYTES`]) and the workgroup-count limit. Direction splits fall on whole invocations.
 pub fn plan_chunks(dirs: usize, roughs: usize, cap_bytes: usize, max_groups: usize) -> Vec<Chunk> {
     let per = 12usize; // RGB f32
-    let max_dirs = (cap_bytes / per)
-        .max(1)
-        .min(LOCAL_SIZE * max_groups * max_groups);
+    let cap_bytes = cap_bytes.max(MIN_OUTPUT_BYTES);
+    let q = DIRS_PER_INVOCATION;
+    let max_dirs = ((cap_bytes / per) / q * q)
+        .max(q)
+        .min(q * LOCAL_SIZE * max_groups * max_groups);
     // At most MAX_ROUGH_PER_INVOCATION roughness values per invocation: llvmpipe's loop limiter
     // ends a loop after ~65535 iterations per invocation.
-    let rough_per =
-        (cap_bytes / (per * dirs.max(1))).clamp(1, roughs.clamp(1, MAX_ROUGH_PER_INVOCATION));
+    let rough_per = (cap_bytes / (per * dir_stride(dirs.max(1))))
+        .clamp(1, roughs.clamp(1, MAX_ROUGH_PER_INVOCATION));
     let dir_per = if rough_per > 1 {
         dirs
     } else {
@@ -164,8 +181,39 @@ pub struct Evaluator {
     gpu: Gpu,
     pipelines: Mutex<HashMap<String, Arc<Pipeline>>>,
     tables: Mutex<HashMap<String, Arc<crate::cpu::lut::LutView>>>,
+    /// The last run's output buffer, reused by the next run that fits in it: a fresh buffer pays
+    /// the host's first-touch page faults again (on lavapipe about a third of a 280 MB run).
+    spare_output: Mutex<Option<Buffer>>,
     /// Largest output bytes per dispatch (device limit and memory budget).
     pub chunk_bytes: usize,
+}
+
+/// An output buffer on loan from [`Evaluator::output_buffer`]; goes back to the spare slot on drop.
+struct OutputLoan<'a> {
+    slot: &'a Mutex<Option<Buffer>>,
+    buf: Option<Buffer>,
+}
+
+impl std::ops::Deref for OutputLoan<'_> {
+    type Target = Buffer;
+    fn deref(&self) -> &Buffer {
+        self.buf.as_ref().expect("present until drop")
+    }
+}
+
+impl Drop for OutputLoan<'_> {
+    fn drop(&mut self) {
+        if let (Ok(mut slot), Some(b)) = (self.slot.lock(), self.buf.take()) {
+            if slot.as_ref().is_none_or(|s| s.size() < b.size()) {
+                *slot = Some(b);
+            }
+        }
+    }
+}
+
+/// Capacity in vec4s of `eval.comp`'s uniform blocks on this device (64 KiB at most).
+pub fn ubo_vec4s(info: &DeviceInfo) -> usize {
+    (info.max_uniform_buffer_range.min(65536) / 16) as usize
 }
 
 /// Smallest chunk an allocation failure retries down to.
@@ -188,12 +236,13 @@ impl Evaluator {
             .ok()
             .and_then(|v| v.parse::<usize>().ok())
         {
-            chunk_bytes = chunk_bytes.min(b.max(12));
+            chunk_bytes = chunk_bytes.min(b.max(MIN_OUTPUT_BYTES));
         }
         Ok(Evaluator {
             gpu,
             pipelines: Mutex::new(HashMap::new()),
             tables: Mutex::new(HashMap::new()),
+            spare_output: Mutex::new(None),
             chunk_bytes,
         })
     }
@@ -208,13 +257,26 @@ impl Evaluator {
         &self.gpu
     }
 
-    /// A cached pipeline for `entry` compiled with `defines`.
+    /// A cached pipeline for `entry` compiled with `defines`, `bindings` storage buffers.
     pub fn pipeline(
         &self,
         entry: &str,
         defines: &str,
         variant: &str,
         bindings: u32,
+        push_size: u32,
+    ) -> Result<Arc<Pipeline>> {
+        let kinds = vec![Binding::Storage; bindings as usize];
+        self.pipeline_kinds(entry, defines, variant, &kinds, push_size)
+    }
+
+    /// [`Evaluator::pipeline`] with the kind of each binding.
+    pub fn pipeline_kinds(
+        &self,
+        entry: &str,
+        defines: &str,
+        variant: &str,
+        kinds: &[Binding],
         push_size: u32,
     ) -> Result<Arc<Pipeline>> {
         let key = format!("{entry}|{variant}");
@@ -227,22 +289,28 @@ impl Evaluator {
             return Ok(p);
         }
         let spirv = crate::shader::compile(entry, defines, variant)?;
-        let p = Arc::new(self.gpu.pipeline(&spirv, bindings, push_size)?);
+        let p = Arc::new(self.gpu.pipeline_with(&spirv, kinds, push_size)?);
         if let Ok(mut m) = self.pipelines.lock() {
             m.insert(key, p.clone());
         }
         Ok(p)
     }
 
-    /// The evaluation pipeline for a variant.
-    pub fn eval_pipeline(&self, key: &VariantKey) -> Result<Arc<Pipeline>> {
-        self.pipeline(
-            "eval.comp",
-            &key.defines(),
-            &key.to_string(),
-            5,
-            std::mem::size_of::<DispatchPush>() as u32,
-        )
+    /// An output buffer of at least `size` bytes: the spare one when it is large enough.
+    fn output_buffer(&self, size: u64) -> Result<OutputLoan<'_>> {
+        let spare = self
+            .spare_output
+            .lock()
+            .ok()
+            .and_then(|mut s| s.take_if(|b| b.size() >= size));
+        let buf = match spare {
+            Some(b) => b,
+            None => self.gpu.buffer(size, BufferUse::Readback, "output")?,
+        };
+        Ok(OutputLoan {
+            slot: &self.spare_output,
+            buf: Some(buf),
+        })
     }
 
     /// A table from the in-memory cache, built by `make` on first use.
@@ -387,36 +455,69 @@ impl Evaluator {
                 format!("{}#define POINT_LIST 1\n", key.defines()),
             ),
         };
-        let dirs_per = std::env::var("VKBRDF_DIRS_PER_INVOCATION")
-            .ok()
-            .and_then(|v| v.parse::<usize>().ok())
-            .unwrap_or(DIRS_PER_INVOCATION)
-            .clamp(1, 64);
-        let variant = format!("{variant}|{}|{}|{dirs_per}", kernel.entry, kernel.defines);
         let local = std::env::var("VKBRDF_LOCAL_SIZE")
             .ok()
             .and_then(|v| v.parse::<usize>().ok())
             .filter(|l| [8, 16, 32, 64, 128, 256, 512, 1024].contains(l))
             .unwrap_or(LOCAL_SIZE);
-        let variant = format!("{variant}|{local}");
-        let defines = format!(
-            "{defines}{}#define DIRS_PER_INVOCATION {dirs_per}u\n#define EVAL_LOCAL_SIZE {local}\n",
-            kernel.defines
+        let g = &self.gpu;
+        // Small read-only inputs go in uniform buffers when they fit (llvmpipe loads those without
+        // its per-lane storage-buffer loop); each is padded to the block's declared size.
+        let ubo_vec4s = ubo_vec4s(g.info());
+        let tables_ubo = matches!(layout, Layout::Grid { .. }) && table.len() <= ubo_vec4s * 4;
+        let rough_ubo = rough.len() <= ubo_vec4s;
+        let mut extra = format!("#define UBO_VEC4S {ubo_vec4s}\n#define EVAL_LOCAL_SIZE {local}\n");
+        if !tables_ubo {
+            extra.push_str("#define TABLES_SSBO 1\n");
+        }
+        if !rough_ubo {
+            extra.push_str("#define ROUGH_SSBO 1\n");
+        }
+        let variant = format!(
+            "{variant}|{}|{}|{ubo_vec4s}|{local}|{tables_ubo}|{rough_ubo}",
+            kernel.entry, kernel.defines
         );
-        let pipe = self.pipeline(
+        let defines = format!("{defines}{}{extra}", kernel.defines);
+        let kinds = [
+            Binding::Uniform,
+            if tables_ubo {
+                Binding::Uniform
+            } else {
+                Binding::Storage
+            },
+            if rough_ubo {
+                Binding::Uniform
+            } else {
+                Binding::Storage
+            },
+            Binding::Storage,
+            Binding::Storage,
+        ];
+        let pipe = self.pipeline_kinds(
             kernel.entry,
             &defines,
             &variant,
-            5,
+            &kinds,
             std::mem::size_of::<DispatchPush>() as u32,
         )?;
         let lbuf = self.lut_buffer(model)?;
-        let _ = &kernel;
         let params = model.gpu_params();
-        let g = &self.gpu;
         let pbuf = g.upload(bytemuck::bytes_of(&params), "params")?;
-        let tbuf = g.upload(bytemuck::cast_slice(table), "direction tables")?;
-        let rbuf = g.upload(bytemuck::cast_slice(rough), "roughness table")?;
+        let padded = |bytes: &[u8], ubo: bool| {
+            let mut v = bytes.to_vec();
+            if ubo {
+                v.resize(ubo_vec4s * 16, 0);
+            }
+            v
+        };
+        let tbuf = g.upload(
+            &padded(bytemuck::cast_slice(table), tables_ubo),
+            "direction tables",
+        )?;
+        let rbuf = g.upload(
+            &padded(bytemuck::cast_slice(rough), rough_ubo),
+            "roughness table",
+        )?;
         let (dirs, n) = match layout {
             Layout::Grid { ni, no, np } => (ni * no * np, [ni, no, np]),
             Layout::Points(p) => (p, [p, 1, 1]),
@@ -429,10 +530,10 @@ impl Evaluator {
             let chunks = plan_chunks(dirs, roughs, cap, g.info().max_workgroup_count_x as usize);
             let max_out = chunks
                 .iter()
-                .map(|c| c.dirs * c.roughs * 12)
+                .map(chunk_bytes)
                 .max()
-                .unwrap_or(12);
-            match g.buffer(max_out as u64, BufferUse::Readback, "output") {
+                .unwrap_or(MIN_OUTPUT_BYTES);
+            match self.output_buffer(max_out as u64) {
                 Ok(b) => break (chunks, b),
                 Err(Error::Alloc { .. }) if cap > MIN_CHUNK_BYTES => {
                     cap = (cap / 4).max(MIN_CHUNK_BYTES);
@@ -456,7 +557,7 @@ impl Evaluator {
         let mut kernel_s = 0.0;
         for c in &chunks {
             let (groups, row) = groups_for_size(
-                c.dirs.div_ceil(dirs_per),
+                c.dirs.div_ceil(DIRS_PER_INVOCATION),
                 g.info().max_workgroup_count_x,
                 local,
             );
@@ -476,9 +577,10 @@ impl Evaluator {
                 bytemuck::bytes_of(&push),
                 groups,
             )?;
-            let out: &[f32] = bytemuck::cast_slice(&obuf.read()?[..c.dirs * c.roughs * 12]);
+            let out: &[f32] = bytemuck::cast_slice(&obuf.read()?[..chunk_bytes(c)]);
+            let plane = dir_stride(c.dirs) * 3;
             for j in 0..c.roughs {
-                let src = &out[j * c.dirs * 3..(j + 1) * c.dirs * 3];
+                let src = &out[j * plane..j * plane + c.dirs * 3];
                 match sink.as_mut() {
                     // Chunks come roughness-major, directions in order: file order.
                     Some(f) => f(src)?,

@@ -96,6 +96,15 @@ vec3 fresnel(Geom g, Params p) {
 #endif
 }
 
+// 1 - F for the kD weight, given F = fresnel(g, p); max: rounding can put an exact F a hair above 1.
+vec3 one_minus_fresnel(Geom g, Params p, vec3 f) {
+#if FRESNEL == F_SCHLICK
+    return one_minus_f_schlick(p.f0.rgb, p.f90, g.l_dot_h);
+#else
+    return max(vec3(1.0) - f, vec3(0.0));
+#endif
+}
+
 // The diffuse lobe without albedo (the L1 part for Oren-Nayar).
 float diffuse_lobe(Geom g, Rough re) {
 #if DIFFUSE == DIFFUSE_LAMBERT
@@ -179,8 +188,7 @@ vec3 eval_brdf(Geom g, Rough re, Params p) {
     vec3 fd = diffuse(g, re, p, lobe);
 #if WEIGHT == WEIGHT_UE4
     // Seed sample d (Karis 2013 as in LearnOpenGL): kD = (1 - F)(1 - metallic).
-    // max: rounding can put F a hair above 1 (F0 = F90 = 1), which would make f_r < 0.
-    fd *= max(vec3(1.0) - f, vec3(0.0)) * (1.0 - p.metallic);
+    fd *= one_minus_fresnel(g, p, f) * (1.0 - p.metallic);
 #elif WEIGHT == WEIGHT_ONE_MINUS_FD
     // Seed sample b: the specular is weighted by 1 - Fd, Fd = the sample's orenNayarDiffuse value
     // (cosine included, no 1/π; only with diffuse=oren-nayar-fast). max: Fd exceeds 1 for rough

@@ -11,6 +11,13 @@ vec3 f_schlick(vec3 f0, float f90, float u) {
     return f0 * pow5_complement(c) + vec3(f90 * pow5(1.0 - c));
 }
 
+// 1 - f_schlick, as (1-F0)(1 - (1-u)^5) + (1-F90)(1-u)^5: the weights sum to 1, so no term cancels
+// where F → 1 at grazing (1 - F computed from F loses every digit there; the kD of seed sample d).
+vec3 one_minus_f_schlick(vec3 f0, float f90, float u) {
+    float c = clamp(u, 0.0, 1.0);
+    return (vec3(1.0) - f0) * pow5_complement(c) + vec3((1.0 - f90) * pow5(1.0 - c));
+}
+
 // Exact unpolarised Fresnel for a dielectric of relative IOR eta, Cook & Torrance 1982 eq. (not
 // numbered, p. 10) / Walter et al. 2007 eq. (22), with g - c written as (η²-1)/(g+c) so IOR → 1 does
 // not cancel.

@@ -131,6 +131,14 @@ pub fn fresnel<T: Real>(k: &VariantKey, g: &Geom<T>, p: &Params<T>) -> Rgb<T> {
     }
 }
 
+/// Twin of `one_minus_fresnel`.
+pub fn one_minus_fresnel<T: Real>(k: &VariantKey, g: &Geom<T>, p: &Params<T>, f: Rgb<T>) -> Rgb<T> {
+    match k.fresnel {
+        Fresnel::Schlick => one_minus_f_schlick(p.f0, p.f90, g.l_dot_h),
+        _ => f.map(|x| (T::one() - x).max(T::zero())),
+    }
+}
+
 /// Twin of `diffuse_lobe`.
 pub fn diffuse_lobe<T: Real>(k: &VariantKey, g: &Geom<T>, re: &Rough<T>) -> T {
     match k.diffuse {
@@ -240,7 +248,7 @@ pub fn eval_brdf<T: Real>(
     let mut fd = diffuse(k, g, re, p, lobe);
     let one = T::one();
     match k.weighting {
-        Weighting::Ue4 => fd = fd * f.map(|x| (one - x).max(zero)) * (one - p.metallic),
+        Weighting::Ue4 => fd = fd * one_minus_fresnel(k, g, p, f) * (one - p.metallic),
         Weighting::OneMinusFd => {
             let w = oren_nayar_fast_one_minus_fd(g.s_on, g.n_dot_l, g.n_dot_v, re.r).max(zero);
             return fd + fs * w;

@@ -14,6 +14,14 @@ pub fn f_schlick<T: Real>(f0: Rgb<T>, f90: T, u: T) -> Rgb<T> {
     f0.map(|x| x * wc + f90 * w)
 }
 
+/// Twin of `one_minus_f_schlick` (1 - F without cancellation at grazing).
+pub fn one_minus_f_schlick<T: Real>(f0: Rgb<T>, f90: T, u: T) -> Rgb<T> {
+    let c = clamp01(u);
+    let one = T::one();
+    let (wc, w) = (pow5_complement(c), pow5(one - c));
+    f0.map(|x| (one - x) * wc + (one - f90) * w)
+}
+
 /// Twin of `f_dielectric` (exact, Walter et al. 2007 eq. 22).
 pub fn f_dielectric<T: Real>(u: T, eta: T) -> T {
     let c = clamp01(u);

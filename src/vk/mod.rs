@@ -46,6 +46,14 @@ impl std::str::FromStr for DeviceSelector {
     }
 }
 
+fn descriptor_type(uniform_mask: u32, binding: u32) -> vk::DescriptorType {
+    if uniform_mask & (1 << binding) != 0 {
+        vk::DescriptorType::UNIFORM_BUFFER
+    } else {
+        vk::DescriptorType::STORAGE_BUFFER
+    }
+}
+
 /// What `vkbrdf devices` lists.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct DeviceInfo {
@@ -61,6 +69,8 @@ pub struct DeviceInfo {
     pub driver: String,
     /// Largest storage buffer range in bytes.
     pub max_storage_buffer_range: u64,
+    /// Largest uniform buffer range in bytes.
+    pub max_uniform_buffer_range: u64,
     /// Largest workgroup count in x.
     pub max_workgroup_count_x: u32,
     /// Nanoseconds per timestamp tick.
@@ -249,6 +259,7 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
         api_version: conv::version_string(p.api_version),
         driver: format!("{dname} {dinfo}").trim().to_string(),
         max_storage_buffer_range: u64::from(p.limits.max_storage_buffer_range),
+        max_uniform_buffer_range: u64::from(p.limits.max_uniform_buffer_range),
         max_workgroup_count_x: p.limits.max_compute_work_group_count[0],
         timestamp_period_ns: p.limits.timestamp_period,
         timestamps: ts,
@@ -340,7 +351,19 @@ pub struct Pipeline {
     layout: vk::PipelineLayout,
     pipeline: vk::Pipeline,
     bindings: u32,
+    /// Bit b set: binding b is a uniform buffer (else a storage buffer).
+    uniform_mask: u32,
     push_size: u32,
+}
+
+/// How a shader reads one binding.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Binding {
+    /// A storage buffer (`buffer` block).
+    Storage,
+    /// A uniform buffer (`uniform` block): small read-only inputs, which llvmpipe loads without its
+    /// per-lane storage-buffer loop.
+    Uniform,
 }
 
 impl Drop for Pipeline {
@@ -664,7 +687,7 @@ impl Gpu {
         let d = &self.shared.device;
         let info = vk::BufferCreateInfo::default()
             .size(0)
-            .usage(vk::BufferUsageFlags::STORAGE_BUFFER)
+            .usage(vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::UNIFORM_BUFFER)
             .sharing_mode(vk::SharingMode::EXCLUSIVE);
         // SAFETY: the call is invalid only in its size, which the layer reports before the driver
         // sees it; a buffer that does get created is destroyed at once and never bound.
@@ -689,7 +712,7 @@ impl Gpu {
         let d = &self.shared.device;
         let info = vk::BufferCreateInfo::default()
             .size(size)
-            .usage(vk::BufferUsageFlags::STORAGE_BUFFER)
+            .usage(vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::UNIFORM_BUFFER)
             .sharing_mode(vk::SharingMode::EXCLUSIVE);
         // SAFETY: valid device and create info.
         let buffer = unsafe { d.create_buffer(&info, None) }.map_err(vkerr("vkCreateBuffer"))?;
@@ -748,6 +771,23 @@ impl Gpu {
 
     /// A compute pipeline from SPIR-V words with `bindings` storage buffers and a push block.
     pub fn pipeline(&self, spirv: &[u32], bindings: u32, push_size: u32) -> Result<Pipeline> {
+        let kinds = vec![Binding::Storage; bindings as usize];
+        self.pipeline_with(spirv, &kinds, push_size)
+    }
+
+    /// A compute pipeline whose set-0 bindings are `kinds`, in order.
+    pub fn pipeline_with(
+        &self,
+        spirv: &[u32],
+        kinds: &[Binding],
+        push_size: u32,
+    ) -> Result<Pipeline> {
+        let bindings = kinds.len() as u32;
+        let uniform_mask = kinds
+            .iter()
+            .enumerate()
+            .filter(|(_, k)| **k == Binding::Uniform)
+            .fold(0u32, |m, (i, _)| m | (1 << i));
         let d = &self.shared.device;
         let minfo = vk::ShaderModuleCreateInfo::default().code(spirv);
         // SAFETY: `spirv` is a complete module produced by shaderc.
@@ -757,7 +797,7 @@ impl Gpu {
             .map(|b| {
                 vk::DescriptorSetLayoutBinding::default()
                     .binding(b)
-                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .descriptor_type(descriptor_type(uniform_mask, b))
                     .descriptor_count(1)
                     .stage_flags(vk::ShaderStageFlags::COMPUTE)
             })
@@ -771,6 +811,7 @@ impl Gpu {
             layout: vk::PipelineLayout::null(),
             pipeline: vk::Pipeline::null(),
             bindings,
+            uniform_mask,
             push_size,
         };
         // SAFETY: valid device; destroying null handles in Drop is allowed.
@@ -817,6 +858,15 @@ impl Gpu {
                 "dispatch does not match its pipeline layout",
             ));
         }
+        if let Some(b) = buffers.iter().enumerate().find(|(i, b)| {
+            descriptor_type(p.uniform_mask, *i as u32) == vk::DescriptorType::UNIFORM_BUFFER
+                && b.size > self.info.max_uniform_buffer_range
+        }) {
+            return Err(Error::invalid(format!(
+                "uniform binding {} is {} bytes, over the device's {}",
+                b.0, b.1.size, self.info.max_uniform_buffer_range
+            )));
+        }
         let max = self.info.max_workgroup_count_x;
         if groups.iter().any(|&g| g == 0 || g > max) {
             return Err(Error::invalid(format!(
@@ -828,9 +878,15 @@ impl Gpu {
             .lock()
             .map_err(|_| Error::invalid("a previous dispatch panicked"))?;
         let d = &self.shared.device;
-        let sizes = [vk::DescriptorPoolSize::default()
-            .ty(vk::DescriptorType::STORAGE_BUFFER)
-            .descriptor_count(p.bindings.max(1))];
+        let uniforms = p.uniform_mask.count_ones();
+        let sizes = [
+            vk::DescriptorPoolSize::default()
+                .ty(vk::DescriptorType::STORAGE_BUFFER)
+                .descriptor_count((p.bindings - uniforms).max(1)),
+            vk::DescriptorPoolSize::default()
+                .ty(vk::DescriptorType::UNIFORM_BUFFER)
+                .descriptor_count(uniforms.max(1)),
+        ];
         let dpinfo = vk::DescriptorPoolCreateInfo::default()
             .max_sets(1)
             .pool_sizes(&sizes);
@@ -868,7 +924,7 @@ impl Gpu {
                 vk::WriteDescriptorSet::default()
                     .dst_set(set)
                     .dst_binding(i as u32)
-                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .descriptor_type(descriptor_type(p.uniform_mask, i as u32))
                     .buffer_info(info)
             })
             .collect();
