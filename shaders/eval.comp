@@ -117,12 +117,14 @@ void main() {
 #endif
     uint stride4 = (pc.dir_count + EVAL_DIRS - 1u) / EVAL_DIRS * 3u; // vec4s per roughness plane
     Params p = params;
+    DirTerms t0 = dir_terms(g0, p), t1 = dir_terms(g1, p), t2 = dir_terms(g2, p),
+             t3 = dir_terms(g3, p);
     for (uint j = 0u; j < pc.rough_count; ++j) {
         Rough re = rough[pc.rough_offset + j];
-        vec3 f0 = eval_brdf(g0, re, p);
-        vec3 f1 = eval_brdf(g1, re, p);
-        vec3 f2 = eval_brdf(g2, re, p);
-        vec3 f3 = eval_brdf(g3, re, p);
+        vec3 f0 = eval_brdf_dir(g0, t0, re, p);
+        vec3 f1 = eval_brdf_dir(g1, t1, re, p);
+        vec3 f2 = eval_brdf_dir(g2, t2, re, p);
+        vec3 f3 = eval_brdf_dir(g3, t3, re, p);
         uint o = j * stride4 + inv * 3u;
         outv[o] = vec4(f0, f1.r);
         outv[o + 1u] = vec4(f1.gb, f2.rg);

@@ -122,6 +122,15 @@ float diffuse_lobe(Geom g, Rough re) {
 #endif
 }
 
+// The diffuse lobe of a roughness-free variant (Lambert, or none).
+float diffuse_lobe_free() {
+#if DIFFUSE == DIFFUSE_LAMBERT
+    return fd_lambert();
+#else
+    return 0.0;
+#endif
+}
+
 // The diffuse radiance factor with albedo: ρ f1 (+ ρ² f2 for Oren-Nayar with L2 on).
 vec3 diffuse(Geom g, Rough re, Params p, float lobe) {
     vec3 rho = p.albedo.rgb;
@@ -165,9 +174,39 @@ vec3 specular(Geom g, Rough re, Params p, vec3 f) {
 #endif
 }
 
-// f_r(l, v) for one roughness. 0 when either direction is at or below the horizon (pbrt's guard
-// order: the cosine-weighted integrand is 0 there, and every term is finite above it).
-vec3 eval_brdf(Geom g, Rough re, Params p) {
+// The diffuse lobe does not depend on roughness: the whole diffuse term is per direction pair.
+#define DIFFUSE_ROUGHNESS_FREE (DIFFUSE == DIFFUSE_LAMBERT || DIFFUSE == DIFFUSE_NONE)
+
+// The roughness-free part of f_r for one direction pair, computed once before a loop over roughness
+// values (llvmpipe does not hoist loop-invariant code): the Fresnel factor and the diffuse weight,
+// which for a roughness-free lobe already includes the lobe and the albedo.
+struct DirTerms {
+    vec3 f;
+    vec3 kd;
+};
+
+DirTerms dir_terms(Geom g, Params p) {
+    DirTerms t;
+    t.f = fresnel(g, p);
+#if WEIGHT == WEIGHT_UE4
+    // Seed sample d (Karis 2013 as in LearnOpenGL): kD = (1 - F)(1 - metallic).
+    t.kd = one_minus_fresnel(g, p, t.f) * (1.0 - p.metallic);
+#elif WEIGHT == WEIGHT_ONE_MINUS_FD
+    t.kd = vec3(1.0); // sample b weights the specular instead (eval_brdf_dir)
+#else
+    // Metallic workflow: diffuse colour = albedo (1 - metallic).
+    t.kd = vec3(1.0 - p.metallic);
+#endif
+#if DIFFUSE_ROUGHNESS_FREE
+    t.kd = p.albedo.rgb * diffuse_lobe_free() * t.kd;
+#endif
+    return t;
+}
+
+// f_r(l, v) for one roughness, given the direction pair's roughness-free terms t = dir_terms(g, p).
+// 0 when either direction is at or below the horizon (pbrt's guard order: the cosine-weighted
+// integrand is 0 there, and every term is finite above it).
+vec3 eval_brdf_dir(Geom g, DirTerms t, Rough re, Params p) {
     if (g.n_dot_l <= 0.0 || g.n_dot_v <= 0.0) {
         return vec3(0.0);
     }
@@ -176,29 +215,30 @@ vec3 eval_brdf(Geom g, Rough re, Params p) {
 #elif OUTPUT == OUT_G
     return vec3(visibility(g, re) * 4.0 * g.n_dot_l * g.n_dot_v);
 #elif OUTPUT == OUT_F
-    return fresnel(g, p);
+    return t.f;
 #elif OUTPUT == OUT_DIFFUSE
     return diffuse(g, re, p, diffuse_lobe(g, re));
 #elif OUTPUT == OUT_SPECULAR
-    return specular(g, re, p, fresnel(g, p));
+    return specular(g, re, p, t.f);
 #endif
-    vec3 f = fresnel(g, p);
-    vec3 fs = specular(g, re, p, f);
-    float lobe = diffuse_lobe(g, re);
-    vec3 fd = diffuse(g, re, p, lobe);
-#if WEIGHT == WEIGHT_UE4
-    // Seed sample d (Karis 2013 as in LearnOpenGL): kD = (1 - F)(1 - metallic).
-    fd *= one_minus_fresnel(g, p, f) * (1.0 - p.metallic);
-#elif WEIGHT == WEIGHT_ONE_MINUS_FD
+    vec3 fs = specular(g, re, p, t.f);
+#if DIFFUSE_ROUGHNESS_FREE
+    vec3 fd = t.kd;
+#else
+    vec3 fd = diffuse(g, re, p, diffuse_lobe(g, re)) * t.kd;
+#endif
+#if WEIGHT == WEIGHT_ONE_MINUS_FD
     // Seed sample b: the specular is weighted by 1 - Fd, Fd = the sample's orenNayarDiffuse value
     // (cosine included, no 1/π; only with diffuse=oren-nayar-fast). max: Fd exceeds 1 for rough
     // surfaces, which would make f_r < 0.
     fs *= max(oren_nayar_fast_one_minus_fd(g.s_on, g.n_dot_l, g.n_dot_v, re.r), 0.0);
-#else
-    // Metallic workflow: diffuse colour = albedo (1 - metallic).
-    fd *= 1.0 - p.metallic;
 #endif
     return fd + fs;
+}
+
+// f_r(l, v) for one roughness.
+vec3 eval_brdf(Geom g, Rough re, Params p) {
+    return eval_brdf_dir(g, dir_terms(g, p), re, p);
 }
 
 #endif

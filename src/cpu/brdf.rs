@@ -220,11 +220,50 @@ pub fn specular<T: Real>(
     }
 }
 
-/// Twin of `eval_brdf`: f_r(l, v) for one roughness; 0 at or below either horizon. `lut` is needed
-/// by multiple-scattering variants (without it they evaluate single scattering).
-pub fn eval_brdf<T: Real>(
+/// The diffuse lobe does not depend on roughness (GLSL `DIFFUSE_ROUGHNESS_FREE`).
+fn diffuse_roughness_free(k: &VariantKey) -> bool {
+    matches!(k.diffuse, Diffuse::Lambert | Diffuse::None)
+}
+
+/// Twin of `diffuse_lobe_free`.
+pub fn diffuse_lobe_free<T: Real>(k: &VariantKey) -> T {
+    match k.diffuse {
+        Diffuse::Lambert => fd_lambert(),
+        _ => T::zero(),
+    }
+}
+
+/// Twin of the GLSL `DirTerms`: the roughness-free part of f_r for one direction pair.
+#[derive(Clone, Copy, Debug)]
+pub struct DirTerms<T> {
+    /// The Fresnel factor.
+    pub f: Rgb<T>,
+    /// The diffuse weight (for a roughness-free lobe, times the lobe and the albedo).
+    pub kd: Rgb<T>,
+}
+
+/// Twin of `dir_terms`.
+pub fn dir_terms<T: Real>(k: &VariantKey, g: &Geom<T>, p: &Params<T>) -> DirTerms<T> {
+    let one = T::one();
+    let f = fresnel(k, g, p);
+    let mut kd = match k.weighting {
+        Weighting::Ue4 => one_minus_fresnel(k, g, p, f) * (one - p.metallic),
+        Weighting::OneMinusFd => Rgb::splat(one),
+        Weighting::Sum => Rgb::splat(one - p.metallic),
+    };
+    if diffuse_roughness_free(k) {
+        kd = p.albedo * diffuse_lobe_free::<T>(k) * kd;
+    }
+    DirTerms { f, kd }
+}
+
+/// Twin of `eval_brdf_dir`: f_r(l, v) for one roughness given `t = dir_terms(…)`; 0 at or below
+/// either horizon. `lut` is needed by multiple-scattering variants (without it they evaluate single
+/// scattering).
+pub fn eval_brdf_dir<T: Real>(
     k: &VariantKey,
     g: &Geom<T>,
+    t: &DirTerms<T>,
     re: &Rough<T>,
     p: &Params<T>,
     lut: Option<&LutView>,
@@ -237,23 +276,30 @@ pub fn eval_brdf<T: Real>(
     match k.output {
         Output::D => return Rgb::splat(distribution(k, g, re, p)),
         Output::G => return Rgb::splat(visibility(k, g, re) * four * g.n_dot_l * g.n_dot_v),
-        Output::F => return fresnel(k, g, p),
+        Output::F => return t.f,
         Output::Diffuse => return diffuse(k, g, re, p, diffuse_lobe(k, g, re)),
-        Output::Specular => return specular(k, g, re, p, fresnel(k, g, p), lut),
+        Output::Specular => return specular(k, g, re, p, t.f, lut),
         Output::Brdf => {}
     }
-    let f = fresnel(k, g, p);
-    let fs = specular(k, g, re, p, f, lut);
-    let lobe = diffuse_lobe(k, g, re);
-    let mut fd = diffuse(k, g, re, p, lobe);
-    let one = T::one();
-    match k.weighting {
-        Weighting::Ue4 => fd = fd * one_minus_fresnel(k, g, p, f) * (one - p.metallic),
-        Weighting::OneMinusFd => {
-            let w = oren_nayar_fast_one_minus_fd(g.s_on, g.n_dot_l, g.n_dot_v, re.r).max(zero);
-            return fd + fs * w;
-        }
-        Weighting::Sum => fd = fd * (one - p.metallic),
+    let mut fs = specular(k, g, re, p, t.f, lut);
+    let fd = if diffuse_roughness_free(k) {
+        t.kd
+    } else {
+        diffuse(k, g, re, p, diffuse_lobe(k, g, re)) * t.kd
+    };
+    if k.weighting == Weighting::OneMinusFd {
+        fs = fs * oren_nayar_fast_one_minus_fd(g.s_on, g.n_dot_l, g.n_dot_v, re.r).max(zero);
     }
     fd + fs
+}
+
+/// Twin of `eval_brdf`: f_r(l, v) for one roughness; 0 at or below either horizon.
+pub fn eval_brdf<T: Real>(
+    k: &VariantKey,
+    g: &Geom<T>,
+    re: &Rough<T>,
+    p: &Params<T>,
+    lut: Option<&LutView>,
+) -> Rgb<T> {
+    eval_brdf_dir(k, g, &dir_terms(k, g, p), re, p, lut)
 }
