@@ -25,42 +25,52 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// Measures the roofline with the two probe kernels.
-pub fn roofline(ev: &Evaluator) -> Result<Roofline> {
+/// One pass of each roofline probe: (FMA flop/s, write bytes/s).
+fn roofline_once(ev: &Evaluator, write: &crate::vk::Buffer) -> Result<(f64, f64)> {
     let g = ev.gpu();
     let max = g.info().max_workgroup_count_x;
     let n = 1usize << 16;
     let iters = 1024u32;
     let fma = ev.pipeline("roofline_fma.comp", "", "roofline-fma", 1, 12)?;
-    let buf = g.buffer((n * 16) as u64, BufferUse::Readback, "roofline fma")?;
+    let fbuf = g.buffer((n * 16) as u64, BufferUse::Readback, "roofline fma")?;
     let (groups, row) = groups_for(n, max);
     let push = [n as u32, row, iters];
-    let mut flops = Vec::new();
-    for _ in 0..5 {
-        let t = g.dispatch(&fma, &[&buf], bytemuck::cast_slice(&push), groups)?;
-        flops.push((n as f64) * 2.0 * 4.0 * 8.0 * f64::from(iters) / t);
-    }
-    let per = 16u32;
-    let m = 1usize << 18;
-    let write = ev.pipeline("roofline_write.comp", "", "roofline-write", 1, 12)?;
-    let wbuf = g.buffer(
-        (m * per as usize * 16) as u64,
-        BufferUse::Readback,
-        "roofline write",
-    )?;
+    let t = g.dispatch(&fma, &[&fbuf], bytemuck::cast_slice(&push), groups)?;
+    let flops = (n as f64) * 2.0 * 4.0 * 8.0 * f64::from(iters) / t;
+    let wpipe = ev.pipeline("roofline_write.comp", "", "roofline-write", 1, 12)?;
+    let m = (write.size() as usize) / (WRITE_PER * 48);
     let (groups, row) = groups_for(m, max);
-    let push = [m as u32, row, per];
-    let mut bw = Vec::new();
-    for k in 0..6 {
-        let t = g.dispatch(&write, &[&wbuf], bytemuck::cast_slice(&push), groups)?;
-        if k > 0 {
-            // The first pass also pays the first-touch page faults of a new buffer.
-            bw.push((m * per as usize * 16) as f64 / t);
-        }
+    let push = [m as u32, row, WRITE_PER as u32];
+    let t = g.dispatch(&wpipe, &[write], bytemuck::cast_slice(&push), groups)?;
+    Ok((flops, (m * WRITE_PER * 48) as f64 / t))
+}
+
+/// Planes of the write probe.
+const WRITE_PER: usize = 16;
+
+/// The write probe's buffer (128 MiB, or the device's storage-buffer range if smaller). Its first
+/// pass pays the first-touch page faults, so callers run one uncounted pass.
+fn write_probe_buffer(ev: &Evaluator) -> Result<crate::vk::Buffer> {
+    let per_invocation = (WRITE_PER * 48) as u64;
+    let bytes =
+        ev.device().max_storage_buffer_range.min(128 << 20) / per_invocation * per_invocation;
+    ev.gpu()
+        .buffer(bytes, BufferUse::Readback, "roofline write")
+}
+
+/// Measures the roofline with the two probe kernels: medians of 5 passes after a warm-up.
+pub fn roofline(ev: &Evaluator) -> Result<Roofline> {
+    let wbuf = write_probe_buffer(ev)?;
+    roofline_once(ev, &wbuf)?;
+    let (mut f, mut w) = (Vec::new(), Vec::new());
+    for _ in 0..5 {
+        let (a, b) = roofline_once(ev, &wbuf)?;
+        f.push(a);
+        w.push(b);
     }
     Ok(Roofline {
-        flops_per_s: median(flops),
-        write_bytes_per_s: median(bw),
+        flops_per_s: median(f),
+        write_bytes_per_s: median(w),
     })
 }
 
@@ -225,7 +235,7 @@ pub struct BenchReport {
     pub roofline_evals_per_s: f64,
     /// gpu_evals_per_s / roofline_evals_per_s.
     pub fraction_of_roofline: f64,
-    /// The roofline measured.
+    /// The roofline measured (medians of passes interleaved with the runs).
     pub roofline: Roofline,
     /// The counted cost.
     pub cost: Cost,
@@ -246,13 +256,21 @@ pub fn bench(
     let n = grid.points() as f64;
     let dirs = rounded_dirs(grid);
     let _ = ev.eval(&model, grid)?; // warm-up: compile, first touch
+
+    let wbuf = write_probe_buffer(ev)?;
+    roofline_once(ev, &wbuf)?;
     let (mut k, mut e2e, mut c32, mut c64) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut rf, mut rw) = (vec![roof.flops_per_s], vec![roof.write_bytes_per_s]);
     for _ in 0..runs {
-        // Interleaved so that drift on a shared machine hits every backend alike.
+        // Interleaved so that drift on a shared machine hits every backend and the roofline alike.
+        let (a, b) = roofline_once(ev, &wbuf)?;
+        rf.push(a);
+        rw.push(b);
         let t = Instant::now();
         let r = ev.eval(&model, grid)?;
         e2e.push(t.elapsed().as_secs_f64());
         k.push(r.kernel_s);
+
         let t = Instant::now();
         let _v: Vec<f32> = eval_cpu(&model, grid, &dirs);
         c32.push(t.elapsed().as_secs_f64());
@@ -260,6 +278,10 @@ pub fn bench(
         let _v: Vec<f64> = eval_cpu(&model, grid, &dirs);
         c64.push(t.elapsed().as_secs_f64());
     }
+    let roof = Roofline {
+        flops_per_s: median(rf),
+        write_bytes_per_s: median(rw),
+    };
     let cost = counted_cost(&model)?;
     let roof_evals = (roof.flops_per_s / cost.flops_per_eval(grid.roughness.len()).max(1.0))
         .min(roof.write_bytes_per_s / f64::from(cost.bytes));

@@ -551,7 +551,6 @@ impl Evaluator {
                     total * 4
                 ))
             })?;
-            values.resize(total, 0.0f32);
         }
         let bar = progress((dirs * roughs) as u64, "gpu points");
         let mut kernel_s = 0.0;
@@ -585,8 +584,9 @@ impl Evaluator {
                     // Chunks come roughness-major, directions in order: file order.
                     Some(f) => f(src)?,
                     None => {
-                        let dst = ((c.rough0 + j) * dirs + c.dir0) * 3;
-                        values[dst..dst + c.dirs * 3].copy_from_slice(src);
+                        // Appended in file order: no zero-fill pass over the whole result.
+                        debug_assert_eq!(values.len(), ((c.rough0 + j) * dirs + c.dir0) * 3);
+                        values.extend_from_slice(src);
                     }
                 }
             }

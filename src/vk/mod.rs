@@ -858,14 +858,20 @@ impl Gpu {
                 "dispatch does not match its pipeline layout",
             ));
         }
-        if let Some(b) = buffers.iter().enumerate().find(|(i, b)| {
-            descriptor_type(p.uniform_mask, *i as u32) == vk::DescriptorType::UNIFORM_BUFFER
-                && b.size > self.info.max_uniform_buffer_range
-        }) {
-            return Err(Error::invalid(format!(
-                "uniform binding {} is {} bytes, over the device's {}",
-                b.0, b.1.size, self.info.max_uniform_buffer_range
-            )));
+        for (i, b) in buffers.iter().enumerate() {
+            let (kind, max) = if descriptor_type(p.uniform_mask, i as u32)
+                == vk::DescriptorType::UNIFORM_BUFFER
+            {
+                ("uniform", self.info.max_uniform_buffer_range)
+            } else {
+                ("storage", self.info.max_storage_buffer_range)
+            };
+            if b.size > max {
+                return Err(Error::invalid(format!(
+                    "{kind} binding {i} is {} bytes, over the device's range of {max}",
+                    b.size
+                )));
+            }
         }
         let max = self.info.max_workgroup_count_x;
         if groups.iter().any(|&g| g == 0 || g > max) {
