@@ -110,23 +110,53 @@ pub fn chunk_bytes(c: &Chunk) -> usize {
 /// Smallest output a chunk can have (one invocation's directions, one roughness value).
 pub const MIN_OUTPUT_BYTES: usize = DIRS_PER_INVOCATION * 12;
 
+/// In which order [`plan_chunks`] cuts the grid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ChunkOrder {
+    /// Chunks follow the file's order (roughness-major), so each can be written as it arrives.
+    File,
+    /// Every chunk holds all roughness values (up to [`MAX_ROUGH_PER_INVOCATION`]) of a block of
+    /// direction pairs: each invocation's geometry then serves the whole roughness loop.
+    AllRoughness,
+}
+
 /// Splits a grid into chunks whose output ([`chunk_bytes`]) fits `cap_bytes` (at least
 /// [`MIN_OUTPUT_BYTES`]) and the workgroup-count limit. Direction splits fall on whole invocations.
-pub fn plan_chunks(dirs: usize, roughs: usize, cap_bytes: usize, max_groups: usize) -> Vec<Chunk> {
+pub fn plan_chunks(
+    dirs: usize,
+    roughs: usize,
+    cap_bytes: usize,
+    max_groups: usize,
+    order: ChunkOrder,
+) -> Vec<Chunk> {
     let per = 12usize; // RGB f32
     let cap_bytes = cap_bytes.max(MIN_OUTPUT_BYTES);
     let q = DIRS_PER_INVOCATION;
-    let max_dirs = ((cap_bytes / per) / q * q)
-        .max(q)
-        .min(q * LOCAL_SIZE * max_groups * max_groups);
     // At most MAX_ROUGH_PER_INVOCATION roughness values per invocation: llvmpipe's loop limiter
     // ends a loop after ~65535 iterations per invocation.
-    let rough_per = (cap_bytes / (per * dir_stride(dirs.max(1))))
-        .clamp(1, roughs.clamp(1, MAX_ROUGH_PER_INVOCATION));
-    let dir_per = if rough_per > 1 {
-        dirs
-    } else {
-        dirs.min(max_dirs)
+    let all = roughs.clamp(1, MAX_ROUGH_PER_INVOCATION);
+    let (rough_per, dir_per) = match order {
+        ChunkOrder::File => {
+            let rough_per = (cap_bytes / (per * dir_stride(dirs.max(1)))).clamp(1, all);
+            let max_dirs = ((cap_bytes / per) / q * q)
+                .max(q)
+                .min(q * LOCAL_SIZE * max_groups * max_groups);
+            let dir_per = if rough_per > 1 {
+                dirs
+            } else {
+                dirs.min(max_dirs)
+            };
+            (rough_per, dir_per)
+        }
+        ChunkOrder::AllRoughness => {
+            // As many whole invocations as fit with every roughness value, then fewer roughness
+            // values only if even one invocation's worth does not fit.
+            let rough_per = (cap_bytes / (per * q)).clamp(1, all);
+            let max_dirs = ((cap_bytes / (per * rough_per)) / q * q)
+                .max(q)
+                .min(q * LOCAL_SIZE * max_groups * max_groups);
+            (rough_per, dirs.min(max_dirs))
+        }
     };
     let mut out = Vec::new();
     let mut r0 = 0;
@@ -527,7 +557,18 @@ impl Evaluator {
         let mut cap = self.chunk_bytes;
         let mut alloc_retries = 0;
         let (chunks, obuf) = loop {
-            let chunks = plan_chunks(dirs, roughs, cap, g.info().max_workgroup_count_x as usize);
+            let order = if sink.is_some() {
+                ChunkOrder::File
+            } else {
+                ChunkOrder::AllRoughness
+            };
+            let chunks = plan_chunks(
+                dirs,
+                roughs,
+                cap,
+                g.info().max_workgroup_count_x as usize,
+                order,
+            );
             let max_out = chunks
                 .iter()
                 .map(chunk_bytes)
@@ -551,6 +592,7 @@ impl Evaluator {
                     total * 4
                 ))
             })?;
+            values.resize(total, 0.0f32);
         }
         let bar = progress((dirs * roughs) as u64, "gpu points");
         let mut kernel_s = 0.0;
@@ -584,9 +626,8 @@ impl Evaluator {
                     // Chunks come roughness-major, directions in order: file order.
                     Some(f) => f(src)?,
                     None => {
-                        // Appended in file order: no zero-fill pass over the whole result.
-                        debug_assert_eq!(values.len(), ((c.rough0 + j) * dirs + c.dir0) * 3);
-                        values.extend_from_slice(src);
+                        let dst = ((c.rough0 + j) * dirs + c.dir0) * 3;
+                        values[dst..dst + c.dirs * 3].copy_from_slice(src);
                     }
                 }
             }

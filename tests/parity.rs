@@ -138,24 +138,43 @@ fn chunked_dispatch_equals_one_dispatch() {
 
 #[test]
 fn chunk_plan_covers_the_grid_exactly() {
-    use vkbrdf::eval::plan_chunks;
+    use vkbrdf::eval::{ChunkOrder, MIN_OUTPUT_BYTES, chunk_bytes, plan_chunks};
     for (dirs, roughs, cap) in [
         (1000, 7, 12 * 100),
         (10, 100, 12 * 35),
         (5, 3, 1 << 20),
         (1 << 20, 1, 12 * 65535),
+        (1001, 16, 12 * 4 * 16 * 10),
+        (999, 5000, 12 * 4 * 100),
     ] {
-        let chunks = plan_chunks(dirs, roughs, cap, 65535);
-        let mut seen = vec![0u8; dirs * roughs];
-        for c in &chunks {
-            assert!(c.dirs * c.roughs * 12 <= cap.max(12));
-            for r in c.rough0..c.rough0 + c.roughs {
-                for d in c.dir0..c.dir0 + c.dirs {
-                    seen[r * dirs + d] += 1;
+        for order in [ChunkOrder::File, ChunkOrder::AllRoughness] {
+            let chunks = plan_chunks(dirs, roughs, cap, 65535, order);
+            let mut seen = vec![0u8; dirs * roughs];
+            let mut file_pos = 0;
+            for c in &chunks {
+                assert!(
+                    chunk_bytes(c) <= cap.max(MIN_OUTPUT_BYTES),
+                    "{order:?} {c:?}"
+                );
+                assert!(
+                    c.dir0 % 4 == 0,
+                    "direction splits fall on whole invocations"
+                );
+                for r in c.rough0..c.rough0 + c.roughs {
+                    if order == ChunkOrder::File {
+                        assert_eq!(r * dirs + c.dir0, file_pos, "file order");
+                        file_pos += c.dirs;
+                    }
+                    for d in c.dir0..c.dir0 + c.dirs {
+                        seen[r * dirs + d] += 1;
+                    }
                 }
             }
+            assert!(
+                seen.iter().all(|&s| s == 1),
+                "{order:?}: every point exactly once"
+            );
         }
-        assert!(seen.iter().all(|&s| s == 1), "every point exactly once");
     }
 }
 
