@@ -203,13 +203,9 @@ DirTerms dir_terms(Geom g, Params p) {
     return t;
 }
 
-// f_r(l, v) for one roughness, given the direction pair's roughness-free terms t = dir_terms(g, p).
-// 0 when either direction is at or below the horizon (pbrt's guard order: the cosine-weighted
-// integrand is 0 there, and every term is finite above it).
-vec3 eval_brdf_dir(Geom g, DirTerms t, Rough re, Params p) {
-    if (g.n_dot_l <= 0.0 || g.n_dot_v <= 0.0) {
-        return vec3(0.0);
-    }
+// f_r(l, v) for one roughness above both horizons, given the direction pair's roughness-free terms
+// t = dir_terms(g, p).
+vec3 eval_brdf_lit(Geom g, DirTerms t, Rough re, Params p) {
 #if OUTPUT == OUT_D
     return vec3(distribution(g, re, p));
 #elif OUTPUT == OUT_G
@@ -234,6 +230,16 @@ vec3 eval_brdf_dir(Geom g, DirTerms t, Rough re, Params p) {
     fs *= max(oren_nayar_fast_one_minus_fd(g.s_on, g.n_dot_l, g.n_dot_v, re.r), 0.0);
 #endif
     return fd + fs;
+}
+
+// eval_brdf_lit, 0 when either direction is at or below the horizon (pbrt's guard order: the
+// cosine-weighted integrand is 0 there, and every term is finite above it).
+vec3 eval_brdf_dir(Geom g, DirTerms t, Rough re, Params p) {
+    // A select, not a branch: on SIMD devices (llvmpipe) a branch per evaluation costs mask
+    // bookkeeping, and every term is finite (or discarded) below the horizon too.
+    // (min(): `&&` short-circuits into a branch too.)
+    vec3 f = eval_brdf_lit(g, t, re, p);
+    return min(g.n_dot_l, g.n_dot_v) > 0.0 ? f : vec3(0.0);
 }
 
 // f_r(l, v) for one roughness.

@@ -268,10 +268,23 @@ pub fn eval_brdf_dir<T: Real>(
     p: &Params<T>,
     lut: Option<&LutView>,
 ) -> Rgb<T> {
-    let zero = T::zero();
-    if g.n_dot_l <= zero || g.n_dot_v <= zero {
-        return Rgb::splat(zero);
+    if g.n_dot_l.min(g.n_dot_v) > T::zero() {
+        eval_brdf_lit(k, g, t, re, p, lut)
+    } else {
+        Rgb::splat(T::zero())
     }
+}
+
+/// Twin of `eval_brdf_lit`: [`eval_brdf_dir`] above both horizons.
+pub fn eval_brdf_lit<T: Real>(
+    k: &VariantKey,
+    g: &Geom<T>,
+    t: &DirTerms<T>,
+    re: &Rough<T>,
+    p: &Params<T>,
+    lut: Option<&LutView>,
+) -> Rgb<T> {
+    let zero = T::zero();
     let four = T::lit(4.0);
     match k.output {
         Output::D => return Rgb::splat(distribution(k, g, re, p)),
