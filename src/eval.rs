@@ -592,7 +592,10 @@ impl Evaluator {
                     total * 4
                 ))
             })?;
-            values.resize(total, 0.0f32);
+            // The reservation proved the memory is there; a zeroed allocation (calloc: fresh
+            // zero pages, no fill pass) replaces it, and every element is overwritten below.
+            drop(values);
+            values = vec![0.0f32; total];
         }
         let bar = progress((dirs * roughs) as u64, "gpu points");
         let mut kernel_s = 0.0;
@@ -620,15 +623,25 @@ impl Evaluator {
             )?;
             let out: &[f32] = bytemuck::cast_slice(&obuf.read()?[..chunk_bytes(c)]);
             let plane = dir_stride(c.dirs) * 3;
-            for j in 0..c.roughs {
-                let src = &out[j * plane..j * plane + c.dirs * 3];
-                match sink.as_mut() {
-                    // Chunks come roughness-major, directions in order: file order.
-                    Some(f) => f(src)?,
-                    None => {
-                        let dst = ((c.rough0 + j) * dirs + c.dir0) * 3;
-                        values[dst..dst + c.dirs * 3].copy_from_slice(src);
+            match sink.as_mut() {
+                // File-order chunks: roughness-major, directions in order.
+                Some(f) => {
+                    for j in 0..c.roughs {
+                        f(&out[j * plane..j * plane + c.dirs * 3])?;
                     }
+                }
+                None => {
+                    // Plane j of the chunk goes to rows rough0 + j, columns dir0.. of the result;
+                    // copied in parallel (a 280 MB result is ~35 ms of memcpy on one core).
+                    values
+                        .par_chunks_mut(dirs * 3)
+                        .skip(c.rough0)
+                        .take(c.roughs)
+                        .zip(out.par_chunks(plane))
+                        .for_each(|(row, src)| {
+                            row[c.dir0 * 3..(c.dir0 + c.dirs) * 3]
+                                .copy_from_slice(&src[..c.dirs * 3]);
+                        });
                 }
             }
             bar.inc((c.dirs * c.roughs) as u64);
