@@ -111,5 +111,11 @@ fn specialization(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, specialization);
+criterion_group! {
+    name = benches;
+    // No HTML plots: criterion's plotters backend needs system fonts it may not find (it panicked
+    // with FontUnavailable on the Debian machine); the numbers are printed and saved either way.
+    config = Criterion::default().without_plots();
+    targets = bench, specialization
+}
 criterion_main!(benches);
