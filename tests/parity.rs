@@ -193,3 +193,40 @@ fn midpoint_rule_and_alpha_axis() {
     .unwrap();
     assert_pass(&check(&Model::preset("ue4").unwrap(), &grid));
 }
+
+#[test]
+fn tables_and_roughness_too_large_for_uniform_buffers_use_storage_buffers() {
+    if common::evaluator().is_none() {
+        return;
+    }
+    // 2·(3 + 3 + 8200) floats of direction tables exceed a 64 KiB uniform block (16384 floats),
+    // 4100 roughness values exceed its 4096 entries: both take the storage-buffer variants.
+    let wide_phi = common::grid("0:90:3", "0:90:3", "0:360:8200", &[0.3]);
+    let alphas: Vec<f64> = (0..4100).map(|k| 1e-3 + k as f64 / 4100.0).collect();
+    let many_rough = common::grid("0:90:2", "0:90:2", "0:360:3", &alphas);
+    for grid in [wide_phi, many_rough] {
+        assert_pass(&check(&Model::preset("ue4").unwrap(), &grid));
+    }
+}
+
+#[test]
+fn dispatch_rejects_a_binding_over_the_device_range() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let g = ev.gpu();
+    let spirv = vkbrdf::shader::compile("roofline_write.comp", "", "range-test").unwrap();
+    let p = g.pipeline(&spirv, 1, 12).unwrap();
+    let big = g
+        .buffer(
+            ev.device().max_storage_buffer_range + 16,
+            vkbrdf::vk::BufferUse::Readback,
+            "too big",
+        )
+        .unwrap();
+    let err = g
+        .dispatch(&p, &[&big], bytemuck::cast_slice(&[1u32, 64, 1]), [1, 1, 1])
+        .unwrap_err();
+    assert!(err.to_string().contains("over the device's range"), "{err}");
+    common::assert_no_validation_messages(ev);
+}
