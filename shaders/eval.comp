@@ -101,19 +101,34 @@ void main() {
     uint iphi = d % pc.n_phi;
     uint ito = (d / pc.n_phi) % pc.n_to;
     uint iti = d / (pc.n_phi * pc.n_to);
-    Geom g0 = geom_grid(iti, ito, iphi);
-    if (local0 + 1u <= last) {
-        step_dir(iti, ito, iphi);
+    Geom g0, g1, g2, g3;
+    if (pc.n_phi % EVAL_DIRS == 0u) {
+        // φ is fastest and a row of φ holds whole invocations: the 4 pairs share θi and θo, so
+        // their tables are read once (the θ-only parts of make_geom are common subexpressions).
+        uint o_to = 2u * pc.n_ti;
+        uint o_phi = o_to + 2u * pc.n_to;
+        float cti = TABLE(iti), sti = TABLE(pc.n_ti + iti);
+        float cto = TABLE(o_to + ito), sto = TABLE(o_to + pc.n_to + ito);
+        uint c = o_phi + iphi, sn = o_phi + pc.n_phi + iphi;
+        g0 = make_geom(cti, sti, cto, sto, TABLE(c), TABLE(sn));
+        g1 = make_geom(cti, sti, cto, sto, TABLE(c + 1u), TABLE(sn + 1u));
+        g2 = make_geom(cti, sti, cto, sto, TABLE(c + 2u), TABLE(sn + 2u));
+        g3 = make_geom(cti, sti, cto, sto, TABLE(c + 3u), TABLE(sn + 3u));
+    } else {
+        g0 = geom_grid(iti, ito, iphi);
+        if (local0 + 1u <= last) {
+            step_dir(iti, ito, iphi);
+        }
+        g1 = geom_grid(iti, ito, iphi);
+        if (local0 + 2u <= last) {
+            step_dir(iti, ito, iphi);
+        }
+        g2 = geom_grid(iti, ito, iphi);
+        if (local0 + 3u <= last) {
+            step_dir(iti, ito, iphi);
+        }
+        g3 = geom_grid(iti, ito, iphi);
     }
-    Geom g1 = geom_grid(iti, ito, iphi);
-    if (local0 + 2u <= last) {
-        step_dir(iti, ito, iphi);
-    }
-    Geom g2 = geom_grid(iti, ito, iphi);
-    if (local0 + 3u <= last) {
-        step_dir(iti, ito, iphi);
-    }
-    Geom g3 = geom_grid(iti, ito, iphi);
 #endif
     uint stride4 = (pc.dir_count + EVAL_DIRS - 1u) / EVAL_DIRS * 3u; // vec4s per roughness plane
     Params p = params;

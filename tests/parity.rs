@@ -123,17 +123,20 @@ fn chunked_dispatch_equals_one_dispatch() {
     let Some(ev) = common::evaluator() else {
         return;
     };
-    let grid = common::grid("0:90:23", "0:90:17", "0:360:29", &[0.01, 0.3, 1.0]);
-    let model = Model::preset("frostbite").unwrap();
-    let whole = ev.eval(&model, &grid).unwrap();
-    assert_eq!(whole.chunks, 1);
-    // A second evaluator with a tiny chunk budget forces many dispatches (roughness and directions).
-    let mut small = vkbrdf::Evaluator::with_validation(&Default::default(), true).unwrap();
-    small.chunk_bytes = 12 * 1000;
-    let parts = small.eval(&model, &grid).unwrap();
-    assert!(parts.chunks > 3, "{} chunks", parts.chunks);
-    assert_eq!(whole.values, parts.values);
-    assert!(small.gpu().take_validation_messages().is_empty());
+    // φ counts with and without whole invocations per φ row (eval.comp's two geometry paths).
+    for phi in ["0:360:29", "0:360:36"] {
+        let grid = common::grid("0:90:23", "0:90:17", phi, &[0.01, 0.3, 1.0]);
+        let model = Model::preset("frostbite").unwrap();
+        let whole = ev.eval(&model, &grid).unwrap();
+        assert_eq!(whole.chunks, 1);
+        // A second evaluator with a tiny chunk budget forces many dispatches.
+        let mut small = vkbrdf::Evaluator::with_validation(&Default::default(), true).unwrap();
+        small.chunk_bytes = 12 * 1000;
+        let parts = small.eval(&model, &grid).unwrap();
+        assert!(parts.chunks > 3, "{} chunks", parts.chunks);
+        assert_eq!(whole.values, parts.values);
+        assert!(small.gpu().take_validation_messages().is_empty());
+    }
 }
 
 #[test]
