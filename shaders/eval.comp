@@ -61,12 +61,20 @@ Geom geom_at(uint d) {
 }
 #else
 // Direction pair d is (θi, θo, φ) = (iti, ito, iphi) with φ fastest.
-Geom geom_grid(uint iti, uint ito, uint iphi) {
+// (cos θi, sin θi, cos θo, sin θo) of a pair.
+vec4 theta_at(uint iti, uint ito) {
     uint o_to = 2u * pc.n_ti;
-    uint o_phi = o_to + 2u * pc.n_to;
-    return make_geom(TABLE(iti), TABLE(pc.n_ti + iti), TABLE(o_to + ito),
-                     TABLE(o_to + pc.n_to + ito), TABLE(o_phi + iphi),
-                     TABLE(o_phi + pc.n_phi + iphi));
+    return vec4(TABLE(iti), TABLE(pc.n_ti + iti), TABLE(o_to + ito), TABLE(o_to + pc.n_to + ito));
+}
+
+// The geometry at θ = theta_at(…) and φ index iphi.
+Geom geom_phi(vec4 th, uint iphi) {
+    uint o_phi = 2u * (pc.n_ti + pc.n_to);
+    return make_geom(th.x, th.y, th.z, th.w, TABLE(o_phi + iphi), TABLE(o_phi + pc.n_phi + iphi));
+}
+
+Geom geom_grid(uint iti, uint ito, uint iphi) {
+    return geom_phi(theta_at(iti, ito), iphi);
 }
 
 // The next direction pair's indices (one integer division per invocation instead of four).
@@ -105,15 +113,11 @@ void main() {
     if (pc.n_phi % EVAL_DIRS == 0u) {
         // φ is fastest and a row of φ holds whole invocations: the 4 pairs share θi and θo, so
         // their tables are read once (the θ-only parts of make_geom are common subexpressions).
-        uint o_to = 2u * pc.n_ti;
-        uint o_phi = o_to + 2u * pc.n_to;
-        float cti = TABLE(iti), sti = TABLE(pc.n_ti + iti);
-        float cto = TABLE(o_to + ito), sto = TABLE(o_to + pc.n_to + ito);
-        uint c = o_phi + iphi, sn = o_phi + pc.n_phi + iphi;
-        g0 = make_geom(cti, sti, cto, sto, TABLE(c), TABLE(sn));
-        g1 = make_geom(cti, sti, cto, sto, TABLE(c + 1u), TABLE(sn + 1u));
-        g2 = make_geom(cti, sti, cto, sto, TABLE(c + 2u), TABLE(sn + 2u));
-        g3 = make_geom(cti, sti, cto, sto, TABLE(c + 3u), TABLE(sn + 3u));
+        vec4 th = theta_at(iti, ito);
+        g0 = geom_phi(th, iphi);
+        g1 = geom_phi(th, iphi + 1u);
+        g2 = geom_phi(th, iphi + 2u);
+        g3 = geom_phi(th, iphi + 3u);
     } else {
         g0 = geom_grid(iti, ito, iphi);
         if (local0 + 1u <= last) {

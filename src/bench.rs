@@ -25,46 +25,64 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// One pass of each roofline probe: (FMA flop/s, write bytes/s).
-fn roofline_once(ev: &Evaluator, write: &crate::vk::Buffer) -> Result<(f64, f64)> {
-    let g = ev.gpu();
-    let max = g.info().max_workgroup_count_x;
-    let n = 1usize << 16;
-    let iters = 1024u32;
-    let fma = ev.pipeline("roofline_fma.comp", "", "roofline-fma", 1, 12)?;
-    let fbuf = g.buffer((n * 16) as u64, BufferUse::Readback, "roofline fma")?;
-    let (groups, row) = groups_for(n, max);
-    let push = [n as u32, row, iters];
-    let t = g.dispatch(&fma, &[&fbuf], bytemuck::cast_slice(&push), groups)?;
-    let flops = (n as f64) * 2.0 * 4.0 * 8.0 * f64::from(iters) / t;
-    let wpipe = ev.pipeline("roofline_write.comp", "", "roofline-write", 1, 12)?;
-    let m = (write.size() as usize) / (WRITE_PER * 48);
-    let (groups, row) = groups_for(m, max);
-    let push = [m as u32, row, WRITE_PER as u32];
-    let t = g.dispatch(&wpipe, &[write], bytemuck::cast_slice(&push), groups)?;
-    Ok((flops, (m * WRITE_PER * 48) as f64 / t))
-}
+/// Invocations of the FMA probe.
+const FMA_INVOCATIONS: usize = 1 << 16;
 
 /// Planes of the write probe.
 const WRITE_PER: usize = 16;
 
-/// The write probe's buffer (128 MiB, or the device's storage-buffer range if smaller). Its first
-/// pass pays the first-touch page faults, so callers run one uncounted pass.
-fn write_probe_buffer(ev: &Evaluator) -> Result<crate::vk::Buffer> {
-    let per_invocation = (WRITE_PER * 48) as u64;
-    let bytes =
-        ev.device().max_storage_buffer_range.min(128 << 20) / per_invocation * per_invocation;
-    ev.gpu()
-        .buffer(bytes, BufferUse::Readback, "roofline write")
+/// The probes' output buffers, made once per measurement.
+struct Probes {
+    fma: crate::vk::Buffer,
+    write: crate::vk::Buffer,
+}
+
+impl Probes {
+    /// The FMA probe's buffer, and the write probe's (128 MiB, or the device's storage-buffer range
+    /// if smaller). Both have one uncounted pass, which pays their first-touch page faults.
+    fn new(ev: &Evaluator) -> Result<Probes> {
+        let g = ev.gpu();
+        let per_invocation = (WRITE_PER * 48) as u64;
+        let bytes =
+            ev.device().max_storage_buffer_range.min(128 << 20) / per_invocation * per_invocation;
+        let p = Probes {
+            fma: g.buffer(
+                (FMA_INVOCATIONS * 16) as u64,
+                BufferUse::Readback,
+                "roofline fma",
+            )?,
+            write: g.buffer(bytes, BufferUse::Readback, "roofline write")?,
+        };
+        p.once(ev)?;
+        Ok(p)
+    }
+
+    /// One pass of each probe: (FMA flop/s, write bytes/s).
+    fn once(&self, ev: &Evaluator) -> Result<(f64, f64)> {
+        let g = ev.gpu();
+        let max = g.info().max_workgroup_count_x;
+        let n = FMA_INVOCATIONS;
+        let iters = 1024u32;
+        let fma = ev.pipeline("roofline_fma.comp", "", "roofline-fma", 1, 12)?;
+        let (groups, row) = groups_for(n, max);
+        let push = [n as u32, row, iters];
+        let t = g.dispatch(&fma, &[&self.fma], bytemuck::cast_slice(&push), groups)?;
+        let flops = (n as f64) * 2.0 * 4.0 * 8.0 * f64::from(iters) / t;
+        let wpipe = ev.pipeline("roofline_write.comp", "", "roofline-write", 1, 12)?;
+        let m = (self.write.size() as usize) / (WRITE_PER * 48);
+        let (groups, row) = groups_for(m, max);
+        let push = [m as u32, row, WRITE_PER as u32];
+        let t = g.dispatch(&wpipe, &[&self.write], bytemuck::cast_slice(&push), groups)?;
+        Ok((flops, (m * WRITE_PER * 48) as f64 / t))
+    }
 }
 
 /// Measures the roofline with the two probe kernels: medians of 5 passes after a warm-up.
 pub fn roofline(ev: &Evaluator) -> Result<Roofline> {
-    let wbuf = write_probe_buffer(ev)?;
-    roofline_once(ev, &wbuf)?;
+    let probes = Probes::new(ev)?;
     let (mut f, mut w) = (Vec::new(), Vec::new());
     for _ in 0..5 {
-        let (a, b) = roofline_once(ev, &wbuf)?;
+        let (a, b) = probes.once(ev)?;
         f.push(a);
         w.push(b);
     }
@@ -127,6 +145,21 @@ pub fn counted_cost(model: &Model) -> Result<Cost> {
             _ => {}
         }
     }
+    // Result type of every instruction (a dot product's width is its operand's).
+    let result_type: std::collections::HashMap<u32, u32> = module
+        .functions
+        .iter()
+        .flat_map(|f| f.blocks.iter().flat_map(|b| b.instructions.iter()))
+        .filter_map(|i| Some((i.result_id?, i.result_type?)))
+        .collect();
+    let width_of = |id: u32| {
+        f64::from(
+            result_type
+                .get(&id)
+                .and_then(|t| width.get(t).copied())
+                .unwrap_or(1),
+        )
+    };
     let (mut in_loop, mut outside) = ([0.0f64; 2], [0.0f64; 2]); // [flops, special]
     for f in &module.functions {
         // The outermost structured loop: from its header block to its merge block.
@@ -165,7 +198,11 @@ pub fn counted_cost(model: &Model) -> Result<Cost> {
                     | Op::FDiv
                     | Op::FNegate
                     | Op::VectorTimesScalar => acc[0] += n,
-                    Op::Dot => acc[0] += 2.0 * dot_width(&i.operands, &module, &width) - 1.0,
+                    Op::Dot => {
+                        if let Some(Operand::IdRef(a)) = i.operands.first() {
+                            acc[0] += 2.0 * width_of(*a) - 1.0;
+                        }
+                    }
                     Op::ExtInst => {
                         let ext = match i.operands.get(1) {
                             Some(Operand::LiteralExtInstInteger(e)) => *e,
@@ -189,25 +226,6 @@ pub fn counted_cost(model: &Model) -> Result<Cost> {
         setup_flops: outside[0] / q,
         bytes: 12,
     })
-}
-
-/// Component count of a dot product's first operand.
-fn dot_width(
-    ops: &[rspirv::dr::Operand],
-    module: &rspirv::dr::Module,
-    width: &std::collections::HashMap<u32, u32>,
-) -> f64 {
-    let Some(rspirv::dr::Operand::IdRef(a)) = ops.first() else {
-        return 1.0;
-    };
-    module
-        .functions
-        .iter()
-        .flat_map(|f| f.blocks.iter().flat_map(|b| b.instructions.iter()))
-        .find(|i| i.result_id == Some(*a))
-        .and_then(|i| i.result_type)
-        .and_then(|t| width.get(&t).copied())
-        .map_or(1.0, f64::from)
 }
 
 /// The `vkbrdf bench` report.
@@ -257,13 +275,12 @@ pub fn bench(
     let dirs = rounded_dirs(grid);
     let _ = ev.eval(&model, grid)?; // warm-up: compile, first touch
 
-    let wbuf = write_probe_buffer(ev)?;
-    roofline_once(ev, &wbuf)?;
+    let probes = Probes::new(ev)?;
     let (mut k, mut e2e, mut c32, mut c64) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut rf, mut rw) = (vec![roof.flops_per_s], vec![roof.write_bytes_per_s]);
     for _ in 0..runs {
         // Interleaved so that drift on a shared machine hits every backend and the roofline alike.
-        let (a, b) = roofline_once(ev, &wbuf)?;
+        let (a, b) = probes.once(ev)?;
         rf.push(a);
         rw.push(b);
         let t = Instant::now();

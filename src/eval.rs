@@ -135,16 +135,20 @@ pub fn plan_chunks(
     // At most MAX_ROUGH_PER_INVOCATION roughness values per invocation: llvmpipe's loop limiter
     // ends a loop after ~65535 iterations per invocation.
     let all = roughs.clamp(1, MAX_ROUGH_PER_INVOCATION);
+    // Most direction pairs (whole invocations, within the workgroup-count limit) whose output fits
+    // with `rough_per` roughness values each.
+    let max_dirs = |rough_per: usize| {
+        ((cap_bytes / (per * rough_per)) / q * q)
+            .max(q)
+            .min(q * LOCAL_SIZE * max_groups * max_groups)
+    };
     let (rough_per, dir_per) = match order {
         ChunkOrder::File => {
             let rough_per = (cap_bytes / (per * dir_stride(dirs.max(1)))).clamp(1, all);
-            let max_dirs = ((cap_bytes / per) / q * q)
-                .max(q)
-                .min(q * LOCAL_SIZE * max_groups * max_groups);
             let dir_per = if rough_per > 1 {
                 dirs
             } else {
-                dirs.min(max_dirs)
+                dirs.min(max_dirs(1))
             };
             (rough_per, dir_per)
         }
@@ -152,10 +156,7 @@ pub fn plan_chunks(
             // As many whole invocations as fit with every roughness value, then fewer roughness
             // values only if even one invocation's worth does not fit.
             let rough_per = (cap_bytes / (per * q)).clamp(1, all);
-            let max_dirs = ((cap_bytes / (per * rough_per)) / q * q)
-                .max(q)
-                .min(q * LOCAL_SIZE * max_groups * max_groups);
-            (rough_per, dirs.min(max_dirs))
+            (rough_per, dirs.min(max_dirs(rough_per)))
         }
     };
     let mut out = Vec::new();
@@ -326,16 +327,13 @@ impl Evaluator {
         Ok(p)
     }
 
-    /// An output buffer of at least `size` bytes: the spare one when it is large enough.
+    /// An output buffer of at least `size` bytes: the spare one when it is large enough (a smaller
+    /// spare is freed first, so two output buffers are never held at once).
     fn output_buffer(&self, size: u64) -> Result<OutputLoan<'_>> {
-        let spare = self
-            .spare_output
-            .lock()
-            .ok()
-            .and_then(|mut s| s.take_if(|b| b.size() >= size));
+        let spare = self.spare_output.lock().ok().and_then(|mut s| s.take());
         let buf = match spare {
-            Some(b) => b,
-            None => self.gpu.buffer(size, BufferUse::Readback, "output")?,
+            Some(b) if b.size() >= size => b,
+            _ => self.gpu.buffer(size, BufferUse::Readback, "output")?,
         };
         Ok(OutputLoan {
             slot: &self.spare_output,
@@ -533,21 +531,19 @@ impl Evaluator {
         let lbuf = self.lut_buffer(model)?;
         let params = model.gpu_params();
         let pbuf = g.upload(bytemuck::bytes_of(&params), "params")?;
-        let padded = |bytes: &[u8], ubo: bool| {
-            let mut v = bytes.to_vec();
+        // A uniform block is declared at its full size, so its buffer is padded to it; a storage
+        // buffer takes the data as it is.
+        let upload = |bytes: &[u8], ubo: bool, what| {
             if ubo {
+                let mut v = bytes.to_vec();
                 v.resize(ubo_vec4s * 16, 0);
+                g.upload(&v, what)
+            } else {
+                g.upload(bytes, what)
             }
-            v
         };
-        let tbuf = g.upload(
-            &padded(bytemuck::cast_slice(table), tables_ubo),
-            "direction tables",
-        )?;
-        let rbuf = g.upload(
-            &padded(bytemuck::cast_slice(rough), rough_ubo),
-            "roughness table",
-        )?;
+        let tbuf = upload(bytemuck::cast_slice(table), tables_ubo, "direction tables")?;
+        let rbuf = upload(bytemuck::cast_slice(rough), rough_ubo, "roughness table")?;
         let (dirs, n) = match layout {
             Layout::Grid { ni, no, np } => (ni * no * np, [ni, no, np]),
             Layout::Points(p) => (p, [p, 1, 1]),
@@ -556,12 +552,12 @@ impl Evaluator {
         // An allocation failure first retries with smaller chunks (a quarter each time).
         let mut cap = self.chunk_bytes;
         let mut alloc_retries = 0;
+        let order = if sink.is_some() {
+            ChunkOrder::File
+        } else {
+            ChunkOrder::AllRoughness
+        };
         let (chunks, obuf) = loop {
-            let order = if sink.is_some() {
-                ChunkOrder::File
-            } else {
-                ChunkOrder::AllRoughness
-            };
             let chunks = plan_chunks(
                 dirs,
                 roughs,
