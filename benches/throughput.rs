@@ -7,23 +7,14 @@ use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use vkbrdf::eval::{eval_cpu, rounded_dirs};
-use vkbrdf::grid::{Axis, Grid};
+use vkbrdf::grid::Grid;
 use vkbrdf::model::PRESETS;
 use vkbrdf::{Evaluator, Model};
 
 fn grid() -> Grid {
     let small = std::env::var("VKBRDF_BENCH_GRID").is_ok_and(|v| v == "small");
     let (n, p, r) = if small { (23, 37, 4) } else { (46, 73, 8) };
-    let ax = |e: f64, n| Axis {
-        start: 0.0,
-        end: e,
-        count: n,
-        midpoints: false,
-    };
-    let vals: Vec<f64> = (0..r)
-        .map(|k| 0.05 + 0.95 * k as f64 / (r - 1) as f64)
-        .collect();
-    Grid::new(ax(90.0, n), ax(90.0, n), ax(360.0, p), &vals, false).expect("bench grid")
+    Grid::whole_domain(n, n, p, 0.05, r).expect("bench grid")
 }
 
 fn bench(c: &mut Criterion) {

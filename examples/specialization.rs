@@ -3,19 +3,12 @@
 //! `cargo run --release --example specialization`
 
 use vkbrdf::eval::Kernel;
-use vkbrdf::grid::{Axis, Grid};
+use vkbrdf::grid::Grid;
 use vkbrdf::{Evaluator, Model};
 
 fn main() -> anyhow::Result<()> {
     let ev = Evaluator::new(&Default::default())?;
-    let ax = |e: f64, n| Axis {
-        start: 0.0,
-        end: e,
-        count: n,
-        midpoints: false,
-    };
-    let vals: Vec<f64> = (0..16).map(|k| 0.05 + 0.95 * k as f64 / 15.0).collect();
-    let grid = Grid::new(ax(90.0, 90), ax(90.0, 90), ax(360.0, 180), &vals, false)?;
+    let grid = Grid::whole_domain(90, 90, 180, 0.05, 16)?;
     let cases: [(&str, Model, Kernel); 3] = [
         (
             "lambert, generated",

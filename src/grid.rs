@@ -288,17 +288,44 @@ impl Grid {
         Ok(g)
     }
 
-    /// The default grid: θi, θo 0:90:91, φ 0:360:180 (endpoints), r = 0.05:1:16.
-    pub fn default_grid() -> Grid {
+    /// The whole domain on endpoint axes: θi and θo over 0:90, φ over 0:360 with the given counts,
+    /// and `n_rough` perceptual roughness values evenly over `r_start`:1 (`r_start` alone for one).
+    ///
+    /// ```
+    /// let g = vkbrdf::Grid::whole_domain(91, 91, 180, 0.05, 16).unwrap();
+    /// assert_eq!(g.points(), 91 * 91 * 180 * 16);
+    /// assert_eq!(g.points(), vkbrdf::Grid::default_grid().points());
+    /// ```
+    pub fn whole_domain(
+        n_ti: usize,
+        n_to: usize,
+        n_phi: usize,
+        r_start: f64,
+        n_rough: usize,
+    ) -> Result<Grid> {
         let ax = |e: f64, n| Axis {
             start: 0.0,
             end: e,
             count: n,
             midpoints: false,
         };
-        let vals: Vec<f64> = (0..16).map(|k| 0.05 + 0.95 * k as f64 / 15.0).collect();
+        let last = n_rough.saturating_sub(1).max(1) as f64;
+        let vals: Vec<f64> = (0..n_rough)
+            .map(|k| r_start + (1.0 - r_start) * k as f64 / last)
+            .collect();
+        Grid::new(
+            ax(90.0, n_ti),
+            ax(90.0, n_to),
+            ax(360.0, n_phi),
+            &vals,
+            false,
+        )
+    }
+
+    /// The default grid: θi, θo 0:90:91, φ 0:360:180 (endpoints), r = 0.05:1:16.
+    pub fn default_grid() -> Grid {
         // Sizes are fixed and small: construction cannot fail.
-        Grid::new(ax(90.0, 91), ax(90.0, 91), ax(360.0, 180), &vals, false)
+        Grid::whole_domain(91, 91, 180, 0.05, 16)
             .unwrap_or_else(|_| unreachable!("default grid is valid"))
     }
 

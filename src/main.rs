@@ -1777,14 +1777,7 @@ fn demo(out: &Path, d: &DeviceArgs) -> Result<ExitCode> {
     let ev = d.open()?;
     let dev = ev.device().clone();
     println!("vkbrdf demo on {} ({}, {})", dev.name, dev.kind, dev.driver);
-    let ax = |e: f64, n| Axis {
-        start: 0.0,
-        end: e,
-        count: n,
-        midpoints: false,
-    };
-    let rvals: Vec<f64> = (0..8).map(|k| 0.01 + 0.99 * f64::from(k) / 7.0).collect();
-    let grid = Grid::new(ax(90.0, 46), ax(90.0, 46), ax(360.0, 73), &rvals, false)?;
+    let grid = Grid::whole_domain(46, 46, 73, 0.01, 8)?;
     println!(
         "grid: theta_i 0:90:46, theta_o 0:90:46, phi 0:360:73, r 0.01:1:8 = {} points",
         grid.points()
