@@ -7,11 +7,13 @@
 #include "common.glsl"
 
 // x^n for x = 1 - d; 0 past the lobe's horizon (x ≤ 0). n = 0 gives 1 (pow(0,0) := 1).
+// The horizon test is on x alone: d rounds to 1 in f32 for x ≲ 3e-8, where a small-n lobe is still
+// large (x^0.05 = 0.4 at x = 1e-8), so testing d as well cut the lobe off too early.
 float cos_pow(float x, float d, float n) {
     if (n == 0.0) {
         return 1.0;
     }
-    if (x <= 0.0 || d >= 1.0) {
+    if (x <= 0.0) {
         return 0.0;
     }
     return exp(n * (d < 0.5 ? log1p_(-d) : log(x)));

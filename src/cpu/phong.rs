@@ -8,7 +8,7 @@ pub fn cos_pow<T: Real>(x: T, d: T, n: T) -> T {
     if n == T::zero() {
         return T::one();
     }
-    if x <= T::zero() || d >= T::one() {
+    if x <= T::zero() {
         return T::zero();
     }
     let l = if d < T::lit(0.5) { log1p_(-d) } else { x.ln() };
