@@ -339,6 +339,18 @@ struct GridArgs {
 }
 
 impl GridArgs {
+    /// Endpoint axes and perceptual roughness values (commands with their own grid defaults).
+    fn endpoints(theta_i: String, theta_o: String, phi: String, roughness: String) -> GridArgs {
+        GridArgs {
+            theta_i,
+            theta_o,
+            phi,
+            midpoints: false,
+            roughness,
+            alpha: None,
+        }
+    }
+
     fn build(&self) -> Result<Grid> {
         let ti = Axis::parse("theta-i", &self.theta_i, self.midpoints, (0.0, 90.0))?;
         let to = Axis::parse("theta-o", &self.theta_o, self.midpoints, (0.0, 90.0))?;
@@ -686,15 +698,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             plot,
             d,
         } => {
-            let g = GridArgs {
-                theta_i,
-                theta_o,
-                phi,
-                midpoints: false,
-                roughness,
-                alpha: None,
-            }
-            .build()?;
+            let g = GridArgs::endpoints(theta_i, theta_o, phi, roughness).build()?;
             for p in json.iter().chain(md.iter()).chain(plot.iter()) {
                 check_writable(p)?;
             }
@@ -727,15 +731,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             json,
             d,
         } => {
-            let g = GridArgs {
-                theta_i,
-                theta_o,
-                phi,
-                midpoints: false,
-                roughness,
-                alpha: None,
-            }
-            .build()?;
+            let g = GridArgs::endpoints(theta_i, theta_o, phi, roughness).build()?;
             if let Some(p) = &json {
                 check_writable(p)?;
             }
@@ -1492,14 +1488,12 @@ fn standard_slice(
             model: model.name.clone(),
             set: vec![],
         },
-        g: GridArgs {
-            theta_i: "0:90:91".into(),
-            theta_o: "0:90:181".into(),
-            phi: "0:360:361".into(),
-            midpoints: false,
-            roughness: format!("{r}"),
-            alpha: None,
-        },
+        g: GridArgs::endpoints(
+            "0:90:91".into(),
+            "0:90:181".into(),
+            "0:360:361".into(),
+            format!("{r}"),
+        ),
         x: "theta-o".into(),
         y: "phi".into(),
         fix: vec!["theta-i=45".into(), format!("roughness={r}")],
