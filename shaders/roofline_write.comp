@@ -1,9 +1,11 @@
 #version 450
 // Roofline probe: buffer write bandwidth with the evaluation kernel's store pattern: each invocation
-// writes 3 consecutive vec4s per iteration (eval.comp's 4 × RGB), PER iterations into separate
-// planes, neighbouring invocations to neighbouring addresses.
+// writes 6 consecutive vec4s per iteration (eval.comp's 8 × RGB), PER iterations into separate
+// planes, neighbouring invocations to neighbouring addresses, with the kernel's store form.
+#extension GL_GOOGLE_include_directive : require
 layout(local_size_x = 64) in;
-layout(std430, set = 0, binding = 0) writeonly buffer OutBuf { vec4 outv[]; };
+#define OUT_BINDING 0
+#include "store.glsl"
 layout(push_constant) uniform Push { uint count; uint row_invocations; uint per; } pc;
 
 void main() {
@@ -13,9 +15,12 @@ void main() {
     }
     vec4 v = vec4(float(id));
     for (uint k = 0u; k < pc.per; ++k) {
-        uint o = (k * pc.count + id) * 3u;
-        outv[o] = v;
-        outv[o + 1u] = v + 1.0;
-        outv[o + 2u] = v + 2.0;
+        uint o = (k * pc.count + id) * 6u;
+        store_vec4(o, v);
+        store_vec4(o + 1u, v + 1.0);
+        store_vec4(o + 2u, v + 2.0);
+        store_vec4(o + 3u, v + 3.0);
+        store_vec4(o + 4u, v + 4.0);
+        store_vec4(o + 5u, v + 5.0);
     }
 }

@@ -31,6 +31,10 @@ const FMA_INVOCATIONS: usize = 1 << 16;
 /// Planes of the write probe.
 const WRITE_PER: usize = 16;
 
+/// Bytes the write probe's invocation stores per plane: eval.comp's 6 × 16 bytes
+/// ([`DIRS_PER_INVOCATION`] RGB f32 values).
+const WRITE_INVOCATION_BYTES: usize = DIRS_PER_INVOCATION * 12;
+
 /// The probes' output buffers, made once per measurement.
 struct Probes {
     fma: crate::vk::Buffer,
@@ -42,7 +46,7 @@ impl Probes {
     /// if smaller). Both have one uncounted pass, which pays their first-touch page faults.
     fn new(ev: &Evaluator) -> Result<Probes> {
         let g = ev.gpu();
-        let per_invocation = (WRITE_PER * 48) as u64;
+        let per_invocation = (WRITE_PER * WRITE_INVOCATION_BYTES) as u64;
         let bytes =
             ev.device().max_storage_buffer_range.min(128 << 20) / per_invocation * per_invocation;
         let p = Probes {
@@ -68,12 +72,18 @@ impl Probes {
         let push = [n as u32, row, iters];
         let t = g.dispatch(&fma, &[&self.fma], bytemuck::cast_slice(&push), groups)?;
         let flops = (n as f64) * 2.0 * 4.0 * 8.0 * f64::from(iters) / t;
-        let wpipe = ev.pipeline("roofline_write.comp", "", "roofline-write", 1, 12)?;
-        let m = (self.write.size() as usize) / (WRITE_PER * 48);
+        let wpipe = ev.pipeline(
+            "roofline_write.comp",
+            ev.stores.defines(),
+            &format!("roofline-write|{}", ev.stores.name()),
+            1,
+            12,
+        )?;
+        let m = (self.write.size() as usize) / (WRITE_PER * WRITE_INVOCATION_BYTES);
         let (groups, row) = groups_for(m, max);
         let push = [m as u32, row, WRITE_PER as u32];
         let t = g.dispatch(&wpipe, &[&self.write], bytemuck::cast_slice(&push), groups)?;
-        Ok((flops, (m * WRITE_PER * 48) as f64 / t))
+        Ok((flops, (m * WRITE_PER * WRITE_INVOCATION_BYTES) as f64 / t))
     }
 }
 
@@ -233,6 +243,10 @@ pub fn counted_cost(model: &Model) -> Result<Cost> {
 pub struct BenchReport {
     /// Device name.
     pub device: String,
+    /// Driver name and version (lavapipe's speed depends on the Mesa release).
+    pub driver: String,
+    /// The kernel's output store form (chosen per device).
+    pub output_stores: crate::eval::OutputStores,
     /// Model.
     pub model: String,
     /// Grid points.
@@ -305,6 +319,8 @@ pub fn bench(
     let kt = median(k);
     Ok(BenchReport {
         device: ev.device().name.clone(),
+        driver: ev.device().driver.clone(),
+        output_stores: ev.stores,
         model: model.name.clone(),
         points: grid.points(),
         gpu_kernel_s: kt,

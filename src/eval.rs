@@ -90,9 +90,9 @@ pub struct Chunk {
 /// Most roughness values one invocation loops over (see [`plan_chunks`]).
 pub const MAX_ROUGH_PER_INVOCATION: usize = 4096;
 
-/// Consecutive direction pairs per invocation of `eval.comp` (its `EVAL_DIRS`): their 4 × RGB
-/// floats are three vec4 stores per roughness value.
-pub const DIRS_PER_INVOCATION: usize = 4;
+/// Consecutive direction pairs per invocation of `eval.comp` (its `EVAL_DIRS`): their 8 × RGB
+/// floats are six 16-byte stores per roughness value.
+pub const DIRS_PER_INVOCATION: usize = 8;
 
 /// Local size of the evaluation kernels.
 pub const LOCAL_SIZE: usize = 64;
@@ -217,6 +217,8 @@ pub struct Evaluator {
     spare_output: Mutex<Option<Buffer>>,
     /// Largest output bytes per dispatch (device limit and memory budget).
     pub chunk_bytes: usize,
+    /// The output store form: [`OutputStores::for_device`] unless `VKBRDF_STORES` names one.
+    pub stores: OutputStores,
 }
 
 /// An output buffer on loan from [`Evaluator::output_buffer`]; goes back to the spare slot on drop.
@@ -247,6 +249,71 @@ pub fn ubo_vec4s(info: &DeviceInfo) -> usize {
     (info.max_uniform_buffer_range.min(65536) / 16) as usize
 }
 
+/// How `eval.comp` and the write probe store each 16-byte output word (`shaders/store.glsl`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OutputStores {
+    /// One vec4 store: the coalesced store on GPUs, and the faster form on Mesa 22's llvmpipe.
+    Vec4,
+    /// Two 64-bit words, bits unchanged: Mesa 25's llvmpipe compiles each stored component into a
+    /// masked scatter, so this halves the scatters (`ue4` about 1.25× faster, benches/NOTES.md
+    /// attempt 24). Needs shaderInt64.
+    Pairs64,
+}
+
+impl OutputStores {
+    /// The form measured faster on `info`'s device: [`OutputStores::Pairs64`] on llvmpipe from
+    /// Mesa 25 on (where int64 is supported), [`OutputStores::Vec4`] elsewhere.
+    pub fn for_device(info: &DeviceInfo) -> OutputStores {
+        let llvmpipe = info.name.starts_with("llvmpipe");
+        match OutputStores::mesa_major(&info.driver) {
+            Some(m) if llvmpipe && m >= 25 && info.int64 => OutputStores::Pairs64,
+            _ => OutputStores::Vec4,
+        }
+    }
+
+    /// The Mesa major version in a driver string ("… Mesa 25.0.7 …"), if it names one.
+    ///
+    /// ```
+    /// use vkbrdf::eval::OutputStores;
+    /// let lvp = "llvmpipe Mesa 25.0.7-2~bpo12+1 (LLVM 15.0.6)";
+    /// assert_eq!(OutputStores::mesa_major(lvp), Some(25));
+    /// assert_eq!(OutputStores::mesa_major("NVIDIA 550.54"), None);
+    /// ```
+    pub fn mesa_major(driver: &str) -> Option<u32> {
+        let rest = &driver[driver.find("Mesa ")? + 5..];
+        let digits: String = rest.chars().take_while(char::is_ascii_digit).collect();
+        digits.parse().ok()
+    }
+
+    /// Parses `vec4` or `pairs64`.
+    pub fn parse(s: &str) -> Result<OutputStores> {
+        match s {
+            "vec4" => Ok(OutputStores::Vec4),
+            "pairs64" => Ok(OutputStores::Pairs64),
+            _ => Err(Error::Invalid(format!(
+                "unknown output store form {s:?} (expected vec4 or pairs64)"
+            ))),
+        }
+    }
+
+    /// The name `parse` reads.
+    pub fn name(self) -> &'static str {
+        match self {
+            OutputStores::Vec4 => "vec4",
+            OutputStores::Pairs64 => "pairs64",
+        }
+    }
+
+    /// The shader defines that select this form.
+    pub fn defines(self) -> &'static str {
+        match self {
+            OutputStores::Vec4 => "",
+            OutputStores::Pairs64 => "#define STORE_PAIRS64 1\n",
+        }
+    }
+}
+
 /// Smallest chunk an allocation failure retries down to.
 pub const MIN_CHUNK_BYTES: usize = 64 << 10;
 
@@ -269,7 +336,17 @@ impl Evaluator {
         {
             chunk_bytes = chunk_bytes.min(b.max(MIN_OUTPUT_BYTES));
         }
+        let mut stores = OutputStores::for_device(gpu.info());
+        if let Ok(v) = std::env::var("VKBRDF_STORES") {
+            stores = OutputStores::parse(&v)?;
+        }
+        if stores == OutputStores::Pairs64 && !gpu.info().int64 {
+            return Err(Error::Invalid(
+                "VKBRDF_STORES=pairs64 needs shaderInt64, which this device lacks".into(),
+            ));
+        }
         Ok(Evaluator {
+            stores,
             gpu,
             pipelines: Mutex::new(HashMap::new()),
             tables: Mutex::new(HashMap::new()),
@@ -494,7 +571,10 @@ impl Evaluator {
         let ubo_vec4s = ubo_vec4s(g.info());
         let tables_ubo = matches!(layout, Layout::Grid { .. }) && table.len() <= ubo_vec4s * 4;
         let rough_ubo = rough.len() <= ubo_vec4s;
-        let mut extra = format!("#define UBO_VEC4S {ubo_vec4s}\n#define EVAL_LOCAL_SIZE {local}\n");
+        let mut extra = format!(
+            "#define UBO_VEC4S {ubo_vec4s}\n#define EVAL_LOCAL_SIZE {local}\n{}",
+            self.stores.defines()
+        );
         if !tables_ubo {
             extra.push_str("#define TABLES_SSBO 1\n");
         }
@@ -502,8 +582,10 @@ impl Evaluator {
             extra.push_str("#define ROUGH_SSBO 1\n");
         }
         let variant = format!(
-            "{variant}|{}|{}|{ubo_vec4s}|{local}|{tables_ubo}|{rough_ubo}",
-            kernel.entry, kernel.defines
+            "{variant}|{}|{}|{ubo_vec4s}|{local}|{tables_ubo}|{rough_ubo}|{}",
+            kernel.entry,
+            kernel.defines,
+            self.stores.name()
         );
         let defines = format!("{defines}{}{extra}", kernel.defines);
         let kinds = [

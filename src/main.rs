@@ -750,8 +750,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let ev = d.open()?;
             let roof = vkbrdf::bench::roofline(&ev)?;
             println!(
-                "device {}: roofline {:.3e} FMA flop/s, {:.2} GB/s writes; grid {} points; medians of {runs} runs after a warm-up",
+                "device {} ({}, {} stores): roofline {:.3e} FMA flop/s, {:.2} GB/s writes; grid {} points; medians of {runs} runs after a warm-up",
                 ev.device().name,
+                ev.device().driver,
+                ev.stores.name(),
                 roof.flops_per_s,
                 roof.write_bytes_per_s * 1e-9,
                 g.points()

@@ -233,3 +233,73 @@ fn dispatch_rejects_a_binding_over_the_device_range() {
     assert!(err.to_string().contains("over the device's range"), "{err}");
     common::assert_no_validation_messages(ev);
 }
+
+#[test]
+fn both_output_store_forms_write_the_same_bits() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    if !ev.device().int64 {
+        eprintln!("skipping the pairs64 comparison: the device has no shaderInt64");
+        return;
+    }
+    use vkbrdf::eval::OutputStores;
+    let mut a = vkbrdf::Evaluator::with_validation(&Default::default(), true).unwrap();
+    let mut b = vkbrdf::Evaluator::with_validation(&Default::default(), true).unwrap();
+    a.stores = OutputStores::Vec4;
+    b.stores = OutputStores::Pairs64;
+    // Both geometry paths (φ count a multiple of 4 or not) and a padded last invocation.
+    for phi in ["0:360:29", "0:360:36"] {
+        let grid = common::grid("0:90:7", "0:90:5", phi, &[0.01, 0.3, 1.0]);
+        for m in ["ue4", "classic"] {
+            let model = Model::preset(m).unwrap();
+            let (va, vb) = (
+                a.eval(&model, &grid).unwrap(),
+                b.eval(&model, &grid).unwrap(),
+            );
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&va.values), bits(&vb.values), "{m} φ {phi}");
+        }
+    }
+    for e in [&a, &b] {
+        assert!(e.gpu().take_validation_messages().is_empty());
+    }
+    // The write probe takes the evaluator's form and measures a bandwidth either way.
+    for e in [&a, &b] {
+        let r = vkbrdf::bench::roofline(e).unwrap();
+        assert!(r.write_bytes_per_s > 0.0 && r.write_bytes_per_s.is_finite());
+    }
+}
+
+#[test]
+fn output_store_form_follows_the_driver() {
+    use vkbrdf::eval::OutputStores;
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let mut info = ev.device().clone();
+    info.name = "llvmpipe (LLVM 15.0.6, 256 bits)".into();
+    info.int64 = true;
+    for (driver, want) in [
+        (
+            "llvmpipe Mesa 25.0.7-2~bpo12+1 (LLVM 15.0.6)",
+            OutputStores::Pairs64,
+        ),
+        ("llvmpipe Mesa 22.3.6 (LLVM 15.0.6)", OutputStores::Vec4),
+        ("llvmpipe", OutputStores::Vec4),
+    ] {
+        info.driver = driver.into();
+        assert_eq!(OutputStores::for_device(&info), want, "{driver}");
+    }
+    info.int64 = false;
+    info.driver = "llvmpipe Mesa 25.0.7".into();
+    assert_eq!(OutputStores::for_device(&info), OutputStores::Vec4);
+    info.int64 = true;
+    info.name = "NVIDIA H100".into();
+    assert_eq!(OutputStores::for_device(&info), OutputStores::Vec4);
+    assert!(OutputStores::parse("pairs32").is_err());
+    assert_eq!(
+        OutputStores::parse("pairs64").unwrap(),
+        OutputStores::Pairs64
+    );
+}

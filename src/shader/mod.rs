@@ -40,6 +40,7 @@ pub const SOURCES: &[(&str, &str)] = &[
         "brdf/brdf.glsl",
         include_str!("../../shaders/brdf/brdf.glsl"),
     ),
+    ("store.glsl", include_str!("../../shaders/store.glsl")),
     ("eval.comp", include_str!("../../shaders/eval.comp")),
     ("probe.comp", include_str!("../../shaders/probe.comp")),
     ("albedo.comp", include_str!("../../shaders/albedo.comp")),

@@ -79,6 +79,8 @@ pub struct DeviceInfo {
     pub timestamps: bool,
     /// Whether shaderFloat64 is supported.
     pub float64: bool,
+    /// Whether shaderInt64 is supported (enabled on the device when it is).
+    pub int64: bool,
     /// Subgroup size.
     pub subgroup_size: u32,
 }
@@ -264,6 +266,7 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
         timestamp_period_ns: p.limits.timestamp_period,
         timestamps: ts,
         float64: feats.shader_float64 == vk::TRUE,
+        int64: feats.shader_int64 == vk::TRUE,
         subgroup_size: subgroup.subgroup_size,
     }
 }
@@ -546,6 +549,7 @@ impl Gpu {
         let feats = unsafe { instance.get_physical_device_features(pd) };
         let enabled = vk::PhysicalDeviceFeatures {
             shader_float64: feats.shader_float64,
+            shader_int64: feats.shader_int64,
             ..Default::default()
         };
         let dinfo = vk::DeviceCreateInfo::default()

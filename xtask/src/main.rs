@@ -1,5 +1,6 @@
 //! `cargo xtask demo` and `cargo xtask test`: install the system packages vkbrdf needs (apt, when
-//! root; otherwise print the command), then run the demo or the whole test suite.
+//! root; otherwise print the command), then run the demo or the whole test suite. On Debian 12 the
+//! lavapipe driver comes from Debian's bookworm-backports (Mesa 25) unless `VKBRDF_SYSTEM_MESA=1`.
 
 use std::process::{Command, ExitCode};
 
@@ -41,6 +42,53 @@ fn missing() -> Option<Vec<&'static str>> {
     )
 }
 
+/// Debian 12's own Mesa (22.3) compiles every storage-buffer store into a loop over the SIMD lanes;
+/// Mesa 25, in Debian's bookworm-backports, uses masked scatters, and the evaluation kernels run
+/// about 1.7× faster on it (benches/NOTES.md, attempt 23). Newer releases ship Mesa ≥ 24 already.
+const BACKPORTS: &str = "bookworm-backports";
+const BACKPORTS_SOURCE: &str = "/etc/apt/sources.list.d/vkbrdf-bookworm-backports.sources";
+
+/// Whether lavapipe should come from bookworm-backports: Debian 12, not opted out, and not already.
+fn wants_backports() -> bool {
+    if std::env::var_os("VKBRDF_SYSTEM_MESA").is_some_and(|v| v != "0") {
+        return false;
+    }
+    let os = std::fs::read_to_string("/etc/os-release").unwrap_or_default();
+    let is_bookworm = os.lines().any(|l| l == "ID=debian")
+        && os.lines().any(|l| l == "VERSION_CODENAME=bookworm");
+    is_bookworm
+        && !Command::new("dpkg-query")
+            .args(["-W", "-f=${Version}", "mesa-vulkan-drivers"])
+            .output()
+            .map(|o| String::from_utf8_lossy(&o.stdout).contains("bpo12"))
+            .unwrap_or(false)
+}
+
+/// Adds Debian's bookworm-backports to apt's sources unless some source already names it.
+fn add_backports_source() -> Result<(), String> {
+    let mut known = std::fs::read_to_string("/etc/apt/sources.list").unwrap_or_default();
+    for e in std::fs::read_dir("/etc/apt/sources.list.d")
+        .into_iter()
+        .flatten()
+        .flatten()
+    {
+        known += &std::fs::read_to_string(e.path()).unwrap_or_default();
+    }
+    if known.contains(BACKPORTS) {
+        return Ok(());
+    }
+    let text = format!(
+        "# Added by vkbrdf's `cargo xtask setup` for Mesa 25's lavapipe; delete to undo.\n\
+         Types: deb\nURIs: http://deb.debian.org/debian\nSuites: {BACKPORTS}\nComponents: main\n\
+         Signed-By: /usr/share/keyrings/debian-archive-keyring.gpg\n"
+    );
+    // Written beside and renamed: apt never reads a half-written source.
+    let tmp = format!("{BACKPORTS_SOURCE}.tmp");
+    std::fs::write(&tmp, text)
+        .and_then(|()| std::fs::rename(&tmp, BACKPORTS_SOURCE))
+        .map_err(|e| format!("cannot write {BACKPORTS_SOURCE}: {e}"))
+}
+
 fn is_root() -> bool {
     Command::new("id")
         .arg("-u")
@@ -62,25 +110,53 @@ fn setup() -> Result<(), String> {
         );
         return Ok(());
     };
-    if miss.is_empty() {
+    let backports = wants_backports();
+    if miss.is_empty() && !backports {
         return Ok(());
     }
     let line = format!("apt-get install -y {}", miss.join(" "));
     if !is_root() {
+        let mesa = if backports {
+            format!(
+                " (and for the faster lavapipe: enable {BACKPORTS}, then \
+                 `sudo apt-get install -t {BACKPORTS} mesa-vulkan-drivers`)"
+            )
+        } else {
+            String::new()
+        };
         return Err(format!(
-            "missing system packages; run: sudo apt-get update && sudo {line}"
+            "missing system packages; run: sudo apt-get update && sudo {line}{mesa}"
         ));
+    }
+    if backports {
+        add_backports_source()?;
     }
     let env = [("DEBIAN_FRONTEND", "noninteractive")];
     if !run(Command::new("apt-get").args(["update", "-q"]).envs(env)) {
         return Err("apt-get update failed".into());
     }
-    let mut c = Command::new("apt-get");
-    c.args(["install", "-y", "-q", "--no-install-recommends"])
-        .args(&miss)
-        .envs(env);
-    if !run(&mut c) {
+    let install = |target: Option<&str>, pkgs: &[&str]| {
+        let mut c = Command::new("apt-get");
+        c.args(["install", "-y", "-q", "--no-install-recommends"]);
+        if let Some(t) = target {
+            c.args(["-t", t]);
+        }
+        run(c.args(pkgs).envs(env))
+    };
+    // With backports, lavapipe is installed from there only (not first from bookworm).
+    let first: Vec<&str> = miss
+        .iter()
+        .copied()
+        .filter(|p| !backports || *p != "mesa-vulkan-drivers")
+        .collect();
+    if !first.is_empty() && !install(None, &first) {
         return Err(format!("`{line}` failed"));
+    }
+    if backports && !install(Some(BACKPORTS), &["mesa-vulkan-drivers"]) {
+        return Err(format!(
+            "`apt-get install -t {BACKPORTS} mesa-vulkan-drivers` failed \
+             (VKBRDF_SYSTEM_MESA=1 keeps Debian 12's own Mesa)"
+        ));
     }
     Ok(())
 }
