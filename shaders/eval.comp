@@ -7,6 +7,7 @@
 // pairs per invocation and no storage-buffer loads in the loop are what make it fast (measured in
 // benches/NOTES.md); on GPUs this is the usual coalesced pattern.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 #include "brdf/brdf.glsl"
 
 #ifndef EVAL_LOCAL_SIZE
@@ -51,7 +52,10 @@ layout(push_constant) uniform Push {
     uint row_invocations;
 } pc;
 
+// Pairs per invocation, a multiple of 4 (eval::DIRS_PER_INVOCATION; the host defines it).
+#ifndef EVAL_DIRS
 #define EVAL_DIRS 8u
+#endif
 
 #ifdef POINT_LIST
 // Per-point directions: tables[6 d ..] = cos θi, sin θi, cos θo, sin θo, cos φ, sin φ.
@@ -98,107 +102,70 @@ void main() {
     if (local0 >= pc.dir_count) {
         return;
     }
-    // The last invocation's lanes past the chunk repeat its last direction into the padding.
     uint last = pc.dir_count - 1u;
+    Geom g[EVAL_DIRS];
 #ifdef POINT_LIST
-    Geom g0 = geom_at(pc.dir_offset + local0);
-    Geom g1 = geom_at(pc.dir_offset + min(local0 + 1u, last));
-    Geom g2 = geom_at(pc.dir_offset + min(local0 + 2u, last));
-    Geom g3 = geom_at(pc.dir_offset + min(local0 + 3u, last));
-    Geom g4 = geom_at(pc.dir_offset + min(local0 + 4u, last));
-    Geom g5 = geom_at(pc.dir_offset + min(local0 + 5u, last));
-    Geom g6 = geom_at(pc.dir_offset + min(local0 + 6u, last));
-    Geom g7 = geom_at(pc.dir_offset + min(local0 + 7u, last));
+    // Pairs past the chunk repeat its last direction into the padding.
+    [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {
+        g[k] = geom_at(pc.dir_offset + min(local0 + k, last));
+    }
 #else
     uint d = pc.dir_offset + local0;
     uint iphi = d % pc.n_phi;
     uint ito = (d / pc.n_phi) % pc.n_to;
     uint iti = d / (pc.n_phi * pc.n_to);
-    Geom g0, g1, g2, g3, g4, g5, g6, g7;
     if (pc.n_phi % 4u == 0u) {
         // φ is fastest and a row of φ holds whole quads of pairs (chunks start on multiples of
         // EVAL_DIRS): each quad shares θi and θo, so its tables are read once (and the θ-only
-        // parts of make_geom are common subexpressions).
-        vec4 th = theta_at(iti, ito);
-        g0 = geom_phi(th, iphi);
-        g1 = geom_phi(th, iphi + 1u);
-        g2 = geom_phi(th, iphi + 2u);
-        g3 = geom_phi(th, iphi + 3u);
-        if (local0 + 4u <= last) {
-            // The second quad starts 4 pairs on: the same row, or the next one at φ index 0.
-            iphi += 4u;
-            if (iphi == pc.n_phi) {
-                iphi = 0u;
-                ito += 1u;
-                if (ito == pc.n_to) {
-                    ito = 0u;
-                    iti += 1u;
+        // parts of make_geom are common subexpressions). A quad past the chunk repeats the one
+        // before it into the padding.
+        [[unroll]] for (uint q = 0u; q < EVAL_DIRS / 4u; ++q) {
+            if (q > 0u && local0 + 4u * q <= last) {
+                // The next quad: the same row, or the next one at φ index 0.
+                iphi += 4u;
+                if (iphi == pc.n_phi) {
+                    iphi = 0u;
+                    ito += 1u;
+                    if (ito == pc.n_to) {
+                        ito = 0u;
+                        iti += 1u;
+                    }
                 }
             }
-            th = theta_at(iti, ito);
-            g4 = geom_phi(th, iphi);
-            g5 = geom_phi(th, iphi + 1u);
-            g6 = geom_phi(th, iphi + 2u);
-            g7 = geom_phi(th, iphi + 3u);
-        } else {
-            g4 = g3; // past the chunk: padding
-            g5 = g3;
-            g6 = g3;
-            g7 = g3;
+            vec4 th = theta_at(iti, ito);
+            [[unroll]] for (uint k = 0u; k < 4u; ++k) {
+                g[4u * q + k] = geom_phi(th, iphi + k);
+            }
         }
     } else {
-        g0 = geom_grid(iti, ito, iphi);
-        if (local0 + 1u <= last) {
-            step_dir(iti, ito, iphi);
+        // Pairs past the chunk repeat its last direction into the padding.
+        [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {
+            if (k > 0u && local0 + k <= last) {
+                step_dir(iti, ito, iphi);
+            }
+            g[k] = geom_grid(iti, ito, iphi);
         }
-        g1 = geom_grid(iti, ito, iphi);
-        if (local0 + 2u <= last) {
-            step_dir(iti, ito, iphi);
-        }
-        g2 = geom_grid(iti, ito, iphi);
-        if (local0 + 3u <= last) {
-            step_dir(iti, ito, iphi);
-        }
-        g3 = geom_grid(iti, ito, iphi);
-        if (local0 + 4u <= last) {
-            step_dir(iti, ito, iphi);
-        }
-        g4 = geom_grid(iti, ito, iphi);
-        if (local0 + 5u <= last) {
-            step_dir(iti, ito, iphi);
-        }
-        g5 = geom_grid(iti, ito, iphi);
-        if (local0 + 6u <= last) {
-            step_dir(iti, ito, iphi);
-        }
-        g6 = geom_grid(iti, ito, iphi);
-        if (local0 + 7u <= last) {
-            step_dir(iti, ito, iphi);
-        }
-        g7 = geom_grid(iti, ito, iphi);
     }
 #endif
-    uint stride4 = (pc.dir_count + EVAL_DIRS - 1u) / EVAL_DIRS * (3u * EVAL_DIRS / 4u); // vec4s per plane
+    const uint VEC4S = 3u * EVAL_DIRS / 4u; // 16-byte stores per roughness value
+    uint stride4 = (pc.dir_count + EVAL_DIRS - 1u) / EVAL_DIRS * VEC4S; // per roughness plane
     Params p = params;
-    DirTerms t0 = dir_terms(g0, p), t1 = dir_terms(g1, p), t2 = dir_terms(g2, p),
-             t3 = dir_terms(g3, p), t4 = dir_terms(g4, p), t5 = dir_terms(g5, p),
-             t6 = dir_terms(g6, p), t7 = dir_terms(g7, p);
+    DirTerms t[EVAL_DIRS];
+    [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {
+        t[k] = dir_terms(g[k], p);
+    }
     for (uint j = 0u; j < pc.rough_count; ++j) {
         Rough re = rough[pc.rough_offset + j];
-        vec3 f0 = eval_brdf_dir(g0, t0, re, p);
-        vec3 f1 = eval_brdf_dir(g1, t1, re, p);
-        vec3 f2 = eval_brdf_dir(g2, t2, re, p);
-        vec3 f3 = eval_brdf_dir(g3, t3, re, p);
-        vec3 f4 = eval_brdf_dir(g4, t4, re, p);
-        vec3 f5 = eval_brdf_dir(g5, t5, re, p);
-        vec3 f6 = eval_brdf_dir(g6, t6, re, p);
-        vec3 f7 = eval_brdf_dir(g7, t7, re, p);
-        uint o = j * stride4 + inv * 6u;
-        store_vec4(o, vec4(f0, f1.r));
-        store_vec4(o + 1u, vec4(f1.gb, f2.rg));
-        store_vec4(o + 2u, vec4(f2.b, f3));
-        store_vec4(o + 3u, vec4(f4, f5.r));
-        store_vec4(o + 4u, vec4(f5.gb, f6.rg));
-        store_vec4(o + 5u, vec4(f6.b, f7));
+        float f[3u * EVAL_DIRS];
+        [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {
+            vec3 v = eval_brdf_dir(g[k], t[k], re, p);
+            f[3u * k] = v.r;
+            f[3u * k + 1u] = v.g;
+            f[3u * k + 2u] = v.b;
+        }
+        uint o = j * stride4 + inv * VEC4S;
+        [[unroll]] for (uint s = 0u; s < VEC4S; ++s) {
+            store_vec4(o + s, vec4(f[4u * s], f[4u * s + 1u], f[4u * s + 2u], f[4u * s + 3u]));
+        }
     }
 }

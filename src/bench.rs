@@ -135,7 +135,8 @@ pub fn counted_cost(model: &Model) -> Result<Cost> {
     use rspirv::dr::Operand;
     use rspirv::spirv::Op;
     let key = model.variant_key();
-    let spirv = crate::shader::compile("eval.comp", &key.defines(), &key.to_string())?;
+    let defines = format!("{}{}", key.defines(), crate::eval::kernel_defines());
+    let spirv = crate::shader::compile("eval.comp", &defines, &key.to_string())?;
     let module =
         rspirv::dr::load_words(&spirv).map_err(|e| crate::Error::invalid(e.to_string()))?;
     // Component count of each float scalar or vector type.

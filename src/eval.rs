@@ -90,9 +90,14 @@ pub struct Chunk {
 /// Most roughness values one invocation loops over (see [`plan_chunks`]).
 pub const MAX_ROUGH_PER_INVOCATION: usize = 4096;
 
-/// Consecutive direction pairs per invocation of `eval.comp` (its `EVAL_DIRS`): their 8 × RGB
-/// floats are six 16-byte stores per roughness value.
+/// Consecutive direction pairs per invocation of `eval.comp` (its `EVAL_DIRS`, a multiple of 4):
+/// their RGB floats are `3 · DIRS_PER_INVOCATION / 4` 16-byte stores per roughness value.
 pub const DIRS_PER_INVOCATION: usize = 8;
+
+/// The `#define`s an `eval.comp` build takes from this module's constants.
+pub fn kernel_defines() -> String {
+    format!("#define EVAL_DIRS {DIRS_PER_INVOCATION}u\n")
+}
 
 /// Local size of the evaluation kernels.
 pub const LOCAL_SIZE: usize = 64;
@@ -572,7 +577,8 @@ impl Evaluator {
         let tables_ubo = matches!(layout, Layout::Grid { .. }) && table.len() <= ubo_vec4s * 4;
         let rough_ubo = rough.len() <= ubo_vec4s;
         let mut extra = format!(
-            "#define UBO_VEC4S {ubo_vec4s}\n#define EVAL_LOCAL_SIZE {local}\n{}",
+            "#define UBO_VEC4S {ubo_vec4s}\n#define EVAL_LOCAL_SIZE {local}\n{}{}",
+            kernel_defines(),
             self.stores.defines()
         );
         if !tables_ubo {
