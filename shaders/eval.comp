@@ -3,7 +3,7 @@
 // computes their geometry once and loops over the chunk's roughness values; per roughness it
 // writes the 8 × RGB = 24 floats as six 16-byte stores (store.glsl). Small read-only inputs live
 // in uniform buffers. Why: llvmpipe compiles every storage-buffer access lane by lane (a loop in
-// Mesa 22, scatters in Mesa 25) and pays a fixed cost per invocation, so few, wide stores, many
+// Mesa 22, unrolled in Mesa 25) and pays a fixed cost per invocation, so few, wide stores, many
 // pairs per invocation and no storage-buffer loads in the loop are what make it fast (measured in
 // benches/NOTES.md); on GPUs this is the usual coalesced pattern.
 #extension GL_GOOGLE_include_directive : require

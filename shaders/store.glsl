@@ -1,9 +1,9 @@
 // The 16-byte output store of the evaluation kernel and the write probe, binding 3 of eval.comp
 // (OUT_BINDING overrides it). The host picks the form per device (eval::OutputStores):
 //   default: one vec4 store: the usual coalesced store on GPUs and on Mesa 22's llvmpipe;
-//   STORE_PAIRS64: the same 16 bytes as two 64-bit words. Mesa 25's llvmpipe compiles a
-//     storage-buffer store into one masked scatter per component, so two 64-bit components cost
-//     about half of four 32-bit ones (benches/NOTES.md, attempt 24). Bits are kept exactly.
+//   STORE_PAIRS64: the same 16 bytes as two 64-bit words. Mesa 25's llvmpipe compiles each
+//     stored component into a bounds-checked scalar store per lane, so two 64-bit components
+//     cost about half of four 32-bit ones (benches/NOTES.md, attempt 24). Bits are kept exactly.
 #ifndef STORE_GLSL
 #define STORE_GLSL
 

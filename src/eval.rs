@@ -260,9 +260,9 @@ pub fn ubo_vec4s(info: &DeviceInfo) -> usize {
 pub enum OutputStores {
     /// One vec4 store: the coalesced store on GPUs, and the faster form on Mesa 22's llvmpipe.
     Vec4,
-    /// Two 64-bit words, bits unchanged: Mesa 25's llvmpipe compiles each stored component into a
-    /// masked scatter, so this halves the scatters (`ue4` about 1.25× faster, benches/NOTES.md
-    /// attempt 24). Needs shaderInt64.
+    /// Two 64-bit words, bits unchanged: Mesa 25's llvmpipe compiles each stored component into
+    /// a bounds-checked scalar store per lane, so this halves their number (`ue4` about 1.2×
+    /// faster, benches/NOTES.md attempt 24). Needs shaderInt64.
     Pairs64,
 }
 

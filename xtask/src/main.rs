@@ -43,8 +43,8 @@ fn missing() -> Option<Vec<&'static str>> {
 }
 
 /// Debian 12's own Mesa (22.3) compiles every storage-buffer store into a loop over the SIMD lanes;
-/// Mesa 25, in Debian's bookworm-backports, uses masked scatters, and the evaluation kernels run
-/// about 1.7× faster on it (benches/NOTES.md, attempt 23). Newer releases ship Mesa ≥ 24 already.
+/// Mesa 25, in Debian's bookworm-backports, unrolls it, and the evaluation kernels run about 1.8×
+/// faster on it (benches/NOTES.md, attempt 23). Newer releases ship Mesa ≥ 24 already.
 const BACKPORTS: &str = "bookworm-backports";
 const BACKPORTS_SOURCE: &str = "/etc/apt/sources.list.d/vkbrdf-bookworm-backports.sources";
 
