@@ -64,8 +64,9 @@ fn wants_backports() -> bool {
             .unwrap_or(false)
 }
 
-/// Adds Debian's bookworm-backports to apt's sources unless some source already names it.
-fn add_backports_source() -> Result<(), String> {
+/// Adds Debian's bookworm-backports to apt's sources unless some source already names it; true
+/// when it wrote the file.
+fn add_backports_source() -> Result<bool, String> {
     let mut known = std::fs::read_to_string("/etc/apt/sources.list").unwrap_or_default();
     for e in std::fs::read_dir("/etc/apt/sources.list.d")
         .into_iter()
@@ -75,7 +76,7 @@ fn add_backports_source() -> Result<(), String> {
         known += &std::fs::read_to_string(e.path()).unwrap_or_default();
     }
     if known.contains(BACKPORTS) {
-        return Ok(());
+        return Ok(false);
     }
     let text = format!(
         "# Added by vkbrdf's `cargo xtask setup` for Mesa 25's lavapipe; delete to undo.\n\
@@ -86,6 +87,7 @@ fn add_backports_source() -> Result<(), String> {
     let tmp = format!("{BACKPORTS_SOURCE}.tmp");
     std::fs::write(&tmp, text)
         .and_then(|()| std::fs::rename(&tmp, BACKPORTS_SOURCE))
+        .map(|()| true)
         .map_err(|e| format!("cannot write {BACKPORTS_SOURCE}: {e}"))
 }
 
@@ -110,30 +112,39 @@ fn setup() -> Result<(), String> {
         );
         return Ok(());
     };
-    let backports = wants_backports();
+    let mut backports = wants_backports();
     if miss.is_empty() && !backports {
         return Ok(());
     }
+    let faster = format!(
+        "for the faster lavapipe, enable {BACKPORTS} and run \
+         `sudo apt-get install -t {BACKPORTS} mesa-vulkan-drivers`"
+    );
     let line = format!("apt-get install -y {}", miss.join(" "));
     if !is_root() {
-        let mesa = if backports {
-            format!(
-                " (and for the faster lavapipe: enable {BACKPORTS}, then \
-                 `sudo apt-get install -t {BACKPORTS} mesa-vulkan-drivers`)"
-            )
-        } else {
-            String::new()
-        };
+        if miss.is_empty() {
+            // Everything needed is there; the newer Mesa is only faster.
+            eprintln!("xtask: note: {faster}");
+            return Ok(());
+        }
         return Err(format!(
-            "missing system packages; run: sudo apt-get update && sudo {line}{mesa}"
+            "missing system packages; run: sudo apt-get update && sudo {line} ({faster})"
         ));
     }
-    if backports {
-        add_backports_source()?;
-    }
     let env = [("DEBIAN_FRONTEND", "noninteractive")];
-    if !run(Command::new("apt-get").args(["update", "-q"]).envs(env)) {
-        return Err("apt-get update failed".into());
+    let update = || run(Command::new("apt-get").args(["update", "-q"]).envs(env));
+    let added = backports && add_backports_source()?;
+    if !update() {
+        // An unreachable backports suite must not stop the set-up: drop it, keep Mesa 22.3.
+        if !added {
+            return Err("apt-get update failed".into());
+        }
+        let _ = std::fs::remove_file(BACKPORTS_SOURCE);
+        eprintln!("xtask: warning: apt-get update failed with {BACKPORTS}; using Debian 12's Mesa");
+        backports = false;
+        if !update() {
+            return Err("apt-get update failed".into());
+        }
     }
     let install = |target: Option<&str>, pkgs: &[&str]| {
         let mut c = Command::new("apt-get");
@@ -153,10 +164,13 @@ fn setup() -> Result<(), String> {
         return Err(format!("`{line}` failed"));
     }
     if backports && !install(Some(BACKPORTS), &["mesa-vulkan-drivers"]) {
-        return Err(format!(
-            "`apt-get install -t {BACKPORTS} mesa-vulkan-drivers` failed \
-             (VKBRDF_SYSTEM_MESA=1 keeps Debian 12's own Mesa)"
-        ));
+        eprintln!(
+            "xtask: warning: `apt-get install -t {BACKPORTS} mesa-vulkan-drivers` failed; \
+             using Debian 12's Mesa (VKBRDF_SYSTEM_MESA=1 skips the attempt)"
+        );
+        if miss.contains(&"mesa-vulkan-drivers") && !install(None, &["mesa-vulkan-drivers"]) {
+            return Err("`apt-get install -y mesa-vulkan-drivers` failed".into());
+        }
     }
     Ok(())
 }
