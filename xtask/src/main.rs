@@ -164,6 +164,8 @@ fn setup() -> Result<(), String> {
         return Err(format!("`{line}` failed"));
     }
     if backports && !install(Some(BACKPORTS), &["mesa-vulkan-drivers"]) {
+        // Our source is of no use then; apt should not warn about it on every update.
+        let _ = std::fs::remove_file(BACKPORTS_SOURCE);
         eprintln!(
             "xtask: warning: `apt-get install -t {BACKPORTS} mesa-vulkan-drivers` failed; \
              using Debian 12's Mesa (VKBRDF_SYSTEM_MESA=1 skips the attempt)"
