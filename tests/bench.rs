@@ -47,9 +47,13 @@ fn bench_reports_every_key() {
         "cpu_threads",
         "roofline_evals_per_s",
         "fraction_of_roofline",
+        "driver",
+        "output_stores",
     ] {
         assert!(!v[k].is_null(), "missing {k}");
     }
+    // The store form the evaluator uses, by the name `VKBRDF_STORES` takes.
+    assert_eq!(v["output_stores"], ev.stores.name());
     assert!(r.fraction_of_roofline > 0.0 && r.gpu_evals_per_s > 0.0);
     common::assert_no_validation_messages(ev);
 }
