@@ -1,6 +1,8 @@
 #version 450
 // A minimal hand-written Lambert kernel with eval.comp's interface, for the specialisation
 // benchmark: what a user would write by hand for ρ/π over the same grid and layout.
+#extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 layout(local_size_x = 64) in;
 
 struct Params {
@@ -29,8 +31,9 @@ layout(std430, set = 0, binding = 1) readonly buffer TablesBuf { float tables[];
 layout(std140, set = 0, binding = 1) uniform TablesBuf { vec4 tables4[UBO_VEC4S]; };
 #define TABLE(i) tables4[(i) >> 2u][(i) & 3u]
 #endif
-// [rough][dir_stride][3], dir_stride = dir_count rounded up to 4 (eval.comp's layout).
-layout(std430, set = 0, binding = 3) writeonly buffer OutBuf { vec4 outv[]; };
+// [rough][dir_stride][3], dir_stride = dir_count rounded up to EVAL_DIRS (eval.comp's layout and
+// store form).
+#include "store.glsl"
 layout(push_constant) uniform Push {
     uint dir_offset;
     uint dir_count;
@@ -48,25 +51,26 @@ bool lit(uint d) {
     return TABLE(iti) > 0.0 && TABLE(2u * pc.n_ti + ito) > 0.0;
 }
 
-// Four consecutive direction pairs per invocation, as eval.comp.
+// EVAL_DIRS consecutive direction pairs per invocation, as eval.comp (the host defines it).
 void main() {
     uint inv = gl_GlobalInvocationID.y * pc.row_invocations + gl_GlobalInvocationID.x;
-    uint local0 = inv * 4u;
+    uint local0 = inv * EVAL_DIRS;
     if (local0 >= pc.dir_count) {
         return;
     }
     uint last = pc.dir_count - 1u;
     vec3 rho = params.albedo.rgb * (0.31830988618379067154 * (1.0 - params.metallic));
-    uint d = pc.dir_offset + local0;
-    vec3 f0 = lit(d) ? rho : vec3(0.0);
-    vec3 f1 = lit(d + min(1u, last - local0)) ? rho : vec3(0.0);
-    vec3 f2 = lit(d + min(2u, last - local0)) ? rho : vec3(0.0);
-    vec3 f3 = lit(d + min(3u, last - local0)) ? rho : vec3(0.0);
-    uint stride4 = (pc.dir_count + 3u) / 4u * 3u;
+    float f[3u * EVAL_DIRS];
+    [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {
+        // Pairs past the chunk repeat its last direction into the padding.
+        vec3 v = lit(pc.dir_offset + min(local0 + k, last)) ? rho : vec3(0.0);
+        f[3u * k] = v.r;
+        f[3u * k + 1u] = v.g;
+        f[3u * k + 2u] = v.b;
+    }
+    const uint VEC4S = 3u * EVAL_DIRS / 4u;
+    uint stride4 = (pc.dir_count + EVAL_DIRS - 1u) / EVAL_DIRS * VEC4S;
     for (uint j = 0u; j < pc.rough_count; ++j) {
-        uint o = j * stride4 + inv * 3u;
-        outv[o] = vec4(f0, f1.r);
-        outv[o + 1u] = vec4(f1.gb, f2.rg);
-        outv[o + 2u] = vec4(f2.b, f3);
+        store_pairs(j * stride4 + inv * VEC4S, f);
     }
 }

@@ -52,9 +52,9 @@ layout(push_constant) uniform Push {
     uint row_invocations;
 } pc;
 
-// Pairs per invocation, a multiple of 4 (eval::DIRS_PER_INVOCATION; the host defines it).
+// Pairs per invocation, a multiple of 4: eval::DIRS_PER_INVOCATION, which the host defines.
 #ifndef EVAL_DIRS
-#define EVAL_DIRS 8u
+#error "EVAL_DIRS is defined by the host (eval::kernel_defines)"
 #endif
 
 #ifdef POINT_LIST
@@ -82,9 +82,10 @@ Geom geom_grid(uint iti, uint ito, uint iphi) {
     return geom_phi(theta_at(iti, ito), iphi);
 }
 
-// The next direction pair's indices (one integer division per invocation instead of four).
-void step_dir(inout uint iti, inout uint ito, inout uint iphi) {
-    iphi += 1u;
+// The indices n pairs on, for n ≤ n_phi - iphi (a step within the row or to the next row's start):
+// the index division is done once per invocation, not once per pair.
+void step_dir(inout uint iti, inout uint ito, inout uint iphi, uint n) {
+    iphi += n;
     if (iphi == pc.n_phi) {
         iphi = 0u;
         ito += 1u;
@@ -121,16 +122,7 @@ void main() {
         // before it into the padding.
         [[unroll]] for (uint q = 0u; q < EVAL_DIRS / 4u; ++q) {
             if (q > 0u && local0 + 4u * q <= last) {
-                // The next quad: the same row, or the next one at φ index 0.
-                iphi += 4u;
-                if (iphi == pc.n_phi) {
-                    iphi = 0u;
-                    ito += 1u;
-                    if (ito == pc.n_to) {
-                        ito = 0u;
-                        iti += 1u;
-                    }
-                }
+                step_dir(iti, ito, iphi, 4u); // the next quad: same row, or the next one's start
             }
             vec4 th = theta_at(iti, ito);
             [[unroll]] for (uint k = 0u; k < 4u; ++k) {
@@ -141,7 +133,7 @@ void main() {
         // Pairs past the chunk repeat its last direction into the padding.
         [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {
             if (k > 0u && local0 + k <= last) {
-                step_dir(iti, ito, iphi);
+                step_dir(iti, ito, iphi, 1u);
             }
             g[k] = geom_grid(iti, ito, iphi);
         }
@@ -163,9 +155,6 @@ void main() {
             f[3u * k + 1u] = v.g;
             f[3u * k + 2u] = v.b;
         }
-        uint o = j * stride4 + inv * VEC4S;
-        [[unroll]] for (uint s = 0u; s < VEC4S; ++s) {
-            store_vec4(o + s, vec4(f[4u * s], f[4u * s + 1u], f[4u * s + 2u], f[4u * s + 3u]));
-        }
+        store_pairs(j * stride4 + inv * VEC4S, f);
     }
 }

@@ -1,8 +1,10 @@
 #version 450
 // Roofline probe: buffer write bandwidth with the evaluation kernel's store pattern: each invocation
-// writes 6 consecutive vec4s per iteration (eval.comp's 8 × RGB), PER iterations into separate
-// planes, neighbouring invocations to neighbouring addresses, with the kernel's store form.
+// writes the 3 · EVAL_DIRS / 4 consecutive 16-byte words of eval.comp's EVAL_DIRS RGB values per
+// iteration, PER iterations into separate planes, neighbouring invocations to neighbouring
+// addresses, with the kernel's store form. The host defines EVAL_DIRS (eval::kernel_defines).
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 layout(local_size_x = 64) in;
 #define OUT_BINDING 0
 #include "store.glsl"
@@ -13,14 +15,12 @@ void main() {
     if (id >= pc.count) {
         return;
     }
+    const uint VEC4S = 3u * EVAL_DIRS / 4u;
     vec4 v = vec4(float(id));
     for (uint k = 0u; k < pc.per; ++k) {
-        uint o = (k * pc.count + id) * 6u;
-        store_vec4(o, v);
-        store_vec4(o + 1u, v + 1.0);
-        store_vec4(o + 2u, v + 2.0);
-        store_vec4(o + 3u, v + 3.0);
-        store_vec4(o + 4u, v + 4.0);
-        store_vec4(o + 5u, v + 5.0);
+        uint o = (k * pc.count + id) * VEC4S;
+        [[unroll]] for (uint s = 0u; s < VEC4S; ++s) {
+            store_vec4(o + s, v + float(s));
+        }
     }
 }

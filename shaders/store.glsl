@@ -24,4 +24,14 @@ void store_vec4(uint i, vec4 v) {
 }
 #endif
 
+#ifdef EVAL_DIRS
+// The RGB values of an invocation's EVAL_DIRS pairs for one roughness value, f[3k + c] for pair k,
+// as 3 · EVAL_DIRS / 4 aligned 16-byte stores from 16-byte index o.
+void store_pairs(uint o, float f[3u * EVAL_DIRS]) {
+    [[unroll]] for (uint s = 0u; s < 3u * EVAL_DIRS / 4u; ++s) {
+        store_vec4(o + s, vec4(f[4u * s], f[4u * s + 1u], f[4u * s + 2u], f[4u * s + 3u]));
+    }
+}
+#endif
+
 #endif

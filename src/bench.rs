@@ -31,8 +31,8 @@ const FMA_INVOCATIONS: usize = 1 << 16;
 /// Planes of the write probe.
 const WRITE_PER: usize = 16;
 
-/// Bytes the write probe's invocation stores per plane: eval.comp's 6 × 16 bytes
-/// ([`DIRS_PER_INVOCATION`] RGB f32 values).
+/// Bytes the write probe's invocation stores per plane: eval.comp's [`DIRS_PER_INVOCATION`] RGB
+/// f32 values.
 const WRITE_INVOCATION_BYTES: usize = DIRS_PER_INVOCATION * 12;
 
 /// The probes' output buffers, made once per measurement.
@@ -74,7 +74,7 @@ impl Probes {
         let flops = (n as f64) * 2.0 * 4.0 * 8.0 * f64::from(iters) / t;
         let wpipe = ev.pipeline(
             "roofline_write.comp",
-            ev.stores.defines(),
+            &format!("{}{}", crate::eval::kernel_defines(), ev.stores.defines()),
             &format!("roofline-write|{}", ev.stores.name()),
             1,
             12,
@@ -135,8 +135,11 @@ pub fn counted_cost(model: &Model) -> Result<Cost> {
     use rspirv::dr::Operand;
     use rspirv::spirv::Op;
     let key = model.variant_key();
-    let defines = format!("{}{}", key.defines(), crate::eval::kernel_defines());
-    let spirv = crate::shader::compile("eval.comp", &defines, &key.to_string())?;
+    let spirv = crate::shader::compile(
+        "eval.comp",
+        &crate::eval::eval_defines(&key),
+        &key.to_string(),
+    )?;
     let module =
         rspirv::dr::load_words(&spirv).map_err(|e| crate::Error::invalid(e.to_string()))?;
     // Component count of each float scalar or vector type.

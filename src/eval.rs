@@ -94,9 +94,15 @@ pub const MAX_ROUGH_PER_INVOCATION: usize = 4096;
 /// their RGB floats are `3 · DIRS_PER_INVOCATION / 4` 16-byte stores per roughness value.
 pub const DIRS_PER_INVOCATION: usize = 8;
 
-/// The `#define`s an `eval.comp` build takes from this module's constants.
+/// The `#define`s the evaluation kernels (`eval.comp`, `bench_lambert.comp`) and the write probe
+/// take from this module's constants.
 pub fn kernel_defines() -> String {
     format!("#define EVAL_DIRS {DIRS_PER_INVOCATION}u\n")
+}
+
+/// The `#define` preamble of `eval.comp` for a variant: its terms and [`kernel_defines`].
+pub fn eval_defines(key: &VariantKey) -> String {
+    format!("{}{}", key.defines(), kernel_defines())
 }
 
 /// Local size of the evaluation kernels.
@@ -559,10 +565,10 @@ impl Evaluator {
     ) -> Result<GpuRun> {
         let t0 = Instant::now();
         let (variant, defines) = match layout {
-            Layout::Grid { .. } => (key.to_string(), key.defines()),
+            Layout::Grid { .. } => (key.to_string(), eval_defines(key)),
             Layout::Points(_) => (
                 format!("{key},points"),
-                format!("{}#define POINT_LIST 1\n", key.defines()),
+                format!("{}#define POINT_LIST 1\n", eval_defines(key)),
             ),
         };
         let local = std::env::var("VKBRDF_LOCAL_SIZE")
@@ -577,8 +583,7 @@ impl Evaluator {
         let tables_ubo = matches!(layout, Layout::Grid { .. }) && table.len() <= ubo_vec4s * 4;
         let rough_ubo = rough.len() <= ubo_vec4s;
         let mut extra = format!(
-            "#define UBO_VEC4S {ubo_vec4s}\n#define EVAL_LOCAL_SIZE {local}\n{}{}",
-            kernel_defines(),
+            "#define UBO_VEC4S {ubo_vec4s}\n#define EVAL_LOCAL_SIZE {local}\n{}",
             self.stores.defines()
         );
         if !tables_ubo {
@@ -594,18 +599,17 @@ impl Evaluator {
             self.stores.name()
         );
         let defines = format!("{defines}{}{extra}", kernel.defines);
+        let kind = |ubo: bool| {
+            if ubo {
+                Binding::Uniform
+            } else {
+                Binding::Storage
+            }
+        };
         let kinds = [
             Binding::Uniform,
-            if tables_ubo {
-                Binding::Uniform
-            } else {
-                Binding::Storage
-            },
-            if rough_ubo {
-                Binding::Uniform
-            } else {
-                Binding::Storage
-            },
+            kind(tables_ubo),
+            kind(rough_ubo),
             Binding::Storage,
             Binding::Storage,
         ];

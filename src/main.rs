@@ -469,7 +469,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 check_writable(j)?;
             }
             let ev = d.open()?;
-            let rep = parity(&ev, &model, &grid)?;
+            let rep = vkbrdf::parity::run(&ev, &model, &grid)?;
             print_parity(&rep);
             if let Some(j) = &json {
                 write_json(j, &rep)?;
@@ -1106,10 +1106,6 @@ fn eval_stream(model: &mut Model, grid: &Grid, out: &Path, d: &DeviceArgs) -> Re
     Ok(ExitCode::SUCCESS)
 }
 
-fn parity(ev: &Evaluator, model: &Model, grid: &Grid) -> Result<vkbrdf::parity::ParityReport> {
-    Ok(vkbrdf::parity::run(ev, model, grid)?)
-}
-
 fn print_parity(r: &vkbrdf::parity::ParityReport) {
     println!(
         "parity {} [{}] on {}: {} points",
@@ -1226,10 +1222,11 @@ fn run_scene(
                 println!("  {role:<8} {term:<22} {why}");
             }
             let key = model.variant_key();
+            let defines = vkbrdf::eval::eval_defines(&key);
             let spirv =
-                vkbrdf::shader::compile_with("eval.comp", &key.defines(), &key.to_string(), false)?;
+                vkbrdf::shader::compile_with("eval.comp", &defines, &key.to_string(), false)?;
             let fns = vkbrdf::shader::function_names(&spirv)?;
-            let opt = vkbrdf::shader::compile("eval.comp", &key.defines(), &key.to_string())?;
+            let opt = vkbrdf::shader::compile("eval.comp", &defines, &key.to_string())?;
             println!(
                 "  SPIR-V: {} words optimised ({} unoptimised); functions compiled in: {}",
                 opt.len(),
@@ -1254,7 +1251,7 @@ fn run_scene(
             decisions = ds;
         }
         ev.attach_lut(&mut model)?;
-        let rep = parity(&ev, &model, grid)?;
+        let rep = vkbrdf::parity::run(&ev, &model, grid)?;
         all_pass &= rep.pass;
         println!(
             "  [{}] max rel err {:.2e} (tol {:.0e}), kernel {:.1} ms, {:.3e} evals/s: {}",
@@ -1782,7 +1779,7 @@ fn demo(out: &Path, d: &DeviceArgs) -> Result<ExitCode> {
     let mut summary = Vec::new();
     for name in ["ue4", "frostbite"] {
         let model = Model::preset(name)?;
-        let rep = parity(&ev, &model, &grid)?;
+        let rep = vkbrdf::parity::run(&ev, &model, &grid)?;
         print_parity(&rep);
         all_pass &= rep.pass;
         // Throughput of each backend on the same grid, side by side.

@@ -50,8 +50,13 @@ fn struct_offsets(words: &[u32]) -> HashMap<String, Vec<u32>> {
 #[test]
 fn params_and_push_blocks_match_std430() {
     let key = Model::preset("ue4").unwrap().variant_key();
-    let spirv =
-        vkbrdf::shader::compile_with("eval.comp", &key.defines(), "layout-test", false).unwrap();
+    let spirv = vkbrdf::shader::compile_with(
+        "eval.comp",
+        &vkbrdf::eval::eval_defines(&key),
+        "layout-test",
+        false,
+    )
+    .unwrap();
     let s = struct_offsets(&spirv);
     let params = s.get("Params").expect("Params struct in SPIR-V");
     let rust = [

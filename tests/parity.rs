@@ -218,7 +218,8 @@ fn dispatch_rejects_a_binding_over_the_device_range() {
         return;
     };
     let g = ev.gpu();
-    let spirv = vkbrdf::shader::compile("roofline_write.comp", "", "range-test").unwrap();
+    let defines = vkbrdf::eval::kernel_defines();
+    let spirv = vkbrdf::shader::compile("roofline_write.comp", &defines, "range-test").unwrap();
     let p = g.pipeline(&spirv, 1, 12).unwrap();
     let big = g
         .buffer(

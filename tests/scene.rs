@@ -12,8 +12,13 @@ use vkbrdf::scene::load_str;
 
 fn functions(spec: &str) -> Vec<String> {
     let key = Model::parse(spec).unwrap().variant_key();
-    let spirv =
-        vkbrdf::shader::compile_with("eval.comp", &key.defines(), &key.to_string(), false).unwrap();
+    let spirv = vkbrdf::shader::compile_with(
+        "eval.comp",
+        &vkbrdf::eval::eval_defines(&key),
+        &key.to_string(),
+        false,
+    )
+    .unwrap();
     vkbrdf::shader::function_names(&spirv).unwrap()
 }
 
@@ -176,10 +181,13 @@ fn the_hand_written_lambert_kernel_gives_the_same_values() {
     let Some(ev) = common::evaluator() else {
         return;
     };
-    let grid = common::grid("0:90:10", "0:90:10", "0:360:12", &[0.1, 0.5]);
+    // 1300 pairs: not a whole number of invocations, so the last one pads. The hand-written kernel
+    // runs first on an evaluator of its own: a reused output buffer would already hold the
+    // generated kernel's values and hide anything the hand-written one fails to write.
+    let grid = common::grid("0:90:10", "0:90:10", "0:360:13", &[0.1, 0.5]);
     let m = Model::parse("diffuse=lambert").unwrap();
-    let ours = ev.eval(&m, &grid).unwrap().values;
-    let hand = ev
+    let fresh = vkbrdf::Evaluator::new(&Default::default()).unwrap();
+    let hand = fresh
         .eval_kernel(
             vkbrdf::eval::Kernel {
                 entry: "bench_lambert.comp",
@@ -190,6 +198,8 @@ fn the_hand_written_lambert_kernel_gives_the_same_values() {
         )
         .unwrap()
         .values;
+    let ours = ev.eval(&m, &grid).unwrap().values;
+    assert_eq!(ours.len(), hand.len());
     for (a, b) in ours.iter().zip(&hand) {
         assert!((a - b).abs() <= 1e-7 * b.abs(), "{a} vs {b}");
     }
