@@ -1,7 +1,7 @@
 #version 450
 // Grid evaluation. Each invocation takes EVAL_DIRS (8) consecutive direction pairs of the chunk,
 // computes their geometry once and loops over the chunk's roughness values; per roughness it
-// writes the 8 × RGB = 24 floats as six 16-byte stores (store.glsl). Small read-only inputs live
+// writes the 8 × RGB = 24 floats, 96 bytes, 32 at a time (store.glsl). Small read-only inputs live
 // in uniform buffers. Why: llvmpipe compiles every storage-buffer access lane by lane (a loop in
 // Mesa 22, unrolled in Mesa 25) and pays a fixed cost per invocation, so few, wide stores, many
 // pairs per invocation and no storage-buffer loads in the loop are what make it fast (measured in
@@ -52,7 +52,7 @@ layout(push_constant) uniform Push {
     uint row_invocations;
 } pc;
 
-// Pairs per invocation, a multiple of 4: eval::DIRS_PER_INVOCATION, which the host defines.
+// Pairs per invocation, a multiple of 8: eval::DIRS_PER_INVOCATION, which the host defines.
 #ifndef EVAL_DIRS
 #error "EVAL_DIRS is defined by the host (eval::kernel_defines)"
 #endif
@@ -139,7 +139,7 @@ void main() {
         }
     }
 #endif
-    const uint VEC4S = 3u * EVAL_DIRS / 4u; // 16-byte stores per roughness value
+    const uint VEC4S = 3u * EVAL_DIRS / 4u; // 16-byte words per roughness value
     uint stride4 = (pc.dir_count + EVAL_DIRS - 1u) / EVAL_DIRS * VEC4S; // per roughness plane
     Params p = params;
     DirTerms t[EVAL_DIRS];

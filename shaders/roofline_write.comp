@@ -19,8 +19,8 @@ void main() {
     vec4 v = vec4(float(id));
     for (uint k = 0u; k < pc.per; ++k) {
         uint o = (k * pc.count + id) * VEC4S;
-        [[unroll]] for (uint s = 0u; s < VEC4S; ++s) {
-            store_vec4(o + s, v + float(s));
+        [[unroll]] for (uint s = 0u; s < VEC4S; s += 2u) {
+            store_vec4x2(o + s, v + float(s), v + float(s + 1u));
         }
     }
 }

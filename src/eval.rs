@@ -90,9 +90,11 @@ pub struct Chunk {
 /// Most roughness values one invocation loops over (see [`plan_chunks`]).
 pub const MAX_ROUGH_PER_INVOCATION: usize = 4096;
 
-/// Consecutive direction pairs per invocation of `eval.comp` (its `EVAL_DIRS`, a multiple of 4):
-/// their RGB floats are `3 · DIRS_PER_INVOCATION / 4` 16-byte stores per roughness value.
+/// Consecutive direction pairs per invocation of `eval.comp` (its `EVAL_DIRS`, a multiple of 8):
+/// their RGB floats are `3 · DIRS_PER_INVOCATION / 4` 16-byte words per roughness value, stored 32
+/// bytes at a time.
 pub const DIRS_PER_INVOCATION: usize = 8;
+const _: () = assert!(DIRS_PER_INVOCATION % 8 == 0, "store.glsl stores 32 bytes at a time");
 
 /// The `#define`s the evaluation kernels (`eval.comp`, `bench_lambert.comp`) and the write probe
 /// take from this module's constants.
@@ -260,15 +262,18 @@ pub fn ubo_vec4s(info: &DeviceInfo) -> usize {
     (info.max_uniform_buffer_range.min(65536) / 16) as usize
 }
 
-/// How `eval.comp` and the write probe store each 16-byte output word (`shaders/store.glsl`).
+/// How `eval.comp` and the write probe store their output, 32 bytes at a time
+/// (`shaders/store.glsl`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum OutputStores {
-    /// One vec4 store: the coalesced store on GPUs, and the faster form on Mesa 22's llvmpipe.
+    /// Two vec4 stores: the coalesced store on GPUs, and the faster form on Mesa 22's llvmpipe.
     Vec4,
-    /// Two 64-bit words, bits unchanged: Mesa 25's llvmpipe compiles each stored component into
-    /// a bounds-checked scalar store per lane, so this halves their number (`ue4` about 1.2×
-    /// faster, benches/NOTES.md attempt 24). Needs shaderInt64.
+    /// One store of four 64-bit words, bits unchanged: Mesa 25's llvmpipe compiles each stored
+    /// component into a bounds-checked scalar store per lane and each store into a per-lane mask
+    /// test, so few, wide components are cheapest (`ue4` about 1.2× faster with two 64-bit words
+    /// per 16 bytes, about 1.06× more with four per 32; benches/NOTES.md attempts 24 and 32).
+    /// Needs shaderInt64.
     Pairs64,
 }
 
