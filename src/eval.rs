@@ -94,7 +94,10 @@ pub const MAX_ROUGH_PER_INVOCATION: usize = 4096;
 /// their RGB floats are `3 · DIRS_PER_INVOCATION / 4` 16-byte words per roughness value, stored 32
 /// bytes at a time.
 pub const DIRS_PER_INVOCATION: usize = 8;
-const _: () = assert!(DIRS_PER_INVOCATION % 8 == 0, "store.glsl stores 32 bytes at a time");
+const _: () = assert!(
+    DIRS_PER_INVOCATION % 8 == 0,
+    "store.glsl stores 32 bytes at a time"
+);
 
 /// The `#define`s the evaluation kernels (`eval.comp`, `bench_lambert.comp`) and the write probe
 /// take from this module's constants.
