@@ -689,9 +689,10 @@ impl Evaluator {
                 ))
             })?;
             // The reservation proved the memory is there; a zeroed allocation (calloc: fresh
-            // zero pages, no fill pass) replaces it, and every element is overwritten below.
+            // zero pages, no fill pass, asking for huge pages: vk::host) replaces it, and every
+            // element is overwritten below.
             drop(values);
-            values = vec![0.0f32; total];
+            values = crate::vk::host::zeroed_vec(total);
         }
         let bar = progress((dirs * roughs) as u64, "gpu points");
         let mut kernel_s = 0.0;
@@ -855,7 +856,8 @@ pub fn eval_cpu_key<T: Real>(
         Layout::Grid { ni, no, np } => ni * no * np,
         Layout::Points(p) => p,
     };
-    let mut out = vec![T::zero(); dirs * rough.len() * 3];
+    // The same huge-page backing as the GPU path's result, so the two compare like for like.
+    let mut out = crate::vk::host::zeroed_vec(dirs * rough.len() * 3);
     const BLOCK: usize = 4096;
     for (j, plane) in out.chunks_mut((dirs * 3).max(1)).enumerate() {
         let re = rough[j];
