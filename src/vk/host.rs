@@ -22,6 +22,12 @@ pub fn zeroed_vec<T: Clone + num_traits::Zero>(n: usize) -> Vec<T> {
 
 /// Asks the kernel to back the whole 2 MiB pages inside `v` with transparent huge pages. Contents
 /// are unchanged; a slice smaller than 2 MiB, or a system without THP, is left as it is.
+///
+/// ```
+/// let mut v = vec![1.5f32; 1 << 20];
+/// vkbrdf::vk::host::advise_huge_pages(&mut v);
+/// assert!(v.iter().all(|&x| x == 1.5));
+/// ```
 pub fn advise_huge_pages<T>(v: &mut [T]) {
     #[cfg(target_os = "linux")]
     {
