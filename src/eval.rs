@@ -235,6 +235,10 @@ pub struct Evaluator {
     pub chunk_bytes: usize,
     /// The output store form: [`OutputStores::for_device`] unless `VKBRDF_STORES` names one.
     pub stores: OutputStores,
+    /// Fill the output buffer with NaN bits (all bytes 0xFF) before every dispatch, so a kernel
+    /// that leaves part of its output unwritten reads back NaN, not the reused buffer's previous
+    /// values, and fails parity. For tests (one fill pass per dispatch); off by default.
+    pub poison_output: bool,
 }
 
 /// An output buffer on loan from [`Evaluator::output_buffer`]; goes back to the spare slot on drop.
@@ -247,6 +251,12 @@ impl std::ops::Deref for OutputLoan<'_> {
     type Target = Buffer;
     fn deref(&self) -> &Buffer {
         self.buf.as_ref().expect("present until drop")
+    }
+}
+
+impl std::ops::DerefMut for OutputLoan<'_> {
+    fn deref_mut(&mut self) -> &mut Buffer {
+        self.buf.as_mut().expect("present until drop")
     }
 }
 
@@ -371,6 +381,7 @@ impl Evaluator {
             tables: Mutex::new(HashMap::new()),
             spare_output: Mutex::new(None),
             chunk_bytes,
+            poison_output: false,
         })
     }
 
@@ -657,7 +668,7 @@ impl Evaluator {
         } else {
             ChunkOrder::AllRoughness
         };
-        let (chunks, obuf) = loop {
+        let (chunks, mut obuf) = loop {
             let chunks = plan_chunks(
                 dirs,
                 roughs,
@@ -712,6 +723,9 @@ impl Evaluator {
                 n_phi: n[2] as u32,
                 row_invocations: row,
             };
+            if self.poison_output {
+                obuf.fill(0xff)?;
+            }
             kernel_s += g.dispatch(
                 &pipe,
                 &[&pbuf, &tbuf, &rbuf, &obuf, &lbuf],

@@ -132,6 +132,7 @@ fn chunked_dispatch_equals_one_dispatch() {
         // A second evaluator with a tiny chunk budget forces many dispatches.
         let mut small = vkbrdf::Evaluator::with_validation(&Default::default(), true).unwrap();
         small.chunk_bytes = 12 * 1000;
+        small.poison_output = true;
         let parts = small.eval(&model, &grid).unwrap();
         assert!(parts.chunks > 3, "{} chunks", parts.chunks);
         assert_eq!(whole.values, parts.values);
@@ -249,6 +250,8 @@ fn both_output_store_forms_write_the_same_bits() {
     let mut b = vkbrdf::Evaluator::with_validation(&Default::default(), true).unwrap();
     a.stores = OutputStores::Vec4;
     b.stores = OutputStores::Pairs64;
+    a.poison_output = true;
+    b.poison_output = true;
     // Both geometry paths (φ count a multiple of 4 or not) and a padded last invocation.
     for phi in ["0:360:29", "0:360:36"] {
         let grid = common::grid("0:90:7", "0:90:5", phi, &[0.01, 0.3, 1.0]);

@@ -186,7 +186,8 @@ fn the_hand_written_lambert_kernel_gives_the_same_values() {
     // generated kernel's values and hide anything the hand-written one fails to write.
     let grid = common::grid("0:90:10", "0:90:10", "0:360:13", &[0.1, 0.5]);
     let m = Model::parse("diffuse=lambert").unwrap();
-    let fresh = vkbrdf::Evaluator::new(&Default::default()).unwrap();
+    let mut fresh = vkbrdf::Evaluator::new(&Default::default()).unwrap();
+    fresh.poison_output = true;
     let hand = fresh
         .eval_kernel(
             vkbrdf::eval::Kernel {

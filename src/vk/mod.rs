@@ -323,6 +323,14 @@ impl Buffer {
         dst[..data.len()].copy_from_slice(data);
         Ok(())
     }
+    /// Sets every byte of the buffer to `byte`.
+    pub fn fill(&mut self, byte: u8) -> Result<()> {
+        self.alloc
+            .mapped_slice_mut()
+            .ok_or_else(|| Error::invalid("buffer memory is not host-visible"))?
+            .fill(byte);
+        Ok(())
+    }
     /// The buffer's bytes, readable after the dispatch that wrote them finished.
     pub fn read(&self) -> Result<&[u8]> {
         let s = self

@@ -7,12 +7,19 @@ use vkbrdf::Evaluator;
 use vkbrdf::grid::{Axis, Grid};
 use vkbrdf::vk::DeviceSelector;
 
-/// The device under test (lavapipe in CI), with VK_LAYER_KHRONOS_validation on when installed.
+/// The device under test (lavapipe in CI), with VK_LAYER_KHRONOS_validation on when installed and
+/// the output poisoned before every dispatch ([`Evaluator::poison_output`]).
 /// Without a device the test fails saying what to install, unless VKBRDF_SKIP_GPU_TESTS=1.
 pub fn evaluator() -> Option<&'static Evaluator> {
     static EV: OnceLock<Result<Evaluator, String>> = OnceLock::new();
     let ev = EV.get_or_init(|| {
-        Evaluator::with_validation(&DeviceSelector::Auto, true).map_err(|e| e.to_string())
+        Evaluator::with_validation(&DeviceSelector::Auto, true)
+            .map(|mut e| {
+                // Unwritten output reads back NaN, never a previous run's values.
+                e.poison_output = true;
+                e
+            })
+            .map_err(|e| e.to_string())
     });
     match ev {
         Ok(e) => Some(e),
