@@ -181,14 +181,12 @@ fn the_hand_written_lambert_kernel_gives_the_same_values() {
     let Some(ev) = common::evaluator() else {
         return;
     };
-    // 1300 pairs: not a whole number of invocations, so the last one pads. The hand-written kernel
-    // runs first on an evaluator of its own: a reused output buffer would already hold the
-    // generated kernel's values and hide anything the hand-written one fails to write.
+    // 1300 pairs: not a whole number of invocations, so the last one pads. The shared evaluator
+    // poisons its reused output buffer before every dispatch, so anything the hand-written kernel
+    // fails to write reads back NaN rather than the generated kernel's values.
     let grid = common::grid("0:90:10", "0:90:10", "0:360:13", &[0.1, 0.5]);
     let m = Model::parse("diffuse=lambert").unwrap();
-    let mut fresh = vkbrdf::Evaluator::new(&Default::default()).unwrap();
-    fresh.poison_output = true;
-    let hand = fresh
+    let hand = ev
         .eval_kernel(
             vkbrdf::eval::Kernel {
                 entry: "bench_lambert.comp",
