@@ -68,9 +68,8 @@ void main() {
         f[3u * k + 1u] = v.g;
         f[3u * k + 2u] = v.b;
     }
-    const uint VEC4S = 3u * EVAL_DIRS / 4u;
-    uint stride4 = (pc.dir_count + EVAL_DIRS - 1u) / EVAL_DIRS * VEC4S;
+    uint plane = plane_words(pc.dir_count);
     for (uint j = 0u; j < pc.rough_count; ++j) {
-        store_pairs(j * stride4 + inv * VEC4S, f);
+        store_pairs(j * plane + inv * PAIR_WORDS, f);
     }
 }

@@ -139,8 +139,7 @@ void main() {
         }
     }
 #endif
-    const uint VEC4S = 3u * EVAL_DIRS / 4u; // 16-byte words per roughness value
-    uint stride4 = (pc.dir_count + EVAL_DIRS - 1u) / EVAL_DIRS * VEC4S; // per roughness plane
+    uint plane = plane_words(pc.dir_count);
     Params p = params;
     DirTerms t[EVAL_DIRS];
     [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {
@@ -155,6 +154,6 @@ void main() {
             f[3u * k + 1u] = v.g;
             f[3u * k + 2u] = v.b;
         }
-        store_pairs(j * stride4 + inv * VEC4S, f);
+        store_pairs(j * plane + inv * PAIR_WORDS, f);
     }
 }

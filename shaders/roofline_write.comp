@@ -15,11 +15,10 @@ void main() {
     if (id >= pc.count) {
         return;
     }
-    const uint VEC4S = 3u * EVAL_DIRS / 4u;
     vec4 v = vec4(float(id));
     for (uint k = 0u; k < pc.per; ++k) {
-        uint o = (k * pc.count + id) * VEC4S;
-        [[unroll]] for (uint s = 0u; s < VEC4S; s += 2u) {
+        uint o = (k * pc.count + id) * PAIR_WORDS;
+        [[unroll]] for (uint s = 0u; s < PAIR_WORDS; s += 2u) {
             store_vec4x2(o + s, v + float(s), v + float(s + 1u));
         }
     }

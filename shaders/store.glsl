@@ -30,11 +30,20 @@ void store_vec4x2(uint i, vec4 a, vec4 b) {
 #endif
 
 #ifdef EVAL_DIRS
+// 16-byte words of an invocation's EVAL_DIRS RGB values for one roughness value.
+const uint PAIR_WORDS = 3u * EVAL_DIRS / 4u;
+
+// 16-byte words of one roughness plane of a chunk of dir_count pairs: dir_count rounded up to
+// whole invocations (eval::dir_stride; the host skips the padding).
+uint plane_words(uint dir_count) {
+    return (dir_count + EVAL_DIRS - 1u) / EVAL_DIRS * PAIR_WORDS;
+}
+
 // The RGB values of an invocation's EVAL_DIRS pairs for one roughness value, f[3k + c] for pair k,
-// as 3 · EVAL_DIRS / 4 aligned 16-byte words from 16-byte index o (even; EVAL_DIRS is a
+// as PAIR_WORDS aligned 16-byte words from 16-byte index o (even; EVAL_DIRS is a
 // multiple of 8, asserted with eval::DIRS_PER_INVOCATION).
 void store_pairs(uint o, float f[3u * EVAL_DIRS]) {
-    [[unroll]] for (uint s = 0u; s < 3u * EVAL_DIRS / 4u; s += 2u) {
+    [[unroll]] for (uint s = 0u; s < PAIR_WORDS; s += 2u) {
         store_vec4x2(o + s, vec4(f[4u * s], f[4u * s + 1u], f[4u * s + 2u], f[4u * s + 3u]),
                      vec4(f[4u * s + 4u], f[4u * s + 5u], f[4u * s + 6u], f[4u * s + 7u]));
     }
