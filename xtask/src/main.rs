@@ -1,6 +1,9 @@
 //! `cargo xtask demo` and `cargo xtask test`: install the system packages vkbrdf needs (apt, when
 //! root; otherwise print the command), then run the demo or the whole test suite. On Debian 12 the
 //! lavapipe driver comes from Debian's bookworm-backports (Mesa 25) unless `VKBRDF_SYSTEM_MESA=1`.
+//! `cargo xtask mesa-runtime [cargo ARGS | PROGRAM ARGS]`: a private newer lavapipe (runtime.rs).
+
+mod runtime;
 
 use std::process::{Command, ExitCode};
 
@@ -181,6 +184,33 @@ fn cargo() -> Command {
     Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
 }
 
+/// Fetches the runtime if needed, then runs `cargo ARGS` with the runtime as cargo's runner (the
+/// binaries cargo runs, tests and benchmarks included, start under it) or `PROGRAM ARGS` under it.
+fn mesa_runtime(rest: &[String]) -> bool {
+    let root = runtime::dir();
+    let version = match runtime::ensure(&root) {
+        Ok(v) => v,
+        Err(e) => {
+            eprintln!("xtask: {e}");
+            return false;
+        }
+    };
+    let run_script = runtime::launcher(&root);
+    match rest.split_first() {
+        None => {
+            eprintln!(
+                "xtask: Mesa {version} lavapipe: `{} PROGRAM [ARGS…]`, or `cargo xtask mesa-runtime cargo test …`",
+                run_script.display()
+            );
+            true
+        }
+        Some((c, args)) if c == "cargo" => run(cargo()
+            .args(args)
+            .env("CARGO_TARGET_X86_64_UNKNOWN_LINUX_GNU_RUNNER", &run_script)),
+        Some(_) => run(Command::new(&run_script).args(rest)),
+    }
+}
+
 fn main() -> ExitCode {
     let task = std::env::args().nth(1).unwrap_or_default();
     let rest: Vec<String> = std::env::args().skip(2).collect();
@@ -200,8 +230,12 @@ fn main() -> ExitCode {
                 _ => true,
             }
         }
+        "mesa-runtime" => mesa_runtime(&rest),
         _ => {
-            eprintln!("usage: cargo xtask demo|test|setup [extra args]");
+            eprintln!(
+                "usage: cargo xtask demo|test|setup [extra args]\n       \
+                 cargo xtask mesa-runtime [cargo ARGS… | PROGRAM ARGS…]"
+            );
             false
         }
     };
