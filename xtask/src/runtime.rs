@@ -55,6 +55,9 @@ pub fn ensure(root: &Path) -> Result<String, String> {
     if let Some(v) = ready_version(root) {
         return Ok(v);
     }
+    if std::env::consts::ARCH != "x86_64" {
+        return Err("mesa-runtime fetches amd64 packages and runs only on x86_64".into());
+    }
     if !Path::new(KEYRING).exists() {
         return Err(format!(
             "mesa-runtime needs Debian's archive keyring ({KEYRING}: apt-get install debian-archive-keyring)"
