@@ -286,7 +286,8 @@ pub enum OutputStores {
     /// component into a bounds-checked scalar store per lane and each store into a per-lane mask
     /// test, so few, wide components are cheapest (`ue4` about 1.2× faster with two 64-bit words
     /// per 16 bytes, about 1.06× more with four per 32; benches/NOTES.md attempts 24 and 32).
-    /// Needs shaderInt64.
+    /// Mesa 26 turns each component into an AVX-512 scatter instead, and there too it beats
+    /// [`OutputStores::Vec4`] (attempt 42). Needs shaderInt64.
     Pairs64,
 }
 
