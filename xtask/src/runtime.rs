@@ -34,12 +34,12 @@ pub fn launcher(root: &Path) -> PathBuf {
     root.join("run")
 }
 
+/// `super::run` (prints the command, runs it) with an error naming `what` when it fails.
 fn run_ok(cmd: &mut Command, what: &str) -> Result<(), String> {
-    eprintln!("xtask: running {cmd:?}");
-    match cmd.status() {
-        Ok(s) if s.success() => Ok(()),
-        Ok(s) => Err(format!("{what} failed ({s})")),
-        Err(e) => Err(format!("{what}: cannot start: {e}")),
+    if super::run(cmd) {
+        Ok(())
+    } else {
+        Err(format!("{what} failed"))
     }
 }
 
