@@ -277,6 +277,42 @@ pub struct BenchReport {
     pub cost: Cost,
     /// Runs per figure (after one warm-up).
     pub runs: usize,
+    /// Every timed run's figures, in run order, so a reader can see the spread behind the medians
+    /// on a shared machine.
+    pub samples: BenchSamples,
+}
+
+/// Per-run figures of a [`BenchReport`], in run order (one entry per timed run).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct BenchSamples {
+    /// Kernel time (timestamps), s.
+    pub gpu_kernel_s: Vec<f64>,
+    /// Upload, dispatch and readback, s.
+    pub gpu_end_to_end_s: Vec<f64>,
+    /// CPU twin in f32, s.
+    pub cpu_f32_s: Vec<f64>,
+    /// CPU twin in f64, s.
+    pub cpu_f64_s: Vec<f64>,
+    /// FMA probe, flop/s (the pass run just before each run).
+    pub fma_flops_per_s: Vec<f64>,
+    /// Write probe, bytes/s (the pass run just before each run).
+    pub write_bytes_per_s: Vec<f64>,
+}
+
+impl BenchSamples {
+    /// Lowest and highest kernel rate over the runs, evaluations/s.
+    ///
+    /// ```
+    /// let s = vkbrdf::bench::BenchSamples { gpu_kernel_s: vec![0.5, 0.25, 1.0], ..Default::default() };
+    /// assert_eq!(s.kernel_rate_range(100), Some((100.0, 400.0)));
+    /// assert_eq!(vkbrdf::bench::BenchSamples::default().kernel_rate_range(100), None);
+    /// ```
+    pub fn kernel_rate_range(&self, points: usize) -> Option<(f64, f64)> {
+        let n = points as f64;
+        let fastest = self.gpu_kernel_s.iter().copied().reduce(f64::min)?;
+        let slowest = self.gpu_kernel_s.iter().copied().reduce(f64::max)?;
+        Some((n / slowest, n / fastest))
+    }
 }
 
 /// Benchmarks one model on one grid, every backend side by side.
@@ -296,6 +332,7 @@ pub fn bench(
     let probes = Probes::new(ev)?;
     let (mut k, mut e2e, mut c32, mut c64) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut rf, mut rw) = (vec![roof.flops_per_s], vec![roof.write_bytes_per_s]);
+    let mut samples = BenchSamples::default();
     for _ in 0..runs {
         // Interleaved so that drift on a shared machine hits every backend and the roofline alike.
         let (a, b) = probes.once(ev)?;
@@ -312,7 +349,13 @@ pub fn bench(
         let t = Instant::now();
         let _v: Vec<f64> = eval_cpu(&model, grid, &dirs);
         c64.push(t.elapsed().as_secs_f64());
+        samples.fma_flops_per_s.push(a);
+        samples.write_bytes_per_s.push(b);
     }
+    samples.gpu_kernel_s.clone_from(&k);
+    samples.gpu_end_to_end_s.clone_from(&e2e);
+    samples.cpu_f32_s.clone_from(&c32);
+    samples.cpu_f64_s.clone_from(&c64);
     let roof = Roofline {
         flops_per_s: median(rf),
         write_bytes_per_s: median(rw),
@@ -338,5 +381,6 @@ pub fn bench(
         roofline: roof,
         cost,
         runs,
+        samples,
     })
 }

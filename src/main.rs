@@ -785,6 +785,17 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 );
                 reps.push(r);
             }
+            // The medians' spread: on a shared machine one busy run moves a figure by 2×.
+            if runs > 1 {
+                let spread: Vec<String> = reps
+                    .iter()
+                    .filter_map(|r| {
+                        let (lo, hi) = r.samples.kernel_rate_range(r.points)?;
+                        Some(format!("{} {lo:.2e}–{hi:.2e}", r.model))
+                    })
+                    .collect();
+                println!("gpu kernel/s over the {runs} runs: {}", spread.join(", "));
+            }
             if let Some(p) = &json {
                 write_json(p, &reps)?;
             }

@@ -33,7 +33,7 @@ fn bench_reports_every_key() {
         "{roof:?}"
     );
     let grid = common::grid("0:90:10", "0:90:10", "0:360:12", &[0.1, 0.5]);
-    let r = bench(ev, &Model::preset("ue4").unwrap(), &grid, 1, roof).unwrap();
+    let r = bench(ev, &Model::preset("ue4").unwrap(), &grid, 2, roof).unwrap();
     let v = serde_json::to_value(&r).unwrap();
     for k in [
         "device",
@@ -52,6 +52,24 @@ fn bench_reports_every_key() {
     ] {
         assert!(!v[k].is_null(), "missing {k}");
     }
+    // One sample per timed run, and the reported median is one of them.
+    for k in [
+        "gpu_kernel_s",
+        "gpu_end_to_end_s",
+        "cpu_f32_s",
+        "cpu_f64_s",
+        "fma_flops_per_s",
+        "write_bytes_per_s",
+    ] {
+        assert_eq!(
+            v["samples"][k].as_array().map(Vec::len),
+            Some(2),
+            "samples.{k}"
+        );
+    }
+    assert!(r.samples.gpu_kernel_s.contains(&r.gpu_kernel_s));
+    let (lo, hi) = r.samples.kernel_rate_range(r.points).unwrap();
+    assert!(lo <= r.gpu_evals_per_s && r.gpu_evals_per_s <= hi);
     // The store form the evaluator uses, by the name `VKBRDF_STORES` takes.
     assert_eq!(v["output_stores"], ev.stores.name());
     assert!(r.fraction_of_roofline > 0.0 && r.gpu_evals_per_s > 0.0);
