@@ -507,3 +507,82 @@ fn streaming_gives_the_same_file_as_one_piece() {
     ]);
     assert!(!r.status.success() && stderr(&r).contains("--stream evaluates on the GPU"));
 }
+
+#[test]
+fn ab_compare_alternates_and_reports_ratios() {
+    // benches/ab_compare.py with the same binary on both sides: the protocol's bookkeeping
+    // (order, one figure per side and pair, ratios from those figures), not a speed claim.
+    if !gpu() {
+        return;
+    }
+    let Some(py) = ["python3", "/usr/bin/python3"]
+        .into_iter()
+        .find(|p| Command::new(p).arg("--version").output().is_ok())
+    else {
+        panic!("python3 is needed by benches/ab_compare.py (apt-get install python3)");
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let j = dir.path().join("ab.json");
+    let bin = env!("CARGO_BIN_EXE_vkbrdf");
+    let o = Command::new(py)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "benches/ab_compare.py",
+            "--a",
+            bin,
+            "--b",
+            bin,
+            "--pairs",
+            "2",
+        ])
+        .args(["--json", j.to_str().unwrap(), "--"])
+        .args(["--model", "ue4", "--model", "diffuse=lambert"])
+        .args([
+            "--theta-i",
+            "0:90:6",
+            "--theta-o",
+            "0:90:6",
+            "--phi",
+            "0:360:8",
+        ])
+        .args(["--roughness", "0.2,0.7", "--runs", "1"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("pair 1/2 (A first)") && out.contains("pair 2/2 (B first)"),
+        "{out}"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&j).unwrap()).unwrap();
+    for m in ["ue4", "diffuse=lambert"] {
+        let r = &v["models"][m];
+        let a = r["a_gpu_evals_per_s"].as_array().unwrap();
+        let b = r["b_gpu_evals_per_s"].as_array().unwrap();
+        let q = r["ratio_b_over_a"].as_array().unwrap();
+        assert_eq!((a.len(), b.len(), q.len()), (2, 2, 2), "{m}");
+        for i in 0..2 {
+            let want = b[i].as_f64().unwrap() / a[i].as_f64().unwrap();
+            assert!(
+                (q[i].as_f64().unwrap() - want).abs() < 1e-12 * want,
+                "{m} pair {i}"
+            );
+        }
+        assert_eq!(r["pairs"], 2);
+        assert!(r["b_faster"].as_u64().unwrap() <= 2);
+    }
+    // A side that cannot start is one line and a non-zero exit.
+    let o = Command::new(py)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "benches/ab_compare.py",
+            "--a",
+            "/nonexistent/vkbrdf",
+            "--pairs",
+            "1",
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
+}
