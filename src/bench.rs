@@ -132,13 +132,18 @@ fn is_special(ext: u32) -> bool {
 
 /// Counts a variant's float instructions in its optimised SPIR-V, inside and outside the loop.
 pub fn counted_cost(model: &Model) -> Result<Cost> {
+    counted_cost_with(model, "")
+}
+
+/// [`counted_cost`] of the kernel built with extra `#define` lines (the cost report's `USE_POW`).
+pub fn counted_cost_with(model: &Model, defines: &str) -> Result<Cost> {
     use rspirv::dr::Operand;
     use rspirv::spirv::Op;
     let key = model.variant_key();
     let spirv = crate::shader::compile(
         "eval.comp",
-        &crate::eval::eval_defines(&key),
-        &key.to_string(),
+        &format!("{}{defines}", crate::eval::eval_defines(&key)),
+        &format!("{key}|{defines}"),
     )?;
     let module =
         rspirv::dr::load_words(&spirv).map_err(|e| crate::Error::invalid(e.to_string()))?;

@@ -26,6 +26,12 @@ pub struct CostRow {
     pub time_s: f64,
     /// Evaluations (or samples) per second.
     pub per_s: f64,
+    /// Float operations per evaluation counted in the kernel's SPIR-V (the roughness loop plus the
+    /// per-pair setup shared by the grid's roughness values; `bench::counted_cost`): the
+    /// device-independent side of the cost, for rows timed as a GPU kernel.
+    pub flops: Option<f64>,
+    /// Special functions (sqrt, exp, log, pow, trigonometry) per evaluation in the loop, same rows.
+    pub special: Option<f64>,
     /// What the time measures and what the error is against.
     pub note: String,
 }
@@ -47,22 +53,38 @@ fn median(mut t: Vec<f64>) -> f64 {
     t[t.len() / 2]
 }
 
-/// Median kernel time of `reps` runs and the last values.
-fn timed(
+/// Median kernel time of `reps` runs of each configuration, and its values. After one warm-up run
+/// each (pipeline creation, first touch of the output), the configurations run in rounds, one run
+/// each per round with the starting one rotating, so the drift of a shared machine falls on all of
+/// them alike instead of on whichever ran last.
+fn timed_set(
     ev: &Evaluator,
-    k: Kernel<'_>,
-    m: &Model,
+    configs: &[(Kernel<'_>, &Model)],
     grid: &Grid,
     reps: usize,
-) -> Result<(f64, Vec<f32>)> {
-    let mut times = Vec::new();
-    let mut last = Vec::new();
-    for _ in 0..reps {
-        let r = ev.eval_kernel(k, m, grid)?;
-        times.push(r.kernel_s);
-        last = r.values;
+) -> Result<Vec<(f64, Vec<f32>)>> {
+    let mut values = Vec::with_capacity(configs.len());
+    for &(k, m) in configs {
+        values.push(ev.eval_kernel(k, m, grid)?.values);
     }
-    Ok((median(times), last))
+    let mut times = vec![Vec::with_capacity(reps); configs.len()];
+    for round in 0..reps {
+        for j in 0..configs.len() {
+            let c = (round + j) % configs.len();
+            let (k, m) = configs[c];
+            times[c].push(ev.eval_kernel(k, m, grid)?.kernel_s);
+        }
+    }
+    Ok(times.into_iter().map(median).zip(values).collect())
+}
+
+/// The counted cost of a configuration as (flops per evaluation on `grid`, special functions).
+fn counted(k: Kernel<'_>, m: &Model, grid: &Grid) -> Result<(Option<f64>, Option<f64>)> {
+    let c = crate::bench::counted_cost_with(m, k.defines)?;
+    Ok((
+        Some(c.flops_per_eval(grid.roughness.len())),
+        Some(c.special),
+    ))
 }
 
 /// Evaluates a model in f64 on the device (`shaders/eval64.comp`) when its terms exist there and
@@ -129,7 +151,14 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
     let n = grid.points() as f64;
     let reps = if quick { 3 } else { 5 };
     let mut rows = Vec::new();
-    let mut row = |axis: &str, config: String, e: (f64, f64), t: f64, per: f64, note: &str| {
+    let none = (None, None);
+    let mut row = |axis: &str,
+                   config: String,
+                   e: (f64, f64),
+                   t: f64,
+                   per: f64,
+                   fl: (Option<f64>, Option<f64>),
+                   note: &str| {
         rows.push(CostRow {
             axis: axis.into(),
             config,
@@ -137,6 +166,8 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
             rms_rel_err: e.1,
             time_s: t,
             per_s: per,
+            flops: fl.0,
+            special: fl.1,
             note: note.into(),
         });
     };
@@ -146,13 +177,14 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
         let t0 = Instant::now();
         let reference: Vec<f64> = eval_cpu(&m, grid, &rounded_dirs(grid));
         let t64 = t0.elapsed().as_secs_f64();
-        let (t, v) = timed(ev, Kernel::default(), &m, grid, reps)?;
+        let (t, v) = timed_set(ev, &[(Kernel::default(), &m)], grid, reps)?.remove(0);
         row(
             "precision",
             format!("{} gpu f32", p.name),
             errors(&v, &reference, grid),
             t,
             n / t,
+            counted(Kernel::default(), &m, grid)?,
             "GPU kernel; error vs CPU f64",
         );
         if let Some((t, v)) = eval_gpu_f64(ev, &m, grid)? {
@@ -171,6 +203,7 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
                 e,
                 t,
                 n / t,
+                none,
                 "GPU f64 kernel (shaders/eval64.comp); error vs CPU f64",
             );
         }
@@ -180,6 +213,7 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
             (0.0, 0.0),
             t64,
             n / t64,
+            none,
             "CPU f64 wall time on all cores (the GPU f64 kernel covers the presets without exp/log/pow/atan)",
         );
     }
@@ -239,14 +273,19 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
     };
     for (axis, what, configs) in families {
         let reference: Vec<f64> = eval_cpu(&configs[0].1, grid, &rounded_dirs(grid));
-        for (name, m) in &configs {
-            let (t, v) = timed(ev, Kernel::default(), m, grid, reps)?;
+        let set: Vec<(Kernel<'_>, &Model)> = configs
+            .iter()
+            .map(|(_, m)| (Kernel::default(), m))
+            .collect();
+        let timed = timed_set(ev, &set, grid, reps)?;
+        for ((name, m), (t, v)) in configs.iter().zip(timed) {
             row(
                 axis,
                 name.clone(),
                 errors(&v, &reference, grid),
                 t,
                 n / t,
+                counted(Kernel::default(), m, grid)?,
                 &format!("GPU kernel; error vs f64 {what}"),
             );
         }
@@ -255,7 +294,7 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
     for spec in ["ue4", "frostbite"] {
         let m = Model::preset(spec)?;
         let reference: Vec<f64> = eval_cpu(&m, grid, &rounded_dirs(grid));
-        for (name, k) in [
+        let kernels = [
             ("multiplication", Kernel::default()),
             (
                 "pow()",
@@ -264,14 +303,17 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
                     defines: "#define USE_POW 1\n",
                 },
             ),
-        ] {
-            let (t, v) = timed(ev, k, &m, grid, reps)?;
+        ];
+        let set: Vec<(Kernel<'_>, &Model)> = kernels.iter().map(|&(_, k)| (k, &m)).collect();
+        let timed = timed_set(ev, &set, grid, reps)?;
+        for ((name, k), (t, v)) in kernels.into_iter().zip(timed) {
             row(
                 "integer powers",
                 format!("{spec} {name}"),
                 errors(&v, &reference, grid),
                 t,
                 n / t,
+                counted(k, &m, grid)?,
                 "GPU kernel; error vs CPU f64",
             );
         }
@@ -296,6 +338,7 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
             (e.max, e.rms),
             tb,
             (s * s) as f64 / tb,
+            none,
             "build wall time (2^14 samples per node); absolute interpolation error at cell centres (includes MC noise ~1e-4)",
         );
     }
@@ -313,19 +356,21 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
         &[1 << 8, 1 << 10, 1 << 12, 1 << 14, 1 << 16]
     };
     for &c in counts {
-        let t0 = Instant::now();
-        let rows_a = crate::physics::albedo_gpu(
-            ev,
-            &ss,
-            &thetas,
-            &rough,
-            crate::physics::Sampling {
-                samples: c,
-                replicas: 16,
-                seed: 9,
-            },
-        )?;
-        let t = t0.elapsed().as_secs_f64();
+        let sampling = crate::physics::Sampling {
+            samples: c,
+            replicas: 16,
+            seed: 9,
+        };
+        // A warm-up (pipeline, tables), then the median wall time of `reps` dispatches: one
+        // millisecond-long dispatch alone is mostly the machine's noise.
+        let mut rows_a = crate::physics::albedo_gpu(ev, &ss, &thetas, &rough, sampling)?;
+        let mut times = Vec::with_capacity(reps);
+        for _ in 0..reps {
+            let t0 = Instant::now();
+            rows_a = crate::physics::albedo_gpu(ev, &ss, &thetas, &rough, sampling)?;
+            times.push(t0.elapsed().as_secs_f64());
+        }
+        let t = median(times);
         let errs: Vec<f64> = rows_a
             .iter()
             .zip(&exact)
@@ -339,7 +384,8 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
             (max, rms),
             t,
             f64::from(c) * 3.0 / t,
-            "wall time of the furnace dispatch; absolute error vs f64 quadrature",
+            none,
+            "median wall time of the furnace dispatch; absolute error vs f64 quadrature",
         );
     }
     Ok(rows)
@@ -348,11 +394,15 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
 /// The table as Markdown.
 pub fn markdown(rows: &[CostRow]) -> String {
     let mut s = String::from(
-        "| axis | configuration | max rel err | rms rel err | time | per second | measured |\n|---|---|---|---|---|---|---|\n",
+        "| axis | configuration | max rel err | rms rel err | time | per second | flops / special per eval | measured |\n|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
+        let counted = match (r.flops, r.special) {
+            (Some(f), Some(sp)) => format!("{f:.1} / {sp:.2}"),
+            _ => "—".into(),
+        };
         s.push_str(&format!(
-            "| {} | {} | {:.2e} | {:.2e} | {:.2} ms | {:.3e} | {} |\n",
+            "| {} | {} | {:.2e} | {:.2e} | {:.2} ms | {:.3e} | {counted} | {} |\n",
             r.axis,
             r.config,
             r.max_rel_err,

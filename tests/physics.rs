@@ -267,4 +267,22 @@ fn the_cost_report_covers_every_axis() {
         .unwrap();
     assert!(vkbrdf::cost::pareto(&rows, i));
     assert!(vkbrdf::cost::markdown(&rows).lines().count() == rows.len() + 2);
+    // Every row timed as the f32 kernel carries its counted cost, and only those rows do.
+    for r in &rows {
+        let kernel = r.note.starts_with("GPU kernel");
+        assert_eq!(r.flops.is_some(), kernel, "{r:?}");
+        assert_eq!(r.special.is_some(), kernel, "{r:?}");
+    }
+    let cost = |config: &str| {
+        let r = rows.iter().find(|r| r.config == config).unwrap();
+        (r.flops.unwrap(), r.special.unwrap())
+    };
+    // The counts follow the terms: full Oren-Nayar costs more than the fast form, the
+    // height-correlated Smith's square roots are specials, and frostbite's roughness-dependent
+    // integer powers become pow() calls under USE_POW. ue4's one power, Schlick's (1 − cos θd)⁵,
+    // is roughness-free and computed once per direction pair, outside the loop the specials count.
+    assert!(cost("full").0 > 4.0 * cost("fast (sample b)").0);
+    assert!(cost("smith-correlated").1 > cost("schlick").1);
+    assert!(cost("frostbite pow()").1 > cost("frostbite multiplication").1);
+    assert_eq!(cost("ue4 pow()").1, cost("ue4 multiplication").1);
 }
