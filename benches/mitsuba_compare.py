@@ -148,6 +148,7 @@ def main():
         "vkbrdf_driver": b.get("driver"),
         "vkbrdf_gpu_kernel_evals_per_s": b["gpu_evals_per_s"],
         "vkbrdf_gpu_end_to_end_evals_per_s": b["gpu_end_to_end_evals_per_s"],
+        "vkbrdf_gpu_end_to_end_reused_evals_per_s": b.get("gpu_end_to_end_reused_evals_per_s"),
         "vkbrdf_cpu_f32_evals_per_s": b["cpu_f32_evals_per_s"],
         "horizon_points_left_out": int(horizon.sum()) * len(rough),
         "max_rel_diff": float(rel.max()),
@@ -158,6 +159,8 @@ def main():
     print(f"Mitsuba roughconductor eval   {mi_rate:.3e}/s (median of {args.runs})")
     print(f"vkbrdf GPU kernel             {b['gpu_evals_per_s']:.3e}/s")
     print(f"vkbrdf GPU end to end         {b['gpu_end_to_end_evals_per_s']:.3e}/s")
+    if "gpu_end_to_end_reused_evals_per_s" in b:
+        print(f"  into a reused array         {b['gpu_end_to_end_reused_evals_per_s']:.3e}/s")
     print(f"vkbrdf CPU f32 twin           {b['cpu_f32_evals_per_s']:.3e}/s")
     print(f"values: max relative difference {rel.max():.2e}, 99th percentile "
           f"{np.quantile(rel, 0.99):.2e} (relative to max(|mitsuba|, 1e-3 of its maximum); "

@@ -1,5 +1,6 @@
 //! Throughput of every preset, side by side in one run on the same grid: GPU kernel only
-//! (timestamp queries), GPU end to end (upload, dispatch, readback), CPU f32 on all cores, CPU f64.
+//! (timestamp queries), GPU end to end (upload, dispatch, readback into a fresh array, and into one
+//! reused array), CPU f32 on all cores, CPU f64.
 //!
 //! `cargo bench --bench throughput`; set VKBRDF_BENCH_GRID=small for a quick pass.
 
@@ -41,6 +42,11 @@ fn bench(c: &mut Criterion) {
             });
             g.bench_function("gpu_end_to_end", |b| {
                 b.iter(|| ev.eval(&model, &grid).expect("gpu eval"))
+            });
+            // Into one array reused between iterations, as a parameter sweep would.
+            let mut out = vkbrdf::vk::host::zeroed_vec(grid.points() * 3);
+            g.bench_function("gpu_end_to_end_reused", |b| {
+                b.iter(|| ev.eval_into(&model, &grid, &mut out).expect("gpu eval"))
             });
         } else {
             eprintln!("no Vulkan device: GPU benchmarks skipped");

@@ -264,8 +264,12 @@ pub struct BenchReport {
     pub gpu_kernel_s: f64,
     /// points / gpu_kernel_s.
     pub gpu_evals_per_s: f64,
-    /// Including upload, dispatch and readback.
+    /// Including upload, dispatch and readback into a fresh result array (whose first-touch page
+    /// faults a one-off evaluation pays).
     pub gpu_end_to_end_evals_per_s: f64,
+    /// The same into a result array reused between runs (`Evaluator::eval_into`), as a parameter
+    /// sweep would: readback into memory that is already mapped.
+    pub gpu_end_to_end_reused_evals_per_s: f64,
     /// CPU twin in f32 on all cores.
     pub cpu_f32_evals_per_s: f64,
     /// CPU twin in f64 on all cores.
@@ -290,10 +294,13 @@ pub struct BenchReport {
 /// Per-run figures of a [`BenchReport`], in run order (one entry per timed run).
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct BenchSamples {
-    /// Kernel time (timestamps), s.
+    /// Kernel time (timestamps), s: two entries per run, the fresh-array and the reused-array
+    /// evaluation (the kernel does not depend on where the host copies its output).
     pub gpu_kernel_s: Vec<f64>,
-    /// Upload, dispatch and readback, s.
+    /// Upload, dispatch and readback into a fresh array, s.
     pub gpu_end_to_end_s: Vec<f64>,
+    /// The same into a reused array, s.
+    pub gpu_end_to_end_reused_s: Vec<f64>,
     /// CPU twin in f32, s.
     pub cpu_f32_s: Vec<f64>,
     /// CPU twin in f64, s.
@@ -333,6 +340,8 @@ pub fn bench(
     let n = grid.points() as f64;
     let dirs = rounded_dirs(grid);
     let _ = ev.eval(&model, grid)?; // warm-up: compile, first touch
+    let mut reused = crate::vk::host::zeroed_vec(grid.points() * 3);
+    ev.eval_into(&model, grid, &mut reused)?; // its pages mapped once, before the timed runs
 
     let probes = Probes::new(ev)?;
     let (mut k, mut e2e, mut c32, mut c64) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -346,6 +355,13 @@ pub fn bench(
         let t = Instant::now();
         let r = ev.eval(&model, grid)?;
         e2e.push(t.elapsed().as_secs_f64());
+        k.push(r.kernel_s);
+        drop(r);
+        let t = Instant::now();
+        let r = ev.eval_into(&model, grid, &mut reused)?;
+        samples
+            .gpu_end_to_end_reused_s
+            .push(t.elapsed().as_secs_f64());
         k.push(r.kernel_s);
 
         let t = Instant::now();
@@ -378,6 +394,7 @@ pub fn bench(
         gpu_kernel_s: kt,
         gpu_evals_per_s: n / kt,
         gpu_end_to_end_evals_per_s: n / median(e2e),
+        gpu_end_to_end_reused_evals_per_s: n / median(samples.gpu_end_to_end_reused_s.clone()),
         cpu_f32_evals_per_s: n / median(c32),
         cpu_f64_evals_per_s: n / median(c64),
         cpu_threads: rayon::current_num_threads(),

@@ -553,7 +553,7 @@ impl Evaluator {
         layout: Layout,
         rough: &[[f32; 4]],
     ) -> Result<GpuRun> {
-        self.run_core(kernel, key, model, table, layout, rough, None)
+        self.run_core(kernel, key, model, table, layout, rough, Target::Own)
     }
 
     /// Evaluates `model` over `grid` chunk by chunk, handing each chunk's values to `sink` in the
@@ -568,7 +568,47 @@ impl Evaluator {
             &t.dirs,
             Layout::of(grid),
             &t.rough,
-            Some(sink),
+            Target::Sink(sink),
+        )
+    }
+
+    /// Evaluates `model` over `grid` into `out` (`grid.points() * 3` values, the layout of
+    /// [`GpuRun::values`]) instead of a fresh array; the returned run has no values. A caller that
+    /// evaluates many grids of one size (a parameter sweep) reuses its array, so the readback
+    /// writes memory that is already mapped instead of paying the first-touch page faults of a new
+    /// allocation each time.
+    ///
+    /// ```no_run
+    /// use vkbrdf::{Evaluator, Grid, Model};
+    /// let ev = Evaluator::new(&Default::default())?; // a GPU if present, else a CPU device
+    /// let grid = Grid::default_grid();
+    /// let mut out = vec![0f32; grid.points() * 3];
+    /// for metallic in [0.0, 0.5, 1.0] {
+    ///     let mut m = Model::preset("ue4")?;
+    ///     m.set("metallic", &[metallic])?;
+    ///     ev.eval_into(&m, &grid, &mut out)?;
+    ///     // … use `out` before the next evaluation overwrites it
+    /// }
+    /// # Ok::<(), vkbrdf::Error>(())
+    /// ```
+    pub fn eval_into(&self, model: &Model, grid: &Grid, out: &mut [f32]) -> Result<GpuRun> {
+        let want = grid.points() * 3;
+        if out.len() != want {
+            return Err(Error::invalid(format!(
+                "eval_into: the output holds {} values, the grid needs {want} ({} points × RGB)",
+                out.len(),
+                grid.points()
+            )));
+        }
+        let t = grid.tables();
+        self.run_core(
+            Kernel::default(),
+            &model.variant_key(),
+            model,
+            &t.dirs,
+            Layout::of(grid),
+            &t.rough,
+            Target::Into(out),
         )
     }
 
@@ -581,7 +621,7 @@ impl Evaluator {
         table: &[f32],
         layout: Layout,
         rough: &[[f32; 4]],
-        mut sink: Option<&mut ChunkSink<'_>>,
+        mut target: Target<'_, '_>,
     ) -> Result<GpuRun> {
         let t0 = Instant::now();
         let (variant, defines) = match layout {
@@ -664,7 +704,7 @@ impl Evaluator {
         // An allocation failure first retries with smaller chunks (a quarter each time).
         let mut cap = self.chunk_bytes;
         let mut alloc_retries = 0;
-        let order = if sink.is_some() {
+        let order = if matches!(target, Target::Sink(_)) {
             ChunkOrder::File
         } else {
             ChunkOrder::AllRoughness
@@ -693,7 +733,7 @@ impl Evaluator {
         };
         let total = dirs * roughs * 3;
         let mut values = Vec::new();
-        if sink.is_none() {
+        if matches!(target, Target::Own) {
             values.try_reserve_exact(total).map_err(|_| {
                 Error::invalid(format!(
                     "cannot allocate {} bytes of host memory (use --stream to write the grid chunk by chunk)",
@@ -735,27 +775,26 @@ impl Evaluator {
             )?;
             let out: &[f32] = bytemuck::cast_slice(&obuf.read()?[..chunk_bytes(c)]);
             let plane = dir_stride(c.dirs) * 3;
-            match sink.as_mut() {
+            let dest: &mut [f32] = match &mut target {
                 // File-order chunks: roughness-major, directions in order.
-                Some(f) => {
+                Target::Sink(f) => {
                     for j in 0..c.roughs {
                         f(&out[j * plane..j * plane + c.dirs * 3])?;
                     }
+                    &mut []
                 }
-                None => {
-                    // Plane j of the chunk goes to rows rough0 + j, columns dir0.. of the result;
-                    // copied in parallel (a 280 MB result is ~35 ms of memcpy on one core).
-                    values
-                        .par_chunks_mut(dirs * 3)
-                        .skip(c.rough0)
-                        .take(c.roughs)
-                        .zip(out.par_chunks(plane))
-                        .for_each(|(row, src)| {
-                            row[c.dir0 * 3..(c.dir0 + c.dirs) * 3]
-                                .copy_from_slice(&src[..c.dirs * 3]);
-                        });
-                }
-            }
+                Target::Own => &mut values,
+                Target::Into(o) => o,
+            };
+            // Plane j of the chunk goes to rows rough0 + j, columns dir0.. of the result; copied
+            // in parallel (a 280 MB result is ~35 ms of memcpy on one core). Nothing for a sink.
+            dest.par_chunks_mut(dirs * 3)
+                .skip(c.rough0)
+                .take(c.roughs)
+                .zip(out.par_chunks(plane))
+                .for_each(|(row, src)| {
+                    row[c.dir0 * 3..(c.dir0 + c.dirs) * 3].copy_from_slice(&src[..c.dirs * 3]);
+                });
             bar.inc((c.dirs * c.roughs) as u64);
         }
         bar.finish_and_clear();
@@ -782,6 +821,16 @@ impl Layout {
 
 /// Receives a streamed evaluation's values, chunk by chunk, in file order.
 pub type ChunkSink<'a> = dyn FnMut(&[f32]) -> Result<()> + 'a;
+
+/// Where a run's values go.
+enum Target<'s, 'f> {
+    /// A fresh array, returned in [`GpuRun::values`].
+    Own,
+    /// The caller's array ([`Evaluator::eval_into`]).
+    Into(&'s mut [f32]),
+    /// Chunk by chunk to a sink ([`Evaluator::stream`]).
+    Sink(&'s mut ChunkSink<'f>),
+}
 
 /// Which entry point evaluates, with extra defines.
 #[derive(Clone, Copy, Debug)]

@@ -759,10 +759,11 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 g.points()
             );
             println!(
-                "{:<20} {:>12} {:>12} {:>12} {:>12} {:>7} {:>12} {:>9}",
+                "{:<20} {:>12} {:>12} {:>12} {:>12} {:>12} {:>7} {:>12} {:>9}",
                 "model",
                 "gpu kernel/s",
                 "gpu e2e/s",
+                "e2e reuse/s",
                 "cpu f32/s",
                 "cpu f64/s",
                 "flops",
@@ -773,10 +774,11 @@ fn run(cli: Cli) -> Result<ExitCode> {
             for m in &ms {
                 let r = vkbrdf::bench::bench(&ev, m, &g, runs, roof)?;
                 println!(
-                    "{:<20} {:>12.3e} {:>12.3e} {:>12.3e} {:>12.3e} {:>7} {:>12.3e} {:>9.3}",
+                    "{:<20} {:>12.3e} {:>12.3e} {:>12.3e} {:>12.3e} {:>12.3e} {:>7} {:>12.3e} {:>9.3}",
                     r.model,
                     r.gpu_evals_per_s,
                     r.gpu_end_to_end_evals_per_s,
+                    r.gpu_end_to_end_reused_evals_per_s,
                     r.cpu_f32_evals_per_s,
                     r.cpu_f64_evals_per_s,
                     r.cost.flops,

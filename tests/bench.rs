@@ -42,6 +42,7 @@ fn bench_reports_every_key() {
         "gpu_kernel_s",
         "gpu_evals_per_s",
         "gpu_end_to_end_evals_per_s",
+        "gpu_end_to_end_reused_evals_per_s",
         "cpu_f32_evals_per_s",
         "cpu_f64_evals_per_s",
         "cpu_threads",
@@ -53,9 +54,13 @@ fn bench_reports_every_key() {
         assert!(!v[k].is_null(), "missing {k}");
     }
     // One sample per timed run, and the reported median is one of them.
+    assert_eq!(
+        v["samples"]["gpu_kernel_s"].as_array().map(Vec::len),
+        Some(4)
+    );
     for k in [
-        "gpu_kernel_s",
         "gpu_end_to_end_s",
+        "gpu_end_to_end_reused_s",
         "cpu_f32_s",
         "cpu_f64_s",
         "fma_flops_per_s",

@@ -136,8 +136,30 @@ fn chunked_dispatch_equals_one_dispatch() {
         let parts = small.eval(&model, &grid).unwrap();
         assert!(parts.chunks > 3, "{} chunks", parts.chunks);
         assert_eq!(whole.values, parts.values);
+        // Into the caller's array, chunked, over values left by another model: every value is
+        // overwritten with the same bits.
+        let mut out = ev
+            .eval(&Model::preset("ue4").unwrap(), &grid)
+            .unwrap()
+            .values;
+        let into = small.eval_into(&model, &grid, &mut out).unwrap();
+        assert!(into.values.is_empty() && into.chunks == parts.chunks);
+        assert_eq!(out, whole.values);
         assert!(small.gpu().take_validation_messages().is_empty());
     }
+    // An array of the wrong size is an error that names both sizes, and nothing is dispatched.
+    let grid = common::grid("0:90:4", "0:90:4", "0:360:8", &[0.5]);
+    let mut short = vec![7.0f32; grid.points() * 3 - 1];
+    let e = ev
+        .eval_into(&Model::preset("ue4").unwrap(), &grid, &mut short)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains(&format!("{}", grid.points() * 3 - 1))
+            && e.contains(&format!("{}", grid.points() * 3)),
+        "{e}"
+    );
+    assert!(short.iter().all(|&x| x == 7.0));
 }
 
 #[test]
