@@ -16,5 +16,8 @@ for d in gaussian beckmann ggx berry; do
   $B slice --model "d=$d,g=smith-correlated,f=none" --term d --rusinkiewicz --size 192 --fix roughness=0.4 --out "$tmp/d-$d.exr" --png "$out/d-$d.png" >/dev/null
 done
 $B slice --model ue4 --x theta-o --y phi --theta-o 0:90:181 --phi 0:360:361 --fix theta-i=60 --fix roughness=0.3 --out "$tmp/ue4-to-phi.exr" --png "$out/ue4-theta-o-phi.png" >/dev/null
+# The throughput table as bars, and the cost report's table and plot (both time the device).
+$B bench --runs 5 --json "$tmp/bench.json" --plot "$out/bench.png" >/dev/null
+$B cost --json docs/cost.json --md docs/cost.md --plot "$out/cost.png" >/dev/null
 rm -rf "$tmp"
 echo "pictures in $out/"

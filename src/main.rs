@@ -262,6 +262,9 @@ enum Cmd {
         /// Write the reports as JSON.
         #[arg(long)]
         json: Option<PathBuf>,
+        /// Bar chart of the table (.png or .svg).
+        #[arg(long)]
+        plot: Option<PathBuf>,
         #[command(flatten)]
         d: DeviceArgs,
     },
@@ -729,10 +732,11 @@ fn run(cli: Cli) -> Result<ExitCode> {
             roughness,
             runs,
             json,
+            plot,
             d,
         } => {
             let g = GridArgs::endpoints(theta_i, theta_o, phi, roughness).build()?;
-            if let Some(p) = &json {
+            for p in json.iter().chain(plot.iter()) {
                 check_writable(p)?;
             }
             if !(1..=100).contains(&runs) {
@@ -800,6 +804,9 @@ fn run(cli: Cli) -> Result<ExitCode> {
             }
             if let Some(p) = &json {
                 write_json(p, &reps)?;
+            }
+            if let Some(p) = &plot {
+                vkbrdf::output::plot::bench_plot(p, &reps)?;
             }
             Ok(ExitCode::SUCCESS)
         }

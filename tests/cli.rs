@@ -184,6 +184,10 @@ fn bad_inputs_fail_cleanly_without_output() {
             &["parity", "--device", "no-such-gpu"],
             "no Vulkan device matches",
         ),
+        (
+            &["bench", "--plot", "/nonexistent-dir/b.png"],
+            "does not exist",
+        ),
     ];
     for (args, want) in cases {
         let r = vkbrdf(args);
@@ -506,6 +510,52 @@ fn streaming_gives_the_same_file_as_one_piece() {
         b.to_str().unwrap(),
     ]);
     assert!(!r.status.success() && stderr(&r).contains("--stream evaluates on the GPU"));
+}
+
+#[test]
+fn bench_writes_its_json_and_plot() {
+    if !gpu() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (j, png) = (dir.path().join("b.json"), dir.path().join("b.png"));
+    let r = vkbrdf(&[
+        "bench",
+        "--model",
+        "ue4",
+        "--model",
+        "diffuse=lambert",
+        "--theta-i",
+        "0:90:6",
+        "--theta-o",
+        "0:90:6",
+        "--phi",
+        "0:360:8",
+        "--roughness",
+        "0.2,0.7",
+        "--runs",
+        "2",
+        "--json",
+        j.to_str().unwrap(),
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let out = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        out.contains("e2e reuse/s") && out.contains("over the 2 runs"),
+        "{out}"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&j).unwrap()).unwrap();
+    assert_eq!(v.as_array().map(Vec::len), Some(2));
+    // A PNG of the plot's size (1000 × 560).
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let (w, h) = (
+        u32::from_be_bytes(bytes[16..20].try_into().unwrap()),
+        u32::from_be_bytes(bytes[20..24].try_into().unwrap()),
+    );
+    assert_eq!((w, h), (1000, 560));
 }
 
 #[test]

@@ -245,3 +245,149 @@ pub fn cost_plot(path: &Path, rows: &[crate::cost::CostRow]) -> Result<()> {
         super::png_out::write_rgb8(path, w as usize, h as usize, &buf)
     }
 }
+
+/// Draws `vkbrdf bench`'s table as grouped bars per model (log scale): GPU kernel with its range
+/// over the runs, GPU end to end into a fresh and into a reused array, CPU f32 and f64, and the
+/// model's roofline bound as a line over its group; to .png or .svg.
+pub fn bench_plot(path: &Path, reps: &[crate::bench::BenchReport]) -> Result<()> {
+    register_font()?;
+    if reps.is_empty() {
+        return Err(Error::invalid("bench plot: no models"));
+    }
+    let svg = path
+        .extension()
+        .is_some_and(|x| x.eq_ignore_ascii_case("svg"));
+    let (w, h) = (1000u32, 560u32);
+    fn draw_bench<DB: DrawingBackend>(
+        root: DrawingArea<DB, plotters::coord::Shift>,
+        reps: &[crate::bench::BenchReport],
+    ) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let e = |x: DrawingAreaErrorKind<DB::ErrorType>| Error::invalid(format!("plot: {x}"));
+        root.fill(&WHITE).map_err(e)?;
+        let bars = |r: &crate::bench::BenchReport| {
+            [
+                r.gpu_evals_per_s,
+                r.gpu_end_to_end_evals_per_s,
+                r.gpu_end_to_end_reused_evals_per_s,
+                r.cpu_f32_evals_per_s,
+                r.cpu_f64_evals_per_s,
+            ]
+        };
+        const NAMES: [&str; 5] = [
+            "GPU kernel (bar: range over the runs)",
+            "GPU end to end",
+            "GPU end to end, reused array",
+            "CPU f32 (all cores)",
+            "CPU f64 (all cores)",
+        ];
+        let all: Vec<f64> = reps
+            .iter()
+            .flat_map(|r| bars(r).into_iter().chain([r.roofline_evals_per_s]))
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .collect();
+        let y0 = all.iter().copied().fold(f64::MAX, f64::min) / 3.0;
+        // Headroom above the tallest bar for the legend.
+        let y1 = all.iter().copied().fold(0.0, f64::max) * 12.0;
+        let n = reps.len() as f64;
+        let r0 = &reps[0];
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!(
+                    "evaluations/s, {} points: {} ({})",
+                    r0.points, r0.device, r0.driver
+                ),
+                ("sans-serif", 18),
+            )
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(64)
+            .build_cartesian_2d(0.0f64..n, (y0..y1).log_scale())
+            .map_err(e)?;
+        let labels: Vec<String> = reps.iter().map(|r| r.model.clone()).collect();
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(reps.len() * 2 + 1)
+            .x_label_formatter(&|x| {
+                let i = x.floor() as usize;
+                if (x - x.floor() - 0.5).abs() < 1e-6 && i < labels.len() {
+                    labels[i].clone()
+                } else {
+                    String::new()
+                }
+            })
+            .y_desc("evaluations / s")
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .draw()
+            .map_err(e)?;
+        let width = 0.8 / NAMES.len() as f64;
+        for (k, name) in NAMES.iter().enumerate() {
+            let color = Palette99::pick(k).to_rgba();
+            let rects: Vec<Rectangle<(f64, f64)>> = reps
+                .iter()
+                .enumerate()
+                .map(|(i, r)| {
+                    let x = i as f64 + 0.1 + k as f64 * width;
+                    Rectangle::new([(x, y0), (x + width * 0.9, bars(r)[k])], color.filled())
+                })
+                .collect();
+            chart
+                .draw_series(rects)
+                .map_err(e)?
+                .label(name.to_string())
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 12, y + 5)], color.filled())
+                });
+        }
+        // The kernel's range over the runs, and the roofline bound over each group.
+        for (i, r) in reps.iter().enumerate() {
+            let x = i as f64 + 0.1 + width * 0.45;
+            if let Some((lo, hi)) = r.samples.kernel_rate_range(r.points) {
+                chart
+                    .draw_series([PathElement::new(
+                        vec![(x, lo), (x, hi)],
+                        BLACK.stroke_width(2),
+                    )])
+                    .map_err(e)?;
+            }
+        }
+        chart
+            .draw_series(reps.iter().enumerate().map(|(i, r)| {
+                let y = r.roofline_evals_per_s;
+                PathElement::new(
+                    vec![(i as f64 + 0.05, y), (i as f64 + 0.95, y)],
+                    RED.stroke_width(2),
+                )
+            }))
+            .map_err(e)?
+            .label("roofline bound of the model")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 12, y)], RED.stroke_width(2)));
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(e)?;
+        root.present().map_err(e)?;
+        Ok(())
+    }
+    if svg {
+        let mut s = String::new();
+        draw_bench(
+            SVGBackend::with_string(&mut s, (w, h)).into_drawing_area(),
+            reps,
+        )?;
+        super::write_bytes(path, s.as_bytes())
+    } else {
+        let mut buf = vec![0u8; (w * h * 3) as usize];
+        draw_bench(
+            BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area(),
+            reps,
+        )?;
+        super::png_out::write_rgb8(path, w as usize, h as usize, &buf)
+    }
+}
