@@ -500,9 +500,28 @@ impl Evaluator {
 
     /// Evaluates `model` over `grid` in f32 on the device, chunked to its limits.
     pub fn eval(&self, model: &Model, grid: &Grid) -> Result<GpuRun> {
+        self.run_grid(Kernel::default(), model, grid, Target::Own)
+    }
+
+    /// A grid's tables and layout through [`Evaluator::run_core`].
+    fn run_grid(
+        &self,
+        kernel: Kernel<'_>,
+        model: &Model,
+        grid: &Grid,
+        target: Target<'_, '_>,
+    ) -> Result<GpuRun> {
         let t = grid.tables();
-        let layout = Layout::of(grid);
-        self.run(&model.variant_key(), model, &t.dirs, layout, &t.rough)
+        let key = model.variant_key();
+        self.run_core(
+            kernel,
+            &key,
+            model,
+            &t.dirs,
+            Layout::of(grid),
+            &t.rough,
+            target,
+        )
     }
 
     /// Evaluates a variant at a list of direction pairs (6 floats each: cos/sin θi, θo, φ).
@@ -531,16 +550,7 @@ impl Evaluator {
     /// Evaluates `model` over `grid` with a kernel variant (another entry point with the same
     /// interface, or extra defines such as `USE_POW` for the cost report).
     pub fn eval_kernel(&self, kernel: Kernel<'_>, model: &Model, grid: &Grid) -> Result<GpuRun> {
-        let t = grid.tables();
-        let layout = Layout::of(grid);
-        self.run_with(
-            kernel,
-            &model.variant_key(),
-            model,
-            &t.dirs,
-            layout,
-            &t.rough,
-        )
+        self.run_grid(kernel, model, grid, Target::Own)
     }
 
     /// [`Evaluator::run`] with a kernel variant.
@@ -560,16 +570,7 @@ impl Evaluator {
     /// output's C order ([roughness][θi][θo][φ][rgb]) instead of keeping them: memory stays bounded
     /// by one chunk whatever the grid. The returned run has no values.
     pub fn stream(&self, model: &Model, grid: &Grid, sink: &mut ChunkSink<'_>) -> Result<GpuRun> {
-        let t = grid.tables();
-        self.run_core(
-            Kernel::default(),
-            &model.variant_key(),
-            model,
-            &t.dirs,
-            Layout::of(grid),
-            &t.rough,
-            Target::Sink(sink),
-        )
+        self.run_grid(Kernel::default(), model, grid, Target::Sink(sink))
     }
 
     /// Evaluates `model` over `grid` into `out` (`grid.points() * 3` values, the layout of
@@ -600,16 +601,7 @@ impl Evaluator {
                 grid.points()
             )));
         }
-        let t = grid.tables();
-        self.run_core(
-            Kernel::default(),
-            &model.variant_key(),
-            model,
-            &t.dirs,
-            Layout::of(grid),
-            &t.rough,
-            Target::Into(out),
-        )
+        self.run_grid(Kernel::default(), model, grid, Target::Into(out))
     }
 
     #[allow(clippy::too_many_arguments)]

@@ -512,6 +512,18 @@ fn streaming_gives_the_same_file_as_one_piece() {
     assert!(!r.status.success() && stderr(&r).contains("--stream evaluates on the GPU"));
 }
 
+/// A grid small enough for `bench` in a test.
+const SMALL_GRID: &[&str] = &[
+    "--theta-i",
+    "0:90:6",
+    "--theta-o",
+    "0:90:6",
+    "--phi",
+    "0:360:8",
+    "--roughness",
+    "0.2,0.7",
+];
+
 #[test]
 fn bench_writes_its_json_and_plot() {
     if !gpu() {
@@ -519,27 +531,11 @@ fn bench_writes_its_json_and_plot() {
     }
     let dir = tempfile::tempdir().unwrap();
     let (j, png) = (dir.path().join("b.json"), dir.path().join("b.png"));
-    let r = vkbrdf(&[
-        "bench",
-        "--model",
-        "ue4",
-        "--model",
-        "diffuse=lambert",
-        "--theta-i",
-        "0:90:6",
-        "--theta-o",
-        "0:90:6",
-        "--phi",
-        "0:360:8",
-        "--roughness",
-        "0.2,0.7",
-        "--runs",
-        "2",
-        "--json",
-        j.to_str().unwrap(),
-        "--plot",
-        png.to_str().unwrap(),
-    ]);
+    let mut args = vec!["bench", "--model", "ue4", "--model", "diffuse=lambert"];
+    args.extend_from_slice(SMALL_GRID);
+    args.extend(["--runs", "2", "--json", j.to_str().unwrap()]);
+    args.extend(["--plot", png.to_str().unwrap()]);
+    let r = vkbrdf(&args);
     assert!(r.status.success(), "{}", stderr(&r));
     let out = String::from_utf8_lossy(&r.stdout);
     assert!(
@@ -587,15 +583,8 @@ fn ab_compare_alternates_and_reports_ratios() {
         ])
         .args(["--json", j.to_str().unwrap(), "--"])
         .args(["--model", "ue4", "--model", "diffuse=lambert"])
-        .args([
-            "--theta-i",
-            "0:90:6",
-            "--theta-o",
-            "0:90:6",
-            "--phi",
-            "0:360:8",
-        ])
-        .args(["--roughness", "0.2,0.7", "--runs", "1"])
+        .args(SMALL_GRID)
+        .args(["--runs", "1"])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));

@@ -31,7 +31,46 @@ fn register_font() -> Result<()> {
     .map_err(Error::invalid)
 }
 
-fn draw<DB: DrawingBackend>(
+/// A figure that draws on any plotters backend, so one function renders it to SVG or PNG.
+trait Figure {
+    /// Width and height in pixels.
+    const SIZE: (u32, u32);
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, plotters::coord::Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static;
+}
+
+/// Renders `fig` to `path`: SVG for a `.svg` extension, PNG otherwise; written atomically.
+fn render<F: Figure>(path: &Path, fig: &F) -> Result<()> {
+    register_font()?;
+    let (w, h) = F::SIZE;
+    if path
+        .extension()
+        .is_some_and(|x| x.eq_ignore_ascii_case("svg"))
+    {
+        let mut s = String::new();
+        fig.draw(SVGBackend::with_string(&mut s, (w, h)).into_drawing_area())?;
+        super::write_bytes(path, s.as_bytes())
+    } else {
+        let mut buf = vec![0u8; (w * h * 3) as usize];
+        fig.draw(BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area())?;
+        super::png_out::write_rgb8(path, w as usize, h as usize, &buf)
+    }
+}
+
+struct Albedo<'a>(&'a CheckReport);
+
+impl Figure for Albedo<'_> {
+    const SIZE: (u32, u32) = (900, 600);
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, plotters::coord::Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        draw_albedo(root, self.0)
+    }
+}
+
+fn draw_albedo<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     r: &CheckReport,
 ) -> Result<()>
@@ -116,43 +155,24 @@ where
 
 /// Draws E(μ) per roughness to `path` (.png or .svg), written atomically.
 pub fn albedo_plot(path: &Path, r: &CheckReport) -> Result<()> {
-    register_font()?;
-    let svg = path
-        .extension()
-        .is_some_and(|x| x.eq_ignore_ascii_case("svg"));
-    let (w, h) = (900u32, 600u32);
-    if svg {
-        let mut s = String::new();
-        draw(
-            SVGBackend::with_string(&mut s, (w, h)).into_drawing_area(),
-            r,
-        )?;
-        super::write_bytes(path, s.as_bytes())
-    } else {
-        let mut buf = vec![0u8; (w * h * 3) as usize];
-        draw(
-            BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area(),
-            r,
-        )?;
-        super::png_out::write_rgb8(path, w as usize, h as usize, &buf)
-    }
+    render(path, &Albedo(r))
 }
 
 /// Draws error against time for the cost report (log-log; one colour per axis; filled points are on
 /// their axis' Pareto front), to .png or .svg.
 pub fn cost_plot(path: &Path, rows: &[crate::cost::CostRow]) -> Result<()> {
-    register_font()?;
-    let svg = path
-        .extension()
-        .is_some_and(|x| x.eq_ignore_ascii_case("svg"));
-    let (w, h) = (1000u32, 650u32);
-    fn draw_cost<DB: DrawingBackend>(
-        root: DrawingArea<DB, plotters::coord::Shift>,
-        rows: &[crate::cost::CostRow],
-    ) -> Result<()>
+    render(path, &Cost(rows))
+}
+
+struct Cost<'a>(&'a [crate::cost::CostRow]);
+
+impl Figure for Cost<'_> {
+    const SIZE: (u32, u32) = (1000, 650);
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, plotters::coord::Shift>) -> Result<()>
     where
         DB::ErrorType: 'static,
     {
+        let rows = self.0;
         let e = |x: DrawingAreaErrorKind<DB::ErrorType>| Error::invalid(format!("plot: {x}"));
         root.fill(&WHITE).map_err(e)?;
         let ms: Vec<f64> = rows.iter().map(|r| (r.time_s * 1e3).max(1e-3)).collect();
@@ -229,42 +249,27 @@ pub fn cost_plot(path: &Path, rows: &[crate::cost::CostRow]) -> Result<()> {
         root.present().map_err(e)?;
         Ok(())
     }
-    if svg {
-        let mut s = String::new();
-        draw_cost(
-            SVGBackend::with_string(&mut s, (w, h)).into_drawing_area(),
-            rows,
-        )?;
-        super::write_bytes(path, s.as_bytes())
-    } else {
-        let mut buf = vec![0u8; (w * h * 3) as usize];
-        draw_cost(
-            BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area(),
-            rows,
-        )?;
-        super::png_out::write_rgb8(path, w as usize, h as usize, &buf)
-    }
 }
 
 /// Draws `vkbrdf bench`'s table as grouped bars per model (log scale): GPU kernel with its range
 /// over the runs, GPU end to end into a fresh and into a reused array, CPU f32 and f64, and the
 /// model's roofline bound as a line over its group; to .png or .svg.
 pub fn bench_plot(path: &Path, reps: &[crate::bench::BenchReport]) -> Result<()> {
-    register_font()?;
     if reps.is_empty() {
         return Err(Error::invalid("bench plot: no models"));
     }
-    let svg = path
-        .extension()
-        .is_some_and(|x| x.eq_ignore_ascii_case("svg"));
-    let (w, h) = (1000u32, 560u32);
-    fn draw_bench<DB: DrawingBackend>(
-        root: DrawingArea<DB, plotters::coord::Shift>,
-        reps: &[crate::bench::BenchReport],
-    ) -> Result<()>
+    render(path, &Bench(reps))
+}
+
+struct Bench<'a>(&'a [crate::bench::BenchReport]);
+
+impl Figure for Bench<'_> {
+    const SIZE: (u32, u32) = (1000, 560);
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, plotters::coord::Shift>) -> Result<()>
     where
         DB::ErrorType: 'static,
     {
+        let reps = self.0;
         let e = |x: DrawingAreaErrorKind<DB::ErrorType>| Error::invalid(format!("plot: {x}"));
         root.fill(&WHITE).map_err(e)?;
         let bars = |r: &crate::bench::BenchReport| {
@@ -374,20 +379,5 @@ pub fn bench_plot(path: &Path, reps: &[crate::bench::BenchReport]) -> Result<()>
             .map_err(e)?;
         root.present().map_err(e)?;
         Ok(())
-    }
-    if svg {
-        let mut s = String::new();
-        draw_bench(
-            SVGBackend::with_string(&mut s, (w, h)).into_drawing_area(),
-            reps,
-        )?;
-        super::write_bytes(path, s.as_bytes())
-    } else {
-        let mut buf = vec![0u8; (w * h * 3) as usize];
-        draw_bench(
-            BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area(),
-            reps,
-        )?;
-        super::png_out::write_rgb8(path, w as usize, h as usize, &buf)
     }
 }
