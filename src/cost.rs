@@ -418,11 +418,22 @@ pub fn markdown(rows: &[CostRow]) -> String {
 /// Whether row `i` is on its axis' Pareto front (no other row of the axis is both faster and more
 /// accurate).
 pub fn pareto(rows: &[CostRow], i: usize) -> bool {
-    let r = &rows[i];
+    pareto_by(rows, i, &|r: &CostRow| Some(r.time_s))
+}
+
+/// Whether row `i` is on its axis' Pareto front by `cost` (time, counted flops, …): no other row
+/// of the axis is both cheaper and more accurate. Rows without a cost do not compete, and a row
+/// without one is on no front.
+pub fn pareto_by(rows: &[CostRow], i: usize, cost: &dyn Fn(&CostRow) -> Option<f64>) -> bool {
+    let (r, Some(c)) = (&rows[i], cost(&rows[i])) else {
+        return false;
+    };
     !rows.iter().any(|o| {
-        o.axis == r.axis
-            && o.time_s <= r.time_s
-            && o.max_rel_err <= r.max_rel_err
-            && (o.time_s < r.time_s || o.max_rel_err < r.max_rel_err)
+        cost(o).is_some_and(|oc| {
+            o.axis == r.axis
+                && oc <= c
+                && o.max_rel_err <= r.max_rel_err
+                && (oc < c || o.max_rel_err < r.max_rel_err)
+        })
     })
 }

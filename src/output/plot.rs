@@ -167,7 +167,7 @@ pub fn cost_plot(path: &Path, rows: &[crate::cost::CostRow]) -> Result<()> {
 struct Cost<'a>(&'a [crate::cost::CostRow]);
 
 impl Figure for Cost<'_> {
-    const SIZE: (u32, u32) = (1000, 650);
+    const SIZE: (u32, u32) = (1500, 650);
     fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, plotters::coord::Shift>) -> Result<()>
     where
         DB::ErrorType: 'static,
@@ -175,80 +175,132 @@ impl Figure for Cost<'_> {
         let rows = self.0;
         let e = |x: DrawingAreaErrorKind<DB::ErrorType>| Error::invalid(format!("plot: {x}"));
         root.fill(&WHITE).map_err(e)?;
-        let ms: Vec<f64> = rows.iter().map(|r| (r.time_s * 1e3).max(1e-3)).collect();
-        let errs: Vec<f64> = rows.iter().map(|r| r.max_rel_err.max(1e-9)).collect();
-        let (x0, x1) = (
-            ms.iter().cloned().fold(f64::MAX, f64::min) / 2.0,
-            ms.iter().cloned().fold(0.0, f64::max) * 2.0,
-        );
-        let (y0, y1) = (
-            errs.iter().cloned().fold(f64::MAX, f64::min) / 3.0,
-            errs.iter().cloned().fold(0.0, f64::max) * 3.0,
-        );
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                "what accuracy costs in time (filled: Pareto front of its axis)",
-                ("sans-serif", 22),
-            )
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(64)
-            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-            .map_err(e)?;
-        chart
-            .configure_mesh()
-            .x_desc("time (ms)")
-            .y_desc("max relative error (floored at 1e-9)")
-            .y_label_formatter(&|v| format!("{v:.0e}"))
-            .x_label_formatter(&|v| format!("{v}"))
-            .draw()
-            .map_err(e)?;
-        let mut axes: Vec<&str> = rows.iter().map(|r| r.axis.as_str()).collect();
-        axes.dedup();
-        for (k, axis) in axes.iter().enumerate() {
-            let color = Palette99::pick(k).to_rgba();
-            let pts: Vec<(usize, (f64, f64))> = rows
-                .iter()
-                .enumerate()
-                .filter(|(_, r)| r.axis == *axis)
-                .map(|(i, _)| (i, (ms[i], errs[i])))
-                .collect();
-            chart
-                .draw_series(pts.iter().map(|&(i, p)| {
-                    let on = crate::cost::pareto(rows, i);
-                    Circle::new(
-                        p,
-                        if on { 6 } else { 4 },
-                        if on {
-                            color.filled()
-                        } else {
-                            color.stroke_width(1)
-                        },
-                    )
-                }))
-                .map_err(e)?
-                .label(axis.to_string())
-                .legend(move |(x, y)| Circle::new((x + 8, y), 4, color.filled()));
-            chart
-                .draw_series(pts.iter().map(|&(i, p)| {
-                    Text::new(
-                        rows[i].config.clone(),
-                        (p.0 * 1.05, p.1),
-                        ("sans-serif", 11).into_font().color(&BLACK.mix(0.7)),
-                    )
-                }))
-                .map_err(e)?;
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(e)?;
+        let (left, right) = root.split_horizontally(880);
+        let ms = |r: &crate::cost::CostRow| Some(r.time_s * 1e3);
+        cost_panel(
+            &left,
+            rows,
+            &ms,
+            "time (ms)",
+            "what accuracy costs in time (filled: Pareto front of its axis)",
+        )?;
+        // The device-independent view: kernel rows against their counted float operations.
+        let flops = |r: &crate::cost::CostRow| r.flops;
+        cost_panel(
+            &right,
+            rows,
+            &flops,
+            "counted flops per evaluation (SPIR-V)",
+            "... and in arithmetic (GPU kernel rows)",
+        )?;
         root.present().map_err(e)?;
         Ok(())
     }
+}
+
+/// One log-log panel of the cost plot: max relative error against `cost` for the rows that have
+/// one, one colour per axis, filled points on their axis' Pareto front.
+fn cost_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    rows: &[crate::cost::CostRow],
+    cost: &dyn Fn(&crate::cost::CostRow) -> Option<f64>,
+    x_desc: &str,
+    caption: &str,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| Error::invalid(format!("plot: {x}"));
+    let pts: Vec<(usize, (f64, f64))> = rows
+        .iter()
+        .enumerate()
+        .filter_map(|(i, r)| Some((i, (cost(r)?.max(1e-3), r.max_rel_err.max(1e-9)))))
+        .collect();
+    if pts.is_empty() {
+        return Ok(());
+    }
+    let fold = |f: fn(f64, f64) -> f64, init: f64, pick: fn(&(f64, f64)) -> f64| {
+        pts.iter().map(|(_, p)| pick(p)).fold(init, f)
+    };
+    let (x0, x1) = (
+        fold(f64::min, f64::MAX, |p| p.0) / 2.0,
+        fold(f64::max, 0.0, |p| p.0) * 2.0,
+    );
+    let (y0, y1) = (
+        fold(f64::min, f64::MAX, |p| p.1) / 3.0,
+        fold(f64::max, 0.0, |p| p.1) * 3.0,
+    );
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(64)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc("max relative error (floored at 1e-9)")
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .x_label_formatter(&|v| format!("{v}"))
+        .draw()
+        .map_err(e)?;
+    let mut axes: Vec<&str> = pts.iter().map(|&(i, _)| rows[i].axis.as_str()).collect();
+    axes.dedup();
+    for (k, axis) in axes.iter().enumerate() {
+        // The colour follows the axis' place among all rows, so both panels agree.
+        let place = rows
+            .iter()
+            .map(|r| r.axis.as_str())
+            .fold(Vec::new(), |mut v, a| {
+                if v.last() != Some(&a) {
+                    v.push(a);
+                }
+                v
+            })
+            .iter()
+            .position(|a| a == axis)
+            .unwrap_or(k);
+        let color = Palette99::pick(place).to_rgba();
+        let mine: Vec<(usize, (f64, f64))> = pts
+            .iter()
+            .copied()
+            .filter(|&(i, _)| rows[i].axis == *axis)
+            .collect();
+        chart
+            .draw_series(mine.iter().map(|&(i, p)| {
+                let on = crate::cost::pareto_by(rows, i, cost);
+                Circle::new(
+                    p,
+                    if on { 6 } else { 4 },
+                    if on {
+                        color.filled()
+                    } else {
+                        color.stroke_width(1)
+                    },
+                )
+            }))
+            .map_err(e)?
+            .label(axis.to_string())
+            .legend(move |(x, y)| Circle::new((x + 8, y), 4, color.filled()));
+        chart
+            .draw_series(mine.iter().map(|&(i, p)| {
+                Text::new(
+                    rows[i].config.clone(),
+                    (p.0 * 1.05, p.1),
+                    ("sans-serif", 11).into_font().color(&BLACK.mix(0.7)),
+                )
+            }))
+            .map_err(e)?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(e)?;
+    Ok(())
 }
 
 /// Draws `vkbrdf bench`'s table as grouped bars per model (log scale): GPU kernel with its range
