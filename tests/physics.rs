@@ -285,4 +285,20 @@ fn the_cost_report_covers_every_axis() {
     assert!(cost("smith-correlated").1 > cost("schlick").1);
     assert!(cost("frostbite pow()").1 > cost("frostbite multiplication").1);
     assert_eq!(cost("ue4 pow()").1, cost("ue4 multiplication").1);
+    // The front by counted flops (deterministic, unlike time): Hammon's fast Smith is on it, the
+    // Cook-Torrance G is not (more flops and more error than Hammon's), nor is a row without flops.
+    let flops = |r: &vkbrdf::cost::CostRow| r.flops;
+    let at = |c: &str| rows.iter().position(|r| r.config == c).unwrap();
+    assert!(vkbrdf::cost::pareto_by(
+        &rows,
+        at("smith-correlated"),
+        &flops
+    ));
+    assert!(vkbrdf::cost::pareto_by(
+        &rows,
+        at("smith-correlated-fast"),
+        &flops
+    ));
+    assert!(!vkbrdf::cost::pareto_by(&rows, at("cook-torrance"), &flops));
+    assert!(!vkbrdf::cost::pareto_by(&rows, at("ue4 cpu f64"), &flops));
 }
