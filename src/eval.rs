@@ -211,7 +211,7 @@ pub fn groups_for_size(n: usize, max: u32, local: usize) -> ([u32; 3], u32) {
 /// Result of a GPU evaluation.
 #[derive(Clone, Debug)]
 pub struct GpuRun {
-    /// f_r, [roughness][dirs][3].
+    /// f_r, `[roughness][dirs][3]`.
     pub values: Vec<f32>,
     /// Sum of kernel times (timestamps), seconds.
     pub kernel_s: f64,
@@ -567,7 +567,7 @@ impl Evaluator {
     }
 
     /// Evaluates `model` over `grid` chunk by chunk, handing each chunk's values to `sink` in the
-    /// output's C order ([roughness][θi][θo][φ][rgb]) instead of keeping them: memory stays bounded
+    /// output's C order (`[roughness][θi][θo][φ][rgb]`) instead of keeping them: memory stays bounded
     /// by one chunk whatever the grid. The returned run has no values.
     pub fn stream(&self, model: &Model, grid: &Grid, sink: &mut ChunkSink<'_>) -> Result<GpuRun> {
         self.run_grid(Kernel::default(), model, grid, Target::Sink(sink))
@@ -874,7 +874,7 @@ pub fn progress(len: u64, what: &str) -> indicatif::ProgressBar {
 }
 
 /// Evaluates on the CPU twin in T at the given direction table (f32-rounded for parity, or exact
-/// f64 to measure input rounding). Output layout [roughness][dirs][3].
+/// f64 to measure input rounding). Output layout `[roughness][dirs][3]`.
 pub fn eval_cpu<T: Real>(model: &Model, grid: &Grid, dirs_table: &[f64]) -> Vec<T> {
     let layout = Layout::of(grid);
     eval_cpu_key(

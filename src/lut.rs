@@ -112,7 +112,7 @@ pub fn single_scatter(model: &Model) -> Model {
     m
 }
 
-/// C = 1 - E on the table's nodes ([n_alpha][n_mu]), the complement formed in f64.
+/// C = 1 - E on the table's nodes (`[n_alpha][n_mu]`), the complement formed in f64.
 pub fn table_values(ev: &Evaluator, model: &Model, spec: LutSpec) -> Result<Vec<f32>> {
     if spec.n_mu < 2 || spec.n_alpha < 2 || spec.n_mu > 4096 || spec.n_alpha > 4096 {
         return Err(Error::invalid("albedo table sizes must be in 2..=4096"));

@@ -69,7 +69,7 @@ pub fn index(i: usize, j: usize, k: usize) -> usize {
 /// A MERL table: BRDF values (already multiplied by the scales), channel-planar.
 #[derive(Clone, Debug)]
 pub struct Merl {
-    /// [channel][θh][θd][φd].
+    /// `[channel][θh][θd][φd]`.
     pub values: Vec<f64>,
 }
 

@@ -16,7 +16,7 @@ pub struct ProbeTerm {
     pub id: u32,
     /// Name of the GLSL function (and of its Rust twin).
     pub name: &'static str,
-    /// Family file (shaders/brdf/<family>.glsl).
+    /// Family file (`shaders/brdf/<family>.glsl`).
     pub family: &'static str,
     /// Documented tolerance on the floored relative error.
     pub tolerance: f64,

@@ -17,7 +17,7 @@ pub struct LutView {
     pub f_avg: [f32; 3],
     /// Normal-incidence Fresnel, per channel.
     pub f0: [f32; 3],
-    /// C = 1 - E: C[n_alpha][n_mu] then C_avg[n_alpha].
+    /// C = 1 - E: `C[n_alpha][n_mu]` then `C_avg[n_alpha]`.
     pub data: Vec<f32>,
 }
 
