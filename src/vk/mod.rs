@@ -1,7 +1,7 @@
 //! The Vulkan runtime, and the host-memory advice of [`host`]: the only module with `unsafe`.
 //! Headless instance, device choice, one compute queue, buffers through gpu-allocator, compute
-//! pipelines, timestamped dispatch. Every handle is owned by one RAII value; the private `Shared` is dropped
-//! last, after every buffer and pipeline that holds it.
+//! pipelines, timestamped dispatch. Every handle is owned by one RAII value; the private `Shared`
+//! is dropped last, after every buffer and pipeline that holds it.
 
 mod conv;
 pub mod fault;
