@@ -82,7 +82,8 @@ def main():
     for side in (args.a, args.b):
         if shlex.split(side)[0] == RUNTIME and not os.path.exists(RUNTIME):
             # The runtime fetches itself on first use (about 60 MB from Debian's archive).
-            subprocess.run(["cargo", "xtask", "mesa-runtime"], check=True)
+            if subprocess.run(["cargo", "xtask", "mesa-runtime"]).returncode != 0:
+                sys.exit("ab_compare: the Mesa runtime could not be fetched (`cargo xtask mesa-runtime`)")
 
     pairs = []
     with tempfile.TemporaryDirectory() as tmp:
