@@ -6,7 +6,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::error::Result;
-use crate::eval::{DIRS_PER_INVOCATION, Evaluator, eval_cpu, groups_for, rounded_dirs};
+use crate::eval::{DIRS_PER_INVOCATION, Evaluator, groups_for, rounded_dirs, try_eval_cpu};
 use crate::grid::Grid;
 use crate::model::Model;
 use crate::vk::BufferUse;
@@ -365,10 +365,10 @@ pub fn bench(
         k.push(r.kernel_s);
 
         let t = Instant::now();
-        let _v: Vec<f32> = eval_cpu(&model, grid, &dirs);
+        let _v: Vec<f32> = try_eval_cpu(&model, grid, &dirs)?;
         c32.push(t.elapsed().as_secs_f64());
         let t = Instant::now();
-        let _v: Vec<f64> = eval_cpu(&model, grid, &dirs);
+        let _v: Vec<f64> = try_eval_cpu(&model, grid, &dirs)?;
         c64.push(t.elapsed().as_secs_f64());
         samples.fma_flops_per_s.push(a);
         samples.write_bytes_per_s.push(b);

@@ -6,7 +6,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::error::Result;
-use crate::eval::{Evaluator, Kernel, eval_cpu, rounded_dirs};
+use crate::eval::{Evaluator, Kernel, rounded_dirs, try_eval_cpu};
 use crate::grid::{Grid, rough_values};
 use crate::model::Model;
 use crate::parity::floors;
@@ -175,7 +175,7 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
     for p in crate::model::PRESETS {
         let m = Model::preset(p.name)?;
         let t0 = Instant::now();
-        let reference: Vec<f64> = eval_cpu(&m, grid, &rounded_dirs(grid));
+        let reference: Vec<f64> = try_eval_cpu(&m, grid, &rounded_dirs(grid))?;
         let t64 = t0.elapsed().as_secs_f64();
         let (t, v) = timed_set(ev, &[(Kernel::default(), &m)], grid, reps)?.remove(0);
         row(
@@ -272,7 +272,7 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
         v
     };
     for (axis, what, configs) in families {
-        let reference: Vec<f64> = eval_cpu(&configs[0].1, grid, &rounded_dirs(grid));
+        let reference: Vec<f64> = try_eval_cpu(&configs[0].1, grid, &rounded_dirs(grid))?;
         let set: Vec<(Kernel<'_>, &Model)> = configs
             .iter()
             .map(|(_, m)| (Kernel::default(), m))
@@ -293,7 +293,7 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
     // Integer powers by multiplication vs pow().
     for spec in ["ue4", "frostbite"] {
         let m = Model::preset(spec)?;
-        let reference: Vec<f64> = eval_cpu(&m, grid, &rounded_dirs(grid));
+        let reference: Vec<f64> = try_eval_cpu(&m, grid, &rounded_dirs(grid))?;
         let kernels = [
             ("multiplication", Kernel::default()),
             (

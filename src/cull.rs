@@ -6,7 +6,7 @@
 use serde::Serialize;
 
 use crate::error::Result;
-use crate::eval::{Evaluator, eval_cpu, rounded_dirs};
+use crate::eval::{Evaluator, rounded_dirs, try_eval_cpu};
 use crate::grid::Grid;
 use crate::model::{Diffuse, Fresnel, Geometry, Model, MultiScatter, Ndf, Specular};
 use crate::parity::max_rel;
@@ -91,7 +91,7 @@ pub fn cull(
 ) -> Result<(Model, Vec<Decision>)> {
     let mut full = m.clone();
     ev.attach_lut(&mut full)?;
-    let reference: Vec<f64> = eval_cpu(&full, grid, &rounded_dirs(grid));
+    let reference: Vec<f64> = try_eval_cpu(&full, grid, &rounded_dirs(grid))?;
     let (dirs, roughs) = (grid.dirs(), grid.roughness.len());
     let err_of = |c: &Model| -> Result<f64> {
         let v = ev.eval(c, grid)?.values;

@@ -724,20 +724,17 @@ impl Evaluator {
             }
         };
         let total = dirs * roughs * 3;
-        let mut values = Vec::new();
-        if matches!(target, Target::Own) {
-            values.try_reserve_exact(total).map_err(|_| {
+        // Fresh zero pages backed by huge pages (vk::host); every element is overwritten below.
+        let mut values = if matches!(target, Target::Own) {
+            crate::vk::host::try_zeroed_vec(total).ok_or_else(|| {
                 Error::invalid(format!(
                     "cannot allocate {} bytes of host memory (use --stream to write the grid chunk by chunk)",
                     total * 4
                 ))
-            })?;
-            // The reservation proved the memory is there; a zeroed allocation (calloc: fresh
-            // zero pages, no fill pass, asking for huge pages: vk::host) replaces it, and every
-            // element is overwritten below.
-            drop(values);
-            values = crate::vk::host::zeroed_vec(total);
-        }
+            })?
+        } else {
+            Vec::new()
+        };
         let bar = progress((dirs * roughs) as u64, "gpu points");
         let mut kernel_s = 0.0;
         for c in &chunks {
@@ -801,6 +798,14 @@ impl Evaluator {
 }
 
 impl Layout {
+    /// Direction pairs of the layout.
+    pub fn dirs(&self) -> usize {
+        match *self {
+            Layout::Grid { ni, no, np } => ni * no * np,
+            Layout::Points(p) => p,
+        }
+    }
+
     /// The separable layout of a grid's direction tables.
     pub fn of(grid: &Grid) -> Layout {
         Layout::Grid {
@@ -886,6 +891,37 @@ pub fn eval_cpu<T: Real>(model: &Model, grid: &Grid, dirs_table: &[f64]) -> Vec<
     )
 }
 
+/// [`eval_cpu`] that reports a grid too large for the host's memory as an error instead of
+/// aborting the process.
+pub fn try_eval_cpu<T: Real>(model: &Model, grid: &Grid, dirs_table: &[f64]) -> Result<Vec<T>> {
+    try_eval_cpu_key(
+        &model.variant_key(),
+        model,
+        dirs_table,
+        Layout::of(grid),
+        &grid.tables().rough,
+    )
+}
+
+/// [`eval_cpu_key`] that reports a result too large for the host's memory as an error.
+pub fn try_eval_cpu_key<T: Real>(
+    key: &VariantKey,
+    model: &Model,
+    table: &[f64],
+    layout: Layout,
+    rough_table: &[[f32; 4]],
+) -> Result<Vec<T>> {
+    let n = layout.dirs() * rough_table.len() * 3;
+    let mut out = crate::vk::host::try_zeroed_vec(n).ok_or_else(|| {
+        Error::invalid(format!(
+            "cannot allocate {} bytes of host memory for the CPU evaluation (a smaller grid, or the GPU backend with --stream)",
+            n * std::mem::size_of::<T>()
+        ))
+    })?;
+    eval_cpu_fill(key, model, table, layout, rough_table, &mut out);
+    Ok(out)
+}
+
 /// The CPU twin for any variant and layout.
 pub fn eval_cpu_key<T: Real>(
     key: &VariantKey,
@@ -894,6 +930,21 @@ pub fn eval_cpu_key<T: Real>(
     layout: Layout,
     rough_table: &[[f32; 4]],
 ) -> Vec<T> {
+    // The same huge-page backing as the GPU path's result, so the two compare like for like.
+    let mut out = crate::vk::host::zeroed_vec(layout.dirs() * rough_table.len() * 3);
+    eval_cpu_fill(key, model, table, layout, rough_table, &mut out);
+    out
+}
+
+/// Fills `out` (`[roughness][dirs][3]`) with the CPU twin's values.
+fn eval_cpu_fill<T: Real>(
+    key: &VariantKey,
+    model: &Model,
+    table: &[f64],
+    layout: Layout,
+    rough_table: &[[f32; 4]],
+    out: &mut [T],
+) {
     let params: Params<T> = Params::from_gpu(&model.gpu_params());
     let rough: Vec<Rough<T>> = rough_table
         .iter()
@@ -908,12 +959,7 @@ pub fn eval_cpu_key<T: Real>(
         })
         .collect();
     let t = |i: usize| T::lit(table[i]);
-    let dirs = match layout {
-        Layout::Grid { ni, no, np } => ni * no * np,
-        Layout::Points(p) => p,
-    };
-    // The same huge-page backing as the GPU path's result, so the two compare like for like.
-    let mut out = crate::vk::host::zeroed_vec(dirs * rough.len() * 3);
+    let dirs = layout.dirs();
     const BLOCK: usize = 4096;
     for (j, plane) in out.chunks_mut((dirs * 3).max(1)).enumerate() {
         let re = rough[j];
@@ -947,7 +993,6 @@ pub fn eval_cpu_key<T: Real>(
                 }
             });
     }
-    out
 }
 
 /// The f32-rounded direction table as f64 (what both backends evaluate at).

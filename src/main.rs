@@ -8,7 +8,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 use serde_json::json;
 
-use vkbrdf::eval::{Layout, eval_cpu, eval_cpu_key, rounded_dirs};
+use vkbrdf::eval::{Layout, rounded_dirs, try_eval_cpu, try_eval_cpu_key};
 use vkbrdf::grid::{Axis, CONVENTIONS, Grid, parse_values, rough_table, rough_values};
 use vkbrdf::model::{Output, PARAMS, PRESETS, TermEnum};
 use vkbrdf::output::exr_out::Slice;
@@ -1036,12 +1036,12 @@ fn eval(
             (run.values, Some(ev.device().name.clone()), extra)
         }
         Backend::Cpu => (
-            eval_cpu::<f32>(model, grid, &rounded_dirs(grid)),
+            try_eval_cpu::<f32>(model, grid, &rounded_dirs(grid))?,
             None,
             json!({}),
         ),
         Backend::CpuF64 => {
-            let v: Vec<f64> = eval_cpu(model, grid, &rounded_dirs(grid));
+            let v: Vec<f64> = try_eval_cpu(model, grid, &rounded_dirs(grid))?;
             (v.into_iter().map(|x| x as f32).collect(), None, json!({}))
         }
     };
@@ -1193,9 +1193,10 @@ fn merl_values(
         _ => {
             let p64: Vec<f64> = pts.iter().map(|&x| f64::from(x)).collect();
             if backend == Backend::Cpu {
-                eval_cpu_key::<f32>(&key, model, &p64, Layout::Points(recs.len()), &rt)
+                try_eval_cpu_key::<f32>(&key, model, &p64, Layout::Points(recs.len()), &rt)?
             } else {
-                let v: Vec<f64> = eval_cpu_key(&key, model, &p64, Layout::Points(recs.len()), &rt);
+                let v: Vec<f64> =
+                    try_eval_cpu_key(&key, model, &p64, Layout::Points(recs.len()), &rt)?;
                 v.into_iter().map(|x| x as f32).collect()
             }
         }
@@ -1643,13 +1644,13 @@ fn slice_model(a: &SliceArgs, model: Model) -> Result<ExitCode> {
     ev.attach_lut(&mut model)?;
     let run = ev.eval_points(&key, &model, &points, &rt)?;
     let npts = points.len() / 6;
-    let reference: Vec<f64> = eval_cpu_key(
+    let reference: Vec<f64> = try_eval_cpu_key(
         &key,
         &model,
         &points.iter().map(|&x| f64::from(x)).collect::<Vec<_>>(),
         Layout::Points(npts),
         &rt,
-    );
+    )?;
     // Values are [rough][points][3]: arrange into rows of the image.
     let rough_on_x = !a.rusinkiewicz && axis_of(&a.x)? == 3;
     let rough_on_y = !a.rusinkiewicz && axis_of(&a.y)? == 3;
@@ -1805,7 +1806,7 @@ fn demo(out: &Path, d: &DeviceArgs) -> Result<ExitCode> {
         // Throughput of each backend on the same grid, side by side.
         let run = ev.eval(&model, &grid)?;
         let t = Instant::now();
-        let _f32: Vec<f32> = eval_cpu(&model, &grid, &rounded_dirs(&grid));
+        let _f32: Vec<f32> = try_eval_cpu(&model, &grid, &rounded_dirs(&grid))?;
         let cpu32 = t.elapsed().as_secs_f64();
         let n = grid.points() as f64;
         println!(

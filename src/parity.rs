@@ -245,15 +245,15 @@ pub fn run(
     model: &crate::Model,
     grid: &Grid,
 ) -> crate::Result<ParityReport> {
-    use crate::eval::{eval_cpu, rounded_dirs};
+    use crate::eval::{rounded_dirs, try_eval_cpu};
     let mut owned = model.clone();
     ev.attach_lut(&mut owned)?;
     let model = &owned;
     let gpu = ev.eval(model, grid)?;
     let t = std::time::Instant::now();
-    let reference: Vec<f64> = eval_cpu(model, grid, &rounded_dirs(grid));
+    let reference: Vec<f64> = try_eval_cpu(model, grid, &rounded_dirs(grid))?;
     let cpu_s = t.elapsed().as_secs_f64();
-    let exact: Vec<f64> = eval_cpu(model, grid, &grid.dirs_f64());
+    let exact: Vec<f64> = try_eval_cpu(model, grid, &grid.dirs_f64())?;
     let input = max_rel(&reference, &exact, grid.dirs(), grid.roughness.len());
     Ok(compare(
         model,

@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 use serde::Serialize;
 
 use crate::error::Result;
-use crate::eval::{Evaluator, Layout, eval_cpu_key};
+use crate::eval::{Evaluator, Layout, try_eval_cpu_key};
 use crate::grid::{rough_table, rough_values};
 use crate::model::{
     Diffuse, Fresnel, Geometry, Model, Ndf, Output, PRESETS, Specular, TermEnum, Weighting,
@@ -329,7 +329,7 @@ fn eval_both(
     let rt = rough_table(&rough_values(alphas, true));
     let gpu = ev.eval_points(&key, m, &p32, &rt)?.values;
     let p64: Vec<f64> = p32.iter().map(|&x| f64::from(x)).collect();
-    let cpu = eval_cpu_key(&key, m, &p64, Layout::Points(points.len()), &rt);
+    let cpu = try_eval_cpu_key(&key, m, &p64, Layout::Points(points.len()), &rt)?;
     Ok(Eval { gpu, cpu })
 }
 

@@ -188,6 +188,26 @@ fn bad_inputs_fail_cleanly_without_output() {
             &["bench", "--plot", "/nonexistent-dir/b.png"],
             "does not exist",
         ),
+        // 1.6e10 points, 192 GB: refused by the kernel's default overcommit heuristic on any
+        // test machine, so the CPU twin must report it instead of aborting.
+        (
+            &[
+                "eval",
+                "--backend",
+                "cpu",
+                "--theta-i",
+                "0:90:1000",
+                "--theta-o",
+                "0:90:1000",
+                "--phi",
+                "0:360:1000",
+                "--roughness",
+                "0:1:16",
+                "--out",
+                o,
+            ],
+            "cannot allocate",
+        ),
     ];
     for (args, want) in cases {
         let r = vkbrdf(args);

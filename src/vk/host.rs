@@ -20,6 +20,24 @@ pub fn zeroed_vec<T: Clone + num_traits::Zero>(n: usize) -> Vec<T> {
     v
 }
 
+/// [`zeroed_vec`], or `None` when the memory is not there: the allocation is reserved fallibly
+/// first (a plain `vec!` of a size the host cannot give aborts the process), then replaced by the
+/// zeroed one.
+///
+/// ```
+/// let v: Vec<f32> = vkbrdf::vk::host::try_zeroed_vec(1 << 20).unwrap();
+/// assert_eq!(v.len(), 1 << 20);
+/// assert!(vkbrdf::vk::host::try_zeroed_vec::<f64>(usize::MAX / 16).is_none());
+/// ```
+pub fn try_zeroed_vec<T: Clone + num_traits::Zero>(n: usize) -> Option<Vec<T>> {
+    let mut probe: Vec<T> = Vec::new();
+    probe.try_reserve_exact(n).ok()?;
+    // The reservation proved the memory is there; the zeroed allocation (calloc: fresh zero
+    // pages, no fill pass) replaces it.
+    drop(probe);
+    Some(zeroed_vec(n))
+}
+
 /// Asks the kernel to back the whole 2 MiB pages inside `v` with transparent huge pages. Contents
 /// are unchanged; a slice smaller than 2 MiB, or a system without THP, is left as it is.
 ///
