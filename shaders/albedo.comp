@@ -24,6 +24,8 @@ layout(push_constant) uniform Push {
     uint row_invocations;
     uint seed;
     uint parts;       // parts per replica
+    uint id_offset;   // first task of this dispatch: large sample counts are split into dispatches
+    uint count;       // tasks in this dispatch (each writes outv[its id - id_offset])
 } pc;
 
 // Burley 2020, "Practical Hash-based Owen Scrambling" (JCGT 9(4)): Laine-Karras permutation.
@@ -219,11 +221,12 @@ void frame(vec3 n, out vec3 t, out vec3 b) {
 }
 
 void main() {
-    uint id = gl_GlobalInvocationID.y * pc.row_invocations + gl_GlobalInvocationID.x;
-    uint total = pc.n_mu * pc.n_rough * pc.replicas * pc.parts;
-    if (id >= total) {
+    uint local_id = gl_GlobalInvocationID.y * pc.row_invocations + gl_GlobalInvocationID.x;
+    if (local_id >= pc.count) {
         return;
     }
+    // The task's global index decides its sample sequence, so a split run draws the same samples.
+    uint id = local_id + pc.id_offset;
     uint part = id % pc.parts;
     uint rep = (id / pc.parts) % pc.replicas;
     uint imu = (id / (pc.parts * pc.replicas)) % pc.n_mu;
@@ -233,7 +236,7 @@ void main() {
     vec2 cs = mus[imu];
     vec3 v = vec3(cs.y, 0.0, cs.x);
     if (v.z <= 0.0) {
-        outv[id] = vec4(0.0);
+        outv[local_id] = vec4(0.0);
         return;
     }
     float n_exp = phong_exponent(re, p);
@@ -302,5 +305,5 @@ void main() {
         }
         sum += eval_brdf(g, re, p) * (l.z / pdf);
     }
-    outv[id] = vec4(sum, 0.0);
+    outv[local_id] = vec4(sum, 0.0);
 }

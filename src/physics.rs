@@ -75,7 +75,7 @@ pub fn albedo_gpu(
         &key.defines(),
         &format!("albedo|{key}"),
         5,
-        28,
+        36,
     )?;
     let lbuf = ev.lut_buffer(model)?;
     let g = ev.gpu();
@@ -106,24 +106,40 @@ pub fn albedo_gpu(
     let parts = per_replica.div_ceil(SAMPLES_PER_INVOCATION).max(1);
     let per = per_replica.div_ceil(parts);
     let n = mus.len() * rt.len() * s.replicas as usize * parts as usize;
-    let obuf = g.buffer((n * 16) as u64, BufferUse::Readback, "albedo")?;
-    let (groups, row) = groups_for(n, g.info().max_workgroup_count_x);
-    let push: [u32; 7] = [
-        mus.len() as u32,
-        rt.len() as u32,
-        s.replicas,
-        per,
-        row,
-        s.seed,
-        parts,
-    ];
-    g.dispatch(
-        &pipe,
-        &[&pbuf, &mbuf, &rbuf, &obuf, &lbuf],
-        bytemuck::cast_slice(&push),
-        groups,
-    )?;
-    let raw: &[[f32; 4]] = bytemuck::cast_slice(&obuf.read()?[..n * 16]);
+    // One vec4 of partial sums per task; tasks beyond the storage-buffer range (many samples,
+    // angles and roughness values) go to further dispatches, which draw the same samples.
+    if n > u32::MAX as usize {
+        return Err(Error::invalid(format!(
+            "the albedo estimate needs {n} tasks (angles × roughness values × replicas × parts of {SAMPLES_PER_INVOCATION} samples), over 2^32: use fewer samples, angles or roughness values"
+        )));
+    }
+    let range = (g.info().max_storage_buffer_range as usize).min(ev.chunk_bytes);
+    let max_tasks = (range / 16).clamp(64, 1 << 24);
+    let per_dispatch = n.min(max_tasks);
+    let obuf = g.buffer((per_dispatch * 16) as u64, BufferUse::Readback, "albedo")?;
+    let mut raw: Vec<[f32; 4]> = Vec::with_capacity(n);
+    for first in (0..n).step_by(per_dispatch) {
+        let count = per_dispatch.min(n - first);
+        let (groups, row) = groups_for(count, g.info().max_workgroup_count_x);
+        let push: [u32; 9] = [
+            mus.len() as u32,
+            rt.len() as u32,
+            s.replicas,
+            per,
+            row,
+            s.seed,
+            parts,
+            first as u32,
+            count as u32,
+        ];
+        g.dispatch(
+            &pipe,
+            &[&pbuf, &mbuf, &rbuf, &obuf, &lbuf],
+            bytemuck::cast_slice(&push),
+            groups,
+        )?;
+        raw.extend_from_slice(bytemuck::cast_slice(&obuf.read()?[..count * 16]));
+    }
     let norm = f64::from(per * parts);
     let out: Vec<[f64; 3]> = raw
         .chunks(parts as usize)

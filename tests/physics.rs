@@ -302,3 +302,30 @@ fn the_cost_report_covers_every_axis() {
     assert!(!vkbrdf::cost::pareto_by(&rows, at("cook-torrance"), &flops));
     assert!(!vkbrdf::cost::pareto_by(&rows, at("ue4 cpu f64"), &flops));
 }
+
+#[test]
+fn albedo_split_into_dispatches_draws_the_same_samples() {
+    // A tiny per-dispatch budget forces many dispatches; each task's samples follow from its
+    // global index, so the estimate is bit-identical to one dispatch's.
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let m = Model::preset("frostbite").unwrap();
+    let rough = rough_values(&[0.05, 0.4], true);
+    let thetas = [0.0, 30.0, 60.0, 85.0];
+    let s = Sampling {
+        samples: 1 << 14,
+        replicas: 8,
+        seed: 3,
+    };
+    let whole = albedo_gpu(ev, &m, &thetas, &rough, s).unwrap();
+    let mut small = vkbrdf::Evaluator::with_validation(&Default::default(), true).unwrap();
+    small.chunk_bytes = 64 * 16; // 64 tasks per dispatch: 2 × 4 × 8 × 2 = 128 tasks, 2 dispatches
+    let split = albedo_gpu(&small, &m, &thetas, &rough, s).unwrap();
+    assert_eq!(whole.len(), split.len());
+    for (a, b) in whole.iter().zip(&split) {
+        assert_eq!(a.albedo, b.albedo, "θo {} α {}", a.theta_o, a.alpha);
+        assert_eq!(a.albedo_err, b.albedo_err);
+    }
+    assert!(small.gpu().take_validation_messages().is_empty());
+}
