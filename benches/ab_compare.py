@@ -20,6 +20,7 @@ import argparse
 import json
 import os
 import shlex
+import shutil
 import statistics
 import subprocess
 import sys
@@ -79,11 +80,15 @@ def main():
     if args.pairs < 1:
         sys.exit("ab_compare: --pairs must be at least 1")
     bench_args = args.bench_args or ["--model", "ue4", "--runs", "3"]
-    for side in (args.a, args.b):
-        if shlex.split(side)[0] == RUNTIME and not os.path.exists(RUNTIME):
-            # The runtime fetches itself on first use (about 60 MB from Debian's archive).
-            if subprocess.run(["cargo", "xtask", "mesa-runtime"]).returncode != 0:
-                sys.exit("ab_compare: the Mesa runtime could not be fetched (`cargo xtask mesa-runtime`)")
+    programs = [shlex.split(side)[0] if shlex.split(side) else "" for side in (args.a, args.b)]
+    # Every other program must be there before anything is fetched or run.
+    for prog in programs:
+        if prog != RUNTIME and shutil.which(prog) is None:
+            sys.exit(f"ab_compare: cannot start `{prog}`: not found")
+    if RUNTIME in programs and not os.path.exists(RUNTIME):
+        # The runtime fetches itself on first use (about 60 MB from Debian's archive).
+        if subprocess.run(["cargo", "xtask", "mesa-runtime"]).returncode != 0:
+            sys.exit("ab_compare: the Mesa runtime could not be fetched (`cargo xtask mesa-runtime`)")
 
     pairs = []
     with tempfile.TemporaryDirectory() as tmp:

@@ -630,16 +630,18 @@ fn ab_compare_alternates_and_reports_ratios() {
         assert_eq!(r["pairs"], 2);
         assert!(r["b_faster"].as_u64().unwrap() <= 2);
     }
-    // A side that cannot start is one line and a non-zero exit.
+    // A side that cannot start is one line and a non-zero exit, found before anything is fetched
+    // or run (the default B is the Mesa runtime).
     let o = Command::new(py)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .args([
             "benches/ab_compare.py",
             "--a",
             "/nonexistent/vkbrdf",
-            "--pairs",
-            "1",
+            "--b",
+            bin,
         ])
+        .args(["--pairs", "1"])
         .output()
         .unwrap();
     assert!(!o.status.success());
