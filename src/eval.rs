@@ -567,8 +567,8 @@ impl Evaluator {
     }
 
     /// Evaluates `model` over `grid` chunk by chunk, handing each chunk's values to `sink` in the
-    /// output's C order (`[roughness][θi][θo][φ][rgb]`) instead of keeping them: memory stays bounded
-    /// by one chunk whatever the grid. The returned run has no values.
+    /// output's C order (`[roughness][θi][θo][φ][rgb]`) instead of keeping them: memory stays
+    /// bounded by one chunk whatever the grid. The returned run has no values.
     pub fn stream(&self, model: &Model, grid: &Grid, sink: &mut ChunkSink<'_>) -> Result<GpuRun> {
         self.run_grid(Kernel::default(), model, grid, Target::Sink(sink))
     }
