@@ -647,3 +647,28 @@ fn ab_compare_alternates_and_reports_ratios() {
     assert!(!o.status.success());
     assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
 }
+
+#[cfg(unix)]
+#[test]
+fn an_output_path_that_is_not_a_file_is_refused_and_left_alone() {
+    // Results are renamed into place; over a device, pipe or socket (`/dev/null` for one) that
+    // would replace the node itself. A socket stands in for them here.
+    use std::os::unix::fs::FileTypeExt;
+    let dir = tempfile::tempdir().unwrap();
+    let node = dir.path().join("node");
+    let _listener = std::os::unix::net::UnixListener::bind(&node).unwrap();
+    let n = node.to_str().unwrap();
+    for args in [
+        vec!["eval", "--theta-i", "0:90:3", "--out", n],
+        vec!["eval", "--theta-i", "0:90:3", "--stream", "--out", n],
+        vec!["bench", "--model", "ue4", "--json", n],
+    ] {
+        let r = vkbrdf(&args);
+        let e = stderr(&r);
+        assert!(!r.status.success(), "{args:?}");
+        assert!(e.contains("not a regular file"), "{args:?}: {e}");
+        assert_eq!(e.trim_end().lines().count(), 1, "{e}");
+        let kind = std::fs::symlink_metadata(&node).unwrap().file_type();
+        assert!(kind.is_socket(), "{args:?} replaced the node");
+    }
+}

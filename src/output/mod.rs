@@ -12,6 +12,19 @@ use std::path::Path;
 
 use crate::error::{Error, Result};
 
+/// An existing `path` must be a regular file: a folder cannot be replaced, and renaming a result
+/// over a device, pipe or socket (`/dev/null` for one) would replace the node itself.
+fn refuse_non_file(path: &Path) -> Result<()> {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => Err(Error::io(path, "is a folder")),
+        Ok(m) if !m.is_file() => Err(Error::io(
+            path,
+            "is not a regular file (a device, pipe or socket): results are written as files",
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// The folder a file goes to (`.` for a bare name), which must exist.
 fn existing_parent(path: &Path) -> Result<&Path> {
     let dir = match path.parent() {
@@ -34,6 +47,7 @@ pub fn atomic_write(
     fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<()> {
     let dir = existing_parent(path)?;
+    refuse_non_file(path)?;
     let mut tmp = tempfile::Builder::new()
         .prefix(".vkbrdf-partial-")
         .tempfile_in(dir)
@@ -92,9 +106,7 @@ pub fn write_npy(path: &Path, shape: &[u64], data: &[f32]) -> Result<()> {
 /// Fails early (before any work) when `path` cannot be written.
 pub fn check_writable(path: &Path) -> Result<()> {
     let dir = existing_parent(path)?;
-    if path.is_dir() {
-        return Err(Error::io(path, "is a folder"));
-    }
+    refuse_non_file(path)?;
     tempfile::Builder::new()
         .prefix(".vkbrdf-probe-")
         .tempfile_in(dir)
