@@ -686,7 +686,18 @@ impl Evaluator {
                 g.upload(bytes, what)
             }
         };
-        let tbuf = upload(bytemuck::cast_slice(table), tables_ubo, "direction tables")?;
+        // A point list (24 bytes per pair) is uploaded chunk by chunk, so a long one never needs
+        // a binding beyond the storage-buffer range; the separable grid tables are small.
+        let points = matches!(layout, Layout::Points(_));
+        let whole_tables = if points {
+            None
+        } else {
+            Some(upload(
+                bytemuck::cast_slice(table),
+                tables_ubo,
+                "direction tables",
+            )?)
+        };
         let rbuf = upload(bytemuck::cast_slice(rough), rough_ubo, "roughness table")?;
         let (dirs, n) = match layout {
             Layout::Grid { ni, no, np } => (ni * no * np, [ni, no, np]),
@@ -702,10 +713,14 @@ impl Evaluator {
             ChunkOrder::AllRoughness
         };
         let (chunks, mut obuf) = loop {
+            // A point chunk's table (24 bytes per pair) is at most twice its output with one
+            // roughness value (12 bytes): half the range for the output keeps both within it.
+            let range = g.info().max_storage_buffer_range as usize;
+            let plan_cap = if points { cap.min(range / 2) } else { cap };
             let chunks = plan_chunks(
                 dirs,
                 roughs,
-                cap,
+                plan_cap,
                 g.info().max_workgroup_count_x as usize,
                 order,
             );
@@ -743,8 +758,18 @@ impl Evaluator {
                 g.info().max_workgroup_count_x,
                 local,
             );
+            let chunk_tables;
+            let tbuf = match &whole_tables {
+                Some(t) => t,
+                None => {
+                    let part = &table[6 * c.dir0..6 * (c.dir0 + c.dirs)];
+                    chunk_tables = g.upload(bytemuck::cast_slice(part), "point table")?;
+                    &chunk_tables
+                }
+            };
             let push = DispatchPush {
-                dir_offset: c.dir0 as u32,
+                // A point chunk's table starts at its first pair.
+                dir_offset: if points { 0 } else { c.dir0 as u32 },
                 dir_count: c.dirs as u32,
                 rough_offset: c.rough0 as u32,
                 rough_count: c.roughs as u32,
@@ -758,7 +783,7 @@ impl Evaluator {
             }
             kernel_s += g.dispatch(
                 &pipe,
-                &[&pbuf, &tbuf, &rbuf, &obuf, &lbuf],
+                &[&pbuf, tbuf, &rbuf, &obuf, &lbuf],
                 bytemuck::bytes_of(&push),
                 groups,
             )?;

@@ -329,3 +329,33 @@ fn output_store_form_follows_the_driver() {
         OutputStores::Pairs64
     );
 }
+
+#[test]
+fn chunked_point_lists_equal_one_dispatch() {
+    // Point lists (slices, spheres, stress points) are uploaded chunk by chunk; a tiny budget
+    // forces many chunks, each reading its own part of the table.
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let n = 1000;
+    let pts: Vec<f32> = (0..n)
+        .flat_map(|i| {
+            let ti = (i % 89) as f64 * 1.01f64.to_radians();
+            let to = (i * 7 % 83) as f64 * 1.07f64.to_radians();
+            let ph = (i * 13 % 359) as f64 * 1.0f64.to_radians();
+            [ti.cos(), ti.sin(), to.cos(), to.sin(), ph.cos(), ph.sin()].map(|x| x as f32)
+        })
+        .collect();
+    let rt = vkbrdf::grid::rough_table(&vkbrdf::grid::rough_values(&[0.05, 0.3, 0.9], true));
+    let m = Model::preset("ue4").unwrap();
+    let key = m.variant_key();
+    let whole = ev.eval_points(&key, &m, &pts, &rt).unwrap();
+    assert_eq!(whole.chunks, 1);
+    let mut small = vkbrdf::Evaluator::with_validation(&Default::default(), true).unwrap();
+    small.chunk_bytes = 12 * 200;
+    small.poison_output = true;
+    let parts = small.eval_points(&key, &m, &pts, &rt).unwrap();
+    assert!(parts.chunks > 3, "{} chunks", parts.chunks);
+    assert_eq!(whole.values, parts.values);
+    assert!(small.gpu().take_validation_messages().is_empty());
+}
