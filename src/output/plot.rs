@@ -40,8 +40,24 @@ trait Figure {
         DB::ErrorType: 'static;
 }
 
-/// Renders `fig` to `path`: SVG for a `.svg` extension, PNG otherwise; written atomically.
+/// A drawing error as the crate's error.
+fn plot_err<E: std::error::Error + Send + Sync>(x: DrawingAreaErrorKind<E>) -> Error {
+    Error::invalid(format!("plot: {x}"))
+}
+
+/// Renders `fig` on a white canvas to `path`: SVG for a `.svg` extension, PNG otherwise; written
+/// atomically.
 fn render<F: Figure>(path: &Path, fig: &F) -> Result<()> {
+    fn on<DB: DrawingBackend, F: Figure>(
+        root: DrawingArea<DB, plotters::coord::Shift>,
+        fig: &F,
+    ) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        root.fill(&WHITE).map_err(plot_err)?;
+        fig.draw(root)
+    }
     register_font()?;
     let (w, h) = F::SIZE;
     if path
@@ -49,11 +65,17 @@ fn render<F: Figure>(path: &Path, fig: &F) -> Result<()> {
         .is_some_and(|x| x.eq_ignore_ascii_case("svg"))
     {
         let mut s = String::new();
-        fig.draw(SVGBackend::with_string(&mut s, (w, h)).into_drawing_area())?;
+        on(
+            SVGBackend::with_string(&mut s, (w, h)).into_drawing_area(),
+            fig,
+        )?;
         super::write_bytes(path, s.as_bytes())
     } else {
         let mut buf = vec![0u8; (w * h * 3) as usize];
-        fig.draw(BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area())?;
+        on(
+            BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area(),
+            fig,
+        )?;
         super::png_out::write_rgb8(path, w as usize, h as usize, &buf)
     }
 }
@@ -77,8 +99,7 @@ fn draw_albedo<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| Error::invalid(format!("plot: {x}"));
-    root.fill(&WHITE).map_err(e)?;
+    let e = plot_err::<DB::ErrorType>;
     let ymax = r
         .albedo
         .iter()
@@ -173,8 +194,7 @@ impl Figure for Cost<'_> {
         DB::ErrorType: 'static,
     {
         let rows = self.0;
-        let e = |x: DrawingAreaErrorKind<DB::ErrorType>| Error::invalid(format!("plot: {x}"));
-        root.fill(&WHITE).map_err(e)?;
+        let e = plot_err::<DB::ErrorType>;
         let (left, right) = root.split_horizontally(880);
         let ms = |r: &crate::cost::CostRow| Some(r.time_s * 1e3);
         cost_panel(
@@ -210,7 +230,7 @@ fn cost_panel<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| Error::invalid(format!("plot: {x}"));
+    let e = plot_err::<DB::ErrorType>;
     let pts: Vec<(usize, (f64, f64))> = rows
         .iter()
         .enumerate()
@@ -322,8 +342,7 @@ impl Figure for Bench<'_> {
         DB::ErrorType: 'static,
     {
         let reps = self.0;
-        let e = |x: DrawingAreaErrorKind<DB::ErrorType>| Error::invalid(format!("plot: {x}"));
-        root.fill(&WHITE).map_err(e)?;
+        let e = plot_err::<DB::ErrorType>;
         let bars = |r: &crate::bench::BenchReport| {
             [
                 r.gpu_evals_per_s,
