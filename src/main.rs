@@ -1099,8 +1099,9 @@ fn eval_stream(model: &mut Model, grid: &Grid, out: &Path, d: &DeviceArgs) -> Re
             .begin_nd()?;
         let r = ev
             .stream(model, grid, &mut |vals| {
+                // atomic_write names the file once, around whatever this returns.
                 npy.extend(vals.iter().copied())
-                    .map_err(|e| vkbrdf::Error::io(out, e))
+                    .map_err(|e| vkbrdf::Error::invalid(e.to_string()))
             })
             .map_err(std::io::Error::other)?;
         run = Some(r);
