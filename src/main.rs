@@ -1014,8 +1014,10 @@ fn eval(
     d: &DeviceArgs,
 ) -> Result<ExitCode> {
     check_writable(out)?;
-    let side = out.with_extension("json");
-    check_writable(&side)?;
+    let side = vkbrdf::output::sidecar_path(out);
+    if let Some(side) = &side {
+        check_writable(side)?;
+    }
     // Multiple-scattering models need their albedo table, which the GPU integrates.
     let needs_table = model.variant_key().ms != vkbrdf::model::MultiScatter::None;
     let ev = if backend == Backend::Gpu || needs_table {
@@ -1054,21 +1056,31 @@ fn eval(
         3,
     ];
     write_npy(out, &shape, &values)?;
-    write_json(
-        &side,
-        &sidecar(model, grid, backend, device.as_deref(), extra),
-    )?;
+    if let Some(side) = &side {
+        write_json(
+            side,
+            &sidecar(model, grid, backend, device.as_deref(), extra),
+        )?;
+    }
     println!(
-        "{}: {} points by {} in {:.3} s ({:.3e} evals/s) -> {} (+ {})",
+        "{}: {} points by {} in {:.3} s ({:.3e} evals/s) -> {} ({})",
         model.name,
         grid.points(),
         backend,
         secs,
         grid.points() as f64 / secs,
         out.display(),
-        side.display()
+        sidecar_note(side.as_deref())
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// The summary line's note on the sidecar: `+ x.json`, or why there is none.
+fn sidecar_note(side: Option<&Path>) -> String {
+    match side {
+        Some(p) => format!("+ {}", p.display()),
+        None => "no sidecar beside a device or pipe".into(),
+    }
 }
 
 /// `eval --stream`: the .npy is written chunk by chunk as the GPU produces it (memory bounded by one
@@ -1076,8 +1088,10 @@ fn eval(
 fn eval_stream(model: &mut Model, grid: &Grid, out: &Path, d: &DeviceArgs) -> Result<ExitCode> {
     use npyz::WriterBuilder;
     check_writable(out)?;
-    let side = out.with_extension("json");
-    check_writable(&side)?;
+    let side = vkbrdf::output::sidecar_path(out);
+    if let Some(side) = &side {
+        check_writable(side)?;
+    }
     let mut ev = d.open()?;
     // 64 MiB chunks: the output buffer and the file writer's buffer are all the memory this needs.
     ev.chunk_bytes = ev.chunk_bytes.min(64 << 20);
@@ -1110,19 +1124,21 @@ fn eval_stream(model: &mut Model, grid: &Grid, out: &Path, d: &DeviceArgs) -> Re
     let run = run.context("stream produced no run")?;
     let secs = t0.elapsed().as_secs_f64();
     let extra = json!({"gpu_kernel_s": run.kernel_s, "gpu_wall_s": run.wall_s, "chunks": run.chunks, "alloc_retries": run.alloc_retries, "streamed": true});
-    write_json(
-        &side,
-        &sidecar(model, grid, Backend::Gpu, Some(&ev.device().name), extra),
-    )?;
+    if let Some(side) = &side {
+        write_json(
+            side,
+            &sidecar(model, grid, Backend::Gpu, Some(&ev.device().name), extra),
+        )?;
+    }
     println!(
-        "{}: {} points streamed by gpu in {:.3} s ({:.3e} evals/s, {} chunks) -> {} (+ {})",
+        "{}: {} points streamed by gpu in {:.3} s ({:.3e} evals/s, {} chunks) -> {} ({})",
         model.name,
         grid.points(),
         secs,
         grid.points() as f64 / secs,
         run.chunks,
         out.display(),
-        side.display()
+        sidecar_note(side.as_deref())
     );
     Ok(ExitCode::SUCCESS)
 }

@@ -650,25 +650,82 @@ fn ab_compare_alternates_and_reports_ratios() {
 
 #[cfg(unix)]
 #[test]
-fn an_output_path_that_is_not_a_file_is_refused_and_left_alone() {
-    // Results are renamed into place; over a device, pipe or socket (`/dev/null` for one) that
-    // would replace the node itself. A socket stands in for them here.
+fn outputs_keep_links_stream_into_pipes_and_refuse_sockets() {
+    // Results are renamed into place; over a device, pipe, socket or link that would replace the
+    // node itself (`/dev/null`, `/dev/stdout`).
     use std::os::unix::fs::FileTypeExt;
     let dir = tempfile::tempdir().unwrap();
+    let grid = [
+        "--theta-i",
+        "0:90:3",
+        "--theta-o",
+        "0:90:3",
+        "--phi",
+        "0:360:4",
+    ];
+    let eval_to = |out: &str, extra: &[&str]| {
+        let mut a = vec!["eval"];
+        a.extend(grid);
+        a.extend(extra);
+        a.extend(["--out", out]);
+        vkbrdf(&a)
+    };
+    // A socket (standing in for every node that is neither a file nor a stream) is refused
+    // before any work, and left as it is.
     let node = dir.path().join("node");
     let _listener = std::os::unix::net::UnixListener::bind(&node).unwrap();
     let n = node.to_str().unwrap();
-    for args in [
-        vec!["eval", "--theta-i", "0:90:3", "--out", n],
-        vec!["eval", "--theta-i", "0:90:3", "--stream", "--out", n],
-        vec!["bench", "--model", "ue4", "--json", n],
+    for r in [
+        eval_to(n, &[]),
+        eval_to(n, &["--stream"]),
+        vkbrdf(&["bench", "--model", "ue4", "--json", n]),
     ] {
-        let r = vkbrdf(&args);
         let e = stderr(&r);
-        assert!(!r.status.success(), "{args:?}");
-        assert!(e.contains("not a regular file"), "{args:?}: {e}");
+        assert!(
+            !r.status.success() && e.contains("neither a regular file"),
+            "{e}"
+        );
         assert_eq!(e.trim_end().lines().count(), 1, "{e}");
         let kind = std::fs::symlink_metadata(&node).unwrap().file_type();
-        assert!(kind.is_socket(), "{args:?} replaced the node");
+        assert!(kind.is_socket(), "the socket was replaced");
+    }
+    // A link to a file: the file is replaced, the link kept; a dangling link is refused.
+    let real = dir.path().join("real.npy");
+    std::fs::write(&real, b"old").unwrap();
+    let link = dir.path().join("link.npy");
+    std::os::unix::fs::symlink(&real, &link).unwrap();
+    let r = eval_to(link.to_str().unwrap(), &[]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert_eq!(&std::fs::read(&real).unwrap()[..6], b"\x93NUMPY");
+    let dangling = dir.path().join("dangling.npy");
+    std::os::unix::fs::symlink(dir.path().join("nothing"), &dangling).unwrap();
+    let r = eval_to(dangling.to_str().unwrap(), &[]);
+    assert!(stderr(&r).contains("link to nothing"), "{}", stderr(&r));
+    // A pipe gets the .npy written straight into it, and no sidecar is put beside it.
+    let fifo = dir.path().join("fifo");
+    let made = Command::new("mkfifo").arg(&fifo).status();
+    if made.is_ok_and(|s| s.success()) {
+        let f2 = fifo.clone();
+        let reader = std::thread::spawn(move || std::fs::read(f2).unwrap());
+        let r = eval_to(fifo.to_str().unwrap(), &["--stream"]);
+        assert!(r.status.success(), "{}", stderr(&r));
+        let got = reader.join().unwrap();
+        // The same bytes as the file written through the link above.
+        assert_eq!(got, std::fs::read(&real).unwrap());
+        assert!(
+            std::fs::symlink_metadata(&fifo)
+                .unwrap()
+                .file_type()
+                .is_fifo()
+        );
+        assert!(!dir.path().join("fifo.json").exists());
+    } else {
+        eprintln!("mkfifo not available: skipped the pipe case");
     }
 }

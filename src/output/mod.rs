@@ -12,17 +12,65 @@ use std::path::Path;
 
 use crate::error::{Error, Result};
 
-/// An existing `path` must be a regular file: a folder cannot be replaced, and renaming a result
-/// over a device, pipe or socket (`/dev/null` for one) would replace the node itself.
-fn refuse_non_file(path: &Path) -> Result<()> {
-    match std::fs::metadata(path) {
-        Ok(m) if m.is_dir() => Err(Error::io(path, "is a folder")),
-        Ok(m) if !m.is_file() => Err(Error::io(
-            path,
-            "is not a regular file (a device, pipe or socket): results are written as files",
-        )),
-        _ => Ok(()),
+/// Where an output goes.
+enum Output {
+    /// A regular file (or a new name): written beside it and renamed into place. A symbolic link
+    /// is followed, so the file it points to is replaced and the link kept.
+    Replace(std::path::PathBuf),
+    /// A character device or a pipe (`/dev/null`, a terminal, a FIFO, `/dev/stdout` into a pipe):
+    /// written directly, since renaming over it would replace the node and a stream has no partial
+    /// state to hide.
+    Stream,
+}
+
+/// Where `path` writes to; a folder, a socket, a block device and a dangling link are refused.
+fn resolve_output(path: &Path) -> Result<Output> {
+    let Ok(m) = std::fs::symlink_metadata(path) else {
+        return Ok(Output::Replace(path.to_path_buf()));
+    };
+    let (m, target) = if m.file_type().is_symlink() {
+        let t = std::fs::metadata(path)
+            .map_err(|_| Error::io(path, "is a symbolic link to nothing"))?;
+        let target = if t.is_file() {
+            std::fs::canonicalize(path).map_err(|e| Error::io(path, e))?
+        } else {
+            path.to_path_buf()
+        };
+        (t, target)
+    } else {
+        (m, path.to_path_buf())
+    };
+    if m.is_dir() {
+        return Err(Error::io(path, "is a folder"));
     }
+    if m.is_file() {
+        return Ok(Output::Replace(target));
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let t = m.file_type();
+        if t.is_char_device() || t.is_fifo() {
+            return Ok(Output::Stream);
+        }
+    }
+    Err(Error::io(
+        path,
+        "is neither a regular file nor a character device or pipe (a socket or a disk): not written",
+    ))
+}
+
+/// The JSON sidecar of a result written to `out` (`x.npy` → `x.json`); none when `out` is a
+/// character device or pipe, whose folder (`/dev`) is no place for one.
+///
+/// ```
+/// use std::path::Path;
+/// assert_eq!(vkbrdf::output::sidecar_path(Path::new("run/ue4.npy")).unwrap(), Path::new("run/ue4.json"));
+/// # #[cfg(unix)]
+/// assert!(vkbrdf::output::sidecar_path(Path::new("/dev/null")).is_none());
+/// ```
+pub fn sidecar_path(out: &Path) -> Option<std::path::PathBuf> {
+    (!matches!(resolve_output(out), Ok(Output::Stream))).then(|| out.with_extension("json"))
 }
 
 /// The folder a file goes to (`.` for a bare name), which must exist.
@@ -41,13 +89,24 @@ fn existing_parent(path: &Path) -> Result<&Path> {
 }
 
 /// Writes a file atomically: `fill` writes into a temporary file beside `path`, then it is synced
-/// and renamed over `path`.
+/// and renamed over `path`. A character device or pipe is written directly.
 pub fn atomic_write(
     path: &Path,
     fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<()> {
-    let dir = existing_parent(path)?;
-    refuse_non_file(path)?;
+    let target = match resolve_output(path)? {
+        Output::Replace(t) => t,
+        Output::Stream => {
+            let f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(path)
+                .map_err(|e| Error::io(path, e))?;
+            let mut w = std::io::BufWriter::new(f);
+            fill(&mut w).map_err(|e| Error::io(path, e))?;
+            return w.flush().map_err(|e| Error::io(path, e));
+        }
+    };
+    let dir = existing_parent(&target)?;
     let mut tmp = tempfile::Builder::new()
         .prefix(".vkbrdf-partial-")
         .tempfile_in(dir)
@@ -71,7 +130,7 @@ pub fn atomic_write(
             .set_permissions(std::fs::Permissions::from_mode(0o644));
     }
     tmp.as_file().sync_all().map_err(|e| Error::io(path, e))?;
-    tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
+    tmp.persist(&target).map_err(|e| Error::io(path, e.error))?;
     Ok(())
 }
 
@@ -105,8 +164,11 @@ pub fn write_npy(path: &Path, shape: &[u64], data: &[f32]) -> Result<()> {
 
 /// Fails early (before any work) when `path` cannot be written.
 pub fn check_writable(path: &Path) -> Result<()> {
-    let dir = existing_parent(path)?;
-    refuse_non_file(path)?;
+    let target = match resolve_output(path)? {
+        Output::Replace(t) => t,
+        Output::Stream => return Ok(()),
+    };
+    let dir = existing_parent(&target)?;
     tempfile::Builder::new()
         .prefix(".vkbrdf-probe-")
         .tempfile_in(dir)
