@@ -20,7 +20,9 @@ pub struct Roofline {
     pub write_bytes_per_s: f64,
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
+/// The median (upper of the middle two for an even count) of a non-empty list.
+pub(crate) fn median(v: &[f64]) -> f64 {
+    let mut v = v.to_vec();
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }
@@ -97,8 +99,8 @@ pub fn roofline(ev: &Evaluator) -> Result<Roofline> {
         w.push(b);
     }
     Ok(Roofline {
-        flops_per_s: median(f),
-        write_bytes_per_s: median(w),
+        flops_per_s: median(&f),
+        write_bytes_per_s: median(&w),
     })
 }
 
@@ -340,51 +342,48 @@ pub fn bench(
     let n = grid.points() as f64;
     let dirs = rounded_dirs(grid);
     let _ = ev.eval(&model, grid)?; // warm-up: compile, first touch
-    let mut reused = crate::vk::host::zeroed_vec(grid.points() * 3);
+    let mut reused = crate::vk::host::try_zeroed_vec(grid.points() * 3).ok_or_else(|| {
+        crate::Error::invalid(format!(
+            "cannot allocate {} bytes of host memory for bench's reused result array",
+            grid.points() * 12
+        ))
+    })?;
     ev.eval_into(&model, grid, &mut reused)?; // its pages mapped once, before the timed runs
 
     let probes = Probes::new(ev)?;
-    let (mut k, mut e2e, mut c32, mut c64) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let (mut rf, mut rw) = (vec![roof.flops_per_s], vec![roof.write_bytes_per_s]);
-    let mut samples = BenchSamples::default();
+    let mut s = BenchSamples::default();
     for _ in 0..runs {
         // Interleaved so that drift on a shared machine hits every backend and the roofline alike.
         let (a, b) = probes.once(ev)?;
-        rf.push(a);
-        rw.push(b);
+        s.fma_flops_per_s.push(a);
+        s.write_bytes_per_s.push(b);
         let t = Instant::now();
         let r = ev.eval(&model, grid)?;
-        e2e.push(t.elapsed().as_secs_f64());
-        k.push(r.kernel_s);
+        s.gpu_end_to_end_s.push(t.elapsed().as_secs_f64());
+        s.gpu_kernel_s.push(r.kernel_s);
         drop(r);
         let t = Instant::now();
         let r = ev.eval_into(&model, grid, &mut reused)?;
-        samples
-            .gpu_end_to_end_reused_s
-            .push(t.elapsed().as_secs_f64());
-        k.push(r.kernel_s);
+        s.gpu_end_to_end_reused_s.push(t.elapsed().as_secs_f64());
+        s.gpu_kernel_s.push(r.kernel_s);
 
         let t = Instant::now();
         let _v: Vec<f32> = try_eval_cpu(&model, grid, &dirs)?;
-        c32.push(t.elapsed().as_secs_f64());
+        s.cpu_f32_s.push(t.elapsed().as_secs_f64());
         let t = Instant::now();
         let _v: Vec<f64> = try_eval_cpu(&model, grid, &dirs)?;
-        c64.push(t.elapsed().as_secs_f64());
-        samples.fma_flops_per_s.push(a);
-        samples.write_bytes_per_s.push(b);
+        s.cpu_f64_s.push(t.elapsed().as_secs_f64());
     }
-    samples.gpu_kernel_s.clone_from(&k);
-    samples.gpu_end_to_end_s.clone_from(&e2e);
-    samples.cpu_f32_s.clone_from(&c32);
-    samples.cpu_f64_s.clone_from(&c64);
+    // The roofline's medians include the pass made before the benchmark.
+    let with_first = |first: f64, v: &[f64]| median(&[&[first][..], v].concat());
     let roof = Roofline {
-        flops_per_s: median(rf),
-        write_bytes_per_s: median(rw),
+        flops_per_s: with_first(roof.flops_per_s, &s.fma_flops_per_s),
+        write_bytes_per_s: with_first(roof.write_bytes_per_s, &s.write_bytes_per_s),
     };
     let cost = counted_cost(&model)?;
     let roof_evals = (roof.flops_per_s / cost.flops_per_eval(grid.roughness.len()).max(1.0))
         .min(roof.write_bytes_per_s / f64::from(cost.bytes));
-    let kt = median(k);
+    let kt = median(&s.gpu_kernel_s);
     Ok(BenchReport {
         device: ev.device().name.clone(),
         driver: ev.device().driver.clone(),
@@ -393,16 +392,16 @@ pub fn bench(
         points: grid.points(),
         gpu_kernel_s: kt,
         gpu_evals_per_s: n / kt,
-        gpu_end_to_end_evals_per_s: n / median(e2e),
-        gpu_end_to_end_reused_evals_per_s: n / median(samples.gpu_end_to_end_reused_s.clone()),
-        cpu_f32_evals_per_s: n / median(c32),
-        cpu_f64_evals_per_s: n / median(c64),
+        gpu_end_to_end_evals_per_s: n / median(&s.gpu_end_to_end_s),
+        gpu_end_to_end_reused_evals_per_s: n / median(&s.gpu_end_to_end_reused_s),
+        cpu_f32_evals_per_s: n / median(&s.cpu_f32_s),
+        cpu_f64_evals_per_s: n / median(&s.cpu_f64_s),
         cpu_threads: rayon::current_num_threads(),
         roofline_evals_per_s: roof_evals,
         fraction_of_roofline: (n / kt) / roof_evals,
         roofline: roof,
         cost,
         runs,
-        samples,
+        samples: s,
     })
 }

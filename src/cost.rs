@@ -5,6 +5,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
+use crate::bench::median;
 use crate::error::Result;
 use crate::eval::{Evaluator, Kernel, rounded_dirs, try_eval_cpu};
 use crate::grid::{Grid, rough_values};
@@ -48,11 +49,6 @@ fn errors(v: &[f32], reference: &[f64], grid: &Grid) -> (f64, f64) {
     (max, (s2 / v.len().max(1) as f64).sqrt())
 }
 
-fn median(mut t: Vec<f64>) -> f64 {
-    t.sort_by(f64::total_cmp);
-    t[t.len() / 2]
-}
-
 /// Median kernel time of `reps` runs of each configuration, and its values. After one warm-up run
 /// each (pipeline creation, first touch of the output), the configurations run in rounds, one run
 /// each per round with the starting one rotating, so the drift of a shared machine falls on all of
@@ -75,7 +71,7 @@ fn timed_set(
             times[c].push(ev.eval_kernel(k, m, grid)?.kernel_s);
         }
     }
-    Ok(times.into_iter().map(median).zip(values).collect())
+    Ok(times.iter().map(|t| median(t)).zip(values).collect())
 }
 
 /// The counted cost of a configuration as (flops per evaluation on `grid`, special functions).
@@ -143,7 +139,7 @@ pub fn eval_gpu_f64(ev: &Evaluator, m: &Model, grid: &Grid) -> Result<Option<(f6
         )?);
     }
     let v: Vec<f64> = bytemuck::cast_slice::<u8, f64>(&obuf.read()?[..bytes]).to_vec();
-    Ok(Some((median(times), v)))
+    Ok(Some((median(&times), v)))
 }
 
 /// Runs every axis over `grid`; `quick` trims the table and sample-count axes for tests.
@@ -370,7 +366,7 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
             rows_a = crate::physics::albedo_gpu(ev, &ss, &thetas, &rough, sampling)?;
             times.push(t0.elapsed().as_secs_f64());
         }
-        let t = median(times);
+        let t = median(&times);
         let errs: Vec<f64> = rows_a
             .iter()
             .zip(&exact)

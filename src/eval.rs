@@ -699,9 +699,10 @@ impl Evaluator {
             )?)
         };
         let rbuf = upload(bytemuck::cast_slice(rough), rough_ubo, "roughness table")?;
-        let (dirs, n) = match layout {
-            Layout::Grid { ni, no, np } => (ni * no * np, [ni, no, np]),
-            Layout::Points(p) => (p, [p, 1, 1]),
+        let dirs = layout.dirs();
+        let n = match layout {
+            Layout::Grid { ni, no, np } => [ni, no, np],
+            Layout::Points(p) => [p, 1, 1],
         };
         let roughs = rough.len();
         // An allocation failure first retries with smaller chunks (a quarter each time).
@@ -712,10 +713,10 @@ impl Evaluator {
         } else {
             ChunkOrder::AllRoughness
         };
+        // A point chunk's table (24 bytes per pair) is at most twice its output with one roughness
+        // value (12 bytes): half the range for the output keeps both within it.
+        let range = g.info().max_storage_buffer_range as usize;
         let (chunks, mut obuf) = loop {
-            // A point chunk's table (24 bytes per pair) is at most twice its output with one
-            // roughness value (12 bytes): half the range for the output keeps both within it.
-            let range = g.info().max_storage_buffer_range as usize;
             let plan_cap = if points { cap.min(range / 2) } else { cap };
             let chunks = plan_chunks(
                 dirs,

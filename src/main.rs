@@ -1014,10 +1014,7 @@ fn eval(
     d: &DeviceArgs,
 ) -> Result<ExitCode> {
     check_writable(out)?;
-    let side = vkbrdf::output::sidecar_path(out);
-    if let Some(side) = &side {
-        check_writable(side)?;
-    }
+    let side = checked_sidecar(out)?;
     // Multiple-scattering models need their albedo table, which the GPU integrates.
     let needs_table = model.variant_key().ms != vkbrdf::model::MultiScatter::None;
     let ev = if backend == Backend::Gpu || needs_table {
@@ -1056,12 +1053,10 @@ fn eval(
         3,
     ];
     write_npy(out, &shape, &values)?;
-    if let Some(side) = &side {
-        write_json(
-            side,
-            &sidecar(model, grid, backend, device.as_deref(), extra),
-        )?;
-    }
+    write_sidecar(
+        side.as_deref(),
+        &sidecar(model, grid, backend, device.as_deref(), extra),
+    )?;
     println!(
         "{}: {} points by {} in {:.3} s ({:.3e} evals/s) -> {} ({})",
         model.name,
@@ -1073,6 +1068,23 @@ fn eval(
         sidecar_note(side.as_deref())
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// The sidecar path of `out`, checked writable before any work; none beside a device or pipe.
+fn checked_sidecar(out: &Path) -> Result<Option<PathBuf>> {
+    let side = vkbrdf::output::sidecar_path(out);
+    if let Some(side) = &side {
+        check_writable(side)?;
+    }
+    Ok(side)
+}
+
+/// Writes the sidecar where there is one.
+fn write_sidecar(side: Option<&Path>, value: &serde_json::Value) -> Result<()> {
+    if let Some(side) = side {
+        write_json(side, value)?;
+    }
+    Ok(())
 }
 
 /// The summary line's note on the sidecar: `+ x.json`, or why there is none.
@@ -1088,10 +1100,7 @@ fn sidecar_note(side: Option<&Path>) -> String {
 fn eval_stream(model: &mut Model, grid: &Grid, out: &Path, d: &DeviceArgs) -> Result<ExitCode> {
     use npyz::WriterBuilder;
     check_writable(out)?;
-    let side = vkbrdf::output::sidecar_path(out);
-    if let Some(side) = &side {
-        check_writable(side)?;
-    }
+    let side = checked_sidecar(out)?;
     let mut ev = d.open()?;
     // 64 MiB chunks: the output buffer and the file writer's buffer are all the memory this needs.
     ev.chunk_bytes = ev.chunk_bytes.min(64 << 20);
@@ -1124,12 +1133,10 @@ fn eval_stream(model: &mut Model, grid: &Grid, out: &Path, d: &DeviceArgs) -> Re
     let run = run.context("stream produced no run")?;
     let secs = t0.elapsed().as_secs_f64();
     let extra = json!({"gpu_kernel_s": run.kernel_s, "gpu_wall_s": run.wall_s, "chunks": run.chunks, "alloc_retries": run.alloc_retries, "streamed": true});
-    if let Some(side) = &side {
-        write_json(
-            side,
-            &sidecar(model, grid, Backend::Gpu, Some(&ev.device().name), extra),
-        )?;
-    }
+    write_sidecar(
+        side.as_deref(),
+        &sidecar(model, grid, Backend::Gpu, Some(&ev.device().name), extra),
+    )?;
     println!(
         "{}: {} points streamed by gpu in {:.3} s ({:.3e} evals/s, {} chunks) -> {} ({})",
         model.name,

@@ -115,7 +115,9 @@ pub fn albedo_gpu(
     }
     let range = (g.info().max_storage_buffer_range as usize).min(ev.chunk_bytes);
     let max_tasks = (range / 16).clamp(64, 1 << 24);
-    let per_dispatch = n.min(max_tasks);
+    // At least one task per dispatch: an empty estimate (no angles) is an empty result, and
+    // `step_by` needs a non-zero step.
+    let per_dispatch = n.min(max_tasks).max(1);
     let obuf = g.buffer((per_dispatch * 16) as u64, BufferUse::Readback, "albedo")?;
     let mut raw: Vec<[f32; 4]> = Vec::with_capacity(n);
     for first in (0..n).step_by(per_dispatch) {

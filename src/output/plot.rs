@@ -265,22 +265,13 @@ where
         .x_label_formatter(&|v| format!("{v}"))
         .draw()
         .map_err(e)?;
+    // Colours follow an axis' place among all rows, so both panels agree.
+    let mut all_axes: Vec<&str> = rows.iter().map(|r| r.axis.as_str()).collect();
+    all_axes.dedup();
     let mut axes: Vec<&str> = pts.iter().map(|&(i, _)| rows[i].axis.as_str()).collect();
     axes.dedup();
     for (k, axis) in axes.iter().enumerate() {
-        // The colour follows the axis' place among all rows, so both panels agree.
-        let place = rows
-            .iter()
-            .map(|r| r.axis.as_str())
-            .fold(Vec::new(), |mut v, a| {
-                if v.last() != Some(&a) {
-                    v.push(a);
-                }
-                v
-            })
-            .iter()
-            .position(|a| a == axis)
-            .unwrap_or(k);
+        let place = all_axes.iter().position(|a| a == axis).unwrap_or(k);
         let color = Palette99::pick(place).to_rgba();
         let mine: Vec<(usize, (f64, f64))> = pts
             .iter()
