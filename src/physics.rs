@@ -114,6 +114,8 @@ pub fn albedo_gpu(
         )));
     }
     let range = (g.info().max_storage_buffer_range as usize).min(ev.chunk_bytes);
+    // At least one workgroup of tasks per dispatch (a tiny test budget would otherwise mean one
+    // task each), and at most 2^24 (256 MiB of partial sums), bounding each readback buffer.
     let max_tasks = (range / 16).clamp(64, 1 << 24);
     // At least one task per dispatch: an empty estimate (no angles) is an empty result, and
     // `step_by` needs a non-zero step.
