@@ -43,9 +43,14 @@ fn bench(c: &mut Criterion) {
             g.bench_function("gpu_end_to_end", |b| {
                 b.iter(|| ev.eval(&model, &grid).expect("gpu eval"))
             });
-            // Into one array reused between iterations, as a parameter sweep would.
-            let mut out = vkbrdf::vk::host::zeroed_vec(grid.points() * 3);
+            // Into one array reused between iterations, as a parameter sweep would: a device array
+            // written in place, and a host array the values are copied into.
+            let mut arr = ev.device_array(&grid).expect("device array");
             g.bench_function("gpu_end_to_end_reused", |b| {
+                b.iter(|| ev.eval_in_place(&model, &grid, &mut arr).expect("gpu eval"))
+            });
+            let mut out = vkbrdf::vk::host::zeroed_vec(grid.points() * 3);
+            g.bench_function("gpu_end_to_end_into_host", |b| {
                 b.iter(|| ev.eval_into(&model, &grid, &mut out).expect("gpu eval"))
             });
         } else {

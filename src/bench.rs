@@ -269,8 +269,8 @@ pub struct BenchReport {
     /// Including upload, dispatch and readback into a fresh result array (whose first-touch page
     /// faults a one-off evaluation pays).
     pub gpu_end_to_end_evals_per_s: f64,
-    /// The same into a result array reused between runs (`Evaluator::eval_into`), as a parameter
-    /// sweep would: readback into memory that is already mapped.
+    /// The same into a result array reused between runs, as a parameter sweep would: a device
+    /// array the kernel writes in place (`Evaluator::eval_in_place`), no readback copy.
     pub gpu_end_to_end_reused_evals_per_s: f64,
     /// CPU twin in f32 on all cores.
     pub cpu_f32_evals_per_s: f64,
@@ -296,13 +296,20 @@ pub struct BenchReport {
 /// Per-run figures of a [`BenchReport`], in run order (one entry per timed run).
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct BenchSamples {
-    /// Kernel time (timestamps), s: two entries per run, the fresh-array and the reused-array
-    /// evaluation (the kernel does not depend on where the host copies its output).
+    /// Kernel time (timestamps), s: two entries per run, the fresh-array and the host-array
+    /// evaluation (the same dispatches: the kernel does not depend on where the host copies its
+    /// output).
     pub gpu_kernel_s: Vec<f64>,
     /// Upload, dispatch and readback into a fresh array, s.
     pub gpu_end_to_end_s: Vec<f64>,
-    /// The same into a reused array, s.
+    /// Upload and dispatch into a reused device array, written in place
+    /// (`Evaluator::eval_in_place`), s.
     pub gpu_end_to_end_reused_s: Vec<f64>,
+    /// Kernel time of those in-place runs, s: roughness-major chunks, so fewer roughness values
+    /// per invocation on large grids (not mixed into `gpu_kernel_s`).
+    pub gpu_kernel_in_place_s: Vec<f64>,
+    /// Upload, dispatch and readback copy into a reused host array (`Evaluator::eval_into`), s.
+    pub gpu_end_to_end_host_reused_s: Vec<f64>,
     /// CPU twin in f32, s.
     pub cpu_f32_s: Vec<f64>,
     /// CPU twin in f64, s.
@@ -349,6 +356,8 @@ pub fn bench(
         ))
     })?;
     ev.eval_into(&model, grid, &mut reused)?; // its pages mapped once, before the timed runs
+    let mut device_array = ev.device_array(grid)?; // zeroed: mapped before the timed runs too
+    ev.eval_in_place(&model, grid, &mut device_array)?;
 
     let probes = Probes::new(ev)?;
     let mut s = BenchSamples::default();
@@ -364,8 +373,13 @@ pub fn bench(
         drop(r);
         let t = Instant::now();
         let r = ev.eval_into(&model, grid, &mut reused)?;
-        s.gpu_end_to_end_reused_s.push(t.elapsed().as_secs_f64());
+        s.gpu_end_to_end_host_reused_s
+            .push(t.elapsed().as_secs_f64());
         s.gpu_kernel_s.push(r.kernel_s);
+        let t = Instant::now();
+        let r = ev.eval_in_place(&model, grid, &mut device_array)?;
+        s.gpu_end_to_end_reused_s.push(t.elapsed().as_secs_f64());
+        s.gpu_kernel_in_place_s.push(r.kernel_s);
 
         let t = Instant::now();
         let _v: Vec<f32> = try_eval_cpu(&model, grid, &dirs)?;

@@ -81,10 +81,13 @@ pub struct DeviceIdentity {
     pub uuid: [u8; 16],
 }
 
+/// One file per device and driver build, so two drivers of one device (Mesa 25 and the Mesa 26
+/// runtime, say) keep their caches instead of replacing each other's.
 fn pc_path(id: &DeviceIdentity) -> Option<PathBuf> {
+    let uuid: String = id.uuid[..8].iter().map(|b| format!("{b:02x}")).collect();
     Some(dir()?.join(format!(
-        "pipelines-{:08x}-{:08x}.bin",
-        id.vendor_id, id.device_id
+        "pipelines-{:08x}-{:08x}-{:08x}-{uuid}.bin",
+        id.vendor_id, id.device_id, id.driver_version
     )))
 }
 

@@ -14,7 +14,7 @@ use crate::cpu::real::Real;
 use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::model::{Model, VariantKey};
-use crate::vk::{Binding, Buffer, BufferUse, DeviceInfo, DeviceSelector, Gpu, Pipeline};
+use crate::vk::{Bind, Binding, Buffer, BufferUse, DeviceInfo, DeviceSelector, Gpu, Pipeline};
 
 /// Who evaluates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -195,6 +195,53 @@ pub fn plan_chunks(
     out
 }
 
+/// The chunks of an in-place evaluation into a device array ([`Evaluator::eval_in_place`]):
+/// [`ChunkOrder::File`] chunks of at most `cap_bytes`, each a contiguous part of the result
+/// (whole roughness rows, as evenly split as the cap allows, or whole invocations of one row),
+/// bound at byte
+/// `(rough0 · dirs + dir0) · 12`. `None` unless the grid is separable (`!points`), its pair count
+/// is a multiple of [`DIRS_PER_INVOCATION`] (a row then has no padding past its last invocation)
+/// and every chunk starts at a multiple of the device's storage offset alignment `align`.
+///
+/// ```
+/// use vkbrdf::eval::in_place_chunks;
+/// // 90 × 90 × 180 pairs, 16 roughness values, 128 MiB bindings (7 rows): rows 0..6, 6..12, 12..16.
+/// let c = in_place_chunks(false, 1_458_000, 16, 128 << 20, 65535, 16).unwrap();
+/// let rows: Vec<_> = c.iter().map(|c| (c.rough0, c.roughs)).collect();
+/// assert_eq!(rows, [(0, 6), (6, 6), (12, 4)]);
+/// assert!(in_place_chunks(false, 1_458_001, 16, 128 << 20, 65535, 16).is_none());
+/// // Row 7 starts at byte 122 472 000, not a multiple of 256.
+/// assert!(in_place_chunks(false, 1_458_000, 16, 128 << 20, 65535, 256).is_none());
+/// ```
+pub fn in_place_chunks(
+    points: bool,
+    dirs: usize,
+    roughs: usize,
+    cap_bytes: usize,
+    max_groups: usize,
+    align: u64,
+) -> Option<Vec<Chunk>> {
+    if points || dirs == 0 || dirs % DIRS_PER_INVOCATION != 0 {
+        return None;
+    }
+    // Whole rows split evenly (16 rows at 7 per binding: 6 + 6 + 4, not 7 + 7 + 2), since each
+    // invocation's geometry serves only its chunk's roughness values.
+    let row = dirs * 12;
+    let max_rows = (cap_bytes / row).clamp(1, roughs.clamp(1, MAX_ROUGH_PER_INVOCATION));
+    let rows = roughs.div_ceil(roughs.div_ceil(max_rows)).max(1);
+    let cap = if cap_bytes >= row {
+        rows * row
+    } else {
+        cap_bytes
+    };
+    let chunks = plan_chunks(dirs, roughs, cap, max_groups, ChunkOrder::File);
+    let align = align.max(1) as usize;
+    chunks
+        .iter()
+        .all(|c| (c.rough0 * dirs + c.dir0) * 12 % align == 0)
+        .then_some(chunks)
+}
+
 /// Workgroup counts for `n` invocations within a per-dimension limit: (x, y, invocations per row).
 pub fn groups_for(n: usize, max: u32) -> ([u32; 3], u32) {
     groups_for_size(n, max, LOCAL_SIZE)
@@ -206,6 +253,46 @@ pub fn groups_for_size(n: usize, max: u32, local: usize) -> ([u32; 3], u32) {
     let gx = groups.min(max as usize);
     let gy = groups.div_ceil(gx);
     ([gx as u32, gy as u32, 1], (gx * local) as u32)
+}
+
+/// A result array in host-visible device memory ([`Evaluator::device_array`]), which the kernel
+/// writes in place ([`Evaluator::eval_in_place`]): evaluations repeated over grids of one size (a
+/// parameter sweep) then neither copy the values back nor fault fresh pages in.
+pub struct DeviceArray {
+    buf: Buffer,
+    len: usize,
+}
+
+impl DeviceArray {
+    /// Values held: `grid.points() * 3`.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether it holds no values.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The last evaluation's values (zeros before the first), in the layout of
+    /// [`GpuRun::values`]. The mapping and its alignment were checked when the array was made.
+    pub fn values(&self) -> &[f32] {
+        let n = self.len * 4;
+        self.buf
+            .read()
+            .ok()
+            .and_then(|b| bytemuck::try_cast_slice(&b[..n]).ok())
+            .unwrap_or_default()
+    }
+
+    fn values_mut(&mut self) -> &mut [f32] {
+        let n = self.len * 4;
+        self.buf
+            .read_mut()
+            .ok()
+            .and_then(|b| bytemuck::try_cast_slice_mut(&mut b[..n]).ok())
+            .unwrap_or_default()
+    }
 }
 
 /// Result of a GPU evaluation.
@@ -237,7 +324,8 @@ pub struct Evaluator {
     pub stores: OutputStores,
     /// Fill the output buffer with NaN bits (all bytes 0xFF) before every dispatch, so a kernel
     /// that leaves part of its output unwritten reads back NaN, not the reused buffer's previous
-    /// values, and fails parity. For tests (one fill pass per dispatch); off by default.
+    /// values, and fails parity (a device array is filled once, before its in-place dispatches).
+    /// For tests (one fill pass per dispatch); off by default.
     pub poison_output: bool,
 }
 
@@ -604,6 +692,66 @@ impl Evaluator {
         self.run_grid(Kernel::default(), model, grid, Target::Into(out))
     }
 
+    /// A [`DeviceArray`] for grids of `grid`'s size, zeroed (so its pages are mapped before the
+    /// first evaluation).
+    pub fn device_array(&self, grid: &Grid) -> Result<DeviceArray> {
+        let len = grid.points() * 3;
+        let mut buf = self
+            .gpu
+            .buffer((len * 4) as u64, BufferUse::Readback, "device array")?;
+        let bytes = buf.read_mut()?;
+        crate::vk::host::advise_huge_pages(bytes);
+        bytes.fill(0);
+        if bytemuck::try_cast_slice::<u8, f32>(bytes).is_err() {
+            return Err(Error::invalid("device array memory is not 4-byte aligned"));
+        }
+        Ok(DeviceArray { buf, len })
+    }
+
+    /// Evaluates `model` over `grid` into `out`, a [`DeviceArray`] of this evaluator: for a
+    /// separable grid whose direction-pair count is a multiple of [`DIRS_PER_INVOCATION`] the
+    /// kernel writes the result in place, a part of the array bound per dispatch, so nothing is
+    /// copied back (`ue4` end to end about 1.35× [`Evaluator::eval_into`]'s copy on lavapipe;
+    /// benches/NOTES.md attempt 54); other grids are copied into it as `eval_into` does. The
+    /// values, in the layout of [`GpuRun::values`], are [`DeviceArray::values`]; the returned run
+    /// has none.
+    ///
+    /// ```no_run
+    /// use vkbrdf::{Evaluator, Grid, Model};
+    /// let ev = Evaluator::new(&Default::default())?;
+    /// let grid = Grid::default_grid();
+    /// let mut out = ev.device_array(&grid)?;
+    /// for metallic in [0.0, 0.5, 1.0] {
+    ///     let mut m = Model::preset("ue4")?;
+    ///     m.set("metallic", &[metallic])?;
+    ///     ev.eval_in_place(&m, &grid, &mut out)?;
+    ///     let peak = out.values().iter().cloned().fold(0f32, f32::max);
+    ///     println!("metallic {metallic}: peak f_r {peak}");
+    /// }
+    /// # Ok::<(), vkbrdf::Error>(())
+    /// ```
+    pub fn eval_in_place(
+        &self,
+        model: &Model,
+        grid: &Grid,
+        out: &mut DeviceArray,
+    ) -> Result<GpuRun> {
+        let want = grid.points() * 3;
+        if out.len != want {
+            return Err(Error::invalid(format!(
+                "eval_in_place: the device array holds {} values, the grid needs {want} ({} points × RGB)",
+                out.len,
+                grid.points()
+            )));
+        }
+        if !self.gpu.owns(&out.buf) {
+            return Err(Error::invalid(
+                "eval_in_place: the device array belongs to another evaluator's device",
+            ));
+        }
+        self.run_grid(Kernel::default(), model, grid, Target::InPlace(out))
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn run_core(
         &self,
@@ -716,6 +864,72 @@ impl Evaluator {
         // A point chunk's table (24 bytes per pair) is at most twice its output with one roughness
         // value (12 bytes): half the range for the output keeps both within it.
         let range = g.info().max_storage_buffer_range as usize;
+        let push_for = |c: &Chunk, row: u32| DispatchPush {
+            // A point chunk's table starts at its first pair.
+            dir_offset: if points { 0 } else { c.dir0 as u32 },
+            dir_count: c.dirs as u32,
+            rough_offset: c.rough0 as u32,
+            rough_count: c.roughs as u32,
+            n_ti: n[0] as u32,
+            n_to: n[1] as u32,
+            n_phi: n[2] as u32,
+            row_invocations: row,
+        };
+        let groups_of = |c: &Chunk| {
+            groups_for_size(
+                c.dirs.div_ceil(DIRS_PER_INVOCATION),
+                g.info().max_workgroup_count_x,
+                local,
+            )
+        };
+        if let Target::InPlace(arr) = &mut target {
+            let plan = in_place_chunks(
+                points,
+                dirs,
+                roughs,
+                self.chunk_bytes,
+                g.info().max_workgroup_count_x as usize,
+                g.info().min_storage_buffer_offset_alignment,
+            );
+            if let (Some(chunks), Some(tbuf)) = (plan, &whole_tables) {
+                // Rows rough0.. of the result, from pair dir0: whole invocations, no padding.
+                if self.poison_output {
+                    arr.buf.fill(0xff)?;
+                }
+                let bar = progress((dirs * roughs) as u64, "gpu points");
+                let mut kernel_s = 0.0;
+                for c in &chunks {
+                    let (groups, row) = groups_of(c);
+                    let out = Bind {
+                        buffer: &arr.buf,
+                        offset: ((c.rough0 * dirs + c.dir0) * 12) as u64,
+                        range: chunk_bytes(c) as u64,
+                    };
+                    kernel_s += g.dispatch_bound(
+                        &pipe,
+                        &[
+                            (&pbuf).into(),
+                            tbuf.into(),
+                            (&rbuf).into(),
+                            out,
+                            (&lbuf).into(),
+                        ],
+                        bytemuck::bytes_of(&push_for(c, row)),
+                        groups,
+                    )?;
+                    bar.inc((c.dirs * c.roughs) as u64);
+                }
+                bar.finish_and_clear();
+                return Ok(GpuRun {
+                    values: Vec::new(),
+                    kernel_s,
+                    wall_s: t0.elapsed().as_secs_f64(),
+                    chunks: chunks.len(),
+                    alloc_retries: 0,
+                });
+            }
+        }
+        // Any other layout reaches a device array through the chunk buffer, as for eval_into.
         let (chunks, mut obuf) = loop {
             let plan_cap = if points { cap.min(range / 2) } else { cap };
             let chunks = plan_chunks(
@@ -754,11 +968,7 @@ impl Evaluator {
         let bar = progress((dirs * roughs) as u64, "gpu points");
         let mut kernel_s = 0.0;
         for c in &chunks {
-            let (groups, row) = groups_for_size(
-                c.dirs.div_ceil(DIRS_PER_INVOCATION),
-                g.info().max_workgroup_count_x,
-                local,
-            );
+            let (groups, row) = groups_of(c);
             let chunk_tables;
             let tbuf = match &whole_tables {
                 Some(t) => t,
@@ -768,17 +978,7 @@ impl Evaluator {
                     &chunk_tables
                 }
             };
-            let push = DispatchPush {
-                // A point chunk's table starts at its first pair.
-                dir_offset: if points { 0 } else { c.dir0 as u32 },
-                dir_count: c.dirs as u32,
-                rough_offset: c.rough0 as u32,
-                rough_count: c.roughs as u32,
-                n_ti: n[0] as u32,
-                n_to: n[1] as u32,
-                n_phi: n[2] as u32,
-                row_invocations: row,
-            };
+            let push = push_for(c, row);
             if self.poison_output {
                 obuf.fill(0xff)?;
             }
@@ -800,6 +1000,7 @@ impl Evaluator {
                 }
                 Target::Own => &mut values,
                 Target::Into(o) => o,
+                Target::InPlace(a) => a.values_mut(),
             };
             // Plane j of the chunk goes to rows rough0 + j, columns dir0.. of the result; copied
             // in parallel (a 280 MB result is ~35 ms of memcpy on one core). Nothing for a sink.
@@ -851,6 +1052,8 @@ enum Target<'s, 'f> {
     Own,
     /// The caller's array ([`Evaluator::eval_into`]).
     Into(&'s mut [f32]),
+    /// A device array, written in place where the layout allows ([`Evaluator::eval_in_place`]).
+    InPlace(&'s mut DeviceArray),
     /// Chunk by chunk to a sink ([`Evaluator::stream`]).
     Sink(&'s mut ChunkSink<'f>),
 }

@@ -48,6 +48,6 @@ pub mod stress;
 pub mod vk;
 
 pub use error::{Error, Result};
-pub use eval::{Backend, Evaluator};
+pub use eval::{Backend, DeviceArray, Evaluator};
 pub use grid::Grid;
 pub use model::Model;

@@ -61,6 +61,8 @@ fn bench_reports_every_key() {
     for k in [
         "gpu_end_to_end_s",
         "gpu_end_to_end_reused_s",
+        "gpu_kernel_in_place_s",
+        "gpu_end_to_end_host_reused_s",
         "cpu_f32_s",
         "cpu_f64_s",
         "fma_flops_per_s",

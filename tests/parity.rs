@@ -163,6 +163,75 @@ fn chunked_dispatch_equals_one_dispatch() {
 }
 
 #[test]
+fn in_place_evaluation_equals_eval() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    use vkbrdf::eval::{DIRS_PER_INVOCATION, in_place_chunks};
+    let model = Model::preset("frostbite").unwrap();
+    let other = Model::preset("ue4").unwrap();
+    let mut small = vkbrdf::Evaluator::with_validation(&Default::default(), true).unwrap();
+    small.chunk_bytes = 12 * 1000;
+    // NaN bits before every dispatch: a value left unwritten fails the comparison.
+    small.poison_output = true;
+    // 23 × 16 × 29 pairs (a multiple of 8: written in place) and 23 × 17 × 29 (copied).
+    for theta_o in ["0:90:16", "0:90:17"] {
+        let grid = common::grid("0:90:23", theta_o, "0:360:29", &[0.01, 0.3, 1.0]);
+        let whole = ev.eval(&model, &grid).unwrap();
+        let dirs = grid.theta_i.count * grid.theta_o.count * grid.phi.count;
+        for e in [ev, &small] {
+            // Over values left by another model: every value is overwritten with the same bits.
+            let mut arr = e.device_array(&grid).unwrap();
+            assert!(arr.values().iter().all(|&x| x == 0.0));
+            e.eval_in_place(&other, &grid, &mut arr).unwrap();
+            let run = e.eval_in_place(&model, &grid, &mut arr).unwrap();
+            assert!(run.values.is_empty());
+            assert_eq!(
+                arr.values(),
+                &whole.values[..],
+                "{theta_o}, chunk cap {}",
+                e.chunk_bytes
+            );
+            let plan = in_place_chunks(
+                false,
+                dirs,
+                3,
+                e.chunk_bytes,
+                e.device().max_workgroup_count_x as usize,
+                e.device().min_storage_buffer_offset_alignment,
+            );
+            // The in-place path ran where the grid allows it (its chunk count), not the copy.
+            assert_eq!(plan.is_some(), dirs % DIRS_PER_INVOCATION == 0);
+            if let Some(p) = plan {
+                assert_eq!(run.chunks, p.len());
+            }
+        }
+        assert!(small.gpu().take_validation_messages().is_empty());
+    }
+    // Many chunks of part rows, each bound at its own offset.
+    let grid = common::grid("0:90:23", "0:90:16", "0:360:29", &[0.01, 0.3, 1.0]);
+    let mut arr = small.device_array(&grid).unwrap();
+    assert!(small.eval_in_place(&model, &grid, &mut arr).unwrap().chunks > 10);
+    // A wrong-size array, or one of another device, is an error and nothing is written.
+    let short = common::grid("0:90:23", "0:90:16", "0:360:29", &[0.5]);
+    let e = small
+        .eval_in_place(&model, &short, &mut arr)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains(&format!("{}", grid.points() * 3))
+            && e.contains(&format!("{}", short.points() * 3)),
+        "{e}"
+    );
+    let e = ev
+        .eval_in_place(&model, &grid, &mut arr)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("another evaluator"), "{e}");
+    assert_eq!(arr.values(), &ev.eval(&model, &grid).unwrap().values[..]);
+}
+
+#[test]
 fn chunk_plan_covers_the_grid_exactly() {
     use vkbrdf::eval::{ChunkOrder, MIN_OUTPUT_BYTES, chunk_bytes, plan_chunks};
     for (dirs, roughs, cap) in [
@@ -255,6 +324,30 @@ fn dispatch_rejects_a_binding_over_the_device_range() {
         .dispatch(&p, &[&big], bytemuck::cast_slice(&[1u32, 64, 1]), [1, 1, 1])
         .unwrap_err();
     assert!(err.to_string().contains("over the device's range"), "{err}");
+    // A part of it within the range binds; a misaligned part, or one past the end, does not.
+    use vkbrdf::vk::Bind;
+    let align = ev.device().min_storage_buffer_offset_alignment.max(1);
+    let part = |offset, range| Bind {
+        buffer: &big,
+        offset,
+        range,
+    };
+    let push = bytemuck::cast_slice(&[1u32, 64, 1]);
+    let end = big.size() - 256 * align;
+    g.dispatch_bound(&p, &[part(end, 256 * align)], push, [1, 1, 1])
+        .unwrap();
+    let mut bad = vec![
+        part(end, 256 * align + 1),
+        part(u64::MAX - 8, 16),
+        part(0, 0),
+    ];
+    if align > 1 {
+        bad.push(part(end + 1, 256));
+    }
+    for bad in bad {
+        let err = g.dispatch_bound(&p, &[bad], push, [1, 1, 1]).unwrap_err();
+        assert!(err.to_string().contains("not a valid binding"), "{err}");
+    }
     common::assert_no_validation_messages(ev);
 }
 

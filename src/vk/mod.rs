@@ -73,6 +73,8 @@ pub struct DeviceInfo {
     pub max_storage_buffer_range: u64,
     /// Largest uniform buffer range in bytes.
     pub max_uniform_buffer_range: u64,
+    /// Alignment of a storage buffer binding's offset, in bytes.
+    pub min_storage_buffer_offset_alignment: u64,
     /// Largest workgroup count in x.
     pub max_workgroup_count_x: u32,
     /// Nanoseconds per timestamp tick.
@@ -264,6 +266,7 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
         driver: format!("{dname} {dinfo}").trim().to_string(),
         max_storage_buffer_range: u64::from(p.limits.max_storage_buffer_range),
         max_uniform_buffer_range: u64::from(p.limits.max_uniform_buffer_range),
+        min_storage_buffer_offset_alignment: p.limits.min_storage_buffer_offset_alignment,
         max_workgroup_count_x: p.limits.max_compute_work_group_count[0],
         timestamp_period_ns: p.limits.timestamp_period,
         timestamps: ts,
@@ -339,6 +342,38 @@ impl Buffer {
             .mapped_slice()
             .ok_or_else(|| Error::invalid("buffer memory is not host-visible"))?;
         Ok(&s[..self.size as usize])
+    }
+    /// The buffer's bytes, writable by the host between dispatches.
+    pub fn read_mut(&mut self) -> Result<&mut [u8]> {
+        let size = self.size as usize;
+        let s = self
+            .alloc
+            .mapped_slice_mut()
+            .ok_or_else(|| Error::invalid("buffer memory is not host-visible"))?;
+        Ok(&mut s[..size])
+    }
+}
+
+/// A binding of `range` bytes of a buffer from `offset`: a part of a buffer larger than the
+/// device's binding range can be bound, one part per dispatch.
+#[derive(Clone, Copy)]
+pub struct Bind<'a> {
+    /// The buffer.
+    pub buffer: &'a Buffer,
+    /// First byte (a multiple of the device's offset alignment for storage bindings).
+    pub offset: u64,
+    /// Bytes bound.
+    pub range: u64,
+}
+
+impl<'a> From<&'a Buffer> for Bind<'a> {
+    /// The whole buffer.
+    fn from(buffer: &'a Buffer) -> Bind<'a> {
+        Bind {
+            buffer,
+            offset: 0,
+            range: buffer.size,
+        }
     }
 }
 
@@ -783,6 +818,11 @@ impl Gpu {
         })
     }
 
+    /// Whether `b` was created on this device (a buffer of another device must never be bound).
+    pub fn owns(&self, b: &Buffer) -> bool {
+        Arc::ptr_eq(&self.shared, &b.shared)
+    }
+
     /// A compute pipeline from SPIR-V words with `bindings` storage buffers and a push block.
     pub fn pipeline(&self, spirv: &[u32], bindings: u32, push_size: u32) -> Result<Pipeline> {
         let kinds = vec![Binding::Storage; bindings as usize];
@@ -867,23 +907,48 @@ impl Gpu {
         push: &[u8],
         groups: [u32; 3],
     ) -> Result<f64> {
-        if buffers.len() != p.bindings as usize || push.len() > p.push_size.max(4) as usize {
+        let binds: Vec<Bind<'_>> = buffers.iter().map(|&b| b.into()).collect();
+        self.dispatch_bound(p, &binds, push, groups)
+    }
+
+    /// [`Gpu::dispatch`] with each binding a part of its buffer.
+    pub fn dispatch_bound(
+        &self,
+        p: &Pipeline,
+        binds: &[Bind<'_>],
+        push: &[u8],
+        groups: [u32; 3],
+    ) -> Result<f64> {
+        if binds.len() != p.bindings as usize || push.len() > p.push_size.max(4) as usize {
             return Err(Error::invalid(
                 "dispatch does not match its pipeline layout",
             ));
         }
-        for (i, b) in buffers.iter().enumerate() {
-            let (kind, max) = if descriptor_type(p.uniform_mask, i as u32)
-                == vk::DescriptorType::UNIFORM_BUFFER
-            {
+        for (i, b) in binds.iter().enumerate() {
+            let uniform =
+                descriptor_type(p.uniform_mask, i as u32) == vk::DescriptorType::UNIFORM_BUFFER;
+            let (kind, max) = if uniform {
                 ("uniform", self.info.max_uniform_buffer_range)
             } else {
                 ("storage", self.info.max_storage_buffer_range)
             };
-            if b.size > max {
+            if b.range > max {
                 return Err(Error::invalid(format!(
                     "{kind} binding {i} is {} bytes, over the device's range of {max}",
-                    b.size
+                    b.range
+                )));
+            }
+            let align = self.info.min_storage_buffer_offset_alignment.max(1);
+            if b.range == 0
+                || b.offset
+                    .checked_add(b.range)
+                    .is_none_or(|e| e > b.buffer.size)
+                || (!uniform && b.offset % align != 0)
+                || (uniform && b.offset != 0)
+            {
+                return Err(Error::invalid(format!(
+                    "{kind} binding {i}: bytes {}..+{} of a {}-byte buffer are not a valid binding",
+                    b.offset, b.range, b.buffer.size
                 )));
             }
         }
@@ -928,13 +993,13 @@ impl Gpu {
         // SAFETY: the pool has room for one set of this layout.
         let set = unsafe { d.allocate_descriptor_sets(&sinfo) }
             .map_err(vkerr("vkAllocateDescriptorSets"))?[0];
-        let infos: Vec<[vk::DescriptorBufferInfo; 1]> = buffers
+        let infos: Vec<[vk::DescriptorBufferInfo; 1]> = binds
             .iter()
             .map(|b| {
                 [vk::DescriptorBufferInfo::default()
-                    .buffer(b.buffer)
-                    .offset(0)
-                    .range(vk::WHOLE_SIZE)]
+                    .buffer(b.buffer.buffer)
+                    .offset(b.offset)
+                    .range(b.range)]
             })
             .collect();
         let writes: Vec<_> = infos
