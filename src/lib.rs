@@ -20,7 +20,10 @@
 //! # let _ = grid;
 //! ```
 //!
-//! GPU evaluation goes through [`eval::Evaluator`], which needs a Vulkan device (lavapipe works).
+//! GPU evaluation goes through [`eval::Evaluator`], which needs a Vulkan device (lavapipe works):
+//! [`Evaluator::eval`] into a fresh array, [`Evaluator::eval_into`] into the caller's,
+//! [`Evaluator::stream`] chunk by chunk, and, for sweeps over grids of one size,
+//! [`Evaluator::eval_in_place`] into a [`DeviceArray`] the kernel writes directly.
 
 #![warn(missing_docs)]
 #![deny(unsafe_code)]
