@@ -198,8 +198,7 @@ pub fn plan_chunks(
 /// The chunks of an in-place evaluation into a device array ([`Evaluator::eval_in_place`]):
 /// [`ChunkOrder::File`] chunks of at most `cap_bytes`, each a contiguous part of the result
 /// (whole roughness rows, as evenly split as the cap allows, or whole invocations of one row),
-/// bound at byte
-/// `(rough0 · dirs + dir0) · 12`. `None` unless the grid is separable (`!points`), its pair count
+/// bound at byte `(rough0 · dirs + dir0) · 12`. `None` unless the grid is separable (`!points`), its pair count
 /// is a multiple of [`DIRS_PER_INVOCATION`] (a row then has no padding past its last invocation)
 /// and every chunk starts at a multiple of the device's storage offset alignment `align`.
 ///
@@ -711,7 +710,7 @@ impl Evaluator {
     /// Evaluates `model` over `grid` into `out`, a [`DeviceArray`] of this evaluator: for a
     /// separable grid whose direction-pair count is a multiple of [`DIRS_PER_INVOCATION`] the
     /// kernel writes the result in place, a part of the array bound per dispatch, so nothing is
-    /// copied back (`ue4` end to end about 1.35× [`Evaluator::eval_into`]'s copy on lavapipe;
+    /// copied back (`ue4` end to end 1.2–1.4× [`Evaluator::eval_into`]'s copy on lavapipe;
     /// benches/NOTES.md attempt 54); other grids are copied into it as `eval_into` does. The
     /// values, in the layout of [`GpuRun::values`], are [`DeviceArray::values`]; the returned run
     /// has none.
