@@ -145,15 +145,32 @@ void main() {
     [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {
         t[k] = dir_terms(g[k], p);
     }
-    for (uint j = 0u; j < pc.rough_count; ++j) {
-        Rough re = rough[pc.rough_offset + j];
-        float f[3u * EVAL_DIRS];
-        [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {
-            vec3 v = eval_brdf_dir(g[k], t[k], re, p);
-            f[3u * k] = v.r;
-            f[3u * k + 1u] = v.g;
-            f[3u * k + 2u] = v.b;
-        }
-        store_pairs(j * plane + inv * PAIR_WORDS, f);
+    // Roughness rows [J0, J1) of the chunk, row j at row j - J0 of the output STORE writes.
+#define ROUGH_ROWS(J0, J1, STORE)                                                                  \
+    for (uint j = (J0); j < (J1); ++j) {                                                           \
+        Rough re = rough[pc.rough_offset + j];                                                     \
+        float f[3u * EVAL_DIRS];                                                                   \
+        [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {                                         \
+            vec3 v = eval_brdf_dir(g[k], t[k], re, p);                                             \
+            f[3u * k] = v.r;                                                                       \
+            f[3u * k + 1u] = v.g;                                                                  \
+            f[3u * k + 2u] = v.b;                                                                  \
+        }                                                                                          \
+        STORE((j - (J0)) * plane + inv * PAIR_WORDS, f);                                           \
     }
+#if defined(OUT_PARTS) && OUT_PARTS > 1
+    // An in-place output over several bindings (eval::in_place_parts): part q holds rows
+    // [q · per, (q + 1) · per), so one invocation still serves every roughness value.
+    uint per = (pc.rough_count + OUT_PARTS - 1u) / OUT_PARTS;
+    ROUGH_ROWS(0u, per, store_pairs)
+    ROUGH_ROWS(per, min(2u * per, pc.rough_count), store_pairs_1)
+#if OUT_PARTS > 2
+    ROUGH_ROWS(2u * per, min(3u * per, pc.rough_count), store_pairs_2)
+#endif
+#if OUT_PARTS > 3
+    ROUGH_ROWS(3u * per, pc.rough_count, store_pairs_3)
+#endif
+#else
+    ROUGH_ROWS(0u, pc.rough_count, store_pairs)
+#endif
 }

@@ -241,6 +241,44 @@ pub fn in_place_chunks(
         .then_some(chunks)
 }
 
+/// Most output bindings of one in-place dispatch (`OUT_PARTS` in eval.comp: bindings 3, 5, 6, 7).
+pub const MAX_OUT_PARTS: usize = 4;
+
+/// An in-place evaluation as one dispatch over the whole grid whose output is `parts` bindings of
+/// `per` roughness rows each (the last may hold fewer), so every invocation serves all roughness
+/// values: `Some((parts, per))` when the rows do not fit one binding of `cap_bytes`, fit
+/// [`MAX_OUT_PARTS`], and every part starts at a multiple of `align`; the pair count must be a
+/// multiple of [`DIRS_PER_INVOCATION`]. The shader derives `per` as `ceil(roughs / parts)`.
+///
+/// ```
+/// use vkbrdf::eval::in_place_parts;
+/// // 90 × 90 × 180 pairs (17.5 MB rows), 16 roughness values, 128 MiB bindings: 6 + 6 + 4 rows.
+/// assert_eq!(in_place_parts(1_458_000, 16, 128 << 20, 16), Some((3, 6)));
+/// assert_eq!(in_place_parts(1_458_000, 7, 128 << 20, 16), None); // one binding holds them
+/// assert_eq!(in_place_parts(1_458_000, 64, 128 << 20, 16), None); // more than 4 parts
+/// ```
+pub fn in_place_parts(
+    dirs: usize,
+    roughs: usize,
+    cap_bytes: usize,
+    align: u64,
+) -> Option<(usize, usize)> {
+    let row = dirs * 12;
+    if dirs == 0 || dirs % DIRS_PER_INVOCATION != 0 || row > cap_bytes {
+        return None;
+    }
+    let first = roughs.div_ceil(cap_bytes / row);
+    let per = roughs.div_ceil(first);
+    let parts = roughs.div_ceil(per);
+    let align = align.max(1) as usize;
+    (parts > 1
+        && parts <= MAX_OUT_PARTS
+        && per <= MAX_ROUGH_PER_INVOCATION
+        && roughs.div_ceil(parts) == per
+        && (0..parts).all(|q| q * per * row % align == 0))
+    .then_some((parts, per))
+}
+
 /// Workgroup counts for `n` invocations within a per-dimension limit: (x, y, invocations per row).
 pub fn groups_for(n: usize, max: u32) -> ([u32; 3], u32) {
     groups_for_size(n, max, LOCAL_SIZE)
@@ -882,6 +920,67 @@ impl Evaluator {
             )
         };
         if let Target::InPlace(arr) = &mut target {
+            // One dispatch over several output bindings where the rows need more than one.
+            let parts = match (&whole_tables, kernel.entry) {
+                (Some(_), "eval.comp") => in_place_parts(
+                    dirs,
+                    roughs,
+                    self.chunk_bytes,
+                    g.info().min_storage_buffer_offset_alignment,
+                ),
+                _ => None,
+            };
+            let storage = kinds.iter().filter(|k| **k == Binding::Storage).count();
+            if let (Some((parts, per)), Some(tbuf)) = (parts, &whole_tables)
+                && storage + parts - 1 <= g.info().max_per_stage_storage_buffers as usize
+            {
+                let mut pkinds = kinds.to_vec();
+                pkinds.extend(std::iter::repeat_n(Binding::Storage, parts - 1));
+                let ppipe = self.pipeline_kinds(
+                    kernel.entry,
+                    &format!("{defines}#define OUT_PARTS {parts}\n"),
+                    &format!("{variant}|parts{parts}"),
+                    &pkinds,
+                    std::mem::size_of::<DispatchPush>() as u32,
+                )?;
+                let all = Chunk {
+                    dir0: 0,
+                    dirs,
+                    rough0: 0,
+                    roughs,
+                };
+                let (groups, row) = groups_of(&all);
+                if self.poison_output {
+                    arr.buf.fill(0xff)?;
+                }
+                let row_bytes = dirs * 12;
+                let part = |q: usize| Bind {
+                    buffer: &arr.buf,
+                    offset: (q * per * row_bytes) as u64,
+                    range: (per.min(roughs - q * per) * row_bytes) as u64,
+                };
+                let mut binds = vec![
+                    (&pbuf).into(),
+                    tbuf.into(),
+                    (&rbuf).into(),
+                    part(0),
+                    (&lbuf).into(),
+                ];
+                binds.extend((1..parts).map(part));
+                let kernel_s = g.dispatch_bound(
+                    &ppipe,
+                    &binds,
+                    bytemuck::bytes_of(&push_for(&all, row)),
+                    groups,
+                )?;
+                return Ok(GpuRun {
+                    values: Vec::new(),
+                    kernel_s,
+                    wall_s: t0.elapsed().as_secs_f64(),
+                    chunks: 1,
+                    alloc_retries: 0,
+                });
+            }
             let plan = in_place_chunks(
                 points,
                 dirs,

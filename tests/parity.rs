@@ -208,6 +208,31 @@ fn in_place_evaluation_equals_eval() {
         }
         assert!(small.gpu().take_validation_messages().is_empty());
     }
+    // Rows over several output bindings of one dispatch (eval.comp's OUT_PARTS): a binding of
+    // two rows, so 3 rows take 2 parts and 5 rows 3 (2 + 2 + 1).
+    use vkbrdf::eval::in_place_parts;
+    let mut mid = vkbrdf::Evaluator::with_validation(&Default::default(), true).unwrap();
+    let dirs = 23 * 16 * 29;
+    mid.chunk_bytes = 2 * dirs * 12;
+    mid.poison_output = true;
+    for (alphas, parts) in [
+        (&[0.01, 0.3, 1.0][..], 2),
+        (&[0.01, 0.1, 0.3, 0.6, 1.0][..], 3),
+    ] {
+        let grid = common::grid("0:90:23", "0:90:16", "0:360:29", alphas);
+        let whole = ev.eval(&model, &grid).unwrap();
+        let align = mid.device().min_storage_buffer_offset_alignment;
+        assert_eq!(
+            in_place_parts(dirs, alphas.len(), mid.chunk_bytes, align).map(|p| p.0),
+            Some(parts)
+        );
+        let mut arr = mid.device_array(&grid).unwrap();
+        mid.eval_in_place(&other, &grid, &mut arr).unwrap();
+        let run = mid.eval_in_place(&model, &grid, &mut arr).unwrap();
+        assert_eq!(run.chunks, 1, "{parts} parts in one dispatch");
+        assert_eq!(arr.values(), &whole.values[..], "{parts} parts");
+    }
+    assert!(mid.gpu().take_validation_messages().is_empty());
     // Many chunks of part rows, each bound at its own offset.
     let grid = common::grid("0:90:23", "0:90:16", "0:360:29", &[0.01, 0.3, 1.0]);
     let mut arr = small.device_array(&grid).unwrap();

@@ -75,6 +75,8 @@ pub struct DeviceInfo {
     pub max_uniform_buffer_range: u64,
     /// Alignment of a storage buffer binding's offset, in bytes.
     pub min_storage_buffer_offset_alignment: u64,
+    /// Storage buffers one compute shader may bind.
+    pub max_per_stage_storage_buffers: u32,
     /// Largest workgroup count in x.
     pub max_workgroup_count_x: u32,
     /// Nanoseconds per timestamp tick.
@@ -267,6 +269,7 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
         max_storage_buffer_range: u64::from(p.limits.max_storage_buffer_range),
         max_uniform_buffer_range: u64::from(p.limits.max_uniform_buffer_range),
         min_storage_buffer_offset_alignment: p.limits.min_storage_buffer_offset_alignment,
+        max_per_stage_storage_buffers: p.limits.max_per_stage_descriptor_storage_buffers,
         max_workgroup_count_x: p.limits.max_compute_work_group_count[0],
         timestamp_period_ns: p.limits.timestamp_period,
         timestamps: ts,
