@@ -747,9 +747,11 @@ impl Evaluator {
 
     /// Evaluates `model` over `grid` into `out`, a [`DeviceArray`] of this evaluator: for a
     /// separable grid whose direction-pair count is a multiple of [`DIRS_PER_INVOCATION`] the
-    /// kernel writes the result in place, a part of the array bound per dispatch, so nothing is
-    /// copied back (`ue4` end to end 1.2–1.4× [`Evaluator::eval_into`]'s copy on lavapipe;
-    /// benches/NOTES.md attempt 54); other grids are copied into it as `eval_into` does. The
+    /// kernel writes the result in place, in one dispatch with the array bound as up to
+    /// [`MAX_OUT_PARTS`] parts ([`in_place_parts`]) or one part per dispatch
+    /// ([`in_place_chunks`]), so nothing is copied back (`ue4` end to end 1.45–1.6×
+    /// [`Evaluator::eval_into`]'s copy on lavapipe, at 0.91–0.98× the kernel's rate;
+    /// benches/NOTES.md attempts 54 and 55); other grids are copied into it as `eval_into` does. The
     /// values, in the layout of [`GpuRun::values`], are [`DeviceArray::values`]; the returned run
     /// has none.
     ///
