@@ -305,8 +305,9 @@ pub struct BenchSamples {
     /// Upload and dispatch into a reused device array, written in place
     /// (`Evaluator::eval_in_place`), s.
     pub gpu_end_to_end_reused_s: Vec<f64>,
-    /// Kernel time of those in-place runs, s: roughness-major chunks, so fewer roughness values
-    /// per invocation on large grids (not mixed into `gpu_kernel_s`).
+    /// Kernel time of those in-place runs, s: other dispatches (the output over several bindings,
+    /// or fewer roughness values per invocation where the rows need more than four), so not
+    /// mixed into `gpu_kernel_s`.
     pub gpu_kernel_in_place_s: Vec<f64>,
     /// Upload, dispatch and readback copy into a reused host array (`Evaluator::eval_into`), s.
     pub gpu_end_to_end_host_reused_s: Vec<f64>,
