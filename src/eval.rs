@@ -831,13 +831,13 @@ impl Evaluator {
         if !rough_ubo {
             extra.push_str("#define ROUGH_SSBO 1\n");
         }
-        let variant = format!(
+        let mut variant = format!(
             "{variant}|{}|{}|{ubo_vec4s}|{local}|{tables_ubo}|{rough_ubo}|{}",
             kernel.entry,
             kernel.defines,
             self.stores.name()
         );
-        let defines = format!("{defines}{}{extra}", kernel.defines);
+        let mut defines = format!("{defines}{}{extra}", kernel.defines);
         let kind = |ubo: bool| {
             if ubo {
                 Binding::Uniform
@@ -845,13 +845,33 @@ impl Evaluator {
                 Binding::Storage
             }
         };
-        let kinds = [
+        let mut kinds = vec![
             Binding::Uniform,
             kind(tables_ubo),
             kind(rough_ubo),
             Binding::Storage,
             Binding::Storage,
         ];
+        // Into a device array whose rows need more than one binding: one dispatch over several
+        // output bindings (eval.comp's OUT_PARTS, bindings 5..), so the pipeline is that variant.
+        let storage = kinds.iter().filter(|k| **k == Binding::Storage).count();
+        let parts = match (&target, layout, kernel.entry) {
+            (Target::InPlace(_), Layout::Grid { .. }, "eval.comp") => in_place_parts(
+                layout.dirs(),
+                rough.len(),
+                self.chunk_bytes,
+                g.info().min_storage_buffer_offset_alignment,
+            )
+            .filter(|&(parts, _)| {
+                storage + parts - 1 <= g.info().max_per_stage_storage_buffers as usize
+            }),
+            _ => None,
+        };
+        if let Some((parts, _)) = parts {
+            defines.push_str(&format!("#define OUT_PARTS {parts}\n"));
+            variant.push_str(&format!("|parts{parts}"));
+            kinds.extend(std::iter::repeat_n(Binding::Storage, parts - 1));
+        }
         let pipe = self.pipeline_kinds(
             kernel.entry,
             &defines,
@@ -922,98 +942,68 @@ impl Evaluator {
             )
         };
         if let Target::InPlace(arr) = &mut target {
-            // One dispatch over several output bindings where the rows need more than one.
-            let parts = match (&whole_tables, kernel.entry) {
-                (Some(_), "eval.comp") => in_place_parts(
+            // Each dispatch: a chunk and the (offset, range) of its output parts in the array,
+            // whole rows from pair dir0 (whole invocations, no padding).
+            let row_bytes = dirs * 12;
+            let plan: Option<Vec<InPlaceDispatch>> = match parts {
+                Some((parts, per)) => {
+                    let all = Chunk {
+                        dir0: 0,
+                        dirs,
+                        rough0: 0,
+                        roughs,
+                    };
+                    let outs = (0..parts)
+                        .map(|q| {
+                            let rows = per.min(roughs - q * per);
+                            ((q * per * row_bytes) as u64, (rows * row_bytes) as u64)
+                        })
+                        .collect();
+                    Some(vec![(all, outs)])
+                }
+                None => in_place_chunks(
+                    points,
                     dirs,
                     roughs,
                     self.chunk_bytes,
+                    g.info().max_workgroup_count_x as usize,
                     g.info().min_storage_buffer_offset_alignment,
-                ),
-                _ => None,
+                )
+                .map(|chunks| {
+                    chunks
+                        .into_iter()
+                        .map(|c| {
+                            let at = ((c.rough0 * dirs + c.dir0) * 12) as u64;
+                            (c, vec![(at, chunk_bytes(&c) as u64)])
+                        })
+                        .collect()
+                }),
             };
-            let storage = kinds.iter().filter(|k| **k == Binding::Storage).count();
-            if let (Some((parts, per)), Some(tbuf)) = (parts, &whole_tables)
-                && storage + parts - 1 <= g.info().max_per_stage_storage_buffers as usize
-            {
-                let mut pkinds = kinds.to_vec();
-                pkinds.extend(std::iter::repeat_n(Binding::Storage, parts - 1));
-                let ppipe = self.pipeline_kinds(
-                    kernel.entry,
-                    &format!("{defines}#define OUT_PARTS {parts}\n"),
-                    &format!("{variant}|parts{parts}"),
-                    &pkinds,
-                    std::mem::size_of::<DispatchPush>() as u32,
-                )?;
-                let all = Chunk {
-                    dir0: 0,
-                    dirs,
-                    rough0: 0,
-                    roughs,
-                };
-                let (groups, row) = groups_of(&all);
-                if self.poison_output {
-                    arr.buf.fill(0xff)?;
-                }
-                let row_bytes = dirs * 12;
-                let part = |q: usize| Bind {
-                    buffer: &arr.buf,
-                    offset: (q * per * row_bytes) as u64,
-                    range: (per.min(roughs - q * per) * row_bytes) as u64,
-                };
-                let mut binds = vec![
-                    (&pbuf).into(),
-                    tbuf.into(),
-                    (&rbuf).into(),
-                    part(0),
-                    (&lbuf).into(),
-                ];
-                binds.extend((1..parts).map(part));
-                let kernel_s = g.dispatch_bound(
-                    &ppipe,
-                    &binds,
-                    bytemuck::bytes_of(&push_for(&all, row)),
-                    groups,
-                )?;
-                return Ok(GpuRun {
-                    values: Vec::new(),
-                    kernel_s,
-                    wall_s: t0.elapsed().as_secs_f64(),
-                    chunks: 1,
-                    alloc_retries: 0,
-                });
-            }
-            let plan = in_place_chunks(
-                points,
-                dirs,
-                roughs,
-                self.chunk_bytes,
-                g.info().max_workgroup_count_x as usize,
-                g.info().min_storage_buffer_offset_alignment,
-            );
-            if let (Some(chunks), Some(tbuf)) = (plan, &whole_tables) {
-                // Rows rough0.. of the result, from pair dir0: whole invocations, no padding.
+            if let (Some(plan), Some(tbuf)) = (plan, &whole_tables) {
                 if self.poison_output {
                     arr.buf.fill(0xff)?;
                 }
                 let bar = progress((dirs * roughs) as u64, "gpu points");
                 let mut kernel_s = 0.0;
-                for c in &chunks {
+                for (c, outs) in &plan {
                     let (groups, row) = groups_of(c);
-                    let out = Bind {
+                    let part = |&(offset, range): &(u64, u64)| Bind {
                         buffer: &arr.buf,
-                        offset: ((c.rough0 * dirs + c.dir0) * 12) as u64,
-                        range: chunk_bytes(c) as u64,
+                        offset,
+                        range,
                     };
+                    // Output part 0 at binding 3, the LUT at 4, further parts at 5.. .
+                    let mut binds = vec![
+                        (&pbuf).into(),
+                        tbuf.into(),
+                        (&rbuf).into(),
+                        part(&outs[0]),
+                        (&lbuf).into(),
+                    ];
+                    binds.extend(outs[1..].iter().map(part));
                     kernel_s += g.dispatch_bound(
                         &pipe,
-                        &[
-                            (&pbuf).into(),
-                            tbuf.into(),
-                            (&rbuf).into(),
-                            out,
-                            (&lbuf).into(),
-                        ],
+                        &binds,
                         bytemuck::bytes_of(&push_for(c, row)),
                         groups,
                     )?;
@@ -1024,7 +1014,7 @@ impl Evaluator {
                     values: Vec::new(),
                     kernel_s,
                     wall_s: t0.elapsed().as_secs_f64(),
-                    chunks: chunks.len(),
+                    chunks: plan.len(),
                     alloc_retries: 0,
                 });
             }
@@ -1145,6 +1135,10 @@ impl Layout {
 
 /// Receives a streamed evaluation's values, chunk by chunk, in file order.
 pub type ChunkSink<'a> = dyn FnMut(&[f32]) -> Result<()> + 'a;
+
+/// One dispatch of an in-place evaluation: its chunk and the (offset, range) in bytes of each of
+/// its output parts in the device array.
+type InPlaceDispatch = (Chunk, Vec<(u64, u64)>);
 
 /// Where a run's values go.
 enum Target<'s, 'f> {

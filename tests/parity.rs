@@ -373,6 +373,14 @@ fn dispatch_rejects_a_binding_over_the_device_range() {
         let err = g.dispatch_bound(&p, &[bad], push, [1, 1, 1]).unwrap_err();
         assert!(err.to_string().contains("not a valid binding"), "{err}");
     }
+    // A buffer of another device is never bound.
+    let other = vkbrdf::Evaluator::new(&Default::default()).unwrap();
+    let foreign = other
+        .gpu()
+        .buffer(4096, vkbrdf::vk::BufferUse::Readback, "foreign")
+        .unwrap();
+    let err = g.dispatch(&p, &[&foreign], push, [1, 1, 1]).unwrap_err();
+    assert!(err.to_string().contains("another device"), "{err}");
     common::assert_no_validation_messages(ev);
 }
 

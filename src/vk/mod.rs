@@ -928,6 +928,11 @@ impl Gpu {
             ));
         }
         for (i, b) in binds.iter().enumerate() {
+            if !self.owns(b.buffer) {
+                return Err(Error::invalid(format!(
+                    "binding {i} is a buffer of another device"
+                )));
+            }
             let uniform =
                 descriptor_type(p.uniform_mask, i as u32) == vk::DescriptorType::UNIFORM_BUFFER;
             let (kind, max) = if uniform {
