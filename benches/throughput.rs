@@ -7,10 +7,10 @@
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use vkbrdf::eval::{eval_cpu, rounded_dirs};
+use vkbrdf::engine::{eval_cpu, rounded_dirs};
 use vkbrdf::grid::Grid;
 use vkbrdf::model::PRESETS;
-use vkbrdf::{Evaluator, Model};
+use vkbrdf::{EvalOptions, Evaluator, Material, Model};
 
 fn grid() -> Grid {
     let small = std::env::var("VKBRDF_BENCH_GRID").is_ok_and(|v| v == "small");
@@ -20,10 +20,10 @@ fn grid() -> Grid {
 
 fn bench(c: &mut Criterion) {
     let grid = grid();
-    let ev = Evaluator::new(&Default::default()).ok();
+    let ev = Evaluator::new(&EvalOptions::default()).ok();
     let dirs = rounded_dirs(&grid);
     for p in PRESETS {
-        let model = Model::preset(p.name).expect("preset");
+        let model = Material::new(&Model::preset(p.name).expect("preset")).expect("material");
         let mut g = c.benchmark_group(p.name);
         g.throughput(Throughput::Elements(grid.points() as u64));
         g.sample_size(10)
@@ -70,7 +70,7 @@ fn bench(c: &mut Criterion) {
 /// A Lambert-only material against a minimal hand-written Lambert kernel on the same grid
 /// (specialisation: the generated kernel holds only what the material uses), and the full model.
 fn specialization(c: &mut Criterion) {
-    let Ok(ev) = Evaluator::new(&Default::default()) else {
+    let Ok(ev) = Evaluator::new(&EvalOptions::default()) else {
         eprintln!("no Vulkan device: specialisation benchmark skipped");
         return;
     };
@@ -80,23 +80,24 @@ fn specialization(c: &mut Criterion) {
     g.sample_size(10)
         .measurement_time(Duration::from_secs(3))
         .warm_up_time(Duration::from_millis(500));
-    let lambert = Model::parse("diffuse=lambert").expect("model");
-    let full = Model::parse("diffuse=burley,d=gtr,g=smith-correlated,f=conductor").expect("model");
-    let hand = vkbrdf::eval::Kernel {
-        entry: "bench_lambert.comp",
-        defines: "",
+    let material = |spec| Material::new(&Model::parse(spec).expect("model")).expect("material");
+    let lambert = material("diffuse=lambert");
+    let full = material("diffuse=burley,d=gtr,g=smith-correlated,f=conductor");
+    let hand = vkbrdf::engine::Kernel {
+        spec: vkbrdf::kernels::BENCH_LAMBERT,
+        ..Default::default()
     };
     let cases = [
         (
             "lambert (generated)",
             &lambert,
-            vkbrdf::eval::Kernel::default(),
+            vkbrdf::engine::Kernel::default(),
         ),
         ("lambert (hand-written)", &lambert, hand),
         (
             "burley+gtr+smith+conductor (generated)",
             &full,
-            vkbrdf::eval::Kernel::default(),
+            vkbrdf::engine::Kernel::default(),
         ),
     ];
     for (name, m, k) in cases {
@@ -104,7 +105,7 @@ fn specialization(c: &mut Criterion) {
             b.iter_custom(|iters| {
                 let mut t = 0.0;
                 for _ in 0..iters {
-                    t += ev.eval_kernel(k, m, &grid).expect("gpu eval").kernel_s;
+                    t += ev.eval_kernel(&k, m, &grid).expect("gpu eval").kernel_s;
                 }
                 Duration::from_secs_f64(t)
             })

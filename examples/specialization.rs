@@ -2,30 +2,32 @@
 //! hand-written Lambert kernel, and a full model, on the same 90x90x180x16 grid.
 //! `cargo run --release --example specialization`
 
-use vkbrdf::eval::Kernel;
+use vkbrdf::engine::Kernel;
 use vkbrdf::grid::Grid;
-use vkbrdf::{Evaluator, Model};
+use vkbrdf::{EvalOptions, Evaluator, Material, Model};
 
 fn main() -> anyhow::Result<()> {
-    let ev = Evaluator::new(&Default::default())?;
+    let ev = Evaluator::new(&EvalOptions::default())?;
     let grid = Grid::whole_domain(90, 90, 180, 0.05, 16)?;
-    let cases: [(&str, Model, Kernel); 3] = [
+    let cases: [(&str, Material, Kernel); 3] = [
         (
             "lambert, generated",
-            Model::parse("diffuse=lambert")?,
+            Material::new(&Model::parse("diffuse=lambert")?)?,
             Kernel::default(),
         ),
         (
             "lambert, hand-written",
-            Model::parse("diffuse=lambert")?,
+            Material::new(&Model::parse("diffuse=lambert")?)?,
             Kernel {
-                entry: "bench_lambert.comp",
-                defines: "",
+                spec: vkbrdf::kernels::BENCH_LAMBERT,
+                ..Kernel::default()
             },
         ),
         (
             "burley+gtr+smith-correlated+conductor",
-            Model::parse("diffuse=burley,d=gtr,g=smith-correlated,f=conductor")?,
+            Material::new(&Model::parse(
+                "diffuse=burley,d=gtr,g=smith-correlated,f=conductor",
+            )?)?,
             Kernel::default(),
         ),
     ];
@@ -33,7 +35,7 @@ fn main() -> anyhow::Result<()> {
     for _ in 0..15 {
         // Interleaved, so drift on a shared machine hits every case alike.
         for (i, (_, m, k)) in cases.iter().enumerate() {
-            times[i].push(ev.eval_kernel(*k, m, &grid)?.kernel_s);
+            times[i].push(ev.eval_kernel(k, m, &grid)?.kernel_s);
         }
     }
     println!(

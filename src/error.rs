@@ -83,3 +83,14 @@ impl Error {
 
 /// Result with [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Where the library sends a warning it recovers from (a stale cache file, say): the CLI prints
+/// it; a library user decides. Without one, warnings are dropped.
+pub type WarnFn = std::sync::Arc<dyn Fn(&str) + Send + Sync>;
+
+/// Sends `msg` to `warn`, if there is one.
+pub(crate) fn warn(warn: Option<&WarnFn>, msg: &str) {
+    if let Some(w) = warn {
+        w(msg);
+    }
+}

@@ -252,6 +252,37 @@ pub struct Tables {
     pub rough: Vec<[f32; 4]>,
 }
 
+/// A grid as text, the way every command's grid flags give it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct GridSpec {
+    /// θi axis `START:END:COUNT`, degrees in 0..90.
+    pub theta_i: String,
+    /// θo axis, degrees in 0..90.
+    pub theta_o: String,
+    /// φ axis, degrees in 0..360.
+    pub phi: String,
+    /// Midpoint rule ((k + 0.5)/COUNT) instead of endpoints included.
+    pub midpoints: bool,
+    /// Perceptual roughness, a list or a range (used when `alpha` is `None`).
+    pub roughness: String,
+    /// α given directly, a list or a range.
+    pub alpha: Option<String>,
+}
+
+impl GridSpec {
+    /// Parses and checks every axis.
+    pub fn build(&self) -> Result<Grid> {
+        let ti = Axis::parse("theta-i", &self.theta_i, self.midpoints, (0.0, 90.0))?;
+        let to = Axis::parse("theta-o", &self.theta_o, self.midpoints, (0.0, 90.0))?;
+        let ph = Axis::parse("phi", &self.phi, self.midpoints, (0.0, 360.0))?;
+        let (vals, alpha) = match &self.alpha {
+            Some(a) => (parse_values("alpha", a)?, true),
+            None => (parse_values("roughness", &self.roughness)?, false),
+        };
+        Grid::new(ti, to, ph, &vals, alpha)
+    }
+}
+
 impl Grid {
     /// Builds a grid; `alpha` says whether `values` are α (else perceptual r).
     ///
@@ -286,6 +317,26 @@ impl Grid {
         };
         g.check_size()?;
         Ok(g)
+    }
+
+    /// A grid from axis strings as the CLI spells them: θi, θo and φ as `START:END:COUNT` in
+    /// degrees (endpoints included), perceptual roughness as a list or a range.
+    ///
+    /// ```
+    /// let g = vkbrdf::Grid::parse("0:90:10", "0:90:10", "0:360:8", "0.1,0.5").unwrap();
+    /// assert_eq!(g.points(), 10 * 10 * 8 * 2);
+    /// assert!(vkbrdf::Grid::parse("0:90:10", "0:95:10", "0:360:8", "0.5").is_err());
+    /// ```
+    pub fn parse(theta_i: &str, theta_o: &str, phi: &str, roughness: &str) -> Result<Grid> {
+        GridSpec {
+            theta_i: theta_i.into(),
+            theta_o: theta_o.into(),
+            phi: phi.into(),
+            midpoints: false,
+            roughness: roughness.into(),
+            alpha: None,
+        }
+        .build()
     }
 
     /// The whole domain on endpoint axes: θi and θo over 0:90, φ over 0:360 with the given counts,

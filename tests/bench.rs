@@ -4,7 +4,7 @@
 mod common;
 
 use vkbrdf::Model;
-use vkbrdf::bench::{bench, counted_cost, roofline};
+use vkbrdf::analysis::bench::{bench, counted_cost, roofline};
 
 #[test]
 fn counted_costs_follow_the_terms() {
@@ -33,7 +33,8 @@ fn bench_reports_every_key() {
         "{roof:?}"
     );
     let grid = common::grid("0:90:10", "0:90:10", "0:360:12", &[0.1, 0.5]);
-    let r = bench(ev, &Model::preset("ue4").unwrap(), &grid, 2, roof).unwrap();
+    let ue4 = ev.prepare(&Model::preset("ue4").unwrap()).unwrap();
+    let r = bench(ev, &ue4, &grid, 2, roof).unwrap();
     let v = serde_json::to_value(&r).unwrap();
     for k in [
         "device",
@@ -78,7 +79,7 @@ fn bench_reports_every_key() {
     let (lo, hi) = r.samples.kernel_rate_range(r.points).unwrap();
     assert!(lo <= r.gpu_evals_per_s && r.gpu_evals_per_s <= hi);
     // The store form the evaluator uses, by the name `VKBRDF_STORES` takes.
-    assert_eq!(v["output_stores"], ev.stores.name());
+    assert_eq!(v["output_stores"], ev.stores().name());
     assert!(r.fraction_of_roofline > 0.0 && r.gpu_evals_per_s > 0.0);
     common::assert_no_validation_messages(ev);
 }

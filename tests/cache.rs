@@ -71,7 +71,7 @@ fn caches_are_reused_and_bad_ones_ignored() {
 
 #[test]
 fn a_blob_from_another_device_is_rejected() {
-    use vkbrdf::cache::{DeviceIdentity, blob_matches};
+    use vkbrdf::vk::{DeviceIdentity, blob_matches};
     let id = DeviceIdentity {
         vendor_id: 0x10005,
         device_id: 0,

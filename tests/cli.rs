@@ -398,7 +398,7 @@ fn slices_are_valid_exr_with_layers_and_attributes() {
         a.to_str().unwrap(),
     ]);
     assert!(r.status.success(), "{}", stderr(&r));
-    let (w, h, _) = vkbrdf::output::exr_out::read_rgb(&a).unwrap();
+    let (w, h, _) = vkbrdf::io::exr::read_rgb(&a).unwrap();
     assert_eq!((w, h), (32, 16));
     let r = vkbrdf(&[
         "slice",
@@ -476,7 +476,7 @@ fn sphere_renders_exr_and_png() {
         p.to_str().unwrap(),
     ]);
     assert!(r.status.success(), "{}", stderr(&r));
-    let (w, h, v) = vkbrdf::output::exr_out::read_rgb(&e).unwrap();
+    let (w, h, v) = vkbrdf::io::exr::read_rgb(&e).unwrap();
     assert_eq!((w, h), (64, 64));
     // Corners are off the sphere (black); the centre is lit.
     assert_eq!(&v[0..3], &[0.0, 0.0, 0.0]);

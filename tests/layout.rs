@@ -1,63 +1,43 @@
 //! Rust Pod structs have exactly the std430 layout glslang gives the GLSL blocks: member offsets are
-//! read from the compiled SPIR-V (OpMemberDecorate Offset) and compared with `offset_of!`.
+//! read from the compiled SPIR-V (OpMemberDecorate Offset) and compared with `offset_of!`, for the
+//! parameter block and for every kernel's push block; every kernel's reflected interface fits its
+//! `KernelSpec`.
 
-use std::collections::HashMap;
 use std::mem::{offset_of, size_of};
 
-use rspirv::dr::Operand;
-use rspirv::spirv::{Decoration, Op};
-use vkbrdf::eval::DispatchPush;
+use vkbrdf::engine::tuning::variant_preamble;
+use vkbrdf::kernels::{self, AlbedoPush, EvalPush, FmaPush, KernelSpec, ProbePush, WritePush};
 use vkbrdf::model::{GpuParams, Model};
+use vkbrdf::shader::{Preamble, compile, interface, struct_offsets};
+use vkbrdf::vk::Binding;
 
-/// Member offsets of every named struct in a SPIR-V module.
-fn struct_offsets(words: &[u32]) -> HashMap<String, Vec<u32>> {
-    let module = rspirv::dr::load_words(words).unwrap();
-    let mut names = HashMap::new();
-    for i in &module.debug_names {
-        if i.class.opcode == Op::Name {
-            if let (Some(Operand::IdRef(id)), Some(Operand::LiteralString(n))) =
-                (i.operands.first(), i.operands.get(1))
-            {
-                names.insert(*id, n.clone());
-            }
+/// A kernel compiled for the tests: unoptimised (names kept) for the offsets, optimised for the
+/// interface the pipeline layout is built from.
+fn compiled(spec: &KernelSpec, optimize: bool) -> Vec<u32> {
+    let key = Model::preset("ue4").unwrap().variant_key();
+    let preamble = match spec.entry {
+        "probe.comp" | "roofline_fma.comp" => Preamble::new(),
+        "roofline_write.comp" => {
+            vkbrdf::engine::tuning::store_preamble(vkbrdf::engine::OutputStores::Vec4)
         }
-    }
-    let mut offsets: HashMap<u32, Vec<(u32, u32)>> = HashMap::new();
-    for a in &module.annotations {
-        if a.class.opcode == Op::MemberDecorate {
-            if let [
-                Operand::IdRef(id),
-                Operand::LiteralBit32(m),
-                Operand::Decoration(Decoration::Offset),
-                Operand::LiteralBit32(off),
-            ] = a.operands.as_slice()
-            {
-                offsets.entry(*id).or_default().push((*m, *off));
-            }
-        }
-    }
-    offsets
-        .into_iter()
-        .filter_map(|(id, mut v)| {
-            v.sort();
-            names
-                .get(&id)
-                .map(|n| (n.clone(), v.into_iter().map(|x| x.1).collect()))
-        })
+        _ => variant_preamble(&key),
+    };
+    compile(spec.entry, &preamble, "layout-test", optimize, None).unwrap()
+}
+
+/// The push block's member offsets in `spec`'s SPIR-V.
+fn push_offsets(spec: &KernelSpec) -> Vec<usize> {
+    let s = struct_offsets(&compiled(spec, false)).unwrap();
+    s.get("Push")
+        .unwrap_or_else(|| panic!("{}: no Push block", spec.entry))
+        .iter()
+        .map(|&o| o as usize)
         .collect()
 }
 
 #[test]
-fn params_and_push_blocks_match_std430() {
-    let key = Model::preset("ue4").unwrap().variant_key();
-    let spirv = vkbrdf::shader::compile_with(
-        "eval.comp",
-        &vkbrdf::eval::eval_defines(&key),
-        "layout-test",
-        false,
-    )
-    .unwrap();
-    let s = struct_offsets(&spirv);
+fn params_and_rough_blocks_match_std430() {
+    let s = struct_offsets(&compiled(&kernels::EVAL, false)).unwrap();
     let params = s.get("Params").expect("Params struct in SPIR-V");
     let rust = [
         offset_of!(GpuParams, albedo),
@@ -76,18 +56,88 @@ fn params_and_push_blocks_match_std430() {
     ];
     assert_eq!(params.iter().map(|&o| o as usize).collect::<Vec<_>>(), rust);
     assert_eq!(size_of::<GpuParams>(), 112);
-    let push = s.get("Push").expect("Push block in SPIR-V");
-    let rust = [
-        offset_of!(DispatchPush, dir_offset),
-        offset_of!(DispatchPush, dir_count),
-        offset_of!(DispatchPush, rough_offset),
-        offset_of!(DispatchPush, rough_count),
-        offset_of!(DispatchPush, n_ti),
-        offset_of!(DispatchPush, n_to),
-        offset_of!(DispatchPush, n_phi),
-        offset_of!(DispatchPush, row_invocations),
-    ];
-    assert_eq!(push.iter().map(|&o| o as usize).collect::<Vec<_>>(), rust);
     let rough = s.get("Rough").expect("Rough struct in SPIR-V");
     assert_eq!(rough, &vec![0, 4, 8, 12], "Rough is [f32; 4] on the host");
+}
+
+#[test]
+fn every_push_block_matches_its_pod() {
+    let eval = vec![
+        offset_of!(EvalPush, dir_offset),
+        offset_of!(EvalPush, dir_count),
+        offset_of!(EvalPush, rough_offset),
+        offset_of!(EvalPush, rough_count),
+        offset_of!(EvalPush, n_ti),
+        offset_of!(EvalPush, n_to),
+        offset_of!(EvalPush, n_phi),
+        offset_of!(EvalPush, row_invocations),
+    ];
+    for spec in [kernels::EVAL, kernels::BENCH_LAMBERT, kernels::EVAL64] {
+        assert_eq!(push_offsets(&spec), eval, "{}", spec.entry);
+    }
+    let albedo = vec![
+        offset_of!(AlbedoPush, n_mu),
+        offset_of!(AlbedoPush, n_rough),
+        offset_of!(AlbedoPush, replicas),
+        offset_of!(AlbedoPush, samples),
+        offset_of!(AlbedoPush, row_invocations),
+        offset_of!(AlbedoPush, seed),
+        offset_of!(AlbedoPush, parts),
+        offset_of!(AlbedoPush, id_offset),
+        offset_of!(AlbedoPush, count),
+    ];
+    assert_eq!(push_offsets(&kernels::ALBEDO), albedo);
+    let probe = vec![
+        offset_of!(ProbePush, count),
+        offset_of!(ProbePush, row_invocations),
+        offset_of!(ProbePush, term),
+    ];
+    assert_eq!(push_offsets(&kernels::PROBE), probe);
+    let fma = vec![
+        offset_of!(FmaPush, count),
+        offset_of!(FmaPush, row_invocations),
+        offset_of!(FmaPush, iters),
+    ];
+    assert_eq!(push_offsets(&kernels::ROOFLINE_FMA), fma);
+    let write = vec![
+        offset_of!(WritePush, count),
+        offset_of!(WritePush, row_invocations),
+        offset_of!(WritePush, per),
+    ];
+    assert_eq!(push_offsets(&kernels::ROOFLINE_WRITE), write);
+}
+
+#[test]
+fn every_kernel_interface_fits_its_spec() {
+    for spec in kernels::ALL {
+        let words = compiled(&spec, true);
+        let iface = interface(&words).unwrap();
+        assert_eq!(iface.push_size, spec.push_size, "{}", spec.entry);
+        assert!(
+            iface.bindings.iter().all(|&(b, _)| b < spec.bindings),
+            "{}: {:?}",
+            spec.entry,
+            iface.bindings
+        );
+        let layout = spec.layout(&words, spec.bindings).unwrap();
+        assert_eq!(layout.len(), spec.bindings as usize);
+    }
+    // eval.comp's params are a uniform block; its output a storage buffer.
+    let layout = kernels::EVAL
+        .layout(&compiled(&kernels::EVAL, true), 5)
+        .unwrap();
+    assert_eq!(layout[0], Binding::Uniform);
+    assert_eq!(layout[3], Binding::Storage);
+    // A spec whose Rust push block is smaller than the shader's is refused, as is a host that
+    // binds fewer buffers than the module uses.
+    let small = KernelSpec {
+        push_size: 4,
+        ..kernels::EVAL
+    };
+    assert!(small.layout(&compiled(&kernels::EVAL, true), 5).is_err());
+    let few = KernelSpec {
+        bindings: 2,
+        ..kernels::EVAL
+    };
+    assert!(few.layout(&compiled(&kernels::EVAL, true), 2).is_err());
 }

@@ -6,7 +6,7 @@ mod common;
 use std::process::Command;
 
 use glam::DVec3;
-use vkbrdf::merl::{Merl, N, half_diff, sample_records};
+use vkbrdf::io::merl::{Merl, N, half_diff, sample_records};
 
 fn vkbrdf(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_vkbrdf"))
@@ -37,18 +37,17 @@ fn round_trip_at_the_samples_and_between_them() {
     assert_eq!(std::fs::metadata(&f).unwrap().len(), 12 + 3 * N as u64 * 8);
     let m = Merl::read(&f).unwrap();
     // At the sample directions the lookup returns the model's value (f32 → f64 → /scale → ×scale).
-    let model = vkbrdf::Model::preset("frostbite").unwrap();
+    let model = vkbrdf::Material::new(&vkbrdf::Model::preset("frostbite").unwrap()).unwrap();
     let recs = sample_records();
     let rt = vkbrdf::grid::rough_table(&vkbrdf::grid::rough_values(&[0.6], false));
     let p64: Vec<f64> = recs
         .iter()
         .flat_map(|r| r.map(|x| f64::from(x as f32)))
         .collect();
-    let v: Vec<f64> = vkbrdf::eval::eval_cpu_key(
-        &model.variant_key(),
+    let v: Vec<f64> = vkbrdf::engine::eval_cpu_at(
         &model,
         &p64,
-        vkbrdf::eval::Layout::Points(recs.len()),
+        vkbrdf::engine::Layout::Points(recs.len()),
         &rt,
     );
     for p in (0..N).step_by(997) {
@@ -71,14 +70,13 @@ fn round_trip_at_the_samples_and_between_them() {
             .wrapping_add(1442695040888963407);
         (s >> 11) as f64 / (1u64 << 53) as f64
     };
-    let key = model.variant_key();
     for _ in 0..2000 {
         let (ti, to, ph) = (rnd() * 1.4, rnd() * 1.4, rnd() * std::f64::consts::TAU);
         let wi = DVec3::new(ti.sin(), 0.0, ti.cos());
         let wo = DVec3::new(to.sin() * ph.cos(), to.sin() * ph.sin(), to.cos());
-        let rec = vkbrdf::slice::record(wi, wo);
+        let rec = vkbrdf::views::record(wi, wo);
         let f: Vec<f64> =
-            vkbrdf::eval::eval_cpu_key(&key, &model, &rec, vkbrdf::eval::Layout::Points(1), &rt);
+            vkbrdf::engine::eval_cpu_at(&model, &rec, vkbrdf::engine::Layout::Points(1), &rt);
         let l = m.lookup(wi, wo);
         if f[1] > 0.0 {
             errs.push((l[1] - f[1]).abs() / f[1]);
@@ -88,7 +86,7 @@ fn round_trip_at_the_samples_and_between_them() {
     let median = errs[errs.len() / 2];
     assert!(median < 0.03, "median nearest-bin error {median}");
     // And the coordinates invert: half_diff(rusinkiewicz(x)) = x.
-    let (wi, wo) = vkbrdf::slice::rusinkiewicz(0.3, 1.1, 2.0);
+    let (wi, wo) = vkbrdf::views::rusinkiewicz(0.3, 1.1, 2.0);
     let (a, b, c) = half_diff(wi, wo);
     assert!((a - 0.3).abs() + (b - 1.1).abs() + (c - 2.0).abs() < 1e-12);
 }
@@ -178,7 +176,7 @@ fn an_independent_numpy_reader_agrees() {
             .split_whitespace()
             .map(|x| x.parse().unwrap())
             .collect();
-        let (wi, wo) = vkbrdf::slice::rusinkiewicz(c.0, c.1, c.2);
+        let (wi, wo) = vkbrdf::views::rusinkiewicz(c.0, c.1, c.2);
         let ours = m.lookup(wi, wo);
         for k in 0..3 {
             assert!(

@@ -4,17 +4,20 @@
 mod common;
 
 use vkbrdf::Model;
+use vkbrdf::analysis::lut::interpolation_error;
+use vkbrdf::analysis::physics::{Sampling, check};
+use vkbrdf::engine::albedo::albedo_gpu;
+use vkbrdf::engine::tables::{LutSpec, MuAxis, build};
 use vkbrdf::grid::rough_values;
-use vkbrdf::lut::{LutSpec, MuAxis, build, interpolation_error};
-use vkbrdf::physics::{Sampling, albedo_gpu, check};
 
 #[test]
 fn compensated_ggx_furnace_stays_within_2e_3() {
     let Some(ev) = common::evaluator() else {
         return;
     };
-    let mut m = Model::parse("d=ggx,g=smith-correlated,f=none,ms=kulla-conty").unwrap();
-    ev.attach_lut(&mut m).unwrap();
+    let m = ev
+        .prepare(&Model::parse("d=ggx,g=smith-correlated,f=none,ms=kulla-conty").unwrap())
+        .unwrap();
     let alphas = [0.0, 1e-4, 1e-3, 0.01, 0.1, 0.3, 0.5, 0.8, 1.0];
     let thetas: Vec<f64> = [1e-3f64, 0.01, 0.1, 0.5, 1.0]
         .iter()
@@ -57,14 +60,30 @@ fn uncompensated_ggx_loses_energy_that_compensation_restores() {
         seed: 5,
     };
     let plain = Model::parse("d=ggx,g=smith-correlated,f=none").unwrap();
+    let plain = ev.prepare(&plain).unwrap();
     let e = albedo_gpu(ev, &plain, &[0.0], &rough_values(&[1.0], true), s).unwrap()[0].albedo[0];
     assert!(e < 0.35, "single scattering at alpha 1 keeps {e}");
     // With a coloured conductor the compensation adds F_avg-weighted energy: E_ms > E_ss.
     let mut gold = Model::parse("d=ggx,g=smith-correlated,f=conductor").unwrap();
-    let ss = albedo_gpu(ev, &gold, &[30.0], &rough_values(&[0.8], true), s).unwrap()[0].albedo;
+    let ss = albedo_gpu(
+        ev,
+        &ev.prepare(&gold).unwrap(),
+        &[30.0],
+        &rough_values(&[0.8], true),
+        s,
+    )
+    .unwrap()[0]
+        .albedo;
     gold.ms = vkbrdf::model::MultiScatter::KullaConty;
-    ev.attach_lut(&mut gold).unwrap();
-    let ms = albedo_gpu(ev, &gold, &[30.0], &rough_values(&[0.8], true), s).unwrap()[0].albedo;
+    let ms = albedo_gpu(
+        ev,
+        &ev.prepare(&gold).unwrap(),
+        &[30.0],
+        &rough_values(&[0.8], true),
+        s,
+    )
+    .unwrap()[0]
+        .albedo;
     for c in 0..3 {
         assert!(
             ms[c] > ss[c] && ms[c] < 1.0,
@@ -90,7 +109,13 @@ fn kulla_conty_is_reciprocal_and_turquin_is_not() {
         "d=ggx,g=smith-correlated,f=schlick,ms=kulla-conty",
         "d=beckmann,g=smith-separable,f=dielectric,ms=kulla-conty",
     ] {
-        let r = check(ev, &Model::parse(spec).unwrap(), &grid, s).unwrap();
+        let r = check(
+            ev,
+            &ev.prepare(&Model::parse(spec).unwrap()).unwrap(),
+            &grid,
+            s,
+        )
+        .unwrap();
         assert!(
             r.reciprocal_by_design && r.reciprocity_max_rel <= 2e-5,
             "{spec}: {}",
@@ -104,7 +129,8 @@ fn kulla_conty_is_reciprocal_and_turquin_is_not() {
     }
     let t = check(
         ev,
-        &Model::parse("d=ggx,g=smith-correlated,f=schlick,ms=turquin").unwrap(),
+        &ev.prepare(&Model::parse("d=ggx,g=smith-correlated,f=schlick,ms=turquin").unwrap())
+            .unwrap(),
         &grid,
         s,
     )
@@ -129,7 +155,12 @@ fn compensated_models_pass_parity() {
         "d=gtr,g=smith-correlated,f=conductor,ms=kulla-conty",
         "d=ggx,g=smith-correlated,f=dielectric,ms=turquin",
     ] {
-        let rep = vkbrdf::parity::run(ev, &Model::parse(spec).unwrap(), &grid).unwrap();
+        let rep = vkbrdf::analysis::parity::run(
+            ev,
+            &ev.prepare(&Model::parse(spec).unwrap()).unwrap(),
+            &grid,
+        )
+        .unwrap();
         assert!(
             rep.pass,
             "{spec}: {:.3e} > {:.1e}; {:?}",
@@ -154,14 +185,14 @@ fn default_table_interpolation_error_is_below_2e_3() {
     let e_avg_1 = 1.0 - t.data[t.n_alpha * t.n_mu + t.n_alpha - 1];
     assert!((0.38..0.46).contains(&e_avg_1), "{e_avg_1}");
     let dir = tempfile::tempdir().unwrap();
-    vkbrdf::lut::write(
+    vkbrdf::io::lut::write(
         &t,
         &m,
         Some(&dir.path().join("t.exr")),
         Some(&dir.path().join("t.npy")),
     )
     .unwrap();
-    let (w, h, _) = vkbrdf::output::exr_out::read_rgb(&dir.path().join("t.exr")).unwrap();
+    let (w, h, _) = vkbrdf::io::exr::read_rgb(&dir.path().join("t.exr")).unwrap();
     assert_eq!((w, h), (32, 32));
     let side: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.path().join("t.json")).unwrap()).unwrap();

@@ -3,16 +3,20 @@
 mod common;
 
 use vkbrdf::model::{Diffuse, Fresnel, Geometry, Ndf, Specular, TermEnum};
-use vkbrdf::{Grid, Model};
+use vkbrdf::{Grid, Material, Model};
 
-fn check(model: &Model, grid: &Grid) -> vkbrdf::parity::ParityReport {
+fn preset(name: &str) -> Material {
+    Material::new(&Model::preset(name).unwrap()).unwrap()
+}
+
+fn check(model: &Model, grid: &Grid) -> vkbrdf::analysis::parity::ParityReport {
     let ev = common::evaluator().expect("device");
-    let rep = vkbrdf::parity::run(ev, model, grid).unwrap();
+    let rep = vkbrdf::analysis::parity::run(ev, &ev.prepare(model).unwrap(), grid).unwrap();
     common::assert_no_validation_messages(ev);
     rep
 }
 
-fn assert_pass(rep: &vkbrdf::parity::ParityReport) {
+fn assert_pass(rep: &vkbrdf::analysis::parity::ParityReport) {
     assert!(
         rep.pass,
         "{} [{}]: max_rel {:.3e} > tol {:.1e} or bad values (gpu nan/inf/neg {}/{}/{}, cpu {}/{}/{}); worst {:?}",
@@ -126,22 +130,17 @@ fn chunked_dispatch_equals_one_dispatch() {
     // φ counts with and without whole invocations per φ row (eval.comp's two geometry paths).
     for phi in ["0:360:29", "0:360:36"] {
         let grid = common::grid("0:90:23", "0:90:17", phi, &[0.01, 0.3, 1.0]);
-        let model = Model::preset("frostbite").unwrap();
+        let model = preset("frostbite");
         let whole = ev.eval(&model, &grid).unwrap();
         assert_eq!(whole.chunks, 1);
         // A second evaluator with a tiny chunk budget forces many dispatches.
-        let mut small = vkbrdf::Evaluator::with_validation(&Default::default(), true).unwrap();
-        small.chunk_bytes = 12 * 1000;
-        small.poison_output = true;
+        let small = common::evaluator_with_chunk(12 * 1000);
         let parts = small.eval(&model, &grid).unwrap();
         assert!(parts.chunks > 3, "{} chunks", parts.chunks);
         assert_eq!(whole.values, parts.values);
         // Into the caller's array, chunked, over values left by another model: every value is
         // overwritten with the same bits.
-        let mut out = ev
-            .eval(&Model::preset("ue4").unwrap(), &grid)
-            .unwrap()
-            .values;
+        let mut out = ev.eval(&preset("ue4"), &grid).unwrap().values;
         let into = small.eval_into(&model, &grid, &mut out).unwrap();
         assert!(into.values.is_empty() && into.chunks == parts.chunks);
         assert_eq!(out, whole.values);
@@ -151,7 +150,7 @@ fn chunked_dispatch_equals_one_dispatch() {
     let grid = common::grid("0:90:4", "0:90:4", "0:360:8", &[0.5]);
     let mut short = vec![7.0f32; grid.points() * 3 - 1];
     let e = ev
-        .eval_into(&Model::preset("ue4").unwrap(), &grid, &mut short)
+        .eval_into(&preset("ue4"), &grid, &mut short)
         .unwrap_err()
         .to_string();
     assert!(
@@ -167,13 +166,10 @@ fn in_place_evaluation_equals_eval() {
     let Some(ev) = common::evaluator() else {
         return;
     };
-    use vkbrdf::eval::{DIRS_PER_INVOCATION, in_place_chunks};
-    let model = Model::preset("frostbite").unwrap();
-    let other = Model::preset("ue4").unwrap();
-    let mut small = vkbrdf::Evaluator::with_validation(&Default::default(), true).unwrap();
-    small.chunk_bytes = 12 * 1000;
-    // NaN bits before every dispatch: a value left unwritten fails the comparison.
-    small.poison_output = true;
+    use vkbrdf::engine::{DIRS_PER_INVOCATION, in_place_chunks};
+    let model = preset("frostbite");
+    let other = preset("ue4");
+    let small = common::evaluator_with_chunk(12 * 1000);
     // 23 × 16 × 29 pairs (a multiple of 8: written in place) and 23 × 17 × 29 (copied).
     for theta_o in ["0:90:16", "0:90:17"] {
         let grid = common::grid("0:90:23", theta_o, "0:360:29", &[0.01, 0.3, 1.0]);
@@ -190,13 +186,13 @@ fn in_place_evaluation_equals_eval() {
                 arr.values(),
                 &whole.values[..],
                 "{theta_o}, chunk cap {}",
-                e.chunk_bytes
+                e.chunk_bytes()
             );
             let plan = in_place_chunks(
                 false,
                 dirs,
                 3,
-                e.chunk_bytes,
+                e.chunk_bytes(),
                 e.device().max_workgroup_count_x as usize,
                 e.device().min_storage_buffer_offset_alignment,
             );
@@ -210,11 +206,9 @@ fn in_place_evaluation_equals_eval() {
     }
     // Rows over several output bindings of one dispatch (eval.comp's OUT_PARTS): a binding of
     // two rows, so 3 rows take 2 parts and 5 rows 3 (2 + 2 + 1).
-    use vkbrdf::eval::in_place_parts;
-    let mut mid = vkbrdf::Evaluator::with_validation(&Default::default(), true).unwrap();
+    use vkbrdf::engine::in_place_parts;
     let dirs = 23 * 16 * 29;
-    mid.chunk_bytes = 2 * dirs * 12;
-    mid.poison_output = true;
+    let mid = common::evaluator_with_chunk(2 * dirs * 12);
     for (alphas, parts) in [
         (&[0.01, 0.3, 1.0][..], 2),
         (&[0.01, 0.1, 0.3, 0.6, 1.0][..], 3),
@@ -223,7 +217,7 @@ fn in_place_evaluation_equals_eval() {
         let whole = ev.eval(&model, &grid).unwrap();
         let align = mid.device().min_storage_buffer_offset_alignment;
         assert_eq!(
-            in_place_parts(dirs, alphas.len(), mid.chunk_bytes, align).map(|p| p.0),
+            in_place_parts(dirs, alphas.len(), mid.chunk_bytes(), align).map(|p| p.0),
             Some(parts)
         );
         let mut arr = mid.device_array(&grid).unwrap();
@@ -258,7 +252,7 @@ fn in_place_evaluation_equals_eval() {
 
 #[test]
 fn chunk_plan_covers_the_grid_exactly() {
-    use vkbrdf::eval::{ChunkOrder, MIN_OUTPUT_BYTES, chunk_bytes, plan_chunks};
+    use vkbrdf::engine::{ChunkOrder, MIN_OUTPUT_BYTES, chunk_bytes, plan_chunks};
     for (dirs, roughs, cap) in [
         (1000, 7, 12 * 100),
         (10, 100, 12 * 35),
@@ -335,8 +329,9 @@ fn dispatch_rejects_a_binding_over_the_device_range() {
         return;
     };
     let g = ev.gpu();
-    let defines = vkbrdf::eval::kernel_defines();
-    let spirv = vkbrdf::shader::compile("roofline_write.comp", &defines, "range-test").unwrap();
+    let preamble = vkbrdf::engine::tuning::store_preamble(vkbrdf::engine::OutputStores::Vec4);
+    let spirv = vkbrdf::shader::compile("roofline_write.comp", &preamble, "range-test", true, None)
+        .unwrap();
     let p = g.pipeline(&spirv, 1, 12).unwrap();
     let big = g
         .buffer(
@@ -393,18 +388,20 @@ fn both_output_store_forms_write_the_same_bits() {
         eprintln!("skipping the pairs64 comparison: the device has no shaderInt64");
         return;
     }
-    use vkbrdf::eval::OutputStores;
-    let mut a = vkbrdf::Evaluator::with_validation(&Default::default(), true).unwrap();
-    let mut b = vkbrdf::Evaluator::with_validation(&Default::default(), true).unwrap();
-    a.stores = OutputStores::Vec4;
-    b.stores = OutputStores::Pairs64;
-    a.poison_output = true;
-    b.poison_output = true;
+    use vkbrdf::engine::OutputStores;
+    let with = |stores| {
+        vkbrdf::Evaluator::new(&vkbrdf::EvalOptions {
+            stores: Some(stores),
+            ..common::options()
+        })
+        .unwrap()
+    };
+    let (a, b) = (with(OutputStores::Vec4), with(OutputStores::Pairs64));
     // Both geometry paths (φ count a multiple of 4 or not) and a padded last invocation.
     for phi in ["0:360:29", "0:360:36"] {
         let grid = common::grid("0:90:7", "0:90:5", phi, &[0.01, 0.3, 1.0]);
         for m in ["ue4", "classic"] {
-            let model = Model::preset(m).unwrap();
+            let model = preset(m);
             let (va, vb) = (
                 a.eval(&model, &grid).unwrap(),
                 b.eval(&model, &grid).unwrap(),
@@ -418,14 +415,14 @@ fn both_output_store_forms_write_the_same_bits() {
     }
     // The write probe takes the evaluator's form and measures a bandwidth either way.
     for e in [&a, &b] {
-        let r = vkbrdf::bench::roofline(e).unwrap();
+        let r = vkbrdf::analysis::bench::roofline(e).unwrap();
         assert!(r.write_bytes_per_s > 0.0 && r.write_bytes_per_s.is_finite());
     }
 }
 
 #[test]
 fn output_store_form_follows_the_driver() {
-    use vkbrdf::eval::OutputStores;
+    use vkbrdf::engine::OutputStores;
     let Some(ev) = common::evaluator() else {
         return;
     };
@@ -473,14 +470,11 @@ fn chunked_point_lists_equal_one_dispatch() {
         })
         .collect();
     let rt = vkbrdf::grid::rough_table(&vkbrdf::grid::rough_values(&[0.05, 0.3, 0.9], true));
-    let m = Model::preset("ue4").unwrap();
-    let key = m.variant_key();
-    let whole = ev.eval_points(&key, &m, &pts, &rt).unwrap();
+    let m = preset("ue4");
+    let whole = ev.eval_points(&m, &pts, &rt).unwrap();
     assert_eq!(whole.chunks, 1);
-    let mut small = vkbrdf::Evaluator::with_validation(&Default::default(), true).unwrap();
-    small.chunk_bytes = 12 * 200;
-    small.poison_output = true;
-    let parts = small.eval_points(&key, &m, &pts, &rt).unwrap();
+    let small = common::evaluator_with_chunk(12 * 200);
+    let parts = small.eval_points(&m, &pts, &rt).unwrap();
     assert!(parts.chunks > 3, "{} chunks", parts.chunks);
     assert_eq!(whole.values, parts.values);
     assert!(small.gpu().take_validation_messages().is_empty());

@@ -5,8 +5,9 @@
 mod common;
 
 use vkbrdf::Model;
+use vkbrdf::analysis::physics::{Sampling, albedo_quadrature, check};
+use vkbrdf::engine::albedo::albedo_gpu;
 use vkbrdf::grid::rough_values;
-use vkbrdf::physics::{Sampling, albedo_gpu, albedo_quadrature, check};
 
 fn agree(spec: &str, sets: &[(&str, f64)], alphas: &[f64], thetas: &[f64]) {
     let Some(ev) = common::evaluator() else {
@@ -16,6 +17,7 @@ fn agree(spec: &str, sets: &[(&str, f64)], alphas: &[f64], thetas: &[f64]) {
     for (k, v) in sets {
         m.set(k, &[*v]).unwrap();
     }
+    let m = ev.prepare(&m).unwrap();
     let rough = rough_values(alphas, true);
     let rows = albedo_gpu(
         ev,
@@ -55,6 +57,7 @@ fn lambert_furnace_is_the_albedo_exactly() {
     };
     let mut m = Model::parse("diffuse=lambert").unwrap();
     m.set("albedo", &[1.0, 0.5, 0.25]).unwrap();
+    let m = ev.prepare(&m).unwrap();
     let rows = albedo_gpu(
         ev,
         &m,
@@ -80,7 +83,9 @@ fn ggx_at_alpha_1_matches_its_closed_form() {
     let Some(ev) = common::evaluator() else {
         return;
     };
-    let m = Model::parse("d=ggx,g=smith-correlated,f=none").unwrap();
+    let m = ev
+        .prepare(&Model::parse("d=ggx,g=smith-correlated,f=none").unwrap())
+        .unwrap();
     let rows = albedo_gpu(
         ev,
         &m,
@@ -170,6 +175,7 @@ fn normalised_phong_has_unit_albedo_at_normal_incidence() {
         let mut m = Model::parse("specular=phong-normalized").unwrap();
         m.set("exponent", &[n]).unwrap();
         m.set("specular", &[1.0]).unwrap();
+        let m = ev.prepare(&m).unwrap();
         let rows = albedo_gpu(
             ev,
             &m,
@@ -202,7 +208,13 @@ fn check_reports_reciprocity_and_energy() {
         replicas: 16,
         seed: 1,
     };
-    let r = check(ev, &Model::preset("frostbite").unwrap(), &grid, s).unwrap();
+    let r = check(
+        ev,
+        &ev.prepare(&Model::preset("frostbite").unwrap()).unwrap(),
+        &grid,
+        s,
+    )
+    .unwrap();
     assert!(
         r.pass && r.reciprocal_by_design && r.reciprocity_max_rel <= 1e-5,
         "{r:?}"
@@ -210,7 +222,14 @@ fn check_reports_reciprocity_and_energy() {
     assert!(r.energy_conserving, "frostbite max E {}", r.max_albedo);
     assert_eq!(r.albedo.len(), 30);
     // Sample b's (1 - Fd) weighting is not reciprocal, and check says so with a measured asymmetry.
-    let b = check(ev, &Model::preset("oren-nayar-blinn").unwrap(), &grid, s).unwrap();
+    let b = check(
+        ev,
+        &ev.prepare(&Model::preset("oren-nayar-blinn").unwrap())
+            .unwrap(),
+        &grid,
+        s,
+    )
+    .unwrap();
     assert!(
         !b.reciprocal_by_design && b.reciprocity_max_rel > 1e-3,
         "{}",
@@ -219,7 +238,7 @@ fn check_reports_reciprocity_and_energy() {
     // Burley diffuse gains energy at grazing for rough surfaces, and is listed as known to.
     let mut burley = Model::parse("diffuse=burley").unwrap();
     burley.set("albedo", &[1.0]).unwrap();
-    let c = check(ev, &burley, &grid, s).unwrap();
+    let c = check(ev, &ev.prepare(&burley).unwrap(), &grid, s).unwrap();
     assert!(
         c.max_albedo > 1.0 && c.known_energy_gain.is_some() && c.pass,
         "{}",
@@ -233,7 +252,7 @@ fn the_cost_report_covers_every_axis() {
         return;
     };
     let grid = common::grid("0:90:7", "0:90:7", "0:360:9", &[0.01, 0.5]);
-    let rows = vkbrdf::cost::report(ev, &grid, true).unwrap();
+    let rows = vkbrdf::analysis::cost::report(ev, &grid, true).unwrap();
     for axis in [
         "precision",
         "fresnel (dielectric)",
@@ -265,8 +284,8 @@ fn the_cost_report_covers_every_axis() {
         .iter()
         .position(|r| r.axis == "masking-shadowing" && r.config == "smith-correlated")
         .unwrap();
-    assert!(vkbrdf::cost::pareto(&rows, i));
-    assert!(vkbrdf::cost::markdown(&rows).lines().count() == rows.len() + 2);
+    assert!(vkbrdf::analysis::cost::pareto(&rows, i));
+    assert!(vkbrdf::analysis::cost::markdown(&rows).lines().count() == rows.len() + 2);
     // Every row timed as the f32 kernel carries its counted cost, and only those rows do.
     for r in &rows {
         let kernel = r.note.starts_with("GPU kernel");
@@ -287,20 +306,28 @@ fn the_cost_report_covers_every_axis() {
     assert_eq!(cost("ue4 pow()").1, cost("ue4 multiplication").1);
     // The front by counted flops (deterministic, unlike time): Hammon's fast Smith is on it, the
     // Cook-Torrance G is not (more flops and more error than Hammon's), nor is a row without flops.
-    let flops = |r: &vkbrdf::cost::CostRow| r.flops;
+    let flops = |r: &vkbrdf::analysis::cost::CostRow| r.flops;
     let at = |c: &str| rows.iter().position(|r| r.config == c).unwrap();
-    assert!(vkbrdf::cost::pareto_by(
+    assert!(vkbrdf::analysis::cost::pareto_by(
         &rows,
         at("smith-correlated"),
         &flops
     ));
-    assert!(vkbrdf::cost::pareto_by(
+    assert!(vkbrdf::analysis::cost::pareto_by(
         &rows,
         at("smith-correlated-fast"),
         &flops
     ));
-    assert!(!vkbrdf::cost::pareto_by(&rows, at("cook-torrance"), &flops));
-    assert!(!vkbrdf::cost::pareto_by(&rows, at("ue4 cpu f64"), &flops));
+    assert!(!vkbrdf::analysis::cost::pareto_by(
+        &rows,
+        at("cook-torrance"),
+        &flops
+    ));
+    assert!(!vkbrdf::analysis::cost::pareto_by(
+        &rows,
+        at("ue4 cpu f64"),
+        &flops
+    ));
 }
 
 #[test]
@@ -310,7 +337,7 @@ fn albedo_split_into_dispatches_draws_the_same_samples() {
     let Some(ev) = common::evaluator() else {
         return;
     };
-    let m = Model::preset("frostbite").unwrap();
+    let m = ev.prepare(&Model::preset("frostbite").unwrap()).unwrap();
     let rough = rough_values(&[0.05, 0.4], true);
     let thetas = [0.0, 30.0, 60.0, 85.0];
     let s = Sampling {
@@ -319,8 +346,8 @@ fn albedo_split_into_dispatches_draws_the_same_samples() {
         seed: 3,
     };
     let whole = albedo_gpu(ev, &m, &thetas, &rough, s).unwrap();
-    let mut small = vkbrdf::Evaluator::with_validation(&Default::default(), true).unwrap();
-    small.chunk_bytes = 64 * 16; // 64 tasks per dispatch: 2 × 4 × 8 × 2 = 128 tasks, 2 dispatches
+    // 64 tasks per dispatch: 2 × 4 × 8 × 2 = 128 tasks, 2 dispatches.
+    let small = common::evaluator_with_chunk(64 * 16);
     let split = albedo_gpu(&small, &m, &thetas, &rough, s).unwrap();
     assert_eq!(whole.len(), split.len());
     for (a, b) in whole.iter().zip(&split) {

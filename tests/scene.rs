@@ -8,17 +8,13 @@ use std::process::Command;
 
 use proptest::prelude::*;
 use vkbrdf::Model;
-use vkbrdf::scene::load_str;
+use vkbrdf::io::scene::load_str;
 
 fn functions(spec: &str) -> Vec<String> {
     let key = Model::parse(spec).unwrap().variant_key();
-    let spirv = vkbrdf::shader::compile_with(
-        "eval.comp",
-        &vkbrdf::eval::eval_defines(&key),
-        &key.to_string(),
-        false,
-    )
-    .unwrap();
+    let preamble = vkbrdf::engine::tuning::variant_preamble(&key);
+    let spirv =
+        vkbrdf::shader::compile("eval.comp", &preamble, &key.to_string(), false, None).unwrap();
     vkbrdf::shader::function_names(&spirv).unwrap()
 }
 
@@ -185,12 +181,12 @@ fn the_hand_written_lambert_kernel_gives_the_same_values() {
     // poisons its reused output buffer before every dispatch, so anything the hand-written kernel
     // fails to write reads back NaN rather than the generated kernel's values.
     let grid = common::grid("0:90:10", "0:90:10", "0:360:13", &[0.1, 0.5]);
-    let m = Model::parse("diffuse=lambert").unwrap();
+    let m = vkbrdf::Material::new(&Model::parse("diffuse=lambert").unwrap()).unwrap();
     let hand = ev
         .eval_kernel(
-            vkbrdf::eval::Kernel {
-                entry: "bench_lambert.comp",
-                defines: "",
+            &vkbrdf::engine::Kernel {
+                spec: vkbrdf::kernels::BENCH_LAMBERT,
+                ..Default::default()
             },
             &m,
             &grid,

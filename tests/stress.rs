@@ -5,7 +5,7 @@ mod common;
 
 use proptest::prelude::*;
 use vkbrdf::Model;
-use vkbrdf::eval::{Layout, eval_cpu_key};
+use vkbrdf::engine::{Layout, eval_cpu_at};
 use vkbrdf::grid::{rough_table, rough_values};
 
 #[test]
@@ -13,9 +13,9 @@ fn stress_all_passes() {
     let Some(ev) = common::evaluator() else {
         return;
     };
-    let models = vkbrdf::stress::all_models();
+    let models = vkbrdf::analysis::stress::all_models();
     assert!(models.len() >= 30, "{} models", models.len());
-    let rep = vkbrdf::stress::run(ev, &models, true).unwrap();
+    let rep = vkbrdf::analysis::stress::run(ev, &models, true).unwrap();
     let failed: Vec<String> = rep
         .rows
         .iter()
@@ -88,10 +88,10 @@ proptest! {
         m.set("gamma", &[gamma]).unwrap();
         let recs: Vec<f32> = pts.iter().flat_map(|&(a, b, p)| record(a, b, p).map(|x| x as f32)).collect();
         let rt = rough_table(&rough_values(&[alpha], true));
-        let key = m.variant_key();
-        let gpu = ev.eval_points(&key, &m, &recs, &rt).unwrap().values;
+        let mat = ev.prepare(&m).unwrap();
+        let gpu = ev.eval_points(&mat, &recs, &rt).unwrap().values;
         let r64: Vec<f64> = recs.iter().map(|&x| f64::from(x)).collect();
-        let cpu: Vec<f64> = eval_cpu_key(&key, &m, &r64, Layout::Points(pts.len()), &rt);
+        let cpu: Vec<f64> = eval_cpu_at(&mat, &r64, Layout::Points(pts.len()), &rt);
         let peak = cpu.iter().fold(0.0f64, |a, &b| a.max(b));
         let floor = (1e-6 * peak).max(f64::MIN_POSITIVE);
         for (g, c) in gpu.iter().zip(&cpu) {
@@ -110,11 +110,11 @@ proptest! {
     ) {
         let m = Model::parse(MODELS[which]).unwrap();
         let rt = rough_table(&rough_values(&[alpha], true));
-        let key = m.variant_key();
+        let mat = vkbrdf::Material::new(&m).unwrap();
         let a = record(ci, co, phi);
         let b = [a[2], a[3], a[0], a[1], a[4], -a[5]];
-        let fa: Vec<f64> = eval_cpu_key(&key, &m, &a, Layout::Points(1), &rt);
-        let fb: Vec<f64> = eval_cpu_key(&key, &m, &b, Layout::Points(1), &rt);
+        let fa: Vec<f64> = eval_cpu_at(&mat, &a, Layout::Points(1), &rt);
+        let fb: Vec<f64> = eval_cpu_at(&mat, &b, Layout::Points(1), &rt);
         for (x, y) in fa.iter().zip(&fb) {
             prop_assert!(x.is_finite() && *x >= 0.0);
             if m.reciprocal() {

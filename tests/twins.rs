@@ -74,8 +74,8 @@ fn every_term_matches_its_twin_on_the_device() {
     let Some(ev) = common::evaluator() else {
         return;
     };
-    let reps = vkbrdf::probe::run(ev).unwrap();
-    assert_eq!(reps.len(), vkbrdf::probe::TERMS.len());
+    let reps = vkbrdf::analysis::probe::run(ev).unwrap();
+    assert_eq!(reps.len(), vkbrdf::analysis::probe::TERMS.len());
     for r in &reps {
         assert_eq!(
             r.bad_values, 0,
@@ -93,10 +93,10 @@ fn every_term_matches_its_twin_on_the_device() {
 
 #[test]
 fn cpu_twin_is_finite_and_non_negative_over_every_domain() {
-    for t in vkbrdf::probe::TERMS {
-        for grp in vkbrdf::probe::inputs(t) {
+    for t in vkbrdf::analysis::probe::TERMS {
+        for grp in vkbrdf::analysis::probe::inputs(t) {
             for a in grp {
-                let v = vkbrdf::probe::cpu_term(t.id, &a);
+                let v = vkbrdf::analysis::probe::cpu_term(t.id, &a);
                 assert!(
                     v.iter().all(|x| x.is_finite() && *x >= 0.0),
                     "{} at {a:?}: {v:?}",

@@ -197,9 +197,6 @@ pub struct Model {
     pub ms: MultiScatter,
     /// Numbers.
     pub params: Params,
-    /// The albedo table multiple-scattering terms read ([`crate::Evaluator::attach_lut`] fills it).
-    #[serde(skip)]
-    pub lut: Option<std::sync::Arc<crate::cpu::lut::LutView>>,
 }
 
 /// A preset: a seed sample with its typos corrected.
@@ -282,18 +279,18 @@ impl std::fmt::Display for VariantKey {
 }
 
 impl VariantKey {
-    /// The `#define` preamble that selects this variant's terms.
-    pub fn defines(&self) -> String {
-        let mut s = String::new();
-        s.push_str(&terms::defines(self.diffuse));
-        s.push_str(&terms::defines(self.specular));
-        s.push_str(&terms::defines(self.ndf));
-        s.push_str(&terms::defines(self.geometry));
-        s.push_str(&terms::defines(self.fresnel));
-        s.push_str(&terms::defines(self.weighting));
-        s.push_str(&terms::defines(self.ms));
-        s.push_str(&terms::defines(self.output));
-        s
+    /// The defines, as (name, value), that select this variant's terms (the data the shader's one
+    /// preamble builder writes out).
+    pub fn defines(&self) -> Vec<(&'static str, String)> {
+        let mut d = terms::defines(self.diffuse);
+        d.extend(terms::defines(self.specular));
+        d.extend(terms::defines(self.ndf));
+        d.extend(terms::defines(self.geometry));
+        d.extend(terms::defines(self.fresnel));
+        d.extend(terms::defines(self.weighting));
+        d.extend(terms::defines(self.ms));
+        d.extend(terms::defines(self.output));
+        d
     }
 
     /// The same variant returning one term alone; an error when the model has no such term.
@@ -481,7 +478,6 @@ impl Model {
             weighting: weighting.unwrap_or(Weighting::Sum),
             ms: ms.unwrap_or(MultiScatter::None),
             params: Params::default(),
-            lut: None,
         };
         if m.diffuse == Diffuse::None && m.specular == Specular::None {
             return Err(Error::invalid(

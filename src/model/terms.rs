@@ -170,14 +170,15 @@ term_enum!(
     Specular = ("specular", "OUT_SPECULAR", "the specular lobe, before weighting", []),
 ]);
 
-/// The GLSL `#define` lines that name every variant of a family and select one.
-pub fn defines<E: TermEnum>(chosen: E) -> String {
-    let mut s = String::new();
-    for v in E::ALL {
-        s.push_str(&format!("#define {} {}\n", v.define(), v.id()));
-    }
-    s.push_str(&format!("#define {} {}\n", E::MACRO, chosen.define()));
-    s
+/// The GLSL defines, as (name, value), that name every variant of a family and select one; the
+/// shader's preamble builder (`shader::Preamble`) turns them into text.
+pub fn defines<E: TermEnum>(chosen: E) -> Vec<(&'static str, String)> {
+    let mut d: Vec<(&'static str, String)> = E::ALL
+        .iter()
+        .map(|v| (v.define(), v.id().to_string()))
+        .collect();
+    d.push((E::MACRO, chosen.define().to_string()));
+    d
 }
 
 /// Levenshtein distance, for "did you mean" suggestions.

@@ -1,6 +1,14 @@
 //! GLSL sources embedded in the binary and compiled at run time with shaderc: `#include`s resolve
 //! against the embedded tree (relative to the including file), and each variant gets its `#define`
-//! preamble generated from the Rust enums.
+//! preamble built by [`Preamble`], the one place `#define`s come from.
+
+pub mod cache;
+pub mod preamble;
+pub mod reflect;
+
+pub use cache::SpirvCache;
+pub use preamble::Preamble;
+pub use reflect::{Interface, function_names, interface, struct_offsets};
 
 use crate::error::{Error, Result};
 
@@ -79,30 +87,44 @@ fn resolve(requester: &str, name: &str) -> String {
     parts.join("/")
 }
 
-/// Compiles `entry` (a path in [`SOURCES`]) with `defines` inserted after `#version`.
-/// Targets Vulkan 1.2 (1.3 would emit LocalSizeId, which needs maintenance4).
-pub fn compile(entry: &str, defines: &str, variant: &str) -> Result<Vec<u32>> {
-    compile_with(entry, defines, variant, true)
+/// The key of `entry` compiled with `preamble` (optimised or not) in the SPIR-V cache: a hash of
+/// the crate version, the whole embedded source tree (an edited include invalidates it), the entry
+/// and the full preamble.
+pub fn module_key(entry: &str, preamble: &Preamble, optimize: bool) -> u64 {
+    let tree: String = SOURCES.iter().map(|(p, s)| format!("{p}\n{s}")).collect();
+    cache::key_hash(&[
+        entry.as_bytes(),
+        &[u8::from(optimize)],
+        tree.as_bytes(),
+        preamble.text().as_bytes(),
+    ])
 }
 
-/// [`compile`] with the optimizer on or off (off keeps OpName debug names, which tests read).
-pub fn compile_with(entry: &str, defines: &str, variant: &str, optimize: bool) -> Result<Vec<u32>> {
+/// Compiles `entry` (a path in [`SOURCES`]) with `preamble` inserted after `#version`, through
+/// `cache` when given; `label` names the variant in a compile error. Targets Vulkan 1.2 (1.3 would
+/// emit LocalSizeId, which needs maintenance4). The optimiser off keeps OpName debug names, which
+/// [`function_names`] reads.
+pub fn compile(
+    entry: &str,
+    preamble: &Preamble,
+    label: &str,
+    optimize: bool,
+    cache: Option<&SpirvCache>,
+) -> Result<Vec<u32>> {
     let err = |log: String| Error::Shader {
         name: entry.to_string(),
-        variant: variant.to_string(),
+        variant: label.to_string(),
         log: log.replace('\n', " | "),
     };
     let src = source(entry).ok_or_else(|| err("no such embedded shader".into()))?;
     let (version, body) = src
         .split_once('\n')
         .ok_or_else(|| err("empty shader".into()))?;
-    let full = format!("{version}\n{defines}#line 2\n{body}");
-    // The whole embedded source tree is part of the key, so an edited include invalidates it.
-    let tree: String = SOURCES.iter().map(|(p, s)| format!("{p}\n{s}")).collect();
-    let cache_key = format!("{entry}|{optimize}|{tree}");
-    if let Some(words) = crate::cache::load_spirv(&cache_key, &full) {
+    let key = module_key(entry, preamble, optimize);
+    if let Some(words) = cache.and_then(|c| c.load(key)) {
         return Ok(words);
     }
+    let full = format!("{version}\n{}#line 2\n{body}", preamble.text());
     let compiler = shaderc::Compiler::new().map_err(|e| err(e.to_string()))?;
     let mut opts = shaderc::CompileOptions::new().map_err(|e| err(e.to_string()))?;
     opts.set_target_env(
@@ -133,40 +155,10 @@ pub fn compile_with(entry: &str, defines: &str, variant: &str, optimize: bool) -
         )
         .map_err(|e| err(e.to_string()))?;
     let words = art.as_binary().to_vec();
-    crate::cache::store_spirv(&cache_key, &full, &words);
+    if let Some(c) = cache {
+        c.store(key, &words);
+    }
     Ok(words)
-}
-
-/// Names of the functions defined in a SPIR-V module (from its OpName debug names, so compile with
-/// `compile_with(…, false)`): what a variant's code actually contains.
-pub fn function_names(spirv: &[u32]) -> Result<Vec<String>> {
-    use rspirv::dr::Operand;
-    use rspirv::spirv::Op;
-    let module = rspirv::dr::load_words(spirv).map_err(|e| Error::Shader {
-        name: "spirv".into(),
-        variant: String::new(),
-        log: e.to_string(),
-    })?;
-    let funcs: std::collections::HashSet<u32> = module
-        .functions
-        .iter()
-        .filter_map(|f| f.def.as_ref()?.result_id)
-        .collect();
-    let mut names: Vec<String> = module
-        .debug_names
-        .iter()
-        .filter(|i| i.class.opcode == Op::Name)
-        .filter_map(|i| match (i.operands.first(), i.operands.get(1)) {
-            (Some(Operand::IdRef(id)), Some(Operand::LiteralString(n))) if funcs.contains(id) => {
-                // glslang mangles as name(args: keep the name.
-                Some(n.split('(').next().unwrap_or(n).to_string())
-            }
-            _ => None,
-        })
-        .collect();
-    names.sort();
-    names.dedup();
-    Ok(names)
 }
 
 #[cfg(test)]

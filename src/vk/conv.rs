@@ -2,6 +2,15 @@
 
 use ash::vk;
 
+/// The descriptor type of `binding` in a layout whose uniform buffers are the bits of `uniform_mask`.
+pub(super) fn descriptor_type(uniform_mask: u32, binding: u32) -> vk::DescriptorType {
+    if uniform_mask & (1 << binding) != 0 {
+        vk::DescriptorType::UNIFORM_BUFFER
+    } else {
+        vk::DescriptorType::STORAGE_BUFFER
+    }
+}
+
 /// The kind of physical device, in the order `--device auto` prefers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]

@@ -3,24 +3,34 @@
 
 use std::sync::OnceLock;
 
-use vkbrdf::Evaluator;
 use vkbrdf::grid::{Axis, Grid};
-use vkbrdf::vk::DeviceSelector;
+use vkbrdf::{EvalOptions, Evaluator};
 
-/// The device under test (lavapipe in CI), with VK_LAYER_KHRONOS_validation on when installed and
-/// the output poisoned before every dispatch ([`Evaluator::poison_output`]).
+/// The options of every test evaluator: VK_LAYER_KHRONOS_validation on when installed, and the
+/// output poisoned before every dispatch, so unwritten output reads back NaN, never a previous
+/// run's values.
+pub fn options() -> EvalOptions {
+    EvalOptions {
+        validation: true,
+        poison_output: true,
+        ..EvalOptions::default()
+    }
+}
+
+/// A test evaluator with `options()` and a chunk cap of `chunk_bytes`.
+pub fn evaluator_with_chunk(chunk_bytes: usize) -> Evaluator {
+    Evaluator::new(&EvalOptions {
+        chunk_bytes: Some(chunk_bytes),
+        ..options()
+    })
+    .unwrap()
+}
+
+/// The device under test (lavapipe in CI), opened with [`options`].
 /// Without a device the test fails saying what to install, unless VKBRDF_SKIP_GPU_TESTS=1.
 pub fn evaluator() -> Option<&'static Evaluator> {
     static EV: OnceLock<Result<Evaluator, String>> = OnceLock::new();
-    let ev = EV.get_or_init(|| {
-        Evaluator::with_validation(&DeviceSelector::Auto, true)
-            .map(|mut e| {
-                // Unwritten output reads back NaN, never a previous run's values.
-                e.poison_output = true;
-                e
-            })
-            .map_err(|e| e.to_string())
-    });
+    let ev = EV.get_or_init(|| Evaluator::new(&options()).map_err(|e| e.to_string()));
     match ev {
         Ok(e) => Some(e),
         Err(e) if std::env::var("VKBRDF_SKIP_GPU_TESTS").is_ok_and(|v| v == "1") => {

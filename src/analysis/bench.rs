@@ -1,0 +1,424 @@
+//! `vkbrdf bench`: throughput of every backend side by side (medians after warm-up), and the
+//! device's roofline — measured FMA rate and write bandwidth — against each model's counted cost.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::engine::tuning::store_preamble;
+use crate::engine::{
+    DIRS_PER_INVOCATION, Evaluator, Material, groups_for, rounded_dirs, try_eval_cpu,
+};
+use crate::error::Result;
+use crate::grid::Grid;
+use crate::kernels::{FmaPush, ROOFLINE_FMA, ROOFLINE_WRITE, WritePush};
+use crate::model::Model;
+use crate::shader::Preamble;
+use crate::vk::BufferUse;
+
+/// The device's measured ceilings.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Roofline {
+    /// FMA flop/s (2 flops per FMA), median of 5.
+    pub flops_per_s: f64,
+    /// Buffer write bandwidth in bytes/s, median of 5.
+    pub write_bytes_per_s: f64,
+}
+
+use super::stats::median;
+
+/// Invocations of the FMA probe.
+const FMA_INVOCATIONS: usize = 1 << 16;
+
+/// Planes of the write probe.
+const WRITE_PER: usize = 16;
+
+/// Bytes the write probe's invocation stores per plane: eval.comp's [`DIRS_PER_INVOCATION`] RGB
+/// f32 values.
+const WRITE_INVOCATION_BYTES: usize = DIRS_PER_INVOCATION * 12;
+
+/// The probes' output buffers, made once per measurement.
+struct Probes {
+    fma: crate::vk::Buffer,
+    write: crate::vk::Buffer,
+}
+
+impl Probes {
+    /// The FMA probe's buffer, and the write probe's (128 MiB, or the device's storage-buffer range
+    /// if smaller). Both have one uncounted pass, which pays their first-touch page faults.
+    fn new(ev: &Evaluator) -> Result<Probes> {
+        let g = ev.gpu();
+        let per_invocation = (WRITE_PER * WRITE_INVOCATION_BYTES) as u64;
+        let bytes =
+            ev.device().max_storage_buffer_range.min(128 << 20) / per_invocation * per_invocation;
+        let p = Probes {
+            fma: g.buffer(
+                (FMA_INVOCATIONS * 16) as u64,
+                BufferUse::Readback,
+                "roofline fma",
+            )?,
+            write: g.buffer(bytes, BufferUse::Readback, "roofline write")?,
+        };
+        p.once(ev)?;
+        Ok(p)
+    }
+
+    /// One pass of each probe: (FMA flop/s, write bytes/s).
+    fn once(&self, ev: &Evaluator) -> Result<(f64, f64)> {
+        let g = ev.gpu();
+        let max = g.info().max_workgroup_count_x;
+        let n = FMA_INVOCATIONS;
+        let iters = 1024u32;
+        let fma = ev.kernel(&ROOFLINE_FMA, &Preamble::new(), "roofline")?;
+        let (groups, row) = groups_for(n, max);
+        let push = FmaPush {
+            count: n as u32,
+            row_invocations: row,
+            iters,
+        };
+        let t = g.dispatch(&fma, &[&self.fma], bytemuck::bytes_of(&push), groups)?;
+        let flops = (n as f64) * 2.0 * 4.0 * 8.0 * f64::from(iters) / t;
+        let wpipe = ev.kernel(
+            &ROOFLINE_WRITE,
+            &store_preamble(ev.stores()),
+            ev.stores().name(),
+        )?;
+        let m = (self.write.size() as usize) / (WRITE_PER * WRITE_INVOCATION_BYTES);
+        let (groups, row) = groups_for(m, max);
+        let push = WritePush {
+            count: m as u32,
+            row_invocations: row,
+            per: WRITE_PER as u32,
+        };
+        let t = g.dispatch(&wpipe, &[&self.write], bytemuck::bytes_of(&push), groups)?;
+        Ok((flops, (m * WRITE_PER * WRITE_INVOCATION_BYTES) as f64 / t))
+    }
+}
+
+/// Measures the roofline with the two probe kernels: medians of 5 passes after a warm-up.
+pub fn roofline(ev: &Evaluator) -> Result<Roofline> {
+    let probes = Probes::new(ev)?;
+    let (mut f, mut w) = (Vec::new(), Vec::new());
+    for _ in 0..5 {
+        let (a, b) = probes.once(ev)?;
+        f.push(a);
+        w.push(b);
+    }
+    Ok(Roofline {
+        flops_per_s: median(&f),
+        write_bytes_per_s: median(&w),
+    })
+}
+
+/// A model's counted cost, from the float instructions of its optimised `eval.comp` SPIR-V, each
+/// weighted by its result's component count (a vec3 add is 3 flops, an FMA 2 per component).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Cost {
+    /// Flops per evaluation inside the roughness loop (the loop body's count over the
+    /// [`DIRS_PER_INVOCATION`] direction pairs it evaluates).
+    pub flops: f64,
+    /// Special functions (sqrt, inversesqrt, exp, log, pow, trigonometry) per evaluation in the loop.
+    pub special: f64,
+    /// Flops per direction pair outside the loop (geometry), shared by every roughness value.
+    pub setup_flops: f64,
+    /// Bytes written per evaluation (RGB f32).
+    pub bytes: u32,
+}
+
+impl Cost {
+    /// Flops per evaluation on a grid with `roughs` roughness values per direction pair.
+    pub fn flops_per_eval(&self, roughs: usize) -> f64 {
+        self.flops + self.setup_flops / roughs.max(1) as f64
+    }
+}
+
+/// GLSL.std.450 instructions that are special functions (not single arithmetic instructions).
+fn is_special(ext: u32) -> bool {
+    // 13..=25 trigonometry, 26 pow, 27..=30 exp/log, 31 sqrt, 32 inversesqrt.
+    (13..=32).contains(&ext)
+}
+
+/// Counts a variant's float instructions in its optimised SPIR-V, inside and outside the loop.
+pub fn counted_cost(model: &Model) -> Result<Cost> {
+    counted_cost_with(model, &Preamble::new())
+}
+
+/// [`counted_cost`] of the kernel built with extra defines (the cost report's `USE_POW`).
+pub fn counted_cost_with(model: &Model, extra: &Preamble) -> Result<Cost> {
+    use rspirv::dr::Operand;
+    use rspirv::spirv::Op;
+    let key = model.variant_key();
+    let preamble = crate::engine::tuning::variant_preamble(&key).with(extra);
+    let spirv = crate::shader::compile("eval.comp", &preamble, &key.to_string(), true, None)?;
+    let module =
+        rspirv::dr::load_words(&spirv).map_err(|e| crate::Error::invalid(e.to_string()))?;
+    // Component count of each float scalar or vector type.
+    let mut width = std::collections::HashMap::new();
+    for t in &module.types_global_values {
+        match (t.class.opcode, t.result_id) {
+            (Op::TypeFloat, Some(id)) => {
+                width.insert(id, 1u32);
+            }
+            (Op::TypeVector, Some(id)) => {
+                if let [Operand::IdRef(c), Operand::LiteralBit32(n)] = t.operands[..] {
+                    if width.contains_key(&c) {
+                        width.insert(id, n);
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    // Result type of every instruction (a dot product's width is its operand's).
+    let result_type: std::collections::HashMap<u32, u32> = module
+        .functions
+        .iter()
+        .flat_map(|f| f.blocks.iter().flat_map(|b| b.instructions.iter()))
+        .filter_map(|i| Some((i.result_id?, i.result_type?)))
+        .collect();
+    let width_of = |id: u32| {
+        f64::from(
+            result_type
+                .get(&id)
+                .and_then(|t| width.get(t).copied())
+                .unwrap_or(1),
+        )
+    };
+    let (mut in_loop, mut outside) = ([0.0f64; 2], [0.0f64; 2]); // [flops, special]
+    for f in &module.functions {
+        // The outermost structured loop: from its header block to its merge block.
+        let mut merge: Option<u32> = None;
+        for b in &f.blocks {
+            let label = b.label.as_ref().and_then(|l| l.result_id);
+            if merge.is_some() && label == merge {
+                merge = None;
+            }
+            let looped = merge.is_some()
+                || b.instructions
+                    .iter()
+                    .any(|i| i.class.opcode == Op::LoopMerge);
+            if merge.is_none() {
+                if let Some(i) = b
+                    .instructions
+                    .iter()
+                    .find(|i| i.class.opcode == Op::LoopMerge)
+                {
+                    if let Some(Operand::IdRef(m)) = i.operands.first() {
+                        merge = Some(*m);
+                    }
+                }
+            }
+            let acc = if looped { &mut in_loop } else { &mut outside };
+            for i in &b.instructions {
+                let n = f64::from(
+                    i.result_type
+                        .and_then(|t| width.get(&t).copied())
+                        .unwrap_or(0),
+                );
+                match i.class.opcode {
+                    Op::FAdd
+                    | Op::FSub
+                    | Op::FMul
+                    | Op::FDiv
+                    | Op::FNegate
+                    | Op::VectorTimesScalar => acc[0] += n,
+                    Op::Dot => {
+                        if let Some(Operand::IdRef(a)) = i.operands.first() {
+                            acc[0] += 2.0 * width_of(*a) - 1.0;
+                        }
+                    }
+                    Op::ExtInst => {
+                        let ext = match i.operands.get(1) {
+                            Some(Operand::LiteralExtInstInteger(e)) => *e,
+                            _ => 0,
+                        };
+                        // 50: fma.
+                        acc[0] += if ext == 50 { 2.0 * n } else { n };
+                        if is_special(ext) {
+                            acc[1] += n;
+                        }
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+    let q = DIRS_PER_INVOCATION as f64;
+    Ok(Cost {
+        flops: in_loop[0] / q,
+        special: in_loop[1] / q,
+        setup_flops: outside[0] / q,
+        bytes: 12,
+    })
+}
+
+/// The `vkbrdf bench` report.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchReport {
+    /// Device name.
+    pub device: String,
+    /// Driver name and version (lavapipe's speed depends on the Mesa release).
+    pub driver: String,
+    /// The kernel's output store form (chosen per device).
+    pub output_stores: crate::engine::OutputStores,
+    /// Model.
+    pub model: String,
+    /// Grid points.
+    pub points: usize,
+    /// Median kernel time (timestamps), s.
+    pub gpu_kernel_s: f64,
+    /// points / gpu_kernel_s.
+    pub gpu_evals_per_s: f64,
+    /// Including upload, dispatch and readback into a fresh result array (whose first-touch page
+    /// faults a one-off evaluation pays).
+    pub gpu_end_to_end_evals_per_s: f64,
+    /// The same into a result array reused between runs, as a parameter sweep would: a device
+    /// array the kernel writes in place (`Evaluator::eval_in_place`), no readback copy.
+    pub gpu_end_to_end_reused_evals_per_s: f64,
+    /// CPU twin in f32 on all cores.
+    pub cpu_f32_evals_per_s: f64,
+    /// CPU twin in f64 on all cores.
+    pub cpu_f64_evals_per_s: f64,
+    /// rayon threads.
+    pub cpu_threads: usize,
+    /// min(FMA rate / flops per evaluation, bandwidth / bytes per evaluation).
+    pub roofline_evals_per_s: f64,
+    /// gpu_evals_per_s / roofline_evals_per_s.
+    pub fraction_of_roofline: f64,
+    /// The roofline measured (medians of passes interleaved with the runs).
+    pub roofline: Roofline,
+    /// The counted cost.
+    pub cost: Cost,
+    /// Runs per figure (after one warm-up).
+    pub runs: usize,
+    /// Every timed run's figures, in run order, so a reader can see the spread behind the medians
+    /// on a shared machine.
+    pub samples: BenchSamples,
+}
+
+/// Per-run figures of a [`BenchReport`], in run order (one entry per timed run).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct BenchSamples {
+    /// Kernel time (timestamps), s: two entries per run, the fresh-array and the host-array
+    /// evaluation (the same dispatches: the kernel does not depend on where the host copies its
+    /// output).
+    pub gpu_kernel_s: Vec<f64>,
+    /// Upload, dispatch and readback into a fresh array, s.
+    pub gpu_end_to_end_s: Vec<f64>,
+    /// Upload and dispatch into a reused device array, written in place
+    /// (`Evaluator::eval_in_place`), s.
+    pub gpu_end_to_end_reused_s: Vec<f64>,
+    /// Kernel time of those in-place runs, s: other dispatches (the output over several bindings,
+    /// or fewer roughness values per invocation where the rows need more than four), so not
+    /// mixed into `gpu_kernel_s`.
+    pub gpu_kernel_in_place_s: Vec<f64>,
+    /// Upload, dispatch and readback copy into a reused host array (`Evaluator::eval_into`), s.
+    pub gpu_end_to_end_host_reused_s: Vec<f64>,
+    /// CPU twin in f32, s.
+    pub cpu_f32_s: Vec<f64>,
+    /// CPU twin in f64, s.
+    pub cpu_f64_s: Vec<f64>,
+    /// FMA probe, flop/s (the pass run just before each run).
+    pub fma_flops_per_s: Vec<f64>,
+    /// Write probe, bytes/s (the pass run just before each run).
+    pub write_bytes_per_s: Vec<f64>,
+}
+
+impl BenchSamples {
+    /// Lowest and highest kernel rate over the runs, evaluations/s.
+    ///
+    /// ```
+    /// let s = vkbrdf::analysis::bench::BenchSamples { gpu_kernel_s: vec![0.5, 0.25, 1.0], ..Default::default() };
+    /// assert_eq!(s.kernel_rate_range(100), Some((100.0, 400.0)));
+    /// assert_eq!(vkbrdf::analysis::bench::BenchSamples::default().kernel_rate_range(100), None);
+    /// ```
+    pub fn kernel_rate_range(&self, points: usize) -> Option<(f64, f64)> {
+        let n = points as f64;
+        let fastest = self.gpu_kernel_s.iter().copied().reduce(f64::min)?;
+        let slowest = self.gpu_kernel_s.iter().copied().reduce(f64::max)?;
+        Some((n / slowest, n / fastest))
+    }
+}
+
+/// Benchmarks one model on one grid, every backend side by side.
+pub fn bench(
+    ev: &Evaluator,
+    material: &Material,
+    grid: &Grid,
+    runs: usize,
+    roof: Roofline,
+) -> Result<BenchReport> {
+    let model = material;
+    let n = grid.points() as f64;
+    let dirs = rounded_dirs(grid);
+    let _ = ev.eval(model, grid)?; // warm-up: compile, first touch
+    let mut reused = crate::vk::host::try_zeroed_vec(grid.points() * 3).ok_or_else(|| {
+        crate::Error::invalid(format!(
+            "cannot allocate {} bytes of host memory for bench's reused result array",
+            grid.points() * 12
+        ))
+    })?;
+    ev.eval_into(model, grid, &mut reused)?; // its pages mapped once, before the timed runs
+    let mut device_array = ev.device_array(grid)?; // zeroed: mapped before the timed runs too
+    ev.eval_in_place(model, grid, &mut device_array)?;
+
+    let probes = Probes::new(ev)?;
+    let mut s = BenchSamples::default();
+    for _ in 0..runs {
+        // Interleaved so that drift on a shared machine hits every backend and the roofline alike.
+        let (a, b) = probes.once(ev)?;
+        s.fma_flops_per_s.push(a);
+        s.write_bytes_per_s.push(b);
+        let t = Instant::now();
+        let r = ev.eval(model, grid)?;
+        s.gpu_end_to_end_s.push(t.elapsed().as_secs_f64());
+        s.gpu_kernel_s.push(r.kernel_s);
+        drop(r);
+        let t = Instant::now();
+        let r = ev.eval_into(model, grid, &mut reused)?;
+        s.gpu_end_to_end_host_reused_s
+            .push(t.elapsed().as_secs_f64());
+        s.gpu_kernel_s.push(r.kernel_s);
+        let t = Instant::now();
+        let r = ev.eval_in_place(model, grid, &mut device_array)?;
+        s.gpu_end_to_end_reused_s.push(t.elapsed().as_secs_f64());
+        s.gpu_kernel_in_place_s.push(r.kernel_s);
+
+        let t = Instant::now();
+        let _v: Vec<f32> = try_eval_cpu(model, grid, &dirs)?;
+        s.cpu_f32_s.push(t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        let _v: Vec<f64> = try_eval_cpu(model, grid, &dirs)?;
+        s.cpu_f64_s.push(t.elapsed().as_secs_f64());
+    }
+    // The roofline's medians include the pass made before the benchmark.
+    let with_first = |first: f64, v: &[f64]| median(&[&[first][..], v].concat());
+    let roof = Roofline {
+        flops_per_s: with_first(roof.flops_per_s, &s.fma_flops_per_s),
+        write_bytes_per_s: with_first(roof.write_bytes_per_s, &s.write_bytes_per_s),
+    };
+    let cost = counted_cost(material.model())?;
+    let roof_evals = (roof.flops_per_s / cost.flops_per_eval(grid.roughness.len()).max(1.0))
+        .min(roof.write_bytes_per_s / f64::from(cost.bytes));
+    let kt = median(&s.gpu_kernel_s);
+    Ok(BenchReport {
+        device: ev.device().name.clone(),
+        driver: ev.device().driver.clone(),
+        output_stores: ev.stores(),
+        model: material.model().name.clone(),
+        points: grid.points(),
+        gpu_kernel_s: kt,
+        gpu_evals_per_s: n / kt,
+        gpu_end_to_end_evals_per_s: n / median(&s.gpu_end_to_end_s),
+        gpu_end_to_end_reused_evals_per_s: n / median(&s.gpu_end_to_end_reused_s),
+        cpu_f32_evals_per_s: n / median(&s.cpu_f32_s),
+        cpu_f64_evals_per_s: n / median(&s.cpu_f64_s),
+        cpu_threads: rayon::current_num_threads(),
+        roofline_evals_per_s: roof_evals,
+        fraction_of_roofline: (n / kt) / roof_evals,
+        roofline: roof,
+        cost,
+        runs,
+        samples: s,
+    })
+}

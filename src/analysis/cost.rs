@@ -1,0 +1,442 @@
+//! What accuracy costs in time: for each approximation axis, the error against the f64 reference
+//! (max and RMS relative) and the GPU kernel time, side by side in one run.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::analysis::parity::floors;
+use crate::analysis::stats::median;
+use crate::engine::{Evaluator, Kernel, Material, rounded_dirs, try_eval_cpu};
+use crate::error::Result;
+use crate::grid::{Grid, rough_values};
+use crate::kernels::{EVAL64, EvalPush};
+use crate::model::Model;
+use crate::shader::Preamble;
+
+/// One measured configuration.
+#[derive(Clone, Debug, Serialize)]
+pub struct CostRow {
+    /// The approximation axis.
+    pub axis: String,
+    /// The configuration.
+    pub config: String,
+    /// Max relative error against the axis' f64 reference (floor 1e-6 of each roughness slice's max).
+    pub max_rel_err: f64,
+    /// RMS relative error (same floor).
+    pub rms_rel_err: f64,
+    /// Median time, seconds (GPU kernel time unless `note` says otherwise).
+    pub time_s: f64,
+    /// Evaluations (or samples) per second.
+    pub per_s: f64,
+    /// Float operations per evaluation counted in the kernel's SPIR-V (the roughness loop plus the
+    /// per-pair setup shared by the grid's roughness values; `bench::counted_cost`): the
+    /// device-independent side of the cost, for rows timed as a GPU kernel.
+    pub flops: Option<f64>,
+    /// Special functions (sqrt, exp, log, pow, trigonometry) per evaluation in the loop, same rows.
+    pub special: Option<f64>,
+    /// What the time measures and what the error is against.
+    pub note: String,
+}
+
+fn errors(v: &[f32], reference: &[f64], grid: &Grid) -> (f64, f64) {
+    let (dirs, roughs) = (grid.dirs(), grid.roughness.len());
+    let fl = floors(reference, dirs, roughs);
+    let (mut max, mut s2) = (0.0f64, 0.0f64);
+    for (i, (&a, &b)) in v.iter().zip(reference).enumerate() {
+        let r = (f64::from(a) - b).abs() / b.abs().max(fl[i / (dirs * 3)]);
+        max = max.max(r);
+        s2 += r * r;
+    }
+    (max, (s2 / v.len().max(1) as f64).sqrt())
+}
+
+/// Median kernel time of `reps` runs of each configuration, and its values. After one warm-up run
+/// each (pipeline creation, first touch of the output), the configurations run in rounds, one run
+/// each per round with the starting one rotating, so the drift of a shared machine falls on all of
+/// them alike instead of on whichever ran last.
+fn timed_set(
+    ev: &Evaluator,
+    configs: &[(&Kernel, &Material)],
+    grid: &Grid,
+    reps: usize,
+) -> Result<Vec<(f64, Vec<f32>)>> {
+    let mut values = Vec::with_capacity(configs.len());
+    for &(k, m) in configs {
+        values.push(ev.eval_kernel(k, m, grid)?.values);
+    }
+    let mut times = vec![Vec::with_capacity(reps); configs.len()];
+    for round in 0..reps {
+        for j in 0..configs.len() {
+            let c = (round + j) % configs.len();
+            let (k, m) = configs[c];
+            times[c].push(ev.eval_kernel(k, m, grid)?.kernel_s);
+        }
+    }
+    Ok(times.iter().map(|t| median(t)).zip(values).collect())
+}
+
+/// The counted cost of a configuration as (flops per evaluation on `grid`, special functions).
+fn counted(k: &Kernel, m: &Material, grid: &Grid) -> Result<(Option<f64>, Option<f64>)> {
+    let c = crate::analysis::bench::counted_cost_with(m.model(), &k.extra)?;
+    Ok((
+        Some(c.flops_per_eval(grid.roughness.len())),
+        Some(c.special),
+    ))
+}
+
+/// Evaluates a model in f64 on the device (`shaders/eval64.comp`) when its terms exist there and
+/// the device has shaderFloat64: (kernel seconds, values).
+pub fn eval_gpu_f64(ev: &Evaluator, m: &Material, grid: &Grid) -> Result<Option<(f64, Vec<f64>)>> {
+    use crate::model::{Diffuse, Fresnel, Geometry, MultiScatter, Ndf, Specular, Weighting};
+    let k = m.key();
+    let supported = ev.device().float64
+        && matches!(
+            k.diffuse,
+            Diffuse::None | Diffuse::Lambert | Diffuse::Burley | Diffuse::Frostbite
+        )
+        && matches!(k.specular, Specular::None | Specular::Microfacet)
+        && (k.specular == Specular::None
+            || (k.ndf == Ndf::Ggx
+                && matches!(
+                    k.geometry,
+                    Geometry::SmithCorrelated
+                        | Geometry::SmithSeparable
+                        | Geometry::Schlick
+                        | Geometry::SchlickUe4
+                )))
+        && matches!(k.fresnel, Fresnel::None | Fresnel::Schlick)
+        && matches!(k.weighting, Weighting::Sum | Weighting::Ue4)
+        && k.ms == MultiScatter::None;
+    let bytes = grid.points() * 24;
+    if !supported || bytes as u64 > ev.device().max_storage_buffer_range {
+        return Ok(None);
+    }
+    let pipe = ev.kernel(&EVAL64, &Preamble::for_variant(&k), &k.to_string())?;
+    let g = ev.gpu();
+    let t = grid.tables();
+    let params = m.params();
+    let pbuf = g.upload(bytemuck::bytes_of(&params), "params")?;
+    let tbuf = g.upload(bytemuck::cast_slice(&t.dirs), "tables")?;
+    let rbuf = g.upload(bytemuck::cast_slice(&t.rough), "roughness")?;
+    let obuf = g.buffer(bytes as u64, crate::vk::BufferUse::Readback, "f64 output")?;
+    let (groups, row) = crate::engine::groups_for(grid.dirs(), g.info().max_workgroup_count_x);
+    let push = EvalPush {
+        dir_offset: 0,
+        dir_count: grid.dirs() as u32,
+        rough_offset: 0,
+        rough_count: grid.roughness.len() as u32,
+        n_ti: grid.theta_i.count as u32,
+        n_to: grid.theta_o.count as u32,
+        n_phi: grid.phi.count as u32,
+        row_invocations: row,
+    };
+    let mut times = Vec::new();
+    for _ in 0..3 {
+        times.push(g.dispatch(
+            &pipe,
+            &[&pbuf, &tbuf, &rbuf, &obuf],
+            bytemuck::bytes_of(&push),
+            groups,
+        )?);
+    }
+    let v: Vec<f64> = bytemuck::cast_slice::<u8, f64>(&obuf.read()?[..bytes]).to_vec();
+    Ok(Some((median(&times), v)))
+}
+
+/// Runs every axis over `grid`; `quick` trims the table and sample-count axes for tests.
+pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> {
+    let n = grid.points() as f64;
+    let reps = if quick { 3 } else { 5 };
+    let mut rows = Vec::new();
+    let none = (None, None);
+    let mut row = |axis: &str,
+                   config: String,
+                   e: (f64, f64),
+                   t: f64,
+                   per: f64,
+                   fl: (Option<f64>, Option<f64>),
+                   note: &str| {
+        rows.push(CostRow {
+            axis: axis.into(),
+            config,
+            max_rel_err: e.0,
+            rms_rel_err: e.1,
+            time_s: t,
+            per_s: per,
+            flops: fl.0,
+            special: fl.1,
+            note: note.into(),
+        });
+    };
+    // Precision: GPU f32 against the CPU f64 reference, for every preset.
+    for p in crate::model::PRESETS {
+        let m = Material::new(&Model::preset(p.name)?)?;
+        let t0 = Instant::now();
+        let reference: Vec<f64> = try_eval_cpu(&m, grid, &rounded_dirs(grid))?;
+        let t64 = t0.elapsed().as_secs_f64();
+        let (t, v) = timed_set(ev, &[(&Kernel::default(), &m)], grid, reps)?.remove(0);
+        row(
+            "precision",
+            format!("{} gpu f32", p.name),
+            errors(&v, &reference, grid),
+            t,
+            n / t,
+            counted(&Kernel::default(), &m, grid)?,
+            "GPU kernel; error vs CPU f64",
+        );
+        if let Some((t, v)) = eval_gpu_f64(ev, &m, grid)? {
+            let (dirs, roughs) = (grid.dirs(), grid.roughness.len());
+            let fl = floors(&reference, dirs, roughs);
+            let (mut max, mut s2) = (0.0f64, 0.0f64);
+            for (i, (&a, &b)) in v.iter().zip(&reference).enumerate() {
+                let r = (a - b).abs() / b.abs().max(fl[i / (dirs * 3)]);
+                max = max.max(r);
+                s2 += r * r;
+            }
+            let e = (max, (s2 / v.len().max(1) as f64).sqrt());
+            row(
+                "precision",
+                format!("{} gpu f64", p.name),
+                e,
+                t,
+                n / t,
+                none,
+                "GPU f64 kernel (shaders/eval64.comp); error vs CPU f64",
+            );
+        }
+        row(
+            "precision",
+            format!("{} cpu f64", p.name),
+            (0.0, 0.0),
+            t64,
+            n / t64,
+            none,
+            "CPU f64 wall time on all cores (the GPU f64 kernel covers the presets without exp/log/pow/atan)",
+        );
+    }
+    // Exact model vs its approximations, each against the exact model's f64 reference.
+    type Configs = Vec<(String, Model)>;
+    let families: Vec<(&str, &str, Configs)> = {
+        let mut v = Vec::new();
+        let mut diel = Model::parse("d=ggx,g=smith-correlated,f=dielectric")?;
+        diel.set("ior", &[1.5])?;
+        let mut sch = Model::parse("d=ggx,g=smith-correlated,f=schlick")?;
+        sch.set("f0", &[0.04])?;
+        v.push((
+            "fresnel (dielectric)",
+            "exact dielectric IOR 1.5",
+            vec![
+                ("exact".to_string(), diel),
+                ("schlick F0 0.04".to_string(), sch),
+            ],
+        ));
+        let cond = Model::parse("d=ggx,g=smith-correlated,f=conductor")?;
+        let (_, f1) = crate::engine::tables::fresnel_averages(&cond);
+        let mut csch = Model::parse("d=ggx,g=smith-correlated,f=schlick")?;
+        csch.set("f0", &f1.map(f64::from))?;
+        v.push((
+            "fresnel (conductor)",
+            "exact gold",
+            vec![
+                ("exact".to_string(), cond),
+                ("schlick F0 = F(1)".to_string(), csch),
+            ],
+        ));
+        let mut gs = Vec::new();
+        for g in [
+            "smith-correlated",
+            "smith-separable",
+            "smith-correlated-fast",
+            "schlick",
+            "schlick-ue4",
+            "cook-torrance",
+        ] {
+            gs.push((g.to_string(), Model::parse(&format!("d=ggx,g={g},f=none"))?));
+        }
+        v.push(("masking-shadowing", "height-correlated Smith (GGX)", gs));
+        let mut on = Model::parse("diffuse=oren-nayar")?;
+        on.set("albedo", &[0.8])?;
+        let mut onf = Model::parse("diffuse=oren-nayar-fast")?;
+        onf.set("albedo", &[0.8])?;
+        v.push((
+            "oren-nayar",
+            "full Oren-Nayar (L1)",
+            vec![
+                ("full".to_string(), on),
+                ("fast (sample b)".to_string(), onf),
+            ],
+        ));
+        v
+    };
+    let plain = Kernel::default();
+    for (axis, what, configs) in families {
+        let configs = configs
+            .into_iter()
+            .map(|(name, m)| Ok((name, Material::new(&m)?)))
+            .collect::<Result<Vec<_>>>()?;
+        let reference: Vec<f64> = try_eval_cpu(&configs[0].1, grid, &rounded_dirs(grid))?;
+        let set: Vec<(&Kernel, &Material)> = configs.iter().map(|(_, m)| (&plain, m)).collect();
+        let timed = timed_set(ev, &set, grid, reps)?;
+        for ((name, m), (t, v)) in configs.iter().zip(timed) {
+            row(
+                axis,
+                name.clone(),
+                errors(&v, &reference, grid),
+                t,
+                n / t,
+                counted(&plain, m, grid)?,
+                &format!("GPU kernel; error vs f64 {what}"),
+            );
+        }
+    }
+    // Integer powers by multiplication vs pow().
+    for spec in ["ue4", "frostbite"] {
+        let m = Material::new(&Model::preset(spec)?)?;
+        let reference: Vec<f64> = try_eval_cpu(&m, grid, &rounded_dirs(grid))?;
+        let kernels = [
+            ("multiplication", Kernel::default()),
+            (
+                "pow()",
+                Kernel {
+                    extra: Preamble::new().define("USE_POW", 1),
+                    ..Kernel::default()
+                },
+            ),
+        ];
+        let set: Vec<(&Kernel, &Material)> = kernels.iter().map(|(_, k)| (k, &m)).collect();
+        let timed = timed_set(ev, &set, grid, reps)?;
+        for ((name, k), (t, v)) in kernels.into_iter().zip(timed) {
+            row(
+                "integer powers",
+                format!("{spec} {name}"),
+                errors(&v, &reference, grid),
+                t,
+                n / t,
+                counted(&k, &m, grid)?,
+                "GPU kernel; error vs CPU f64",
+            );
+        }
+    }
+    // Albedo-table resolution vs its interpolation error (GGX + height-correlated Smith).
+    let ggx = Model::parse("d=ggx,g=smith-correlated")?;
+    let sizes: &[usize] = if quick { &[8, 16] } else { &[16, 32, 64, 128] };
+    for &s in sizes {
+        let spec = crate::engine::tables::LutSpec {
+            n_mu: s,
+            n_alpha: s,
+            samples: 1 << 14,
+            ..Default::default()
+        };
+        let t0 = Instant::now();
+        let t = crate::engine::tables::build(ev, &ggx, spec)?;
+        let tb = t0.elapsed().as_secs_f64();
+        let e = crate::analysis::lut::interpolation_error(ev, &ggx, &t, 1 << 15)?;
+        row(
+            "albedo table",
+            format!("{s}x{s} masking axis"),
+            (e.max, e.rms),
+            tb,
+            (s * s) as f64 / tb,
+            none,
+            "build wall time (2^14 samples per node); absolute interpolation error at cell centres (includes MC noise ~1e-4)",
+        );
+    }
+    // Monte Carlo sample count vs error of the albedo (GGX α = 0.25, θo = 0, 45, 75°).
+    let rough = rough_values(&[0.25], true);
+    let thetas = [0.0, 45.0, 75.0];
+    let ss = crate::engine::tables::single_scatter(&ggx);
+    let ss_material = Material::new(&ss)?;
+    let exact: Vec<f64> = thetas
+        .iter()
+        .map(|&t| crate::analysis::physics::albedo_quadrature(&ss_material, t, rough[0])[0])
+        .collect();
+    let counts: &[u32] = if quick {
+        &[1 << 8, 1 << 10]
+    } else {
+        &[1 << 8, 1 << 10, 1 << 12, 1 << 14, 1 << 16]
+    };
+    for &c in counts {
+        let sampling = crate::engine::albedo::Sampling {
+            samples: c,
+            replicas: 16,
+            seed: 9,
+        };
+        // A warm-up (pipeline, tables), then the median wall time of `reps` dispatches: one
+        // millisecond-long dispatch alone is mostly the machine's noise.
+        let mut rows_a =
+            crate::engine::albedo::albedo_gpu(ev, &ss_material, &thetas, &rough, sampling)?;
+        let mut times = Vec::with_capacity(reps);
+        for _ in 0..reps {
+            let t0 = Instant::now();
+            rows_a =
+                crate::engine::albedo::albedo_gpu(ev, &ss_material, &thetas, &rough, sampling)?;
+            times.push(t0.elapsed().as_secs_f64());
+        }
+        let t = median(&times);
+        let errs: Vec<f64> = rows_a
+            .iter()
+            .zip(&exact)
+            .map(|(r, e)| (r.albedo[0] - e).abs())
+            .collect();
+        let max = errs.iter().fold(0.0f64, |a, &b| a.max(b));
+        let rms = (errs.iter().map(|e| e * e).sum::<f64>() / errs.len() as f64).sqrt();
+        row(
+            "albedo samples",
+            format!("2^{}", c.trailing_zeros()),
+            (max, rms),
+            t,
+            f64::from(c) * 3.0 / t,
+            none,
+            "median wall time of the furnace dispatch; absolute error vs f64 quadrature",
+        );
+    }
+    Ok(rows)
+}
+
+/// The table as Markdown.
+pub fn markdown(rows: &[CostRow]) -> String {
+    let mut s = String::from(
+        "| axis | configuration | max rel err | rms rel err | time | per second | flops / special per eval | measured |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let counted = match (r.flops, r.special) {
+            (Some(f), Some(sp)) => format!("{f:.1} / {sp:.2}"),
+            _ => "—".into(),
+        };
+        s.push_str(&format!(
+            "| {} | {} | {:.2e} | {:.2e} | {:.2} ms | {:.3e} | {counted} | {} |\n",
+            r.axis,
+            r.config,
+            r.max_rel_err,
+            r.rms_rel_err,
+            r.time_s * 1e3,
+            r.per_s,
+            r.note
+        ));
+    }
+    s
+}
+
+/// Whether row `i` is on its axis' Pareto front (no other row of the axis is both faster and more
+/// accurate).
+pub fn pareto(rows: &[CostRow], i: usize) -> bool {
+    pareto_by(rows, i, &|r: &CostRow| Some(r.time_s))
+}
+
+/// Whether row `i` is on its axis' Pareto front by `cost` (time, counted flops, …): no other row
+/// of the axis is both cheaper and more accurate. Rows without a cost do not compete, and a row
+/// without one is on no front.
+pub fn pareto_by(rows: &[CostRow], i: usize, cost: &dyn Fn(&CostRow) -> Option<f64>) -> bool {
+    let (r, Some(c)) = (&rows[i], cost(&rows[i])) else {
+        return false;
+    };
+    !rows.iter().any(|o| {
+        cost(o).is_some_and(|oc| {
+            o.axis == r.axis
+                && oc <= c
+                && o.max_rel_err <= r.max_rel_err
+                && (oc < c || o.max_rel_err < r.max_rel_err)
+        })
+    })
+}

@@ -1,0 +1,320 @@
+//! Physical checks: positivity and finiteness census, Helmholtz reciprocity, and the white furnace
+//! (directional albedo) on the GPU by importance sampling, with a deterministic f64 quadrature
+//! reference on the CPU.
+
+use serde::Serialize;
+
+use crate::cpu::brdf::{Params, Rough, eval_brdf};
+use crate::cpu::geometry::make_geom;
+use crate::engine::albedo::albedo_gpu;
+pub use crate::engine::albedo::{AlbedoRow, Sampling};
+use crate::engine::{Evaluator, Material, eval_cpu, rounded_dirs};
+use crate::error::Result;
+use crate::grid::{Grid, RoughValue, rough_table};
+use crate::model::{Model, Specular};
+
+/// The angular scale of a model's lobe (for the quadrature's node placement).
+fn lobe_scale(model: &Model, alpha: f64) -> f64 {
+    match model.variant_key().specular {
+        Specular::Microfacet => alpha.max(1e-3),
+        Specular::None => 1.0,
+        _ => {
+            let n = model
+                .params
+                .exponent
+                .unwrap_or_else(|| (2.0 / (alpha * alpha) - 2.0).max(0.0));
+            (2.0 / (n + 2.0)).sqrt().max(1e-3)
+        }
+    }
+}
+
+/// E(μo) by deterministic quadrature in f64 over the half-vector hemisphere (dωi = 4 v·h dωh), with
+/// nodes concentrated where the lobe is: tan θh = s u / (1 - u), Gauss-Legendre in u, trapezoid in φh.
+pub fn albedo_quadrature(m: &Material, theta_o_deg: f64, rough: RoughValue) -> [f64; 3] {
+    let model = m.model();
+    let key = m.key();
+    let params: Params<f64> = Params::from_gpu(&m.params());
+    let rt = rough_table(&[rough])[0];
+    let re = Rough {
+        r: f64::from(rt[0]),
+        alpha: f64::from(rt[1]),
+        gauss_norm: crate::cpu::ndf::gaussian_norm(f64::from(rt[1])),
+    };
+    let (co, so) = crate::grid::cos_sin_deg(theta_o_deg);
+    let (co, so) = (f64::from(co as f32), f64::from(so as f32));
+    if co <= 0.0 {
+        return [0.0; 3];
+    }
+    let s = lobe_scale(model, re.alpha);
+    const X: [f64; 8] = [
+        -0.960_289_856_497_536_3,
+        -0.796_666_477_413_626_7,
+        -0.525_532_409_916_329,
+        -0.183_434_642_495_649_8,
+        0.183_434_642_495_649_8,
+        0.525_532_409_916_329,
+        0.796_666_477_413_626_7,
+        0.960_289_856_497_536_3,
+    ];
+    const W: [f64; 8] = [
+        0.101_228_536_290_376_3,
+        0.222_381_034_453_374_5,
+        0.313_706_645_877_887_3,
+        0.362_683_783_378_362,
+        0.362_683_783_378_362,
+        0.313_706_645_877_887_3,
+        0.222_381_034_453_374_5,
+        0.101_228_536_290_376_3,
+    ];
+    let panels = 96;
+    let nphi = 384;
+    let mut sum = [0.0f64; 3];
+    for pnl in 0..panels {
+        let (a, b) = (pnl as f64 / panels as f64, (pnl + 1) as f64 / panels as f64);
+        for (x, w) in X.iter().zip(W) {
+            let u = 0.5 * (a + b) + 0.5 * (b - a) * x;
+            let t = s * u / (1.0 - u);
+            let th = t.atan();
+            let dth = s / ((1.0 - u) * (1.0 - u) * (1.0 + t * t));
+            let wq = w * 0.5 * (b - a) * dth * th.sin();
+            for k in 0..nphi {
+                let ph = 2.0 * std::f64::consts::PI * (k as f64 + 0.5) / nphi as f64;
+                let h = [th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()];
+                let vh = so * h[0] + co * h[2];
+                if vh <= 0.0 {
+                    continue;
+                }
+                let l = [2.0 * vh * h[0] - so, 2.0 * vh * h[1], 2.0 * vh * h[2] - co];
+                if l[2] <= 0.0 {
+                    continue;
+                }
+                let sl = (l[0] * l[0] + l[1] * l[1]).sqrt();
+                let (cp, sp) = if sl > 0.0 {
+                    (l[0] / sl, l[1] / sl)
+                } else {
+                    (1.0, 0.0)
+                };
+                let g = make_geom(l[2], sl, co, so, cp, sp);
+                let f = eval_brdf(&key, &g, &re, &params, m.table());
+                let jac = 4.0 * vh * l[2] * wq * (2.0 * std::f64::consts::PI / nphi as f64);
+                for (acc, v) in sum.iter_mut().zip(f.0) {
+                    *acc += v * jac;
+                }
+            }
+        }
+    }
+    sum
+}
+
+/// Counts and worst points of the census.
+#[derive(Clone, Debug, Serialize)]
+pub struct Census {
+    /// Negative values.
+    pub negative: usize,
+    /// NaN values.
+    pub nan: usize,
+    /// Infinite values.
+    pub inf: usize,
+    /// Up to 10 offending points: (roughness, θi, θo, φ, channel, value).
+    pub worst: Vec<(f64, f64, f64, f64, usize, f64)>,
+}
+
+/// Positivity and finiteness over GPU values of a grid.
+pub fn census(grid: &Grid, values: &[f32]) -> Census {
+    let mut c = Census {
+        negative: 0,
+        nan: 0,
+        inf: 0,
+        worst: Vec::new(),
+    };
+    let mut bad: Vec<(f64, usize)> = Vec::new();
+    for (i, &v) in values.iter().enumerate() {
+        if v.is_nan() {
+            c.nan += 1;
+            bad.push((f64::INFINITY, i));
+        } else if v.is_infinite() {
+            c.inf += 1;
+            bad.push((f64::INFINITY, i));
+        } else if v < 0.0 {
+            c.negative += 1;
+            bad.push((-f64::from(v), i));
+        }
+    }
+    bad.sort_by(|a, b| b.0.total_cmp(&a.0));
+    for &(_, i) in bad.iter().take(10) {
+        let [j, it, io, ip] = grid.unflatten(i / 3);
+        c.worst.push((
+            grid.roughness[j].r,
+            grid.theta_i.value(it),
+            grid.theta_o.value(io),
+            grid.phi.value(ip),
+            i % 3,
+            f64::from(values[i]),
+        ));
+    }
+    c
+}
+
+/// Reciprocity of the GPU values: f(θi, θo, φ) against f(θo, θi, φ) (isotropic: swapping l and v
+/// maps φ to −φ, the same value). Max and p99 relative asymmetry, floored at 1e-6 of each roughness
+/// slice's max. Evaluates the transposed grid when the θi and θo axes differ.
+pub fn reciprocity(
+    ev: &Evaluator,
+    model: &Material,
+    grid: &Grid,
+    values: &[f32],
+) -> Result<(f64, f64)> {
+    let swapped;
+    let (other, g2): (&[f32], Grid) = if grid.theta_i == grid.theta_o {
+        (values, grid.clone())
+    } else {
+        let mut g2 = grid.clone();
+        std::mem::swap(&mut g2.theta_i, &mut g2.theta_o);
+        swapped = ev.eval(model, &g2)?.values;
+        (&swapped, g2)
+    };
+    let (ni, no, np) = (grid.theta_i.count, grid.theta_o.count, grid.phi.count);
+    let dirs = grid.dirs();
+    let mut rels = Vec::with_capacity(values.len());
+    for j in 0..grid.roughness.len() {
+        let slice = &values[j * dirs * 3..(j + 1) * dirs * 3];
+        let peak = slice
+            .iter()
+            .filter(|x| x.is_finite())
+            .fold(0.0f32, |m, &x| m.max(x.abs())) as f64;
+        let floor = (1e-6 * peak).max(f64::MIN_POSITIVE);
+        for it in 0..ni {
+            for io in 0..no {
+                for ip in 0..np {
+                    let a = ((j * ni + it) * no + io) * np + ip;
+                    let b = ((j * g2.theta_i.count + io) * g2.theta_o.count + it) * np + ip;
+                    for c in 0..3 {
+                        let (x, y) = (f64::from(values[a * 3 + c]), f64::from(other[b * 3 + c]));
+                        rels.push(if x == y {
+                            0.0
+                        } else {
+                            (x - y).abs() / x.abs().max(y.abs()).max(floor)
+                        });
+                    }
+                }
+            }
+        }
+    }
+    rels.sort_by(f64::total_cmp);
+    let max = rels.last().copied().unwrap_or(0.0);
+    let p99 = super::stats::quantile(&rels, 0.99);
+    Ok((max, p99))
+}
+
+/// Models known to gain energy (albedo above 1 somewhere), with why.
+pub fn known_energy_gain(model: &Model) -> Option<&'static str> {
+    use crate::model::{Diffuse, Weighting};
+    let k = model.variant_key();
+    if k.diffuse == Diffuse::Burley && k.weighting != Weighting::OneMinusFd {
+        return Some(
+            "Burley 2012 diffuse is not energy-conserving: its retro-reflection factor exceeds 1 at grazing for rough surfaces",
+        );
+    }
+    if k.specular == Specular::Phong || k.specular == Specular::BlinnPhong {
+        return Some("unnormalised Phong lobes have no energy bound");
+    }
+    if k.specular == Specular::Microfacet && k.geometry == crate::model::Geometry::CookTorrance {
+        return Some("the V-cavity G grows as 1/cos at grazing mirror directions");
+    }
+    if k.diffuse != Diffuse::None && k.specular != Specular::None {
+        return Some(
+            "diffuse and specular are combined without energy coupling (the seed samples' weightings: plain sum, (1 - F) at the half vector, (1 - Fd)): with a bright albedo their sum exceeds 1",
+        );
+    }
+    None
+}
+
+/// The `vkbrdf check` report.
+#[derive(Clone, Debug, Serialize)]
+pub struct CheckReport {
+    /// Model.
+    pub model: String,
+    /// Variant.
+    pub variant: String,
+    /// Device.
+    pub device: String,
+    /// Points in the grid.
+    pub points: usize,
+    /// Negative values (GPU).
+    pub negative: usize,
+    /// NaN values (GPU).
+    pub nan: usize,
+    /// Inf values (GPU).
+    pub inf: usize,
+    /// Offending points.
+    pub census_worst: Vec<(f64, f64, f64, f64, usize, f64)>,
+    /// Max relative asymmetry f(l,v) vs f(v,l).
+    pub reciprocity_max_rel: f64,
+    /// 99th percentile asymmetry.
+    pub reciprocity_p99_rel: f64,
+    /// Whether the model is reciprocal by construction.
+    pub reciprocal_by_design: bool,
+    /// Directional albedo rows.
+    pub albedo: Vec<AlbedoRow>,
+    /// Largest E over rows and channels.
+    pub max_albedo: f64,
+    /// Its standard error.
+    pub max_albedo_err: f64,
+    /// max E ≤ 1 + 3 standard errors.
+    pub energy_conserving: bool,
+    /// Why the model is known to gain energy, if it is.
+    pub known_energy_gain: Option<&'static str>,
+    /// Monte Carlo settings.
+    pub sampling: Sampling,
+    /// Everything holds that the model promises (no NaN/Inf/negative; reciprocal if by design,
+    /// within its tolerance; E ≤ 1 + 3σ unless it is known to gain energy).
+    pub pass: bool,
+}
+
+/// Runs the checks over a grid.
+pub fn check(ev: &Evaluator, m: &Material, grid: &Grid, s: Sampling) -> Result<CheckReport> {
+    let run = ev.eval(m, grid)?;
+    let c = census(grid, &run.values);
+    let (rmax, rp99) = reciprocity(ev, m, grid, &run.values)?;
+    let albedo = albedo_gpu(ev, m, &grid.theta_o.values(), &grid.roughness, s)?;
+    let model = m.model();
+    let (mut max_e, mut max_err) = (0.0f64, 0.0f64);
+    for r in &albedo {
+        for ch in 0..3 {
+            if r.albedo[ch] > max_e {
+                max_e = r.albedo[ch];
+                max_err = r.albedo_err[ch];
+            }
+        }
+    }
+    let energy = max_e <= 1.0 + 3.0 * max_err;
+    let gain = known_energy_gain(model);
+    let recip = model.reciprocal();
+    let clean = c.negative + c.nan + c.inf == 0;
+    let pass = clean && (!recip || rmax <= model.tolerance()) && (energy || gain.is_some());
+    Ok(CheckReport {
+        model: model.name.clone(),
+        variant: m.key().to_string(),
+        device: ev.device().name.clone(),
+        points: grid.points(),
+        negative: c.negative,
+        nan: c.nan,
+        inf: c.inf,
+        census_worst: c.worst,
+        reciprocity_max_rel: rmax,
+        reciprocity_p99_rel: rp99,
+        reciprocal_by_design: recip,
+        albedo,
+        max_albedo: max_e,
+        max_albedo_err: max_err,
+        energy_conserving: energy,
+        known_energy_gain: gain,
+        sampling: s,
+        pass,
+    })
+}
+
+/// CPU f64 values of a grid (for tests that need the reference next to a check).
+pub fn reference(model: &Material, grid: &Grid) -> Vec<f64> {
+    eval_cpu(model, grid, &rounded_dirs(grid))
+}

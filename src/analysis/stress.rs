@@ -1,0 +1,661 @@
+//! The stability suite: every term and preset on the GPU in f32 and on the CPU in f64 over a set of
+//! hard cases (grazing and degenerate directions, roughness → 0, singular normalisations, extreme
+//! Fresnel parameters), with the properties each case must keep.
+
+use std::f64::consts::PI;
+
+use serde::Serialize;
+
+use crate::engine::{Evaluator, Layout, try_eval_cpu_at};
+use crate::error::Result;
+use crate::grid::{rough_table, rough_values};
+use crate::model::{
+    Diffuse, Fresnel, Geometry, Model, Ndf, Output, PRESETS, Specular, TermEnum, Weighting,
+};
+
+/// The cos θ values every direction case sweeps: 1, 1-2⁻²⁴, 0.999, 0.5, 1e-2, 1e-4, 1e-7, 2⁻²⁴, 0 and
+/// slightly below 0 (the contract there: f_r = 0).
+pub const COS: &[f64] = &[
+    1.0,
+    1.0 - 5.960_464_477_539_063e-8,
+    0.999,
+    0.5,
+    1e-2,
+    1e-4,
+    1e-7,
+    5.960_464_477_539_063e-8,
+    0.0,
+    -1e-7,
+];
+
+/// Relative azimuths: 0, 1e-4, π/2, π − 1e-4, π.
+pub const DPHI: &[f64] = &[0.0, 1e-4, PI / 2.0, PI - 1e-4, PI];
+
+/// One hard case: direction records, α values and parameter overrides.
+#[derive(Clone, Debug)]
+pub struct Case {
+    /// Short name.
+    pub name: String,
+    /// cos θi, sin θi, cos θo, sin θo, cos φ, sin φ per point (f64; rounded to f32 for both sides).
+    pub points: Vec<[f64; 6]>,
+    /// α values.
+    pub alphas: Vec<f64>,
+    /// `--set` overrides.
+    pub sets: Vec<(&'static str, Vec<f64>)>,
+}
+
+fn rec(ci: f64, co: f64, phi: f64) -> [f64; 6] {
+    let s = |c: f64| (1.0 - c * c).max(0.0).sqrt();
+    [ci, s(ci), co, s(co), phi.cos(), phi.sin()]
+}
+
+fn next_up(x: f32) -> f32 {
+    f32::from_bits(if x >= 0.0 {
+        x.to_bits() + 1
+    } else {
+        x.to_bits() - 1
+    })
+}
+
+const ALPHAS: &[f64] = &[1e-4, 0.01, 0.5, 1.0];
+
+/// The direction cases, each with the default α set.
+pub fn direction_cases() -> Vec<Case> {
+    let mut v = Vec::new();
+    let mut grid = Vec::new();
+    for &ci in COS {
+        for &co in COS {
+            for &p in DPHI {
+                grid.push(rec(ci, co, p));
+            }
+        }
+    }
+    v.push(("cos grid x dphi", grid));
+    v.push(("wi = wo", COS.iter().map(|&c| rec(c, c, 0.0)).collect()));
+    v.push((
+        "mirror (n.h = 1)",
+        COS.iter().map(|&c| rec(c, c, PI)).collect(),
+    ));
+    let mut off = Vec::new();
+    for &c in &COS[..8] {
+        let t = c.acos();
+        for dt in [-1e-4, 1e-4] {
+            let t2 = (t + dt).clamp(0.0, PI / 2.0);
+            for p in [PI - 1e-4, PI] {
+                off.push(rec(c, t2.cos(), p));
+            }
+        }
+    }
+    v.push(("just off the mirror", off));
+    v.push((
+        "wi = -wo at the horizon",
+        vec![
+            [0.0, 1.0, 0.0, 1.0, -1.0, 0.0],
+            [-0.0, 1.0, 0.0, 1.0, -1.0, 0.0],
+        ],
+    ));
+    let mut normal = Vec::new();
+    for &co in &COS[..8] {
+        for p in [0.0, 1.0, 2.0, PI] {
+            normal.push(rec(1.0, co, p));
+            normal.push(rec(co, 1.0, p));
+        }
+    }
+    v.push(("one direction on the normal", normal));
+    // Unit vectors 1 ulp off after normalisation: cos² + sin² slightly above 1, cos slightly above 1.
+    let mut ulp = Vec::new();
+    for deg in [0.0f64, 10.0, 45.0, 80.0, 89.9] {
+        let (c, s) = crate::grid::cos_sin_deg(deg);
+        let (cu, su) = (next_up(c as f32) as f64, next_up(s as f32) as f64);
+        ulp.push([cu, su, cu, su, -1.0, 0.0]);
+        ulp.push([cu, su, 0.5, 0.75f64.sqrt(), 1.0, 0.0]);
+        ulp.push([cu, su, cu, su, next_up(-1.0) as f64, next_up(0.0) as f64]);
+    }
+    v.push(("unit vectors 1 ulp long (dot > 1)", ulp));
+    v.into_iter()
+        .map(|(n, points)| Case {
+            name: n.to_string(),
+            points,
+            alphas: ALPHAS.to_vec(),
+            sets: vec![],
+        })
+        .collect()
+}
+
+/// Directions for parameter cases: a mirror sweep and a few generic pairs.
+fn probe_dirs() -> Vec<[f64; 6]> {
+    let mut p: Vec<[f64; 6]> = [1.0, 0.9, 0.5, 1e-2, 1e-4, 1e-7]
+        .iter()
+        .map(|&c| rec(c, c, PI))
+        .collect();
+    p.push(rec(0.9, 0.3, 1.0));
+    p.push(rec(0.2, 0.7, 2.5));
+    p.push(rec(1e-3, 0.95, PI));
+    p
+}
+
+/// The parameter cases that apply to a model (roughness to 0, GTR's γ, Phong exponents, Fresnel).
+pub fn parameter_cases(m: &Model) -> Vec<Case> {
+    let k = m.variant_key();
+    let mut v = vec![Case {
+        name: "alpha 0 .. 1".into(),
+        points: probe_dirs(),
+        alphas: vec![0.0, 1e-12, 1e-7, 1e-4, 1e-3, 0.01, 0.5, 1.0],
+        sets: vec![],
+    }];
+    let micro = k.specular == Specular::Microfacet;
+    if micro && k.ndf == Ndf::Gtr {
+        for g in [0.9999, 1.0, 1.0001, 2.0, 20.0] {
+            v.push(Case {
+                name: format!("gtr gamma {g} near alpha 1"),
+                points: probe_dirs(),
+                alphas: vec![1e-4, 0.5, 0.9999, 1.0],
+                sets: vec![("gamma", vec![g])],
+            });
+        }
+    }
+    if !matches!(k.specular, Specular::None | Specular::Microfacet) {
+        for e in [0.0, 1.0, 256.0, 1e4, 1e6] {
+            v.push(Case {
+                name: format!("exponent {e}"),
+                points: probe_dirs(),
+                alphas: vec![0.5],
+                sets: vec![("exponent", vec![e])],
+            });
+        }
+    }
+    if micro {
+        type Sets = Vec<(&'static str, Vec<f64>)>;
+        let sets: Vec<(&str, Sets)> = match k.fresnel {
+            Fresnel::Dielectric => vec![
+                ("ior 1", vec![("ior", vec![1.0])]),
+                ("ior 1+1e-6", vec![("ior", vec![1.0 + 1e-6])]),
+            ],
+            Fresnel::Schlick => vec![
+                ("f0 0", vec![("f0", vec![0.0])]),
+                ("f0 1", vec![("f0", vec![1.0])]),
+                ("f90 0", vec![("f90", vec![0.0])]),
+            ],
+            Fresnel::Conductor => vec![
+                (
+                    "small n, large k",
+                    vec![("eta", vec![0.05]), ("k", vec![10.0])],
+                ),
+                ("k 0", vec![("eta", vec![1.5]), ("k", vec![0.0])]),
+            ],
+            Fresnel::None => vec![],
+        };
+        for (n, s) in sets {
+            v.push(Case {
+                name: n.into(),
+                points: probe_dirs(),
+                alphas: vec![1e-4, 0.5],
+                sets: s,
+            });
+        }
+    }
+    v
+}
+
+/// Every term in a model of its own (plus each preset): what `stress --all` covers.
+pub fn all_models() -> Vec<Model> {
+    let mut specs: Vec<String> = PRESETS.iter().map(|p| p.name.to_string()).collect();
+    for d in Ndf::ALL {
+        specs.push(format!("d={},g=smith-correlated,f=schlick", d.name()));
+    }
+    for g in Geometry::ALL {
+        specs.push(format!("d=ggx,g={},f=schlick", g.name()));
+    }
+    specs.push("d=beckmann,g=smith-separable,f=schlick".into());
+    for f in Fresnel::ALL {
+        specs.push(format!("d=ggx,g=smith-correlated,f={}", f.name()));
+    }
+    for ms in ["kulla-conty", "turquin"] {
+        specs.push(format!("d=ggx,g=smith-correlated,f=schlick,ms={ms}"));
+    }
+    for d in Diffuse::ALL.iter().filter(|d| **d != Diffuse::None) {
+        specs.push(format!("diffuse={}", d.name()));
+    }
+    specs.push("diffuse=oren-nayar".into());
+    for s in Specular::ALL
+        .iter()
+        .filter(|s| !matches!(s, Specular::None | Specular::Microfacet))
+    {
+        specs.push(format!("specular={}", s.name()));
+    }
+    for w in Weighting::ALL {
+        let diffuse = if *w == Weighting::OneMinusFd {
+            "oren-nayar-fast"
+        } else {
+            "burley"
+        };
+        specs.push(format!(
+            "diffuse={diffuse},d=ggx,f=schlick,weight={}",
+            w.name()
+        ));
+    }
+    let mut out = Vec::new();
+    for s in specs {
+        // Every spec above is valid; an invalid one would be a bug caught by the stress test.
+        if let Ok(mut m) = Model::parse(&s) {
+            if s == "diffuse=oren-nayar" {
+                let _ = m.set("oren_nayar_l2", &[1.0]);
+                m.name = "diffuse=oren-nayar (with L2)".into();
+            }
+            if !out.iter().any(|o: &Model| o.name == m.name) {
+                out.push(m);
+            }
+        }
+    }
+    out
+}
+
+/// One row of the stress table.
+#[derive(Clone, Debug, Serialize)]
+pub struct Row {
+    /// Model.
+    pub model: String,
+    /// Case.
+    pub case: String,
+    /// Points × roughness values.
+    pub points: usize,
+    /// Max relative error GPU f32 vs CPU f64 (floor 1e-6 of the case's max |ref|).
+    pub max_rel_err: f64,
+    /// The model's tolerance.
+    pub tolerance: f64,
+    /// NaN/Inf/negative on the GPU.
+    pub gpu_bad: usize,
+    /// NaN/Inf/negative in the reference.
+    pub cpu_bad: usize,
+    /// Max relative |f(l,v) − f(v,l)| on the GPU (floored); `None` for non-reciprocal models.
+    pub reciprocity_max_rel: Option<f64>,
+    /// Values below the horizon that are not 0.
+    pub below_horizon_nonzero: usize,
+    /// The worst point: (cos θi, sin θi, cos θo, sin θo, cos φ, sin φ), α, gpu value, reference.
+    pub worst: Option<([f32; 6], f64, f64, f64)>,
+    /// Each property checked and whether it held.
+    pub properties: Vec<(String, bool)>,
+    /// All properties held.
+    pub pass: bool,
+}
+
+/// The suite's report.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    /// Device.
+    pub device: String,
+    /// Rows.
+    pub rows: Vec<Row>,
+    /// Limit checks (σ = 0 is Lambert, γ = 2 is GGX, …).
+    pub limits: Vec<(String, bool, String)>,
+    /// Rows or limits that failed.
+    pub failures: usize,
+}
+
+fn with_sets(m: &Model, sets: &[(&'static str, Vec<f64>)]) -> Model {
+    let mut m = m.clone();
+    for (k, v) in sets {
+        // Case values are inside every parameter's range.
+        let _ = m.set(k, v);
+    }
+    m
+}
+
+fn to32(points: &[[f64; 6]]) -> Vec<f32> {
+    points.iter().flat_map(|r| r.map(|x| x as f32)).collect()
+}
+
+fn swapped(points: &[[f64; 6]]) -> Vec<[f64; 6]> {
+    points
+        .iter()
+        .map(|r| [r[2], r[3], r[0], r[1], r[4], -r[5]])
+        .collect()
+}
+
+struct Eval {
+    gpu: Vec<f32>,
+    cpu: Vec<f64>,
+}
+
+fn eval_both(
+    ev: &Evaluator,
+    m: &Model,
+    out: Output,
+    points: &[[f64; 6]],
+    alphas: &[f64],
+) -> Result<Eval> {
+    // Tables are cached on the evaluator: preparing per case costs the Fresnel averages only.
+    let mat = ev.prepare(m)?.with_output(out)?;
+    let p32 = to32(points);
+    let rt = rough_table(&rough_values(alphas, true));
+    let gpu = ev.eval_points(&mat, &p32, &rt)?.values;
+    let p64: Vec<f64> = p32.iter().map(|&x| f64::from(x)).collect();
+    let cpu = try_eval_cpu_at(&mat, &p64, Layout::Points(points.len()), &rt)?;
+    Ok(Eval { gpu, cpu })
+}
+
+fn floored_rel(a: f64, b: f64, floor: f64) -> f64 {
+    if a == b {
+        0.0
+    } else {
+        (a - b).abs() / b.abs().max(floor)
+    }
+}
+
+fn row(ev: &Evaluator, m: &Model, case: &Case) -> Result<Row> {
+    let mm = with_sets(m, &case.sets);
+    let e = eval_both(ev, &mm, Output::Brdf, &case.points, &case.alphas)?;
+    let bad = |x: f64| !x.is_finite() || x < 0.0;
+    let gpu_bad = e.gpu.iter().filter(|&&x| bad(f64::from(x))).count();
+    let cpu_bad = e.cpu.iter().filter(|&&x| bad(x)).count();
+    let peak = e
+        .cpu
+        .iter()
+        .filter(|x| x.is_finite())
+        .fold(0.0f64, |a, &b| a.max(b.abs()));
+    let floor = (1e-6 * peak).max(f64::MIN_POSITIVE);
+    let n = case.points.len();
+    let mut max_rel: f64 = 0.0;
+    let mut worst = None;
+    for (i, (&g, &c)) in e.gpu.iter().zip(&e.cpu).enumerate() {
+        let r = if g.is_finite() && c.is_finite() {
+            floored_rel(f64::from(g), c, floor)
+        } else {
+            f64::INFINITY
+        };
+        if r > max_rel || (worst.is_none() && r == max_rel) {
+            max_rel = r;
+            let p = (i / 3) % n;
+            let rec = case.points[p].map(|x| x as f32);
+            worst = Some((rec, case.alphas[i / 3 / n], f64::from(g), c));
+        }
+    }
+    let mut below = 0;
+    for (i, r) in case.points.iter().enumerate() {
+        if (r[0] as f32) <= 0.0 || (r[2] as f32) <= 0.0 {
+            for j in 0..case.alphas.len() {
+                below += (0..3).filter(|c| e.gpu[(j * n + i) * 3 + c] != 0.0).count();
+            }
+        }
+    }
+    let reciprocity = if mm.reciprocal() {
+        let s = eval_both(ev, &mm, Output::Brdf, &swapped(&case.points), &case.alphas)?;
+        let gp = e.gpu.iter().fold(0.0f32, |a, &b| a.max(b.abs())) as f64;
+        let fl = (1e-6 * gp).max(f64::MIN_POSITIVE);
+        Some(
+            e.gpu
+                .iter()
+                .zip(&s.gpu)
+                .map(|(&a, &b)| floored_rel(f64::from(a), f64::from(b), fl))
+                .fold(0.0, f64::max),
+        )
+    } else {
+        None
+    };
+    let tol = mm.tolerance();
+    let mut props = vec![
+        (
+            "finite".to_string(),
+            e.gpu.iter().all(|x| x.is_finite()) && e.cpu.iter().all(|x| x.is_finite()),
+        ),
+        (
+            ">= 0".to_string(),
+            e.gpu.iter().all(|&x| x >= 0.0) && e.cpu.iter().all(|&x| x >= 0.0),
+        ),
+        (format!("gpu within {tol:.0e} of f64"), max_rel <= tol),
+        ("0 below the horizon".to_string(), below == 0),
+    ];
+    if let Some(r) = reciprocity {
+        props.push(("reciprocal".to_string(), r <= tol));
+    }
+    if case.name == "one direction on the normal" {
+        // φ is undefined there: the value must not depend on it (records come in groups of 4 φ).
+        let mut spread: f64 = 0.0;
+        for j in 0..case.alphas.len() {
+            for g in (0..n).step_by(8) {
+                for side in 0..2 {
+                    let base = g + side;
+                    for c in 0..3 {
+                        let v0 = f64::from(e.gpu[(j * n + base) * 3 + c]);
+                        for k in 1..4 {
+                            let v = f64::from(e.gpu[(j * n + base + 2 * k) * 3 + c]);
+                            spread = spread.max(floored_rel(v, v0, floor));
+                        }
+                    }
+                }
+            }
+        }
+        props.push((
+            "independent of phi on the normal".to_string(),
+            spread <= tol,
+        ));
+    }
+    let pass = props.iter().all(|p| p.1);
+    Ok(Row {
+        model: m.name.clone(),
+        case: case.name.clone(),
+        points: n * case.alphas.len(),
+        max_rel_err: max_rel,
+        tolerance: tol,
+        gpu_bad,
+        cpu_bad,
+        reciprocity_max_rel: reciprocity,
+        below_horizon_nonzero: below,
+        worst,
+        properties: props,
+        pass,
+    })
+}
+
+/// Models whose f_r cos θ is not bounded at grazing by design (the V-cavity G at the mirror gives
+/// G/(4 n·l n·v) = 1/(4 cos²θ)); reported, not failed.
+pub fn unbounded_at_grazing(m: &Model) -> bool {
+    let k = m.variant_key();
+    k.specular == Specular::Microfacet && k.geometry == Geometry::CookTorrance
+}
+
+fn grazing_bound(ev: &Evaluator, m: &Model) -> Result<(bool, String)> {
+    // f_r cos θi along the mirror direction and at a fixed θo, as cos θi → 0.
+    let cs = [1e-2, 1e-4, 1e-7, 5.960_464_477_539_063e-8];
+    let mut pts = Vec::new();
+    for &c in &cs {
+        pts.push(rec(c, c, PI));
+        pts.push(rec(c, 0.5, PI));
+        pts.push(rec(c, 0.5, 0.0));
+    }
+    let alphas = [0.01, 0.5];
+    let e = eval_both(ev, m, Output::Brdf, &pts, &alphas)?;
+    let n = pts.len();
+    let mut worst: f64 = 0.0;
+    for j in 0..alphas.len() {
+        for sub in 0..3 {
+            let val = |k: usize| -> f64 {
+                (0..3)
+                    .map(|c| f64::from(e.gpu[(j * n + k * 3 + sub) * 3 + c]))
+                    .fold(0.0, f64::max)
+                    * cs[k]
+            };
+            let base = val(0).max(1e-30);
+            for k in 1..cs.len() {
+                worst = worst.max(val(k) / base);
+            }
+        }
+    }
+    // Bounded: it may rise towards a finite limit, but not by 10x while cos θ shrinks 1.7e5x (the
+    // V-cavity's 1/cos θ growth gives ~1e5).
+    Ok((
+        worst <= 10.0,
+        format!("max f cos(theta_i) near 90 deg / its value at cos = 1e-2: {worst:.3e}"),
+    ))
+}
+
+fn limits(ev: &Evaluator) -> Result<Vec<(String, bool, String)>> {
+    let mut out = Vec::new();
+    let mut pts = Vec::new();
+    for &ci in &COS[..8] {
+        for &co in &[1.0, 0.5, 1e-3] {
+            for &p in DPHI {
+                pts.push(rec(ci, co, p));
+            }
+        }
+    }
+    let cmp = |a: &Eval, b: &Eval| -> f64 {
+        let peak = b.gpu.iter().fold(0.0f32, |m, &x| m.max(x)) as f64;
+        a.gpu
+            .iter()
+            .zip(&b.gpu)
+            .map(|(&x, &y)| {
+                floored_rel(
+                    f64::from(x),
+                    f64::from(y),
+                    (1e-6 * peak).max(f64::MIN_POSITIVE),
+                )
+            })
+            .fold(0.0, f64::max)
+    };
+    let lam = eval_both(
+        ev,
+        &Model::parse("diffuse=lambert")?,
+        Output::Brdf,
+        &pts,
+        &[0.0],
+    )?;
+    for spec in ["diffuse=oren-nayar", "diffuse=oren-nayar-fast"] {
+        let mut m = Model::parse(spec)?;
+        m.set("oren_nayar_l2", &[1.0])?;
+        let e = eval_both(ev, &m, Output::Brdf, &pts, &[0.0])?;
+        let exact = e.gpu == lam.gpu;
+        out.push((
+            format!("{spec} at sigma = 0 equals Lambert exactly"),
+            exact,
+            format!("max rel {:.1e}", cmp(&e, &lam)),
+        ));
+    }
+    let mut gtr = Model::parse("d=gtr,g=smith-correlated,f=none")?;
+    gtr.set("gamma", &[2.0])?;
+    let ggx = Model::parse("d=ggx,g=smith-correlated,f=none")?;
+    let al = [1e-4, 0.01, 0.5, 1.0];
+    let a = eval_both(ev, &gtr, Output::Brdf, &pts, &al)?;
+    let b = eval_both(ev, &ggx, Output::Brdf, &pts, &al)?;
+    let r = cmp(&a, &b);
+    out.push((
+        "gtr at gamma = 2 equals ggx".into(),
+        r <= gtr.tolerance(),
+        format!("max rel {r:.2e}"),
+    ));
+    let mut berry = gtr.clone();
+    berry.set("gamma", &[1.0])?;
+    let a = eval_both(ev, &berry, Output::Brdf, &pts, &al)?;
+    let b = eval_both(
+        ev,
+        &Model::parse("d=berry,g=smith-correlated,f=none")?,
+        Output::Brdf,
+        &pts,
+        &al,
+    )?;
+    let r = cmp(&a, &b);
+    out.push((
+        "gtr at gamma = 1 equals berry".into(),
+        r <= gtr.tolerance(),
+        format!("max rel {r:.2e}"),
+    ));
+    for ior in [1.0, 1.0 + 1e-6, 1.5, 2.4] {
+        let mut c = Model::parse("d=ggx,g=smith-correlated,f=conductor")?;
+        c.set("eta", &[ior])?;
+        c.set("k", &[0.0])?;
+        let mut d = Model::parse("d=ggx,g=smith-correlated,f=dielectric")?;
+        d.set("ior", &[ior])?;
+        let a = eval_both(ev, &c, Output::F, &pts, &[0.5])?;
+        let b = eval_both(ev, &d, Output::F, &pts, &[0.5])?;
+        let r = cmp(&a, &b);
+        out.push((
+            format!("conductor with k = 0 equals dielectric (ior {ior})"),
+            r <= 1e-5,
+            format!("max rel {r:.2e}"),
+        ));
+    }
+    // Albedo continuous as α → 0: the integrator's smooth-surface threshold (α ≥ 1e-5) must not make
+    // a jump; for F = 1 the smooth limit is exactly 1 (G → 1), so E(α) for α ≤ 1e-4 stays within 1e-4.
+    let ggx = Model::parse("d=ggx,g=smith-correlated,f=none")?;
+    let al = [0.0, 1e-7, 9e-6, 1e-5, 1.1e-5, 1e-4];
+    let rows = crate::engine::albedo::albedo_gpu(
+        ev,
+        &crate::Material::new(&ggx)?,
+        &[0.0, 60.0, 84.0],
+        &rough_values(&al, true),
+        crate::engine::albedo::Sampling {
+            samples: 1 << 14,
+            replicas: 16,
+            seed: 42,
+        },
+    )?;
+    let worst = rows
+        .iter()
+        .map(|r| (r.albedo[0] - 1.0).abs() - 3.0 * r.albedo_err[0])
+        .fold(0.0f64, f64::max);
+    out.push((
+        "albedo continuous as alpha -> 0 (|E - 1| <= 1e-4 for alpha <= 1e-4, mu >= 0.1, across the 1e-5 threshold)".into(),
+        worst <= 1e-4,
+        format!("max |E - 1| beyond 3 sigma: {worst:.2e}"),
+    ));
+    // Schlick F(1) = F0 and F(0) = F90, through the term probe at u = 1 and u = 0.
+    let recs = [
+        [1.0, 0.7, 0.0, 0.0, 0.04, 0.5, 0.95, 0.0],
+        [0.0, 0.7, 0.0, 0.0, 0.04, 0.5, 0.95, 0.0],
+    ];
+    let v = crate::analysis::probe::eval_term(ev, 12, &recs)?;
+    let f1 = v[0] == [0.04f32, 0.5, 0.95];
+    let f0 = v[1] == [0.7f32; 3];
+    out.push((
+        "schlick F(1) = F0 exactly".into(),
+        f1,
+        format!("{:?}", v[0]),
+    ));
+    out.push((
+        "schlick F(0) = F90 exactly".into(),
+        f0,
+        format!("{:?}", v[1]),
+    ));
+    Ok(out)
+}
+
+/// Runs the suite over `models` (with the limit checks when `with_limits`).
+pub fn run(ev: &Evaluator, models: &[Model], with_limits: bool) -> Result<Report> {
+    let mut rows = Vec::new();
+    for m in models {
+        for case in direction_cases().iter().chain(parameter_cases(m).iter()) {
+            rows.push(row(ev, m, case)?);
+        }
+        let (ok, detail) = grazing_bound(ev, m)?;
+        let expected_unbounded = unbounded_at_grazing(m);
+        rows.push(Row {
+            model: m.name.clone(),
+            case: format!(
+                "f cos(theta) bounded at grazing{}",
+                if expected_unbounded {
+                    " (V-cavity: unbounded by design)"
+                } else {
+                    ""
+                }
+            ),
+            points: 0,
+            max_rel_err: 0.0,
+            tolerance: 0.0,
+            gpu_bad: 0,
+            cpu_bad: 0,
+            reciprocity_max_rel: None,
+            below_horizon_nonzero: 0,
+            worst: None,
+            properties: vec![(detail, ok || expected_unbounded)],
+            pass: ok || expected_unbounded,
+        });
+    }
+    let limits = if with_limits { limits(ev)? } else { vec![] };
+    let failures = rows.iter().filter(|r| !r.pass).count() + limits.iter().filter(|l| !l.1).count();
+    Ok(Report {
+        device: ev.device().name.clone(),
+        rows,
+        limits,
+        failures,
+    })
+}

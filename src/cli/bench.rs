@@ -1,0 +1,121 @@
+//! `vkbrdf bench`: throughput of every backend side by side, and the fraction of the device's
+//! roofline each model reaches.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Result, bail};
+use clap::Args;
+
+use vkbrdf::model::PRESETS;
+
+use super::{DeviceArgs, GridArgs, GridDefaults, build_model, check_outputs};
+
+/// The bench grid: 90 × 90 × 180 × 16 = 23.3M points.
+const BENCH_GRID: GridDefaults = GridDefaults {
+    theta_i: "0:90:90",
+    theta_o: "0:90:90",
+    phi: "0:360:180",
+    roughness: "0.05:1:16",
+};
+
+/// Throughput of every backend side by side, and the fraction of the device's roofline.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Models to benchmark (repeatable; default: every preset).
+    #[arg(long = "model")]
+    models: Vec<String>,
+    /// Parameter NAME=V[,V,V] applied to every model (repeatable).
+    #[arg(long = "set", value_name = "NAME=V")]
+    set: Vec<String>,
+    #[command(flatten)]
+    g: GridArgs,
+    /// Timed runs per figure (after one warm-up); medians are reported.
+    #[arg(long, default_value_t = 3)]
+    runs: usize,
+    /// Write the reports as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Bar chart of the table (.png or .svg).
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    #[command(flatten)]
+    d: DeviceArgs,
+}
+
+/// Runs the command.
+pub fn run(a: &BenchArgs) -> Result<ExitCode> {
+    let g = a.g.build(&BENCH_GRID)?;
+    check_outputs(a.json.iter().chain(&a.plot))?;
+    if !(1..=100).contains(&a.runs) {
+        bail!("--runs must be in 1..=100");
+    }
+    let specs: Vec<String> = if a.models.is_empty() {
+        PRESETS.iter().map(|p| p.name.to_string()).collect()
+    } else {
+        a.models.clone()
+    };
+    let ms = specs
+        .iter()
+        .map(|s| build_model(s, &a.set))
+        .collect::<Result<Vec<_>>>()?;
+    let runs = a.runs;
+    let ev = a.d.open()?;
+    let roof = vkbrdf::analysis::bench::roofline(&ev)?;
+    println!(
+        "device {} ({}, {} stores): roofline {:.3e} FMA flop/s, {:.2} GB/s writes; grid {} points; medians of {runs} runs after a warm-up",
+        ev.device().name,
+        ev.device().driver,
+        ev.stores().name(),
+        roof.flops_per_s,
+        roof.write_bytes_per_s * 1e-9,
+        g.points()
+    );
+    println!(
+        "{:<20} {:>12} {:>12} {:>12} {:>12} {:>12} {:>7} {:>12} {:>9}",
+        "model",
+        "gpu kernel/s",
+        "gpu e2e/s",
+        "e2e reuse/s",
+        "cpu f32/s",
+        "cpu f64/s",
+        "flops",
+        "roofline/s",
+        "fraction"
+    );
+    let mut reps = Vec::new();
+    for m in &ms {
+        let r = vkbrdf::analysis::bench::bench(&ev, &ev.prepare(m)?, &g, runs, roof)?;
+        println!(
+            "{:<20} {:>12.3e} {:>12.3e} {:>12.3e} {:>12.3e} {:>12.3e} {:>7} {:>12.3e} {:>9.3}",
+            r.model,
+            r.gpu_evals_per_s,
+            r.gpu_end_to_end_evals_per_s,
+            r.gpu_end_to_end_reused_evals_per_s,
+            r.cpu_f32_evals_per_s,
+            r.cpu_f64_evals_per_s,
+            r.cost.flops,
+            r.roofline_evals_per_s,
+            r.fraction_of_roofline
+        );
+        reps.push(r);
+    }
+    // The medians' spread: on a shared machine one busy run moves a figure by 2×.
+    if runs > 1 {
+        let spread: Vec<String> = reps
+            .iter()
+            .filter_map(|r| {
+                let (lo, hi) = r.samples.kernel_rate_range(r.points)?;
+                Some(format!("{} {lo:.2e}–{hi:.2e}", r.model))
+            })
+            .collect();
+        println!("gpu kernel/s over the {runs} runs: {}", spread.join(", "));
+    }
+    if let Some(p) = &a.json {
+        vkbrdf::io::write_json(p, &reps)?;
+    }
+    if let Some(p) = &a.plot {
+        vkbrdf::plot::bench_plot(p, &reps)?;
+    }
+    Ok(ExitCode::SUCCESS)
+}

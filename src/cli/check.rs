@@ -1,0 +1,61 @@
+//! `vkbrdf check`: the physical checks on the device: positivity census, reciprocity, and the white
+//! furnace (directional albedo with its error bar).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Result, bail};
+use clap::Args;
+
+use vkbrdf::analysis::physics::{Sampling, check};
+
+use super::print::print_check;
+use super::{DeviceArgs, EVAL_GRID, GridArgs, ModelArgs, check_outputs, verdict};
+
+/// Physical checks on the GPU: positivity census, reciprocity, white furnace (directional albedo).
+#[derive(Args, Debug)]
+pub struct CheckArgs {
+    #[command(flatten)]
+    m: ModelArgs,
+    #[command(flatten)]
+    g: GridArgs,
+    /// Monte Carlo samples per albedo value.
+    #[arg(long, default_value_t = 1 << 14)]
+    samples: u32,
+    /// Independently scrambled replicas (the error estimate's sample count).
+    #[arg(long, default_value_t = 16)]
+    replicas: u32,
+    /// Write the report as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Plot E(mu) per roughness with error bars (.png or .svg).
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    #[command(flatten)]
+    d: DeviceArgs,
+}
+
+/// Runs the command.
+pub fn run(a: &CheckArgs) -> Result<ExitCode> {
+    let model = a.m.build()?;
+    let grid = a.g.build(&EVAL_GRID)?;
+    check_outputs(a.json.iter().chain(&a.plot))?;
+    if a.replicas < 2 || a.samples < a.replicas || a.samples > (1 << 26) {
+        bail!("--replicas must be at least 2 and --samples between --replicas and 2^26");
+    }
+    let ev = a.d.open()?;
+    let s = Sampling {
+        samples: a.samples,
+        replicas: a.replicas,
+        seed: 0x5eed,
+    };
+    let rep = check(&ev, &ev.prepare(&model)?, &grid, s)?;
+    print_check(&rep);
+    if let Some(j) = &a.json {
+        vkbrdf::io::write_json(j, &rep)?;
+    }
+    if let Some(p) = &a.plot {
+        vkbrdf::plot::albedo_plot(p, &rep)?;
+    }
+    Ok(verdict(rep.pass))
+}

@@ -1,0 +1,150 @@
+//! `vkbrdf eval`: a model over a grid into a `.npy` with its JSON sidecar, in memory or streamed.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use serde_json::json;
+
+use vkbrdf::io::sidecar::{npy_shape, sidecar};
+use vkbrdf::io::{check_writable, write_npy};
+use vkbrdf::model::MultiScatter;
+use vkbrdf::{Backend, Grid, Material, rounded_dirs, try_eval_cpu};
+
+use super::{
+    DeviceArgs, EVAL_GRID, GridArgs, ModelArgs, checked_sidecar, sidecar_note, write_sidecar,
+};
+
+/// Evaluate a model over a grid and write a .npy with a JSON sidecar.
+#[derive(Args, Debug)]
+pub struct EvalArgs {
+    #[command(flatten)]
+    m: ModelArgs,
+    #[command(flatten)]
+    g: GridArgs,
+    /// Who evaluates: gpu, cpu (f32) or cpu-f64.
+    #[arg(long, default_value = "gpu")]
+    backend: Backend,
+    /// Output .npy (float32, shape [roughness, theta_i, theta_o, phi, 3]).
+    #[arg(long)]
+    out: PathBuf,
+    /// Stream the grid to the file chunk by chunk (bounded memory; GPU backend).
+    #[arg(long)]
+    stream: bool,
+    #[command(flatten)]
+    d: DeviceArgs,
+}
+
+/// Runs the command.
+pub fn run(a: &EvalArgs) -> Result<ExitCode> {
+    let model = a.m.build()?;
+    let grid = a.g.build(&EVAL_GRID)?;
+    if a.stream {
+        if a.backend != Backend::Gpu {
+            bail!(
+                "--stream evaluates on the GPU; drop --backend {} or --stream",
+                a.backend
+            );
+        }
+        return stream(&model, &grid, &a.out, &a.d);
+    }
+    check_writable(&a.out)?;
+    let side = checked_sidecar(&a.out)?;
+    // Multiple-scattering models need their albedo table, which the GPU integrates.
+    let needs_table = model.variant_key().ms != MultiScatter::None;
+    let ev = if a.backend == Backend::Gpu || needs_table {
+        Some(a.d.open()?)
+    } else {
+        None
+    };
+    let m = match &ev {
+        Some(ev) => ev.prepare(&model)?,
+        None => Material::new(&model)?,
+    };
+    let t0 = Instant::now();
+    let (values, device, extra) = match a.backend {
+        Backend::Gpu => {
+            let ev = ev.as_ref().context("no device")?;
+            let run = ev.eval(&m, &grid)?;
+            let extra = json!({"gpu_kernel_s": run.kernel_s, "gpu_wall_s": run.wall_s, "chunks": run.chunks, "alloc_retries": run.alloc_retries});
+            (run.values, Some(ev.device().name.clone()), extra)
+        }
+        Backend::Cpu => (
+            try_eval_cpu::<f32>(&m, &grid, &rounded_dirs(&grid))?,
+            None,
+            json!({}),
+        ),
+        Backend::CpuF64 => {
+            let v: Vec<f64> = try_eval_cpu(&m, &grid, &rounded_dirs(&grid))?;
+            (v.into_iter().map(|x| x as f32).collect(), None, json!({}))
+        }
+    };
+    let secs = t0.elapsed().as_secs_f64();
+    write_npy(&a.out, &npy_shape(&grid), &values)?;
+    write_sidecar(
+        side.as_deref(),
+        &sidecar(&m, &grid, a.backend, device.as_deref(), extra),
+    )?;
+    println!(
+        "{}: {} points by {} in {:.3} s ({:.3e} evals/s) -> {} ({})",
+        model.name,
+        grid.points(),
+        a.backend,
+        secs,
+        grid.points() as f64 / secs,
+        a.out.display(),
+        sidecar_note(side.as_deref())
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `eval --stream`: the .npy is written chunk by chunk as the GPU produces it (memory bounded by one
+/// chunk), atomically like every output.
+fn stream(model: &vkbrdf::Model, grid: &Grid, out: &Path, d: &DeviceArgs) -> Result<ExitCode> {
+    use npyz::WriterBuilder;
+    check_writable(out)?;
+    let side = checked_sidecar(out)?;
+    // 64 MiB chunks: the output buffer and the file writer's buffer are all the memory this needs.
+    let ev =
+        d.open_with(|o| o.chunk_bytes = Some(o.chunk_bytes.unwrap_or(usize::MAX).min(64 << 20)))?;
+    let m = ev.prepare(model)?;
+    let shape = npy_shape(grid);
+    let t0 = Instant::now();
+    let mut run = None;
+    vkbrdf::io::atomic_write(out, |w| {
+        let mut npy = npyz::WriteOptions::<f32>::new()
+            .default_dtype()
+            .shape(&shape)
+            .writer(w)
+            .begin_nd()?;
+        let r = ev
+            .stream(&m, grid, &mut |vals| {
+                // atomic_write names the file once, around whatever this returns.
+                npy.extend(vals.iter().copied())
+                    .map_err(|e| vkbrdf::Error::invalid(e.to_string()))
+            })
+            .map_err(std::io::Error::other)?;
+        run = Some(r);
+        npy.finish()
+    })?;
+    let run = run.context("stream produced no run")?;
+    let secs = t0.elapsed().as_secs_f64();
+    let extra = json!({"gpu_kernel_s": run.kernel_s, "gpu_wall_s": run.wall_s, "chunks": run.chunks, "alloc_retries": run.alloc_retries, "streamed": true});
+    write_sidecar(
+        side.as_deref(),
+        &sidecar(&m, grid, Backend::Gpu, Some(&ev.device().name), extra),
+    )?;
+    println!(
+        "{}: {} points streamed by gpu in {:.3} s ({:.3e} evals/s, {} chunks) -> {} ({})",
+        model.name,
+        grid.points(),
+        secs,
+        grid.points() as f64 / secs,
+        run.chunks,
+        out.display(),
+        sidecar_note(side.as_deref())
+    );
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,97 @@
+//! `vkbrdf lut`: the albedo tables E(μ, α) and E_avg(α) of a microfacet D × G pair (F = 1), as
+//! EXR and `.npy`, with their interpolation error on request.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Result, bail};
+use clap::Args;
+
+use vkbrdf::engine::tables::{LutSpec, build, single_scatter};
+use vkbrdf::model::Specular;
+
+use super::{DeviceArgs, ModelArgs, check_outputs};
+
+/// Albedo tables E(mu, alpha) and E_avg(alpha) of a microfacet D x G pair (F = 1), as EXR and .npy.
+#[derive(Args, Debug)]
+pub struct LutArgs {
+    /// Model whose d= and g= (and gamma) are tabulated, e.g. d=ggx,g=smith-correlated.
+    #[arg(long, default_value = "d=ggx,g=smith-correlated")]
+    model: String,
+    /// Parameter NAME=V (gamma matters for d=gtr).
+    #[arg(long = "set", value_name = "NAME=V")]
+    set: Vec<String>,
+    /// Nodes per axis (mu and alpha).
+    #[arg(long, default_value_t = 32)]
+    size: usize,
+    /// mu axis: masking (t = mu/(mu + alpha sin theta)), sqrt or linear.
+    #[arg(long, default_value = "masking")]
+    mu_axis: String,
+    /// alpha axis uniform in alpha instead of r = sqrt(alpha).
+    #[arg(long)]
+    linear_alpha: bool,
+    /// Monte Carlo samples per node.
+    #[arg(long, default_value_t = 1 << 14)]
+    samples: u32,
+    /// Measure the bilinear interpolation error at every cell centre against a direct estimate.
+    #[arg(long)]
+    measure: bool,
+    /// Output EXR (R = E, G = E_avg).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Output .npy (E, float32 [alpha, mu]) with a JSON sidecar.
+    #[arg(long)]
+    npy: Option<PathBuf>,
+    #[command(flatten)]
+    d: DeviceArgs,
+}
+
+/// Runs the command.
+pub fn run(a: &LutArgs) -> Result<ExitCode> {
+    let m = ModelArgs {
+        model: a.model.clone(),
+        set: a.set.clone(),
+    }
+    .build()?;
+    if m.specular != Specular::Microfacet {
+        bail!("lut tabulates a microfacet lobe: give d= and g=");
+    }
+    check_outputs(a.out.iter().chain(&a.npy))?;
+    if !(2..=1024).contains(&a.size) || !(16..=1 << 24).contains(&a.samples) {
+        bail!("--size must be in 2..=1024 and --samples in 16..=2^24");
+    }
+    let spec = LutSpec {
+        n_mu: a.size,
+        n_alpha: a.size,
+        mu_axis: a.mu_axis.parse()?,
+        alpha_r: !a.linear_alpha,
+        samples: a.samples,
+    };
+    let ev = a.d.open()?;
+    let t0 = Instant::now();
+    let t = build(&ev, &m, spec)?;
+    println!(
+        "{} [{}]: {s}x{s} table ({} mu axis, alpha axis uniform in {}) in {:.2} s",
+        m.name,
+        single_scatter(&m).variant_key(),
+        a.mu_axis,
+        if a.linear_alpha {
+            "alpha"
+        } else {
+            "r = sqrt(alpha)"
+        },
+        t0.elapsed().as_secs_f64(),
+        s = a.size,
+    );
+    if a.measure {
+        let e =
+            vkbrdf::analysis::lut::interpolation_error(&ev, &m, &t, (a.samples * 4).min(1 << 24))?;
+        println!(
+            "  bilinear interpolation error at cell centres (mu >= 1e-3): max {:.2e} at mu {:.3e} alpha {:.3e}, rms {:.2e} (direct estimate 1 sigma <= {:.1e})",
+            e.max, e.worst_mu, e.worst_alpha, e.rms, e.mc_sigma
+        );
+    }
+    vkbrdf::io::lut::write(&t, &m, a.out.as_deref(), a.npy.as_deref())?;
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,263 @@
+//! The command line: one file per command, the flag groups they share, and the one place that
+//! reads the environment (`VKBRDF_*`, mapped onto [`EvalOptions`]) or prints.
+
+pub mod bench;
+pub mod check;
+pub mod compare;
+pub mod cost;
+pub mod demo;
+pub mod devices;
+pub mod eval;
+pub mod export_merl;
+pub mod lut;
+pub mod models;
+pub mod parity;
+pub mod print;
+pub mod probe;
+pub mod run;
+pub mod slice;
+pub mod sphere;
+pub mod stress;
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Arc;
+
+use anyhow::{Context, Result};
+use clap::Args;
+
+use vkbrdf::grid::GridSpec;
+use vkbrdf::io::check_writable;
+use vkbrdf::vk::DeviceSelector;
+use vkbrdf::{EvalOptions, Evaluator, Grid, Model};
+
+/// The model flags every command that evaluates a model takes.
+#[derive(Args, Clone, Debug)]
+pub struct ModelArgs {
+    /// Preset (ue4, frostbite, classic, oren-nayar-blinn) or terms, e.g. diffuse=lambert,d=ggx,g=smith-correlated,f=schlick.
+    #[arg(long, default_value = "ue4")]
+    pub model: String,
+    /// Parameter NAME=V[,V,V] (repeatable), e.g. --set albedo=0.8,0.6,0.4 --set metallic=1.
+    #[arg(long = "set", value_name = "NAME=V")]
+    pub set: Vec<String>,
+}
+
+impl ModelArgs {
+    /// The model with every `--set` applied.
+    pub fn build(&self) -> Result<Model> {
+        build_model(&self.model, &self.set)
+    }
+}
+
+/// A model spec with `NAME=V` settings applied.
+pub fn build_model(spec: &str, set: &[String]) -> Result<Model> {
+    let mut m = Model::parse(spec)?;
+    for s in set {
+        m.set_str(s)?;
+    }
+    Ok(m)
+}
+
+/// The grid flags every command that takes a grid takes; each command sets its own defaults
+/// through [`GridArgs::or`].
+#[derive(Args, Clone, Debug, Default)]
+pub struct GridArgs {
+    /// θi axis START:END:COUNT in degrees (0..90) [default: the command's].
+    #[arg(long, allow_hyphen_values = true)]
+    pub theta_i: Option<String>,
+    /// θo axis START:END:COUNT in degrees (0..90).
+    #[arg(long, allow_hyphen_values = true)]
+    pub theta_o: Option<String>,
+    /// φ (relative azimuth) axis START:END:COUNT in degrees (0..360; 180 = mirror plane).
+    #[arg(long, allow_hyphen_values = true)]
+    pub phi: Option<String>,
+    /// Midpoint rule ((k+0.5)/COUNT) instead of endpoints included.
+    #[arg(long)]
+    pub midpoints: bool,
+    /// Perceptual roughness r (α = r²): list 0.1,0.5,1 or range START:END:COUNT.
+    #[arg(long, conflicts_with = "alpha", allow_hyphen_values = true)]
+    pub roughness: Option<String>,
+    /// α given directly: list or range.
+    #[arg(long, allow_hyphen_values = true)]
+    pub alpha: Option<String>,
+}
+
+/// A command's default grid: θi, θo, φ axes and perceptual roughness.
+pub struct GridDefaults {
+    /// θi.
+    pub theta_i: &'static str,
+    /// θo.
+    pub theta_o: &'static str,
+    /// φ.
+    pub phi: &'static str,
+    /// Roughness.
+    pub roughness: &'static str,
+}
+
+/// The grid of `eval`, `parity`, `check`, `slice`: 91 × 91 × 180 × 16.
+pub const EVAL_GRID: GridDefaults = GridDefaults {
+    theta_i: "0:90:91",
+    theta_o: "0:90:91",
+    phi: "0:360:180",
+    roughness: "0.05:1:16",
+};
+
+impl GridArgs {
+    /// The grid, flags over `d`'s defaults.
+    pub fn build(&self, d: &GridDefaults) -> Result<Grid> {
+        Ok(self.spec(d).build()?)
+    }
+
+    /// The grid as text, flags over `d`'s defaults.
+    pub fn spec(&self, d: &GridDefaults) -> GridSpec {
+        GridSpec {
+            theta_i: self.theta_i.clone().unwrap_or(d.theta_i.into()),
+            theta_o: self.theta_o.clone().unwrap_or(d.theta_o.into()),
+            phi: self.phi.clone().unwrap_or(d.phi.into()),
+            midpoints: self.midpoints,
+            roughness: self.roughness.clone().unwrap_or(d.roughness.into()),
+            alpha: self.alpha.clone(),
+        }
+    }
+}
+
+/// The device flag.
+#[derive(Args, Clone, Debug)]
+pub struct DeviceArgs {
+    /// Vulkan device: INDEX or NAME-SUBSTRING (default: a GPU if present, else a CPU device).
+    #[arg(long, default_value = "auto")]
+    pub device: String,
+}
+
+impl DeviceArgs {
+    /// The evaluator on the selected device, with the options of the environment.
+    pub fn open(&self) -> Result<Evaluator> {
+        self.open_with(|_| {})
+    }
+
+    /// [`DeviceArgs::open`] with the options adjusted by `tune` (a smaller chunk for streaming).
+    pub fn open_with(&self, tune: impl FnOnce(&mut EvalOptions)) -> Result<Evaluator> {
+        let mut opts = options_from_env()?;
+        opts.device = self.device.parse::<DeviceSelector>()?;
+        tune(&mut opts);
+        Ok(Evaluator::new(&opts)?)
+    }
+}
+
+/// A variable of the environment; empty counts as unset.
+fn var(name: &str) -> Option<String> {
+    std::env::var(name).ok().filter(|v| !v.is_empty())
+}
+
+/// The cache folder: `$VKBRDF_CACHE_DIR`, else `$XDG_CACHE_HOME/vkbrdf`, else `~/.cache/vkbrdf`;
+/// none with `VKBRDF_NO_CACHE=1`.
+pub fn cache_dir() -> Option<PathBuf> {
+    if var("VKBRDF_NO_CACHE").is_some_and(|v| v == "1") {
+        return None;
+    }
+    var("VKBRDF_CACHE_DIR")
+        .map(PathBuf::from)
+        .or_else(|| var("XDG_CACHE_HOME").map(|x| PathBuf::from(x).join("vkbrdf")))
+        .or_else(|| var("HOME").map(|h| PathBuf::from(h).join(".cache/vkbrdf")))
+}
+
+/// The evaluator options the documented `VKBRDF_*` variables set (README, docs/faults.md):
+/// `VKBRDF_VALIDATION=1`, `VKBRDF_CHUNK_BYTES=N`, `VKBRDF_STORES=vec4|pairs64`,
+/// `VKBRDF_LOCAL_SIZE=N`, `VKBRDF_FAULT=KIND:N,…`, and the cache folder ([`cache_dir`]). Warnings go
+/// to stderr; a progress bar is drawn when stderr is a terminal.
+pub fn options_from_env() -> Result<EvalOptions> {
+    let parse_usize = |name: &str| -> Result<Option<usize>> {
+        var(name)
+            .map(|v| {
+                v.trim()
+                    .parse::<usize>()
+                    .with_context(|| format!("{name}={v} is not a whole number"))
+            })
+            .transpose()
+    };
+    Ok(EvalOptions {
+        device: DeviceSelector::Auto,
+        validation: var("VKBRDF_VALIDATION").is_some_and(|v| v != "0"),
+        chunk_bytes: parse_usize("VKBRDF_CHUNK_BYTES")?,
+        stores: var("VKBRDF_STORES")
+            .map(|v| vkbrdf::engine::OutputStores::parse(&v))
+            .transpose()?,
+        local_size: parse_usize("VKBRDF_LOCAL_SIZE")?,
+        cache_dir: cache_dir(),
+        poison_output: false,
+        faults: var("VKBRDF_FAULT")
+            .map(|v| v.parse())
+            .transpose()?
+            .unwrap_or_default(),
+        on_warning: Some(Arc::new(|msg: &str| eprintln!("vkbrdf: warning: {msg}"))),
+        on_progress: Some(progress_bar()),
+    })
+}
+
+/// A progress bar on stderr, drawn only when stderr is a terminal, for work of several dispatches.
+fn progress_bar() -> vkbrdf::engine::ProgressFn {
+    let bar: std::sync::Mutex<Option<indicatif::ProgressBar>> = std::sync::Mutex::new(None);
+    Arc::new(move |done: u64, total: u64| {
+        let Ok(mut slot) = bar.lock() else { return };
+        let b = slot.get_or_insert_with(|| {
+            let b = indicatif::ProgressBar::with_draw_target(
+                Some(total),
+                indicatif::ProgressDrawTarget::stderr(),
+            );
+            if let Ok(style) = indicatif::ProgressStyle::with_template(
+                "gpu points [{bar:30}] {pos}/{len} {per_sec} eta {eta}",
+            ) {
+                b.set_style(style);
+            }
+            b
+        });
+        b.set_length(total);
+        b.set_position(done);
+        if done >= total {
+            b.finish_and_clear();
+            *slot = None;
+        }
+    })
+}
+
+/// Checks every output path before any work.
+pub fn check_outputs<'a>(paths: impl IntoIterator<Item = &'a PathBuf>) -> Result<()> {
+    for p in paths {
+        check_writable(p)?;
+    }
+    Ok(())
+}
+
+/// Exit code of a verdict.
+pub fn verdict(pass: bool) -> ExitCode {
+    if pass {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    }
+}
+
+/// The sidecar path of `out`, checked writable before any work; none beside a device or pipe.
+pub fn checked_sidecar(out: &Path) -> Result<Option<PathBuf>> {
+    let side = vkbrdf::io::sidecar_path(out);
+    if let Some(side) = &side {
+        check_writable(side)?;
+    }
+    Ok(side)
+}
+
+/// Writes the sidecar where there is one.
+pub fn write_sidecar(side: Option<&Path>, value: &serde_json::Value) -> Result<()> {
+    if let Some(side) = side {
+        vkbrdf::io::write_json(side, value)?;
+    }
+    Ok(())
+}
+
+/// The summary line's note on the sidecar: `+ x.json`, or why there is none.
+pub fn sidecar_note(side: Option<&Path>) -> String {
+    match side {
+        Some(p) => format!("+ {}", p.display()),
+        None => "no sidecar beside a device or pipe".into(),
+    }
+}

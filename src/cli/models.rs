@@ -1,0 +1,95 @@
+//! `vkbrdf models`: every term family with its citation and parameters, the parameters with their
+//! ranges, and the presets.
+
+use std::process::ExitCode;
+
+use anyhow::Result;
+use clap::Args;
+use serde_json::json;
+
+use vkbrdf::model::{Output, PARAMS, PRESETS, TermEnum};
+
+/// List every term, parameter and preset.
+#[derive(Args, Debug)]
+pub struct ModelsArgs {
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn family<E: TermEnum>() -> serde_json::Value {
+    E::ALL
+        .iter()
+        .map(|v| json!({"name": v.name(), "citation": v.citation(), "params": v.params()}))
+        .collect()
+}
+
+/// Runs the command.
+pub fn run(a: &ModelsArgs) -> Result<ExitCode> {
+    let json_out = a.json;
+    use vkbrdf::model::{Diffuse, Fresnel, Geometry, MultiScatter, Ndf, Specular, Weighting};
+    if json_out {
+        let presets: Vec<_> = PRESETS
+            .iter()
+            .map(|p| json!({"name": p.name, "what": p.what, "terms": p.spec, "sets": p.sets}))
+            .collect();
+        let v = json!({
+            "diffuse": family::<Diffuse>(), "specular": family::<Specular>(), "d": family::<Ndf>(),
+            "g": family::<Geometry>(), "f": family::<Fresnel>(), "weight": family::<Weighting>(),
+            "ms": family::<MultiScatter>(),
+            "term": family::<Output>(), "params": PARAMS, "presets": presets,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    fn list<E: TermEnum>(title: &str) {
+        println!("{title} ({}=):", E::KEY);
+        for v in E::ALL {
+            let p = v.params();
+            let ps = if p.is_empty() {
+                String::new()
+            } else {
+                format!("  [params: {}]", p.join(", "))
+            };
+            println!("  {:<24} {}{}", v.name(), v.citation(), ps);
+        }
+    }
+    list::<Diffuse>("diffuse lobes");
+    list::<Specular>("specular lobes (specular=microfacet is implied by d=/g=/f=)");
+    list::<Ndf>("microfacet distributions");
+    list::<Geometry>("masking-shadowing (as visibility V = G/(4 n.l n.v))");
+    list::<Fresnel>("Fresnel");
+    list::<Weighting>("composition");
+    list::<MultiScatter>("multiple scattering (on the microfacet lobe)");
+    list::<Output>("one term alone (slice --term)");
+    println!("parameters (--set NAME=V[,V,V]):");
+    for p in PARAMS {
+        let lo = if p.min_exclusive { "(" } else { "[" };
+        println!(
+            "  {:<14} {} {lo}{}, {}]  {}",
+            p.name,
+            if p.channels == 3 { "rgb   " } else { "scalar" },
+            p.min,
+            p.max,
+            p.help
+        );
+    }
+    println!(
+        "roughness is a grid axis: --roughness r (alpha = r^2) or --alpha; alpha below {} is evaluated at {}",
+        vkbrdf::grid::ALPHA_MIN,
+        vkbrdf::grid::ALPHA_MIN
+    );
+    println!("presets (--model NAME):");
+    for p in PRESETS {
+        let sets: Vec<String> = p.sets.iter().map(|(k, v)| format!("{k}={v:?}")).collect();
+        println!(
+            "  {:<18} {}\n  {:<18} terms: {} {}",
+            p.name,
+            p.what,
+            "",
+            p.spec,
+            sets.join(" ")
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}

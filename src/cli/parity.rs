@@ -1,0 +1,38 @@
+//! `vkbrdf parity`: GPU f32 against the CPU f64 reference over a grid; exit 1 on failure.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use clap::Args;
+
+use super::print::print_parity;
+use super::{DeviceArgs, EVAL_GRID, GridArgs, ModelArgs, check_outputs, verdict};
+
+/// Compare GPU f32 against the CPU f64 reference over a grid.
+#[derive(Args, Debug)]
+pub struct ParityArgs {
+    #[command(flatten)]
+    m: ModelArgs,
+    #[command(flatten)]
+    g: GridArgs,
+    /// Write the report as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    #[command(flatten)]
+    d: DeviceArgs,
+}
+
+/// Runs the command.
+pub fn run(a: &ParityArgs) -> Result<ExitCode> {
+    let model = a.m.build()?;
+    let grid = a.g.build(&EVAL_GRID)?;
+    check_outputs(&a.json)?;
+    let ev = a.d.open()?;
+    let rep = vkbrdf::analysis::parity::run(&ev, &ev.prepare(&model)?, &grid)?;
+    print_parity(&rep);
+    if let Some(j) = &a.json {
+        vkbrdf::io::write_json(j, &rep)?;
+    }
+    Ok(verdict(rep.pass))
+}

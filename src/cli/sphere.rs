@@ -1,0 +1,129 @@
+//! `vkbrdf sphere`: a sphere lit by one directional light, as EXR and/or PNG.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Result, bail};
+use clap::Args;
+
+use vkbrdf::grid::{rough_table, rough_values};
+use vkbrdf::io::exr::Slice;
+use vkbrdf::io::png;
+use vkbrdf::views::{shade_sphere, sphere_points, sphere_records};
+use vkbrdf::{Evaluator, Material};
+
+use super::{DeviceArgs, ModelArgs, check_outputs};
+
+/// Render a sphere lit by one directional light (EXR and/or PNG).
+#[derive(Args, Debug)]
+pub struct SphereArgs {
+    #[command(flatten)]
+    m: ModelArgs,
+    /// Light polar angle from the view axis, degrees.
+    #[arg(long, default_value_t = 45.0)]
+    light_theta: f64,
+    /// Light azimuth, degrees.
+    #[arg(long, default_value_t = 0.0)]
+    light_phi: f64,
+    /// Perceptual roughness.
+    #[arg(long, default_value_t = 0.5)]
+    roughness: f64,
+    /// Image size in pixels.
+    #[arg(long, default_value_t = 256)]
+    size: usize,
+    /// Output .exr or .png (both written when the other is given with --png).
+    #[arg(long)]
+    out: PathBuf,
+    /// Also write a tone-mapped PNG here.
+    #[arg(long)]
+    png: Option<PathBuf>,
+    #[command(flatten)]
+    d: DeviceArgs,
+}
+
+/// A sphere view: light direction, roughness, size.
+pub struct View {
+    /// Light polar angle, degrees.
+    pub light_theta: f64,
+    /// Light azimuth, degrees.
+    pub light_phi: f64,
+    /// Perceptual roughness.
+    pub roughness: f64,
+    /// Pixels per side.
+    pub size: usize,
+}
+
+impl View {
+    fn check(&self) -> Result<()> {
+        if !(0.0..=1.0).contains(&self.roughness)
+            || !self.light_theta.is_finite()
+            || !self.light_phi.is_finite()
+        {
+            bail!("--roughness must be in [0, 1] and light angles finite");
+        }
+        if !(8..=4096).contains(&self.size) {
+            bail!("--size must be in 8..=4096");
+        }
+        Ok(())
+    }
+}
+
+/// Runs the command.
+pub fn run(a: &SphereArgs) -> Result<ExitCode> {
+    let model = a.m.build()?;
+    let view = View {
+        light_theta: a.light_theta,
+        light_phi: a.light_phi,
+        roughness: a.roughness,
+        size: a.size,
+    };
+    view.check()?;
+    check_outputs(std::iter::once(&a.out).chain(&a.png))?;
+    let ev = a.d.open()?;
+    let m = ev.prepare(&model)?;
+    render(&ev, &m, &view, &a.out, a.png.as_deref())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Evaluates and writes a sphere: a `.png` `out` is the clamped preview alone; otherwise an EXR,
+/// and the preview at `png` when given.
+pub fn render(
+    ev: &Evaluator,
+    m: &Material,
+    v: &View,
+    out: &Path,
+    png_out: Option<&Path>,
+) -> Result<()> {
+    v.check()?;
+    let size = v.size;
+    let px = sphere_points(size, v.light_theta, v.light_phi);
+    let rt = rough_table(&rough_values(&[v.roughness], false));
+    let run = ev.eval_points(m, &sphere_records(&px), &rt)?;
+    let img = shade_sphere(&px, &run.values);
+    let model = m.model();
+    let is_png = out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if is_png {
+        png::write_png_clamped(out, size, size, &img)?;
+    } else {
+        Slice {
+            width: size,
+            height: size,
+            layers: vec![(String::new(), img.clone())],
+            attributes: vec![
+                ("model".into(), model.name.clone()),
+                ("variant".into(), m.key().to_string()),
+                ("params".into(), serde_json::to_string(&model.params)?),
+                ("view".into(), format!("orthographic camera on +z; directional light theta={} phi={} deg; L_o = f_r * pi * n.l; r = {}", v.light_theta, v.light_phi, v.roughness)),
+                ("device".into(), ev.device().name.clone()),
+            ],
+        }
+        .write(out)?;
+        if let Some(p) = png_out {
+            png::write_png_clamped(p, size, size, &img)?;
+        }
+    }
+    println!("{}: sphere {size}x{size} -> {}", model.name, out.display());
+    Ok(())
+}

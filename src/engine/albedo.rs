@@ -1,0 +1,179 @@
+//! The white-furnace integrator on the device: directional albedo E(μo) by importance sampling,
+//! with scrambled replicas for its error bar. The physical checks report it; the albedo tables are
+//! built from it.
+
+use serde::Serialize;
+
+use super::Evaluator;
+use super::Material;
+use super::plan::groups_for;
+use crate::error::{Error, Result};
+use crate::grid::{RoughValue, rough_table};
+use crate::kernels::{ALBEDO, AlbedoPush};
+use crate::shader::Preamble;
+use crate::vk::BufferUse;
+
+/// Smallest α the albedo integrator evaluates (the smooth-surface threshold; see `albedo_gpu`).
+pub const ALBEDO_ALPHA_MIN: f64 = 1e-5;
+
+/// Most samples one invocation takes (llvmpipe stops loops after ~65535 iterations per invocation).
+pub const SAMPLES_PER_INVOCATION: u32 = 1024;
+
+/// One directional-albedo value.
+#[derive(Clone, Debug, Serialize)]
+pub struct AlbedoRow {
+    /// Perceptual roughness.
+    pub roughness: f64,
+    /// α.
+    pub alpha: f64,
+    /// θo in degrees.
+    pub theta_o: f64,
+    /// cos θo.
+    pub mu: f64,
+    /// E(μo) per channel.
+    pub albedo: [f64; 3],
+    /// Standard error per channel (spread of the replica means / √replicas).
+    pub albedo_err: [f64; 3],
+}
+
+/// Monte Carlo settings.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Sampling {
+    /// Samples per value (split over the replicas).
+    pub samples: u32,
+    /// Independent scrambles.
+    pub replicas: u32,
+    /// Scramble seed.
+    pub seed: u32,
+}
+
+impl Default for Sampling {
+    fn default() -> Self {
+        Sampling {
+            samples: 1 << 14,
+            replicas: 16,
+            seed: 0x5eed,
+        }
+    }
+}
+
+/// E(μo) for each (θo, roughness) on the device.
+pub fn albedo_gpu(
+    ev: &Evaluator,
+    material: &Material,
+    theta_o_deg: &[f64],
+    rough: &[RoughValue],
+    s: Sampling,
+) -> Result<Vec<AlbedoRow>> {
+    if s.replicas < 2 || s.samples < s.replicas {
+        return Err(Error::invalid(
+            "albedo needs at least 2 replicas and one sample per replica",
+        ));
+    }
+    let key = material.key();
+    let pipe = ev.kernel(&ALBEDO, &Preamble::for_variant(&key), &key.to_string())?;
+    let lbuf = ev.lut_buffer(material)?;
+    let g = ev.gpu();
+    let params = material.params();
+    let mus: Vec<[f32; 2]> = theta_o_deg
+        .iter()
+        .map(|&t| {
+            let (c, s) = crate::grid::cos_sin_deg(t);
+            [c as f32, s as f32]
+        })
+        .collect();
+    // Smooth-surface threshold: below ALBEDO_ALPHA_MIN the lobe is narrower than f32 directions
+    // resolve (1e-7 rad), and the sampled directions no longer follow their density.
+    let clamped: Vec<RoughValue> = rough
+        .iter()
+        .map(|r| RoughValue {
+            alpha_eval: r.alpha_eval.max(ALBEDO_ALPHA_MIN),
+            ..*r
+        })
+        .collect();
+    let rt = rough_table(&clamped);
+    let pbuf = g.upload(bytemuck::bytes_of(&params), "params")?;
+    let mbuf = g.upload(bytemuck::cast_slice(&mus), "mu table")?;
+    let rbuf = g.upload(bytemuck::cast_slice(&rt), "roughness table")?;
+    let per_replica = s.samples / s.replicas;
+    // Split each replica into parts of at most SAMPLES_PER_INVOCATION samples (llvmpipe's loop
+    // limiter, see albedo.comp).
+    let parts = per_replica.div_ceil(SAMPLES_PER_INVOCATION).max(1);
+    let per = per_replica.div_ceil(parts);
+    let n = mus.len() * rt.len() * s.replicas as usize * parts as usize;
+    // One vec4 of partial sums per task; tasks beyond the storage-buffer range (many samples,
+    // angles and roughness values) go to further dispatches, which draw the same samples.
+    if n > u32::MAX as usize {
+        return Err(Error::invalid(format!(
+            "the albedo estimate needs {n} tasks (angles × roughness values × replicas × parts of {SAMPLES_PER_INVOCATION} samples), over 2^32: use fewer samples, angles or roughness values"
+        )));
+    }
+    let range = (g.info().max_storage_buffer_range as usize).min(ev.chunk_bytes());
+    // At least one workgroup of tasks per dispatch (a tiny test budget would otherwise mean one
+    // task each), and at most 2^24 (256 MiB of partial sums), bounding each readback buffer.
+    let max_tasks = (range / 16).clamp(64, 1 << 24);
+    // At least one task per dispatch: an empty estimate (no angles) is an empty result, and
+    // `step_by` needs a non-zero step.
+    let per_dispatch = n.min(max_tasks).max(1);
+    let obuf = g.buffer((per_dispatch * 16) as u64, BufferUse::Readback, "albedo")?;
+    let mut raw: Vec<[f32; 4]> = Vec::with_capacity(n);
+    for first in (0..n).step_by(per_dispatch) {
+        let count = per_dispatch.min(n - first);
+        let (groups, row) = groups_for(count, g.info().max_workgroup_count_x);
+        let push = AlbedoPush {
+            n_mu: mus.len() as u32,
+            n_rough: rt.len() as u32,
+            replicas: s.replicas,
+            samples: per,
+            row_invocations: row,
+            seed: s.seed,
+            parts,
+            id_offset: first as u32,
+            count: count as u32,
+        };
+        g.dispatch(
+            &pipe,
+            &[&pbuf, &mbuf, &rbuf, &obuf, &lbuf],
+            bytemuck::bytes_of(&push),
+            groups,
+        )?;
+        raw.extend_from_slice(bytemuck::cast_slice(&obuf.read()?[..count * 16]));
+    }
+    let norm = f64::from(per * parts);
+    let out: Vec<[f64; 3]> = raw
+        .chunks(parts as usize)
+        .map(|c| {
+            let mut m = [0.0f64; 3];
+            for p in c {
+                for ch in 0..3 {
+                    m[ch] += f64::from(p[ch]);
+                }
+            }
+            m.map(|x| x / norm)
+        })
+        .collect();
+    let k = s.replicas as usize;
+    let mut rows = Vec::new();
+    for (j, rv) in rough.iter().enumerate() {
+        for (i, &t) in theta_o_deg.iter().enumerate() {
+            let reps = &out[(j * mus.len() + i) * k..(j * mus.len() + i + 1) * k];
+            let mut mean = [0.0f64; 3];
+            let mut err = [0.0f64; 3];
+            for c in 0..3 {
+                let m = reps.iter().map(|r| r[c]).sum::<f64>() / k as f64;
+                let var = reps.iter().map(|r| (r[c] - m).powi(2)).sum::<f64>() / (k - 1) as f64;
+                mean[c] = m;
+                err[c] = (var / k as f64).sqrt();
+            }
+            rows.push(AlbedoRow {
+                roughness: rv.r,
+                alpha: rv.alpha,
+                theta_o: t,
+                mu: f64::from(mus[i][0]),
+                albedo: mean,
+                albedo_err: err,
+            });
+        }
+    }
+    Ok(rows)
+}

@@ -1,0 +1,118 @@
+//! The CPU twin over a grid or a list of direction pairs, on every core (rayon), in f32 or f64: the
+//! reference the GPU is checked against.
+
+use rayon::prelude::*;
+
+use super::{Layout, Material};
+use crate::cpu::brdf::{Params, Rough, eval_brdf};
+use crate::cpu::geometry::make_geom;
+use crate::cpu::real::Real;
+use crate::error::{Error, Result};
+use crate::grid::Grid;
+
+/// Evaluates on the CPU twin in T at the given direction table (f32-rounded for parity, or exact
+/// f64 to measure input rounding). Output layout `[roughness][dirs][3]`.
+pub fn eval_cpu<T: Real>(m: &Material, grid: &Grid, dirs_table: &[f64]) -> Vec<T> {
+    eval_cpu_at(m, dirs_table, Layout::of(grid), &grid.tables().rough)
+}
+
+/// [`eval_cpu`] that reports a grid too large for the host's memory as an error instead of
+/// aborting the process.
+pub fn try_eval_cpu<T: Real>(m: &Material, grid: &Grid, dirs_table: &[f64]) -> Result<Vec<T>> {
+    try_eval_cpu_at(m, dirs_table, Layout::of(grid), &grid.tables().rough)
+}
+
+/// [`eval_cpu_at`] that reports a result too large for the host's memory as an error.
+pub fn try_eval_cpu_at<T: Real>(
+    m: &Material,
+    table: &[f64],
+    layout: Layout,
+    rough_table: &[[f32; 4]],
+) -> Result<Vec<T>> {
+    let n = layout.dirs() * rough_table.len() * 3;
+    let mut out = crate::vk::host::try_zeroed_vec(n).ok_or_else(|| {
+        Error::invalid(format!(
+            "cannot allocate {} bytes of host memory for the CPU evaluation (a smaller grid, or the GPU backend with --stream)",
+            n * std::mem::size_of::<T>()
+        ))
+    })?;
+    eval_cpu_fill(m, table, layout, rough_table, &mut out);
+    Ok(out)
+}
+
+/// The CPU twin for any layout of directions (`table`) and roughness table.
+pub fn eval_cpu_at<T: Real>(
+    m: &Material,
+    table: &[f64],
+    layout: Layout,
+    rough_table: &[[f32; 4]],
+) -> Vec<T> {
+    // The same huge-page backing as the GPU path's result, so the two compare like for like.
+    let mut out = crate::vk::host::zeroed_vec(layout.dirs() * rough_table.len() * 3);
+    eval_cpu_fill(m, table, layout, rough_table, &mut out);
+    out
+}
+
+/// Fills `out` (`[roughness][dirs][3]`) with the CPU twin's values.
+fn eval_cpu_fill<T: Real>(
+    m: &Material,
+    table: &[f64],
+    layout: Layout,
+    rough_table: &[[f32; 4]],
+    out: &mut [T],
+) {
+    let key = &m.key();
+    let params: Params<T> = Params::from_gpu(&m.params());
+    let rough: Vec<Rough<T>> = rough_table
+        .iter()
+        .map(|r| Rough {
+            r: T::from_f32(r[0]),
+            alpha: T::from_f32(r[1]),
+            gauss_norm: if std::mem::size_of::<T>() == 8 {
+                T::lit(crate::cpu::ndf::gaussian_norm(f64::from(r[1])))
+            } else {
+                T::from_f32(r[2])
+            },
+        })
+        .collect();
+    let t = |i: usize| T::lit(table[i]);
+    let dirs = layout.dirs();
+    const BLOCK: usize = 4096;
+    for (j, plane) in out.chunks_mut((dirs * 3).max(1)).enumerate() {
+        let re = rough[j];
+        plane
+            .par_chunks_mut(BLOCK * 3)
+            .enumerate()
+            .for_each(|(b, blk)| {
+                for (k, px) in blk.chunks_mut(3).enumerate() {
+                    let d = b * BLOCK + k;
+                    let g = match layout {
+                        Layout::Grid { ni, no, np } => {
+                            let (iti, ito, iphi) = (d / (np * no), (d / np) % no, d % np);
+                            let o_to = 2 * ni;
+                            let o_phi = o_to + 2 * no;
+                            make_geom(
+                                t(iti),
+                                t(ni + iti),
+                                t(o_to + ito),
+                                t(o_to + no + ito),
+                                t(o_phi + iphi),
+                                t(o_phi + np + iphi),
+                            )
+                        }
+                        Layout::Points(_) => {
+                            let b = 6 * d;
+                            make_geom(t(b), t(b + 1), t(b + 2), t(b + 3), t(b + 4), t(b + 5))
+                        }
+                    };
+                    let f = eval_brdf(key, &g, &re, &params, m.table());
+                    px.copy_from_slice(&f.0);
+                }
+            });
+    }
+}
+
+/// The f32-rounded direction table as f64 (what both backends evaluate at).
+pub fn rounded_dirs(grid: &Grid) -> Vec<f64> {
+    grid.tables().dirs.iter().map(|&x| f64::from(x)).collect()
+}

@@ -1,0 +1,461 @@
+//! One GPU evaluation, in four steps: resolve (tuning and pipeline), bind (upload the inputs),
+//! plan (the dispatches and the output buffer), execute (each dispatch's values into the target).
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use super::plan::{
+    Chunk, ChunkOrder, DIRS_PER_INVOCATION, MIN_CHUNK_BYTES, MIN_OUTPUT_BYTES, chunk_bytes,
+    dir_stride, groups_for_size, in_place_chunks, in_place_parts, plan_chunks,
+};
+use super::tuning::Tuning;
+use super::{ChunkSink, DeviceArray, Evaluator, GpuRun, Kernel, Layout, Material, OutputLoan};
+use crate::error::{Error, Result};
+use crate::kernels::EvalPush;
+use crate::shader::Preamble;
+use crate::vk::{Bind, Buffer, Pipeline};
+
+/// Where a run's values go.
+pub(super) enum Target<'s, 'f> {
+    /// A fresh array, returned in [`GpuRun::values`].
+    Own,
+    /// The caller's array ([`Evaluator::eval_into`]).
+    Into(&'s mut [f32]),
+    /// A device array, written in place where the layout allows ([`Evaluator::eval_in_place`]).
+    InPlace(&'s mut DeviceArray),
+    /// Chunk by chunk to a sink ([`Evaluator::stream`]).
+    Sink(&'s mut ChunkSink<'f>),
+}
+
+/// What one evaluation asks for.
+struct Request<'a> {
+    m: &'a Material,
+    table: &'a [f32],
+    layout: Layout,
+    rough: &'a [[f32; 4]],
+}
+
+impl Request<'_> {
+    fn points(&self) -> bool {
+        matches!(self.layout, Layout::Points(_))
+    }
+
+    /// (θi, θo, φ) counts as the push block carries them (a point list is one axis).
+    fn counts(&self) -> [usize; 3] {
+        match self.layout {
+            Layout::Grid { ni, no, np } => [ni, no, np],
+            Layout::Points(p) => [p, 1, 1],
+        }
+    }
+}
+
+/// The pipeline and the tuning it was compiled with.
+struct Resolved {
+    pipe: Arc<Pipeline>,
+    tuning: Tuning,
+    /// An in-place dispatch over several output parts: (parts, rows per part).
+    parts: Option<(usize, usize)>,
+}
+
+/// The uploaded inputs: params, the direction tables (none for a point list, uploaded per chunk),
+/// the roughness table and the albedo table.
+struct Inputs {
+    params: Buffer,
+    tables: Option<Buffer>,
+    rough: Buffer,
+    lut: Buffer,
+}
+
+/// One dispatch of an in-place evaluation: its chunk and the (offset, range) in bytes of each of
+/// its output parts in the device array.
+type InPlaceDispatch = (Chunk, Vec<(u64, u64)>);
+
+impl Evaluator {
+    /// The general entry: `table` holds the direction tables of `layout`, `rough` the roughness
+    /// table; the values go to `target`.
+    pub(super) fn run(
+        &self,
+        kernel: &Kernel,
+        m: &Material,
+        table: &[f32],
+        layout: Layout,
+        rough: &[[f32; 4]],
+        mut target: Target<'_, '_>,
+    ) -> Result<GpuRun> {
+        let t0 = Instant::now();
+        let req = Request {
+            m,
+            table,
+            layout,
+            rough,
+        };
+        let res = self.resolve(kernel, &req, &target)?;
+        let inputs = self.bind(&req, &res.tuning)?;
+        if let Target::InPlace(arr) = &mut target {
+            if let Some(plan) = self.plan_in_place(&req, res.parts) {
+                let (kernel_s, chunks) = self.execute_in_place(&req, &res, &inputs, arr, &plan)?;
+                return Ok(GpuRun {
+                    values: Vec::new(),
+                    kernel_s,
+                    wall_s: t0.elapsed().as_secs_f64(),
+                    chunks,
+                    alloc_retries: 0,
+                });
+            }
+        }
+        // Any other layout reaches a device array through the chunk buffer, as for eval_into.
+        let order = if matches!(target, Target::Sink(_)) {
+            ChunkOrder::File
+        } else {
+            ChunkOrder::AllRoughness
+        };
+        let (chunks, obuf, alloc_retries) = self.plan(&req, order)?;
+        let (values, kernel_s) = self.execute(&req, &res, &inputs, &chunks, obuf, &mut target)?;
+        Ok(GpuRun {
+            values,
+            kernel_s,
+            wall_s: t0.elapsed().as_secs_f64(),
+            chunks: chunks.len(),
+            alloc_retries,
+        })
+    }
+
+    /// The tuning for this device and request, and its pipeline. Into a device array whose rows
+    /// need more than one binding the pipeline is the variant with several output bindings.
+    fn resolve(
+        &self,
+        kernel: &Kernel,
+        req: &Request<'_>,
+        target: &Target<'_, '_>,
+    ) -> Result<Resolved> {
+        let mut tuning = Tuning::new(
+            self.device(),
+            self.stores,
+            self.local_size,
+            req.table.len(),
+            req.rough.len(),
+            req.points(),
+        );
+        let bound = kernel.spec.bindings as usize;
+        let parts = match (target, req.layout) {
+            (Target::InPlace(_), Layout::Grid { .. }) if kernel.spec == crate::kernels::EVAL => {
+                in_place_parts(
+                    req.layout.dirs(),
+                    req.rough.len(),
+                    self.chunk_bytes,
+                    self.device().min_storage_buffer_offset_alignment,
+                )
+                .filter(|&(parts, _)| {
+                    // The storage buffers (output part 0, the albedo table, the inputs not in
+                    // uniform blocks) and the further parts, within the device's count.
+                    let storage =
+                        2 + usize::from(!tuning.tables_ubo) + usize::from(!tuning.rough_ubo);
+                    storage + parts - 1 <= self.device().max_per_stage_storage_buffers as usize
+                })
+            }
+            _ => None,
+        };
+        tuning.out_parts = parts.map(|p| p.0);
+        let preamble = Preamble::for_variant(&req.m.key())
+            .with(&tuning.preamble())
+            .with(&kernel.extra);
+        let bindings = bound + parts.map_or(0, |p| p.0 - 1);
+        let pipe = self.kernel_with(
+            &kernel.spec,
+            &preamble,
+            &req.m.key().to_string(),
+            bindings as u32,
+        )?;
+        Ok(Resolved {
+            pipe,
+            tuning,
+            parts,
+        })
+    }
+
+    /// Uploads the inputs. A uniform block is declared at its full size, so its buffer is padded to
+    /// it; a storage buffer takes the data as it is. A point list (24 bytes per pair) is uploaded
+    /// chunk by chunk, so a long one never needs a binding beyond the storage-buffer range; the
+    /// separable grid tables are small.
+    fn bind(&self, req: &Request<'_>, tuning: &Tuning) -> Result<Inputs> {
+        let g = &self.gpu;
+        let upload = |bytes: &[u8], ubo: bool, what| {
+            if ubo {
+                let mut v = bytes.to_vec();
+                v.resize(tuning.ubo_vec4s * 16, 0);
+                g.upload(&v, what)
+            } else {
+                g.upload(bytes, what)
+            }
+        };
+        let lut = self.lut_buffer(req.m)?;
+        let params = g.upload(bytemuck::bytes_of(&req.m.params()), "params")?;
+        let tables = if req.points() {
+            None
+        } else {
+            Some(upload(
+                bytemuck::cast_slice(req.table),
+                tuning.tables_ubo,
+                "direction tables",
+            )?)
+        };
+        let rough = upload(
+            bytemuck::cast_slice(req.rough),
+            tuning.rough_ubo,
+            "roughness table",
+        )?;
+        Ok(Inputs {
+            params,
+            tables,
+            rough,
+            lut,
+        })
+    }
+
+    /// The dispatches of an in-place evaluation: one over the whole grid with `parts` output
+    /// bindings, or one chunk of whole rows per dispatch; `None` when the layout needs the copy.
+    fn plan_in_place(
+        &self,
+        req: &Request<'_>,
+        parts: Option<(usize, usize)>,
+    ) -> Option<Vec<InPlaceDispatch>> {
+        let (dirs, roughs) = (req.layout.dirs(), req.rough.len());
+        // Whole rows from pair dir0 (whole invocations, no padding).
+        let row_bytes = dirs * 12;
+        match parts {
+            Some((parts, per)) => {
+                let all = Chunk {
+                    dir0: 0,
+                    dirs,
+                    rough0: 0,
+                    roughs,
+                };
+                let outs = (0..parts)
+                    .map(|q| {
+                        let rows = per.min(roughs - q * per);
+                        ((q * per * row_bytes) as u64, (rows * row_bytes) as u64)
+                    })
+                    .collect();
+                Some(vec![(all, outs)])
+            }
+            None => in_place_chunks(
+                req.points(),
+                dirs,
+                roughs,
+                self.chunk_bytes,
+                self.device().max_workgroup_count_x as usize,
+                self.device().min_storage_buffer_offset_alignment,
+            )
+            .map(|chunks| {
+                chunks
+                    .into_iter()
+                    .map(|c| {
+                        let at = ((c.rough0 * dirs + c.dir0) * 12) as u64;
+                        (c, vec![(at, chunk_bytes(&c) as u64)])
+                    })
+                    .collect()
+            }),
+        }
+    }
+
+    /// The chunks and the output buffer. An allocation failure retries with smaller chunks (a
+    /// quarter each time). A point chunk's table (24 bytes per pair) is at most twice its output
+    /// with one roughness value (12 bytes): half the range for the output keeps both within it.
+    fn plan(
+        &self,
+        req: &Request<'_>,
+        order: ChunkOrder,
+    ) -> Result<(Vec<Chunk>, OutputLoan<'_>, usize)> {
+        let range = self.device().max_storage_buffer_range as usize;
+        let mut cap = self.chunk_bytes;
+        let mut retries = 0;
+        loop {
+            let plan_cap = if req.points() {
+                cap.min(range / 2)
+            } else {
+                cap
+            };
+            let chunks = plan_chunks(
+                req.layout.dirs(),
+                req.rough.len(),
+                plan_cap,
+                self.device().max_workgroup_count_x as usize,
+                order,
+            );
+            let max_out = chunks
+                .iter()
+                .map(chunk_bytes)
+                .max()
+                .unwrap_or(MIN_OUTPUT_BYTES);
+            match self.output_buffer(max_out as u64) {
+                Ok(b) => return Ok((chunks, b, retries)),
+                Err(Error::Alloc { .. }) if cap > MIN_CHUNK_BYTES => {
+                    cap = (cap / 4).max(MIN_CHUNK_BYTES);
+                    retries += 1;
+                }
+                Err(e) => return Err(e),
+            }
+        }
+    }
+
+    /// The push block of a chunk; a point chunk's table starts at its first pair.
+    fn push_for(req: &Request<'_>, c: &Chunk, row: u32) -> EvalPush {
+        let n = req.counts();
+        EvalPush {
+            dir_offset: if req.points() { 0 } else { c.dir0 as u32 },
+            dir_count: c.dirs as u32,
+            rough_offset: c.rough0 as u32,
+            rough_count: c.roughs as u32,
+            n_ti: n[0] as u32,
+            n_to: n[1] as u32,
+            n_phi: n[2] as u32,
+            row_invocations: row,
+        }
+    }
+
+    fn groups_of(&self, c: &Chunk) -> ([u32; 3], u32) {
+        groups_for_size(
+            c.dirs.div_ceil(DIRS_PER_INVOCATION),
+            self.device().max_workgroup_count_x,
+            self.local_size,
+        )
+    }
+
+    fn progress(&self, done: u64, total: u64) {
+        if let Some(p) = &self.opts.on_progress {
+            p(done, total);
+        }
+    }
+
+    /// The in-place dispatches: output part 0 at binding 3, the albedo table at 4, further parts
+    /// at 5.. . Returns the kernel time and the dispatch count.
+    fn execute_in_place(
+        &self,
+        req: &Request<'_>,
+        res: &Resolved,
+        inputs: &Inputs,
+        arr: &mut DeviceArray,
+        plan: &[InPlaceDispatch],
+    ) -> Result<(f64, usize)> {
+        let tables = inputs
+            .tables
+            .as_ref()
+            .ok_or_else(|| Error::invalid("an in-place evaluation needs separable tables"))?;
+        if self.opts.poison_output {
+            arr.buf.fill(0xff)?;
+        }
+        let total = (req.layout.dirs() * req.rough.len()) as u64;
+        let (mut done, mut kernel_s) = (0u64, 0.0);
+        for (c, outs) in plan {
+            let (groups, row) = self.groups_of(c);
+            let part = |&(offset, range): &(u64, u64)| Bind {
+                buffer: &arr.buf,
+                offset,
+                range,
+            };
+            let mut binds = vec![
+                (&inputs.params).into(),
+                tables.into(),
+                (&inputs.rough).into(),
+                part(&outs[0]),
+                (&inputs.lut).into(),
+            ];
+            binds.extend(outs[1..].iter().map(part));
+            kernel_s += self.gpu.dispatch_bound(
+                &res.pipe,
+                &binds,
+                bytemuck::bytes_of(&Self::push_for(req, c, row)),
+                groups,
+            )?;
+            done += (c.dirs * c.roughs) as u64;
+            self.progress(done, total);
+        }
+        Ok((kernel_s, plan.len()))
+    }
+
+    /// The chunked dispatches through the output buffer, each chunk's planes copied to the target.
+    fn execute(
+        &self,
+        req: &Request<'_>,
+        res: &Resolved,
+        inputs: &Inputs,
+        chunks: &[Chunk],
+        mut obuf: OutputLoan<'_>,
+        target: &mut Target<'_, '_>,
+    ) -> Result<(Vec<f32>, f64)> {
+        let (dirs, roughs) = (req.layout.dirs(), req.rough.len());
+        // Fresh zero pages backed by huge pages (vk::host); every element is overwritten below.
+        let mut values = if matches!(target, Target::Own) {
+            crate::vk::host::try_zeroed_vec(dirs * roughs * 3).ok_or_else(|| {
+                Error::invalid(format!(
+                    "cannot allocate {} bytes of host memory (use --stream to write the grid chunk by chunk)",
+                    dirs * roughs * 12
+                ))
+            })?
+        } else {
+            Vec::new()
+        };
+        let total = (dirs * roughs) as u64;
+        let (mut done, mut kernel_s) = (0u64, 0.0);
+        for c in chunks {
+            let (groups, row) = self.groups_of(c);
+            let chunk_tables;
+            let tbuf = match &inputs.tables {
+                Some(t) => t,
+                None => {
+                    let part = &req.table[6 * c.dir0..6 * (c.dir0 + c.dirs)];
+                    chunk_tables = self.gpu.upload(bytemuck::cast_slice(part), "point table")?;
+                    &chunk_tables
+                }
+            };
+            if self.opts.poison_output {
+                obuf.fill(0xff)?;
+            }
+            kernel_s += self.gpu.dispatch(
+                &res.pipe,
+                &[&inputs.params, tbuf, &inputs.rough, &obuf, &inputs.lut],
+                bytemuck::bytes_of(&Self::push_for(req, c, row)),
+                groups,
+            )?;
+            let out: &[f32] = bytemuck::cast_slice(&obuf.read()?[..chunk_bytes(c)]);
+            deliver(c, dirs, out, target, &mut values)?;
+            done += (c.dirs * c.roughs) as u64;
+            self.progress(done, total);
+        }
+        Ok((values, kernel_s))
+    }
+}
+
+/// Hands a chunk's planes to the target: plane j goes to row rough0 + j, columns dir0.. of the
+/// result, copied in parallel (a 280 MB result is ~35 ms of memcpy on one core); a sink receives
+/// the file-order planes as they are.
+fn deliver(
+    c: &Chunk,
+    dirs: usize,
+    out: &[f32],
+    target: &mut Target<'_, '_>,
+    own: &mut [f32],
+) -> Result<()> {
+    let plane = dir_stride(c.dirs) * 3;
+    let dest: &mut [f32] = match target {
+        Target::Sink(f) => {
+            for j in 0..c.roughs {
+                f(&out[j * plane..j * plane + c.dirs * 3])?;
+            }
+            return Ok(());
+        }
+        Target::Own => own,
+        Target::Into(o) => o,
+        Target::InPlace(a) => a.values_mut(),
+    };
+    dest.par_chunks_mut(dirs * 3)
+        .skip(c.rough0)
+        .take(c.roughs)
+        .zip(out.par_chunks(plane))
+        .for_each(|(row, src)| {
+            row[c.dir0 * 3..(c.dir0 + c.dirs) * 3].copy_from_slice(&src[..c.dirs * 3]);
+        });
+    Ok(())
+}

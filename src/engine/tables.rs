@@ -1,0 +1,254 @@
+//! Albedo tables E(μ, α) and E_avg(α) of a microfacet D × G pair (F = 1), computed on the GPU by the
+//! white-furnace integrator ([`super::albedo`]), and the Fresnel averages the multiple-scattering
+//! terms need: what [`Evaluator::prepare`] resolves for a multiple-scattering model.
+
+use serde::Serialize;
+
+use super::Evaluator;
+use super::albedo::{Sampling, albedo_gpu};
+use crate::cpu::fresnel;
+use crate::cpu::lut::{LutView, lut_c};
+use crate::error::{Error, Result};
+use crate::grid::rough_values;
+use crate::model::{Diffuse, Fresnel, Model, MultiScatter, Weighting};
+
+/// How μ maps to the table's x axis (nodes uniform in x, endpoints included).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MuAxis {
+    /// x = μ.
+    Linear,
+    /// x = √μ.
+    Sqrt,
+    /// x = √t, t = μ / (μ + α sin θ): Smith masking's own variable (per-row μ nodes), square-rooted
+    /// like MERL's θh so the steep grazing end of rough lobes gets nodes too.
+    Masking,
+}
+
+impl MuAxis {
+    /// Shader code of the mapping (`lut_mu_axis`).
+    pub fn code(self) -> u32 {
+        match self {
+            MuAxis::Linear => 0,
+            MuAxis::Sqrt => 1,
+            MuAxis::Masking => 2,
+        }
+    }
+    /// μ of the node at x for a row of α.
+    pub fn mu(self, x: f64, alpha: f64) -> f64 {
+        match self {
+            MuAxis::Linear => x,
+            MuAxis::Sqrt => x * x,
+            MuAxis::Masking => {
+                let a = alpha.max(super::albedo::ALBEDO_ALPHA_MIN);
+                let t = x * x;
+                t * a / ((1.0 - t).powi(2) + t * t * a * a).sqrt()
+            }
+        }
+    }
+}
+
+impl std::str::FromStr for MuAxis {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "linear" => Ok(MuAxis::Linear),
+            "sqrt" => Ok(MuAxis::Sqrt),
+            "masking" => Ok(MuAxis::Masking),
+            _ => Err(Error::invalid(format!(
+                "unknown mu axis `{s}`; choose linear, sqrt or masking"
+            ))),
+        }
+    }
+}
+
+/// Table resolution and axis mapping.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct LutSpec {
+    /// Nodes on the μ axis (endpoints included).
+    pub n_mu: usize,
+    /// Nodes on the α axis (endpoints included).
+    pub n_alpha: usize,
+    /// μ axis mapping.
+    pub mu_axis: MuAxis,
+    /// α nodes uniform in r = √α (else in α).
+    pub alpha_r: bool,
+    /// Monte Carlo samples per node.
+    pub samples: u32,
+}
+
+impl Default for LutSpec {
+    fn default() -> Self {
+        LutSpec {
+            n_mu: 32,
+            n_alpha: 32,
+            mu_axis: MuAxis::Masking,
+            alpha_r: true,
+            samples: 1 << 14,
+        }
+    }
+}
+
+/// Smallest μ a table node is integrated at: f_r is 0 at μ = 0 by the horizon contract, and the
+/// table wants the limit there.
+pub const MU_MIN: f64 = 1e-5;
+
+pub(crate) fn axis(n: usize, squared: bool) -> Vec<f64> {
+    (0..n)
+        .map(|k| {
+            let x = k as f64 / (n - 1) as f64;
+            if squared { x * x } else { x }
+        })
+        .collect()
+}
+
+/// The single-scattering, F = 1 version of a model's microfacet lobe (what the table tabulates).
+pub fn single_scatter(model: &Model) -> Model {
+    let mut m = model.clone();
+    m.diffuse = Diffuse::None;
+    m.fresnel = Fresnel::None;
+    m.ms = MultiScatter::None;
+    m.weighting = Weighting::Sum;
+    m
+}
+
+/// C = 1 - E on the table's nodes (`[n_alpha][n_mu]`), the complement formed in f64.
+pub fn table_values(ev: &Evaluator, model: &Model, spec: LutSpec) -> Result<Vec<f32>> {
+    if spec.n_mu < 2 || spec.n_alpha < 2 || spec.n_mu > 4096 || spec.n_alpha > 4096 {
+        return Err(Error::invalid("albedo table sizes must be in 2..=4096"));
+    }
+    let m = super::Material::new(&single_scatter(model))?;
+    let xs = axis(spec.n_mu, false);
+    let alphas = axis(spec.n_alpha, spec.alpha_r);
+    let mut out = Vec::with_capacity(spec.n_mu * spec.n_alpha);
+    let uniform = spec.mu_axis != MuAxis::Masking;
+    let all_thetas = |a: f64| -> Vec<f64> {
+        xs.iter()
+            .map(|&x| spec.mu_axis.mu(x, a).clamp(MU_MIN, 1.0).acos().to_degrees())
+            .collect()
+    };
+    let s = Sampling {
+        samples: spec.samples,
+        replicas: 16,
+        seed: 0x1a7e,
+    };
+    if uniform {
+        // One dispatch: every row shares its μ nodes.
+        let rows = albedo_gpu(ev, &m, &all_thetas(0.0), &rough_values(&alphas, true), s)?;
+        out.extend(rows.iter().map(|r| (1.0 - r.albedo[0]) as f32));
+    } else {
+        for &a in &alphas {
+            let rows = albedo_gpu(ev, &m, &all_thetas(a), &rough_values(&[a], true), s)?;
+            out.extend(rows.iter().map(|r| (1.0 - r.albedo[0]) as f32));
+        }
+    }
+    Ok(out)
+}
+
+/// C_avg(α_j) = 2∫ C(μ) μ dμ = 1 - E_avg of the table's own interpolant along each α row.
+pub fn c_avg_rows(view: &LutView, alphas: &[f64]) -> Vec<f32> {
+    let n = 8192;
+    alphas
+        .iter()
+        .map(|&a| {
+            let mut s = 0.0f64;
+            for k in 0..n {
+                let mu = (k as f64 + 0.5) / n as f64;
+                s += lut_c(view, mu, a) * mu;
+            }
+            (2.0 * s / n as f64) as f32
+        })
+        .collect()
+}
+
+/// F_avg = 2∫F(μ)μ dμ and F(1) of a model's Fresnel term, per channel (f64, rounded once).
+pub fn fresnel_averages(model: &Model) -> ([f32; 3], [f32; 3]) {
+    let p = crate::cpu::brdf::Params::<f64>::from_gpu(&model.gpu_params());
+    let f = |u: f64| -> [f64; 3] {
+        match model.variant_key().fresnel {
+            Fresnel::None => [1.0; 3],
+            Fresnel::Schlick => fresnel::f_schlick(p.f0, p.f90, u).0,
+            Fresnel::Dielectric => [fresnel::f_dielectric(u, p.ior); 3],
+            Fresnel::Conductor => fresnel::f_conductor(u, p.eta, p.k).0,
+        }
+    };
+    let avg = match model.variant_key().fresnel {
+        // Closed form: 2∫(1-μ)^5 μ dμ = 1/21, so F_avg = F0 + (F90 - F0)/21.
+        Fresnel::Schlick => p.f0.map(|f0| f0 + (p.f90 - f0) / 21.0).0,
+        _ => {
+            let n = 4096;
+            let mut s = [0.0f64; 3];
+            for k in 0..n {
+                let mu = (k as f64 + 0.5) / n as f64;
+                let v = f(mu);
+                for c in 0..3 {
+                    s[c] += 2.0 * v[c] * mu / n as f64;
+                }
+            }
+            s
+        }
+    };
+    let f1 = f(1.0);
+    (avg.map(|x| x as f32), f1.map(|x| x as f32))
+}
+
+/// A complete table for a model: E (cached per D × G × γ on the evaluator), E_avg, and the model's
+/// Fresnel averages.
+pub fn build(ev: &Evaluator, model: &Model, spec: LutSpec) -> Result<LutView> {
+    let e = table_values(ev, model, spec)?;
+    let mut view = LutView {
+        n_mu: spec.n_mu,
+        n_alpha: spec.n_alpha,
+        mu_axis: spec.mu_axis.code(),
+        alpha_r: spec.alpha_r,
+        f_avg: [1.0; 3],
+        f0: [1.0; 3],
+        data: e,
+    };
+    view.data.extend(std::iter::repeat_n(0.0, spec.n_alpha));
+    let avg = c_avg_rows(&view, &axis(spec.n_alpha, spec.alpha_r));
+    let base = spec.n_alpha * spec.n_mu;
+    view.data[base..].copy_from_slice(&avg);
+    let (fa, f0) = fresnel_averages(model);
+    view.f_avg = fa;
+    view.f0 = f0;
+    Ok(view)
+}
+
+/// The table a multiple-scattering model needs, at the default resolution.
+pub fn for_model(ev: &Evaluator, model: &Model) -> Result<LutView> {
+    let k = model.variant_key();
+    let key = format!("{}|{}|{}", k.ndf, k.geometry, model.gpu_params().gamma);
+    let spec = LutSpec::default();
+    let cached = ev.cached_table(&key, || {
+        let mut v = build(ev, model, spec)?;
+        v.f_avg = [1.0; 3];
+        v.f0 = [1.0; 3];
+        Ok(v)
+    })?;
+    let mut v = (*cached).clone();
+    let (fa, f0) = fresnel_averages(model);
+    v.f_avg = fa;
+    v.f0 = f0;
+    Ok(v)
+}
+
+/// The std430 bytes of `LutBuf` in shaders/brdf/lut.glsl.
+pub fn lut_bytes(t: &LutView) -> Vec<u8> {
+    let mut b = Vec::with_capacity(48 + t.data.len() * 4);
+    for x in [
+        t.n_mu as u32,
+        t.n_alpha as u32,
+        t.mu_axis,
+        u32::from(t.alpha_r),
+    ] {
+        b.extend_from_slice(&x.to_le_bytes());
+    }
+    for v in [t.f_avg, t.f0] {
+        for x in [v[0], v[1], v[2], 0.0] {
+            b.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    b.extend_from_slice(bytemuck::cast_slice(&t.data));
+    b
+}

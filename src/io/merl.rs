@@ -1,0 +1,320 @@
+//! The MERL measured-BRDF format (Matusik et al. 2003, "A Data-Driven Reflectance Model"): three
+//! int32 dimensions (90, 90, 180), then f64 values, channel-planar R, G, B, each over
+//! (θh, θd, φd) with θh on MERL's square-root index mapping, θd and φd linear (φd over [0, π) by
+//! reciprocity), stored divided by the per-channel scales 1/1500, 1.15/1500, 1.66/1500. Index and
+//! scale conventions follow MERL's reference reader (BRDFRead.cpp).
+
+// Channel and index loops mirror the file layout.
+#![allow(clippy::needless_range_loop)]
+
+use std::f64::consts::{FRAC_PI_2, PI};
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+
+/// θh samples.
+pub const N_TH: usize = 90;
+/// θd samples.
+pub const N_TD: usize = 90;
+/// φd samples (over [0, π)).
+pub const N_PD: usize = 180;
+/// Values per channel.
+pub const N: usize = N_TH * N_TD * N_PD;
+/// Per-channel factors: stored value × scale = BRDF value.
+pub const SCALE: [f64; 3] = [1.0 / 1500.0, 1.15 / 1500.0, 1.66 / 1500.0];
+
+/// θh of index i: the reader maps θh to sqrt(θh/90°)·90, so sample i sits at θh = 90° (i/90)².
+pub fn theta_h(i: usize) -> f64 {
+    let x = i as f64 / N_TH as f64;
+    x * x * FRAC_PI_2
+}
+
+/// θd of index j.
+pub fn theta_d(j: usize) -> f64 {
+    j as f64 / N_TD as f64 * FRAC_PI_2
+}
+
+/// φd of index k.
+pub fn phi_d(k: usize) -> f64 {
+    k as f64 / N_PD as f64 * PI
+}
+
+/// Index of θh, as the reference reader computes it.
+pub fn theta_h_index(th: f64) -> usize {
+    if th <= 0.0 {
+        return 0;
+    }
+    let r = (th / FRAC_PI_2 * N_TH as f64 * N_TH as f64).sqrt();
+    (r as usize).min(N_TH - 1)
+}
+
+/// Index of θd.
+pub fn theta_d_index(td: f64) -> usize {
+    ((td / FRAC_PI_2 * N_TD as f64).max(0.0) as usize).min(N_TD - 1)
+}
+
+/// Index of φd (negative φd folded by reciprocity).
+pub fn phi_d_index(pd: f64) -> usize {
+    let p = if pd < 0.0 { pd + PI } else { pd };
+    ((p / PI * N_PD as f64).max(0.0) as usize).min(N_PD - 1)
+}
+
+/// Flat index within one channel.
+pub fn index(i: usize, j: usize, k: usize) -> usize {
+    k + j * N_PD + i * N_PD * N_TD
+}
+
+/// A MERL table: BRDF values (already multiplied by the scales), channel-planar.
+#[derive(Clone, Debug)]
+pub struct Merl {
+    /// `[channel][θh][θd][φd]`.
+    pub values: Vec<f64>,
+}
+
+/// The (ωi, ωo) record of every sample, in file order (θh slowest, φd fastest).
+pub fn sample_records() -> Vec<[f64; 6]> {
+    let mut out = Vec::with_capacity(N);
+    for i in 0..N_TH {
+        for j in 0..N_TD {
+            for k in 0..N_PD {
+                let (wi, wo) = crate::views::rusinkiewicz(theta_h(i), theta_d(j), phi_d(k));
+                out.push(crate::views::record(wi, wo));
+            }
+        }
+    }
+    out
+}
+
+impl Merl {
+    /// Writes the file atomically.
+    pub fn write(&self, path: &Path) -> Result<()> {
+        if self.values.len() != 3 * N {
+            return Err(Error::invalid("MERL table has the wrong size"));
+        }
+        let mut bytes = Vec::with_capacity(12 + 3 * N * 8);
+        for d in [N_TH as i32, N_TD as i32, N_PD as i32] {
+            bytes.extend_from_slice(&d.to_le_bytes());
+        }
+        for c in 0..3 {
+            for v in &self.values[c * N..(c + 1) * N] {
+                bytes.extend_from_slice(&(v / SCALE[c]).to_le_bytes());
+            }
+        }
+        crate::io::write_bytes(path, &bytes)
+    }
+
+    /// Reads and validates a file: dimensions 90 × 90 × 180, exact length, no NaN or Inf. Negative
+    /// values are kept: MERL uses them to mark samples without a measurement.
+    pub fn read(path: &Path) -> Result<Merl> {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        if bytes.len() < 12 {
+            return Err(Error::io(
+                path,
+                format!(
+                    "not a MERL file: {} bytes, shorter than its header",
+                    bytes.len()
+                ),
+            ));
+        }
+        let dim = |k: usize| {
+            i32::from_le_bytes([
+                bytes[4 * k],
+                bytes[4 * k + 1],
+                bytes[4 * k + 2],
+                bytes[4 * k + 3],
+            ])
+        };
+        let dims = [dim(0), dim(1), dim(2)];
+        if dims != [N_TH as i32, N_TD as i32, N_PD as i32] {
+            return Err(Error::io(
+                path,
+                format!("MERL dimensions {dims:?}, expected [90, 90, 180]"),
+            ));
+        }
+        let want = 12 + 3 * N * 8;
+        if bytes.len() != want {
+            return Err(Error::io(
+                path,
+                format!(
+                    "MERL file is {} bytes, expected {want} (truncated or padded)",
+                    bytes.len()
+                ),
+            ));
+        }
+        let mut values = Vec::with_capacity(3 * N);
+        for c in 0..3 {
+            for k in 0..N {
+                let o = 12 + (c * N + k) * 8;
+                let mut b = [0u8; 8];
+                b.copy_from_slice(&bytes[o..o + 8]);
+                let v = f64::from_le_bytes(b);
+                if !v.is_finite() {
+                    return Err(Error::io(
+                        path,
+                        format!("MERL value {k} of channel {c} is {v}"),
+                    ));
+                }
+                values.push(v * SCALE[c]);
+            }
+        }
+        Ok(Merl { values })
+    }
+
+    /// The reference reader's nearest-bin lookup at (ωi, ωo) (unit vectors, local frame).
+    pub fn lookup(&self, wi: glam::DVec3, wo: glam::DVec3) -> [f64; 3] {
+        let (th, td, pd) = half_diff(wi, wo);
+        let idx = index(theta_h_index(th), theta_d_index(td), phi_d_index(pd));
+        [
+            self.values[idx],
+            self.values[idx + N],
+            self.values[idx + 2 * N],
+        ]
+    }
+}
+
+/// Rusinkiewicz coordinates (θh, θd, φd) of a pair of directions (MERL's std_coords_to_half_diff).
+pub fn half_diff(wi: glam::DVec3, wo: glam::DVec3) -> (f64, f64, f64) {
+    let h = (wi + wo).normalize();
+    let th = h.z.clamp(-1.0, 1.0).acos();
+    let ph = h.y.atan2(h.x);
+    // Rotate wi by -φh about z, then by -θh about y.
+    let rz = |v: glam::DVec3, a: f64| {
+        glam::DVec3::new(
+            v.x * a.cos() - v.y * a.sin(),
+            v.x * a.sin() + v.y * a.cos(),
+            v.z,
+        )
+    };
+    let ry = |v: glam::DVec3, a: f64| {
+        glam::DVec3::new(
+            v.x * a.cos() + v.z * a.sin(),
+            v.y,
+            -v.x * a.sin() + v.z * a.cos(),
+        )
+    };
+    let d = ry(rz(wi, -ph), -th);
+    (th, d.z.clamp(-1.0, 1.0).acos(), d.y.atan2(d.x))
+}
+
+/// How far a model is from a MERL file.
+#[derive(Clone, Debug, Serialize)]
+pub struct Comparison {
+    /// Model.
+    pub model: String,
+    /// Samples compared (measured, above both horizons).
+    pub samples: usize,
+    /// Samples skipped (negative = no measurement, or below a horizon).
+    pub skipped: usize,
+    /// Relative error |model − merl| / merl (where merl > 0): median.
+    pub rel_median: f64,
+    /// 90th percentile.
+    pub rel_p90: f64,
+    /// 99th percentile.
+    pub rel_p99: f64,
+    /// RMS of log(model / merl) (cosine-independent, the usual fitting metric).
+    pub rms_log: f64,
+    /// Max absolute error.
+    pub max_abs: f64,
+}
+
+/// Compares model values (at [`sample_records`], RGB interleaved) with a MERL table.
+pub fn compare(model_name: &str, model: &[f32], merl: &Merl) -> Comparison {
+    let recs = sample_records();
+    let mut rels = Vec::new();
+    let (mut log2, mut max_abs, mut skipped) = (0.0f64, 0.0f64, 0usize);
+    for (p, r) in recs.iter().enumerate() {
+        if r[0] <= 0.0 || r[2] <= 0.0 {
+            skipped += 3;
+            continue;
+        }
+        for c in 0..3 {
+            let m = merl.values[c * N + p];
+            let f = f64::from(model[p * 3 + c]);
+            if m < 0.0 {
+                skipped += 1;
+                continue;
+            }
+            max_abs = max_abs.max((f - m).abs());
+            if m > 0.0 {
+                rels.push((f - m).abs() / m);
+                if f > 0.0 {
+                    log2 += (f / m).ln().powi(2);
+                }
+            }
+        }
+    }
+    rels.sort_by(f64::total_cmp);
+    let q = |x: f64| crate::analysis::stats::quantile(&rels, x);
+    Comparison {
+        model: model_name.to_string(),
+        samples: rels.len(),
+        skipped,
+        rel_median: q(0.5),
+        rel_p90: q(0.9),
+        rel_p99: q(0.99),
+        rms_log: (log2 / rels.len().max(1) as f64).sqrt(),
+        max_abs,
+    }
+}
+
+/// The (θh, θd) slice at φd = 90° of a model against a MERL table: |model − merl| as the main
+/// layer (0 where MERL has no measurement), `merl.*` and `model.*` as the others. `values` are the
+/// model's RGB at [`sample_records`]' directions.
+pub fn difference_slice(
+    model_name: &str,
+    merl_label: &str,
+    table: &Merl,
+    values: &[f32],
+) -> crate::io::exr::Slice {
+    let k = N_PD / 2;
+    let size = N_TH * N_TD * 3;
+    let (mut diff, mut mv, mut fv) = (vec![0f32; size], vec![0f32; size], vec![0f32; size]);
+    for j in 0..N_TD {
+        for i in 0..N_TH {
+            let p = index(i, j, k);
+            let o = ((N_TD - 1 - j) * N_TH + i) * 3;
+            for ch in 0..3 {
+                let a = table.values[ch * N + p];
+                let b = f64::from(values[p * 3 + ch]);
+                mv[o + ch] = a as f32;
+                fv[o + ch] = b as f32;
+                diff[o + ch] = if a >= 0.0 { (b - a).abs() as f32 } else { 0.0 };
+            }
+        }
+    }
+    crate::io::exr::Slice {
+        width: N_TH,
+        height: N_TD,
+        layers: vec![(String::new(), diff), ("merl".into(), mv), ("model".into(), fv)],
+        attributes: vec![
+            ("model".into(), model_name.to_string()),
+            ("merl".into(), merl_label.to_string()),
+            ("axes".into(), "x = theta_h index (theta_h = 90 deg (i/90)^2), y = theta_d index (bottom row 0), phi_d = 90 deg; main layer |model - merl|".into()),
+        ],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn indices_invert_the_sample_positions() {
+        for i in 0..N_TH {
+            assert_eq!(theta_h_index(theta_h(i) + 1e-12), i);
+        }
+        for j in 0..N_TD {
+            assert_eq!(theta_d_index(theta_d(j) + 1e-12), j);
+        }
+        for k in 0..N_PD {
+            assert_eq!(phi_d_index(phi_d(k) + 1e-12), k);
+        }
+    }
+    #[test]
+    fn half_diff_inverts_rusinkiewicz() {
+        let (wi, wo) = crate::views::rusinkiewicz(0.4, 0.9, 1.3);
+        let (th, td, pd) = half_diff(wi, wo);
+        assert!((th - 0.4).abs() < 1e-12 && (td - 0.9).abs() < 1e-12 && (pd - 1.3).abs() < 1e-12);
+    }
+}

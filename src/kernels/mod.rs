@@ -1,0 +1,166 @@
+//! Every compute shader described once: a [`KernelSpec`] names its entry point, the buffers the
+//! host binds and its typed push block. The binding kinds and the push block's size are read back
+//! from the compiled SPIR-V ([`KernelSpec::layout`]), so a shader and its host side cannot drift
+//! apart silently; `tests/layout.rs` checks each push block's member offsets against its Pod.
+
+use crate::error::{Error, Result};
+use crate::shader::interface;
+use crate::vk::Binding;
+
+/// A compute shader's host-side interface.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct KernelSpec {
+    /// Entry point, a path in `shaders/`.
+    pub entry: &'static str,
+    /// Buffers the host binds at set 0, bindings `0..bindings`.
+    pub bindings: u32,
+    /// Bytes of the Rust push block.
+    pub push_size: u32,
+}
+
+impl KernelSpec {
+    const fn new<P: bytemuck::Pod>(entry: &'static str, bindings: u32) -> KernelSpec {
+        KernelSpec {
+            entry,
+            bindings,
+            push_size: std::mem::size_of::<P>() as u32,
+        }
+    }
+
+    /// The pipeline layout of `spirv`, a module compiled from this kernel, with `bindings` buffers
+    /// bound (at least [`KernelSpec::bindings`]): each binding's kind as the module declares it; a
+    /// binding the module does not use (the optimiser removed it) is a storage buffer. An error
+    /// when the module's push block is larger than the Rust one or it uses a binding the host
+    /// does not bind.
+    pub fn layout(&self, spirv: &[u32], bindings: u32) -> Result<Vec<Binding>> {
+        let iface = interface(spirv)?;
+        let bad = |what: String| Error::Shader {
+            name: self.entry.to_string(),
+            variant: String::new(),
+            log: what,
+        };
+        if iface.push_size > self.push_size {
+            return Err(bad(format!(
+                "its push block is {} bytes, the host's {}",
+                iface.push_size, self.push_size
+            )));
+        }
+        let n = bindings.max(self.bindings);
+        let mut kinds = vec![Binding::Storage; n as usize];
+        for (b, kind) in iface.bindings {
+            *kinds
+                .get_mut(b as usize)
+                .ok_or_else(|| bad(format!("it uses binding {b}, the host binds {n}")))? = kind;
+        }
+        Ok(kinds)
+    }
+}
+
+/// Push constants of `eval.comp`, `eval64.comp` and `bench_lambert.comp` (twin of their `Push`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct EvalPush {
+    /// First direction pair of the chunk.
+    pub dir_offset: u32,
+    /// Direction pairs in the chunk.
+    pub dir_count: u32,
+    /// First roughness of the chunk.
+    pub rough_offset: u32,
+    /// Roughness values in the chunk.
+    pub rough_count: u32,
+    /// θi count.
+    pub n_ti: u32,
+    /// θo count.
+    pub n_to: u32,
+    /// φ count.
+    pub n_phi: u32,
+    /// Invocations per workgroup row (x extent × local size).
+    pub row_invocations: u32,
+}
+
+/// Push constants of `albedo.comp`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct AlbedoPush {
+    /// μ values.
+    pub n_mu: u32,
+    /// Roughness values.
+    pub n_rough: u32,
+    /// Scrambled replicas.
+    pub replicas: u32,
+    /// Samples per part of a replica.
+    pub samples: u32,
+    /// Invocations per workgroup row.
+    pub row_invocations: u32,
+    /// Scramble seed.
+    pub seed: u32,
+    /// Parts per replica.
+    pub parts: u32,
+    /// First task of this dispatch.
+    pub id_offset: u32,
+    /// Tasks in this dispatch.
+    pub count: u32,
+}
+
+/// Push constants of `probe.comp`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct ProbePush {
+    /// Samples.
+    pub count: u32,
+    /// Invocations per workgroup row.
+    pub row_invocations: u32,
+    /// Which term.
+    pub term: u32,
+}
+
+/// Push constants of `roofline_fma.comp`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct FmaPush {
+    /// Invocations.
+    pub count: u32,
+    /// Invocations per workgroup row.
+    pub row_invocations: u32,
+    /// FMA iterations per invocation.
+    pub iters: u32,
+}
+
+/// Push constants of `roofline_write.comp`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct WritePush {
+    /// Invocations.
+    pub count: u32,
+    /// Invocations per workgroup row.
+    pub row_invocations: u32,
+    /// Planes written per invocation.
+    pub per: u32,
+}
+
+/// The evaluation kernel: params, direction tables, roughness table, output, albedo table (and
+/// output parts 1.. at bindings 5.. with `OUT_PARTS`).
+pub const EVAL: KernelSpec = KernelSpec::new::<EvalPush>("eval.comp", 5);
+/// The hand-written Lambert kernel of the benchmark, with `eval.comp`'s interface.
+pub const BENCH_LAMBERT: KernelSpec = KernelSpec::new::<EvalPush>("bench_lambert.comp", 5);
+/// The f64 evaluation kernel: params, tables, roughness table, output.
+pub const EVAL64: KernelSpec = KernelSpec::new::<EvalPush>("eval64.comp", 4);
+/// The white-furnace integrator: params, μ table, roughness table, partial sums, albedo table.
+pub const ALBEDO: KernelSpec = KernelSpec::new::<AlbedoPush>("albedo.comp", 5);
+/// The per-term probe: arguments, results.
+pub const PROBE: KernelSpec = KernelSpec::new::<ProbePush>("probe.comp", 2);
+/// The FMA roofline probe: output.
+pub const ROOFLINE_FMA: KernelSpec = KernelSpec::new::<FmaPush>("roofline_fma.comp", 1);
+/// The write-bandwidth roofline probe: output.
+pub const ROOFLINE_WRITE: KernelSpec = KernelSpec::new::<WritePush>("roofline_write.comp", 1);
+
+/// Every kernel, for the layout tests.
+pub const ALL: [KernelSpec; 7] = [
+    EVAL,
+    BENCH_LAMBERT,
+    EVAL64,
+    ALBEDO,
+    PROBE,
+    ROOFLINE_FMA,
+    ROOFLINE_WRITE,
+];

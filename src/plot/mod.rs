@@ -1,0 +1,445 @@
+//! Plots (plotters): directional albedo curves E(μ) with error bars.
+
+use std::path::Path;
+use std::sync::OnceLock;
+
+use plotters::prelude::*;
+
+use crate::analysis::physics::CheckReport;
+use crate::error::{Error, Result};
+
+/// Font files tried for labels (Debian's fonts-dejavu-core).
+const FONTS: &[&str] = &[
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+];
+
+fn register_font() -> Result<()> {
+    static DONE: OnceLock<std::result::Result<(), String>> = OnceLock::new();
+    DONE.get_or_init(|| {
+        let bytes = FONTS
+            .iter()
+            .find_map(|p| std::fs::read(p).ok())
+            .ok_or_else(|| "no font for plot labels; install fonts-dejavu-core".to_string())?;
+        // plotters keeps registered fonts for the life of the process.
+        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
+            .map_err(|_| "the font file could not be parsed".to_string())
+    })
+    .clone()
+    .map_err(Error::invalid)
+}
+
+/// A figure that draws on any plotters backend, so one function renders it to SVG or PNG.
+trait Figure {
+    /// Width and height in pixels.
+    const SIZE: (u32, u32);
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, plotters::coord::Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static;
+}
+
+/// A drawing error as the crate's error.
+fn plot_err<E: std::error::Error + Send + Sync>(x: DrawingAreaErrorKind<E>) -> Error {
+    Error::invalid(format!("plot: {x}"))
+}
+
+/// Renders `fig` on a white canvas to `path`: SVG for a `.svg` extension, PNG otherwise; written
+/// atomically.
+fn render<F: Figure>(path: &Path, fig: &F) -> Result<()> {
+    fn on<DB: DrawingBackend, F: Figure>(
+        root: DrawingArea<DB, plotters::coord::Shift>,
+        fig: &F,
+    ) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        root.fill(&WHITE).map_err(plot_err)?;
+        fig.draw(root)
+    }
+    register_font()?;
+    let (w, h) = F::SIZE;
+    if path
+        .extension()
+        .is_some_and(|x| x.eq_ignore_ascii_case("svg"))
+    {
+        let mut s = String::new();
+        on(
+            SVGBackend::with_string(&mut s, (w, h)).into_drawing_area(),
+            fig,
+        )?;
+        crate::io::write_bytes(path, s.as_bytes())
+    } else {
+        let mut buf = vec![0u8; (w * h * 3) as usize];
+        on(
+            BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area(),
+            fig,
+        )?;
+        crate::io::png::write_rgb8(path, w as usize, h as usize, &buf)
+    }
+}
+
+struct Albedo<'a>(&'a CheckReport);
+
+impl Figure for Albedo<'_> {
+    const SIZE: (u32, u32) = (900, 600);
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, plotters::coord::Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        draw_albedo(root, self.0)
+    }
+}
+
+fn draw_albedo<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    r: &CheckReport,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let e = plot_err::<DB::ErrorType>;
+    let ymax = r
+        .albedo
+        .iter()
+        .map(|a| a.albedo.iter().fold(0.0f64, |m, &x| m.max(x)))
+        .fold(1.0f64, f64::max)
+        * 1.05;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("directional albedo E(mu): {}", r.model),
+            ("sans-serif", 22),
+        )
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(56)
+        .build_cartesian_2d(0.0f64..1.0, 0.0f64..ymax)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("mu = cos(theta_o)")
+        .y_desc("E (max over RGB), error bars +-2 sigma")
+        .draw()
+        .map_err(e)?;
+    let mut roughs: Vec<f64> = r.albedo.iter().map(|a| a.roughness).collect();
+    roughs.dedup();
+    for (k, rr) in roughs.iter().enumerate() {
+        let color = Palette99::pick(k).to_rgba();
+        let pts: Vec<(f64, f64, f64)> = r
+            .albedo
+            .iter()
+            .filter(|a| a.roughness == *rr && a.mu > 0.0)
+            .map(|a| {
+                let c = (0..3)
+                    .max_by(|&x, &y| a.albedo[x].total_cmp(&a.albedo[y]))
+                    .unwrap_or(0);
+                (a.mu, a.albedo[c], a.albedo_err[c])
+            })
+            .collect();
+        chart
+            .draw_series(LineSeries::new(
+                pts.iter().map(|p| (p.0, p.1)),
+                color.stroke_width(2),
+            ))
+            .map_err(e)?
+            .label(format!("r = {rr:.3}"))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+            });
+        chart
+            .draw_series(pts.iter().map(|p| {
+                ErrorBar::new_vertical(
+                    p.0,
+                    p.1 - 2.0 * p.2,
+                    p.1,
+                    p.1 + 2.0 * p.2,
+                    color.filled(),
+                    4,
+                )
+            }))
+            .map_err(e)?;
+    }
+    chart
+        .draw_series(LineSeries::new([(0.0, 1.0), (1.0, 1.0)], BLACK.mix(0.4)))
+        .map_err(e)?;
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// Draws E(μ) per roughness to `path` (.png or .svg), written atomically.
+pub fn albedo_plot(path: &Path, r: &CheckReport) -> Result<()> {
+    render(path, &Albedo(r))
+}
+
+/// Draws error against time for the cost report (log-log; one colour per axis; filled points are on
+/// their axis' Pareto front), to .png or .svg.
+pub fn cost_plot(path: &Path, rows: &[crate::analysis::cost::CostRow]) -> Result<()> {
+    render(path, &Cost(rows))
+}
+
+struct Cost<'a>(&'a [crate::analysis::cost::CostRow]);
+
+impl Figure for Cost<'_> {
+    const SIZE: (u32, u32) = (1500, 650);
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, plotters::coord::Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let rows = self.0;
+        let e = plot_err::<DB::ErrorType>;
+        let (left, right) = root.split_horizontally(880);
+        let ms = |r: &crate::analysis::cost::CostRow| Some(r.time_s * 1e3);
+        cost_panel(
+            &left,
+            rows,
+            &ms,
+            "time (ms)",
+            "what accuracy costs in time (filled: Pareto front of its axis)",
+        )?;
+        // The device-independent view: kernel rows against their counted float operations.
+        let flops = |r: &crate::analysis::cost::CostRow| r.flops;
+        cost_panel(
+            &right,
+            rows,
+            &flops,
+            "counted flops per evaluation (SPIR-V)",
+            "... and in arithmetic (GPU kernel rows)",
+        )?;
+        root.present().map_err(e)?;
+        Ok(())
+    }
+}
+
+/// One log-log panel of the cost plot: max relative error against `cost` for the rows that have
+/// one, one colour per axis, filled points on their axis' Pareto front.
+fn cost_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    rows: &[crate::analysis::cost::CostRow],
+    cost: &dyn Fn(&crate::analysis::cost::CostRow) -> Option<f64>,
+    x_desc: &str,
+    caption: &str,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let e = plot_err::<DB::ErrorType>;
+    let pts: Vec<(usize, (f64, f64))> = rows
+        .iter()
+        .enumerate()
+        .filter_map(|(i, r)| Some((i, (cost(r)?.max(1e-3), r.max_rel_err.max(1e-9)))))
+        .collect();
+    if pts.is_empty() {
+        return Ok(());
+    }
+    let fold = |f: fn(f64, f64) -> f64, init: f64, pick: fn(&(f64, f64)) -> f64| {
+        pts.iter().map(|(_, p)| pick(p)).fold(init, f)
+    };
+    let (x0, x1) = (
+        fold(f64::min, f64::MAX, |p| p.0) / 2.0,
+        fold(f64::max, 0.0, |p| p.0) * 2.0,
+    );
+    let (y0, y1) = (
+        fold(f64::min, f64::MAX, |p| p.1) / 3.0,
+        fold(f64::max, 0.0, |p| p.1) * 3.0,
+    );
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(64)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc("max relative error (floored at 1e-9)")
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .x_label_formatter(&|v| format!("{v}"))
+        .draw()
+        .map_err(e)?;
+    // Colours follow an axis' place among all rows, so both panels agree.
+    let mut all_axes: Vec<&str> = rows.iter().map(|r| r.axis.as_str()).collect();
+    all_axes.dedup();
+    let mut axes: Vec<&str> = pts.iter().map(|&(i, _)| rows[i].axis.as_str()).collect();
+    axes.dedup();
+    for (k, axis) in axes.iter().enumerate() {
+        let place = all_axes.iter().position(|a| a == axis).unwrap_or(k);
+        let color = Palette99::pick(place).to_rgba();
+        let mine: Vec<(usize, (f64, f64))> = pts
+            .iter()
+            .copied()
+            .filter(|&(i, _)| rows[i].axis == *axis)
+            .collect();
+        chart
+            .draw_series(mine.iter().map(|&(i, p)| {
+                let on = crate::analysis::cost::pareto_by(rows, i, cost);
+                Circle::new(
+                    p,
+                    if on { 6 } else { 4 },
+                    if on {
+                        color.filled()
+                    } else {
+                        color.stroke_width(1)
+                    },
+                )
+            }))
+            .map_err(e)?
+            .label(axis.to_string())
+            .legend(move |(x, y)| Circle::new((x + 8, y), 4, color.filled()));
+        chart
+            .draw_series(mine.iter().map(|&(i, p)| {
+                Text::new(
+                    rows[i].config.clone(),
+                    (p.0 * 1.05, p.1),
+                    ("sans-serif", 11).into_font().color(&BLACK.mix(0.7)),
+                )
+            }))
+            .map_err(e)?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(e)?;
+    Ok(())
+}
+
+/// Draws `vkbrdf bench`'s table as grouped bars per model (log scale): GPU kernel with its range
+/// over the runs, GPU end to end into a fresh and into a reused array, CPU f32 and f64, and the
+/// model's roofline bound as a line over its group; to .png or .svg.
+pub fn bench_plot(path: &Path, reps: &[crate::analysis::bench::BenchReport]) -> Result<()> {
+    if reps.is_empty() {
+        return Err(Error::invalid("bench plot: no models"));
+    }
+    render(path, &Bench(reps))
+}
+
+struct Bench<'a>(&'a [crate::analysis::bench::BenchReport]);
+
+impl Figure for Bench<'_> {
+    const SIZE: (u32, u32) = (1000, 560);
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, plotters::coord::Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let reps = self.0;
+        let e = plot_err::<DB::ErrorType>;
+        let bars = |r: &crate::analysis::bench::BenchReport| {
+            [
+                r.gpu_evals_per_s,
+                r.gpu_end_to_end_evals_per_s,
+                r.gpu_end_to_end_reused_evals_per_s,
+                r.cpu_f32_evals_per_s,
+                r.cpu_f64_evals_per_s,
+            ]
+        };
+        const NAMES: [&str; 5] = [
+            "GPU kernel (bar: range over the runs)",
+            "GPU end to end",
+            "GPU end to end, reused array",
+            "CPU f32 (all cores)",
+            "CPU f64 (all cores)",
+        ];
+        let all: Vec<f64> = reps
+            .iter()
+            .flat_map(|r| bars(r).into_iter().chain([r.roofline_evals_per_s]))
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .collect();
+        let y0 = all.iter().copied().fold(f64::MAX, f64::min) / 3.0;
+        // Headroom above the tallest bar for the legend.
+        let y1 = all.iter().copied().fold(0.0, f64::max) * 12.0;
+        let n = reps.len() as f64;
+        let r0 = &reps[0];
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!(
+                    "evaluations/s, {} points: {} ({})",
+                    r0.points, r0.device, r0.driver
+                ),
+                ("sans-serif", 18),
+            )
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(64)
+            .build_cartesian_2d(0.0f64..n, (y0..y1).log_scale())
+            .map_err(e)?;
+        let labels: Vec<String> = reps.iter().map(|r| r.model.clone()).collect();
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(reps.len() * 2 + 1)
+            .x_label_formatter(&|x| {
+                let i = x.floor() as usize;
+                if (x - x.floor() - 0.5).abs() < 1e-6 && i < labels.len() {
+                    labels[i].clone()
+                } else {
+                    String::new()
+                }
+            })
+            .y_desc("evaluations / s")
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .draw()
+            .map_err(e)?;
+        let width = 0.8 / NAMES.len() as f64;
+        for (k, name) in NAMES.iter().enumerate() {
+            let color = Palette99::pick(k).to_rgba();
+            let rects: Vec<Rectangle<(f64, f64)>> = reps
+                .iter()
+                .enumerate()
+                .map(|(i, r)| {
+                    let x = i as f64 + 0.1 + k as f64 * width;
+                    Rectangle::new([(x, y0), (x + width * 0.9, bars(r)[k])], color.filled())
+                })
+                .collect();
+            chart
+                .draw_series(rects)
+                .map_err(e)?
+                .label(name.to_string())
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 12, y + 5)], color.filled())
+                });
+        }
+        // The kernel's range over the runs, and the roofline bound over each group.
+        for (i, r) in reps.iter().enumerate() {
+            let x = i as f64 + 0.1 + width * 0.45;
+            if let Some((lo, hi)) = r.samples.kernel_rate_range(r.points) {
+                chart
+                    .draw_series([PathElement::new(
+                        vec![(x, lo), (x, hi)],
+                        BLACK.stroke_width(2),
+                    )])
+                    .map_err(e)?;
+            }
+        }
+        chart
+            .draw_series(reps.iter().enumerate().map(|(i, r)| {
+                let y = r.roofline_evals_per_s;
+                PathElement::new(
+                    vec![(i as f64 + 0.05, y), (i as f64 + 0.95, y)],
+                    RED.stroke_width(2),
+                )
+            }))
+            .map_err(e)?
+            .label("roofline bound of the model")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 12, y)], RED.stroke_width(2)));
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(e)?;
+        root.present().map_err(e)?;
+        Ok(())
+    }
+}

@@ -1,0 +1,263 @@
+//! What a compiled module declares, read back from its SPIR-V: the set-0 buffer bindings with their
+//! kind, the push-constant block's size, and the functions it defines. The pipeline layout is built
+//! from this, so the host never restates a shader's interface by hand.
+
+use std::collections::HashMap;
+
+use rspirv::dr::{Module, Operand};
+use rspirv::spirv::{Decoration, Op, StorageClass};
+
+use crate::error::{Error, Result};
+use crate::vk::Binding;
+
+/// A module's resource interface.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Interface {
+    /// `(binding, kind)` of every set-0 buffer the module uses, sorted by binding.
+    pub bindings: Vec<(u32, Binding)>,
+    /// Bytes of the push-constant block (0 without one).
+    pub push_size: u32,
+}
+
+fn load(spirv: &[u32]) -> Result<Module> {
+    rspirv::dr::load_words(spirv).map_err(|e| Error::Shader {
+        name: "spirv".into(),
+        variant: String::new(),
+        log: e.to_string(),
+    })
+}
+
+fn bad(what: String) -> Error {
+    Error::Shader {
+        name: "spirv".into(),
+        variant: String::new(),
+        log: what,
+    }
+}
+
+/// Sizes of the scalar, vector, array and struct types a std430/std140 block uses, by id.
+fn type_size(module: &Module, offsets: &HashMap<u32, Vec<(u32, u32)>>, id: u32) -> Option<u32> {
+    let ty = module
+        .types_global_values
+        .iter()
+        .find(|i| i.result_id == Some(id))?;
+    let lit = |k: usize| match ty.operands.get(k) {
+        Some(Operand::LiteralBit32(v)) => Some(*v),
+        _ => None,
+    };
+    let idref = |k: usize| match ty.operands.get(k) {
+        Some(Operand::IdRef(v)) => Some(*v),
+        _ => None,
+    };
+    match ty.class.opcode {
+        Op::TypeInt | Op::TypeFloat => Some(lit(0)? / 8),
+        Op::TypeBool => Some(4),
+        Op::TypeVector | Op::TypeMatrix => Some(type_size(module, offsets, idref(0)?)? * lit(1)?),
+        Op::TypeArray => {
+            let len_id = idref(1)?;
+            let len = module
+                .types_global_values
+                .iter()
+                .find(|i| i.result_id == Some(len_id))
+                .and_then(|c| match c.operands.first() {
+                    Some(Operand::LiteralBit32(v)) => Some(*v),
+                    _ => None,
+                })?;
+            let stride = module
+                .annotations
+                .iter()
+                .find_map(|a| match a.operands.as_slice() {
+                    [
+                        Operand::IdRef(t),
+                        Operand::Decoration(Decoration::ArrayStride),
+                        Operand::LiteralBit32(s),
+                    ] if *t == id => Some(*s),
+                    _ => None,
+                })
+                .or_else(|| type_size(module, offsets, idref(0)?))?;
+            Some(stride * len)
+        }
+        Op::TypeStruct => {
+            let members: Vec<u32> = ty
+                .operands
+                .iter()
+                .filter_map(|o| match o {
+                    Operand::IdRef(m) => Some(*m),
+                    _ => None,
+                })
+                .collect();
+            let offs = offsets.get(&id)?;
+            members
+                .iter()
+                .enumerate()
+                .map(|(k, &m)| {
+                    let off = offs.iter().find(|(mi, _)| *mi == k as u32)?.1;
+                    Some(off + type_size(module, offsets, m)?)
+                })
+                .try_fold(0u32, |acc, end| end.map(|e| acc.max(e)))
+        }
+        _ => None,
+    }
+}
+
+/// The set-0 bindings and push-constant size of a compute module. Only what the module uses is
+/// there: the optimiser removes a buffer no code reads.
+pub fn interface(spirv: &[u32]) -> Result<Interface> {
+    let module = load(spirv)?;
+    let mut binding: HashMap<u32, u32> = HashMap::new();
+    let mut set: HashMap<u32, u32> = HashMap::new();
+    let mut block: HashMap<u32, Decoration> = HashMap::new();
+    let mut offsets: HashMap<u32, Vec<(u32, u32)>> = HashMap::new();
+    for a in &module.annotations {
+        match (a.class.opcode, a.operands.as_slice()) {
+            (
+                Op::Decorate,
+                [
+                    Operand::IdRef(id),
+                    Operand::Decoration(Decoration::Binding),
+                    Operand::LiteralBit32(b),
+                ],
+            ) => {
+                binding.insert(*id, *b);
+            }
+            (
+                Op::Decorate,
+                [
+                    Operand::IdRef(id),
+                    Operand::Decoration(Decoration::DescriptorSet),
+                    Operand::LiteralBit32(s),
+                ],
+            ) => {
+                set.insert(*id, *s);
+            }
+            (
+                Op::Decorate,
+                [
+                    Operand::IdRef(id),
+                    Operand::Decoration(d @ (Decoration::Block | Decoration::BufferBlock)),
+                ],
+            ) => {
+                block.insert(*id, *d);
+            }
+            (
+                Op::MemberDecorate,
+                [
+                    Operand::IdRef(id),
+                    Operand::LiteralBit32(m),
+                    Operand::Decoration(Decoration::Offset),
+                    Operand::LiteralBit32(off),
+                ],
+            ) => offsets.entry(*id).or_default().push((*m, *off)),
+            _ => {}
+        }
+    }
+    // Pointer type id → (storage class, pointee).
+    let pointers: HashMap<u32, (StorageClass, u32)> = module
+        .types_global_values
+        .iter()
+        .filter(|i| i.class.opcode == Op::TypePointer)
+        .filter_map(|i| match (i.result_id, i.operands.as_slice()) {
+            (Some(id), [Operand::StorageClass(sc), Operand::IdRef(t)]) => Some((id, (*sc, *t))),
+            _ => None,
+        })
+        .collect();
+    let mut out = Interface::default();
+    for v in module
+        .types_global_values
+        .iter()
+        .filter(|i| i.class.opcode == Op::Variable)
+    {
+        let (Some(id), Some(ty)) = (v.result_id, v.result_type) else {
+            continue;
+        };
+        let Some(&(sc, pointee)) = pointers.get(&ty) else {
+            continue;
+        };
+        match sc {
+            StorageClass::PushConstant => {
+                out.push_size = type_size(&module, &offsets, pointee)
+                    .ok_or_else(|| bad("push-constant block of unknown size".into()))?;
+            }
+            StorageClass::StorageBuffer | StorageClass::Uniform => {
+                if set.get(&id).copied().unwrap_or(0) != 0 {
+                    return Err(bad(format!("variable {id} is outside descriptor set 0")));
+                }
+                let b = *binding
+                    .get(&id)
+                    .ok_or_else(|| bad(format!("buffer variable {id} has no binding")))?;
+                let kind = match (sc, block.get(&pointee)) {
+                    (StorageClass::Uniform, Some(Decoration::Block)) => Binding::Uniform,
+                    _ => Binding::Storage,
+                };
+                out.bindings.push((b, kind));
+            }
+            _ => {}
+        }
+    }
+    out.bindings.sort_by_key(|b| b.0);
+    Ok(out)
+}
+
+/// Names of the functions defined in a SPIR-V module (from its OpName debug names, so compile
+/// without the optimiser): what a variant's code actually contains.
+pub fn function_names(spirv: &[u32]) -> Result<Vec<String>> {
+    let module = load(spirv)?;
+    let funcs: std::collections::HashSet<u32> = module
+        .functions
+        .iter()
+        .filter_map(|f| f.def.as_ref()?.result_id)
+        .collect();
+    let mut names: Vec<String> = module
+        .debug_names
+        .iter()
+        .filter(|i| i.class.opcode == Op::Name)
+        .filter_map(|i| match (i.operands.first(), i.operands.get(1)) {
+            (Some(Operand::IdRef(id)), Some(Operand::LiteralString(n))) if funcs.contains(id) => {
+                // glslang mangles as name(args: keep the name.
+                Some(n.split('(').next().unwrap_or(n).to_string())
+            }
+            _ => None,
+        })
+        .collect();
+    names.sort();
+    names.dedup();
+    Ok(names)
+}
+
+/// Member offsets of every named struct in a SPIR-V module (OpMemberDecorate Offset), by name: what
+/// the layout tests compare with `offset_of!` on the Rust twins.
+pub fn struct_offsets(spirv: &[u32]) -> Result<HashMap<String, Vec<u32>>> {
+    let module = load(spirv)?;
+    let mut names = HashMap::new();
+    for i in &module.debug_names {
+        if let (Op::Name, Some(Operand::IdRef(id)), Some(Operand::LiteralString(n))) =
+            (i.class.opcode, i.operands.first(), i.operands.get(1))
+        {
+            names.insert(*id, n.clone());
+        }
+    }
+    let mut offsets: HashMap<u32, Vec<(u32, u32)>> = HashMap::new();
+    for a in &module.annotations {
+        if let (
+            Op::MemberDecorate,
+            [
+                Operand::IdRef(id),
+                Operand::LiteralBit32(m),
+                Operand::Decoration(Decoration::Offset),
+                Operand::LiteralBit32(off),
+            ],
+        ) = (a.class.opcode, a.operands.as_slice())
+        {
+            offsets.entry(*id).or_default().push((*m, *off));
+        }
+    }
+    Ok(offsets
+        .into_iter()
+        .filter_map(|(id, mut v)| {
+            v.sort();
+            names
+                .get(&id)
+                .map(|n| (n.clone(), v.into_iter().map(|x| x.1).collect()))
+        })
+        .collect())
+}

@@ -1,0 +1,401 @@
+//! Views as direction lists: slices along any two grid axes, the Rusinkiewicz (θh, θd) slice that
+//! BRDF Explorer shows, and a lit sphere with its shading; each maps the evaluated values onto an
+//! image.
+
+use glam::DVec3;
+
+use crate::error::{Error, Result};
+use crate::grid::{Grid, RoughValue, RoughnessKind, cos_sin_deg, rough_values};
+
+/// cos/sin of θi, θo and of the relative azimuth φ for a pair of unit vectors in the local frame
+/// (z = normal), as the 6-float record the point-list kernel reads. φ is undefined when either
+/// direction is on the normal: then cos φ = 1, sin φ = 0 (the BRDF does not depend on it there).
+pub fn record(wi: DVec3, wo: DVec3) -> [f64; 6] {
+    let si = (wi.x * wi.x + wi.y * wi.y).sqrt();
+    let so = (wo.x * wo.x + wo.y * wo.y).sqrt();
+    let (cp, sp) = if si > 0.0 && so > 0.0 {
+        let c = (wi.x * wo.x + wi.y * wo.y) / (si * so);
+        let s = (wi.x * wo.y - wi.y * wo.x) / (si * so);
+        let n = (c * c + s * s).sqrt();
+        (c / n, s / n)
+    } else {
+        (1.0, 0.0)
+    };
+    [wi.z, si, wo.z, so, cp, sp]
+}
+
+/// The (ωi, ωo) pair of Rusinkiewicz coordinates (θh, θd, φd in radians, φh = 0), as in the MERL
+/// reader: ωi is the difference vector rotated by θh about y; ωo its mirror about h.
+pub fn rusinkiewicz(theta_h: f64, theta_d: f64, phi_d: f64) -> (DVec3, DVec3) {
+    let d = DVec3::new(
+        theta_d.sin() * phi_d.cos(),
+        theta_d.sin() * phi_d.sin(),
+        theta_d.cos(),
+    );
+    let (s, c) = theta_h.sin_cos();
+    // Rotation about y by θh maps the half-frame z axis to h = (sin θh, 0, cos θh).
+    let wi = DVec3::new(c * d.x + s * d.z, d.y, -s * d.x + c * d.z);
+    let h = DVec3::new(s, 0.0, c);
+    let wo = 2.0 * wi.dot(h) * h - wi;
+    (wi, wo)
+}
+
+/// Points of a (θh, θd) slice at fixed φd: `nh` columns of θh in [0, 90°] and `nd` rows of θd in
+/// [0, 90°], endpoints included, row-major (row = θd). θh uses MERL's square-root spacing when
+/// `sqrt_h` (θh = 90° (k/(n-1))²), which resolves the specular peak.
+pub fn rusinkiewicz_points(nh: usize, nd: usize, phi_d_deg: f64, sqrt_h: bool) -> Result<Vec<f32>> {
+    if nh < 2 || nd < 2 {
+        return Err(Error::invalid(
+            "a Rusinkiewicz slice needs at least 2 samples per axis",
+        ));
+    }
+    let mut out = Vec::with_capacity(nh * nd * 6);
+    for j in 0..nd {
+        let td = std::f64::consts::FRAC_PI_2 * j as f64 / (nd - 1) as f64;
+        for i in 0..nh {
+            let u = i as f64 / (nh - 1) as f64;
+            let th = std::f64::consts::FRAC_PI_2 * if sqrt_h { u * u } else { u };
+            let (wi, wo) = rusinkiewicz(th, td, phi_d_deg.to_radians());
+            out.extend(record(wi, wo).map(|x| x as f32));
+        }
+    }
+    Ok(out)
+}
+
+/// A lit sphere seen by an orthographic camera on +z: for each pixel on the disc, the record of
+/// (light, view) in the surface's local frame, and n·l; pixels off the disc or unlit get None.
+pub fn sphere_points(
+    size: usize,
+    light_theta_deg: f64,
+    light_phi_deg: f64,
+) -> Vec<Option<([f64; 6], f64)>> {
+    let (lt, lp) = (light_theta_deg.to_radians(), light_phi_deg.to_radians());
+    let light = DVec3::new(lt.sin() * lp.cos(), lt.sin() * lp.sin(), lt.cos());
+    let view = DVec3::Z;
+    let mut out = Vec::with_capacity(size * size);
+    for py in 0..size {
+        for px in 0..size {
+            let x = (px as f64 + 0.5) / size as f64 * 2.0 - 1.0;
+            let y = 1.0 - (py as f64 + 0.5) / size as f64 * 2.0;
+            let r2 = x * x + y * y;
+            if r2 >= 1.0 {
+                out.push(None);
+                continue;
+            }
+            let n = DVec3::new(x, y, (1.0 - r2).sqrt());
+            let t = n.any_orthonormal_vector();
+            let b = n.cross(t);
+            let to_local = |w: DVec3| DVec3::new(w.dot(t), w.dot(b), w.dot(n));
+            let (l, v) = (to_local(light), to_local(view));
+            if l.z <= 0.0 {
+                out.push(None);
+                continue;
+            }
+            out.push(Some((record(l, v), l.z)));
+        }
+    }
+    out
+}
+
+/// One of a slice's four grid axes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SliceAxis {
+    /// θi, degrees.
+    ThetaI,
+    /// θo, degrees.
+    ThetaO,
+    /// φ, degrees.
+    Phi,
+    /// Perceptual roughness r (or α on an α grid).
+    Roughness,
+}
+
+impl SliceAxis {
+    fn index(self) -> usize {
+        self as usize
+    }
+
+    /// The name `parse` reads.
+    pub fn name(self) -> &'static str {
+        ["theta-i", "theta-o", "phi", "roughness"][self.index()]
+    }
+}
+
+impl std::str::FromStr for SliceAxis {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<SliceAxis> {
+        match s.trim() {
+            "theta-i" | "theta_i" => Ok(SliceAxis::ThetaI),
+            "theta-o" | "theta_o" => Ok(SliceAxis::ThetaO),
+            "phi" => Ok(SliceAxis::Phi),
+            "roughness" => Ok(SliceAxis::Roughness),
+            _ => Err(Error::invalid(format!(
+                "unknown axis `{s}`; axes: theta-i, theta-o, phi, roughness"
+            ))),
+        }
+    }
+}
+
+/// The fixed values of the axes a slice does not show: θi, θo, φ in degrees and roughness r.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fixed(pub [f64; 4]);
+
+impl Default for Fixed {
+    /// θi = 45°, θo = 45°, φ = 180° (the mirror plane), r = 0.5.
+    fn default() -> Fixed {
+        Fixed([45.0, 45.0, 180.0, 0.5])
+    }
+}
+
+impl Fixed {
+    /// Sets one axis from `AXIS=VALUE`.
+    ///
+    /// ```
+    /// let mut f = vkbrdf::views::Fixed::default();
+    /// f.set("theta-i=60").unwrap();
+    /// assert_eq!(f.0[0], 60.0);
+    /// assert!(f.set("theta-i=abc").is_err() && f.set("psi=1").is_err());
+    /// ```
+    pub fn set(&mut self, spec: &str) -> Result<()> {
+        let (k, v) = spec
+            .split_once('=')
+            .ok_or_else(|| Error::invalid(format!("--fix `{spec}` is not AXIS=VALUE")))?;
+        let v: f64 = v
+            .trim()
+            .parse()
+            .ok()
+            .filter(|v: &f64| v.is_finite())
+            .ok_or_else(|| Error::invalid(format!("--fix {k}: `{v}` is not a number")))?;
+        self.0[k.parse::<SliceAxis>()?.index()] = v;
+        Ok(())
+    }
+}
+
+/// A 2-D view as a list of direction pairs: its records, the roughness values they are evaluated
+/// at, the image size, and how the `[roughness][points][3]` values map onto the image.
+#[derive(Clone, Debug)]
+pub struct SlicePlan {
+    /// 6 floats per direction pair (cos/sin θi, θo, φ).
+    pub points: Vec<f32>,
+    /// Roughness values evaluated.
+    pub rough: Vec<RoughValue>,
+    /// Image width.
+    pub width: usize,
+    /// Image height.
+    pub height: usize,
+    /// Which image axis the roughness runs along, if one does.
+    pub rough_axis: Option<SliceAxisRole>,
+    /// The EXR `axes` attribute: what x and y are.
+    pub axes: String,
+}
+
+/// Whether the roughness axis is the image's x or y.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SliceAxisRole {
+    /// Across.
+    X,
+    /// Upwards.
+    Y,
+}
+
+impl SlicePlan {
+    /// The Rusinkiewicz (θh across, θd up) slice of `size` × `size` at φd and roughness r, as BRDF
+    /// Explorer shows it.
+    pub fn rusinkiewicz(size: usize, phi_d_deg: f64, r: f64) -> Result<SlicePlan> {
+        if !phi_d_deg.is_finite() {
+            return Err(Error::invalid("--phi-d must be a finite angle in degrees"));
+        }
+        Ok(SlicePlan {
+            points: rusinkiewicz_points(size, size, phi_d_deg, true)?,
+            rough: rough_values(&[r], false),
+            width: size,
+            height: size,
+            rough_axis: None,
+            axes: format!(
+                "x = theta_h in [0, 90] deg with MERL's square-root spacing (theta_h = 90 (k/(n-1))^2); y = theta_d in [0, 90] deg, bottom row 0; phi_d = {phi_d_deg} deg; r = {r}"
+            ),
+        })
+    }
+
+    /// A slice of `grid` along axes `x` and `y` (their samples come from the grid), the other axes
+    /// at `fixed`. One record per (x, y) for the angle axes; roughness varies through the
+    /// roughness table.
+    pub fn axes(grid: &Grid, x: SliceAxis, y: SliceAxis, fixed: Fixed) -> Result<SlicePlan> {
+        if x == y {
+            return Err(Error::invalid("--x and --y must be different axes"));
+        }
+        let f = fixed.0;
+        if !(0.0..=90.0).contains(&f[0])
+            || !(0.0..=90.0).contains(&f[1])
+            || !(0.0..=1.0).contains(&f[3])
+        {
+            return Err(Error::invalid(
+                "--fix values out of range (theta in 0..90 degrees, roughness in 0..1)",
+            ));
+        }
+        let axis_vals = |a: SliceAxis| -> Vec<f64> {
+            match a {
+                SliceAxis::ThetaI => grid.theta_i.values(),
+                SliceAxis::ThetaO => grid.theta_o.values(),
+                SliceAxis::Phi => grid.phi.values(),
+                SliceAxis::Roughness => grid.roughness.iter().map(|r| r.r).collect(),
+            }
+        };
+        let (xs, ys) = (axis_vals(x), axis_vals(y));
+        let rough_axis = match (x, y) {
+            (SliceAxis::Roughness, _) => Some(SliceAxisRole::X),
+            (_, SliceAxis::Roughness) => Some(SliceAxisRole::Y),
+            _ => None,
+        };
+        let alphas: Vec<f64> = if rough_axis.is_some() {
+            grid.roughness.iter().map(|r| r.alpha).collect()
+        } else if grid.roughness_kind == RoughnessKind::Alpha {
+            vec![f[3]]
+        } else {
+            vec![f[3] * f[3]]
+        };
+        let (w, h) = (xs.len(), ys.len());
+        let nx = if x == SliceAxis::Roughness { 1 } else { w };
+        let ny = if y == SliceAxis::Roughness { 1 } else { h };
+        let mut points = Vec::with_capacity(nx * ny * 6);
+        for &yv in ys.iter().take(ny) {
+            for &xv in xs.iter().take(nx) {
+                let mut c = f;
+                if x != SliceAxis::Roughness {
+                    c[x.index()] = xv;
+                }
+                if y != SliceAxis::Roughness {
+                    c[y.index()] = yv;
+                }
+                let (cti, sti) = cos_sin_deg(c[0]);
+                let (cto, sto) = cos_sin_deg(c[1]);
+                let (cp, sp) = cos_sin_deg(c[2]);
+                points.extend([cti, sti, cto, sto, cp, sp].map(|v| v as f32));
+            }
+        }
+        Ok(SlicePlan {
+            points,
+            rough: rough_values(&alphas, true),
+            width: w,
+            height: h,
+            rough_axis,
+            axes: format!(
+                "x = {} ({} samples {:?}..{:?}), y = {} (bottom row = first sample), fixed theta_i={} theta_o={} phi={} r={}",
+                x.name(),
+                w,
+                xs.first(),
+                xs.last(),
+                y.name(),
+                f[0],
+                f[1],
+                f[2],
+                f[3]
+            ),
+        })
+    }
+
+    /// Direction pairs in the plan.
+    pub fn pairs(&self) -> usize {
+        self.points.len() / 6
+    }
+
+    /// Arranges values in the evaluation's layout (`[roughness][pairs][3]`, read through `value`)
+    /// into RGB image rows. Row 0 is the top of the image: the last y sample (y grows upwards, as
+    /// in a plot and in BRDF Explorer's image slice).
+    pub fn image(&self, value: impl Fn(usize) -> f32) -> Vec<f32> {
+        let (w, h, n) = (self.width, self.height, self.pairs());
+        let mut img = vec![0f32; w * h * 3];
+        for j in 0..h {
+            for i in 0..w {
+                let (ri, pi) = match self.rough_axis {
+                    Some(SliceAxisRole::X) => (i, j),
+                    Some(SliceAxisRole::Y) => (j, i),
+                    None => (0, j * w + i),
+                };
+                let row = h - 1 - j;
+                for c in 0..3 {
+                    img[(row * w + i) * 3 + c] = value((ri * n + pi) * 3 + c);
+                }
+            }
+        }
+        img
+    }
+}
+
+/// The sphere's direction records (6 floats per pixel; off-disc and unlit pixels get a harmless
+/// normal-incidence record whose value is never shown).
+pub fn sphere_records(px: &[Option<([f64; 6], f64)>]) -> Vec<f32> {
+    px.iter()
+        .flat_map(|p| {
+            p.map_or([0.0, 1.0, 1.0, 0.0, 1.0, 0.0], |(rec, _)| rec)
+                .map(|x| x as f32)
+        })
+        .collect()
+}
+
+/// Shades a sphere from its f_r values (`[pixel][3]`): L_o = f_r E n·l with irradiance E = π, so a
+/// white Lambertian facing the light has radiance 1; pixels off the disc or unlit are black.
+pub fn shade_sphere(px: &[Option<([f64; 6], f64)>], values: &[f32]) -> Vec<f32> {
+    let mut img = vec![0f32; px.len() * 3];
+    for (i, p) in px.iter().enumerate() {
+        if let Some((_, nl)) = p {
+            for c in 0..3 {
+                img[i * 3 + c] = values[i * 3 + c] * std::f32::consts::PI * *nl as f32;
+            }
+        }
+    }
+    img
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn rusinkiewicz_round_trip() {
+        let (wi, wo) = rusinkiewicz(0.3, 0.7, 1.1);
+        let h = (wi + wo).normalize();
+        assert!((h.z - 0.3f64.cos()).abs() < 1e-12);
+        assert!((wi.dot(h) - 0.7f64.cos()).abs() < 1e-12);
+        assert!((wi.length() - 1.0).abs() < 1e-12 && (wo.length() - 1.0).abs() < 1e-12);
+    }
+    #[test]
+    fn record_azimuth() {
+        let wi = DVec3::new(0.6, 0.0, 0.8);
+        let wo = DVec3::new(-0.6, 0.0, 0.8);
+        let r = record(wi, wo);
+        assert!((r[4] + 1.0).abs() < 1e-12, "mirror plane is φ = 180°");
+    }
+
+    #[test]
+    fn an_axis_slice_puts_the_last_y_sample_on_top() {
+        let grid = Grid::parse("0:90:3", "0:90:4", "0:360:5", "0.5").unwrap();
+        let p =
+            SlicePlan::axes(&grid, SliceAxis::ThetaO, SliceAxis::Phi, Fixed::default()).unwrap();
+        assert_eq!((p.width, p.height, p.pairs()), (4, 5, 20));
+        // Value k is the index itself: the top-left pixel is the first x of the last y row.
+        let img = p.image(|k| k as f32);
+        assert_eq!(img[0], (4 * 4 * 3) as f32);
+        let r = SlicePlan::axes(
+            &grid,
+            SliceAxis::Roughness,
+            SliceAxis::Phi,
+            Fixed::default(),
+        )
+        .unwrap();
+        assert_eq!(
+            (r.width, r.pairs(), r.rough_axis),
+            (1, 5, Some(SliceAxisRole::X))
+        );
+        assert!(SlicePlan::axes(&grid, SliceAxis::Phi, SliceAxis::Phi, Fixed::default()).is_err());
+    }
+
+    #[test]
+    fn a_sphere_is_lit_by_pi_n_dot_l() {
+        let px = sphere_points(8, 0.0, 0.0);
+        let vals = vec![1.0 / std::f32::consts::PI; px.len() * 3];
+        let img = shade_sphere(&px, &vals);
+        let lit: Vec<f32> = img.chunks(3).map(|c| c[0]).filter(|&v| v > 0.0).collect();
+        assert!(lit.iter().all(|&v| v <= 1.0 + 1e-6) && lit.iter().any(|&v| v > 0.9));
+        assert_eq!(sphere_records(&px).len(), px.len() * 6);
+    }
+}
