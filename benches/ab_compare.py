@@ -4,8 +4,9 @@
 On a shared machine one figure can move by 2x within minutes, so a single A-then-B comparison says
 little. This runs N pairs, swapping the order in every other pair (A B, B A, A B, ...) so that
 drift falls on both sides alike, and reports per model: each side's median kernel rate and roofline
-fraction, the median and range of the per-pair ratio B/A, and in how many pairs B was faster. It is
-the protocol behind benches/NOTES.md's A/B figures.
+fraction, the median and range of the per-pair ratio B/A, and in how many pairs B was faster; and
+the same ratio for the end to end into a reused device array (in place). It is the protocol behind
+benches/NOTES.md's A/B figures.
 
 A side is the command that starts vkbrdf. The defaults compare the system's lavapipe with Mesa 26
 from `cargo xtask mesa-runtime` (fetched first if missing); two builds compare the same way:
@@ -52,6 +53,10 @@ def summary(pairs):
         ra = [r["gpu_evals_per_s"] for r in a]
         rb = [r["gpu_evals_per_s"] for r in b]
         ratio = [y / x for x, y in zip(ra, rb)]
+        # End to end into a reused device array (the kernel writes in place): what a sweep sees.
+        ia = [r["gpu_end_to_end_reused_evals_per_s"] for r in a]
+        ib = [r["gpu_end_to_end_reused_evals_per_s"] for r in b]
+        in_place = [y / x for x, y in zip(ia, ib)]
         out[model] = {
             "a_driver": a[0]["driver"],
             "b_driver": b[0]["driver"],
@@ -64,6 +69,12 @@ def summary(pairs):
             "ratio_b_over_a": ratio,
             "ratio_median": statistics.median(ratio),
             "b_faster": sum(1 for q in ratio if q > 1.0),
+            "a_in_place_evals_per_s": ia,
+            "b_in_place_evals_per_s": ib,
+            "a_in_place_median": statistics.median(ia),
+            "b_in_place_median": statistics.median(ib),
+            "in_place_ratio_b_over_a": in_place,
+            "in_place_ratio_median": statistics.median(in_place),
             "pairs": len(pairs),
         }
     return out
@@ -113,6 +124,11 @@ def main():
         print(f"{m:<20} {r['a_median']:>11.3e} {r['b_median']:>11.3e} {r['ratio_median']:>6.2f}"
               f" {lo:>5.2f}–{hi:<5.2f} {r['b_faster']:>4}/{r['pairs']:<4}"
               f" {r['a_fraction_median']:>7.2f} / {r['b_fraction_median']:.2f}")
+    print(f"{'model':<20} {'A in place':>11} {'B in place':>11} {'B/A':>6} {'range':>11}")
+    for m, r in s.items():
+        q = r["in_place_ratio_b_over_a"]
+        print(f"{m:<20} {r['a_in_place_median']:>11.3e} {r['b_in_place_median']:>11.3e}"
+              f" {r['in_place_ratio_median']:>6.2f} {min(q):>5.2f}–{max(q):<5.2f}")
     if args.json:
         tmp = args.json + ".partial"
         with open(tmp, "w") as f:

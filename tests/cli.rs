@@ -627,6 +627,19 @@ fn ab_compare_alternates_and_reports_ratios() {
                 "{m} pair {i}"
             );
         }
+        // The in-place end to end is compared the same way, from its own figures.
+        let (ia, ib) = (
+            r["a_in_place_evals_per_s"].as_array().unwrap(),
+            r["b_in_place_evals_per_s"].as_array().unwrap(),
+        );
+        let iq = r["in_place_ratio_b_over_a"].as_array().unwrap();
+        for i in 0..2 {
+            let want = ib[i].as_f64().unwrap() / ia[i].as_f64().unwrap();
+            assert!(
+                (iq[i].as_f64().unwrap() - want).abs() < 1e-12 * want,
+                "{m} in place, pair {i}"
+            );
+        }
         assert_eq!(r["pairs"], 2);
         assert!(r["b_faster"].as_u64().unwrap() <= 2);
     }

@@ -1,7 +1,6 @@
 //! `vkbrdf bench`: throughput of every backend side by side, and the fraction of the device's
 //! roofline each model reaches.
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Result, bail};
@@ -9,7 +8,7 @@ use clap::Args;
 
 use vkbrdf::model::PRESETS;
 
-use super::{DeviceArgs, GridArgs, GridDefaults, build_model, check_outputs};
+use super::{DeviceArgs, GridArgs, GridDefaults, ReportArgs, build_model, check_outputs};
 
 /// The bench grid: 90 × 90 × 180 × 16 = 23.3M points.
 const BENCH_GRID: GridDefaults = GridDefaults {
@@ -33,12 +32,8 @@ pub struct BenchArgs {
     /// Timed runs per figure (after one warm-up); medians are reported.
     #[arg(long, default_value_t = 3)]
     runs: usize,
-    /// Write the reports as JSON.
-    #[arg(long)]
-    json: Option<PathBuf>,
-    /// Bar chart of the table (.png or .svg).
-    #[arg(long)]
-    plot: Option<PathBuf>,
+    #[command(flatten)]
+    r: ReportArgs,
     #[command(flatten)]
     d: DeviceArgs,
 }
@@ -46,7 +41,7 @@ pub struct BenchArgs {
 /// Runs the command.
 pub fn run(a: &BenchArgs) -> Result<ExitCode> {
     let g = a.g.build(&BENCH_GRID)?;
-    check_outputs(a.json.iter().chain(&a.plot))?;
+    check_outputs(a.r.json.iter().chain(&a.r.plot))?;
     if !(1..=100).contains(&a.runs) {
         bail!("--runs must be in 1..=100");
     }
@@ -111,10 +106,10 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode> {
             .collect();
         println!("gpu kernel/s over the {runs} runs: {}", spread.join(", "));
     }
-    if let Some(p) = &a.json {
+    if let Some(p) = &a.r.json {
         vkbrdf::io::write_json(p, &reps)?;
     }
-    if let Some(p) = &a.plot {
+    if let Some(p) = &a.r.plot {
         vkbrdf::plot::bench_plot(p, &reps)?;
     }
     Ok(ExitCode::SUCCESS)

@@ -1,7 +1,6 @@
 //! `vkbrdf check`: the physical checks on the device: positivity census, reciprocity, and the white
 //! furnace (directional albedo with its error bar).
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Result, bail};
@@ -10,7 +9,7 @@ use clap::Args;
 use vkbrdf::analysis::physics::{Sampling, check};
 
 use super::print::print_check;
-use super::{DeviceArgs, EVAL_GRID, GridArgs, ModelArgs, check_outputs, verdict};
+use super::{DeviceArgs, EVAL_GRID, GridArgs, ModelArgs, ReportArgs, check_outputs, verdict};
 
 /// Physical checks on the GPU: positivity census, reciprocity, white furnace (directional albedo).
 #[derive(Args, Debug)]
@@ -25,12 +24,8 @@ pub struct CheckArgs {
     /// Independently scrambled replicas (the error estimate's sample count).
     #[arg(long, default_value_t = 16)]
     replicas: u32,
-    /// Write the report as JSON.
-    #[arg(long)]
-    json: Option<PathBuf>,
-    /// Plot E(mu) per roughness with error bars (.png or .svg).
-    #[arg(long)]
-    plot: Option<PathBuf>,
+    #[command(flatten)]
+    r: ReportArgs,
     #[command(flatten)]
     d: DeviceArgs,
 }
@@ -39,7 +34,7 @@ pub struct CheckArgs {
 pub fn run(a: &CheckArgs) -> Result<ExitCode> {
     let model = a.m.build()?;
     let grid = a.g.build(&EVAL_GRID)?;
-    check_outputs(a.json.iter().chain(&a.plot))?;
+    check_outputs(a.r.json.iter().chain(&a.r.plot))?;
     if a.replicas < 2 || a.samples < a.replicas || a.samples > (1 << 26) {
         bail!("--replicas must be at least 2 and --samples between --replicas and 2^26");
     }
@@ -51,10 +46,10 @@ pub fn run(a: &CheckArgs) -> Result<ExitCode> {
     };
     let rep = check(&ev, &ev.prepare(&model)?, &grid, s)?;
     print_check(&rep);
-    if let Some(j) = &a.json {
+    if let Some(j) = &a.r.json {
         vkbrdf::io::write_json(j, &rep)?;
     }
-    if let Some(p) = &a.plot {
+    if let Some(p) = &a.r.plot {
         vkbrdf::plot::albedo_plot(p, &rep)?;
     }
     Ok(verdict(rep.pass))

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::Args;
 
-use super::{DeviceArgs, GridArgs, GridDefaults, check_outputs};
+use super::{DeviceArgs, GridArgs, GridDefaults, ReportArgs, check_outputs};
 
 /// The cost report's grid: 31 × 31 × 61 × 8.
 const COST_GRID: GridDefaults = GridDefaults {
@@ -25,15 +25,11 @@ pub struct CostArgs {
     /// Smaller table and sample-count sweeps.
     #[arg(long)]
     quick: bool,
-    /// Write the rows as JSON.
-    #[arg(long)]
-    json: Option<PathBuf>,
+    #[command(flatten)]
+    r: ReportArgs,
     /// Write the Markdown table to a file (it is printed either way).
     #[arg(long)]
     md: Option<PathBuf>,
-    /// Pareto plot of error against time (.png or .svg).
-    #[arg(long)]
-    plot: Option<PathBuf>,
     #[command(flatten)]
     d: DeviceArgs,
 }
@@ -41,7 +37,7 @@ pub struct CostArgs {
 /// Runs the command.
 pub fn run(a: &CostArgs) -> Result<ExitCode> {
     let g = a.g.build(&COST_GRID)?;
-    check_outputs(a.json.iter().chain(&a.md).chain(&a.plot))?;
+    check_outputs(a.r.json.iter().chain(&a.md).chain(&a.r.plot))?;
     let ev = a.d.open()?;
     let rows = vkbrdf::analysis::cost::report(&ev, &g, a.quick)?;
     let table = vkbrdf::analysis::cost::markdown(&rows);
@@ -50,13 +46,13 @@ pub fn run(a: &CostArgs) -> Result<ExitCode> {
         ev.device().name,
         g.points()
     );
-    if let Some(p) = &a.json {
+    if let Some(p) = &a.r.json {
         vkbrdf::io::write_json(p, &rows)?;
     }
     if let Some(p) = &a.md {
         vkbrdf::io::write_bytes(p, table.as_bytes())?;
     }
-    if let Some(p) = &a.plot {
+    if let Some(p) = &a.r.plot {
         vkbrdf::plot::cost_plot(p, &rows)?;
     }
     Ok(ExitCode::SUCCESS)

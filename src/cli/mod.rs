@@ -121,6 +121,36 @@ impl GridArgs {
     }
 }
 
+/// The report outputs of `check`, `bench` and `cost`.
+#[derive(Args, Clone, Debug)]
+pub struct ReportArgs {
+    /// Write the report as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Plot the report (.png or .svg): E(mu) with error bars for check, bars for bench, error
+    /// against time and flops for cost.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
+
+/// The image outputs of `slice` and `sphere`.
+#[derive(Args, Clone, Debug)]
+pub struct ImageArgs {
+    /// Output .exr (a sphere may be written as .png alone).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Also write a tone-mapped PNG preview here.
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+}
+
+impl ImageArgs {
+    /// Checks both paths before any work.
+    pub fn check(&self) -> Result<()> {
+        check_outputs(std::iter::once(&self.out).chain(&self.png))
+    }
+}
+
 /// The device flag.
 #[derive(Args, Clone, Debug)]
 pub struct DeviceArgs {

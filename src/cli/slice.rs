@@ -15,7 +15,7 @@ use vkbrdf::model::{Output, TermEnum};
 use vkbrdf::views::{Fixed, SliceAxis, SlicePlan};
 use vkbrdf::{Evaluator, Material};
 
-use super::{DeviceArgs, EVAL_GRID, GridArgs, ModelArgs, check_outputs};
+use super::{DeviceArgs, EVAL_GRID, GridArgs, ImageArgs, ModelArgs};
 
 /// Write a 2-D slice as EXR (any two axes, or the Rusinkiewicz (θh, θd) slice).
 #[derive(Args, Debug)]
@@ -49,12 +49,8 @@ pub struct SliceArgs {
     /// Add layers cpu.* (f64 reference) and diff.* (|gpu - cpu|).
     #[arg(long)]
     layers: bool,
-    /// Output .exr.
-    #[arg(long)]
-    out: PathBuf,
-    /// Also write a tone-mapped PNG preview.
-    #[arg(long)]
-    png: Option<PathBuf>,
+    #[command(flatten)]
+    o: ImageArgs,
     #[command(flatten)]
     d: DeviceArgs,
 }
@@ -67,7 +63,7 @@ pub fn run(a: &SliceArgs) -> Result<ExitCode> {
         None => Output::Brdf,
     };
     model.variant_key().with_output(output)?;
-    check_outputs(std::iter::once(&a.out).chain(&a.png))?;
+    a.o.check()?;
     let mut fixed = Fixed::default();
     for f in &a.fix {
         fixed.set(f)?;
@@ -80,7 +76,15 @@ pub fn run(a: &SliceArgs) -> Result<ExitCode> {
     };
     let ev = a.d.open()?;
     let m = ev.prepare(&model)?;
-    write_slice(&ev, &m, &plan, output, a.layers, &a.out, a.png.as_deref())?;
+    write_slice(
+        &ev,
+        &m,
+        &plan,
+        output,
+        a.layers,
+        &a.o.out,
+        a.o.png.as_deref(),
+    )?;
     Ok(ExitCode::SUCCESS)
 }
 

@@ -1,6 +1,6 @@
 //! `vkbrdf sphere`: a sphere lit by one directional light, as EXR and/or PNG.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::ExitCode;
 
 use anyhow::{Result, bail};
@@ -12,7 +12,7 @@ use vkbrdf::io::png;
 use vkbrdf::views::{shade_sphere, sphere_points, sphere_records};
 use vkbrdf::{Evaluator, Material};
 
-use super::{DeviceArgs, ModelArgs, check_outputs};
+use super::{DeviceArgs, ImageArgs, ModelArgs};
 
 /// Render a sphere lit by one directional light (EXR and/or PNG).
 #[derive(Args, Debug)]
@@ -31,12 +31,8 @@ pub struct SphereArgs {
     /// Image size in pixels.
     #[arg(long, default_value_t = 256)]
     size: usize,
-    /// Output .exr or .png (both written when the other is given with --png).
-    #[arg(long)]
-    out: PathBuf,
-    /// Also write a tone-mapped PNG here.
-    #[arg(long)]
-    png: Option<PathBuf>,
+    #[command(flatten)]
+    o: ImageArgs,
     #[command(flatten)]
     d: DeviceArgs,
 }
@@ -78,10 +74,10 @@ pub fn run(a: &SphereArgs) -> Result<ExitCode> {
         size: a.size,
     };
     view.check()?;
-    check_outputs(std::iter::once(&a.out).chain(&a.png))?;
+    a.o.check()?;
     let ev = a.d.open()?;
     let m = ev.prepare(&model)?;
-    render(&ev, &m, &view, &a.out, a.png.as_deref())?;
+    render(&ev, &m, &view, &a.o.out, a.o.png.as_deref())?;
     Ok(ExitCode::SUCCESS)
 }
 

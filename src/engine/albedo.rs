@@ -139,9 +139,19 @@ pub fn albedo_gpu(
         )?;
         raw.extend_from_slice(bytemuck::cast_slice(&obuf.read()?[..count * 16]));
     }
-    let norm = f64::from(per * parts);
-    let out: Vec<[f64; 3]> = raw
-        .chunks(parts as usize)
+    let replicas = replica_means(&raw, parts, f64::from(per * parts));
+    Ok(rows(
+        &replicas,
+        s.replicas as usize,
+        rough,
+        theta_o_deg,
+        &mus,
+    ))
+}
+
+/// Each replica's mean per channel from its parts' partial sums (`norm` samples each).
+fn replica_means(raw: &[[f32; 4]], parts: u32, norm: f64) -> Vec<[f64; 3]> {
+    raw.chunks(parts as usize)
         .map(|c| {
             let mut m = [0.0f64; 3];
             for p in c {
@@ -151,12 +161,22 @@ pub fn albedo_gpu(
             }
             m.map(|x| x / norm)
         })
-        .collect();
-    let k = s.replicas as usize;
+        .collect()
+}
+
+/// One row per (roughness, θo): the mean of the `k` replicas and its standard error (their spread
+/// over √k).
+fn rows(
+    replicas: &[[f64; 3]],
+    k: usize,
+    rough: &[RoughValue],
+    theta_o_deg: &[f64],
+    mus: &[[f32; 2]],
+) -> Vec<AlbedoRow> {
     let mut rows = Vec::new();
     for (j, rv) in rough.iter().enumerate() {
         for (i, &t) in theta_o_deg.iter().enumerate() {
-            let reps = &out[(j * mus.len() + i) * k..(j * mus.len() + i + 1) * k];
+            let reps = &replicas[(j * mus.len() + i) * k..(j * mus.len() + i + 1) * k];
             let mut mean = [0.0f64; 3];
             let mut err = [0.0f64; 3];
             for c in 0..3 {
@@ -175,5 +195,5 @@ pub fn albedo_gpu(
             });
         }
     }
-    Ok(rows)
+    rows
 }

@@ -2,8 +2,8 @@
 //! evaluated over a [`Grid`] or a list of direction pairs on the GPU (chunked dispatch, pipelines
 //! cached by the hash of their entry and preamble) or on the CPU twin (rayon, f32 or f64).
 //!
-//! Rooms: [`plan`] (pure planners), [`tuning`] (driver-specific choices), [`material`],
-//! [`options`], `run` (resolve → bind → plan → execute into a sink), [`cpu`] (the twin over a grid),
+//! Rooms: [`plan`] (pure planners), [`tuning`] (driver-specific choices), [`Material`],
+//! [`EvalOptions`], `run` (resolve → bind → plan → execute into a sink), [`cpu`] (the twin over a grid),
 //! [`albedo`] (the white-furnace integrator) and [`tables`] (the albedo tables it builds).
 
 pub mod albedo;
@@ -323,7 +323,7 @@ impl Evaluator {
 
     /// [`Evaluator::kernel`] with `bindings` buffers bound (more than the spec's, for eval.comp's
     /// extra output parts).
-    pub fn kernel_with(
+    pub(crate) fn kernel_with(
         &self,
         spec: &KernelSpec,
         preamble: &Preamble,
@@ -399,7 +399,7 @@ impl Evaluator {
     }
 
     /// The albedo-table buffer of a material (a 16-byte placeholder when its variant reads none).
-    pub fn lut_buffer(&self, m: &Material) -> Result<Buffer> {
+    pub(crate) fn lut_buffer(&self, m: &Material) -> Result<Buffer> {
         match m.table() {
             None => self.gpu.buffer(16, BufferUse::Upload, "no albedo table"),
             Some(t) => {

@@ -113,7 +113,7 @@ pub fn single_scatter(model: &Model) -> Model {
 }
 
 /// C = 1 - E on the table's nodes (`[n_alpha][n_mu]`), the complement formed in f64.
-pub fn table_values(ev: &Evaluator, model: &Model, spec: LutSpec) -> Result<Vec<f32>> {
+pub(crate) fn table_values(ev: &Evaluator, model: &Model, spec: LutSpec) -> Result<Vec<f32>> {
     if spec.n_mu < 2 || spec.n_alpha < 2 || spec.n_mu > 4096 || spec.n_alpha > 4096 {
         return Err(Error::invalid("albedo table sizes must be in 2..=4096"));
     }
@@ -146,7 +146,7 @@ pub fn table_values(ev: &Evaluator, model: &Model, spec: LutSpec) -> Result<Vec<
 }
 
 /// C_avg(α_j) = 2∫ C(μ) μ dμ = 1 - E_avg of the table's own interpolant along each α row.
-pub fn c_avg_rows(view: &LutView, alphas: &[f64]) -> Vec<f32> {
+pub(crate) fn c_avg_rows(view: &LutView, alphas: &[f64]) -> Vec<f32> {
     let n = 8192;
     alphas
         .iter()
@@ -216,7 +216,7 @@ pub fn build(ev: &Evaluator, model: &Model, spec: LutSpec) -> Result<LutView> {
 }
 
 /// The table a multiple-scattering model needs, at the default resolution.
-pub fn for_model(ev: &Evaluator, model: &Model) -> Result<LutView> {
+pub(crate) fn for_model(ev: &Evaluator, model: &Model) -> Result<LutView> {
     let k = model.variant_key();
     let key = format!("{}|{}|{}", k.ndf, k.geometry, model.gpu_params().gamma);
     let spec = LutSpec::default();
@@ -234,7 +234,7 @@ pub fn for_model(ev: &Evaluator, model: &Model) -> Result<LutView> {
 }
 
 /// The std430 bytes of `LutBuf` in shaders/brdf/lut.glsl.
-pub fn lut_bytes(t: &LutView) -> Vec<u8> {
+pub(crate) fn lut_bytes(t: &LutView) -> Vec<u8> {
     let mut b = Vec::with_capacity(48 + t.data.len() * 4);
     for x in [
         t.n_mu as u32,

@@ -300,6 +300,24 @@ pub fn difference_slice(
 mod tests {
     use super::*;
     #[test]
+    fn the_difference_slice_is_zero_where_merl_has_no_measurement() {
+        let mut table = Merl {
+            values: vec![0.5; 3 * N],
+        };
+        let p = index(10, 20, N_PD / 2);
+        table.values[p] = -1.0; // red unmeasured at (θh 10, θd 20)
+        let values = vec![0.75f32; 3 * N];
+        let s = difference_slice("m", "x.binary", &table, &values);
+        assert_eq!((s.width, s.height, s.layers.len()), (N_TH, N_TD, 3));
+        // Row 0 is the top: θd index N_TD − 1; pixel (10, 20) is row N_TD − 1 − 20.
+        let o = ((N_TD - 1 - 20) * N_TH + 10) * 3;
+        assert_eq!(s.layers[0].1[o], 0.0);
+        assert_eq!(s.layers[0].1[o + 1], 0.25);
+        assert_eq!(s.layers[1].1[o + 1], 0.5);
+        assert_eq!(s.layers[2].1[o + 1], 0.75);
+    }
+
+    #[test]
     fn indices_invert_the_sample_positions() {
         for i in 0..N_TH {
             assert_eq!(theta_h_index(theta_h(i) + 1e-12), i);

@@ -48,7 +48,7 @@ pub struct GridSpec {
 /// The `[budget]` table.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Budget {
+pub(crate) struct Budget {
     /// Accuracy budget: the largest relative error against the f64 reference an approximation may add.
     pub tolerance: Option<f64>,
 }
@@ -56,7 +56,7 @@ pub struct Budget {
 /// The `[outputs]` table.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Outputs {
+pub(crate) struct Outputs {
     /// Write each material's values as .npy with a JSON sidecar.
     #[serde(default = "yes")]
     pub npy: bool,
@@ -106,7 +106,7 @@ fn param_numbers(key: &str, v: &toml::Value) -> std::result::Result<Vec<f64>, St
 /// One `[[material]]`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct MaterialSpec {
+pub(crate) struct MaterialSpec {
     /// Name (used for output files).
     pub name: Spanned<String>,
     /// Preset or term spec.
@@ -119,7 +119,7 @@ pub struct MaterialSpec {
 /// The file as written.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct SceneFile {
+pub(crate) struct SceneFile {
     /// Grid.
     pub grid: Spanned<GridSpec>,
     /// Accuracy budget.

@@ -13,7 +13,7 @@ pub use reflect::{Interface, function_names, interface, struct_offsets};
 use crate::error::{Error, Result};
 
 /// Every shader source, by path relative to `shaders/`.
-pub const SOURCES: &[(&str, &str)] = &[
+pub(crate) const SOURCES: &[(&str, &str)] = &[
     (
         "brdf/common.glsl",
         include_str!("../../shaders/brdf/common.glsl"),
@@ -100,7 +100,7 @@ pub fn module_key(entry: &str, preamble: &Preamble, optimize: bool) -> u64 {
     ])
 }
 
-/// Compiles `entry` (a path in [`SOURCES`]) with `preamble` inserted after `#version`, through
+/// Compiles `entry` (a path of the embedded `shaders/` tree) with `preamble` inserted after `#version`, through
 /// `cache` when given; `label` names the variant in a compile error. Targets Vulkan 1.2 (1.3 would
 /// emit LocalSizeId, which needs maintenance4). The optimiser off keeps OpName debug names, which
 /// [`function_names`] reads.

@@ -32,50 +32,7 @@ impl Gpu {
         push: &[u8],
         groups: [u32; 3],
     ) -> Result<f64> {
-        if binds.len() != p.bindings as usize || push.len() > p.push_size.max(4) as usize {
-            return Err(Error::invalid(
-                "dispatch does not match its pipeline layout",
-            ));
-        }
-        for (i, b) in binds.iter().enumerate() {
-            if !self.owns(b.buffer) {
-                return Err(Error::invalid(format!(
-                    "binding {i} is a buffer of another device"
-                )));
-            }
-            let uniform =
-                descriptor_type(p.uniform_mask, i as u32) == vk::DescriptorType::UNIFORM_BUFFER;
-            let (kind, max) = if uniform {
-                ("uniform", self.info.max_uniform_buffer_range)
-            } else {
-                ("storage", self.info.max_storage_buffer_range)
-            };
-            if b.range > max {
-                return Err(Error::invalid(format!(
-                    "{kind} binding {i} is {} bytes, over the device's range of {max}",
-                    b.range
-                )));
-            }
-            let align = self.info.min_storage_buffer_offset_alignment.max(1);
-            if b.range == 0
-                || b.offset
-                    .checked_add(b.range)
-                    .is_none_or(|e| e > b.buffer.size)
-                || (!uniform && b.offset % align != 0)
-                || (uniform && b.offset != 0)
-            {
-                return Err(Error::invalid(format!(
-                    "{kind} binding {i}: bytes {}..+{} of a {}-byte buffer are not a valid binding",
-                    b.offset, b.range, b.buffer.size
-                )));
-            }
-        }
-        let max = self.info.max_workgroup_count_x;
-        if groups.iter().any(|&g| g == 0 || g > max) {
-            return Err(Error::invalid(format!(
-                "workgroup count {groups:?} outside the device limit 1..={max}"
-            )));
-        }
+        self.check_dispatch(p, binds, push, groups)?;
         let _turn = self
             .submit
             .lock()
@@ -179,6 +136,70 @@ impl Gpu {
             d.end_command_buffer(cmd)
                 .map_err(vkerr("vkEndCommandBuffer"))?;
         }
+        self.submit_and_wait(cmd)
+    }
+
+    /// Checks a dispatch against its pipeline layout and the device limits before anything is
+    /// recorded: every binding of this device, within its range and alignment, the push block within
+    /// its size, the workgroup counts within the limit.
+    fn check_dispatch(
+        &self,
+        p: &Pipeline,
+        binds: &[Bind<'_>],
+        push: &[u8],
+        groups: [u32; 3],
+    ) -> Result<()> {
+        if binds.len() != p.bindings as usize || push.len() > p.push_size.max(4) as usize {
+            return Err(Error::invalid(
+                "dispatch does not match its pipeline layout",
+            ));
+        }
+        for (i, b) in binds.iter().enumerate() {
+            if !self.owns(b.buffer) {
+                return Err(Error::invalid(format!(
+                    "binding {i} is a buffer of another device"
+                )));
+            }
+            let uniform =
+                descriptor_type(p.uniform_mask, i as u32) == vk::DescriptorType::UNIFORM_BUFFER;
+            let (kind, max) = if uniform {
+                ("uniform", self.info.max_uniform_buffer_range)
+            } else {
+                ("storage", self.info.max_storage_buffer_range)
+            };
+            if b.range > max {
+                return Err(Error::invalid(format!(
+                    "{kind} binding {i} is {} bytes, over the device's range of {max}",
+                    b.range
+                )));
+            }
+            let align = self.info.min_storage_buffer_offset_alignment.max(1);
+            if b.range == 0
+                || b.offset
+                    .checked_add(b.range)
+                    .is_none_or(|e| e > b.buffer.size)
+                || (!uniform && b.offset % align != 0)
+                || (uniform && b.offset != 0)
+            {
+                return Err(Error::invalid(format!(
+                    "{kind} binding {i}: bytes {}..+{} of a {}-byte buffer are not a valid binding",
+                    b.offset, b.range, b.buffer.size
+                )));
+            }
+        }
+        let max = self.info.max_workgroup_count_x;
+        if groups.iter().any(|&g| g == 0 || g > max) {
+            return Err(Error::invalid(format!(
+                "workgroup count {groups:?} outside the device limit 1..={max}"
+            )));
+        }
+        Ok(())
+    }
+
+    /// Submits the recorded command buffer, waits on the fence with the timeout, and returns the
+    /// kernel time (timestamps where the queue has them, else the wall time of submit + wait).
+    fn submit_and_wait(&self, cmd: vk::CommandBuffer) -> Result<f64> {
+        let d = &self.shared.device;
         let cmds = [cmd];
         let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
         let t0 = std::time::Instant::now();

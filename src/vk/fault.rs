@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 
 /// A point where a fault can be injected.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Fault {
+pub(crate) enum Fault {
     /// A buffer allocation.
     Alloc,
     /// A queue submission.
