@@ -155,7 +155,18 @@ pub struct RoughValue {
     pub alpha_eval: f64,
 }
 
-/// Parses `0.1,0.5,1` or `START:END:COUNT` (endpoints included).
+/// Most roughness values one grid holds: their f32 table (16 bytes each) stays far within a
+/// storage buffer's binding range, and the list is bounded before it is allocated.
+pub const MAX_ROUGHNESS_VALUES: usize = 1 << 20;
+
+/// Parses `0.1,0.5,1` or `START:END:COUNT` (endpoints included), at most
+/// [`MAX_ROUGHNESS_VALUES`] values.
+///
+/// ```
+/// use vkbrdf::grid::parse_values;
+/// assert_eq!(parse_values("roughness", "0:1:3").unwrap(), [0.0, 0.5, 1.0]);
+/// assert!(parse_values("roughness", "0:1:1000000000000").is_err()); // refused before allocating
+/// ```
 pub fn parse_values(name: &str, s: &str) -> Result<Vec<f64>> {
     let bad = |p: &str| Error::invalid(format!("--{name}: `{p}` is not a number"));
     let parts: Vec<&str> = s.split(':').map(str::trim).collect();
@@ -168,6 +179,11 @@ pub fn parse_values(name: &str, s: &str) -> Result<Vec<f64>> {
         if n == 0 {
             return Err(Error::invalid(format!(
                 "--{name}: COUNT must be at least 1"
+            )));
+        }
+        if n > MAX_ROUGHNESS_VALUES {
+            return Err(Error::invalid(format!(
+                "--{name}: COUNT {n} is over the {MAX_ROUGHNESS_VALUES} values a grid holds"
             )));
         }
         if a > b {
@@ -302,6 +318,12 @@ impl Grid {
     ) -> Result<Grid> {
         if values.is_empty() {
             return Err(Error::invalid("no roughness values"));
+        }
+        if values.len() > MAX_ROUGHNESS_VALUES {
+            return Err(Error::invalid(format!(
+                "{} roughness values are over the {MAX_ROUGHNESS_VALUES} a grid holds",
+                values.len()
+            )));
         }
         let roughness = rough_values(values, alpha);
         let g = Grid {

@@ -90,6 +90,8 @@ fn main() -> ExitCode {
     }
     match result {
         Ok(code) => code,
+        // A reader that closed stdout early (`| head`): quiet, as a shell's SIGPIPE death would be.
+        Err(e) if e.is::<cli::ClosedPipe>() => ExitCode::from(141),
         Err(e) => {
             let msg = format!("{e:#}").replace('\n', " ");
             eprintln!("vkbrdf: error: {msg}");

@@ -97,6 +97,10 @@ pub fn sphere_points(
     out
 }
 
+/// Largest side of a slice (the pixel count is bounded by its square, 16.7 M): its direction
+/// records and image layers then stay within a few hundred MB, checked before they are allocated.
+pub const MAX_SLICE_SIDE: usize = 4096;
+
 /// One of a slice's four grid axes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SliceAxis {
@@ -205,6 +209,14 @@ impl SlicePlan {
         if !phi_d_deg.is_finite() {
             return Err(Error::invalid("--phi-d must be a finite angle in degrees"));
         }
+        if !(2..=MAX_SLICE_SIDE).contains(&size) {
+            return Err(Error::invalid(format!(
+                "--size {size} must be in 2..={MAX_SLICE_SIDE}"
+            )));
+        }
+        if !(0.0..=1.0).contains(&r) {
+            return Err(Error::invalid(format!("roughness {r} is outside [0, 1]")));
+        }
         Ok(SlicePlan {
             points: rusinkiewicz_points(size, size, phi_d_deg, true)?,
             rough: rough_values(&[r], false),
@@ -255,6 +267,11 @@ impl SlicePlan {
             vec![f[3] * f[3]]
         };
         let (w, h) = (xs.len(), ys.len());
+        if w.saturating_mul(h) > MAX_SLICE_SIDE * MAX_SLICE_SIDE {
+            return Err(Error::invalid(format!(
+                "a {w} x {h} slice is over the {MAX_SLICE_SIDE} x {MAX_SLICE_SIDE} pixels a slice may have"
+            )));
+        }
         let nx = if x == SliceAxis::Roughness { 1 } else { w };
         let ny = if y == SliceAxis::Roughness { 1 } else { h };
         let mut points = Vec::with_capacity(nx * ny * 6);

@@ -197,7 +197,7 @@ fn in_place_evaluation_equals_eval() {
                 e.device().min_storage_buffer_offset_alignment,
             );
             // The in-place path ran where the grid allows it (its chunk count), not the copy.
-            assert_eq!(plan.is_some(), dirs % DIRS_PER_INVOCATION == 0);
+            assert_eq!(plan.is_some(), dirs.is_multiple_of(DIRS_PER_INVOCATION));
             if let Some(p) = plan {
                 assert_eq!(run.chunks, p.len());
             }

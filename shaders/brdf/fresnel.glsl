@@ -19,12 +19,16 @@ vec3 one_minus_f_schlick(vec3 f0, float f90, float u) {
 }
 
 // Exact unpolarised Fresnel for a dielectric of relative IOR eta, Cook & Torrance 1982 eq. (not
-// numbered, p. 10) / Walter et al. 2007 eq. (22), with g - c written as (η²-1)/(g+c) so IOR → 1 does
-// not cancel.
+// numbered, p. 10) / Walter et al. 2007 eq. (22), written so no digit cancels over the documented
+// range η ∈ [1e-6, 100]. g² = η² - 1 + c² is formed as (η-1)(η+1) + c² for η² ≥ 1/2 (exact as
+// IOR → 1) and as η² - sin²θ with sin²θ = (1-c)(1+c) below (η² - 1 rounds to -1 for small η, and
+// at normal incidence g² became 0 and the quotient b 0/0); g - c = (η²-1)/(g+c); and
+// b = (c(g+c) - 1)/(c(g-c) + 1) = (cg - sin²θ)/(cg + sin²θ), whose denominator is 0 only at η = 0.
 float f_dielectric(float u, float eta) {
     float c = clamp(u, 0.0, 1.0);
+    float s2 = (1.0 - c) * (1.0 + c);
     float e21 = (eta - 1.0) * (eta + 1.0);
-    float g2 = e21 + c * c;
+    float g2 = eta * eta < 0.5 ? eta * eta - s2 : e21 + c * c;
     if (g2 < 0.0) {
         return 1.0; // total internal reflection (eta < 1)
     }
@@ -35,7 +39,8 @@ float f_dielectric(float u, float eta) {
     }
     float gmc = e21 / gpc;
     float a = gmc / gpc;
-    float b = (c * gpc - 1.0) / (c * gmc + 1.0);
+    float cg = c * g;
+    float b = (cg - s2) / (cg + s2);
     return 0.5 * a * a * (1.0 + b * b);
 }
 

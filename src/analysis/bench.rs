@@ -160,10 +160,10 @@ pub fn counted_cost_with(model: &Model, extra: &Preamble) -> Result<Cost> {
                 width.insert(id, 1u32);
             }
             (Op::TypeVector, Some(id)) => {
-                if let [Operand::IdRef(c), Operand::LiteralBit32(n)] = t.operands[..] {
-                    if width.contains_key(&c) {
-                        width.insert(id, n);
-                    }
+                if let [Operand::IdRef(c), Operand::LiteralBit32(n)] = t.operands[..]
+                    && width.contains_key(&c)
+                {
+                    width.insert(id, n);
                 }
             }
             _ => {}
@@ -197,16 +197,14 @@ pub fn counted_cost_with(model: &Model, extra: &Preamble) -> Result<Cost> {
                 || b.instructions
                     .iter()
                     .any(|i| i.class.opcode == Op::LoopMerge);
-            if merge.is_none() {
-                if let Some(i) = b
+            if merge.is_none()
+                && let Some(i) = b
                     .instructions
                     .iter()
                     .find(|i| i.class.opcode == Op::LoopMerge)
-                {
-                    if let Some(Operand::IdRef(m)) = i.operands.first() {
-                        merge = Some(*m);
-                    }
-                }
+                && let Some(Operand::IdRef(m)) = i.operands.first()
+            {
+                merge = Some(*m);
             }
             let acc = if looped { &mut in_loop } else { &mut outside };
             for i in &b.instructions {

@@ -10,7 +10,7 @@ use crate::engine::{Evaluator, Layout, try_eval_cpu_at};
 use crate::error::Result;
 use crate::grid::{rough_table, rough_values};
 use crate::model::{
-    Diffuse, Fresnel, Geometry, Model, Ndf, Output, PRESETS, Specular, TermEnum, Weighting,
+    Diffuse, Fresnel, Geometry, IOR_MIN, Model, Ndf, Output, PRESETS, Specular, TermEnum, Weighting,
 };
 
 /// The cos θ values every direction case sweeps: 1, 1-2⁻²⁴, 0.999, 0.5, 1e-2, 1e-4, 1e-7, 2⁻²⁴, 0 and
@@ -170,6 +170,10 @@ pub fn parameter_cases(m: &Model) -> Vec<Case> {
             Fresnel::Dielectric => vec![
                 ("ior 1", vec![("ior", vec![1.0])]),
                 ("ior 1+1e-6", vec![("ior", vec![1.0 + 1e-6])]),
+                // The documented range's ends and the vacuum-like interface of η → 0.
+                ("ior 1e-6 (its minimum)", vec![("ior", vec![IOR_MIN])]),
+                ("ior 1e-3", vec![("ior", vec![1e-3])]),
+                ("ior 100 (its maximum)", vec![("ior", vec![100.0])]),
             ],
             Fresnel::Schlick => vec![
                 ("f0 0", vec![("f0", vec![0.0])]),
@@ -182,6 +186,20 @@ pub fn parameter_cases(m: &Model) -> Vec<Case> {
                     vec![("eta", vec![0.05]), ("k", vec![10.0])],
                 ),
                 ("k 0", vec![("eta", vec![1.5]), ("k", vec![0.0])]),
+                (
+                    "eta 1e-6 (its minimum), k 0",
+                    vec![("eta", vec![IOR_MIN]), ("k", vec![0.0])],
+                ),
+                (
+                    "eta 1e-6, k 100",
+                    vec![("eta", vec![IOR_MIN]), ("k", vec![100.0])],
+                ),
+                ("eta 100, k 0", vec![("eta", vec![100.0]), ("k", vec![0.0])]),
+                (
+                    "eta 100, k 100",
+                    vec![("eta", vec![100.0]), ("k", vec![100.0])],
+                ),
+                ("eta 1, k 1e-6", vec![("eta", vec![1.0]), ("k", vec![1e-6])]),
             ],
             Fresnel::None => vec![],
         };

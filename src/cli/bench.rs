@@ -57,7 +57,7 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode> {
     let runs = a.runs;
     let ev = a.d.open()?;
     let roof = vkbrdf::analysis::bench::roofline(&ev)?;
-    println!(
+    say!(
         "device {} ({}, {} stores): roofline {:.3e} FMA flop/s, {:.2} GB/s writes; grid {} points; medians of {runs} runs after a warm-up",
         ev.device().name,
         ev.device().driver,
@@ -66,7 +66,7 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode> {
         roof.write_bytes_per_s * 1e-9,
         g.points()
     );
-    println!(
+    say!(
         "{:<20} {:>12} {:>12} {:>12} {:>12} {:>12} {:>7} {:>12} {:>9}",
         "model",
         "gpu kernel/s",
@@ -81,7 +81,7 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode> {
     let mut reps = Vec::new();
     for m in &ms {
         let r = vkbrdf::analysis::bench::bench(&ev, &ev.prepare(m)?, &g, runs, roof)?;
-        println!(
+        say!(
             "{:<20} {:>12.3e} {:>12.3e} {:>12.3e} {:>12.3e} {:>12.3e} {:>7} {:>12.3e} {:>9.3}",
             r.model,
             r.gpu_evals_per_s,
@@ -104,7 +104,7 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode> {
                 Some(format!("{} {lo:.2e}–{hi:.2e}", r.model))
             })
             .collect();
-        println!("gpu kernel/s over the {runs} runs: {}", spread.join(", "));
+        say!("gpu kernel/s over the {runs} runs: {}", spread.join(", "));
     }
     if let Some(p) = &a.r.json {
         vkbrdf::io::write_json(p, &reps)?;

@@ -45,7 +45,7 @@ pub fn run(a: &CheckArgs) -> Result<ExitCode> {
         seed: 0x5eed,
     };
     let rep = check(&ev, &ev.prepare(&model)?, &grid, s)?;
-    print_check(&rep);
+    print_check(&rep)?;
     if let Some(j) = &a.r.json {
         vkbrdf::io::write_json(j, &rep)?;
     }

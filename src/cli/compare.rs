@@ -11,7 +11,7 @@ use vkbrdf::Backend;
 use vkbrdf::io::merl::{Merl, compare, difference_slice};
 
 use super::export_merl::merl_values;
-use super::{DeviceArgs, ModelArgs, check_outputs};
+use super::{DeviceArgs, ModelArgs, check_io};
 
 /// Compare a model with a MERL file: relative-error statistics and an EXR of the (theta_h, theta_d) difference.
 #[derive(Args, Debug)]
@@ -37,11 +37,11 @@ pub struct CompareArgs {
 /// Runs the command.
 pub fn run(a: &CompareArgs) -> Result<ExitCode> {
     let model = a.m.build()?;
-    check_outputs(a.json.iter().chain(&a.exr))?;
+    check_io(&[a.merl.as_path()], a.json.iter().chain(&a.exr))?;
     let table = Merl::read(&a.merl)?;
     let values = merl_values(&model, a.roughness, Backend::Gpu, &a.d)?;
-    let c = compare(&model.name, &values, &table);
-    println!(
+    let c = compare(&model.name, &values, &table)?;
+    say!(
         "{} vs {}: {} samples ({} skipped: unmeasured or below a horizon); relative error median {:.3e}, p90 {:.3e}, p99 {:.3e}; rms log ratio {:.3e}; max abs {:.3e}",
         c.model,
         a.merl.display(),

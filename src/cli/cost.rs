@@ -41,7 +41,7 @@ pub fn run(a: &CostArgs) -> Result<ExitCode> {
     let ev = a.d.open()?;
     let rows = vkbrdf::analysis::cost::report(&ev, &g, a.quick)?;
     let table = vkbrdf::analysis::cost::markdown(&rows);
-    println!(
+    say!(
         "cost report on {} ({} points per model evaluation)\n\n{table}",
         ev.device().name,
         g.points()

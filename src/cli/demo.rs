@@ -10,7 +10,7 @@ use clap::Args;
 use serde_json::json;
 
 use vkbrdf::io::sidecar::{npy_shape, sidecar};
-use vkbrdf::io::{write_json, write_npy};
+use vkbrdf::io::{write_json, write_npy_with_sidecar};
 use vkbrdf::{Backend, Grid, Model, rounded_dirs, try_eval_cpu};
 
 use super::print::print_parity;
@@ -34,9 +34,9 @@ pub fn run(a: &DemoArgs) -> Result<ExitCode> {
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let ev = a.d.open()?;
     let dev = ev.device().clone();
-    println!("vkbrdf demo on {} ({}, {})", dev.name, dev.kind, dev.driver);
+    say!("vkbrdf demo on {} ({}, {})", dev.name, dev.kind, dev.driver);
     let grid = Grid::whole_domain(46, 46, 73, 0.01, 8)?;
-    println!(
+    say!(
         "grid: theta_i 0:90:46, theta_o 0:90:46, phi 0:360:73, r 0.01:1:8 = {} points",
         grid.points()
     );
@@ -45,7 +45,7 @@ pub fn run(a: &DemoArgs) -> Result<ExitCode> {
     for name in ["ue4", "frostbite"] {
         let m = ev.prepare(&Model::preset(name)?)?;
         let rep = vkbrdf::analysis::parity::run(&ev, &m, &grid)?;
-        print_parity(&rep);
+        print_parity(&rep)?;
         all_pass &= rep.pass;
         // Throughput of each backend on the same grid, side by side.
         let run = ev.eval(&m, &grid)?;
@@ -53,7 +53,7 @@ pub fn run(a: &DemoArgs) -> Result<ExitCode> {
         let _f32: Vec<f32> = try_eval_cpu(&m, &grid, &rounded_dirs(&grid))?;
         let cpu32 = t.elapsed().as_secs_f64();
         let n = grid.points() as f64;
-        println!(
+        say!(
             "  throughput: gpu kernel {:.3e}/s, gpu end-to-end {:.3e}/s, cpu f32 {:.3e}/s ({} threads), cpu f64 {:.3e}/s",
             n / run.kernel_s,
             n / run.wall_s,
@@ -62,10 +62,12 @@ pub fn run(a: &DemoArgs) -> Result<ExitCode> {
             n / rep.cpu_f64_s
         );
         let npy = out.join(format!("{name}.npy"));
-        write_npy(&npy, &npy_shape(&grid), &run.values)?;
-        write_json(
-            &npy.with_extension("json"),
-            &sidecar(
+        write_npy_with_sidecar(
+            &npy,
+            &npy_shape(&grid),
+            &run.values,
+            Some(&npy.with_extension("json")),
+            sidecar(
                 &m,
                 &grid,
                 Backend::Gpu,
@@ -96,6 +98,6 @@ pub fn run(a: &DemoArgs) -> Result<ExitCode> {
         &out.join("summary.json"),
         &json!({"device": dev.name, "models": summary}),
     )?;
-    println!("outputs in {}/", out.display());
+    say!("outputs in {}/", out.display());
     Ok(verdict(all_pass))
 }

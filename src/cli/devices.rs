@@ -17,7 +17,7 @@ pub struct DevicesArgs {
 pub fn run(a: &DevicesArgs) -> Result<ExitCode> {
     let list = vkbrdf::vk::list_devices()?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&list)?);
+        say!("{}", serde_json::to_string_pretty(&list)?);
         return Ok(ExitCode::SUCCESS);
     }
     if list.is_empty() {
@@ -26,7 +26,7 @@ pub fn run(a: &DevicesArgs) -> Result<ExitCode> {
         );
     }
     for d in &list {
-        println!(
+        say!(
             "{}: {} ({}, Vulkan {}, {}) maxStorageBufferRange {} MiB, maxWorkGroupCount.x {}, timestamps {}, f64 {}, subgroup {}",
             d.index,
             d.name,

@@ -1,6 +1,6 @@
 //! `vkbrdf eval`: a model over a grid into a `.npy` with its JSON sidecar, in memory or streamed.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -9,13 +9,11 @@ use clap::Args;
 use serde_json::json;
 
 use vkbrdf::io::sidecar::{npy_shape, sidecar};
-use vkbrdf::io::{check_writable, write_npy};
+use vkbrdf::io::write_npy_with_sidecar;
 use vkbrdf::model::MultiScatter;
 use vkbrdf::{Backend, Grid, Material, rounded_dirs, try_eval_cpu};
 
-use super::{
-    DeviceArgs, EVAL_GRID, GridArgs, ModelArgs, checked_sidecar, sidecar_note, write_sidecar,
-};
+use super::{DeviceArgs, EVAL_GRID, GridArgs, ModelArgs, checked_sidecar, sidecar_note};
 
 /// Evaluate a model over a grid and write a .npy with a JSON sidecar.
 #[derive(Args, Debug)]
@@ -50,7 +48,6 @@ pub fn run(a: &EvalArgs) -> Result<ExitCode> {
         }
         return stream(&model, &grid, &a.out, &a.d);
     }
-    check_writable(&a.out)?;
     let side = checked_sidecar(&a.out)?;
     // Multiple-scattering models need their albedo table, which the GPU integrates.
     let needs_table = model.variant_key().ms != MultiScatter::None;
@@ -82,12 +79,17 @@ pub fn run(a: &EvalArgs) -> Result<ExitCode> {
         }
     };
     let secs = t0.elapsed().as_secs_f64();
-    write_npy(&a.out, &npy_shape(&grid), &values)?;
-    write_sidecar(
+    let bad = values.iter().filter(|v| !v.is_finite()).count();
+    let mut extra = extra;
+    extra["non_finite_values"] = bad.into();
+    write_npy_with_sidecar(
+        &a.out,
+        &npy_shape(&grid),
+        &values,
         side.as_deref(),
-        &sidecar(&m, &grid, a.backend, device.as_deref(), extra),
+        sidecar(&m, &grid, a.backend, device.as_deref(), extra),
     )?;
-    println!(
+    say!(
         "{}: {} points by {} in {:.3} s ({:.3e} evals/s) -> {} ({})",
         model.name,
         grid.points(),
@@ -97,14 +99,21 @@ pub fn run(a: &EvalArgs) -> Result<ExitCode> {
         a.out.display(),
         sidecar_note(side.as_deref())
     );
+    non_finite(bad)
+}
+
+/// A result with NaN or Inf is written (the sidecar counts them) but the run says so and fails.
+fn non_finite(bad: usize) -> Result<ExitCode> {
+    if bad > 0 {
+        bail!("{bad} of the values written are NaN or Inf (the sidecar records non_finite_values)");
+    }
     Ok(ExitCode::SUCCESS)
 }
 
 /// `eval --stream`: the .npy is written chunk by chunk as the GPU produces it (memory bounded by one
 /// chunk), atomically like every output.
-fn stream(model: &vkbrdf::Model, grid: &Grid, out: &Path, d: &DeviceArgs) -> Result<ExitCode> {
+fn stream(model: &vkbrdf::Model, grid: &Grid, out: &PathBuf, d: &DeviceArgs) -> Result<ExitCode> {
     use npyz::WriterBuilder;
-    check_writable(out)?;
     let side = checked_sidecar(out)?;
     // 64 MiB chunks: the output buffer and the file writer's buffer are all the memory this needs.
     let ev =
@@ -113,7 +122,8 @@ fn stream(model: &vkbrdf::Model, grid: &Grid, out: &Path, d: &DeviceArgs) -> Res
     let shape = npy_shape(grid);
     let t0 = Instant::now();
     let mut run = None;
-    vkbrdf::io::atomic_write(out, |w| {
+    let mut bad = 0usize;
+    let staged = vkbrdf::io::stage(out, |w| {
         let mut npy = npyz::WriteOptions::<f32>::new()
             .default_dtype()
             .shape(&shape)
@@ -121,7 +131,8 @@ fn stream(model: &vkbrdf::Model, grid: &Grid, out: &Path, d: &DeviceArgs) -> Res
             .begin_nd()?;
         let r = ev
             .stream(&m, grid, &mut |vals| {
-                // atomic_write names the file once, around whatever this returns.
+                // stage names the file once, around whatever this returns.
+                bad += vals.iter().filter(|v| !v.is_finite()).count();
                 npy.extend(vals.iter().copied())
                     .map_err(|e| vkbrdf::Error::invalid(e.to_string()))
             })
@@ -131,12 +142,18 @@ fn stream(model: &vkbrdf::Model, grid: &Grid, out: &Path, d: &DeviceArgs) -> Res
     })?;
     let run = run.context("stream produced no run")?;
     let secs = t0.elapsed().as_secs_f64();
-    let extra = json!({"gpu_kernel_s": run.kernel_s, "gpu_wall_s": run.wall_s, "chunks": run.chunks, "alloc_retries": run.alloc_retries, "streamed": true});
-    write_sidecar(
-        side.as_deref(),
-        &sidecar(&m, grid, Backend::Gpu, Some(&ev.device().name), extra),
-    )?;
-    println!(
+    let extra = json!({"gpu_kernel_s": run.kernel_s, "gpu_wall_s": run.wall_s, "chunks": run.chunks, "alloc_retries": run.alloc_retries, "streamed": true, "non_finite_values": bad});
+    let mut files = vec![];
+    if let Some(side) = &side {
+        let mut v = sidecar(&m, grid, Backend::Gpu, Some(&ev.device().name), extra);
+        v["npy_bytes"] = staged.len().into();
+        files.push(staged);
+        files.push(vkbrdf::io::stage_json(side, &v)?);
+    } else {
+        files.push(staged);
+    }
+    vkbrdf::io::commit(files)?;
+    say!(
         "{}: {} points streamed by gpu in {:.3} s ({:.3e} evals/s, {} chunks) -> {} ({})",
         model.name,
         grid.points(),
@@ -146,5 +163,5 @@ fn stream(model: &vkbrdf::Model, grid: &Grid, out: &Path, d: &DeviceArgs) -> Res
         out.display(),
         sidecar_note(side.as_deref())
     );
-    Ok(ExitCode::SUCCESS)
+    non_finite(bad)
 }

@@ -44,7 +44,7 @@ pub fn run(a: &ExportMerlArgs) -> Result<ExitCode> {
             .collect(),
     };
     merl.write(&a.out)?;
-    println!(
+    say!(
         "{}: MERL 90x90x180 ({}) -> {}",
         model.name,
         a.backend,

@@ -57,7 +57,8 @@ pub fn run(a: &LutArgs) -> Result<ExitCode> {
     if m.specular != Specular::Microfacet {
         bail!("lut tabulates a microfacet lobe: give d= and g=");
     }
-    check_outputs(a.out.iter().chain(&a.npy))?;
+    let side = a.npy.as_ref().map(|p| p.with_extension("json"));
+    check_outputs(a.out.iter().chain(&a.npy).chain(&side))?;
     if !(2..=1024).contains(&a.size) || !(16..=1 << 24).contains(&a.samples) {
         bail!("--size must be in 2..=1024 and --samples in 16..=2^24");
     }
@@ -71,7 +72,7 @@ pub fn run(a: &LutArgs) -> Result<ExitCode> {
     let ev = a.d.open()?;
     let t0 = Instant::now();
     let t = build(&ev, &m, spec)?;
-    println!(
+    say!(
         "{} [{}]: {s}x{s} table ({} mu axis, alpha axis uniform in {}) in {:.2} s",
         m.name,
         single_scatter(&m).variant_key(),
@@ -87,9 +88,13 @@ pub fn run(a: &LutArgs) -> Result<ExitCode> {
     if a.measure {
         let e =
             vkbrdf::analysis::lut::interpolation_error(&ev, &m, &t, (a.samples * 4).min(1 << 24))?;
-        println!(
+        say!(
             "  bilinear interpolation error at cell centres (mu >= 1e-3): max {:.2e} at mu {:.3e} alpha {:.3e}, rms {:.2e} (direct estimate 1 sigma <= {:.1e})",
-            e.max, e.worst_mu, e.worst_alpha, e.rms, e.mc_sigma
+            e.max,
+            e.worst_mu,
+            e.worst_alpha,
+            e.rms,
+            e.mc_sigma
         );
     }
     vkbrdf::io::lut::write(&t, &m, a.out.as_deref(), a.npy.as_deref())?;

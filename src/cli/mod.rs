@@ -1,6 +1,14 @@
 //! The command line: one file per command, the flag groups they share, and the one place that
 //! reads the environment (`VKBRDF_*`, mapped onto [`EvalOptions`]) or prints.
 
+/// Prints a line of a command's report with [`say_line`]: on stdout, or on stderr when stdout
+/// carries the data (`--out /dev/stdout`); a failed write is an error of the run.
+macro_rules! say {
+    ($($t:tt)*) => {
+        $crate::cli::say_line(format_args!($($t)*))?
+    };
+}
+
 pub mod bench;
 pub mod check;
 pub mod compare;
@@ -22,6 +30,7 @@ pub mod stress;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, Result};
 use clap::Args;
@@ -250,10 +259,21 @@ fn progress_bar() -> vkbrdf::engine::ProgressFn {
     })
 }
 
-/// Checks every output path before any work.
+/// Checks every output path before any work: each writable, none the same file as another.
 pub fn check_outputs<'a>(paths: impl IntoIterator<Item = &'a PathBuf>) -> Result<()> {
-    for p in paths {
+    check_io(&[], paths)
+}
+
+/// [`check_outputs`] for a command that also reads `inputs`: no output may be one of them.
+pub fn check_io<'a>(inputs: &[&Path], paths: impl IntoIterator<Item = &'a PathBuf>) -> Result<()> {
+    let outs: Vec<&PathBuf> = paths.into_iter().collect();
+    for p in &outs {
         check_writable(p)?;
+    }
+    let outs: Vec<&Path> = outs.iter().map(|p| p.as_path()).collect();
+    vkbrdf::io::check_distinct(inputs, &outs)?;
+    if outs.iter().any(|p| is_stdout(p)) {
+        REPORT_TO_STDERR.store(true, Ordering::Relaxed);
     }
     Ok(())
 }
@@ -267,21 +287,12 @@ pub fn verdict(pass: bool) -> ExitCode {
     }
 }
 
-/// The sidecar path of `out`, checked writable before any work; none beside a device or pipe.
-pub fn checked_sidecar(out: &Path) -> Result<Option<PathBuf>> {
+/// `out` and its sidecar path, both checked writable and distinct before any work; no sidecar
+/// beside a device or pipe.
+pub fn checked_sidecar(out: &PathBuf) -> Result<Option<PathBuf>> {
     let side = vkbrdf::io::sidecar_path(out);
-    if let Some(side) = &side {
-        check_writable(side)?;
-    }
+    check_outputs(std::iter::once(out).chain(&side))?;
     Ok(side)
-}
-
-/// Writes the sidecar where there is one.
-pub fn write_sidecar(side: Option<&Path>, value: &serde_json::Value) -> Result<()> {
-    if let Some(side) = side {
-        vkbrdf::io::write_json(side, value)?;
-    }
-    Ok(())
 }
 
 /// The summary line's note on the sidecar: `+ x.json`, or why there is none.
@@ -289,5 +300,51 @@ pub fn sidecar_note(side: Option<&Path>) -> String {
     match side {
         Some(p) => format!("+ {}", p.display()),
         None => "no sidecar beside a device or pipe".into(),
+    }
+}
+
+/// The run's report goes to stderr: stdout is one of its outputs.
+static REPORT_TO_STDERR: AtomicBool = AtomicBool::new(false);
+
+/// A closed stdout (`vkbrdf models | head -1`): the run ends quietly, with 141 as a shell's
+/// SIGPIPE death would give.
+#[derive(Debug)]
+pub struct ClosedPipe;
+
+impl std::fmt::Display for ClosedPipe {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("stdout was closed")
+    }
+}
+
+impl std::error::Error for ClosedPipe {}
+
+/// Writes one report line (see [`say!`]).
+pub fn say_line(args: std::fmt::Arguments<'_>) -> Result<()> {
+    use std::io::Write;
+    let r = if REPORT_TO_STDERR.load(Ordering::Relaxed) {
+        writeln!(std::io::stderr(), "{args}")
+    } else {
+        let mut o = std::io::stdout().lock();
+        writeln!(o, "{args}").and_then(|()| o.flush())
+    };
+    r.map_err(|e| {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            anyhow::Error::new(ClosedPipe)
+        } else {
+            anyhow::anyhow!("cannot write to stdout: {e}")
+        }
+    })
+}
+
+/// Whether `path` is the file or pipe stdout writes to (links followed).
+fn is_stdout(path: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (
+        std::fs::metadata(path),
+        std::fs::metadata("/proc/self/fd/1"),
+    ) {
+        (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+        _ => false,
     }
 }

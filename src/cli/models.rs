@@ -39,11 +39,11 @@ pub fn run(a: &ModelsArgs) -> Result<ExitCode> {
             "ms": family::<MultiScatter>(),
             "term": family::<Output>(), "params": PARAMS, "presets": presets,
         });
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        say!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(ExitCode::SUCCESS);
     }
-    fn list<E: TermEnum>(title: &str) {
-        println!("{title} ({}=):", E::KEY);
+    fn list<E: TermEnum>(title: &str) -> Result<()> {
+        say!("{title} ({}=):", E::KEY);
         for v in E::ALL {
             let p = v.params();
             let ps = if p.is_empty() {
@@ -51,21 +51,22 @@ pub fn run(a: &ModelsArgs) -> Result<ExitCode> {
             } else {
                 format!("  [params: {}]", p.join(", "))
             };
-            println!("  {:<24} {}{}", v.name(), v.citation(), ps);
+            say!("  {:<24} {}{}", v.name(), v.citation(), ps);
         }
+        Ok(())
     }
-    list::<Diffuse>("diffuse lobes");
-    list::<Specular>("specular lobes (specular=microfacet is implied by d=/g=/f=)");
-    list::<Ndf>("microfacet distributions");
-    list::<Geometry>("masking-shadowing (as visibility V = G/(4 n.l n.v))");
-    list::<Fresnel>("Fresnel");
-    list::<Weighting>("composition");
-    list::<MultiScatter>("multiple scattering (on the microfacet lobe)");
-    list::<Output>("one term alone (slice --term)");
-    println!("parameters (--set NAME=V[,V,V]):");
+    list::<Diffuse>("diffuse lobes")?;
+    list::<Specular>("specular lobes (specular=microfacet is implied by d=/g=/f=)")?;
+    list::<Ndf>("microfacet distributions")?;
+    list::<Geometry>("masking-shadowing (as visibility V = G/(4 n.l n.v))")?;
+    list::<Fresnel>("Fresnel")?;
+    list::<Weighting>("composition")?;
+    list::<MultiScatter>("multiple scattering (on the microfacet lobe)")?;
+    list::<Output>("one term alone (slice --term)")?;
+    say!("parameters (--set NAME=V[,V,V]):");
     for p in PARAMS {
         let lo = if p.min_exclusive { "(" } else { "[" };
-        println!(
+        say!(
             "  {:<14} {} {lo}{}, {}]  {}",
             p.name,
             if p.channels == 3 { "rgb   " } else { "scalar" },
@@ -74,15 +75,15 @@ pub fn run(a: &ModelsArgs) -> Result<ExitCode> {
             p.help
         );
     }
-    println!(
+    say!(
         "roughness is a grid axis: --roughness r (alpha = r^2) or --alpha; alpha below {} is evaluated at {}",
         vkbrdf::grid::ALPHA_MIN,
         vkbrdf::grid::ALPHA_MIN
     );
-    println!("presets (--model NAME):");
+    say!("presets (--model NAME):");
     for p in PRESETS {
         let sets: Vec<String> = p.sets.iter().map(|(k, v)| format!("{k}={v:?}")).collect();
-        println!(
+        say!(
             "  {:<18} {}\n  {:<18} terms: {} {}",
             p.name,
             p.what,

@@ -30,7 +30,7 @@ pub fn run(a: &ParityArgs) -> Result<ExitCode> {
     check_outputs(&a.json)?;
     let ev = a.d.open()?;
     let rep = vkbrdf::analysis::parity::run(&ev, &ev.prepare(&model)?, &grid)?;
-    print_parity(&rep);
+    print_parity(&rep)?;
     if let Some(j) = &a.json {
         vkbrdf::io::write_json(j, &rep)?;
     }

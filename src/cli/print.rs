@@ -1,32 +1,46 @@
 //! The reports' text on stdout: parity, physical checks, the stability suite.
 
+use anyhow::Result;
 use vkbrdf::analysis::{parity::ParityReport, physics::CheckReport, stress::Report};
 
 /// Prints the report.
-pub fn print_parity(r: &ParityReport) {
-    println!(
+pub fn print_parity(r: &ParityReport) -> Result<()> {
+    say!(
         "parity {} [{}] on {}: {} points",
-        r.model, r.variant, r.device, r.points
+        r.model,
+        r.variant,
+        r.device,
+        r.points
     );
-    println!(
+    say!(
         "  max abs err {:.3e}, max rel err {:.3e} (floor {:.0e} of each roughness slice's max), tolerance {:.1e}",
-        r.max_abs_err, r.max_rel_err, r.rel_floor, r.tolerance
+        r.max_abs_err,
+        r.max_rel_err,
+        r.rel_floor,
+        r.tolerance
     );
-    println!(
+    say!(
         "  ulp p50 {} p99 {} max {}",
-        r.ulp_p50, r.ulp_p99, r.ulp_max
+        r.ulp_p50,
+        r.ulp_p99,
+        r.ulp_max
     );
-    println!(
+    say!(
         "  gpu nan/inf/neg {}/{}/{}, cpu nan/inf/neg {}/{}/{}",
-        r.gpu_nan, r.gpu_inf, r.gpu_negative, r.cpu_nan, r.cpu_inf, r.cpu_negative
+        r.gpu_nan,
+        r.gpu_inf,
+        r.gpu_negative,
+        r.cpu_nan,
+        r.cpu_inf,
+        r.cpu_negative
     );
-    println!(
+    say!(
         "  input rounding alone (f32 direction tables vs exact f64): {:.3e} relative",
         r.input_rounding_rel_err
     );
-    println!("  worst points (r, theta_i, theta_o, phi, channel: gpu vs ref, rel, ulp):");
+    say!("  worst points (r, theta_i, theta_o, phi, channel: gpu vs ref, rel, ulp):");
     for w in &r.worst {
-        println!(
+        say!(
             "    r={:.4} ti={:.3} to={:.3} phi={:.3} c{}: {:.9e} vs {:.9e}  rel {:.2e}  ulp {}",
             w.roughness,
             w.theta_i,
@@ -39,26 +53,37 @@ pub fn print_parity(r: &ParityReport) {
             w.ulp
         );
     }
-    println!("  {}", if r.pass { "PASS" } else { "FAIL" });
+    say!("  {}", if r.pass { "PASS" } else { "FAIL" });
+    Ok(())
 }
 
 /// Prints the report.
-pub fn print_check(r: &CheckReport) {
-    println!(
+pub fn print_check(r: &CheckReport) -> Result<()> {
+    say!(
         "check {} [{}] on {}: {} points",
-        r.model, r.variant, r.device, r.points
+        r.model,
+        r.variant,
+        r.device,
+        r.points
     );
-    println!(
+    say!(
         "  census: {} negative, {} NaN, {} Inf",
-        r.negative, r.nan, r.inf
+        r.negative,
+        r.nan,
+        r.inf
     );
     for w in &r.census_worst {
-        println!(
+        say!(
             "    r={:.4} ti={:.3} to={:.3} phi={:.3} c{}: {:e}",
-            w.0, w.1, w.2, w.3, w.4, w.5
+            w.0,
+            w.1,
+            w.2,
+            w.3,
+            w.4,
+            w.5
         );
     }
-    println!(
+    say!(
         "  reciprocity: max {:.3e}, p99 {:.3e} relative asymmetry{}",
         r.reciprocity_max_rel,
         r.reciprocity_p99_rel,
@@ -68,7 +93,7 @@ pub fn print_check(r: &CheckReport) {
             " (not reciprocal by design)"
         }
     );
-    println!(
+    say!(
         "  white furnace: max E = {:.6} ± {:.1e} (1 sigma; {} samples in {} scrambled replicas per value) -> {}",
         r.max_albedo,
         r.max_albedo_err,
@@ -81,42 +106,53 @@ pub fn print_check(r: &CheckReport) {
         }
     );
     if let Some(why) = r.known_energy_gain {
-        println!("  known to gain energy: {why}");
+        say!("  known to gain energy: {why}");
     }
     let mut last = f64::NAN;
+    let mut line = String::new();
     for a in &r.albedo {
         if a.roughness != last {
-            print!("\n  r={:.3} (alpha {:.4}):", a.roughness, a.alpha);
+            say!("{line}");
+            line = format!("  r={:.3} (alpha {:.4}):", a.roughness, a.alpha);
             last = a.roughness;
         }
-        print!(
+        line += &format!(
             " {:.0}deg {:.4}",
             a.theta_o,
             a.albedo.iter().fold(0.0f64, |m, &x| m.max(x))
         );
     }
-    println!();
-    println!("  {}", if r.pass { "PASS" } else { "FAIL" });
+    say!("{line}");
+    say!("  {}", if r.pass { "PASS" } else { "FAIL" });
+    Ok(())
 }
 
 /// Prints the report.
-pub fn print_stress(r: &Report, verbose: bool) {
-    println!(
+pub fn print_stress(r: &Report, verbose: bool) -> Result<()> {
+    say!(
         "stability suite on {}: GPU f32 vs CPU f64 (rel floor 1e-6 of each case's max)",
         r.device
     );
-    println!(
+    say!(
         "{:<44} {:<36} {:>7} {:>10} {:>8} {:>9} {:>10}  result",
-        "model", "case", "points", "max_rel", "tol", "nan/inf/-", "recip"
+        "model",
+        "case",
+        "points",
+        "max_rel",
+        "tol",
+        "nan/inf/-",
+        "recip"
     );
     let mut last = String::new();
     let mut model_rows = (0, 0);
     for row in &r.rows {
         if row.model != last {
             if !last.is_empty() && !verbose {
-                println!(
+                say!(
                     "{:<44} {} cases, {} failed",
-                    last, model_rows.0, model_rows.1
+                    last,
+                    model_rows.0,
+                    model_rows.1
                 );
             }
             last = row.model.clone();
@@ -136,7 +172,7 @@ pub fn print_stress(r: &Report, verbose: bool) {
                 .filter(|p| !p.1)
                 .map(|p| p.0.as_str())
                 .collect();
-            println!(
+            say!(
                 "{:<44} {:<36} {:>7} {:>10.2e} {:>8.0e} {:>4}/{:<4} {:>10}  {}",
                 row.model,
                 row.case,
@@ -153,29 +189,37 @@ pub fn print_stress(r: &Report, verbose: bool) {
                 }
             );
             if let (false, Some((rec, a, g, c))) = (row.pass, row.worst) {
-                println!(
+                say!(
                     "    worst at cos/sin ti {:e}/{:e} to {:e}/{:e} phi {:e}/{:e}, alpha {a:e}: gpu {g:.9e} ref {c:.9e}",
-                    rec[0], rec[1], rec[2], rec[3], rec[4], rec[5]
+                    rec[0],
+                    rec[1],
+                    rec[2],
+                    rec[3],
+                    rec[4],
+                    rec[5]
                 );
             }
         }
     }
     if !last.is_empty() && !verbose {
-        println!(
+        say!(
             "{:<44} {} cases, {} failed",
-            last, model_rows.0, model_rows.1
+            last,
+            model_rows.0,
+            model_rows.1
         );
     }
     for (name, ok, detail) in &r.limits {
-        println!(
+        say!(
             "limit: {name}: {} ({detail})",
             if *ok { "ok" } else { "FAIL" }
         );
     }
-    println!(
+    say!(
         "{} rows, {} limits, {} failures",
         r.rows.len(),
         r.limits.len(),
         r.failures
     );
+    Ok(())
 }

@@ -23,16 +23,20 @@ pub fn run(a: &ProbeArgs) -> Result<ExitCode> {
     check_outputs(&a.json)?;
     let ev = a.d.open()?;
     let reps = vkbrdf::analysis::probe::run(&ev)?;
-    println!(
+    say!(
         "per-term probe on {} (GPU f32 vs Rust twin f64)",
         ev.device().name
     );
-    println!(
+    say!(
         "{:<30} {:>8} {:>12} {:>8} {:>10}  ok",
-        "term", "samples", "max_rel", "ulp_p99", "tolerance"
+        "term",
+        "samples",
+        "max_rel",
+        "ulp_p99",
+        "tolerance"
     );
     for r in &reps {
-        println!(
+        say!(
             "{:<30} {:>8} {:>12.3e} {:>8} {:>10.1e}  {}",
             r.term,
             r.samples,

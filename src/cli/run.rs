@@ -13,10 +13,20 @@ use vkbrdf::engine::tuning::variant_preamble;
 use vkbrdf::grid::CONVENTIONS;
 use vkbrdf::io::scene::{Scene, SliceKind, explain_roles};
 use vkbrdf::io::sidecar::{npy_shape, sidecar, terms};
-use vkbrdf::io::{check_writable, write_json, write_npy};
+use vkbrdf::io::{write_json, write_npy_with_sidecar};
 
 use super::slice::standard_slice;
-use super::{DeviceArgs, verdict};
+use super::{DeviceArgs, check_io, verdict};
+
+/// The file stem of a material's slice.
+fn slice_stem(material: &str, rusinkiewicz: bool) -> String {
+    let kind = if rusinkiewicz {
+        "rusinkiewicz"
+    } else {
+        "theta-o-phi"
+    };
+    format!("{material}-{kind}")
+}
 
 /// Evaluate every material of a scene file and write its outputs and a JSON report.
 #[derive(Args, Debug)]
@@ -40,17 +50,31 @@ pub struct RunArgs {
 pub fn run(a: &RunArgs) -> Result<ExitCode> {
     let (path, out) = (&a.scene, &a.out);
     let scene = Scene::load(path)?;
-    if let Some(t) = a.tolerance {
-        if !(t.is_finite() && t > 0.0 && t < 1.0) {
-            bail!("--tolerance {t} must be in (0, 1)");
-        }
+    if let Some(t) = a.tolerance
+        && !(t.is_finite() && t > 0.0 && t < 1.0)
+    {
+        bail!("--tolerance {t} must be in (0, 1)");
     }
     let tolerance = a.tolerance.or(scene.tolerance);
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    check_writable(&out.join("report.json"))?;
+    // Every file the run will write, checked writable and distinct (a material named `report`
+    // would replace the report with its sidecar) before any work.
+    let mut planned = vec![out.join("report.json")];
+    for mat in &scene.materials {
+        if scene.npy {
+            planned.push(out.join(format!("{}.npy", mat.name)));
+            planned.push(out.join(format!("{}.json", mat.name)));
+        }
+        for s in &scene.slices {
+            let stem = slice_stem(&mat.name, *s == SliceKind::Rusinkiewicz);
+            planned.push(out.join(format!("{stem}.exr")));
+            planned.push(out.join(format!("{stem}.png")));
+        }
+    }
+    check_io(&[path.as_path()], &planned)?;
     let ev = a.d.open()?;
     let grid = &scene.grid;
-    println!(
+    say!(
         "scene {}: {} materials, {} points each, on {}",
         path.display(),
         scene.materials.len(),
@@ -61,17 +85,17 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
     let mut all_pass = true;
     for mat in &scene.materials {
         let key = mat.model.variant_key();
-        println!("material {} ({}) [{key}]", mat.name, mat.spec);
+        say!("material {} ({}) [{key}]", mat.name, mat.spec);
         if a.explain {
             for (role, term, why) in explain_roles(&mat.spec, &mat.model) {
-                println!("  {role:<8} {term:<22} {why}");
+                say!("  {role:<8} {term:<22} {why}");
             }
             let preamble = variant_preamble(&key);
             let label = key.to_string();
             let spirv = vkbrdf::shader::compile("eval.comp", &preamble, &label, false, None)?;
             let fns = vkbrdf::shader::function_names(&spirv)?;
             let opt = ev.compile("eval.comp", &preamble, &label)?;
-            println!(
+            say!(
                 "  SPIR-V: {} words optimised ({} unoptimised); functions compiled in: {}",
                 opt.len(),
                 spirv.len(),
@@ -83,7 +107,7 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
             Some(t) => {
                 let (chosen, ds) = vkbrdf::analysis::cull::cull(&ev, &mat.model, grid, t)?;
                 for dcs in &ds {
-                    println!(
+                    say!(
                         "  cull [{}] {}: error {:.2e} -> {} ({})",
                         dcs.axis,
                         dcs.change,
@@ -99,7 +123,7 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
         };
         let rep = vkbrdf::analysis::parity::run(&ev, &m, grid)?;
         all_pass &= rep.pass;
-        println!(
+        say!(
             "  [{}] max rel err {:.2e} (tol {:.0e}), kernel {:.1} ms, {:.3e} evals/s: {}",
             rep.variant,
             rep.max_rel_err,
@@ -112,10 +136,12 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
         if scene.npy {
             let run = ev.eval(&m, grid)?;
             let npy = out.join(format!("{}.npy", mat.name));
-            write_npy(&npy, &npy_shape(grid), &run.values)?;
-            write_json(
-                &npy.with_extension("json"),
-                &sidecar(
+            write_npy_with_sidecar(
+                &npy,
+                &npy_shape(grid),
+                &run.values,
+                Some(&npy.with_extension("json")),
+                sidecar(
                     &m,
                     grid,
                     Backend::Gpu,
@@ -127,11 +153,7 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
         }
         for s in &scene.slices {
             let rus = *s == SliceKind::Rusinkiewicz;
-            let stem = format!(
-                "{}-{}",
-                mat.name,
-                if rus { "rusinkiewicz" } else { "theta-o-phi" }
-            );
+            let stem = slice_stem(&mat.name, rus);
             let mid_r = grid.roughness[grid.roughness.len() / 2].r;
             let written = standard_slice(&ev, &m, rus, mid_r, out, &stem)?;
             files.push(written.display().to_string());
@@ -155,6 +177,6 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
             &json!({"scene": path.display().to_string(), "device": ev.device().name, "grid": grid, "tolerance": tolerance, "materials": report, "conventions": CONVENTIONS}),
         )?;
     }
-    println!("outputs in {}/", out.display());
+    say!("outputs in {}/", out.display());
     Ok(verdict(all_pass))
 }

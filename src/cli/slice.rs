@@ -136,7 +136,7 @@ pub fn write_slice(
     if let Some(p) = png_out {
         png::write_png_log(p, plan.width, plan.height, &gpu_img, 4.0)?;
     }
-    println!(
+    say!(
         "{} [{}]: {}x{} slice -> {}",
         model.name,
         m.key(),

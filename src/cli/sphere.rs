@@ -120,6 +120,6 @@ pub fn render(
             png::write_png_clamped(p, size, size, &img)?;
         }
     }
-    println!("{}: sphere {size}x{size} -> {}", model.name, out.display());
+    say!("{}: sphere {size}x{size} -> {}", model.name, out.display());
     Ok(())
 }

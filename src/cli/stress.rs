@@ -38,7 +38,7 @@ pub fn run(a: &StressArgs) -> Result<ExitCode> {
     };
     let ev = a.d.open()?;
     let rep = vkbrdf::analysis::stress::run(&ev, &models, a.all)?;
-    print_stress(&rep, a.verbose);
+    print_stress(&rep, a.verbose)?;
     if let Some(j) = &a.json {
         vkbrdf::io::write_json(j, &rep)?;
     }

@@ -22,12 +22,17 @@ pub fn one_minus_f_schlick<T: Real>(f0: Rgb<T>, f90: T, u: T) -> Rgb<T> {
     f0.map(|x| (one - x) * wc + (one - f90) * w)
 }
 
-/// Twin of `f_dielectric` (exact, Walter et al. 2007 eq. 22).
+/// Twin of `f_dielectric` (exact, Walter et al. 2007 eq. 22; the same cancellation-free form).
 pub fn f_dielectric<T: Real>(u: T, eta: T) -> T {
     let c = clamp01(u);
     let one = T::one();
+    let s2 = (one - c) * (one + c);
     let e21 = (eta - one) * (eta + one);
-    let g2 = e21 + c * c;
+    let g2 = if eta * eta < T::lit(0.5) {
+        eta * eta - s2
+    } else {
+        e21 + c * c
+    };
     if g2 < T::zero() {
         return one;
     }
@@ -38,7 +43,8 @@ pub fn f_dielectric<T: Real>(u: T, eta: T) -> T {
     }
     let gmc = e21 / gpc;
     let a = gmc / gpc;
-    let b = (c * gpc - one) / (c * gmc + one);
+    let cg = c * g;
+    let b = (cg - s2) / (cg + s2);
     T::lit(0.5) * a * a * (one + b * b)
 }
 

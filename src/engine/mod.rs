@@ -161,10 +161,10 @@ impl std::ops::DerefMut for OutputLoan<'_> {
 
 impl Drop for OutputLoan<'_> {
     fn drop(&mut self) {
-        if let (Ok(mut slot), Some(b)) = (self.slot.lock(), self.buf.take()) {
-            if slot.as_ref().is_none_or(|s| s.size() < b.size()) {
-                *slot = Some(b);
-            }
+        if let (Ok(mut slot), Some(b)) = (self.slot.lock(), self.buf.take())
+            && slot.as_ref().is_none_or(|s| s.size() < b.size())
+        {
+            *slot = Some(b);
         }
     }
 }

@@ -22,7 +22,7 @@ pub const MAX_ROUGH_PER_INVOCATION: usize = 4096;
 /// bytes at a time.
 pub const DIRS_PER_INVOCATION: usize = 8;
 const _: () = assert!(
-    DIRS_PER_INVOCATION % 8 == 0,
+    DIRS_PER_INVOCATION.is_multiple_of(8),
     "store.glsl stores 32 bytes at a time"
 );
 
@@ -136,7 +136,7 @@ pub fn in_place_chunks(
     max_groups: usize,
     align: u64,
 ) -> Option<Vec<Chunk>> {
-    if points || dirs == 0 || dirs % DIRS_PER_INVOCATION != 0 {
+    if points || dirs == 0 || !dirs.is_multiple_of(DIRS_PER_INVOCATION) {
         return None;
     }
     // Whole rows split evenly (16 rows at 7 per binding: 6 + 6 + 4, not 7 + 7 + 2), since each
@@ -153,7 +153,7 @@ pub fn in_place_chunks(
     let align = align.max(1) as usize;
     chunks
         .iter()
-        .all(|c| (c.rough0 * dirs + c.dir0) * 12 % align == 0)
+        .all(|c| ((c.rough0 * dirs + c.dir0) * 12).is_multiple_of(align))
         .then_some(chunks)
 }
 
@@ -180,7 +180,7 @@ pub fn in_place_parts(
     align: u64,
 ) -> Option<(usize, usize)> {
     let row = dirs * 12;
-    if dirs == 0 || dirs % DIRS_PER_INVOCATION != 0 || row > cap_bytes {
+    if dirs == 0 || !dirs.is_multiple_of(DIRS_PER_INVOCATION) || row > cap_bytes {
         return None;
     }
     let first = roughs.div_ceil(cap_bytes / row);
@@ -191,7 +191,7 @@ pub fn in_place_parts(
         && parts <= MAX_OUT_PARTS
         && per <= MAX_ROUGH_PER_INVOCATION
         && roughs.div_ceil(parts) == per
-        && (0..parts).all(|q| q * per * row % align == 0))
+        && (0..parts).all(|q| (q * per * row).is_multiple_of(align)))
     .then_some((parts, per))
 }
 

@@ -93,17 +93,17 @@ impl Evaluator {
         };
         let res = self.resolve(kernel, &req, &target)?;
         let inputs = self.bind(&req, &res.tuning)?;
-        if let Target::InPlace(arr) = &mut target {
-            if let Some(plan) = self.plan_in_place(&req, res.parts) {
-                let (kernel_s, chunks) = self.execute_in_place(&req, &res, &inputs, arr, &plan)?;
-                return Ok(GpuRun {
-                    values: Vec::new(),
-                    kernel_s,
-                    wall_s: t0.elapsed().as_secs_f64(),
-                    chunks,
-                    alloc_retries: 0,
-                });
-            }
+        if let Target::InPlace(arr) = &mut target
+            && let Some(plan) = self.plan_in_place(&req, res.parts)
+        {
+            let (kernel_s, chunks) = self.execute_in_place(&req, &res, &inputs, arr, &plan)?;
+            return Ok(GpuRun {
+                values: Vec::new(),
+                kernel_s,
+                wall_s: t0.elapsed().as_secs_f64(),
+                chunks,
+                alloc_retries: 0,
+            });
         }
         // Any other layout reaches a device array through the chunk buffer, as for eval_into.
         let order = if matches!(target, Target::Sink(_)) {
@@ -181,6 +181,15 @@ impl Evaluator {
     /// separable grid tables are small.
     fn bind(&self, req: &Request<'_>, tuning: &Tuning) -> Result<Inputs> {
         let g = &self.gpu;
+        // Refused before any upload: a roughness table beyond one storage binding.
+        let rough_bytes = std::mem::size_of_val(req.rough) as u64;
+        if rough_bytes > self.device().max_storage_buffer_range {
+            return Err(Error::invalid(format!(
+                "{} roughness values ({rough_bytes} bytes) are over this device's binding range of {} bytes",
+                req.rough.len(),
+                self.device().max_storage_buffer_range
+            )));
+        }
         let upload = |bytes: &[u8], ubo: bool, what| {
             if ubo {
                 let mut v = bytes.to_vec();

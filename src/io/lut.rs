@@ -55,7 +55,7 @@ pub fn write(
     }
     if let Some(p) = npy {
         let e: Vec<f32> = t.data[..na * nm].iter().map(|c| 1.0 - c).collect();
-        super::write_npy(p, &[na as u64, nm as u64], &e)?;
+
         let mu_axis_doc = [
             "x = mu",
             "x = sqrt(mu)",
@@ -73,7 +73,13 @@ pub fn write(
             "e_avg": t.data[na * nm..].iter().map(|c| 1.0 - c).collect::<Vec<f32>>(),
             "interpolation": "bilinear in (axis coordinate of mu, axis coordinate of alpha)",
         });
-        super::write_json(&p.with_extension("json"), &side)?;
+        super::write_npy_with_sidecar(
+            p,
+            &[na as u64, nm as u64],
+            &e,
+            Some(&p.with_extension("json")),
+            side,
+        )?;
     }
     Ok(())
 }

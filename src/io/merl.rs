@@ -87,6 +87,25 @@ pub fn sample_records() -> Vec<[f64; 6]> {
     out
 }
 
+/// Checks the three dimensions of a MERL header.
+fn check_dims(header: &[u8]) -> std::result::Result<(), String> {
+    let dim = |k: usize| {
+        i32::from_le_bytes([
+            header[4 * k],
+            header[4 * k + 1],
+            header[4 * k + 2],
+            header[4 * k + 3],
+        ])
+    };
+    let dims = [dim(0), dim(1), dim(2)];
+    if dims != [N_TH as i32, N_TD as i32, N_PD as i32] {
+        return Err(format!(
+            "not a MERL file: dimensions {dims:?}, expected [90, 90, 180]"
+        ));
+    }
+    Ok(())
+}
+
 impl Merl {
     /// Writes the file atomically.
     pub fn write(&self, path: &Path) -> Result<()> {
@@ -106,41 +125,67 @@ impl Merl {
     }
 
     /// Reads and validates a file: dimensions 90 × 90 × 180, exact length, no NaN or Inf. Negative
-    /// values are kept: MERL uses them to mark samples without a measurement.
+    /// values are kept: MERL uses them to mark samples without a measurement. The header and (for a
+    /// regular file) the size are judged before the body is read, and then exactly the expected
+    /// bytes are read: a device or a huge file is refused without reading it through.
     pub fn read(path: &Path) -> Result<Merl> {
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-        if bytes.len() < 12 {
+        use std::io::Read;
+        let want = 12 + 3 * N * 8;
+        let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        let meta = f.metadata().map_err(|e| Error::io(path, e))?;
+        if meta.is_dir() {
+            return Err(Error::io(path, "is a folder, not a MERL file"));
+        }
+        if meta.is_file() && meta.len() < 12 {
             return Err(Error::io(
                 path,
                 format!(
                     "not a MERL file: {} bytes, shorter than its header",
-                    bytes.len()
+                    meta.len()
                 ),
             ));
         }
-        let dim = |k: usize| {
-            i32::from_le_bytes([
-                bytes[4 * k],
-                bytes[4 * k + 1],
-                bytes[4 * k + 2],
-                bytes[4 * k + 3],
-            ])
-        };
-        let dims = [dim(0), dim(1), dim(2)];
-        if dims != [N_TH as i32, N_TD as i32, N_PD as i32] {
-            return Err(Error::io(
-                path,
-                format!("MERL dimensions {dims:?}, expected [90, 90, 180]"),
-            ));
-        }
-        let want = 12 + 3 * N * 8;
-        if bytes.len() != want {
+        if meta.is_file() && meta.len() != want as u64 {
             return Err(Error::io(
                 path,
                 format!(
-                    "MERL file is {} bytes, expected {want} (truncated or padded)",
-                    bytes.len()
+                    "MERL file is {} bytes, expected {want} (truncated, padded or not a MERL file)",
+                    meta.len()
                 ),
+            ));
+        }
+        let mut header = [0u8; 12];
+        f.read_exact(&mut header).map_err(|e| {
+            Error::io(
+                path,
+                format!("not a MERL file: cannot read its header: {e}"),
+            )
+        })?;
+        check_dims(&header).map_err(|m| Error::io(path, m))?;
+        // At most one byte past the expected end: enough to tell a padded stream.
+        let mut bytes = Vec::with_capacity(want);
+        bytes.extend_from_slice(&header);
+        f.take((want - 12 + 1) as u64)
+            .read_to_end(&mut bytes)
+            .map_err(|e| Error::io(path, e))?;
+        Merl::from_bytes(&bytes).map_err(|m| Error::io(path, m))
+    }
+
+    /// Parses the bytes of a MERL file (what [`Merl::read`] reads), checking everything.
+    pub fn from_bytes(bytes: &[u8]) -> std::result::Result<Merl, String> {
+        let want = 12 + 3 * N * 8;
+        let header = bytes.get(..12).ok_or_else(|| {
+            format!(
+                "not a MERL file: {} bytes, shorter than its header",
+                bytes.len()
+            )
+        })?;
+        check_dims(header)?;
+        if bytes.len() != want {
+            return Err(format!(
+                "MERL file is {}{} bytes, expected {want} (truncated or padded)",
+                bytes.len().min(want + 1),
+                if bytes.len() > want { " or more" } else { "" }
             ));
         }
         let mut values = Vec::with_capacity(3 * N);
@@ -151,10 +196,7 @@ impl Merl {
                 b.copy_from_slice(&bytes[o..o + 8]);
                 let v = f64::from_le_bytes(b);
                 if !v.is_finite() {
-                    return Err(Error::io(
-                        path,
-                        format!("MERL value {k} of channel {c} is {v}"),
-                    ));
+                    return Err(format!("MERL value {k} of channel {c} is {v}"));
                 }
                 values.push(v * SCALE[c]);
             }
@@ -219,8 +261,10 @@ pub struct Comparison {
     pub max_abs: f64,
 }
 
-/// Compares model values (at [`sample_records`], RGB interleaved) with a MERL table.
-pub fn compare(model_name: &str, model: &[f32], merl: &Merl) -> Comparison {
+/// Compares model values (at [`sample_records`], RGB interleaved) with a MERL table; an error when
+/// the table measures nothing above both horizons (every sample negative): there is nothing to
+/// compare, and no statistic may pass for a match.
+pub fn compare(model_name: &str, model: &[f32], merl: &Merl) -> Result<Comparison> {
     let recs = sample_records();
     let mut rels = Vec::new();
     let (mut log2, mut max_abs, mut skipped) = (0.0f64, 0.0f64, 0usize);
@@ -245,9 +289,14 @@ pub fn compare(model_name: &str, model: &[f32], merl: &Merl) -> Comparison {
             }
         }
     }
+    if rels.is_empty() {
+        return Err(Error::invalid(
+            "the MERL table has no measured sample above both horizons (every value is negative or 0): nothing to compare",
+        ));
+    }
     rels.sort_by(f64::total_cmp);
     let q = |x: f64| crate::analysis::stats::quantile(&rels, x);
-    Comparison {
+    Ok(Comparison {
         model: model_name.to_string(),
         samples: rels.len(),
         skipped,
@@ -256,7 +305,7 @@ pub fn compare(model_name: &str, model: &[f32], merl: &Merl) -> Comparison {
         rel_p99: q(0.99),
         rms_log: (log2 / rels.len().max(1) as f64).sqrt(),
         max_abs,
-    }
+    })
 }
 
 /// The (θh, θd) slice at φd = 90° of a model against a MERL table: |model − merl| as the main

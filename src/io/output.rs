@@ -84,12 +84,75 @@ fn existing_parent(path: &Path) -> Result<&Path> {
     Ok(dir)
 }
 
-/// Writes a file atomically: `fill` writes into a temporary file beside `path`, then it is synced
-/// and renamed over `path`. A character device or pipe is written directly.
-pub fn atomic_write(
+/// A file written in full beside its final name and not yet renamed into place ([`stage`]); a
+/// stream (device or pipe) was written directly and has nothing left to commit.
+pub struct Staged {
+    target: std::path::PathBuf,
+    tmp: Option<tempfile::NamedTempFile>,
+}
+
+impl Staged {
+    /// Bytes written.
+    pub fn len(&self) -> u64 {
+        self.tmp
+            .as_ref()
+            .and_then(|t| t.as_file().metadata().ok())
+            .map_or(0, |m| m.len())
+    }
+
+    /// Whether nothing was written.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// Prefix of every partial file; a name with it is never a result.
+const PARTIAL: &str = ".vkbrdf-partial-";
+
+/// How old an unlocked partial file must be before a sweep removes it: a live writer locks its
+/// partial file the moment it creates it, so this only guards that instant.
+const STALE_AFTER: std::time::Duration = std::time::Duration::from_secs(10);
+
+/// Removes the partial files that runs killed while writing into `dir` left behind: each live
+/// writer holds a lock on its own, so one that can be locked (and is not brand new) is an orphan.
+pub fn sweep_partials(dir: &Path) -> usize {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let mut removed = 0;
+    for e in entries.flatten() {
+        let name = e.file_name();
+        if !name.to_string_lossy().starts_with(PARTIAL) {
+            continue;
+        }
+        let p = e.path();
+        let old = e
+            .metadata()
+            .ok()
+            .filter(|m| m.is_file())
+            .and_then(|m| m.modified().ok())
+            .and_then(|t| t.elapsed().ok())
+            .is_some_and(|age| age >= STALE_AFTER);
+        if !old {
+            continue;
+        }
+        let orphan = std::fs::File::open(&p)
+            .ok()
+            .is_some_and(|f| f.try_lock().is_ok());
+        if orphan && std::fs::remove_file(&p).is_ok() {
+            removed += 1;
+        }
+    }
+    removed
+}
+
+/// Writes `path`'s content into a locked temporary file beside it and syncs it, without renaming
+/// it into place ([`commit`] does, for every file of one result together). A character device or
+/// pipe is written directly. Orphaned partial files in the folder are removed first.
+pub fn stage(
     path: &Path,
     fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-) -> Result<()> {
+) -> Result<Staged> {
     let target = match resolve_output(path)? {
         Output::Replace(t) => t,
         Output::Stream => {
@@ -99,12 +162,17 @@ pub fn atomic_write(
                 .map_err(|e| Error::io(path, e))?;
             let mut w = std::io::BufWriter::new(f);
             fill(&mut w).map_err(|e| Error::io(path, e))?;
-            return w.flush().map_err(|e| Error::io(path, e));
+            w.flush().map_err(|e| Error::io(path, e))?;
+            return Ok(Staged {
+                target: path.to_path_buf(),
+                tmp: None,
+            });
         }
     };
     let dir = existing_parent(&target)?;
+    sweep_partials(dir);
     let mut tmp = tempfile::Builder::new()
-        .prefix(".vkbrdf-partial-")
+        .prefix(PARTIAL)
         .tempfile_in(dir)
         .map_err(|e| {
             Error::io(
@@ -112,6 +180,8 @@ pub fn atomic_write(
                 format!("cannot create a file in {}: {e}", dir.display()),
             )
         })?;
+    // Held until the file is renamed or dropped: a sweep never takes a live writer's file.
+    let _ = tmp.as_file().try_lock();
     {
         let mut w = std::io::BufWriter::new(tmp.as_file_mut());
         fill(&mut w).map_err(|e| Error::io(path, e))?;
@@ -126,28 +196,61 @@ pub fn atomic_write(
             .set_permissions(std::fs::Permissions::from_mode(0o644));
     }
     tmp.as_file().sync_all().map_err(|e| Error::io(path, e))?;
-    tmp.persist(&target).map_err(|e| Error::io(path, e.error))?;
+    Ok(Staged {
+        target,
+        tmp: Some(tmp),
+    })
+}
+
+/// Renames every staged file of one result into place, in order (data first, its sidecar last),
+/// holding a lock on each target folder so that two runs writing the same names never interleave
+/// their files. Everything was written before: a full disk or a bad name fails at [`stage`] or at
+/// the up-front checks, before any old result is replaced.
+pub fn commit(files: Vec<Staged>) -> Result<()> {
+    let mut dirs: Vec<std::path::PathBuf> = Vec::new();
+    for f in files.iter().filter(|f| f.tmp.is_some()) {
+        let dir = existing_parent(&f.target)?;
+        let dir = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
+        // Each folder once: a second lock on it through another handle would wait on the first.
+        if !dirs.contains(&dir) {
+            dirs.push(dir);
+        }
+    }
+    let mut locks = Vec::new();
+    for dir in &dirs {
+        if let Ok(d) = std::fs::File::open(dir) {
+            // Best effort: a folder that cannot be locked is still written, just unserialised.
+            if d.lock().is_ok() {
+                locks.push(d);
+            }
+        }
+    }
+    for f in files {
+        if let Some(tmp) = f.tmp {
+            tmp.persist(&f.target)
+                .map_err(|e| Error::io(&f.target, e.error))?;
+        }
+    }
+    drop(locks);
     Ok(())
 }
 
-/// Writes bytes atomically.
-pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<()> {
-    atomic_write(path, |w| w.write_all(bytes))
+/// Writes a file atomically: `fill` writes into a temporary file beside `path`, then it is synced
+/// and renamed over `path`. A character device or pipe is written directly.
+pub fn atomic_write(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<()> {
+    commit(vec![stage(path, fill)?])
 }
 
-/// Writes pretty JSON atomically.
-pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
-    let s = serde_json::to_string_pretty(value).map_err(|e| Error::io(path, e))?;
-    write_bytes(path, (s + "\n").as_bytes())
-}
-
-/// Writes a float32 `.npy` of the given shape (C order) atomically.
-pub fn write_npy(path: &Path, shape: &[u64], data: &[f32]) -> Result<()> {
+/// The npy bytes of a float32 array of the given shape (C order), staged at `path`.
+pub fn stage_npy(path: &Path, shape: &[u64], data: &[f32]) -> Result<Staged> {
     let n: u64 = shape.iter().product();
     if n as usize != data.len() {
         return Err(Error::invalid("npy shape does not match the data"));
     }
-    atomic_write(path, |w| {
+    stage(path, |w| {
         let mut npy = npyz::WriteOptions::<f32>::new()
             .default_dtype()
             .shape(shape)
@@ -158,16 +261,131 @@ pub fn write_npy(path: &Path, shape: &[u64], data: &[f32]) -> Result<()> {
     })
 }
 
-/// Fails early (before any work) when `path` cannot be written.
+/// Pretty JSON staged at `path`.
+pub fn stage_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<Staged> {
+    let s = serde_json::to_string_pretty(value).map_err(|e| Error::io(path, e))?;
+    stage(path, |w| w.write_all((s + "\n").as_bytes()))
+}
+
+/// A `.npy` and its JSON sidecar (none beside a device or pipe) as one result: both written in
+/// full, then renamed into place together, the sidecar last; the sidecar records the `.npy`'s
+/// size (`npy_bytes`), so a reader can tell that the two belong together.
+pub fn write_npy_with_sidecar(
+    npy: &Path,
+    shape: &[u64],
+    data: &[f32],
+    side: Option<&Path>,
+    mut sidecar: serde_json::Value,
+) -> Result<()> {
+    let staged = stage_npy(npy, shape, data)?;
+    let mut files = vec![];
+    if let Some(side) = side {
+        if let Some(o) = sidecar.as_object_mut() {
+            o.insert("npy_bytes".into(), staged.len().into());
+        }
+        files.push(staged);
+        files.push(stage_json(side, &sidecar)?);
+    } else {
+        files.push(staged);
+    }
+    commit(files)
+}
+
+/// Writes bytes atomically.
+pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<()> {
+    atomic_write(path, |w| w.write_all(bytes))
+}
+
+/// Writes pretty JSON atomically.
+pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
+    commit(vec![stage_json(path, value)?])
+}
+
+/// Writes a float32 `.npy` of the given shape (C order) atomically.
+pub fn write_npy(path: &Path, shape: &[u64], data: &[f32]) -> Result<()> {
+    commit(vec![stage_npy(path, shape, data)?])
+}
+
+/// Longest file name (one path component) the common Linux file systems take, in bytes.
+pub const NAME_MAX: usize = 255;
+
+/// Fails early (before any work) when `path` cannot be written: its folder missing or read-only,
+/// its name longer than [`NAME_MAX`], or a node that must not be replaced.
 pub fn check_writable(path: &Path) -> Result<()> {
     let target = match resolve_output(path)? {
         Output::Replace(t) => t,
         Output::Stream => return Ok(()),
     };
+    if let Some(name) = target.file_name()
+        && name.len() > NAME_MAX
+    {
+        return Err(Error::io(
+            path,
+            format!(
+                "file name is {} bytes, over the {NAME_MAX} a file system takes",
+                name.len()
+            ),
+        ));
+    }
     let dir = existing_parent(&target)?;
     tempfile::Builder::new()
         .prefix(".vkbrdf-probe-")
         .tempfile_in(dir)
         .map(drop)
         .map_err(|e| Error::io(path, format!("not writable: {e}")))
+}
+
+/// What a path names once links are followed: its canonical form, or its canonical folder and its
+/// name when it does not exist yet. `None` for a device or pipe (two streams may share one).
+fn identity(path: &Path) -> Option<std::path::PathBuf> {
+    if matches!(resolve_output(path), Ok(Output::Stream)) {
+        return None;
+    }
+    if let Ok(p) = std::fs::canonicalize(path) {
+        return Some(p);
+    }
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    Some(std::fs::canonicalize(dir).ok()?.join(path.file_name()?))
+}
+
+/// Checks, before any work, that no output is also an input or another output, links followed:
+/// `compare --merl X --exr X` would replace the measured file, `eval --out v.json` would replace
+/// its `.npy` with its own sidecar.
+///
+/// ```
+/// use std::path::Path;
+/// use vkbrdf::io::check_distinct;
+/// let dir = std::env::temp_dir();
+/// let (a, b) = (dir.join("a.exr"), dir.join("b.exr"));
+/// assert!(check_distinct(&[], &[&a, &b]).is_ok());
+/// assert!(check_distinct(&[&a], &[&a]).is_err());
+/// assert!(check_distinct(&[], &[&a, &dir.join(".").join("a.exr")]).is_err());
+/// ```
+pub fn check_distinct(inputs: &[&Path], outputs: &[&Path]) -> Result<()> {
+    let mut seen: Vec<(std::path::PathBuf, &Path, bool)> = Vec::new();
+    for (p, output) in inputs
+        .iter()
+        .map(|p| (*p, false))
+        .chain(outputs.iter().map(|p| (*p, true)))
+    {
+        let Some(id) = identity(p) else { continue };
+        if let Some((_, first, was_output)) = seen.iter().find(|(s, _, _)| *s == id) {
+            if output {
+                let what = if *was_output { "output" } else { "input" };
+                return Err(Error::io(
+                    p,
+                    format!(
+                        "is also the {what} {}: a run never overwrites its input or another of its outputs",
+                        first.display()
+                    ),
+                ));
+            }
+            continue;
+        }
+        seen.push((id, p, output));
+    }
+    Ok(())
 }

@@ -231,13 +231,13 @@ pub fn load_str(path: &Path, text: &str) -> Result<Scene> {
         ),
     };
     let grid = Grid::new(ti, to, ph, &vals, alpha).map_err(gerr)?;
-    if let Some(t) = file.budget.tolerance {
-        if !(t.is_finite() && t > 0.0 && t < 1.0) {
-            return Err(Error::invalid(format!(
-                "{}: [budget] tolerance = {t} must be in (0, 1)",
-                path.display()
-            )));
-        }
+    if let Some(t) = file.budget.tolerance
+        && !(t.is_finite() && t > 0.0 && t < 1.0)
+    {
+        return Err(Error::invalid(format!(
+            "{}: [budget] tolerance = {t} must be in (0, 1)",
+            path.display()
+        )));
     }
     if file.materials.is_empty() {
         return Err(Error::invalid(format!(

@@ -72,9 +72,16 @@ pub struct ParamSpec {
     pub max: f64,
     /// Whether `min` itself is excluded.
     pub min_exclusive: bool,
+    /// A choice among the whole numbers `min..=max` (a fraction is an error, not rounded).
+    pub choice: bool,
     /// What it means and its default.
     pub help: &'static str,
 }
+
+/// Smallest relative IOR (dielectric `ior`, conductor `eta`): below it the interface is no
+/// physical one, and in f32 η² would approach the normal range's end, where the exact Fresnel
+/// terms' quotients lose their last digits.
+pub const IOR_MIN: f64 = 1e-6;
 
 /// Every parameter.
 pub const PARAMS: &[ParamSpec] = &[
@@ -84,6 +91,7 @@ pub const PARAMS: &[ParamSpec] = &[
         min: 0.0,
         max: 1.0,
         min_exclusive: false,
+        choice: false,
         help: "base colour rho (default 0.8,0.6,0.4)",
     },
     ParamSpec {
@@ -92,6 +100,7 @@ pub const PARAMS: &[ParamSpec] = &[
         min: 0.0,
         max: 1.0,
         min_exclusive: false,
+        choice: false,
         help: "metalness (default 0)",
     },
     ParamSpec {
@@ -100,6 +109,7 @@ pub const PARAMS: &[ParamSpec] = &[
         min: 0.0,
         max: 1.0,
         min_exclusive: false,
+        choice: false,
         help: "Schlick F0 (default mix(0.04, albedo, metallic))",
     },
     ParamSpec {
@@ -108,22 +118,25 @@ pub const PARAMS: &[ParamSpec] = &[
         min: 0.0,
         max: 1.0,
         min_exclusive: false,
+        choice: false,
         help: "Schlick F90 (default 1)",
     },
     ParamSpec {
         name: "ior",
         channels: 1,
-        min: 0.0,
+        min: IOR_MIN,
         max: 100.0,
-        min_exclusive: true,
+        min_exclusive: false,
+        choice: false,
         help: "dielectric relative IOR (default 1.5)",
     },
     ParamSpec {
         name: "eta",
         channels: 3,
-        min: 0.0,
+        min: IOR_MIN,
         max: 100.0,
-        min_exclusive: true,
+        min_exclusive: false,
+        choice: false,
         help: "conductor IOR real part (default gold 0.183,0.421,1.373)",
     },
     ParamSpec {
@@ -132,6 +145,7 @@ pub const PARAMS: &[ParamSpec] = &[
         min: 0.0,
         max: 100.0,
         min_exclusive: false,
+        choice: false,
         help: "conductor extinction (default gold 3.424,2.346,1.770)",
     },
     ParamSpec {
@@ -140,6 +154,7 @@ pub const PARAMS: &[ParamSpec] = &[
         min: 0.0,
         max: 1e7,
         min_exclusive: false,
+        choice: false,
         help: "Phong-family exponent n (default: Blinn n = 2/alpha^2 - 2, Phong n/4)",
     },
     ParamSpec {
@@ -148,6 +163,7 @@ pub const PARAMS: &[ParamSpec] = &[
         min: 0.0,
         max: 50.0,
         min_exclusive: true,
+        choice: false,
         help: "GTR exponent gamma (default 2 = GGX)",
     },
     ParamSpec {
@@ -156,6 +172,7 @@ pub const PARAMS: &[ParamSpec] = &[
         min: 0.0,
         max: 1.0,
         min_exclusive: false,
+        choice: true,
         help: "Oren-Nayar inter-reflection term: 0 off, 1 on (default 0)",
     },
     ParamSpec {
@@ -164,6 +181,7 @@ pub const PARAMS: &[ParamSpec] = &[
         min: 0.0,
         max: 100.0,
         min_exclusive: false,
+        choice: false,
         help: "Phong-family specular colour (default 1,1,1)",
     },
     ParamSpec {
@@ -172,6 +190,7 @@ pub const PARAMS: &[ParamSpec] = &[
         min: 0.0,
         max: 2.0,
         min_exclusive: false,
+        choice: true,
         help: "Blinn-Phong normalisation: 0 exact, 1 (n+8)/(8 pi), 2 seed (default 0)",
     },
 ];
@@ -541,6 +560,12 @@ impl Model {
                     "parameter `{name}` = {v:e} is below f32's smallest normal number (1.2e-38): give 0 or a larger value"
                 )));
             }
+            if spec.choice && v.fract() != 0.0 {
+                return Err(Error::invalid(format!(
+                    "parameter `{name}` = {v} is a choice: give one of the whole numbers {}..={}",
+                    spec.min, spec.max
+                )));
+            }
             if !v.is_finite() || low_bad || v > spec.max {
                 let lo = if spec.min_exclusive { "(" } else { "[" };
                 return Err(Error::invalid(format!(
@@ -561,9 +586,9 @@ impl Model {
             "k" => p.k = rgb(),
             "exponent" => p.exponent = Some(vals[0]),
             "gamma" => p.gamma = vals[0],
-            "oren_nayar_l2" => p.oren_nayar_l2 = if vals[0] > 0.5 { 1.0 } else { 0.0 },
+            "oren_nayar_l2" => p.oren_nayar_l2 = vals[0],
             "specular" => p.specular = rgb(),
-            "blinn_norm" => p.blinn_norm = vals[0].round(),
+            "blinn_norm" => p.blinn_norm = vals[0],
             _ => unreachable!("every PARAMS entry is matched"),
         }
         Ok(())

@@ -77,7 +77,7 @@ impl SpirvCache {
 
 /// The words of a cache file for `key`, or `None` unless magic, key, length, body hash and the
 /// SPIR-V magic number all check out.
-pub(crate) fn decode(bytes: &[u8], key: u64) -> Option<Vec<u32>> {
+pub fn decode(bytes: &[u8], key: u64) -> Option<Vec<u32>> {
     let field = |k: usize| -> Option<u64> {
         Some(u64::from_le_bytes(
             bytes.get(8 * k..8 * k + 8)?.try_into().ok()?,
