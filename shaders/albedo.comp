@@ -7,6 +7,7 @@
 // GGX's for GGX, Berry and GTR, Heitz 2018), and the lobe's own density for the Phong family.
 #extension GL_GOOGLE_include_directive : require
 #include "brdf/brdf.glsl"
+#include "brdf/sample.glsl"
 
 layout(local_size_x = 64) in;
 layout(std430, set = 0, binding = 0) readonly buffer ParamsBuf { Params params; };
@@ -92,36 +93,6 @@ vec2 sobol_owen(uint i, uint seed) {
     return vec2(float(a >> 8), float(b >> 8)) * (1.0 / 16777216.0);
 }
 
-vec3 sample_cosine(vec2 u) {
-    float r = sqrt(u.x);
-    float phi = 2.0 * PI * u.y;
-    return vec3(r * cos(phi), r * sin(phi), sqrt(max(0.0, 1.0 - u.x)));
-}
-
-// Heitz 2018, "Sampling the GGX Distribution of Visible Normals", JCGT 7(4), listing 1 (isotropic).
-vec3 sample_ggx_vndf(vec3 v, float alpha, vec2 u) {
-    vec3 vh = normalize(vec3(alpha * v.x, alpha * v.y, v.z));
-    float lensq = vh.x * vh.x + vh.y * vh.y;
-    vec3 t1 = lensq > 0.0 ? vec3(-vh.y, vh.x, 0.0) * inversesqrt(lensq) : vec3(1.0, 0.0, 0.0);
-    vec3 t2 = cross(vh, t1);
-    float r = sqrt(u.x);
-    float phi = 2.0 * PI * u.y;
-    float p1 = r * cos(phi);
-    float p2 = r * sin(phi);
-    float s = 0.5 * (1.0 + vh.z);
-    p2 = (1.0 - s) * sqrt(max(0.0, 1.0 - p1 * p1)) + s * p2;
-    vec3 nh = p1 * t1 + p2 * t2 + sqrt(max(0.0, 1.0 - p1 * p1 - p2 * p2)) * vh;
-    return normalize(vec3(alpha * nh.x, alpha * nh.y, max(0.0, nh.z)));
-}
-
-// Density of l = reflect(v, h) with h from the GGX VNDF: G1(v) D(h) / (4 n·v). D is evaluated from
-// the same geometry (n·h, |n×h|²) the BRDF sees, so narrow lobes do not see two different D's.
-float pdf_ggx_vndf(float n_dot_v, float n_dot_h, float n_cross_h2, float alpha) {
-    float d = d_ggx(n_dot_h, n_cross_h2, alpha);
-    float g1 = n_dot_v / (n_dot_v + mu_lambda_ggx(n_dot_v, alpha));
-    return g1 * d / (4.0 * n_dot_v);
-}
-
 // erf⁻¹ in single precision: Giles 2010, "Approximating the erfinv function" (GPU Gems 4).
 float erfinv_(float x) {
     float w = -log(max((1.0 - x) * (1.0 + x), 1e-30));
@@ -202,13 +173,6 @@ vec3 sample_beckmann_vndf(vec3 v, float alpha, vec2 u) {
     float sp = sl > 0.0 ? vs.y / sl : 0.0;
     vec2 r = vec2(cp * s.x - sp * s.y, sp * s.x + cp * s.y) * alpha;
     return normalize(vec3(-r.x, -r.y, 1.0));
-}
-
-// Density of l = reflect(v, h) with h from the Beckmann VNDF: G1(v) D(h) / (4 n·v).
-float pdf_beckmann_vndf(float n_dot_v, float n_dot_h, float n_cross_h2, float alpha) {
-    float d = d_beckmann(n_dot_h, n_cross_h2, alpha);
-    float g1 = n_dot_v / (n_dot_v + mu_lambda_beckmann(n_dot_v, alpha));
-    return g1 * d / (4.0 * n_dot_v);
 }
 
 void frame(vec3 n, out vec3 t, out vec3 b) {

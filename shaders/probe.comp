@@ -8,6 +8,7 @@
 #include "brdf/fresnel.glsl"
 #include "brdf/diffuse.glsl"
 #include "brdf/phong.glsl"
+#include "brdf/sample.glsl"
 
 layout(local_size_x = 64) in;
 layout(std430, set = 0, binding = 0) readonly buffer ArgBuf { vec4 args[]; };
@@ -52,6 +53,11 @@ void main() {
     case 22u: r.x = fs_phong_normalized(a.x, a.y, a.z); break;
     case 23u: r.x = fs_blinn_phong(a.x, a.y, a.z); break;
     case 24u: r.x = fs_blinn_phong_normalized(a.x, a.y, a.z, a.w); break;
+    case 25u: r.x = pdf_cosine(a.x); break;
+    case 26u: r.x = pdf_ggx_ndf(a.x, a.y, a.z, a.w, b.x); break;
+    case 27u: r.x = pdf_beckmann_ndf(a.x, a.y, a.z, a.w, b.x); break;
+    case 28u: r.x = pdf_ggx_vndf(b.y, a.y, a.z, b.x); break;
+    case 29u: r.x = pdf_beckmann_vndf(b.y, a.y, a.z, b.x); break;
     default: r = vec3(-1.0); break;
     }
     res[i] = vec4(r, 0.0);

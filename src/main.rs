@@ -7,8 +7,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use cli::{
-    bench, check, compare, cost, demo, devices, eval, export_merl, lut, models, parity, probe, run,
-    slice, sphere, stress,
+    bench, check, chi2, compare, cost, demo, devices, eval, export_merl, lut, models, parity,
+    probe, run, slice, sphere, stress,
 };
 
 #[derive(Parser)]
@@ -40,6 +40,8 @@ enum Cmd {
     Probe(probe::ProbeArgs),
     /// Physical checks on the GPU: positivity census, reciprocity, white furnace (directional albedo).
     Check(check::CheckArgs),
+    /// Chi-square test of importance samplers against their densities (samples drawn on the GPU).
+    Chi2(chi2::Chi2Args),
     /// Albedo tables E(mu, alpha) and E_avg(alpha) of a microfacet D x G pair (F = 1), as EXR and .npy.
     Lut(lut::LutArgs),
     /// Write a model in the MERL measured-BRDF format (90x90x180, f64, channel-planar, scaled).
@@ -68,6 +70,7 @@ fn dispatch(cmd: &Cmd) -> anyhow::Result<ExitCode> {
         Cmd::Sphere(a) => sphere::run(a),
         Cmd::Probe(a) => probe::run(a),
         Cmd::Check(a) => check::run(a),
+        Cmd::Chi2(a) => chi2::run(a),
         Cmd::Lut(a) => lut::run(a),
         Cmd::ExportMerl(a) => export_merl::run(a),
         Cmd::Compare(a) => compare::run(a),

@@ -6,7 +6,9 @@
 use std::mem::{offset_of, size_of};
 
 use vkbrdf::engine::tuning::variant_preamble;
-use vkbrdf::kernels::{self, AlbedoPush, EvalPush, FmaPush, KernelSpec, ProbePush, WritePush};
+use vkbrdf::kernels::{
+    self, AlbedoPush, Chi2Push, EvalPush, FmaPush, KernelSpec, ProbePush, WritePush,
+};
 use vkbrdf::model::{GpuParams, Model};
 use vkbrdf::shader::{Preamble, compile, interface, struct_offsets};
 use vkbrdf::vk::Binding;
@@ -16,7 +18,7 @@ use vkbrdf::vk::Binding;
 fn compiled(spec: &KernelSpec, optimize: bool) -> Vec<u32> {
     let key = Model::preset("ue4").unwrap().variant_key();
     let preamble = match spec.entry {
-        "probe.comp" | "roofline_fma.comp" => Preamble::new(),
+        "probe.comp" | "roofline_fma.comp" | "chi2.comp" => Preamble::new(),
         "roofline_write.comp" => {
             vkbrdf::engine::tuning::store_preamble(vkbrdf::engine::OutputStores::Vec4)
         }
@@ -105,6 +107,18 @@ fn every_push_block_matches_its_pod() {
         offset_of!(WritePush, per),
     ];
     assert_eq!(push_offsets(&kernels::ROOFLINE_WRITE), write);
+    let chi2 = vec![
+        offset_of!(Chi2Push, v_alpha),
+        offset_of!(Chi2Push, count),
+        offset_of!(Chi2Push, row_invocations),
+        offset_of!(Chi2Push, per),
+        offset_of!(Chi2Push, first),
+        offset_of!(Chi2Push, seed),
+        offset_of!(Chi2Push, which),
+        offset_of!(Chi2Push, res_cos),
+        offset_of!(Chi2Push, res_phi),
+    ];
+    assert_eq!(push_offsets(&kernels::CHI2), chi2);
 }
 
 #[test]

@@ -3,6 +3,7 @@
 //! the per-term probe. Each takes an [`crate::Evaluator`] and returns a plain report.
 
 pub mod bench;
+pub mod chi2;
 pub mod cost;
 pub mod cull;
 pub mod lut;

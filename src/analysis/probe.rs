@@ -7,7 +7,7 @@ use crate::kernels::{PROBE, ProbePush};
 use crate::shader::Preamble;
 
 use crate::analysis::parity::ulp_distance;
-use crate::cpu::{Rgb, common, diffuse, fresnel, ndf, phong, visibility};
+use crate::cpu::{Rgb, common, diffuse, fresnel, ndf, phong, sample, visibility};
 use crate::engine::{Evaluator, groups_for};
 use crate::error::Result;
 use crate::vk::BufferUse;
@@ -177,6 +177,36 @@ pub const TERMS: &[ProbeTerm] = &[
         family: "phong",
         tolerance: 3e-5,
     },
+    ProbeTerm {
+        id: 25,
+        name: "pdf_cosine",
+        family: "sample",
+        tolerance: 1e-6,
+    },
+    ProbeTerm {
+        id: 26,
+        name: "pdf_ggx_ndf",
+        family: "sample",
+        tolerance: 1e-5,
+    },
+    ProbeTerm {
+        id: 27,
+        name: "pdf_beckmann_ndf",
+        family: "sample",
+        tolerance: 3e-5,
+    },
+    ProbeTerm {
+        id: 28,
+        name: "pdf_ggx_vndf",
+        family: "sample",
+        tolerance: 1e-5,
+    },
+    ProbeTerm {
+        id: 29,
+        name: "pdf_beckmann_vndf",
+        family: "sample",
+        tolerance: 3e-5,
+    },
 ];
 
 const ALPHAS: &[f64] = &[1e-4, 1e-3, 0.01, 0.05, 0.1, 0.25, 0.5, 0.75, 1.0];
@@ -298,6 +328,27 @@ pub fn inputs(t: &ProbeTerm) -> Vec<Vec<[f64; 8]>> {
                 groups.push(grp);
             }
         }
+        "sample" => {
+            // The densities at a view direction v and a half vector h from the peak outwards, with
+            // the reflected direction's cosine: [n·l, n·h, |n×h|², v·h, α, n·v].
+            for &a in &[1e-3f64, 0.05, 0.125, 0.5, 1.0] {
+                for &tv in &[0.1f64, 15.0, 30.0, 60.0, 80.0, 89.0] {
+                    let mut grp = Vec::new();
+                    let (cv, sv) = crate::grid::cos_sin_deg(tv);
+                    for k in 0..=60 {
+                        let th = (a.max(1e-3) * 4.0).min(1.5) * f64::from(k) / 60.0;
+                        for &ph in &[0.0f64, 2.0, 3.1] {
+                            let (ch, sh) = (th.cos(), th.sin());
+                            let h = [sh * ph.cos(), sh * ph.sin(), ch];
+                            let vh = sv * h[0] + cv * h[2];
+                            let nl = 2.0 * vh * h[2] - cv;
+                            grp.push([nl, ch, sh * sh, vh, a, cv, 0.0, 0.0]);
+                        }
+                    }
+                    groups.push(grp);
+                }
+            }
+        }
         _ => {
             for &n in &[0.0, 1.0, 8.0, 32.0, 256.0, 1e4, 1e6] {
                 let mut grp = Vec::new();
@@ -343,6 +394,11 @@ pub fn cpu_term(id: u32, a: &[f64; 8]) -> [f64; 3] {
         1 => s(ndf::d_beckmann(a[0], a[1], a[2])),
         2 => s(ndf::d_berry(a[0], a[1], a[2])),
         3 => s(ndf::d_ggx(a[0], a[1], a[2])),
+        25 => s(sample::pdf_cosine(a[0])),
+        26 => s(sample::pdf_ggx_ndf(a[0], a[1], a[2], a[3], a[4])),
+        27 => s(sample::pdf_beckmann_ndf(a[0], a[1], a[2], a[3], a[4])),
+        28 => s(sample::pdf_ggx_vndf(a[5], a[1], a[2], a[4])),
+        29 => s(sample::pdf_beckmann_vndf(a[5], a[1], a[2], a[4])),
         4 => s(ndf::d_gtr(a[0], a[1], a[2], a[3])),
         5 => s(visibility::v_cook_torrance(a[0], a[1], a[2], a[3])),
         6 => s(visibility::v_smith_separable(

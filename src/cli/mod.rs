@@ -11,6 +11,7 @@ macro_rules! say {
 
 pub mod bench;
 pub mod check;
+pub mod chi2;
 pub mod compare;
 pub mod cost;
 pub mod demo;

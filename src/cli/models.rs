@@ -38,6 +38,7 @@ pub fn run(a: &ModelsArgs) -> Result<ExitCode> {
             "g": family::<Geometry>(), "f": family::<Fresnel>(), "weight": family::<Weighting>(),
             "ms": family::<MultiScatter>(),
             "term": family::<Output>(), "params": PARAMS, "presets": presets,
+            "samplers": vkbrdf::analysis::chi2::SAMPLERS.iter().map(|(_, n, c)| json!({"name": n, "citation": c})).collect::<Vec<_>>(),
         });
         say!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(ExitCode::SUCCESS);
@@ -63,6 +64,10 @@ pub fn run(a: &ModelsArgs) -> Result<ExitCode> {
     list::<Weighting>("composition")?;
     list::<MultiScatter>("multiple scattering (on the microfacet lobe)")?;
     list::<Output>("one term alone (slice --term)")?;
+    say!("samplers (chi2 --sampler):");
+    for (_, n, c) in vkbrdf::analysis::chi2::SAMPLERS {
+        say!("  {n:<24} {c}");
+    }
     say!("parameters (--set NAME=V[,V,V]):");
     for p in PARAMS {
         let lo = if p.min_exclusive { "(" } else { "[" };

@@ -11,6 +11,7 @@ pub mod multiscatter;
 pub mod ndf;
 pub mod phong;
 pub mod real;
+pub mod sample;
 pub mod visibility;
 
 pub use real::{Real, Rgb};

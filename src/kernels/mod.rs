@@ -138,6 +138,30 @@ pub struct WritePush {
     pub per: u32,
 }
 
+/// Push constants of `chi2.comp`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Chi2Push {
+    /// ω_i (unit) and α.
+    pub v_alpha: [f32; 4],
+    /// Invocations in this dispatch.
+    pub count: u32,
+    /// Invocations per workgroup row.
+    pub row_invocations: u32,
+    /// Samples per invocation.
+    pub per: u32,
+    /// First sample index of this dispatch.
+    pub first: u32,
+    /// Hash seed.
+    pub seed: u32,
+    /// The sampler (`analysis::chi2::Sampler`).
+    pub which: u32,
+    /// Cells in cos θ over [-1, 1].
+    pub res_cos: u32,
+    /// Cells in φ over [0, 2π).
+    pub res_phi: u32,
+}
+
 /// The evaluation kernel: params, direction tables, roughness table, output, albedo table (and
 /// output parts 1.. at bindings 5.. with `OUT_PARTS`).
 pub const EVAL: KernelSpec = KernelSpec::new::<EvalPush>("eval.comp", 5);
@@ -154,8 +178,12 @@ pub const ROOFLINE_FMA: KernelSpec = KernelSpec::new::<FmaPush>("roofline_fma.co
 /// The write-bandwidth roofline probe: output.
 pub const ROOFLINE_WRITE: KernelSpec = KernelSpec::new::<WritePush>("roofline_write.comp", 1);
 
+/// The χ² sampler: the histogram (cells, then the NaN and rejected counters).
+pub const CHI2: KernelSpec = KernelSpec::new::<Chi2Push>("chi2.comp", 1);
+
 /// Every kernel, for the layout tests.
-pub const ALL: [KernelSpec; 7] = [
+pub const ALL: [KernelSpec; 8] = [
+    CHI2,
     EVAL,
     BENCH_LAMBERT,
     EVAL64,

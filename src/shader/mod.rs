@@ -41,6 +41,10 @@ pub(crate) const SOURCES: &[(&str, &str)] = &[
     ),
     ("brdf/lut.glsl", include_str!("../../shaders/brdf/lut.glsl")),
     (
+        "brdf/sample.glsl",
+        include_str!("../../shaders/brdf/sample.glsl"),
+    ),
+    (
         "brdf/multiscatter.glsl",
         include_str!("../../shaders/brdf/multiscatter.glsl"),
     ),
@@ -52,6 +56,7 @@ pub(crate) const SOURCES: &[(&str, &str)] = &[
     ("eval.comp", include_str!("../../shaders/eval.comp")),
     ("probe.comp", include_str!("../../shaders/probe.comp")),
     ("albedo.comp", include_str!("../../shaders/albedo.comp")),
+    ("chi2.comp", include_str!("../../shaders/chi2.comp")),
     ("eval64.comp", include_str!("../../shaders/eval64.comp")),
     (
         "roofline_fma.comp",

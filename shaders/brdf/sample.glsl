@@ -1,0 +1,95 @@
+// Samplers and their densities. A sampler maps a uniform u ∈ [0,1)² to a direction; each density
+// is in solid-angle measure of the sampled direction l given v (local frame, z = normal), and is 0
+// where the sampler puts nothing. Microfacet samplers draw a half vector h and reflect v about it.
+#ifndef BRDF_SAMPLE_GLSL
+#define BRDF_SAMPLE_GLSL
+#include "common.glsl"
+#include "ndf.glsl"
+#include "visibility.glsl"
+
+// The mirror of v about h: l = 2 (v·h) h - v.
+vec3 reflect_about(vec3 v, vec3 h) {
+    return 2.0 * dot(v, h) * h - v;
+}
+
+// Cosine-weighted hemisphere, Malley's method (Pharr et al. 2016, §13.6.3): pdf cos θ / π.
+vec3 sample_cosine(vec2 u) {
+    float r = sqrt(u.x);
+    float phi = 2.0 * PI * u.y;
+    return vec3(r * cos(phi), r * sin(phi), sqrt(max(0.0, 1.0 - u.x)));
+}
+
+// Density of sample_cosine.
+float pdf_cosine(float n_dot_l) {
+    return max(n_dot_l, 0.0) * INV_PI;
+}
+
+// GGX normals by D(h) cos θh, Walter et al. 2007 eqs. (35)-(36): tan²θh = α² u / (1 - u); cos θh
+// from tan² without forming 1 - cos² (sin θh = tan θh cos θh).
+vec3 sample_ggx_ndf(float alpha, vec2 u) {
+    float t2 = alpha * alpha * u.x / (1.0 - u.x);
+    float c = inversesqrt(1.0 + t2);
+    float s = sqrt(t2) * c;
+    float phi = 2.0 * PI * u.y;
+    return vec3(s * cos(phi), s * sin(phi), c);
+}
+
+// Beckmann normals by D(h) cos θh, Walter et al. 2007 eqs. (28)-(29): tan²θh = -α² ln(1 - u).
+vec3 sample_beckmann_ndf(float alpha, vec2 u) {
+    float t2 = -alpha * alpha * log(1.0 - u.x);
+    float c = inversesqrt(1.0 + t2);
+    float s = sqrt(t2) * c;
+    float phi = 2.0 * PI * u.y;
+    return vec3(s * cos(phi), s * sin(phi), c);
+}
+
+// Density of l = reflect(v, h) with h from D(h) cos θh: D cos θh / (4 |v·h|) (Walter et al. 2007
+// eqs. (14), (38)); 0 where l is below the horizon or h faces away from v.
+float pdf_ggx_ndf(float n_dot_l, float n_dot_h, float n_cross_h2, float v_dot_h, float alpha) {
+    if (n_dot_l <= 0.0 || v_dot_h <= 0.0) {
+        return 0.0;
+    }
+    return d_ggx(n_dot_h, n_cross_h2, alpha) * n_dot_h / (4.0 * v_dot_h);
+}
+
+// The same for Beckmann.
+float pdf_beckmann_ndf(float n_dot_l, float n_dot_h, float n_cross_h2, float v_dot_h, float alpha) {
+    if (n_dot_l <= 0.0 || v_dot_h <= 0.0) {
+        return 0.0;
+    }
+    return d_beckmann(n_dot_h, n_cross_h2, alpha) * n_dot_h / (4.0 * v_dot_h);
+}
+
+// Heitz 2018, "Sampling the GGX Distribution of Visible Normals", JCGT 7(4), listing 1 (isotropic).
+vec3 sample_ggx_vndf(vec3 v, float alpha, vec2 u) {
+    vec3 vh = normalize(vec3(alpha * v.x, alpha * v.y, v.z));
+    float lensq = vh.x * vh.x + vh.y * vh.y;
+    vec3 t1 = lensq > 0.0 ? vec3(-vh.y, vh.x, 0.0) * inversesqrt(lensq) : vec3(1.0, 0.0, 0.0);
+    vec3 t2 = cross(vh, t1);
+    float r = sqrt(u.x);
+    float phi = 2.0 * PI * u.y;
+    float p1 = r * cos(phi);
+    float p2 = r * sin(phi);
+    float s = 0.5 * (1.0 + vh.z);
+    p2 = (1.0 - s) * sqrt(max(0.0, 1.0 - p1 * p1)) + s * p2;
+    vec3 nh = p1 * t1 + p2 * t2 + sqrt(max(0.0, 1.0 - p1 * p1 - p2 * p2)) * vh;
+    return normalize(vec3(alpha * nh.x, alpha * nh.y, max(0.0, nh.z)));
+}
+
+// Density of l = reflect(v, h) with h from the GGX VNDF: G1(v) D(h) / (4 n·v) (Heitz 2018 eq. 17
+// with the reflection Jacobian 1/(4 v·h)). D is evaluated from the same geometry (n·h, |n×h|²) the
+// BRDF sees, so narrow lobes do not see two different D's. The caller zeroes l below the horizon.
+float pdf_ggx_vndf(float n_dot_v, float n_dot_h, float n_cross_h2, float alpha) {
+    float d = d_ggx(n_dot_h, n_cross_h2, alpha);
+    float g1 = n_dot_v / (n_dot_v + mu_lambda_ggx(n_dot_v, alpha));
+    return g1 * d / (4.0 * n_dot_v);
+}
+
+// Density of l = reflect(v, h) with h from the Beckmann VNDF: G1(v) D(h) / (4 n·v).
+float pdf_beckmann_vndf(float n_dot_v, float n_dot_h, float n_cross_h2, float alpha) {
+    float d = d_beckmann(n_dot_h, n_cross_h2, alpha);
+    float g1 = n_dot_v / (n_dot_v + mu_lambda_beckmann(n_dot_v, alpha));
+    return g1 * d / (4.0 * n_dot_v);
+}
+
+#endif

@@ -1,0 +1,71 @@
+#version 450
+// Samples of one sampler for the χ² test, histogrammed on the device: each invocation draws `per`
+// independent samples (a PCG hash of the sample's global index and the seed, so a run split into
+// dispatches draws the same samples) and adds each to its (cos θ, φ) cell over the whole sphere.
+// Two counters follow the cells: samples that are NaN, and samples the sampler rejects (below the
+// horizon: a reflection sampler's lost mass, which its density does not cover).
+#extension GL_GOOGLE_include_directive : require
+#include "brdf/sample.glsl"
+
+layout(local_size_x = 64) in;
+layout(std430, set = 0, binding = 0) buffer Hist { uint counts[]; };
+
+layout(push_constant) uniform Push {
+    vec4 v_alpha;     // ω_i (unit), α
+    uint count;       // invocations in this dispatch
+    uint row_invocations;
+    uint per;         // samples per invocation
+    uint first;       // first sample index of this dispatch
+    uint seed;
+    uint which;       // the sampler: 0 cosine, 1 GGX NDF, 2 GGX VNDF, 3 Beckmann NDF
+    uint res_cos;     // cells in cos θ over [-1, 1]
+    uint res_phi;     // cells in φ over [0, 2π)
+} pc;
+
+// Jarzynski & Olano 2020, "Hash Functions for GPU Rendering", JCGT 9(3): PCG hash.
+uint pcg_hash(uint x) {
+    uint state = x * 747796405u + 2891336453u;
+    uint word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
+    return (word >> 22u) ^ word;
+}
+
+void main() {
+    uint id = gl_GlobalInvocationID.y * pc.row_invocations + gl_GlobalInvocationID.x;
+    if (id >= pc.count) {
+        return;
+    }
+    vec3 v = pc.v_alpha.xyz;
+    float alpha = pc.v_alpha.w;
+    uint cells = pc.res_cos * pc.res_phi;
+    for (uint k = 0u; k < pc.per; ++k) {
+        uint s = pc.first + id * pc.per + k;
+        uint h1 = pcg_hash(s ^ pc.seed);
+        uint h2 = pcg_hash(h1 ^ 0x9e3779b9u);
+        // 24 bits: exactly representable and < 1.
+        vec2 u = vec2(float(h1 >> 8), float(h2 >> 8)) * (1.0 / 16777216.0);
+        vec3 l;
+        if (pc.which == 0u) {
+            l = sample_cosine(u);
+        } else if (pc.which == 1u) {
+            l = reflect_about(v, sample_ggx_ndf(alpha, u));
+        } else if (pc.which == 2u) {
+            l = reflect_about(v, sample_ggx_vndf(v, alpha, u));
+        } else {
+            l = reflect_about(v, sample_beckmann_ndf(alpha, u));
+        }
+        if (any(isnan(l)) || any(isinf(l))) {
+            atomicAdd(counts[cells], 1u);
+            continue;
+        }
+        if (l.z <= 0.0) {
+            atomicAdd(counts[cells + 1u], 1u);
+            continue;
+        }
+        float z = clamp(l.z / length(l), -1.0, 1.0);
+        float phi = atan2_(l.y, l.x);
+        phi = phi < 0.0 ? phi + 2.0 * PI : phi;
+        uint ic = min(uint((z + 1.0) * 0.5 * float(pc.res_cos)), pc.res_cos - 1u);
+        uint ip = min(uint(phi * (0.5 * INV_PI) * float(pc.res_phi)), pc.res_phi - 1u);
+        atomicAdd(counts[ic * pc.res_phi + ip], 1u);
+    }
+}

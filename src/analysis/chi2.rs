@@ -1,0 +1,485 @@
+//! Pearson's χ² goodness-of-fit of a sampler's samples against its density, the test Mitsuba 3
+//! (`python/chi2.py`) and pbrt-v4 (`bsdfs_test.cpp`) run on their own samplers: samples drawn on the
+//! device and histogrammed over the sphere in (cos θ, φ) cells, the expected counts integrated from
+//! the f64 twin of the density, cells of fewer than 5 expected samples pooled, and the p-value
+//! compared with a significance Šidák-corrected over every test of a run. Hard failures, each
+//! named: NaN samples, samples where the density is 0, and a density that integrates above 1.1.
+
+use rayon::prelude::*;
+use serde::Serialize;
+use statrs::distribution::{ChiSquared, ContinuousCDF};
+
+use crate::cpu::sample as twin;
+use crate::engine::{Evaluator, groups_for};
+use crate::error::{Error, Result};
+use crate::kernels::{CHI2, Chi2Push};
+use crate::shader::Preamble;
+use crate::vk::BufferUse;
+
+/// A sampler the χ² harness tests (its GLSL in `shaders/brdf/sample.glsl`, its twin in
+/// `cpu::sample`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Sampler {
+    /// Cosine-weighted hemisphere (Malley's method).
+    Cosine,
+    /// GGX normals by D(h) cos θh, reflected (Walter et al. 2007).
+    GgxNdf,
+    /// GGX visible normals, reflected (Heitz 2018).
+    GgxVndf,
+    /// Beckmann normals by D(h) cos θh, reflected (Walter et al. 2007).
+    BeckmannNdf,
+}
+
+/// Every sampler, with its name and citation.
+pub const SAMPLERS: [(Sampler, &str, &str); 4] = [
+    (
+        Sampler::Cosine,
+        "cosine",
+        "cosine-weighted hemisphere, Malley's method (Pharr et al. 2016, 13.6.3)",
+    ),
+    (
+        Sampler::GgxNdf,
+        "ggx-ndf",
+        "GGX normals by D cos, Walter et al. 2007 eqs. 35-36",
+    ),
+    (
+        Sampler::GgxVndf,
+        "ggx-vndf",
+        "GGX visible normals, Heitz 2018 (JCGT 7(4)) listing 1",
+    ),
+    (
+        Sampler::BeckmannNdf,
+        "beckmann-ndf",
+        "Beckmann normals by D cos, Walter et al. 2007 eqs. 28-29",
+    ),
+];
+
+impl std::str::FromStr for Sampler {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Sampler> {
+        SAMPLERS
+            .iter()
+            .find(|(_, n, _)| *n == s)
+            .map(|(k, _, _)| *k)
+            .ok_or_else(|| {
+                let names: Vec<&str> = SAMPLERS.iter().map(|(_, n, _)| *n).collect();
+                Error::invalid(format!(
+                    "unknown sampler `{s}`; samplers: {}",
+                    names.join(", ")
+                ))
+            })
+    }
+}
+
+impl Sampler {
+    /// The name `--sampler` takes.
+    pub fn name(self) -> &'static str {
+        SAMPLERS
+            .iter()
+            .find(|(k, _, _)| *k == self)
+            .map_or("?", |s| s.1)
+    }
+
+    /// The shader's sampler id.
+    fn id(self) -> u32 {
+        self as u32
+    }
+
+    /// The f64 density of l given v (both unit, local frame), in solid angle: the twin's, 0 below
+    /// the horizon (where the sampler rejects).
+    pub fn pdf(self, v: [f64; 3], l: [f64; 3], alpha: f64) -> f64 {
+        if l[2] <= 0.0 {
+            return 0.0;
+        }
+        let hs = [v[0] + l[0], v[1] + l[1], v[2] + l[2]];
+        let n = (hs[0] * hs[0] + hs[1] * hs[1] + hs[2] * hs[2]).sqrt();
+        if n == 0.0 {
+            return 0.0;
+        }
+        let h = [hs[0] / n, hs[1] / n, hs[2] / n];
+        let (n_dot_h, n_cross_h2) = (h[2], h[0] * h[0] + h[1] * h[1]);
+        let v_dot_h = v[0] * h[0] + v[1] * h[1] + v[2] * h[2];
+        match self {
+            Sampler::Cosine => twin::pdf_cosine(l[2]),
+            Sampler::GgxNdf => twin::pdf_ggx_ndf(l[2], n_dot_h, n_cross_h2, v_dot_h, alpha),
+            Sampler::BeckmannNdf => {
+                twin::pdf_beckmann_ndf(l[2], n_dot_h, n_cross_h2, v_dot_h, alpha)
+            }
+            Sampler::GgxVndf if n_dot_h > 0.0 => {
+                twin::pdf_ggx_vndf(v[2], n_dot_h, n_cross_h2, alpha)
+            }
+            Sampler::GgxVndf => 0.0,
+        }
+    }
+}
+
+/// How a test is run.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Chi2Options {
+    /// Samples drawn.
+    pub samples: u64,
+    /// Cells per axis (odd): `res` in cos θ over [-1, 1] and `res` in φ over [0, 2π).
+    pub res: usize,
+    /// Hash seed of the samples.
+    pub seed: u32,
+    /// The significance of the whole run (0.01), before the Šidák correction.
+    pub significance: f64,
+    /// Tests in the run: each is judged at 1 - (1 - significance)^(1/tests).
+    pub tests: usize,
+}
+
+impl Default for Chi2Options {
+    fn default() -> Self {
+        Chi2Options {
+            samples: 1_000_000,
+            res: 101,
+            seed: 7,
+            significance: 0.01,
+            tests: 1,
+        }
+    }
+}
+
+/// One test's result.
+#[derive(Clone, Debug, Serialize)]
+pub struct Chi2Row {
+    /// The sampler.
+    pub sampler: Sampler,
+    /// θi in degrees.
+    pub theta_i: f64,
+    /// α.
+    pub alpha: f64,
+    /// Samples drawn.
+    pub samples: u64,
+    /// Cells per axis.
+    pub res: usize,
+    /// Pearson's statistic over the pooled cells.
+    pub chi2: f64,
+    /// Degrees of freedom: pooled cells - 1.
+    pub dof: usize,
+    /// P(χ² ≥ the statistic) under the density.
+    pub p_value: f64,
+    /// The Šidák-corrected significance this test is judged at.
+    pub significance: f64,
+    /// ∫ pdf over the sphere: the sampler's acceptance (1 but for lost reflections).
+    pub pdf_integral: f64,
+    /// Samples kept (in a cell) over samples drawn.
+    pub acceptance: f64,
+    /// Samples the sampler rejected (below the horizon).
+    pub rejected: u64,
+    /// NaN or infinite samples.
+    pub nan: u64,
+    /// p ≥ significance and no hard failure.
+    pub pass: bool,
+    /// The hard failure, or the rejection, in words.
+    pub failure: Option<String>,
+    /// Kernel time of sampling and histogramming, seconds.
+    pub gpu_s: f64,
+    /// Samples drawn and histogrammed per second on the device.
+    pub samples_per_s: f64,
+}
+
+/// Samples per invocation and invocations per dispatch: within llvmpipe's loop limit, and each
+/// dispatch's counts within a u32 per cell.
+const PER: u32 = 256;
+const INVOCATIONS: usize = 1 << 16;
+
+/// The device histogram of `samples` samples: counts per cell (`[cos][phi]`), NaN, rejected, and
+/// the kernel time (sampling and histogramming) in seconds.
+pub fn histogram(
+    ev: &Evaluator,
+    sampler: Sampler,
+    v: [f64; 3],
+    alpha: f64,
+    o: &Chi2Options,
+) -> Result<(Vec<u64>, u64, u64, f64)> {
+    if o.res < 3 || o.res.is_multiple_of(2) || o.res > 1001 {
+        return Err(Error::invalid("--res must be odd and in 3..=1001"));
+    }
+    if o.samples == 0 || o.samples > u64::from(u32::MAX) {
+        return Err(Error::invalid("--samples must be in 1..=4294967295"));
+    }
+    let cells = o.res * o.res;
+    let pipe = ev.kernel(&CHI2, &Preamble::new(), sampler.name())?;
+    let g = ev.gpu();
+    let mut buf = g.buffer(
+        ((cells + 2) * 4) as u64,
+        BufferUse::Readback,
+        "chi2 histogram",
+    )?;
+    let mut total = vec![0u64; cells + 2];
+    let per_dispatch = (PER as u64) * INVOCATIONS as u64;
+    let mut first = 0u64;
+    let mut kernel_s = 0.0;
+    while first < o.samples {
+        let n = per_dispatch.min(o.samples - first);
+        // Whole invocations of PER samples; a tail shorter than one is one smaller invocation
+        // (the rest of a longer tail goes to the next dispatch).
+        let (per, count) = if n < u64::from(PER) {
+            (n as u32, 1)
+        } else {
+            (PER, (n / u64::from(PER)) as usize)
+        };
+        let done = u64::from(per) * count as u64;
+        buf.fill(0)?;
+        let (groups, row) = groups_for(count, g.info().max_workgroup_count_x);
+        let push = Chi2Push {
+            v_alpha: [v[0] as f32, v[1] as f32, v[2] as f32, alpha as f32],
+            count: count as u32,
+            row_invocations: row,
+            per,
+            first: first as u32,
+            seed: o.seed,
+            which: sampler.id(),
+            res_cos: o.res as u32,
+            res_phi: o.res as u32,
+        };
+        kernel_s += g.dispatch(&pipe, &[&buf], bytemuck::bytes_of(&push), groups)?;
+        let counts: &[u32] = bytemuck::cast_slice(&buf.read()?[..(cells + 2) * 4]);
+        for (t, &c) in total.iter_mut().zip(counts) {
+            *t += u64::from(c);
+        }
+        first += done;
+    }
+    let nan = total[cells];
+    let rejected = total[cells + 1];
+    total.truncate(cells);
+    Ok((total, nan, rejected, kernel_s))
+}
+
+/// Gauss-Legendre nodes and weights on [0, 1], 5 points.
+const GL5: [(f64, f64); 5] = [
+    (0.046_910_077_030_668, 0.118_463_442_528_095),
+    (0.230_765_344_947_158, 0.239_314_335_249_683),
+    (0.5, 0.284_444_444_444_444),
+    (0.769_234_655_052_842, 0.239_314_335_249_683),
+    (0.953_089_922_969_332, 0.118_463_442_528_095),
+];
+
+/// ∫ pdf over [c0, c1] × [p0, p1] (cos θ, φ) by 5 × 5 Gauss-Legendre on `sc` × `sp` sub-cells.
+fn gauss(
+    pdf: &(dyn Fn([f64; 3]) -> f64 + Sync),
+    c: (f64, f64),
+    p: (f64, f64),
+    sc: usize,
+    sp: usize,
+) -> f64 {
+    let (dc, dp) = ((c.1 - c.0) / sc as f64, (p.1 - p.0) / sp as f64);
+    let mut s = 0.0;
+    for a in 0..sc {
+        for &(x, wx) in &GL5 {
+            let z = c.0 + dc * (a as f64 + x);
+            let sn = (1.0 - z * z).max(0.0).sqrt();
+            for b in 0..sp {
+                for &(y, wy) in &GL5 {
+                    let phi = p.0 + dp * (b as f64 + y);
+                    s += wx * wy * pdf([sn * phi.cos(), sn * phi.sin(), z]);
+                }
+            }
+        }
+    }
+    s * dc * dp
+}
+
+/// One cell's integral, refined until it stops moving: first along φ (a reflection lobe near
+/// grazing is squeezed in azimuth by 2 cos θd, to a needle far narrower than a cell), then along
+/// cos θ, each by doubling the sub-cells until two estimates agree to 1e-7 (or a limit).
+fn cell_integral(pdf: &(dyn Fn([f64; 3]) -> f64 + Sync), c: (f64, f64), p: (f64, f64)) -> f64 {
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-7 * b.abs() + 1e-12;
+    let (mut sc, mut sp) = (4, 4);
+    let mut i = gauss(pdf, c, p, sc, sp);
+    while sp < 1024 {
+        let j = gauss(pdf, c, p, sc, 2 * sp);
+        sp *= 2;
+        let done = close(i, j);
+        i = j;
+        if done {
+            break;
+        }
+    }
+    while sc < 128 {
+        let j = gauss(pdf, c, p, 2 * sc, sp);
+        sc *= 2;
+        let done = close(i, j);
+        i = j;
+        if done {
+            break;
+        }
+    }
+    i
+}
+
+/// ∫ pdf over each (cos θ, φ) cell of a `res` × `res` sphere grid, in f64 (`[cos][phi]`).
+pub fn cell_integrals(pdf: &(dyn Fn([f64; 3]) -> f64 + Sync), res: usize) -> Vec<f64> {
+    let dc = 2.0 / res as f64;
+    let dp = 2.0 * std::f64::consts::PI / res as f64;
+    (0..res * res)
+        .into_par_iter()
+        .map(|cell| {
+            let (ic, ip) = (cell / res, cell % res);
+            let c = (-1.0 + dc * ic as f64, -1.0 + dc * (ic + 1) as f64);
+            let p = (dp * ip as f64, dp * (ip + 1) as f64);
+            cell_integral(pdf, c, p)
+        })
+        .collect()
+}
+
+/// Pearson's χ² of observed counts against expected ones, cells of fewer than 5 expected samples
+/// pooled (smallest first; a last pool under 5 joins the last bin): (statistic, degrees of freedom).
+pub fn pearson(observed: &[u64], expected: &[f64]) -> (f64, usize) {
+    let mut order: Vec<usize> = (0..expected.len()).filter(|&i| expected[i] > 0.0).collect();
+    order.sort_by(|&a, &b| expected[a].total_cmp(&expected[b]));
+    let mut bins: Vec<(f64, f64)> = Vec::new();
+    let (mut po, mut pe) = (0.0, 0.0);
+    for i in order {
+        if expected[i] >= 5.0 && pe == 0.0 {
+            bins.push((observed[i] as f64, expected[i]));
+            continue;
+        }
+        po += observed[i] as f64;
+        pe += expected[i];
+        if pe >= 5.0 {
+            bins.push((po, pe));
+            (po, pe) = (0.0, 0.0);
+        }
+    }
+    if pe > 0.0 {
+        match bins.last_mut() {
+            Some(last) => {
+                last.0 += po;
+                last.1 += pe;
+            }
+            None => bins.push((po, pe)),
+        }
+    }
+    let chi2 = bins.iter().map(|(o, e)| (o - e) * (o - e) / e).sum();
+    (chi2, bins.len().saturating_sub(1))
+}
+
+/// A density of l given v and α, to test a sampler against (a planted bug, say).
+pub type Density = dyn Fn([f64; 3], [f64; 3], f64) -> f64 + Sync;
+
+/// Runs one test: the sampler at θi, α against `pdf` (the sampler's own twin density unless a test
+/// plants another).
+pub fn run(
+    ev: &Evaluator,
+    sampler: Sampler,
+    theta_i_deg: f64,
+    alpha: f64,
+    o: &Chi2Options,
+    pdf: Option<&Density>,
+) -> Result<Chi2Row> {
+    if !((0.0..90.0).contains(&theta_i_deg) && alpha > 0.0 && alpha <= 1.0) {
+        return Err(Error::invalid(
+            "chi2 needs theta_i in [0, 90) degrees and alpha in (0, 1]",
+        ));
+    }
+    let (c, s) = crate::grid::cos_sin_deg(theta_i_deg);
+    // The direction the device sees, rounded to f32, so both sides test the same ω_i.
+    let v = [f64::from(s as f32), 0.0, f64::from(c as f32)];
+    let (observed, nan, rejected, kernel_s) = histogram(ev, sampler, v, alpha, o)?;
+    let density = |l: [f64; 3]| match pdf {
+        Some(p) => p(v, l, alpha),
+        None => sampler.pdf(v, l, alpha),
+    };
+    let integrals = cell_integrals(&density, o.res);
+    let pdf_integral: f64 = integrals.iter().sum();
+    let n = o.samples as f64;
+    let expected: Vec<f64> = integrals.iter().map(|x| x * n).collect();
+    let kept: u64 = observed.iter().sum();
+    let stray: u64 = observed
+        .iter()
+        .zip(&integrals)
+        .filter(|(_, i)| **i <= 0.0)
+        .map(|(o, _)| *o)
+        .sum();
+    // The rejected samples are a cell of their own, expected where the density does not reach:
+    // a density too large or too small overall shows there even if its shape is right.
+    let mut observed = observed;
+    let mut expected = expected;
+    observed.push(rejected);
+    expected.push(((1.0 - pdf_integral) * n).max(0.0));
+    let (chi2, dof) = pearson(&observed, &expected);
+    let p_value = if dof == 0 {
+        1.0
+    } else {
+        ChiSquared::new(dof as f64)
+            .map(|d| d.sf(chi2))
+            .unwrap_or(0.0)
+    };
+    let significance = 1.0 - (1.0 - o.significance).powf(1.0 / o.tests.max(1) as f64);
+    let acceptance = kept as f64 / n;
+    let failure = if nan > 0 {
+        Some(format!("{nan} samples are NaN or infinite"))
+    } else if stray as f64 > 1e-5 * n {
+        Some(format!(
+            "{stray} samples fell in cells where the density integrates to 0"
+        ))
+    } else if pdf_integral > 1.1 {
+        Some(format!("the density integrates to {pdf_integral:.4} > 1.1"))
+    } else if acceptance > 1.1 {
+        Some(format!(
+            "the histogram holds {acceptance:.4} of the samples"
+        ))
+    } else if p_value < significance {
+        Some(format!(
+            "rejected: p = {p_value:.3e} < {significance:.3e} (chi2 {chi2:.1}, {dof} dof)"
+        ))
+    } else {
+        None
+    };
+    Ok(Chi2Row {
+        sampler,
+        theta_i: theta_i_deg,
+        alpha,
+        samples: o.samples,
+        res: o.res,
+        chi2,
+        dof,
+        p_value,
+        significance,
+        pdf_integral,
+        acceptance,
+        rejected,
+        nan,
+        pass: failure.is_none(),
+        failure,
+        gpu_s: kernel_s,
+        samples_per_s: n / kernel_s.max(1e-12),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_density_integrates_to_its_acceptance() {
+        let v = [0.5f64, 0.0, 0.75f64.sqrt()];
+        for (s, _, _) in SAMPLERS {
+            for alpha in [0.05, 0.5, 1.0] {
+                let i: f64 = cell_integrals(&|l| s.pdf(v, l, alpha), 51).iter().sum();
+                // A reflection sampler loses what lands below the horizon; nothing exceeds 1.
+                assert!(
+                    i <= 1.0 + 1e-4 && i > 0.5,
+                    "{} alpha {alpha}: {i}",
+                    s.name()
+                );
+                if s == Sampler::Cosine {
+                    assert!((i - 1.0).abs() < 1e-6, "{} alpha {alpha}: {i}", s.name());
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn pooling_keeps_every_sample_and_counts_the_bins() {
+        let expected = [0.5, 1.0, 2.0, 3.0, 10.0, 20.0, 0.0];
+        let observed = [1, 1, 2, 3, 10, 20, 0];
+        let (chi2, dof) = pearson(&observed, &expected);
+        // Pools: 0.5 + 1 + 2 + 3 = 6.5 (7 observed), then 10 and 20: 3 bins, 2 dof.
+        assert_eq!(dof, 2);
+        assert!((chi2 - 0.25 / 6.5).abs() < 1e-12);
+    }
+}

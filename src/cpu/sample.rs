@@ -1,0 +1,134 @@
+//! Twin of `shaders/brdf/sample.glsl`: samplers (uniform u → direction) and their densities in
+//! solid-angle measure of l given v. Directions are `[x, y, z]` in the local frame, z = normal.
+
+use super::ndf::{d_beckmann, d_ggx};
+use super::real::Real;
+use super::visibility::{mu_lambda_beckmann, mu_lambda_ggx};
+
+fn dot<T: Real>(a: [T; 3], b: [T; 3]) -> T {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn normalize<T: Real>(a: [T; 3]) -> [T; 3] {
+    let n = dot(a, a).sqrt();
+    [a[0] / n, a[1] / n, a[2] / n]
+}
+
+/// Twin of `reflect_about`: l = 2 (v·h) h − v.
+pub fn reflect_about<T: Real>(v: [T; 3], h: [T; 3]) -> [T; 3] {
+    let k = T::lit(2.0) * dot(v, h);
+    [k * h[0] - v[0], k * h[1] - v[1], k * h[2] - v[2]]
+}
+
+/// Twin of `sample_cosine` (Malley's method).
+pub fn sample_cosine<T: Real>(u: [T; 2]) -> [T; 3] {
+    let r = u[0].sqrt();
+    let phi = T::lit(2.0) * T::PI() * u[1];
+    [
+        r * phi.cos(),
+        r * phi.sin(),
+        (T::one() - u[0]).max(T::zero()).sqrt(),
+    ]
+}
+
+/// Twin of `pdf_cosine`.
+pub fn pdf_cosine<T: Real>(n_dot_l: T) -> T {
+    n_dot_l.max(T::zero()) * T::FRAC_1_PI()
+}
+
+/// The half vector of tan²θh = `t2` at azimuth 2π u.
+fn from_tan2<T: Real>(t2: T, u: T) -> [T; 3] {
+    let c = T::one() / (T::one() + t2).sqrt();
+    let s = t2.sqrt() * c;
+    let phi = T::lit(2.0) * T::PI() * u;
+    [s * phi.cos(), s * phi.sin(), c]
+}
+
+/// Twin of `sample_ggx_ndf` (Walter et al. 2007 eqs. 35-36).
+pub fn sample_ggx_ndf<T: Real>(alpha: T, u: [T; 2]) -> [T; 3] {
+    from_tan2(alpha * alpha * u[0] / (T::one() - u[0]), u[1])
+}
+
+/// Twin of `sample_beckmann_ndf` (Walter et al. 2007 eqs. 28-29).
+pub fn sample_beckmann_ndf<T: Real>(alpha: T, u: [T; 2]) -> [T; 3] {
+    from_tan2(-alpha * alpha * (T::one() - u[0]).ln(), u[1])
+}
+
+/// Twin of `pdf_ggx_ndf`: D cos θh / (4 v·h), 0 below the horizon or for h facing away.
+pub fn pdf_ggx_ndf<T: Real>(n_dot_l: T, n_dot_h: T, n_cross_h2: T, v_dot_h: T, alpha: T) -> T {
+    if n_dot_l <= T::zero() || v_dot_h <= T::zero() {
+        return T::zero();
+    }
+    d_ggx(n_dot_h, n_cross_h2, alpha) * n_dot_h / (T::lit(4.0) * v_dot_h)
+}
+
+/// Twin of `pdf_beckmann_ndf`.
+pub fn pdf_beckmann_ndf<T: Real>(n_dot_l: T, n_dot_h: T, n_cross_h2: T, v_dot_h: T, alpha: T) -> T {
+    if n_dot_l <= T::zero() || v_dot_h <= T::zero() {
+        return T::zero();
+    }
+    d_beckmann(n_dot_h, n_cross_h2, alpha) * n_dot_h / (T::lit(4.0) * v_dot_h)
+}
+
+/// Twin of `sample_ggx_vndf` (Heitz 2018, listing 1).
+pub fn sample_ggx_vndf<T: Real>(v: [T; 3], alpha: T, u: [T; 2]) -> [T; 3] {
+    let (zero, one) = (T::zero(), T::one());
+    let vh = normalize([alpha * v[0], alpha * v[1], v[2]]);
+    let lensq = vh[0] * vh[0] + vh[1] * vh[1];
+    let t1 = if lensq > zero {
+        let k = one / lensq.sqrt();
+        [-vh[1] * k, vh[0] * k, zero]
+    } else {
+        [one, zero, zero]
+    };
+    let t2 = [
+        vh[1] * t1[2] - vh[2] * t1[1],
+        vh[2] * t1[0] - vh[0] * t1[2],
+        vh[0] * t1[1] - vh[1] * t1[0],
+    ];
+    let r = u[0].sqrt();
+    let phi = T::lit(2.0) * T::PI() * u[1];
+    let p1 = r * phi.cos();
+    let mut p2 = r * phi.sin();
+    let s = T::lit(0.5) * (one + vh[2]);
+    p2 = (one - s) * (one - p1 * p1).max(zero).sqrt() + s * p2;
+    let p3 = (one - p1 * p1 - p2 * p2).max(zero).sqrt();
+    let nh: [T; 3] = std::array::from_fn(|i| p1 * t1[i] + p2 * t2[i] + p3 * vh[i]);
+    normalize([alpha * nh[0], alpha * nh[1], nh[2].max(zero)])
+}
+
+/// Twin of `pdf_ggx_vndf`: G1(v) D(h) / (4 n·v).
+pub fn pdf_ggx_vndf<T: Real>(n_dot_v: T, n_dot_h: T, n_cross_h2: T, alpha: T) -> T {
+    let d = d_ggx(n_dot_h, n_cross_h2, alpha);
+    let g1 = n_dot_v / (n_dot_v + mu_lambda_ggx(n_dot_v, alpha));
+    g1 * d / (T::lit(4.0) * n_dot_v)
+}
+
+/// Twin of `pdf_beckmann_vndf`.
+pub fn pdf_beckmann_vndf<T: Real>(n_dot_v: T, n_dot_h: T, n_cross_h2: T, alpha: T) -> T {
+    let d = d_beckmann(n_dot_h, n_cross_h2, alpha);
+    let g1 = n_dot_v / (n_dot_v + mu_lambda_beckmann(n_dot_v, alpha));
+    g1 * d / (T::lit(4.0) * n_dot_v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn samplers_give_unit_directions_on_their_side() {
+        let v = [0.6f64, 0.0, 0.8];
+        for k in 0..64 {
+            let u = [(k as f64 + 0.5) / 64.0, (k * 37 % 64) as f64 / 64.0];
+            for d in [
+                sample_cosine(u),
+                sample_ggx_ndf(0.3, u),
+                sample_beckmann_ndf(0.3, u),
+                sample_ggx_vndf(v, 0.3, u),
+            ] {
+                assert!((dot(d, d) - 1.0).abs() < 1e-12 && d[2] >= 0.0, "{d:?}");
+            }
+        }
+        assert_eq!(reflect_about(v, [0.0, 0.0, 1.0]), [-0.6, 0.0, 0.8]);
+    }
+}

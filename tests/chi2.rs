@@ -1,0 +1,164 @@
+//! The χ² harness catches planted bugs and passes correct samplers: samples drawn on the device,
+//! densities from the f64 twins. Each wrong density below is a bug a renderer really ships.
+
+mod common;
+
+use vkbrdf::analysis::chi2::{Chi2Options, Sampler, run};
+use vkbrdf::cpu::sample as twin;
+
+type Pdf = dyn Fn([f64; 3], [f64; 3], f64) -> f64 + Sync;
+
+fn opts(samples: u64, tests: usize) -> Chi2Options {
+    Chi2Options {
+        samples,
+        tests,
+        ..Chi2Options::default()
+    }
+}
+
+fn half(v: [f64; 3], l: [f64; 3]) -> [f64; 3] {
+    let h = [v[0] + l[0], v[1] + l[1], v[2] + l[2]];
+    let n = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
+    [h[0] / n, h[1] / n, h[2] / n]
+}
+
+#[test]
+fn correct_samplers_pass_at_1e6_and_1e8() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let mut cases = Vec::new();
+    for s in [
+        Sampler::Cosine,
+        Sampler::GgxNdf,
+        Sampler::GgxVndf,
+        Sampler::BeckmannNdf,
+    ] {
+        for (t, a) in [(15.0, 0.125), (30.0, 0.5), (80.0, 0.125), (89.0, 0.05)] {
+            cases.push((s, t, a, 1_000_000));
+        }
+    }
+    cases.push((Sampler::GgxVndf, 30.0, 0.125, 100_000_000));
+    cases.push((Sampler::BeckmannNdf, 80.0, 0.5, 100_000_000));
+    let n = cases.len();
+    for (s, t, a, samples) in cases {
+        let r = run(ev, s, t, a, &opts(samples, n), None).unwrap();
+        assert!(r.pass, "{} θi {t} α {a} at {samples}: {r:?}", s.name());
+        assert_eq!(r.nan, 0);
+        // The density's integral is the sampler's acceptance (within the binomial noise).
+        let sigma = (r.acceptance * (1.0 - r.acceptance) / samples as f64).sqrt();
+        assert!(
+            (r.pdf_integral - r.acceptance).abs() < 5.0 * sigma + 1e-6,
+            "{} θi {t} α {a}: ∫pdf {} vs accepted {}",
+            s.name(),
+            r.pdf_integral,
+            r.acceptance
+        );
+    }
+    common::assert_no_validation_messages(ev);
+}
+
+#[test]
+fn planted_bugs_are_rejected_at_1e6() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    fn vndf(v: [f64; 3], l: [f64; 3], a: f64) -> f64 {
+        Sampler::GgxVndf.pdf(v, l, a)
+    }
+    let no_g1: &Pdf = &|v, l, a| {
+        if l[2] <= 0.0 {
+            return 0.0;
+        }
+        let h = half(v, l);
+        vkbrdf::cpu::ndf::d_ggx(h[2], h[0] * h[0] + h[1] * h[1], a) / (4.0 * v[2])
+    };
+    let scaled: &Pdf = &|v, l, a| 0.93 * vndf(v, l, a);
+    let wrong_alpha: &Pdf = &|v, l, a| vndf(v, l, 1.1 * a);
+    // The reflection sampler's density without its horizon cut: mass where nothing is sampled.
+    let no_cut: &Pdf = &|v, l, a| {
+        let h = half(v, l);
+        let vh = v[0] * h[0] + v[1] * h[1] + v[2] * h[2];
+        twin::pdf_ggx_ndf(1.0, h[2], h[0] * h[0] + h[1] * h[1], vh, a)
+    };
+    let bugs: [(&str, Sampler, &Pdf); 4] = [
+        ("G1 dropped from the VNDF pdf", Sampler::GgxVndf, no_g1),
+        ("pdf scaled by 0.93", Sampler::GgxVndf, scaled),
+        (
+            "samples from alpha, pdf from 1.1 alpha",
+            Sampler::GgxVndf,
+            wrong_alpha,
+        ),
+        ("pdf ignores the below-horizon cut", Sampler::GgxNdf, no_cut),
+    ];
+    for (what, s, pdf) in bugs {
+        for (t, a) in [(30.0, 0.5), (80.0, 0.125)] {
+            let r = run(ev, s, t, a, &opts(1_000_000, 8), Some(pdf)).unwrap();
+            assert!(!r.pass, "{what} at θi {t} α {a} passed: {r:?}");
+            assert!(r.failure.is_some());
+        }
+    }
+}
+
+#[test]
+fn the_chi2_command_writes_its_rows_and_refuses_bad_input() {
+    if common::evaluator().is_none() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let j = dir.path().join("c.json");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_vkbrdf"))
+        .args(["chi2", "--sampler", "ggx-vndf", "--sampler", "cosine"])
+        .args([
+            "--theta-i",
+            "30",
+            "--alpha",
+            "0.5",
+            "--samples",
+            "200000",
+            "--json",
+        ])
+        .arg(&j)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&j).unwrap()).unwrap();
+    assert!(v["device"].is_string() && v["seconds"].as_f64().unwrap() > 0.0);
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    for k in [
+        "sampler",
+        "theta_i",
+        "alpha",
+        "samples",
+        "res",
+        "chi2",
+        "dof",
+        "p_value",
+        "significance",
+        "pdf_integral",
+        "pass",
+        "failure",
+    ] {
+        assert!(rows[0].get(k).is_some(), "missing {k}");
+    }
+    // Two tests at 0.01: each judged at 1 - 0.99^(1/2).
+    let s = rows[0]["significance"].as_f64().unwrap();
+    assert!((s - (1.0 - 0.99f64.sqrt())).abs() < 1e-12);
+    for args in [
+        &["chi2", "--sampler", "ggx-vndff"][..],
+        &["chi2", "--sampler", "cosine", "--res", "100"],
+        &["chi2", "--sampler", "cosine", "--theta-i", "90"],
+        &["chi2", "--sampler", "cosine", "--alpha", "0"],
+    ] {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_vkbrdf"))
+            .args(args)
+            .output()
+            .unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && e.trim().lines().count() == 1,
+            "{args:?}: {e}"
+        );
+    }
+}
