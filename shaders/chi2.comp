@@ -17,7 +17,7 @@ layout(push_constant) uniform Push {
     uint per;         // samples per invocation
     uint first;       // first sample index of this dispatch
     uint seed;
-    uint which;       // the sampler: 0 cosine, 1 GGX NDF, 2 GGX VNDF, 3 Beckmann NDF
+    uint which;       // the sampler: 0 cosine, 1 GGX NDF, 2 GGX VNDF, 3 Beckmann NDF, 4 caps, 5 bounded
     uint res_cos;     // cells in cos θ over [-1, 1]
     uint res_phi;     // cells in φ over [0, 2π)
 } pc;
@@ -50,8 +50,13 @@ void main() {
             l = reflect_about(v, sample_ggx_ndf(alpha, u));
         } else if (pc.which == 2u) {
             l = reflect_about(v, sample_ggx_vndf(v, alpha, u));
-        } else {
+        } else if (pc.which == 3u) {
             l = reflect_about(v, sample_beckmann_ndf(alpha, u));
+        } else if (pc.which == 4u) {
+            l = reflect_about(v, sample_ggx_caps(v, alpha, u));
+        } else {
+            float k = bounded_vndf_k(v.z, length(v.xy), alpha);
+            l = reflect_about(v, sample_ggx_bounded(v, alpha, k, u));
         }
         if (any(isnan(l)) || any(isinf(l))) {
             atomicAdd(counts[cells], 1u);

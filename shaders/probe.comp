@@ -58,6 +58,7 @@ void main() {
     case 27u: r.x = pdf_beckmann_ndf(a.x, a.y, a.z, a.w, b.x); break;
     case 28u: r.x = pdf_ggx_vndf(b.y, a.y, a.z, b.x); break;
     case 29u: r.x = pdf_beckmann_vndf(b.y, a.y, a.z, b.x); break;
+    case 30u: r.x = pdf_ggx_bounded(b.y, b.z, a.y, a.z, b.x, b.w); break;
     default: r = vec3(-1.0); break;
     }
     res[i] = vec4(r, 0.0);

@@ -32,6 +32,8 @@ fn correct_samplers_pass_at_1e6_and_1e8() {
         Sampler::Cosine,
         Sampler::GgxNdf,
         Sampler::GgxVndf,
+        Sampler::GgxCaps,
+        Sampler::GgxBounded,
         Sampler::BeckmannNdf,
     ] {
         for (t, a) in [(15.0, 0.125), (30.0, 0.5), (80.0, 0.125), (89.0, 0.05)] {
@@ -40,6 +42,7 @@ fn correct_samplers_pass_at_1e6_and_1e8() {
     }
     cases.push((Sampler::GgxVndf, 30.0, 0.125, 100_000_000));
     cases.push((Sampler::BeckmannNdf, 80.0, 0.5, 100_000_000));
+    cases.push((Sampler::GgxBounded, 15.0, 0.5, 100_000_000));
     let n = cases.len();
     for (s, t, a, samples) in cases {
         let r = run(ev, s, t, a, &opts(samples, n), None).unwrap();
@@ -81,8 +84,15 @@ fn planted_bugs_are_rejected_at_1e6() {
         let vh = v[0] * h[0] + v[1] * h[1] + v[2] * h[2];
         twin::pdf_ggx_ndf(1.0, h[2], h[0] * h[0] + h[1] * h[1], vh, a)
     };
-    let bugs: [(&str, Sampler, &Pdf); 4] = [
+    // The bounded sampler checked against the plain VNDF density (its k left out).
+    let unbounded: &Pdf = &|v, l, a| vndf(v, l, a);
+    let bugs: [(&str, Sampler, &Pdf); 5] = [
         ("G1 dropped from the VNDF pdf", Sampler::GgxVndf, no_g1),
+        (
+            "the bounded cap's density without k",
+            Sampler::GgxBounded,
+            unbounded,
+        ),
         ("pdf scaled by 0.93", Sampler::GgxVndf, scaled),
         (
             "samples from alpha, pdf from 1.1 alpha",

@@ -76,6 +76,48 @@ vec3 sample_ggx_vndf(vec3 v, float alpha, vec2 u) {
     return normalize(vec3(alpha * nh.x, alpha * nh.y, max(0.0, nh.z)));
 }
 
+// Dupuy & Benyoub 2023, "Sampling Visible GGX Normals with Spherical Caps" (CGF 42(8)), listing 3
+// (isotropic): the visible normal of the stretched view is the view plus a point of the spherical
+// cap z ∈ [-v.z, 1]. Same density as sample_ggx_vndf.
+vec3 sample_ggx_caps(vec3 v, float alpha, vec2 u) {
+    vec3 vs = normalize(vec3(alpha * v.x, alpha * v.y, v.z));
+    float phi = 2.0 * PI * u.x;
+    float z = (1.0 - u.y) * (1.0 + vs.z) - vs.z;
+    float st = sqrt(clamp(1.0 - z * z, 0.0, 1.0));
+    vec3 hs = vec3(st * cos(phi), st * sin(phi), z) + vs;
+    return normalize(vec3(alpha * hs.x, alpha * hs.y, max(hs.z, 0.0)));
+}
+
+// Eto & Tokuyoshi 2023, "Bounded VNDF Sampling for Smith-GGX Reflections" (SIGGRAPH Asia TC),
+// listing 1: the shrink factor k of the spherical cap, which then leaves out (isotropic) the
+// normals whose reflection of v falls below the horizon.
+float bounded_vndf_k(float n_dot_v, float v_xy_len, float alpha) {
+    float a = clamp(alpha, 0.0, 1.0);
+    float s = 1.0 + v_xy_len;
+    float a2 = a * a;
+    float s2 = s * s;
+    return (1.0 - a2) * s2 / (s2 + a2 * n_dot_v * n_dot_v);
+}
+
+// The spherical-cap sampler with the cap's lower end shrunk from -v.z to -k v.z (k = 1: the caps).
+vec3 sample_ggx_bounded(vec3 v, float alpha, float k, vec2 u) {
+    vec3 vs = normalize(vec3(alpha * v.x, alpha * v.y, v.z));
+    float phi = 2.0 * PI * u.x;
+    float b = v.z > 0.0 ? k * vs.z : vs.z;
+    float z = (1.0 - u.y) * (1.0 + b) - b;
+    float st = sqrt(clamp(1.0 - z * z, 0.0, 1.0));
+    vec3 hs = vec3(st * cos(phi), st * sin(phi), z) + vs;
+    return normalize(vec3(alpha * hs.x, alpha * hs.y, max(hs.z, 0.0)));
+}
+
+// Density of the bounded sampler's reflection, Eto & Tokuyoshi 2023 listing 2:
+// D / (2 (k n·v + t)) with t = |(α v.xy, v.z)|; at k = 1 it is G1(v) D / (4 n·v), the VNDF's.
+float pdf_ggx_bounded(float n_dot_v, float v_xy_len, float n_dot_h, float n_cross_h2, float alpha, float k) {
+    float d = d_ggx(n_dot_h, n_cross_h2, alpha);
+    float t = sqrt(alpha * alpha * v_xy_len * v_xy_len + n_dot_v * n_dot_v);
+    return d / (2.0 * (k * n_dot_v + t));
+}
+
 // Density of l = reflect(v, h) with h from the GGX VNDF: G1(v) D(h) / (4 n·v) (Heitz 2018 eq. 17
 // with the reflection Jacobian 1/(4 v·h)). D is evaluated from the same geometry (n·h, |n×h|²) the
 // BRDF sees, so narrow lobes do not see two different D's. The caller zeroes l below the horizon.

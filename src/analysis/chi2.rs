@@ -29,10 +29,14 @@ pub enum Sampler {
     GgxVndf,
     /// Beckmann normals by D(h) cos θh, reflected (Walter et al. 2007).
     BeckmannNdf,
+    /// GGX visible normals by spherical caps, reflected (Dupuy & Benyoub 2023).
+    GgxCaps,
+    /// GGX visible normals in the bounded cap, reflected (Eto & Tokuyoshi 2023).
+    GgxBounded,
 }
 
 /// Every sampler, with its name and citation.
-pub const SAMPLERS: [(Sampler, &str, &str); 4] = [
+pub const SAMPLERS: [(Sampler, &str, &str); 6] = [
     (
         Sampler::Cosine,
         "cosine",
@@ -52,6 +56,16 @@ pub const SAMPLERS: [(Sampler, &str, &str); 4] = [
         Sampler::BeckmannNdf,
         "beckmann-ndf",
         "Beckmann normals by D cos, Walter et al. 2007 eqs. 28-29",
+    ),
+    (
+        Sampler::GgxCaps,
+        "ggx-caps",
+        "GGX visible normals by spherical caps, Dupuy & Benyoub 2023 listing 3",
+    ),
+    (
+        Sampler::GgxBounded,
+        "ggx-bounded",
+        "GGX visible normals in the bounded cap, Eto & Tokuyoshi 2023 listings 1-2",
     ),
 ];
 
@@ -106,10 +120,15 @@ impl Sampler {
             Sampler::BeckmannNdf => {
                 twin::pdf_beckmann_ndf(l[2], n_dot_h, n_cross_h2, v_dot_h, alpha)
             }
-            Sampler::GgxVndf if n_dot_h > 0.0 => {
+            Sampler::GgxBounded if n_dot_h > 0.0 => {
+                let sv = (v[0] * v[0] + v[1] * v[1]).sqrt();
+                let k = twin::bounded_vndf_k(v[2], sv, alpha);
+                twin::pdf_ggx_bounded(v[2], sv, n_dot_h, n_cross_h2, alpha, k)
+            }
+            Sampler::GgxVndf | Sampler::GgxCaps if n_dot_h > 0.0 => {
                 twin::pdf_ggx_vndf(v[2], n_dot_h, n_cross_h2, alpha)
             }
-            Sampler::GgxVndf => 0.0,
+            Sampler::GgxVndf | Sampler::GgxCaps | Sampler::GgxBounded => 0.0,
         }
     }
 }

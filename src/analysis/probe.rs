@@ -207,6 +207,12 @@ pub const TERMS: &[ProbeTerm] = &[
         family: "sample",
         tolerance: 3e-5,
     },
+    ProbeTerm {
+        id: 30,
+        name: "pdf_ggx_bounded",
+        family: "sample",
+        tolerance: 1e-5,
+    },
 ];
 
 const ALPHAS: &[f64] = &[1e-4, 1e-3, 0.01, 0.05, 0.1, 0.25, 0.5, 0.75, 1.0];
@@ -342,7 +348,8 @@ pub fn inputs(t: &ProbeTerm) -> Vec<Vec<[f64; 8]>> {
                             let h = [sh * ph.cos(), sh * ph.sin(), ch];
                             let vh = sv * h[0] + cv * h[2];
                             let nl = 2.0 * vh * h[2] - cv;
-                            grp.push([nl, ch, sh * sh, vh, a, cv, 0.0, 0.0]);
+                            let k = sample::bounded_vndf_k(cv, sv, a);
+                            grp.push([nl, ch, sh * sh, vh, a, cv, sv, k]);
                         }
                     }
                     groups.push(grp);
@@ -399,6 +406,7 @@ pub fn cpu_term(id: u32, a: &[f64; 8]) -> [f64; 3] {
         27 => s(sample::pdf_beckmann_ndf(a[0], a[1], a[2], a[3], a[4])),
         28 => s(sample::pdf_ggx_vndf(a[5], a[1], a[2], a[4])),
         29 => s(sample::pdf_beckmann_vndf(a[5], a[1], a[2], a[4])),
+        30 => s(sample::pdf_ggx_bounded(a[5], a[6], a[1], a[2], a[4], a[7])),
         4 => s(ndf::d_gtr(a[0], a[1], a[2], a[3])),
         5 => s(visibility::v_cook_torrance(a[0], a[1], a[2], a[3])),
         6 => s(visibility::v_smith_separable(

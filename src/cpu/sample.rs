@@ -97,6 +97,46 @@ pub fn sample_ggx_vndf<T: Real>(v: [T; 3], alpha: T, u: [T; 2]) -> [T; 3] {
     normalize([alpha * nh[0], alpha * nh[1], nh[2].max(zero)])
 }
 
+/// Twin of `sample_ggx_caps` (Dupuy & Benyoub 2023, listing 3).
+pub fn sample_ggx_caps<T: Real>(v: [T; 3], alpha: T, u: [T; 2]) -> [T; 3] {
+    sample_ggx_bounded(v, alpha, T::one(), u)
+}
+
+/// Twin of `bounded_vndf_k` (Eto & Tokuyoshi 2023, listing 1).
+pub fn bounded_vndf_k<T: Real>(n_dot_v: T, v_xy_len: T, alpha: T) -> T {
+    let one = T::one();
+    let a = alpha.max(T::zero()).min(one);
+    let s = one + v_xy_len;
+    let (a2, s2) = (a * a, s * s);
+    (one - a2) * s2 / (s2 + a2 * n_dot_v * n_dot_v)
+}
+
+/// Twin of `sample_ggx_bounded`.
+pub fn sample_ggx_bounded<T: Real>(v: [T; 3], alpha: T, k: T, u: [T; 2]) -> [T; 3] {
+    let (zero, one) = (T::zero(), T::one());
+    let vs = normalize([alpha * v[0], alpha * v[1], v[2]]);
+    let phi = T::lit(2.0) * T::PI() * u[0];
+    let b = if v[2] > zero { k * vs[2] } else { vs[2] };
+    let z = (one - u[1]) * (one + b) - b;
+    let st = (one - z * z).max(zero).min(one).sqrt();
+    let hs = [st * phi.cos() + vs[0], st * phi.sin() + vs[1], z + vs[2]];
+    normalize([alpha * hs[0], alpha * hs[1], hs[2].max(zero)])
+}
+
+/// Twin of `pdf_ggx_bounded` (Eto & Tokuyoshi 2023, listing 2).
+pub fn pdf_ggx_bounded<T: Real>(
+    n_dot_v: T,
+    v_xy_len: T,
+    n_dot_h: T,
+    n_cross_h2: T,
+    alpha: T,
+    k: T,
+) -> T {
+    let d = d_ggx(n_dot_h, n_cross_h2, alpha);
+    let t = (alpha * alpha * v_xy_len * v_xy_len + n_dot_v * n_dot_v).sqrt();
+    d / (T::lit(2.0) * (k * n_dot_v + t))
+}
+
 /// Twin of `pdf_ggx_vndf`: G1(v) D(h) / (4 n·v).
 pub fn pdf_ggx_vndf<T: Real>(n_dot_v: T, n_dot_h: T, n_cross_h2: T, alpha: T) -> T {
     let d = d_ggx(n_dot_h, n_cross_h2, alpha);
@@ -125,10 +165,34 @@ mod tests {
                 sample_ggx_ndf(0.3, u),
                 sample_beckmann_ndf(0.3, u),
                 sample_ggx_vndf(v, 0.3, u),
+                sample_ggx_caps(v, 0.3, u),
+                sample_ggx_bounded(v, 0.3, bounded_vndf_k(0.8, 0.6, 0.3), u),
             ] {
                 assert!((dot(d, d) - 1.0).abs() < 1e-12 && d[2] >= 0.0, "{d:?}");
             }
         }
         assert_eq!(reflect_about(v, [0.0, 0.0, 1.0]), [-0.6, 0.0, 0.8]);
+    }
+
+    #[test]
+    fn bounded_vndf_at_k_1_is_the_vndf() {
+        // Eto & Tokuyoshi's density with k = 1 against Heitz's G1 D / (4 n·v), over geometries.
+        for &alpha in &[1e-3f64, 0.05, 0.3, 1.0] {
+            for &tv in &[0.01f64, 0.5, 1.0, 1.4, 1.55] {
+                let (nv, sv) = (tv.cos(), tv.sin());
+                for k in 0..50 {
+                    let th = 1.4 * k as f64 / 49.0;
+                    let (nh, x2) = (th.cos(), th.sin() * th.sin());
+                    let a = pdf_ggx_bounded(nv, sv, nh, x2, alpha, 1.0);
+                    let b = pdf_ggx_vndf(nv, nh, x2, alpha);
+                    assert!(
+                        (a - b).abs() <= 1e-6 * b.abs(),
+                        "{alpha} {tv} {th}: {a} vs {b}"
+                    );
+                }
+            }
+        }
+        assert!(bounded_vndf_k(0.5, 0.75f64.sqrt(), 1.0) == 0.0);
+        assert!(bounded_vndf_k(1.0, 0.0, 0.0) == 1.0);
     }
 }
