@@ -17,7 +17,7 @@ layout(push_constant) uniform Push {
     uint per;         // samples per invocation
     uint first;       // first sample index of this dispatch
     uint seed;
-    uint which;       // the sampler: 0 cosine, 1 GGX NDF, 2 GGX VNDF, 3 Beckmann NDF, 4 caps, 5 bounded
+    uint which;       // the sampler: 0 cosine, 1 GGX NDF, 2 GGX VNDF, 3 Beckmann NDF, 4 caps, 5 bounded, 6 Beckmann VNDF
     uint res_cos;     // cells in cos θ over [-1, 1]
     uint res_phi;     // cells in φ over [0, 2π)
 } pc;
@@ -54,6 +54,8 @@ void main() {
             l = reflect_about(v, sample_beckmann_ndf(alpha, u));
         } else if (pc.which == 4u) {
             l = reflect_about(v, sample_ggx_caps(v, alpha, u));
+        } else if (pc.which == 6u) {
+            l = reflect_about(v, sample_beckmann_vndf(v, alpha, u));
         } else {
             float k = bounded_vndf_k(v.z, length(v.xy), alpha);
             l = reflect_about(v, sample_ggx_bounded(v, alpha, k, u));

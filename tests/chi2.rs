@@ -35,6 +35,7 @@ fn correct_samplers_pass_at_1e6_and_1e8() {
         Sampler::GgxCaps,
         Sampler::GgxBounded,
         Sampler::BeckmannNdf,
+        Sampler::BeckmannVndf,
     ] {
         for (t, a) in [(15.0, 0.125), (30.0, 0.5), (80.0, 0.125), (89.0, 0.05)] {
             cases.push((s, t, a, 1_000_000));
@@ -43,6 +44,8 @@ fn correct_samplers_pass_at_1e6_and_1e8() {
     cases.push((Sampler::GgxVndf, 30.0, 0.125, 100_000_000));
     cases.push((Sampler::BeckmannNdf, 80.0, 0.5, 100_000_000));
     cases.push((Sampler::GgxBounded, 15.0, 0.5, 100_000_000));
+    // The case that caught the Beckmann inversion's loose tolerance (1e-5 of the CDF).
+    cases.push((Sampler::BeckmannVndf, 15.0, 0.125, 100_000_000));
     let n = cases.len();
     for (s, t, a, samples) in cases {
         let r = run(ev, s, t, a, &opts(samples, n), None).unwrap();

@@ -134,4 +134,94 @@ float pdf_beckmann_vndf(float n_dot_v, float n_dot_h, float n_cross_h2, float al
     return g1 * d / (4.0 * n_dot_v);
 }
 
+// erf⁻¹ in single precision: Giles 2010, "Approximating the erfinv function" (GPU Gems 4).
+float erfinv_(float x) {
+    float w = -log(max((1.0 - x) * (1.0 + x), 1e-30));
+    float p;
+    if (w < 5.0) {
+        w -= 2.5;
+        p = 2.81022636e-08;
+        p = 3.43273939e-07 + p * w;
+        p = -3.5233877e-06 + p * w;
+        p = -4.39150654e-06 + p * w;
+        p = 0.00021858087 + p * w;
+        p = -0.00125372503 + p * w;
+        p = -0.00417768164 + p * w;
+        p = 0.246640727 + p * w;
+        p = 1.50140941 + p * w;
+    } else {
+        w = sqrt(w) - 3.0;
+        p = -0.000200214257;
+        p = 0.000100950558 + p * w;
+        p = 0.00134934322 + p * w;
+        p = -0.00367342844 + p * w;
+        p = 0.00573950773 + p * w;
+        p = -0.0076224613 + p * w;
+        p = 0.00943887047 + p * w;
+        p = 1.00167406 + p * w;
+        p = 2.83297682 + p * w;
+    }
+    return p * x;
+}
+
+// erf from the twin-checked erfc_ (exact to its precision on both sides of 0).
+float erf_(float x) {
+    return x >= 0.0 ? 1.0 - erfc_(x) : erfc_(-x) - 1.0;
+}
+
+// Visible slopes of the unit Beckmann distribution seen from cos θ (Heitz & d'Eon 2014,
+// "Importance Sampling Microfacet-Based BSDFs using the Distribution of Visible Normals"; the
+// inversion with a fitted first guess and safeguarded Newton steps of pbrt-v3's BeckmannSample11).
+vec2 beckmann_sample11(float cos_t, vec2 u) {
+    // Normal incidence only: pbrt-v3's shortcut below cos θ = 0.9999 skewed the visible slopes
+    // (the χ² test rejects it at θi = 15°, α = 0.05, where the stretched view is at 0.77°), and
+    // the general inversion is exact up to cos θ = 1.
+    if (cos_t >= 1.0) {
+        float r = sqrt(-log(max(1.0 - u.x, 1e-30)));
+        return r * vec2(cos(2.0 * PI * u.y), sin(2.0 * PI * u.y));
+    }
+    float sin_t = sqrt(max(0.0, 1.0 - cos_t * cos_t));
+    float tan_t = sin_t / cos_t;
+    float cot_t = 1.0 / tan_t;
+    float a = -1.0;
+    float c = erf_(cot_t);
+    float sx = max(u.x, 1e-6);
+    float theta = atan2_(sin_t, cos_t);
+    float fit = 1.0 + theta * (-0.876 + theta * (0.4265 - 0.0594 * theta));
+    float b = c - (1.0 + c) * pow(1.0 - sx, fit);
+    float norm = 1.0 / (1.0 + c + tan_t * exp(-cot_t * cot_t) / SQRT_PI);
+    // At most 9 steps (llvmpipe's loop limiter counts these with the sample loop).
+    for (int it = 0; it < 9; ++it) {
+        if (!(b >= a && b <= c)) {
+            b = 0.5 * (a + c);
+        }
+        float ie = erfinv_(b);
+        float value = norm * (1.0 + b + tan_t * exp(-ie * ie) / SQRT_PI) - sx;
+        float deriv = norm * (1.0 - ie * tan_t);
+        // 1e-7 of the CDF: pbrt-v3's 1e-5 exceeds the mass of the lobe's outer cells, which the
+        // χ² test at 1e8 samples saw over-filled (θi = 15°, α = 0.125).
+        if (abs(value) < 1e-7) {
+            break;
+        }
+        if (value > 0.0) {
+            c = b;
+        } else {
+            a = b;
+        }
+        b -= value / deriv;
+    }
+    return vec2(erfinv_(b), erfinv_(2.0 * max(u.y, 1e-6) - 1.0));
+}
+
+// A Beckmann visible normal for direction v (stretch, sample the unit slopes, rotate, unstretch).
+vec3 sample_beckmann_vndf(vec3 v, float alpha, vec2 u) {
+    vec3 vs = normalize(vec3(alpha * v.x, alpha * v.y, v.z));
+    vec2 s = beckmann_sample11(vs.z, u);
+    float sl = sqrt(vs.x * vs.x + vs.y * vs.y);
+    float cp = sl > 0.0 ? vs.x / sl : 1.0;
+    float sp = sl > 0.0 ? vs.y / sl : 0.0;
+    vec2 r = vec2(cp * s.x - sp * s.y, sp * s.x + cp * s.y) * alpha;
+    return normalize(vec3(-r.x, -r.y, 1.0));
+}
+
 #endif

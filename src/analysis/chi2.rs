@@ -33,10 +33,12 @@ pub enum Sampler {
     GgxCaps,
     /// GGX visible normals in the bounded cap, reflected (Eto & Tokuyoshi 2023).
     GgxBounded,
+    /// Beckmann visible normals, reflected (Heitz & d'Eon 2014).
+    BeckmannVndf,
 }
 
 /// Every sampler, with its name and citation.
-pub const SAMPLERS: [(Sampler, &str, &str); 6] = [
+pub const SAMPLERS: [(Sampler, &str, &str); 7] = [
     (
         Sampler::Cosine,
         "cosine",
@@ -66,6 +68,11 @@ pub const SAMPLERS: [(Sampler, &str, &str); 6] = [
         Sampler::GgxBounded,
         "ggx-bounded",
         "GGX visible normals in the bounded cap, Eto & Tokuyoshi 2023 listings 1-2",
+    ),
+    (
+        Sampler::BeckmannVndf,
+        "beckmann-vndf",
+        "Beckmann visible normals, Heitz & d'Eon 2014 (pbrt-v3's inversion)",
     ),
 ];
 
@@ -128,7 +135,12 @@ impl Sampler {
             Sampler::GgxVndf | Sampler::GgxCaps if n_dot_h > 0.0 => {
                 twin::pdf_ggx_vndf(v[2], n_dot_h, n_cross_h2, alpha)
             }
-            Sampler::GgxVndf | Sampler::GgxCaps | Sampler::GgxBounded => 0.0,
+            Sampler::BeckmannVndf if n_dot_h > 0.0 => {
+                twin::pdf_beckmann_vndf(v[2], n_dot_h, n_cross_h2, alpha)
+            }
+            Sampler::GgxVndf | Sampler::GgxCaps | Sampler::GgxBounded | Sampler::BeckmannVndf => {
+                0.0
+            }
         }
     }
 }

@@ -17,7 +17,7 @@ use super::{DeviceArgs, check_outputs, verdict};
 /// Chi-square test of importance samplers against their densities, samples drawn on the GPU.
 #[derive(Args, Debug)]
 pub struct Chi2Args {
-    /// Sampler(s): cosine, ggx-ndf, ggx-vndf, ggx-caps, ggx-bounded, beckmann-ndf (repeatable).
+    /// Sampler(s): cosine, ggx-ndf, ggx-vndf, ggx-caps, ggx-bounded, beckmann-ndf, beckmann-vndf (repeatable).
     #[arg(long = "sampler", required = true)]
     samplers: Vec<String>,
     /// θi values in degrees, a list (0 <= θi < 90).

@@ -1,6 +1,7 @@
 //! Twin of `shaders/brdf/sample.glsl`: samplers (uniform u → direction) and their densities in
 //! solid-angle measure of l given v. Directions are `[x, y, z]` in the local frame, z = normal.
 
+use super::common::{atan2_, erfc_};
 use super::ndf::{d_beckmann, d_ggx};
 use super::real::Real;
 use super::visibility::{mu_lambda_beckmann, mu_lambda_ggx};
@@ -151,6 +152,113 @@ pub fn pdf_beckmann_vndf<T: Real>(n_dot_v: T, n_dot_h: T, n_cross_h2: T, alpha: 
     g1 * d / (T::lit(4.0) * n_dot_v)
 }
 
+/// Twin of `erfinv_` (Giles 2010, single-precision coefficients, as the GPU evaluates them).
+pub fn erfinv_<T: Real>(x: T) -> T {
+    let one = T::one();
+    let mut w = -((one - x) * (one + x)).max(T::lit(1e-30)).ln();
+    let horner = |w: T, c: &[f64]| c.iter().fold(T::zero(), |p, &k| T::lit(k) + p * w);
+    let p = if w < T::lit(5.0) {
+        w = w - T::lit(2.5);
+        horner(
+            w,
+            &[
+                2.81022636e-08,
+                3.43273939e-07,
+                -3.5233877e-06,
+                -4.39150654e-06,
+                0.00021858087,
+                -0.00125372503,
+                -0.00417768164,
+                0.246640727,
+                1.50140941,
+            ],
+        )
+    } else {
+        w = w.sqrt() - T::lit(3.0);
+        horner(
+            w,
+            &[
+                -0.000200214257,
+                0.000100950558,
+                0.00134934322,
+                -0.00367342844,
+                0.00573950773,
+                -0.0076224613,
+                0.00943887047,
+                1.00167406,
+                2.83297682,
+            ],
+        )
+    };
+    p * x
+}
+
+/// Twin of `erf_`.
+pub fn erf_<T: Real>(x: T) -> T {
+    if x >= T::zero() {
+        T::one() - erfc_(x)
+    } else {
+        erfc_(-x) - T::one()
+    }
+}
+
+/// Twin of `beckmann_sample11` (Heitz & d'Eon 2014; pbrt-v3's inversion).
+pub fn beckmann_sample11<T: Real>(cos_t: T, u: [T; 2]) -> [T; 2] {
+    let (zero, one, two) = (T::zero(), T::one(), T::lit(2.0));
+    let sqrt_pi = T::PI().sqrt();
+    if cos_t >= one {
+        let r = (-(one - u[0]).max(T::lit(1e-30)).ln()).sqrt();
+        let phi = two * T::PI() * u[1];
+        return [r * phi.cos(), r * phi.sin()];
+    }
+    let sin_t = (one - cos_t * cos_t).max(zero).sqrt();
+    let tan_t = sin_t / cos_t;
+    let cot_t = one / tan_t;
+    let mut a = -one;
+    let mut c = erf_(cot_t);
+    let sx = u[0].max(T::lit(1e-6));
+    let theta = atan2_(sin_t, cos_t);
+    let fit = one + theta * (T::lit(-0.876) + theta * (T::lit(0.4265) - T::lit(0.0594) * theta));
+    let mut b = c - (one + c) * (one - sx).powf(fit);
+    let norm = one / (one + c + tan_t * (-cot_t * cot_t).exp() / sqrt_pi);
+    for _ in 0..9 {
+        if !(b >= a && b <= c) {
+            b = T::lit(0.5) * (a + c);
+        }
+        let ie = erfinv_(b);
+        let value = norm * (one + b + tan_t * (-ie * ie).exp() / sqrt_pi) - sx;
+        let deriv = norm * (one - ie * tan_t);
+        if value.abs() < T::lit(1e-7) {
+            break;
+        }
+        if value > zero {
+            c = b;
+        } else {
+            a = b;
+        }
+        b = b - value / deriv;
+    }
+    [erfinv_(b), erfinv_(two * u[1].max(T::lit(1e-6)) - one)]
+}
+
+/// Twin of `sample_beckmann_vndf` (stretch, sample the unit slopes, rotate, unstretch).
+pub fn sample_beckmann_vndf<T: Real>(v: [T; 3], alpha: T, u: [T; 2]) -> [T; 3] {
+    let (zero, one) = (T::zero(), T::one());
+    let vs = normalize([alpha * v[0], alpha * v[1], v[2]]);
+    let s = beckmann_sample11(vs[2], u);
+    let sl = (vs[0] * vs[0] + vs[1] * vs[1]).sqrt();
+    let (cp, sp) = if sl > zero {
+        (vs[0] / sl, vs[1] / sl)
+    } else {
+        (one, zero)
+    };
+    let r = [
+        (cp * s[0] - sp * s[1]) * alpha,
+        (sp * s[0] + cp * s[1]) * alpha,
+    ];
+    normalize([-r[0], -r[1], one])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -166,6 +274,7 @@ mod tests {
                 sample_beckmann_ndf(0.3, u),
                 sample_ggx_vndf(v, 0.3, u),
                 sample_ggx_caps(v, 0.3, u),
+                sample_beckmann_vndf(v, 0.3, u),
                 sample_ggx_bounded(v, 0.3, bounded_vndf_k(0.8, 0.6, 0.3), u),
             ] {
                 assert!((dot(d, d) - 1.0).abs() < 1e-12 && d[2] >= 0.0, "{d:?}");
