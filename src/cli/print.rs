@@ -148,12 +148,7 @@ pub fn print_stress(r: &Report, verbose: bool) -> Result<()> {
     for row in &r.rows {
         if row.model != last {
             if !last.is_empty() && !verbose {
-                say!(
-                    "{:<44} {} cases, {} failed",
-                    last,
-                    model_rows.0,
-                    model_rows.1
-                );
+                model_summary(&last, model_rows)?;
             }
             last = row.model.clone();
             model_rows = (0, 0);
@@ -202,12 +197,7 @@ pub fn print_stress(r: &Report, verbose: bool) -> Result<()> {
         }
     }
     if !last.is_empty() && !verbose {
-        say!(
-            "{:<44} {} cases, {} failed",
-            last,
-            model_rows.0,
-            model_rows.1
-        );
+        model_summary(&last, model_rows)?;
     }
     for (name, ok, detail) in &r.limits {
         say!(
@@ -221,5 +211,11 @@ pub fn print_stress(r: &Report, verbose: bool) -> Result<()> {
         r.limits.len(),
         r.failures
     );
+    Ok(())
+}
+
+/// One model's line of the stability suite's summary.
+fn model_summary(model: &str, (cases, failed): (usize, usize)) -> Result<()> {
+    say!("{model:<44} {cases} cases, {failed} failed");
     Ok(())
 }
