@@ -83,8 +83,10 @@ vec3 sample_ggx_caps(vec3 v, float alpha, vec2 u) {
     vec3 vs = normalize(vec3(alpha * v.x, alpha * v.y, v.z));
     float phi = 2.0 * PI * u.x;
     float z = (1.0 - u.y) * (1.0 + vs.z) - vs.z;
+    // Rounding can push 1 - z² a hair below 0 at the cap's ends, and sqrt would give NaN.
     float st = sqrt(clamp(1.0 - z * z, 0.0, 1.0));
     vec3 hs = vec3(st * cos(phi), st * sin(phi), z) + vs;
+    // A normal that rounds below the horizon (hs.z < 0 by an ulp) is put on it, as in Heitz 2018.
     return normalize(vec3(alpha * hs.x, alpha * hs.y, max(hs.z, 0.0)));
 }
 
@@ -105,6 +107,7 @@ vec3 sample_ggx_bounded(vec3 v, float alpha, float k, vec2 u) {
     float phi = 2.0 * PI * u.x;
     float b = v.z > 0.0 ? k * vs.z : vs.z;
     float z = (1.0 - u.y) * (1.0 + b) - b;
+    // As in sample_ggx_caps: 1 - z² may round below 0.
     float st = sqrt(clamp(1.0 - z * z, 0.0, 1.0));
     vec3 hs = vec3(st * cos(phi), st * sin(phi), z) + vs;
     return normalize(vec3(alpha * hs.x, alpha * hs.y, max(hs.z, 0.0)));
