@@ -472,15 +472,15 @@ fn documented_parameter_ranges_give_numbers_and_choices_are_whole() {
 fn standard_streams_carry_what_they_should() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    // A reader that closes early: quiet, no panic.
-    let mut c = Command::new(env!("CARGO_BIN_EXE_vkbrdf"))
+    // A reader that is gone (`| head -1` after its line): quiet, no panic. The pipe's read end is
+    // closed before the run starts, so its first write meets the closed pipe whatever the timing.
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let o = Command::new(env!("CARGO_BIN_EXE_vkbrdf"))
         .arg("models")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
+        .stdout(writer)
+        .output()
         .unwrap();
-    drop(c.stdout.take());
-    let o = c.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(141), "{}", err(&o));
     assert!(o.stderr.is_empty(), "{}", err(&o));
     // A full disk under stdout: one line, exit 1.

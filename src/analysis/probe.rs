@@ -476,7 +476,7 @@ pub struct ProbeReport {
 }
 
 /// Evaluates one probed term on the device at f32-rounded argument records.
-pub fn eval_term(ev: &Evaluator, id: u32, records: &[[f64; 8]]) -> Result<Vec<[f32; 3]>> {
+pub(crate) fn eval_term(ev: &Evaluator, id: u32, records: &[[f64; 8]]) -> Result<Vec<[f32; 3]>> {
     let pipe = ev.kernel(&PROBE, &Preamble::new(), "probe")?;
     let g = ev.gpu();
     let args: Vec<f32> = records.iter().flat_map(|r| r.map(|x| x as f32)).collect();

@@ -15,7 +15,7 @@ use crate::model::{
 
 /// The cos θ values every direction case sweeps: 1, 1-2⁻²⁴, 0.999, 0.5, 1e-2, 1e-4, 1e-7, 2⁻²⁴, 0 and
 /// slightly below 0 (the contract there: f_r = 0).
-pub const COS: &[f64] = &[
+pub(crate) const COS: &[f64] = &[
     1.0,
     1.0 - 5.960_464_477_539_063e-8,
     0.999,
@@ -29,7 +29,7 @@ pub const COS: &[f64] = &[
 ];
 
 /// Relative azimuths: 0, 1e-4, π/2, π − 1e-4, π.
-pub const DPHI: &[f64] = &[0.0, 1e-4, PI / 2.0, PI - 1e-4, PI];
+pub(crate) const DPHI: &[f64] = &[0.0, 1e-4, PI / 2.0, PI - 1e-4, PI];
 
 /// One hard case: direction records, α values and parameter overrides.
 #[derive(Clone, Debug)]
@@ -60,7 +60,7 @@ fn next_up(x: f32) -> f32 {
 const ALPHAS: &[f64] = &[1e-4, 0.01, 0.5, 1.0];
 
 /// The direction cases, each with the default α set.
-pub fn direction_cases() -> Vec<Case> {
+pub(crate) fn direction_cases() -> Vec<Case> {
     let mut v = Vec::new();
     let mut grid = Vec::new();
     for &ci in COS {
@@ -135,7 +135,7 @@ fn probe_dirs() -> Vec<[f64; 6]> {
 }
 
 /// The parameter cases that apply to a model (roughness to 0, GTR's γ, Phong exponents, Fresnel).
-pub fn parameter_cases(m: &Model) -> Vec<Case> {
+pub(crate) fn parameter_cases(m: &Model) -> Vec<Case> {
     let k = m.variant_key();
     let mut v = vec![Case {
         name: "alpha 0 .. 1".into(),
@@ -467,7 +467,7 @@ fn row(ev: &Evaluator, m: &Model, case: &Case) -> Result<Row> {
 
 /// Models whose f_r cos θ is not bounded at grazing by design (the V-cavity G at the mirror gives
 /// G/(4 n·l n·v) = 1/(4 cos²θ)); reported, not failed.
-pub fn unbounded_at_grazing(m: &Model) -> bool {
+pub(crate) fn unbounded_at_grazing(m: &Model) -> bool {
     let k = m.variant_key();
     k.specular == Specular::Microfacet && k.geometry == Geometry::CookTorrance
 }

@@ -31,8 +31,13 @@ use crate::vk::{Buffer, BufferUse, DeviceInfo, Gpu, GpuOptions, Pipeline};
 pub use cpu::{eval_cpu, eval_cpu_at, rounded_dirs, try_eval_cpu, try_eval_cpu_at};
 pub use material::Material;
 pub use options::{EvalOptions, ProgressFn};
-pub use plan::*;
-pub use tuning::{OutputStores, Tuning, ubo_vec4s};
+pub(crate) use plan::CHUNK_BUDGET;
+pub use plan::{
+    Chunk, ChunkOrder, DIRS_PER_INVOCATION, LOCAL_SIZE, MAX_OUT_PARTS, MAX_ROUGH_PER_INVOCATION,
+    MIN_OUTPUT_BYTES, chunk_bytes, dir_stride, groups_for, in_place_chunks, in_place_parts,
+    plan_chunks,
+};
+pub use tuning::{OutputStores, ubo_vec4s};
 
 /// Who evaluates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]

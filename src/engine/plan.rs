@@ -201,7 +201,7 @@ pub fn groups_for(n: usize, max: u32) -> ([u32; 3], u32) {
 }
 
 /// [`groups_for`] with another local size.
-pub fn groups_for_size(n: usize, max: u32, local: usize) -> ([u32; 3], u32) {
+pub(crate) fn groups_for_size(n: usize, max: u32, local: usize) -> ([u32; 3], u32) {
     let groups = n.div_ceil(local).max(1);
     let gx = groups.min(max as usize);
     let gy = groups.div_ceil(gx);
@@ -209,7 +209,7 @@ pub fn groups_for_size(n: usize, max: u32, local: usize) -> ([u32; 3], u32) {
 }
 
 /// Smallest chunk an allocation failure retries down to.
-pub const MIN_CHUNK_BYTES: usize = 64 << 10;
+pub(crate) const MIN_CHUNK_BYTES: usize = 64 << 10;
 
 /// Memory budget of one dispatch's output buffer.
-pub const CHUNK_BUDGET: usize = 256 << 20;
+pub(crate) const CHUNK_BUDGET: usize = 256 << 20;

@@ -1,7 +1,7 @@
 //! Driver-specific tuning of the evaluation kernels, in one place: the output store form, the
 //! workgroup size, which inputs go in uniform blocks, and how many output parts an in-place
 //! dispatch binds. [`EvalOptions`](super::EvalOptions) can override the measured defaults; the
-//! result is a [`Tuning`], whose preamble joins the variant's.
+//! result is a `Tuning`, whose preamble joins the variant's.
 
 use serde::Serialize;
 
@@ -83,12 +83,12 @@ impl OutputStores {
 }
 
 /// Workgroup sizes the evaluation kernels accept.
-pub const LOCAL_SIZES: [usize; 8] = [8, 16, 32, 64, 128, 256, 512, 1024];
+pub(crate) const LOCAL_SIZES: [usize; 8] = [8, 16, 32, 64, 128, 256, 512, 1024];
 
 /// How one evaluation dispatch is specialised beyond the model's terms: what goes into its
 /// preamble besides the variant, and the kind of each input binding.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct Tuning {
+pub(crate) struct Tuning {
     /// The output store form.
     pub stores: OutputStores,
     /// Workgroup size.
@@ -159,7 +159,7 @@ pub fn store_preamble(stores: OutputStores) -> Preamble {
 }
 
 /// Checks a workgroup size.
-pub fn check_local_size(l: usize) -> Result<usize> {
+pub(crate) fn check_local_size(l: usize) -> Result<usize> {
     if LOCAL_SIZES.contains(&l) {
         Ok(l)
     } else {

@@ -95,7 +95,7 @@ fn resolve(requester: &str, name: &str) -> String {
 /// The key of `entry` compiled with `preamble` (optimised or not) in the SPIR-V cache: a hash of
 /// the crate version, the whole embedded source tree (an edited include invalidates it), the entry
 /// and the full preamble.
-pub fn module_key(entry: &str, preamble: &Preamble, optimize: bool) -> u64 {
+pub(crate) fn module_key(entry: &str, preamble: &Preamble, optimize: bool) -> u64 {
     let tree: String = SOURCES.iter().map(|(p, s)| format!("{p}\n{s}")).collect();
     cache::key_hash(&[
         entry.as_bytes(),
