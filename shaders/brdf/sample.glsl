@@ -76,20 +76,6 @@ vec3 sample_ggx_vndf(vec3 v, float alpha, vec2 u) {
     return normalize(vec3(alpha * nh.x, alpha * nh.y, max(0.0, nh.z)));
 }
 
-// Dupuy & Benyoub 2023, "Sampling Visible GGX Normals with Spherical Caps" (CGF 42(8)), listing 3
-// (isotropic): the visible normal of the stretched view is the view plus a point of the spherical
-// cap z ∈ [-v.z, 1]. Same density as sample_ggx_vndf.
-vec3 sample_ggx_caps(vec3 v, float alpha, vec2 u) {
-    vec3 vs = normalize(vec3(alpha * v.x, alpha * v.y, v.z));
-    float phi = 2.0 * PI * u.x;
-    float z = (1.0 - u.y) * (1.0 + vs.z) - vs.z;
-    // Rounding can push 1 - z² a hair below 0 at the cap's ends, and sqrt would give NaN.
-    float st = sqrt(clamp(1.0 - z * z, 0.0, 1.0));
-    vec3 hs = vec3(st * cos(phi), st * sin(phi), z) + vs;
-    // A normal that rounds below the horizon (hs.z < 0 by an ulp) is put on it, as in Heitz 2018.
-    return normalize(vec3(alpha * hs.x, alpha * hs.y, max(hs.z, 0.0)));
-}
-
 // Eto & Tokuyoshi 2023, "Bounded VNDF Sampling for Smith-GGX Reflections" (SIGGRAPH Asia TC),
 // listing 1: the shrink factor k of the spherical cap, which then leaves out (isotropic) the
 // normals whose reflection of v falls below the horizon.
@@ -107,10 +93,18 @@ vec3 sample_ggx_bounded(vec3 v, float alpha, float k, vec2 u) {
     float phi = 2.0 * PI * u.x;
     float b = v.z > 0.0 ? k * vs.z : vs.z;
     float z = (1.0 - u.y) * (1.0 + b) - b;
-    // As in sample_ggx_caps: 1 - z² may round below 0.
+    // Rounding can push 1 - z² a hair below 0 at the cap's ends, and sqrt would give NaN.
     float st = sqrt(clamp(1.0 - z * z, 0.0, 1.0));
     vec3 hs = vec3(st * cos(phi), st * sin(phi), z) + vs;
+    // A normal that rounds below the horizon (hs.z < 0 by an ulp) is put on it, as in Heitz 2018.
     return normalize(vec3(alpha * hs.x, alpha * hs.y, max(hs.z, 0.0)));
+}
+
+// Dupuy & Benyoub 2023, "Sampling Visible GGX Normals with Spherical Caps" (CGF 42(8)), listing 3
+// (isotropic): the visible normal of the stretched view is the view plus a point of the spherical
+// cap z ∈ [-v.z, 1], the bounded cap at k = 1. Same density as sample_ggx_vndf.
+vec3 sample_ggx_caps(vec3 v, float alpha, vec2 u) {
+    return sample_ggx_bounded(v, alpha, 1.0, u);
 }
 
 // Density of the bounded sampler's reflection, Eto & Tokuyoshi 2023 listing 2:

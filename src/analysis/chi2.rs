@@ -21,20 +21,21 @@ use crate::vk::BufferUse;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Sampler {
+    // The values are chi2.comp's sampler ids.
     /// Cosine-weighted hemisphere (Malley's method).
-    Cosine,
+    Cosine = 0,
     /// GGX normals by D(h) cos θh, reflected (Walter et al. 2007).
-    GgxNdf,
+    GgxNdf = 1,
     /// GGX visible normals, reflected (Heitz 2018).
-    GgxVndf,
+    GgxVndf = 2,
     /// Beckmann normals by D(h) cos θh, reflected (Walter et al. 2007).
-    BeckmannNdf,
+    BeckmannNdf = 3,
     /// GGX visible normals by spherical caps, reflected (Dupuy & Benyoub 2023).
-    GgxCaps,
+    GgxCaps = 4,
     /// GGX visible normals in the bounded cap, reflected (Eto & Tokuyoshi 2023).
-    GgxBounded,
+    GgxBounded = 5,
     /// Beckmann visible normals, reflected (Heitz & d'Eon 2014).
-    BeckmannVndf,
+    BeckmannVndf = 6,
 }
 
 /// Every sampler, with its name and citation.

@@ -143,16 +143,11 @@ fn stream(model: &vkbrdf::Model, grid: &Grid, out: &PathBuf, d: &DeviceArgs) -> 
     let run = run.context("stream produced no run")?;
     let secs = t0.elapsed().as_secs_f64();
     let extra = json!({"gpu_kernel_s": run.kernel_s, "gpu_wall_s": run.wall_s, "chunks": run.chunks, "alloc_retries": run.alloc_retries, "streamed": true, "non_finite_values": bad});
-    let mut files = vec![];
-    if let Some(side) = &side {
-        let mut v = sidecar(&m, grid, Backend::Gpu, Some(&ev.device().name), extra);
-        v["npy_bytes"] = staged.len().into();
-        files.push(staged);
-        files.push(vkbrdf::io::stage_json(side, &v)?);
-    } else {
-        files.push(staged);
-    }
-    vkbrdf::io::commit(files)?;
+    vkbrdf::io::commit_with_sidecar(
+        staged,
+        side.as_deref(),
+        sidecar(&m, grid, Backend::Gpu, Some(&ev.device().name), extra),
+    )?;
     say!(
         "{}: {} points streamed by gpu in {:.3} s ({:.3e} evals/s, {} chunks) -> {} ({})",
         model.name,

@@ -344,27 +344,25 @@ impl Evaluator {
         {
             return Ok(p);
         }
-        let spirv = self.compile(spec.entry, preamble, label)?;
-        let kinds = spec.layout(&spirv, bindings)?;
-        let p = match self.gpu.pipeline_with(&spirv, &kinds, spec.push_size) {
-            Ok(p) => p,
+        let build = |spirv: &[u32]| {
+            let kinds = spec.layout(spirv, bindings)?;
+            self.gpu.pipeline_with(spirv, &kinds, spec.push_size)
+        };
+        let p = match (
+            build(&self.compile(spec.entry, preamble, label)?),
+            &self.spirv,
+        ) {
+            (Ok(p), _) => p,
             // A cached module the driver rejects is evicted and compiled again.
-            Err(Error::Vk { .. }) if self.spirv.is_some() => {
-                if let Some(c) = &self.spirv {
-                    c.evict(crate::shader::module_key(spec.entry, preamble, true));
-                }
+            (Err(Error::Vk { .. }), Some(cache)) => {
+                let key = crate::shader::module_key(spec.entry, preamble, true);
+                cache.evict(key);
                 let fresh = crate::shader::compile(spec.entry, preamble, label, true, None)?;
-                let kinds = spec.layout(&fresh, bindings)?;
-                let p = self.gpu.pipeline_with(&fresh, &kinds, spec.push_size)?;
-                if let Some(c) = &self.spirv {
-                    c.store(
-                        crate::shader::module_key(spec.entry, preamble, true),
-                        &fresh,
-                    );
-                }
+                let p = build(&fresh)?;
+                cache.store(key, &fresh);
                 p
             }
-            Err(e) => return Err(e),
+            (Err(e), _) => return Err(e),
         };
         let p = Arc::new(p);
         if let Ok(mut m) = self.pipelines.lock() {

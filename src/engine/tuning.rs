@@ -130,8 +130,7 @@ impl Tuning {
 
     /// The defines of this tuning (everything but the variant's terms).
     pub fn preamble(&self) -> Preamble {
-        let p = Preamble::new()
-            .define("EVAL_DIRS", format!("{DIRS_PER_INVOCATION}u"))
+        let p = eval_dirs()
             .flag("POINT_LIST", self.points)
             .define("UBO_VEC4S", self.ubo_vec4s)
             .define("EVAL_LOCAL_SIZE", self.local_size)
@@ -148,14 +147,17 @@ impl Tuning {
 /// A variant's preamble with the evaluation kernel's constants but no device tuning: what the
 /// counted cost, `run --explain` and the layout tests compile.
 pub fn variant_preamble(key: &VariantKey) -> Preamble {
-    Preamble::for_variant(key).define("EVAL_DIRS", format!("{DIRS_PER_INVOCATION}u"))
+    Preamble::for_variant(key).with(&eval_dirs())
+}
+
+/// The evaluation kernel's pairs per invocation, [`DIRS_PER_INVOCATION`], as `EVAL_DIRS`.
+fn eval_dirs() -> Preamble {
+    Preamble::new().define("EVAL_DIRS", format!("{DIRS_PER_INVOCATION}u"))
 }
 
 /// The `#define`s the write probe takes from the evaluation kernel's constants and store form.
 pub fn store_preamble(stores: OutputStores) -> Preamble {
-    Preamble::new()
-        .define("EVAL_DIRS", format!("{DIRS_PER_INVOCATION}u"))
-        .with(&stores.preamble())
+    eval_dirs().with(&stores.preamble())
 }
 
 /// Checks a workgroup size.

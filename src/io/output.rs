@@ -275,20 +275,26 @@ pub fn write_npy_with_sidecar(
     shape: &[u64],
     data: &[f32],
     side: Option<&Path>,
+    sidecar: serde_json::Value,
+) -> Result<()> {
+    commit_with_sidecar(stage_npy(npy, shape, data)?, side, sidecar)
+}
+
+/// Commits a staged `.npy` and its sidecar (none beside a device or pipe) as one result, the
+/// sidecar recording the `.npy`'s size (`npy_bytes`) and renamed last.
+pub fn commit_with_sidecar(
+    npy: Staged,
+    side: Option<&Path>,
     mut sidecar: serde_json::Value,
 ) -> Result<()> {
-    let staged = stage_npy(npy, shape, data)?;
-    let mut files = vec![];
-    if let Some(side) = side {
-        if let Some(o) = sidecar.as_object_mut() {
-            o.insert("npy_bytes".into(), staged.len().into());
-        }
-        files.push(staged);
-        files.push(stage_json(side, &sidecar)?);
-    } else {
-        files.push(staged);
+    let Some(side) = side else {
+        return commit(vec![npy]);
+    };
+    if let Some(o) = sidecar.as_object_mut() {
+        o.insert("npy_bytes".into(), npy.len().into());
     }
-    commit(files)
+    let json = stage_json(side, &sidecar)?;
+    commit(vec![npy, json])
 }
 
 /// Writes bytes atomically.

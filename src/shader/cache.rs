@@ -66,7 +66,7 @@ impl SpirvCache {
         bytes.extend_from_slice(&key_hash(&[body]).to_le_bytes());
         bytes.extend_from_slice(&(words.len() as u64).to_le_bytes());
         bytes.extend_from_slice(body);
-        let _ = write_atomic(&self.path(key), &bytes);
+        let _ = crate::vk::write_atomic(&self.path(key), &bytes);
     }
 
     /// Removes the file for `key` (a module the driver rejected).
@@ -96,18 +96,6 @@ pub fn decode(bytes: &[u8], key: u64) -> Option<Vec<u32>> {
         .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
         .collect();
     (words.first() == Some(&0x0723_0203)).then_some(words)
-}
-
-/// Writes `bytes` beside `path` and renames it into place, so a reader never sees half a file.
-pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    use std::io::Write;
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".vkbrdf-partial-")
-        .tempfile_in(dir)?;
-    tmp.write_all(bytes)?;
-    tmp.as_file().sync_all()?;
-    tmp.persist(path).map(|_| ()).map_err(|e| e.error)
 }
 
 #[cfg(test)]

@@ -26,6 +26,7 @@ pub use instance::{
 };
 pub use memory::{Bind, Buffer, BufferUse};
 pub use pipeline::{Binding, Pipeline};
+pub(crate) use pipeline_cache::write_atomic;
 pub use pipeline_cache::{DeviceIdentity, blob_matches};
 
 /// How long a fence wait may take before the run is reported as hung.

@@ -92,17 +92,20 @@ impl PipelineCacheFile {
         }
         let mut bytes = self.header(blob);
         bytes.extend_from_slice(blob);
-        let dir = self.path.parent().unwrap_or(Path::new("."));
-        let write = || -> std::io::Result<()> {
-            let mut tmp = tempfile::Builder::new()
-                .prefix(".vkbrdf-partial-")
-                .tempfile_in(dir)?;
-            tmp.write_all(&bytes)?;
-            tmp.as_file().sync_all()?;
-            tmp.persist(&self.path).map(|_| ()).map_err(|e| e.error)
-        };
-        let _ = write();
+        let _ = write_atomic(&self.path, &bytes);
     }
+}
+
+/// Writes a cache file beside `path` and renames it into place, so a reader never sees half a
+/// file (the SPIR-V cache writes its files the same way).
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".vkbrdf-partial-")
+        .tempfile_in(dir)?;
+    tmp.write_all(bytes)?;
+    tmp.as_file().sync_all()?;
+    tmp.persist(path).map(|_| ()).map_err(|e| e.error)
 }
 
 /// The blob of a file whose header (as `header` of the blob gives it) matches.
