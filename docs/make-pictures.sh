@@ -9,6 +9,8 @@ tmp=$(mktemp -d)
 for m in classic oren-nayar-blinn frostbite ue4; do
   $B sphere --model $m --light-theta 45 --roughness 0.4 --size 192 --out "$tmp/$m.exr" --png "$out/sphere-$m.png" >/dev/null
 done
+# A user file, anisotropic: Ward 1992 brushed along the image x axis.
+$B sphere --model tests/data/brdf/ward.brdf --set alpha_x=0.05 --set alpha_y=0.4 --light-theta 40 --size 256 --out "$out/sphere-ward-file.png" >/dev/null
 for m in ue4 frostbite; do
   $B slice --model $m --rusinkiewicz --phi-d 90 --size 192 --fix roughness=0.4 --out "$tmp/r-$m.exr" --png "$out/rusinkiewicz-$m.png" >/dev/null
 done

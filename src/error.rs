@@ -32,7 +32,9 @@ pub enum Error {
         result: ash::vk::Result,
     },
     /// A fence wait ran past its timeout.
-    #[error("GPU work did not finish within {0} s (fence wait timed out)")]
+    #[error(
+        "GPU work did not finish within {0} s (fence wait timed out; the device was abandoned)"
+    )]
     Timeout(u64),
     /// gpu-allocator refused an allocation.
     #[error("GPU memory allocation of {bytes} bytes for {what} failed: {msg}")]

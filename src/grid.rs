@@ -142,6 +142,8 @@ pub enum RoughnessKind {
     Perceptual,
     /// α given directly, r = √α.
     Alpha,
+    /// A user file's parameter values (`--sweep`), used as given.
+    Sweep,
 }
 
 /// One roughness value as both conventions.
@@ -218,6 +220,60 @@ pub fn parse_values(name: &str, s: &str) -> Result<Vec<f64>> {
     Ok(vals)
 }
 
+/// A user parameter's values for `--sweep NAME=…`: a list or `START:END:COUNT`, any finite numbers
+/// (the file's range is checked by the model).
+///
+/// ```
+/// assert_eq!(vkbrdf::grid::parse_sweep("n", "1:100:3").unwrap(), [1.0, 50.5, 100.0]);
+/// assert!(vkbrdf::grid::parse_sweep("n", "1,x").is_err());
+/// ```
+pub fn parse_sweep(name: &str, s: &str) -> Result<Vec<f64>> {
+    let bad = |p: &str| Error::invalid(format!("--sweep {name}: `{p}` is not a number"));
+    let num = |p: &str| {
+        p.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| bad(p.trim()))
+    };
+    let parts: Vec<&str> = s.split(':').collect();
+    let vals = match parts.as_slice() {
+        [a, b, n] => {
+            let (a, b) = (num(a)?, num(b)?);
+            let n: usize = n.trim().parse().map_err(|_| {
+                Error::invalid(format!(
+                    "--sweep {name}: COUNT `{}` is not an integer",
+                    n.trim()
+                ))
+            })?;
+            if n == 0 || n > MAX_ROUGHNESS_VALUES {
+                return Err(Error::invalid(format!(
+                    "--sweep {name}: COUNT must be 1 to {MAX_ROUGHNESS_VALUES}"
+                )));
+            }
+            if n == 1 {
+                vec![a]
+            } else {
+                (0..n)
+                    .map(|k| a + (b - a) * k as f64 / (n - 1) as f64)
+                    .collect()
+            }
+        }
+        [_] => s.split(',').map(num).collect::<Result<Vec<_>>>()?,
+        _ => {
+            return Err(Error::invalid(format!(
+                "--sweep {name}: `{s}` is not a list V,V,… or START:END:COUNT"
+            )));
+        }
+    };
+    if vals.len() > MAX_ROUGHNESS_VALUES {
+        return Err(Error::invalid(format!(
+            "--sweep {name}: more than {MAX_ROUGHNESS_VALUES} values"
+        )));
+    }
+    Ok(vals)
+}
+
 /// The f32 roughness table (r, α, Gaussian normalisation, pad) both backends read.
 pub fn rough_table(values: &[RoughValue]) -> Vec<[f32; 4]> {
     values
@@ -257,6 +313,9 @@ pub struct Grid {
     pub roughness_kind: RoughnessKind,
     /// Roughness values.
     pub roughness: Vec<RoughValue>,
+    /// The azimuth of ω_i from the tangent X (degrees; `--phi-i`), ω_o at φ_i + φ; `None`: φ_i = 0
+    /// and the layout has no φ_i axis. With it the layout is [roughness, φ_i, θi, θo, φ, rgb].
+    pub phi_i: Option<Axis>,
 }
 
 /// The f32 tables both backends evaluate at.
@@ -336,6 +395,7 @@ impl Grid {
                 RoughnessKind::Perceptual
             },
             roughness,
+            phi_i: None,
         };
         g.check_size()?;
         Ok(g)
@@ -402,10 +462,63 @@ impl Grid {
             .unwrap_or_else(|_| unreachable!("default grid is valid"))
     }
 
+    /// The grid with a φ_i axis (degrees, 0..360).
+    pub fn with_phi_i(mut self, phi_i: Axis) -> Result<Grid> {
+        self.phi_i = Some(phi_i);
+        self.check_size()?;
+        Ok(self)
+    }
+
+    /// The grid with its roughness axis replaced by a user file's parameter values, used as given
+    /// (`--sweep`).
+    pub fn with_sweep(mut self, values: &[f64]) -> Result<Grid> {
+        if values.is_empty() || values.len() > MAX_ROUGHNESS_VALUES {
+            return Err(Error::invalid(format!(
+                "--sweep takes 1 to {MAX_ROUGHNESS_VALUES} values"
+            )));
+        }
+        self.roughness_kind = RoughnessKind::Sweep;
+        self.roughness = values
+            .iter()
+            .map(|&v| RoughValue {
+                r: v,
+                alpha: v,
+                alpha_eval: v,
+            })
+            .collect();
+        self.check_size()?;
+        Ok(self)
+    }
+
+    /// φ_i values (degrees): `[0]` without the axis.
+    pub fn phi_i_values(&self) -> Vec<f64> {
+        self.phi_i.as_ref().map_or(vec![0.0], Axis::values)
+    }
+
+    /// Output rows: roughness values × φ_i values.
+    pub fn rows(&self) -> usize {
+        self.roughness.len() * self.phi_i.as_ref().map_or(1, |a| a.count)
+    }
+
+    /// The output array's shape: `[roughness, (φ_i,) θi, θo, φ, 3]`.
+    pub fn shape(&self) -> Vec<u64> {
+        let mut s = vec![self.roughness.len() as u64];
+        if let Some(a) = &self.phi_i {
+            s.push(a.count as u64);
+        }
+        s.extend([
+            self.theta_i.count as u64,
+            self.theta_o.count as u64,
+            self.phi.count as u64,
+            3,
+        ]);
+        s
+    }
+
     fn check_size(&self) -> Result<()> {
         let dirs =
             (self.theta_i.count as u128) * (self.theta_o.count as u128) * (self.phi.count as u128);
-        let points = dirs * self.roughness.len() as u128;
+        let points = dirs * self.rows() as u128;
         if dirs > u32::MAX as u128 {
             return Err(Error::invalid(format!(
                 "grid has {dirs} direction pairs; at most {} per roughness are supported",
@@ -426,9 +539,9 @@ impl Grid {
         self.theta_i.count * self.theta_o.count * self.phi.count
     }
 
-    /// Total points (directions × roughness).
+    /// Total points (directions × roughness (× φ_i)).
     pub fn points(&self) -> usize {
-        self.dirs() * self.roughness.len()
+        self.dirs() * self.rows()
     }
 
     /// The f64 → f32 direction and roughness tables.
@@ -440,10 +553,27 @@ impl Grid {
             dirs.extend(cs.iter().map(|c| c.0 as f32));
             dirs.extend(cs.iter().map(|c| c.1 as f32));
         }
-        Tables {
-            dirs,
-            rough: rough_table(&self.roughness),
+        let mut rough = if self.roughness_kind == RoughnessKind::Sweep {
+            // Values as given: no α, no Gaussian normalisation (user.comp reads .x only).
+            self.roughness
+                .iter()
+                .map(|r| [r.r as f32, 0.0, 0.0, 0.0])
+                .collect()
+        } else {
+            rough_table(&self.roughness)
+        };
+        if let Some(ax) = &self.phi_i {
+            // Rows [roughness][φ_i]; .w = 1 + the φ_i index into (cos, sin) pairs after φ's table.
+            for v in ax.values() {
+                let (c, s) = cos_sin_deg(v);
+                dirs.extend([c as f32, s as f32]);
+            }
+            rough = rough
+                .iter()
+                .flat_map(|r| (0..ax.count).map(move |k| [r[0], r[1], r[2], (k + 1) as f32]))
+                .collect();
         }
+        Tables { dirs, rough }
     }
 
     /// Flat index → (roughness, θi, θo, φ) indices.
@@ -462,6 +592,12 @@ impl Grid {
             let cs: Vec<(f64, f64)> = ax.values().into_iter().map(cos_sin_deg).collect();
             dirs.extend(cs.iter().map(|c| c.0));
             dirs.extend(cs.iter().map(|c| c.1));
+        }
+        if let Some(ax) = &self.phi_i {
+            for v in ax.values() {
+                let (c, s) = cos_sin_deg(v);
+                dirs.extend([c, s]);
+            }
         }
         dirs
     }

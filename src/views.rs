@@ -339,6 +339,44 @@ impl SlicePlan {
     }
 }
 
+/// The sphere's direction pairs as vectors in each pixel's tangent frame (ω_i then ω_o, 6 floats
+/// per pixel), for models that may be anisotropic (user files): the tangent X is the image's
+/// horizontal axis projected onto the surface (a sphere brushed left to right), Y = N × X. Off-disc
+/// and unlit pixels get a normal-incidence pair whose value is never shown.
+pub fn sphere_vectors(size: usize, light_theta_deg: f64, light_phi_deg: f64) -> Vec<f32> {
+    let (lt, lp) = (light_theta_deg.to_radians(), light_phi_deg.to_radians());
+    let light = DVec3::new(lt.sin() * lp.cos(), lt.sin() * lp.sin(), lt.cos());
+    let view = DVec3::Z;
+    let mut out = Vec::with_capacity(size * size * 6);
+    for py in 0..size {
+        for px in 0..size {
+            let x = (px as f64 + 0.5) / size as f64 * 2.0 - 1.0;
+            let y = 1.0 - (py as f64 + 0.5) / size as f64 * 2.0;
+            let r2 = x * x + y * y;
+            let pair = if r2 < 1.0 {
+                let n = DVec3::new(x, y, (1.0 - r2).sqrt());
+                let t = (DVec3::X - n * n.x).normalize_or_zero();
+                let t = if t == DVec3::ZERO {
+                    n.any_orthonormal_vector()
+                } else {
+                    t
+                };
+                let b = n.cross(t);
+                let to_local = |w: DVec3| DVec3::new(w.dot(t), w.dot(b), w.dot(n));
+                let (l, v) = (to_local(light), to_local(view));
+                (l.z > 0.0).then_some([l.x, l.y, l.z, v.x, v.y, v.z])
+            } else {
+                None
+            };
+            out.extend(
+                pair.unwrap_or([0.0, 0.0, 1.0, 0.0, 0.0, 1.0])
+                    .map(|c| c as f32),
+            );
+        }
+    }
+    out
+}
+
 /// The sphere's direction records (6 floats per pixel; off-disc and unlit pixels get a harmless
 /// normal-incidence record whose value is never shown).
 pub fn sphere_records(px: &[Option<([f64; 6], f64)>]) -> Vec<f32> {

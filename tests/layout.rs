@@ -18,7 +18,8 @@ use vkbrdf::vk::Binding;
 fn compiled(spec: &KernelSpec, optimize: bool) -> Vec<u32> {
     let key = Model::preset("ue4").unwrap().variant_key();
     let preamble = match spec.entry {
-        "probe.comp" | "roofline_fma.comp" | "chi2.comp" => Preamble::new(),
+        "probe.comp" | "roofline_fma.comp" | "chi2.comp" | "math64.comp" => Preamble::new(),
+        "catalogue64.comp" => Preamble::for_variant(&key).flag("VKB_F64_TERMS", true),
         "roofline_write.comp" => {
             vkbrdf::engine::tuning::store_preamble(vkbrdf::engine::OutputStores::Vec4)
         }
@@ -74,7 +75,7 @@ fn every_push_block_matches_its_pod() {
         offset_of!(EvalPush, n_phi),
         offset_of!(EvalPush, row_invocations),
     ];
-    for spec in [kernels::EVAL, kernels::BENCH_LAMBERT, kernels::EVAL64] {
+    for spec in [kernels::EVAL, kernels::BENCH_LAMBERT, kernels::CATALOGUE64] {
         assert_eq!(push_offsets(&spec), eval, "{}", spec.entry);
     }
     let albedo = vec![

@@ -25,6 +25,22 @@ float pow5_complement(float x) {
     return x * (5.0 + x * (-10.0 + x * (10.0 + x * (-5.0 + x))));
 }
 
+// The f64 build of these terms (catalogue64.comp, VKB_F64_TERMS) takes the CPU twin's f64 branches:
+// the series and polynomials below are sized for f32, the twin's f64 path calls the library.
+#ifdef VKB_F64_TERMS
+// Largest x for which exp(-x) is a normal number (the twin's Real::EXP_UNDERFLOW).
+const float EXP_UNDERFLOW = 708.0;
+float one_minus_cos(float x) {
+    float h = sin(0.5 * x);
+    return 2.0 * h * h;
+}
+float log1p_over_x(float x) { return x == 0.0 ? 1.0 : vkb_log1p(x) / x; }
+float expm1_over_x(float x) { return x == 0.0 ? 1.0 : vkb_expm1(x) / x; }
+float atan_unit(float t) { return atan(t); }
+float atan2_(float y, float x) { return y == 0.0 && x == 0.0 ? 0.0 : atan(y, x); }
+#else
+const float EXP_UNDERFLOW = 87.0;
+
 // 1 - cos(x) for |x| <= π/2 by its Taylor series (truncation < 1e-8): no cancellation for small x,
 // and no dependence on the built-in sin/cos, whose Vulkan bound is an absolute 2^-11.
 float one_minus_cos(float x) {
@@ -58,8 +74,12 @@ float log1p_over_x(float x) {
     return log(1.0 + x) / x;
 }
 
+#endif
+
 // log(1+x) without the cancellation of log(1.0 + x) for small x.
 float log1p_(float x) { return x * log1p_over_x(x); }
+
+#ifndef VKB_F64_TERMS
 
 // (exp(x)-1)/x, continuous at x = 0. Series below |x| < 0.5 (truncation < 1e-9), else direct.
 float expm1_over_x(float x) {
@@ -79,6 +99,8 @@ float expm1_over_x(float x) {
     return (exp(x) - 1.0) / x;
 }
 
+#endif
+
 // (a-1)/ln(a), continuous at a = 1 (the GTR/Berry normalisation is 0/0 there as usually written).
 // Far from 1, log(a) directly: 1 + (a-1) would lose a (for a = 1e-8, a-1 rounds to -1 in f32).
 float a_minus_1_over_log_a(float a) {
@@ -86,6 +108,7 @@ float a_minus_1_over_log_a(float a) {
     return abs(u) < 0.25 ? 1.0 / log1p_over_x(u) : u / log(a);
 }
 
+#ifndef VKB_F64_TERMS
 // atan(t) for 0 <= t <= 1: Cephes' atanf (S. L. Moshier), argument reduction at tan(π/8) and a
 // degree-9 odd polynomial, ~2 ulp; the built-in atan is only bounded by 4096 ulp (Vulkan precision
 // table) and measured 5800 ulp here.
@@ -113,7 +136,11 @@ float atan2_(float y, float x) {
     }
     return y < 0.0 ? -r : r;
 }
+#endif
 
+#ifdef VKB_F64_TERMS
+float erfc_(float x) { return vkb_erfc(x); }
+#else
 // erfc for x >= 0: Numerical Recipes' Chebyshev fit (W. H. Press et al. 1992, erfcc),
 // fractional error < 1.2e-7 everywhere.
 float erfc_(float x) {
@@ -130,5 +157,6 @@ float erfc_(float x) {
     float r = t * exp(-z * z - 1.26551223 + t * p);
     return x >= 0.0 ? r : 2.0 - r;
 }
+#endif
 
 #endif

@@ -19,7 +19,7 @@ float d_beckmann(float n_dot_h, float n_cross_h2, float alpha) {
     float c2 = n_dot_h * n_dot_h;
     float x = n_cross_h2 / (c2 * a);
     // exp(-x) underflows past x ≈ 87 while cos⁴ may underflow too: return the limit 0, not 0/0.
-    if (x > 87.0) {
+    if (x > EXP_UNDERFLOW) {
         return 0.0;
     }
     return exp(-x) * INV_PI / (a * c2 * c2);

@@ -148,8 +148,22 @@ pub fn counted_cost_with(model: &Model, extra: &Preamble) -> Result<Cost> {
     use rspirv::dr::Operand;
     use rspirv::spirv::Op;
     let key = model.variant_key();
-    let preamble = crate::engine::tuning::variant_preamble(&key).with(extra);
-    let spirv = crate::shader::compile("eval.comp", &preamble, &key.to_string(), true, None)?;
+    let spirv = if model.is_user() {
+        // A user file: user.comp with its translated source; the loop over a chunk's pairs holds
+        // one evaluation's work (ω_i, ω_o and the inlined BRDF).
+        let m = crate::engine::Material::new(model)?;
+        let preamble = m
+            .preamble(crate::shader::user::Precision::F32)
+            .define(
+                "EVAL_DIRS",
+                format!("{}u", crate::engine::DIRS_PER_INVOCATION),
+            )
+            .with(extra);
+        crate::shader::compile("user.comp", &preamble, &m.label(), true, None)?
+    } else {
+        let preamble = crate::engine::tuning::variant_preamble(&key).with(extra);
+        crate::shader::compile("eval.comp", &preamble, &key.to_string(), true, None)?
+    };
     let module =
         rspirv::dr::load_words(&spirv).map_err(|e| crate::Error::invalid(e.to_string()))?;
     // Component count of each float scalar or vector type.
@@ -275,8 +289,10 @@ pub struct BenchReport {
     pub gpu_end_to_end_reused_evals_per_s: f64,
     /// CPU twin in f32 on all cores.
     pub cpu_f32_evals_per_s: f64,
-    /// CPU twin in f64 on all cores.
+    /// CPU twin in f64 on all cores (NaN for a user file, which has none).
     pub cpu_f64_evals_per_s: f64,
+    /// A user file's f64 build on the device, kernel rate.
+    pub gpu_f64_evals_per_s: Option<f64>,
     /// rayon threads.
     pub cpu_threads: usize,
     /// min(FMA rate / flops per evaluation, bandwidth / bytes per evaluation).
@@ -316,6 +332,8 @@ pub struct BenchSamples {
     pub cpu_f32_s: Vec<f64>,
     /// CPU twin in f64, s.
     pub cpu_f64_s: Vec<f64>,
+    /// A user file's f64 build on the device (kernel time), s.
+    pub gpu_f64_s: Vec<f64>,
     /// FMA probe, flop/s (the pass run just before each run).
     pub fma_flops_per_s: Vec<f64>,
     /// Write probe, bytes/s (the pass run just before each run).
@@ -382,6 +400,11 @@ pub fn bench(
         s.gpu_end_to_end_reused_s.push(t.elapsed().as_secs_f64());
         s.gpu_kernel_in_place_s.push(r.kernel_s);
 
+        if model.is_user() {
+            // No twin: the f64 column is the file's f64 build on the device.
+            s.gpu_f64_s.push(ev.eval_f64(model, grid)?.kernel_s);
+            continue;
+        }
         let t = Instant::now();
         let _v: Vec<f32> = try_eval_cpu(model, grid, &dirs)?;
         s.cpu_f32_s.push(t.elapsed().as_secs_f64());
@@ -411,6 +434,7 @@ pub fn bench(
         gpu_end_to_end_reused_evals_per_s: n / median(&s.gpu_end_to_end_reused_s),
         cpu_f32_evals_per_s: n / median(&s.cpu_f32_s),
         cpu_f64_evals_per_s: n / median(&s.cpu_f64_s),
+        gpu_f64_evals_per_s: (!s.gpu_f64_s.is_empty()).then(|| n / median(&s.gpu_f64_s)),
         cpu_threads: rayon::current_num_threads(),
         roofline_evals_per_s: roof_evals,
         fraction_of_roofline: (n / kt) / roof_evals,

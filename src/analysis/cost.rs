@@ -10,7 +10,6 @@ use crate::analysis::stats::median;
 use crate::engine::{Evaluator, Kernel, Material, rounded_dirs, try_eval_cpu};
 use crate::error::Result;
 use crate::grid::{Grid, rough_values};
-use crate::kernels::{EVAL64, EvalPush};
 use crate::model::Model;
 use crate::shader::Preamble;
 
@@ -85,63 +84,66 @@ fn counted(k: &Kernel, m: &Material, grid: &Grid) -> Result<(Option<f64>, Option
     ))
 }
 
-/// Evaluates a model in f64 on the device (`shaders/eval64.comp`) when its terms exist there and
-/// the device has shaderFloat64: (kernel seconds, values).
+/// Evaluates a model in f64 on the device (`catalogue64.comp`: every term built at f64 with
+/// `math64.glsl`) when the device has shaderFloat64 and the variant reads no albedo table:
+/// (median kernel seconds of 3 runs, values).
 pub fn eval_gpu_f64(ev: &Evaluator, m: &Material, grid: &Grid) -> Result<Option<(f64, Vec<f64>)>> {
-    use crate::model::{Diffuse, Fresnel, Geometry, MultiScatter, Ndf, Specular, Weighting};
-    let k = m.key();
-    let supported = ev.device().float64
-        && matches!(
-            k.diffuse,
-            Diffuse::None | Diffuse::Lambert | Diffuse::Burley | Diffuse::Frostbite
-        )
-        && matches!(k.specular, Specular::None | Specular::Microfacet)
-        && (k.specular == Specular::None
-            || (k.ndf == Ndf::Ggx
-                && matches!(
-                    k.geometry,
-                    Geometry::SmithCorrelated
-                        | Geometry::SmithSeparable
-                        | Geometry::Schlick
-                        | Geometry::SchlickUe4
-                )))
-        && matches!(k.fresnel, Fresnel::None | Fresnel::Schlick)
-        && matches!(k.weighting, Weighting::Sum | Weighting::Ue4)
-        && k.ms == MultiScatter::None;
-    let bytes = grid.points() * 24;
-    if !supported || bytes as u64 > ev.device().max_storage_buffer_range {
+    if !ev.device().float64 || m.key().ms != crate::model::MultiScatter::None {
         return Ok(None);
     }
-    let pipe = ev.kernel(&EVAL64, &Preamble::for_variant(&k), &k.to_string())?;
-    let g = ev.gpu();
-    let t = grid.tables();
-    let params = m.params();
-    let pbuf = g.upload(bytemuck::bytes_of(&params), "params")?;
-    let tbuf = g.upload(bytemuck::cast_slice(&t.dirs), "tables")?;
-    let rbuf = g.upload(bytemuck::cast_slice(&t.rough), "roughness")?;
-    let obuf = g.buffer(bytes as u64, crate::vk::BufferUse::Readback, "f64 output")?;
-    let (groups, row) = crate::engine::groups_for(grid.dirs(), g.info().max_workgroup_count_x);
-    let push = EvalPush {
-        dir_offset: 0,
-        dir_count: grid.dirs() as u32,
-        rough_offset: 0,
-        rough_count: grid.roughness.len() as u32,
-        n_ti: grid.theta_i.count as u32,
-        n_to: grid.theta_o.count as u32,
-        n_phi: grid.phi.count as u32,
-        row_invocations: row,
-    };
-    let mut times = Vec::new();
-    for _ in 0..3 {
-        times.push(g.dispatch(
-            &pipe,
-            &[&pbuf, &tbuf, &rbuf, &obuf],
-            bytemuck::bytes_of(&push),
-            groups,
-        )?);
+    let first = ev.eval_f64(m, grid)?;
+    let mut times = vec![first.kernel_s];
+    for _ in 0..2 {
+        times.push(ev.eval_f64(m, grid)?.kernel_s);
     }
-    let v: Vec<f64> = bytemuck::cast_slice::<u8, f64>(&obuf.read()?[..bytes]).to_vec();
-    Ok(Some((median(&times), v)))
+    Ok(Some((median(&times), first.values)))
+}
+
+/// The precision rows of a user file: its f32 build on the device against its f64 build (the
+/// reference: a file has no twin), each timed as a GPU kernel (median of `reps`), with the f32
+/// build's counted flops.
+pub fn file_rows(ev: &Evaluator, m: &Material, grid: &Grid, reps: usize) -> Result<Vec<CostRow>> {
+    let n = grid.points() as f64;
+    let reference = ev.eval_f64(m, grid)?;
+    let mut t64 = vec![reference.kernel_s];
+    for _ in 1..reps.max(1) {
+        t64.push(ev.eval_f64(m, grid)?.kernel_s);
+    }
+    let (t, v) = timed_set(ev, &[(&Kernel::default(), m)], grid, reps)?.remove(0);
+    let (dirs, roughs) = (grid.dirs(), grid.rows());
+    let fl = floors(&reference.values, dirs, roughs);
+    let (mut max, mut s2) = (0.0f64, 0.0f64);
+    for (i, (&a, &b)) in v.iter().zip(&reference.values).enumerate() {
+        let r = (f64::from(a) - b).abs() / b.abs().max(fl[i / (dirs * 3)]);
+        max = max.max(r);
+        s2 += r * r;
+    }
+    let counted = counted(&Kernel::default(), m, grid)?;
+    let t64 = median(&t64);
+    Ok(vec![
+        CostRow {
+            axis: "precision".into(),
+            config: format!("{} gpu f32", m.label()),
+            max_rel_err: max,
+            rms_rel_err: (s2 / v.len().max(1) as f64).sqrt(),
+            time_s: t,
+            per_s: n / t,
+            flops: counted.0,
+            special: counted.1,
+            note: "GPU kernel; error vs the file's f64 build".into(),
+        },
+        CostRow {
+            axis: "precision".into(),
+            config: format!("{} gpu f64", m.label()),
+            max_rel_err: 0.0,
+            rms_rel_err: 0.0,
+            time_s: t64,
+            per_s: n / t64,
+            flops: None,
+            special: None,
+            note: "GPU kernel of the f64 build (math64.glsl): the reference".into(),
+        },
+    ])
 }
 
 /// Runs every axis over `grid`; `quick` trims the table and sample-count axes for tests.
@@ -202,7 +204,7 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
                 t,
                 n / t,
                 none,
-                "GPU f64 kernel (shaders/eval64.comp); error vs CPU f64",
+                "GPU f64 kernel (catalogue64.comp, math64.glsl); error vs CPU f64",
             );
         }
         row(
@@ -212,7 +214,7 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
             t64,
             n / t64,
             none,
-            "CPU f64 wall time on all cores (the GPU f64 kernel covers the presets without exp/log/pow/atan)",
+            "CPU f64 wall time on all cores (the reference)",
         );
     }
     // Exact model vs its approximations, each against the exact model's f64 reference.

@@ -23,6 +23,8 @@ pub struct Worst {
     pub theta_o: f64,
     /// φ in degrees.
     pub phi: f64,
+    /// φ_i in degrees (0 without a φ_i axis).
+    pub phi_i: f64,
     /// 0, 1, 2 = R, G, B.
     pub channel: usize,
     /// Device value.
@@ -87,6 +89,24 @@ pub struct ParityReport {
     pub conventions: &'static str,
 }
 
+impl ParityReport {
+    /// Whether the report passes at tolerance `t`: max_rel_err ≤ t and no NaN, Inf or negative
+    /// value on either side.
+    pub fn pass_at(&self, t: f64) -> bool {
+        self.max_rel_err <= t
+            && [
+                self.gpu_nan,
+                self.gpu_inf,
+                self.gpu_negative,
+                self.cpu_nan,
+                self.cpu_inf,
+                self.cpu_negative,
+            ]
+            .iter()
+            .all(|&c| c == 0)
+    }
+}
+
 /// Monotone integer image of an f32 (adjacent floats differ by 1).
 fn ordered(x: f32) -> i64 {
     let b = x.to_bits() as i32;
@@ -139,7 +159,7 @@ pub fn compare(
     cpu_f64_s: f64,
 ) -> ParityReport {
     let dirs = grid.dirs();
-    let roughs = grid.roughness.len();
+    let roughs = grid.rows();
     let fl = floors(reference, dirs, roughs);
     let count = |v: &mut [usize; 3], x: f64| {
         if x.is_nan() {
@@ -187,13 +207,15 @@ pub fn compare(
         .into_iter()
         .map(|(rel, i)| {
             let [j, it, io, ip] = grid.unflatten(i / 3);
-            let rv = grid.roughness[j];
+            let n_pi = grid.rows() / grid.roughness.len();
+            let rv = grid.roughness[j / n_pi];
             Worst {
                 roughness: rv.r,
                 alpha: rv.alpha,
                 theta_i: grid.theta_i.value(it),
                 theta_o: grid.theta_o.value(io),
                 phi: grid.phi.value(ip),
+                phi_i: grid.phi_i_values()[j % n_pi],
                 channel: i % 3,
                 gpu: f64::from(gpu[i]),
                 reference: reference[i],
@@ -207,7 +229,11 @@ pub fn compare(
     let clean = gc == [0; 3] && cc == [0; 3];
     ParityReport {
         model: model.name.clone(),
-        variant: m.key().to_string(),
+        variant: if m.is_user() {
+            "user file: f32 build vs f64 build on the device".into()
+        } else {
+            m.key().to_string()
+        },
         device: device.to_string(),
         points: grid.points(),
         max_abs_err: max_abs,
@@ -241,6 +267,20 @@ pub fn run(
 ) -> crate::Result<ParityReport> {
     use crate::engine::{rounded_dirs, try_eval_cpu};
     let gpu = ev.eval(model, grid)?;
+    if model.is_user() {
+        // No twin: the reference is the same source built at f64, at the same f32 tables.
+        let r = ev.eval_f64(model, grid)?;
+        return Ok(compare(
+            model,
+            &ev.device().name,
+            grid,
+            &gpu.values,
+            &r.values,
+            f64::NAN,
+            gpu.kernel_s,
+            r.kernel_s,
+        ));
+    }
     let t = std::time::Instant::now();
     let reference: Vec<f64> = try_eval_cpu(model, grid, &rounded_dirs(grid))?;
     let cpu_s = t.elapsed().as_secs_f64();

@@ -9,7 +9,7 @@ use crate::cpu::geometry::make_geom;
 use crate::engine::albedo::albedo_gpu;
 pub use crate::engine::albedo::{AlbedoRow, Sampling};
 use crate::engine::{Evaluator, Material, eval_cpu, rounded_dirs};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::grid::{Grid, RoughValue, rough_table};
 use crate::model::{Model, Specular};
 
@@ -164,6 +164,9 @@ pub fn reciprocity(
     grid: &Grid,
     values: &[f32],
 ) -> Result<(f64, f64)> {
+    if model.is_user() {
+        return reciprocity_vectors(ev, model, grid);
+    }
     let swapped;
     let (other, g2): (&[f32], Grid) = if grid.theta_i == grid.theta_o {
         (values, grid.clone())
@@ -204,6 +207,54 @@ pub fn reciprocity(
     let max = rels.last().copied().unwrap_or(0.0);
     let p99 = super::stats::quantile(&rels, 0.99);
     Ok((max, p99))
+}
+
+/// Reciprocity by swapping the vectors themselves: f(ω_i, ω_o) against f(ω_o, ω_i) at every grid
+/// pair, so an anisotropic user file is judged as it is (the grid's symmetry argument assumes
+/// isotropy).
+fn reciprocity_vectors(ev: &Evaluator, model: &Material, grid: &Grid) -> Result<(f64, f64)> {
+    let t = grid.tables();
+    let (ni, no, np) = (grid.theta_i.count, grid.theta_o.count, grid.phi.count);
+    let d = &t.dirs;
+    let mut fwd = Vec::with_capacity(grid.dirs() * 6);
+    let mut rev = Vec::with_capacity(grid.dirs() * 6);
+    for it in 0..ni {
+        for io in 0..no {
+            for ip in 0..np {
+                let (ci, si) = (d[it], d[ni + it]);
+                let (co, so) = (d[2 * ni + io], d[2 * ni + no + io]);
+                let (cp, sp) = (d[2 * (ni + no) + ip], d[2 * (ni + no) + np + ip]);
+                let l = [si, 0.0, ci];
+                let v = [so * cp, so * sp, co];
+                fwd.extend(l.iter().chain(&v));
+                rev.extend(v.iter().chain(&l));
+            }
+        }
+    }
+    let a = ev.eval_vectors(model, &fwd, &t.rough)?.values;
+    let b = ev.eval_vectors(model, &rev, &t.rough)?.values;
+    let dirs = grid.dirs();
+    let mut rels = Vec::with_capacity(a.len());
+    for (sa, sb) in a.chunks(dirs * 3).zip(b.chunks(dirs * 3)) {
+        let peak = sa
+            .iter()
+            .filter(|x| x.is_finite())
+            .fold(0.0f32, |m, &x| m.max(x.abs())) as f64;
+        let floor = (1e-6 * peak).max(f64::MIN_POSITIVE);
+        for (&x, &y) in sa.iter().zip(sb) {
+            let (x, y) = (f64::from(x), f64::from(y));
+            rels.push(if x == y {
+                0.0
+            } else {
+                (x - y).abs() / x.abs().max(y.abs()).max(floor)
+            });
+        }
+    }
+    rels.sort_by(f64::total_cmp);
+    Ok((
+        rels.last().copied().unwrap_or(0.0),
+        super::stats::quantile(&rels, 0.99),
+    ))
 }
 
 /// Models known to gain energy (albedo above 1 somewhere), with why.
@@ -276,7 +327,18 @@ pub fn check(ev: &Evaluator, m: &Material, grid: &Grid, s: Sampling) -> Result<C
     let run = ev.eval(m, grid)?;
     let c = census(grid, &run.values);
     let (rmax, rp99) = reciprocity(ev, m, grid, &run.values)?;
-    let albedo = albedo_gpu(ev, m, &grid.theta_o.values(), &grid.roughness, s)?;
+    let albedo = if m.is_user() {
+        albedo_cosine(
+            ev,
+            m,
+            &grid.theta_o.values(),
+            &grid.roughness,
+            &grid.tables().rough,
+            s,
+        )?
+    } else {
+        albedo_gpu(ev, m, &grid.theta_o.values(), &grid.roughness, s)?
+    };
     let model = m.model();
     let (mut max_e, mut max_err) = (0.0f64, 0.0f64);
     for r in &albedo {
@@ -294,7 +356,7 @@ pub fn check(ev: &Evaluator, m: &Material, grid: &Grid, s: Sampling) -> Result<C
     let pass = clean && (!recip || rmax <= model.tolerance()) && (energy || gain.is_some());
     Ok(CheckReport {
         model: model.name.clone(),
-        variant: m.key().to_string(),
+        variant: m.label(),
         device: ev.device().name.clone(),
         points: grid.points(),
         negative: c.negative,
@@ -312,6 +374,99 @@ pub fn check(ev: &Evaluator, m: &Material, grid: &Grid, s: Sampling) -> Result<C
         sampling: s,
         pass,
     })
+}
+
+/// E(μo) by cosine-weighted sampling of ω_i for each (θo, row of `rough`): E = π · mean f over
+/// ω_i ~ cos θi / π, the white furnace of a model with no importance sampler of its own (a user
+/// file). The samples are an R2 sequence (Roberts 2018), shifted per replica (Cranley–Patterson
+/// rotation), so each replica is an unbiased estimate and their spread is the error bar. ω_o lies
+/// at φ = 0 (azimuth of the tangent X).
+pub fn albedo_cosine(
+    ev: &Evaluator,
+    material: &Material,
+    theta_o_deg: &[f64],
+    rough: &[RoughValue],
+    rows: &[[f32; 4]],
+    s: Sampling,
+) -> Result<Vec<AlbedoRow>> {
+    if s.replicas < 2 || s.samples < s.replicas {
+        return Err(Error::invalid(
+            "albedo needs at least 2 replicas and one sample per replica",
+        ));
+    }
+    let per = (s.samples / s.replicas) as usize;
+    let n = per * s.replicas as usize;
+    // R2: the generalised golden ratio's plastic number.
+    let g = 1.324_717_957_244_746_f64;
+    let (a1, a2) = (1.0 / g, 1.0 / (g * g));
+    let mut l = Vec::with_capacity(n);
+    for r in 0..s.replicas as usize {
+        let h = shift(s.seed, r as u32);
+        for k in 0..per {
+            let u = (0.5 + h.0 + k as f64 * a1).fract();
+            let v = (0.5 + h.1 + k as f64 * a2).fract();
+            let (sp, cp) = (std::f64::consts::TAU * v).sin_cos();
+            let rr = u.sqrt();
+            l.push([rr * cp, rr * sp, (1.0 - u).max(0.0).sqrt()]);
+        }
+    }
+    let mut vectors = Vec::with_capacity(theta_o_deg.len() * n * 6);
+    for &t in theta_o_deg {
+        let (c, sn) = crate::grid::cos_sin_deg(t);
+        for li in &l {
+            vectors.extend([li[0], li[1], li[2], sn, 0.0, c].map(|x| x as f32));
+        }
+    }
+    let vals = ev.eval_vectors(material, &vectors, rows)?.values;
+    let dirs = theta_o_deg.len() * n;
+    let mut out = Vec::with_capacity(rows.len() * theta_o_deg.len());
+    for (j, rv) in rough.iter().enumerate() {
+        for (it, &t) in theta_o_deg.iter().enumerate() {
+            let mut means = vec![[0.0f64; 3]; s.replicas as usize];
+            for (r, m) in means.iter_mut().enumerate() {
+                for k in 0..per {
+                    let i = (j * dirs + it * n + r * per + k) * 3;
+                    for ch in 0..3 {
+                        m[ch] += f64::from(vals[i + ch]);
+                    }
+                }
+                for x in m.iter_mut() {
+                    *x *= std::f64::consts::PI / per as f64;
+                }
+            }
+            let mut albedo = [0.0; 3];
+            let mut err = [0.0; 3];
+            let rn = s.replicas as f64;
+            for ch in 0..3 {
+                let mean = means.iter().map(|m| m[ch]).sum::<f64>() / rn;
+                let var = means.iter().map(|m| (m[ch] - mean).powi(2)).sum::<f64>() / (rn - 1.0);
+                albedo[ch] = mean;
+                err[ch] = (var / rn).sqrt();
+            }
+            out.push(AlbedoRow {
+                roughness: rv.r,
+                alpha: rv.alpha,
+                theta_o: t,
+                mu: crate::grid::cos_sin_deg(t).0,
+                albedo,
+                albedo_err: err,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// A replica's Cranley–Patterson shift in [0, 1)², from splitmix64 of (seed, replica).
+fn shift(seed: u32, replica: u32) -> (f64, f64) {
+    let mut z = (u64::from(seed) << 32 | u64::from(replica)).wrapping_add(0x9e37_79b9_7f4a_7c15);
+    let mut next = || {
+        z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut x = z;
+        x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((x ^ (x >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (next(), next())
 }
 
 /// CPU f64 values of a grid (for tests that need the reference next to a check).

@@ -2,6 +2,9 @@
 
 /// The median (upper of the middle two for an even count) of a non-empty list.
 pub(crate) fn median(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN; // nothing measured (a user file has no CPU twin to time)
+    }
     let mut v = v.to_vec();
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]

@@ -2,6 +2,7 @@
 //! hard cases (grazing and degenerate directions, roughness → 0, singular normalisations, extreme
 //! Fresnel parameters), with the properties each case must keep.
 
+use std::borrow::Cow;
 use std::f64::consts::PI;
 
 use serde::Serialize;
@@ -41,7 +42,7 @@ pub struct Case {
     /// α values.
     pub alphas: Vec<f64>,
     /// `--set` overrides.
-    pub sets: Vec<(&'static str, Vec<f64>)>,
+    pub sets: Vec<(Cow<'static, str>, Vec<f64>)>,
 }
 
 fn rec(ci: f64, co: f64, phi: f64) -> [f64; 6] {
@@ -136,6 +137,26 @@ fn probe_dirs() -> Vec<[f64; 6]> {
 
 /// The parameter cases that apply to a model (roughness to 0, GTR's γ, Phong exponents, Fresnel).
 pub(crate) fn parameter_cases(m: &Model) -> Vec<Case> {
+    if let Some(u) = &m.user {
+        let mut v = Vec::new();
+        // A user file: each parameter at its extremes, the others at their values.
+        use crate::model::user::UserKind;
+        for p in &u.brdf.params {
+            let ends: Vec<f64> = match p.kind {
+                UserKind::Float { min, max } => vec![min, max],
+                UserKind::Color | UserKind::Bool => vec![0.0, 1.0],
+            };
+            for e in ends {
+                v.push(Case {
+                    name: format!("{} = {e}", p.name),
+                    points: probe_dirs(),
+                    alphas: vec![0.0],
+                    sets: vec![(p.name.clone().into(), vec![e])],
+                });
+            }
+        }
+        return v;
+    }
     let k = m.variant_key();
     let mut v = vec![Case {
         name: "alpha 0 .. 1".into(),
@@ -150,7 +171,7 @@ pub(crate) fn parameter_cases(m: &Model) -> Vec<Case> {
                 name: format!("gtr gamma {g} near alpha 1"),
                 points: probe_dirs(),
                 alphas: vec![1e-4, 0.5, 0.9999, 1.0],
-                sets: vec![("gamma", vec![g])],
+                sets: vec![("gamma".into(), vec![g])],
             });
         }
     }
@@ -160,46 +181,58 @@ pub(crate) fn parameter_cases(m: &Model) -> Vec<Case> {
                 name: format!("exponent {e}"),
                 points: probe_dirs(),
                 alphas: vec![0.5],
-                sets: vec![("exponent", vec![e])],
+                sets: vec![("exponent".into(), vec![e])],
             });
         }
     }
     if micro {
-        type Sets = Vec<(&'static str, Vec<f64>)>;
+        type Sets = Vec<(Cow<'static, str>, Vec<f64>)>;
         let sets: Vec<(&str, Sets)> = match k.fresnel {
             Fresnel::Dielectric => vec![
-                ("ior 1", vec![("ior", vec![1.0])]),
-                ("ior 1+1e-6", vec![("ior", vec![1.0 + 1e-6])]),
+                ("ior 1", vec![("ior".into(), vec![1.0])]),
+                ("ior 1+1e-6", vec![("ior".into(), vec![1.0 + 1e-6])]),
                 // The documented range's ends and the vacuum-like interface of η → 0.
-                ("ior 1e-6 (its minimum)", vec![("ior", vec![IOR_MIN])]),
-                ("ior 1e-3", vec![("ior", vec![1e-3])]),
-                ("ior 100 (its maximum)", vec![("ior", vec![100.0])]),
+                (
+                    "ior 1e-6 (its minimum)",
+                    vec![("ior".into(), vec![IOR_MIN])],
+                ),
+                ("ior 1e-3", vec![("ior".into(), vec![1e-3])]),
+                ("ior 100 (its maximum)", vec![("ior".into(), vec![100.0])]),
             ],
             Fresnel::Schlick => vec![
-                ("f0 0", vec![("f0", vec![0.0])]),
-                ("f0 1", vec![("f0", vec![1.0])]),
-                ("f90 0", vec![("f90", vec![0.0])]),
+                ("f0 0", vec![("f0".into(), vec![0.0])]),
+                ("f0 1", vec![("f0".into(), vec![1.0])]),
+                ("f90 0", vec![("f90".into(), vec![0.0])]),
             ],
             Fresnel::Conductor => vec![
                 (
                     "small n, large k",
-                    vec![("eta", vec![0.05]), ("k", vec![10.0])],
+                    vec![("eta".into(), vec![0.05]), ("k".into(), vec![10.0])],
                 ),
-                ("k 0", vec![("eta", vec![1.5]), ("k", vec![0.0])]),
+                (
+                    "k 0",
+                    vec![("eta".into(), vec![1.5]), ("k".into(), vec![0.0])],
+                ),
                 (
                     "eta 1e-6 (its minimum), k 0",
-                    vec![("eta", vec![IOR_MIN]), ("k", vec![0.0])],
+                    vec![("eta".into(), vec![IOR_MIN]), ("k".into(), vec![0.0])],
                 ),
                 (
                     "eta 1e-6, k 100",
-                    vec![("eta", vec![IOR_MIN]), ("k", vec![100.0])],
+                    vec![("eta".into(), vec![IOR_MIN]), ("k".into(), vec![100.0])],
                 ),
-                ("eta 100, k 0", vec![("eta", vec![100.0]), ("k", vec![0.0])]),
+                (
+                    "eta 100, k 0",
+                    vec![("eta".into(), vec![100.0]), ("k".into(), vec![0.0])],
+                ),
                 (
                     "eta 100, k 100",
-                    vec![("eta", vec![100.0]), ("k", vec![100.0])],
+                    vec![("eta".into(), vec![100.0]), ("k".into(), vec![100.0])],
                 ),
-                ("eta 1, k 1e-6", vec![("eta", vec![1.0]), ("k", vec![1e-6])]),
+                (
+                    "eta 1, k 1e-6",
+                    vec![("eta".into(), vec![1.0]), ("k".into(), vec![1e-6])],
+                ),
             ],
             Fresnel::None => vec![],
         };
@@ -310,7 +343,7 @@ pub struct Report {
     pub failures: usize,
 }
 
-fn with_sets(m: &Model, sets: &[(&'static str, Vec<f64>)]) -> Model {
+fn with_sets(m: &Model, sets: &[(Cow<'static, str>, Vec<f64>)]) -> Model {
     let mut m = m.clone();
     for (k, v) in sets {
         // Case values are inside every parameter's range.
@@ -343,8 +376,18 @@ fn eval_both(
     alphas: &[f64],
 ) -> Result<Eval> {
     // Tables are cached on the evaluator: preparing per case costs the Fresnel averages only.
-    let mat = ev.prepare(m)?.with_output(out)?;
+    let mat = ev.prepare(m)?;
     let p32 = to32(points);
+    if mat.is_user() {
+        // A user file: one row (its parameters as set), the reference its own f64 build.
+        let rt = vec![[0.0f32; 4]; alphas.len()];
+        let gpu = ev.eval_points(&mat, &p32, &rt)?.values;
+        let cpu = ev
+            .eval_f64_vectors(&mat, &crate::engine::records_to_vectors(&p32), &rt)?
+            .values;
+        return Ok(Eval { gpu, cpu });
+    }
+    let mat = mat.with_output(out)?;
     let rt = rough_table(&rough_values(alphas, true));
     let gpu = ev.eval_points(&mat, &p32, &rt)?.values;
     let p64: Vec<f64> = p32.iter().map(|&x| f64::from(x)).collect();
@@ -397,7 +440,23 @@ fn row(ev: &Evaluator, m: &Model, case: &Case) -> Result<Row> {
         }
     }
     let reciprocity = if mm.reciprocal() {
-        let s = eval_both(ev, &mm, Output::Brdf, &swapped(&case.points), &case.alphas)?;
+        let s = if mm.is_user() {
+            // The vectors themselves swapped: a user file may be anisotropic, and the records'
+            // (θo, θi, −φ) is the swap only up to a rotation about the normal.
+            let mat = ev.prepare(&mm)?;
+            let v = crate::engine::records_to_vectors(&to32(&case.points));
+            let rev: Vec<f32> = v
+                .chunks_exact(6)
+                .flat_map(|p| [p[3], p[4], p[5], p[0], p[1], p[2]])
+                .collect();
+            let rt = vec![[0.0f32; 4]; case.alphas.len()];
+            Eval {
+                gpu: ev.eval_vectors(&mat, &rev, &rt)?.values,
+                cpu: Vec::new(),
+            }
+        } else {
+            eval_both(ev, &mm, Output::Brdf, &swapped(&case.points), &case.alphas)?
+        };
         let gp = e.gpu.iter().fold(0.0f32, |a, &b| a.max(b.abs())) as f64;
         let fl = (1e-6 * gp).max(f64::MIN_POSITIVE);
         Some(
@@ -426,7 +485,8 @@ fn row(ev: &Evaluator, m: &Model, case: &Case) -> Result<Row> {
     if let Some(r) = reciprocity {
         props.push(("reciprocal".to_string(), r <= tol));
     }
-    if case.name == "one direction on the normal" {
+    // (A user file may be anisotropic: the other direction's azimuth then matters.)
+    if case.name == "one direction on the normal" && !mm.is_user() {
         // φ is undefined there: the value must not depend on it (records come in groups of 4 φ).
         let mut spread: f64 = 0.0;
         for j in 0..case.alphas.len() {

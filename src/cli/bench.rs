@@ -27,6 +27,9 @@ pub struct BenchArgs {
     /// Parameter NAME=V[,V,V] applied to every model (repeatable).
     #[arg(long = "set", value_name = "NAME=V")]
     set: Vec<String>,
+    /// A user file's float parameter on the roughness axis (user files only; see eval).
+    #[arg(long, value_name = "NAME=VALUES")]
+    sweep: Option<String>,
     #[command(flatten)]
     g: GridArgs,
     /// Timed runs per figure (after one warm-up); medians are reported.
@@ -54,6 +57,23 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode> {
         .iter()
         .map(|s| build_model(s, &a.set))
         .collect::<Result<Vec<_>>>()?;
+    // A user file's roughness axis is its swept parameter; the catalogue's stays the grid's.
+    let fit = |m: &vkbrdf::Model| -> Result<(vkbrdf::Model, vkbrdf::Grid)> {
+        if !m.is_user() {
+            return Ok((m.clone(), g.clone()));
+        }
+        let margs = super::ModelArgs {
+            model: m.name.clone(),
+            set: Vec::new(),
+            sweep: a.sweep.clone(),
+        };
+        let mut m = m.clone();
+        if let Some(s) = &a.sweep {
+            m.sweep(s.split_once('=').map_or(s.as_str(), |x| x.0).trim())?;
+        }
+        let grid = margs.fit_grid(&m, g.clone())?;
+        Ok((m, grid))
+    };
     let runs = a.runs;
     let ev = a.d.open()?;
     let roof = vkbrdf::analysis::bench::roofline(&ev)?;
@@ -73,14 +93,15 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode> {
         "gpu e2e/s",
         "e2e reuse/s",
         "cpu f32/s",
-        "cpu f64/s",
+        "f64 ref/s",
         "flops",
         "roofline/s",
         "fraction"
     );
     let mut reps = Vec::new();
     for m in &ms {
-        let r = vkbrdf::analysis::bench::bench(&ev, &ev.prepare(m)?, &g, runs, roof)?;
+        let (m, mg) = fit(m)?;
+        let r = vkbrdf::analysis::bench::bench(&ev, &ev.prepare(&m)?, &mg, runs, roof)?;
         say!(
             "{:<20} {:>12.3e} {:>12.3e} {:>12.3e} {:>12.3e} {:>12.3e} {:>7} {:>12.3e} {:>9.3}",
             r.model,
@@ -88,7 +109,7 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode> {
             r.gpu_end_to_end_evals_per_s,
             r.gpu_end_to_end_reused_evals_per_s,
             r.cpu_f32_evals_per_s,
-            r.cpu_f64_evals_per_s,
+            r.gpu_f64_evals_per_s.unwrap_or(r.cpu_f64_evals_per_s),
             r.cost.flops,
             r.roofline_evals_per_s,
             r.fraction_of_roofline

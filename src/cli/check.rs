@@ -33,7 +33,7 @@ pub struct CheckArgs {
 /// Runs the command.
 pub fn run(a: &CheckArgs) -> Result<ExitCode> {
     let model = a.m.build()?;
-    let grid = a.g.build(&EVAL_GRID)?;
+    let grid = a.m.fit_grid(&model, a.g.build(&EVAL_GRID)?)?;
     check_outputs(a.r.json.iter().chain(&a.r.plot))?;
     if a.replicas < 2 || a.samples < a.replicas || a.samples > (1 << 26) {
         bail!("--replicas must be at least 2 and --samples between --replicas and 2^26");

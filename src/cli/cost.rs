@@ -25,6 +25,13 @@ pub struct CostArgs {
     /// Smaller table and sample-count sweeps.
     #[arg(long)]
     quick: bool,
+    /// User files (.brdf/.glsl, repeatable): their precision rows (f32 build vs f64 build, time
+    /// and error) instead of the catalogue's report.
+    #[arg(long = "model")]
+    models: Vec<String>,
+    /// Parameter NAME=V[,V,V] of the --model files (repeatable).
+    #[arg(long = "set", value_name = "NAME=V")]
+    set: Vec<String>,
     #[command(flatten)]
     r: ReportArgs,
     /// Write the Markdown table to a file (it is printed either way).
@@ -39,7 +46,26 @@ pub fn run(a: &CostArgs) -> Result<ExitCode> {
     let g = a.g.build(&COST_GRID)?;
     check_outputs(a.r.json.iter().chain(&a.md).chain(&a.r.plot))?;
     let ev = a.d.open()?;
-    let rows = vkbrdf::analysis::cost::report(&ev, &g, a.quick)?;
+    let rows = if a.models.is_empty() {
+        vkbrdf::analysis::cost::report(&ev, &g, a.quick)?
+    } else {
+        let mut rows = Vec::new();
+        for spec in &a.models {
+            let m = super::build_model(spec, &a.set)?;
+            anyhow::ensure!(
+                m.is_user(),
+                "cost --model takes user files; the catalogue's report covers every preset and term (run cost without --model)"
+            );
+            let gm = g.clone().with_sweep(&[0.0])?;
+            rows.extend(vkbrdf::analysis::cost::file_rows(
+                &ev,
+                &ev.prepare(&m)?,
+                &gm,
+                if a.quick { 3 } else { 5 },
+            )?);
+        }
+        rows
+    };
     let table = vkbrdf::analysis::cost::markdown(&rows);
     say!(
         "cost report on {} ({} points per model evaluation)\n\n{table}",

@@ -22,10 +22,16 @@ pub struct EvalArgs {
     m: ModelArgs,
     #[command(flatten)]
     g: GridArgs,
-    /// Who evaluates: gpu, cpu (f32) or cpu-f64.
+    /// Who evaluates: gpu, cpu (f32), cpu-f64 (the catalogue's twin) or gpu-f64 (a user file's
+    /// f64 build).
     #[arg(long, default_value = "gpu")]
     backend: Backend,
-    /// Output .npy (float32, shape [roughness, theta_i, theta_o, phi, 3]).
+    /// Evaluate at these direction pairs instead of a grid: an N×6 .npy (f32 or f64), ω_i then
+    /// ω_o in the local frame (z = normal); the output is N×3 (× the roughness axis).
+    #[arg(long, conflicts_with = "stream")]
+    points: Option<PathBuf>,
+    /// Output .npy (float32, shape [roughness, theta_i, theta_o, phi, 3]; with --phi-i
+    /// [roughness, phi_i, theta_i, theta_o, phi, 3]).
     #[arg(long)]
     out: PathBuf,
     /// Stream the grid to the file chunk by chunk (bounded memory; GPU backend).
@@ -38,7 +44,10 @@ pub struct EvalArgs {
 /// Runs the command.
 pub fn run(a: &EvalArgs) -> Result<ExitCode> {
     let model = a.m.build()?;
-    let grid = a.g.build(&EVAL_GRID)?;
+    let grid = a.m.fit_grid(&model, a.g.build_with_phi_i(&EVAL_GRID)?)?;
+    if let Some(p) = &a.points {
+        return points(a, &model, &grid, p.as_path());
+    }
     if a.stream {
         if a.backend != Backend::Gpu {
             bail!(
@@ -51,7 +60,7 @@ pub fn run(a: &EvalArgs) -> Result<ExitCode> {
     let side = checked_sidecar(&a.out)?;
     // Multiple-scattering models need their albedo table, which the GPU integrates.
     let needs_table = model.variant_key().ms != MultiScatter::None;
-    let ev = if a.backend == Backend::Gpu || needs_table {
+    let ev = if matches!(a.backend, Backend::Gpu | Backend::GpuF64) || needs_table {
         Some(a.d.open()?)
     } else {
         None
@@ -77,6 +86,16 @@ pub fn run(a: &EvalArgs) -> Result<ExitCode> {
             let v: Vec<f64> = try_eval_cpu(&m, &grid, &rounded_dirs(&grid))?;
             (v.into_iter().map(|x| x as f32).collect(), None, json!({}))
         }
+        Backend::GpuF64 => {
+            let ev = ev.as_ref().context("no device")?;
+            let run = ev.eval_f64(&m, &grid)?;
+            let extra = json!({"gpu_kernel_s": run.kernel_s, "chunks": run.chunks, "computed_in": "f64, rounded to f32 on output"});
+            (
+                run.values.into_iter().map(|x| x as f32).collect(),
+                Some(ev.device().name.clone()),
+                extra,
+            )
+        }
     };
     let secs = t0.elapsed().as_secs_f64();
     let bad = values.iter().filter(|v| !v.is_finite()).count();
@@ -96,6 +115,97 @@ pub fn run(a: &EvalArgs) -> Result<ExitCode> {
         a.backend,
         secs,
         grid.points() as f64 / secs,
+        a.out.display(),
+        sidecar_note(side.as_deref())
+    );
+    non_finite(bad)
+}
+
+/// `eval --points`: the values at a list of direction pairs, `[roughness, N, 3]` (or `[N, 3]`
+/// with one roughness value).
+fn points(
+    a: &EvalArgs,
+    model: &vkbrdf::Model,
+    grid: &Grid,
+    path: &std::path::Path,
+) -> Result<ExitCode> {
+    anyhow::ensure!(
+        grid.phi_i.is_none(),
+        "--points carries its own directions: drop --phi-i"
+    );
+    let side = checked_sidecar(&a.out)?;
+    super::check_io(&[path], std::iter::once(&a.out))?;
+    let pts = vkbrdf::io::read_direction_pairs(path)?;
+    let needs_table = model.variant_key().ms != MultiScatter::None;
+    let ev = if matches!(a.backend, Backend::Gpu | Backend::GpuF64) || needs_table {
+        Some(a.d.open()?)
+    } else {
+        None
+    };
+    let m = match &ev {
+        Some(ev) => ev.prepare(model)?,
+        None => Material::new(model)?,
+    };
+    let rough = grid.tables().rough;
+    let t0 = Instant::now();
+    let values: Vec<f32> = match (a.backend, &ev) {
+        (Backend::Gpu, Some(ev)) => ev.eval_vectors(&m, &pts.vectors, &rough)?.values,
+        (Backend::GpuF64, Some(ev)) => ev
+            .eval_f64_vectors(&m, &pts.vectors, &rough)?
+            .values
+            .into_iter()
+            .map(|x| x as f32)
+            .collect(),
+        (b, _) => {
+            let recs: Vec<f64> = vkbrdf::engine::vectors_to_records(&pts.vectors)
+                .into_iter()
+                .map(f64::from)
+                .collect();
+            let layout = vkbrdf::engine::Layout::Points(pts.vectors.len() / 6);
+            if b == Backend::Cpu {
+                vkbrdf::engine::try_eval_cpu_at::<f32>(&m, &recs, layout, &rough)?
+            } else {
+                let v: Vec<f64> = vkbrdf::engine::try_eval_cpu_at(&m, &recs, layout, &rough)?;
+                v.into_iter().map(|x| x as f32).collect()
+            }
+        }
+    };
+    let secs = t0.elapsed().as_secs_f64();
+    let n = pts.vectors.len() / 6;
+    let shape: Vec<u64> = if grid.roughness.len() == 1 {
+        vec![n as u64, 3]
+    } else {
+        vec![grid.roughness.len() as u64, n as u64, 3]
+    };
+    let bad = values.iter().filter(|v| !v.is_finite()).count();
+    let mut side_json = sidecar(
+        &m,
+        grid,
+        a.backend,
+        ev.as_ref().map(|e| e.device().name.as_str()),
+        json!({
+        "points_file": path.display().to_string(), "normalised": pts.normalised, "non_finite_values": bad}),
+    );
+    side_json["shape"] = json!(shape);
+    side_json["axes"] = json!(if shape.len() == 2 {
+        vec!["pair", "rgb"]
+    } else {
+        vec!["roughness", "pair", "rgb"]
+    });
+    write_npy_with_sidecar(&a.out, &shape, &values, side.as_deref(), side_json)?;
+    if pts.normalised > 0 {
+        say!(
+            "{}: {} of the {n} pairs had a non-unit vector; they were normalised",
+            path.display(),
+            pts.normalised
+        );
+    }
+    say!(
+        "{}: {n} pairs × {} by {} in {:.3} s -> {} ({})",
+        model.name,
+        grid.roughness.len(),
+        a.backend,
+        secs,
         a.out.display(),
         sidecar_note(side.as_deref())
     );

@@ -68,7 +68,7 @@ pub fn merl_values(
     let rt = rough_table(&rough_values(&[roughness], false));
     // Multiple-scattering models need their albedo table, which the GPU integrates.
     let needs_table = model.variant_key().ms != MultiScatter::None;
-    let ev = if backend == Backend::Gpu || needs_table {
+    let ev = if matches!(backend, Backend::Gpu | Backend::GpuF64) || needs_table {
         Some(d.open()?)
     } else {
         None
@@ -79,6 +79,12 @@ pub fn merl_values(
     };
     Ok(match (backend, &ev) {
         (Backend::Gpu, Some(ev)) => ev.eval_points(&m, &pts, &rt)?.values,
+        (Backend::GpuF64, Some(ev)) => ev
+            .eval_f64_vectors(&m, &vkbrdf::engine::records_to_vectors(&pts), &rt)?
+            .values
+            .into_iter()
+            .map(|x| x as f32)
+            .collect(),
         _ => {
             let p64: Vec<f64> = pts.iter().map(|&x| f64::from(x)).collect();
             let layout = Layout::Points(recs.len());

@@ -52,8 +52,14 @@ pub fn run(a: &LutArgs) -> Result<ExitCode> {
     let m = ModelArgs {
         model: a.model.clone(),
         set: a.set.clone(),
+        sweep: None,
     }
     .build()?;
+    if m.is_user() {
+        bail!(
+            "lut tabulates a catalogue microfacet lobe (d=, g=); a user file has no separable terms"
+        );
+    }
     if m.specular != Specular::Microfacet {
         bail!("lut tabulates a microfacet lobe: give d= and g=");
     }

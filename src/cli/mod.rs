@@ -50,18 +50,65 @@ pub struct ModelArgs {
     /// Parameter NAME=V[,V,V] (repeatable), e.g. --set albedo=0.8,0.6,0.4 --set metallic=1.
     #[arg(long = "set", value_name = "NAME=V")]
     pub set: Vec<String>,
+    /// A user file's float parameter on the roughness axis: NAME=V,V,… or NAME=START:END:COUNT
+    /// (values as given).
+    #[arg(long, value_name = "NAME=VALUES")]
+    pub sweep: Option<String>,
 }
 
 impl ModelArgs {
-    /// The model with every `--set` applied.
+    /// The model with every `--set` applied (and the `--sweep` parameter bound).
     pub fn build(&self) -> Result<Model> {
-        build_model(&self.model, &self.set)
+        let mut m = build_model(&self.model, &self.set)?;
+        if let Some((name, _)) = self.sweep_values()? {
+            m.sweep(&name)?;
+        }
+        Ok(m)
+    }
+
+    /// `--sweep` as (name, values).
+    fn sweep_values(&self) -> Result<Option<(String, Vec<f64>)>> {
+        let Some(s) = &self.sweep else {
+            return Ok(None);
+        };
+        let (name, vals) = s
+            .split_once('=')
+            .with_context(|| format!("--sweep `{s}` is not NAME=V,V,… or NAME=START:END:COUNT"))?;
+        let values = vkbrdf::grid::parse_sweep(name.trim(), vals)?;
+        Ok(Some((name.trim().to_string(), values)))
+    }
+
+    /// `grid` for `model`: a user file's roughness axis is its swept parameter's values (one
+    /// row without `--sweep`), range-checked against the file's MIN and MAX.
+    pub fn fit_grid(&self, model: &Model, grid: Grid) -> Result<Grid> {
+        let Some(u) = &model.user else {
+            anyhow::ensure!(
+                self.sweep.is_none(),
+                "--sweep binds a user file's parameter; a catalogue model sweeps roughness with --roughness or --alpha"
+            );
+            return Ok(grid);
+        };
+        let values = match self.sweep_values()? {
+            Some((name, v)) => {
+                let (_, p) = u.brdf.param(&name)?;
+                for &x in &v {
+                    p.check(&[x], "--sweep")?;
+                }
+                v
+            }
+            None => vec![0.0],
+        };
+        Ok(grid.with_sweep(&values)?)
     }
 }
 
-/// A model spec with `NAME=V` settings applied.
+/// A model spec (a preset, terms, or a `.brdf`/`.glsl` file) with `NAME=V` settings applied.
 pub fn build_model(spec: &str, set: &[String]) -> Result<Model> {
-    let mut m = Model::parse(spec)?;
+    let mut m = if vkbrdf::io::brdf::is_file_spec(spec) {
+        vkbrdf::io::brdf::read(Path::new(spec))?
+    } else {
+        Model::parse(spec)?
+    };
     for s in set {
         m.set_str(s)?;
     }
@@ -90,6 +137,10 @@ pub struct GridArgs {
     /// α given directly: list or range.
     #[arg(long, allow_hyphen_values = true)]
     pub alpha: Option<String>,
+    /// φ_i axis START:END:COUNT in degrees (0..360): the azimuth of ω_i from the tangent X, ω_o at
+    /// φ_i + φ (anisotropic user files); adds an axis to the output.
+    #[arg(long, allow_hyphen_values = true)]
+    pub phi_i: Option<String>,
 }
 
 /// A command's default grid: θi, θo, φ axes and perceptual roughness.
@@ -113,9 +164,27 @@ pub const EVAL_GRID: GridDefaults = GridDefaults {
 };
 
 impl GridArgs {
-    /// The grid, flags over `d`'s defaults.
+    /// The grid, flags over `d`'s defaults; `--phi-i` is refused (the command has no φ_i axis).
     pub fn build(&self, d: &GridDefaults) -> Result<Grid> {
+        anyhow::ensure!(
+            self.phi_i.is_none(),
+            "--phi-i is taken by eval, parity and compare; this command evaluates at φ_i = 0"
+        );
         Ok(self.spec(d).build()?)
+    }
+
+    /// The grid with its `--phi-i` axis when given.
+    pub fn build_with_phi_i(&self, d: &GridDefaults) -> Result<Grid> {
+        let g = self.spec(d).build()?;
+        Ok(match &self.phi_i {
+            Some(s) => g.with_phi_i(vkbrdf::grid::Axis::parse(
+                "phi-i",
+                s,
+                self.midpoints,
+                (0.0, 360.0),
+            )?)?,
+            None => g,
+        })
     }
 
     /// The grid as text, flags over `d`'s defaults.
@@ -231,6 +300,7 @@ pub fn options_from_env() -> Result<EvalOptions> {
             .unwrap_or_default(),
         on_warning: Some(Arc::new(|msg: &str| eprintln!("vkbrdf: warning: {msg}"))),
         on_progress: Some(progress_bar()),
+        fence_timeout_s: parse_usize("VKBRDF_FENCE_TIMEOUT_S")?.map(|v| v as u64),
     })
 }
 

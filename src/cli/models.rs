@@ -3,7 +3,7 @@
 
 use std::process::ExitCode;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Args;
 use serde_json::json;
 
@@ -15,6 +15,51 @@ pub struct ModelsArgs {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
+    /// List a user file's parameters instead (.brdf or .glsl).
+    #[arg(long)]
+    pub file: Option<std::path::PathBuf>,
+}
+
+/// `models --file`: the parameters a user file declares, and what its loading changed.
+fn file(path: &std::path::Path, json_out: bool) -> Result<ExitCode> {
+    use vkbrdf::model::user::UserKind;
+    let m = vkbrdf::io::brdf::read(path)?;
+    let u = m.user.as_ref().context("a user file")?;
+    let renamed =
+        vkbrdf::shader::user::translate(&u.brdf, None, vkbrdf::shader::user::Precision::F32)?
+            .renamed;
+    if json_out {
+        let v = json!({"file": u.path, "params": u.brdf.params, "renamed_builtins": renamed,
+                       "tolerance": m.tolerance()});
+        say!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    say!("{} (shader from line {}):", u.path, u.brdf.first_line);
+    if u.brdf.params.is_empty() {
+        say!("  no parameters");
+    }
+    for p in &u.brdf.params {
+        let (kind, range) = match p.kind {
+            UserKind::Float { min, max } => ("float", format!("[{min}, {max}]")),
+            UserKind::Color => ("color", "[0, 1] per channel".to_string()),
+            UserKind::Bool => ("bool", "0 or 1".to_string()),
+        };
+        say!(
+            "  {:<20} {kind:<5} {range:<24} default {:?}",
+            p.name,
+            p.default
+        );
+    }
+    if !renamed.is_empty() {
+        say!(
+            "  helpers that redefine a built-in, renamed u_NAME with their calls: {}",
+            renamed.join(", ")
+        );
+    }
+    say!(
+        "  --set NAME=V[,V,V] sets one; --sweep NAME=LIST|START:END:COUNT puts a float on the roughness axis"
+    );
+    Ok(ExitCode::SUCCESS)
 }
 
 fn family<E: TermEnum>() -> serde_json::Value {
@@ -27,6 +72,9 @@ fn family<E: TermEnum>() -> serde_json::Value {
 /// Runs the command.
 pub fn run(a: &ModelsArgs) -> Result<ExitCode> {
     let json_out = a.json;
+    if let Some(p) = &a.file {
+        return file(p, json_out);
+    }
     use vkbrdf::model::{Diffuse, Fresnel, Geometry, MultiScatter, Ndf, Specular, Weighting};
     if json_out {
         let presets: Vec<_> = PRESETS

@@ -19,6 +19,9 @@ pub struct ParityArgs {
     /// Write the report as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
+    /// The tolerance on max_rel_err instead of the model's documented one.
+    #[arg(long)]
+    tolerance: Option<f64>,
     #[command(flatten)]
     d: DeviceArgs,
 }
@@ -26,10 +29,14 @@ pub struct ParityArgs {
 /// Runs the command.
 pub fn run(a: &ParityArgs) -> Result<ExitCode> {
     let model = a.m.build()?;
-    let grid = a.g.build(&EVAL_GRID)?;
+    let grid = a.m.fit_grid(&model, a.g.build_with_phi_i(&EVAL_GRID)?)?;
     check_outputs(&a.json)?;
     let ev = a.d.open()?;
-    let rep = vkbrdf::analysis::parity::run(&ev, &ev.prepare(&model)?, &grid)?;
+    let mut rep = vkbrdf::analysis::parity::run(&ev, &ev.prepare(&model)?, &grid)?;
+    if let Some(t) = a.tolerance {
+        rep.tolerance = t;
+        rep.pass = rep.pass_at(t);
+    }
     print_parity(&rep)?;
     if let Some(j) = &a.json {
         vkbrdf::io::write_json(j, &rep)?;

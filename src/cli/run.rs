@@ -85,8 +85,12 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
     let mut all_pass = true;
     for mat in &scene.materials {
         let key = mat.model.variant_key();
-        say!("material {} ({}) [{key}]", mat.name, mat.spec);
-        if a.explain {
+        if mat.model.is_user() {
+            say!("material {} ({}) [user file]", mat.name, mat.spec);
+        } else {
+            say!("material {} ({}) [{key}]", mat.name, mat.spec);
+        }
+        if a.explain && !mat.model.is_user() {
             for (role, term, why) in explain_roles(&mat.spec, &mat.model) {
                 say!("  {role:<8} {term:<22} {why}");
             }
@@ -104,7 +108,8 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
         }
         let mut decisions = Vec::new();
         let m = match tolerance {
-            Some(t) => {
+            // A user file is one function: nothing to cull.
+            Some(t) if !mat.model.is_user() => {
                 let (chosen, ds) = vkbrdf::analysis::cull::cull(&ev, &mat.model, grid, t)?;
                 for dcs in &ds {
                     say!(
@@ -119,7 +124,7 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
                 decisions = ds;
                 chosen
             }
-            None => ev.prepare(&mat.model)?,
+            _ => ev.prepare(&mat.model)?,
         };
         let rep = vkbrdf::analysis::parity::run(&ev, &m, grid)?;
         all_pass &= rep.pass;

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Args;
 
 use vkbrdf::engine::{Layout, try_eval_cpu_at};
@@ -68,11 +68,40 @@ pub fn run(a: &SliceArgs) -> Result<ExitCode> {
     for f in &a.fix {
         fixed.set(f)?;
     }
+    // A slice is at one φ_i: `--phi-i DEG` turns both directions by it (a user file may be
+    // anisotropic; a catalogue model is not, and refuses it).
+    let phi_i = match &a.g.phi_i {
+        Some(s) => {
+            let v: f64 = s
+                .trim()
+                .parse()
+                .ok()
+                .filter(|v: &f64| v.is_finite())
+                .with_context(|| {
+                    format!("--phi-i of a slice is one angle in degrees, not `{s}`")
+                })?;
+            anyhow::ensure!(
+                model.is_user(),
+                "--phi-i turns a user file's frame; catalogue models are isotropic"
+            );
+            v
+        }
+        None => 0.0,
+    };
+    let grid_args = super::GridArgs {
+        phi_i: None,
+        ..a.g.clone()
+    };
     let plan = if a.rusinkiewicz {
         SlicePlan::rusinkiewicz(a.size, a.phi_d, fixed.0[3])?
     } else {
         let (x, y): (SliceAxis, SliceAxis) = (a.x.parse()?, a.y.parse()?);
-        SlicePlan::axes(&a.g.build(&EVAL_GRID)?, x, y, fixed)?
+        SlicePlan::axes(
+            &a.m.fit_grid(&model, grid_args.build(&EVAL_GRID)?)?,
+            x,
+            y,
+            fixed,
+        )?
     };
     let ev = a.d.open()?;
     let m = ev.prepare(&model)?;
@@ -80,6 +109,7 @@ pub fn run(a: &SliceArgs) -> Result<ExitCode> {
         &ev,
         &m,
         &plan,
+        phi_i,
         output,
         a.layers,
         &a.o.out,
@@ -88,12 +118,28 @@ pub fn run(a: &SliceArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// Vector pairs turned about the normal by `deg` degrees (both directions: φ_i and φ_i + φ).
+fn turned(v: &[f32], deg: f64) -> Vec<f32> {
+    if deg == 0.0 {
+        return v.to_vec();
+    }
+    let (s, c) = deg.to_radians().sin_cos();
+    v.chunks_exact(3)
+        .flat_map(|w| {
+            let (x, y) = (f64::from(w[0]), f64::from(w[1]));
+            [(c * x - s * y) as f32, (s * x + c * y) as f32, w[2]]
+        })
+        .collect()
+}
+
 /// Evaluates a slice on the device (and the f64 reference for the layers) and writes its EXR and
 /// PNG preview.
+#[allow(clippy::too_many_arguments)]
 pub fn write_slice(
     ev: &Evaluator,
     m: &Material,
     plan: &SlicePlan,
+    phi_i_deg: f64,
     output: Output,
     layers: bool,
     out: &Path,
@@ -101,9 +147,20 @@ pub fn write_slice(
 ) -> Result<()> {
     let m = m.with_output(output)?;
     let rt = rough_table(&plan.rough);
-    let run = ev.eval_points(&m, &plan.points, &rt)?;
-    let p64: Vec<f64> = plan.points.iter().map(|&x| f64::from(x)).collect();
-    let reference: Vec<f64> = try_eval_cpu_at(&m, &p64, Layout::Points(plan.pairs()), &rt)?;
+    let vectors = m
+        .is_user()
+        .then(|| turned(&vkbrdf::engine::records_to_vectors(&plan.points), phi_i_deg));
+    let run = match &vectors {
+        Some(v) => ev.eval_vectors(&m, v, &rt)?,
+        None => ev.eval_points(&m, &plan.points, &rt)?,
+    };
+    let reference: Vec<f64> = if let Some(v) = &vectors {
+        // No twin: the file's own f64 build at the same pairs.
+        ev.eval_f64_vectors(&m, v, &rt)?.values
+    } else {
+        let p64: Vec<f64> = plan.points.iter().map(|&x| f64::from(x)).collect();
+        try_eval_cpu_at(&m, &p64, Layout::Points(plan.pairs()), &rt)?
+    };
     let gpu_img = plan.image(|k| run.values[k]);
     let mut img_layers = vec![(String::new(), gpu_img.clone())];
     if layers {
@@ -117,7 +174,7 @@ pub fn write_slice(
     let attributes = vec![
         ("axes".to_string(), plan.axes.clone()),
         ("model".into(), model.name.clone()),
-        ("variant".into(), m.key().to_string()),
+        ("variant".into(), m.label()),
         ("params".into(), serde_json::to_string(&model.params)?),
         ("conventions".into(), CONVENTIONS.into()),
         ("device".into(), ev.device().name.clone()),
@@ -139,7 +196,7 @@ pub fn write_slice(
     say!(
         "{} [{}]: {}x{} slice -> {}",
         model.name,
-        m.key(),
+        m.label(),
         plan.width,
         plan.height,
         out.display()
@@ -169,6 +226,6 @@ pub fn standard_slice(
     };
     let out = dir.join(format!("{stem}.exr"));
     let png_out = dir.join(format!("{stem}.png"));
-    write_slice(ev, m, &plan, Output::Brdf, true, &out, Some(&png_out))?;
+    write_slice(ev, m, &plan, 0.0, Output::Brdf, true, &out, Some(&png_out))?;
     Ok(out)
 }

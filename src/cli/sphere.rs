@@ -94,7 +94,16 @@ pub fn render(
     let size = v.size;
     let px = sphere_points(size, v.light_theta, v.light_phi);
     let rt = rough_table(&rough_values(&[v.roughness], false));
-    let run = ev.eval_points(m, &sphere_records(&px), &rt)?;
+    let run = if m.is_user() {
+        // A user file may be anisotropic: it sees each pixel's tangent frame.
+        ev.eval_vectors(
+            m,
+            &vkbrdf::views::sphere_vectors(size, v.light_theta, v.light_phi),
+            &rt,
+        )?
+    } else {
+        ev.eval_points(m, &sphere_records(&px), &rt)?
+    };
     let img = shade_sphere(&px, &run.values);
     let model = m.model();
     let is_png = out
@@ -109,7 +118,7 @@ pub fn render(
             layers: vec![(String::new(), img.clone())],
             attributes: vec![
                 ("model".into(), model.name.clone()),
-                ("variant".into(), m.key().to_string()),
+                ("variant".into(), m.label()),
                 ("params".into(), serde_json::to_string(&model.params)?),
                 ("view".into(), format!("orthographic camera on +z; directional light theta={} phi={} deg; L_o = f_r * pi * n.l; r = {}", v.light_theta, v.light_phi, v.roughness)),
                 ("device".into(), ev.device().name.clone()),

@@ -29,6 +29,12 @@ pub fn try_eval_cpu_at<T: Real>(
     layout: Layout,
     rough_table: &[[f32; 4]],
 ) -> Result<Vec<T>> {
+    if m.is_user() {
+        return Err(Error::invalid(format!(
+            "{}: a user file has no CPU twin; its reference is the f64 build of the same source on the device",
+            m.label()
+        )));
+    }
     let n = layout.dirs() * rough_table.len() * 3;
     let mut out = crate::vk::host::try_zeroed_vec(n).ok_or_else(|| {
         Error::invalid(format!(
@@ -61,6 +67,11 @@ fn eval_cpu_fill<T: Real>(
     rough_table: &[[f32; 4]],
     out: &mut [T],
 ) {
+    if m.is_user() {
+        // No twin: NaN, never a catalogue model's values (the try_ forms say why).
+        out.fill(T::lit(f64::NAN));
+        return;
+    }
     let key = &m.key();
     let params: Params<T> = Params::from_gpu(&m.params());
     let rough: Vec<Rough<T>> = rough_table

@@ -7,6 +7,8 @@ use std::sync::Arc;
 use crate::cpu::lut::LutView;
 use crate::error::{Error, Result};
 use crate::model::{GpuParams, Model, MultiScatter, Output, VariantKey};
+use crate::shader::Preamble;
+use crate::shader::user::{Precision, USER_INCLUDE, translate};
 
 /// A [`Model`] with everything its variant needs: made by [`crate::Evaluator::prepare`] (which
 /// builds the tables a multiple-scattering variant reads) or by [`Material::new`] for variants
@@ -17,6 +19,8 @@ pub struct Material {
     key: VariantKey,
     params: GpuParams,
     table: Option<Arc<LutView>>,
+    /// A user file's translated source, f32 and f64.
+    user: Option<Arc<[String; 2]>>,
 }
 
 impl Material {
@@ -43,9 +47,17 @@ impl Material {
                 model.name, key.ms
             )));
         }
+        let user = match &model.user {
+            Some(u) => Some(Arc::new([
+                translate(&u.brdf, u.sweep, Precision::F32)?.text,
+                translate(&u.brdf, u.sweep, Precision::F64)?.text,
+            ])),
+            None => None,
+        };
         Ok(Material {
             model: model.clone(),
             key,
+            user,
             params: model.gpu_params(),
             table: if key.ms == MultiScatter::None {
                 None
@@ -57,6 +69,15 @@ impl Material {
 
     /// The same material evaluating one term alone; an error when the model has no such term.
     pub fn with_output(&self, output: Output) -> Result<Material> {
+        if self.is_user() && output == Output::Brdf {
+            return Ok(self.clone());
+        }
+        if self.is_user() {
+            return Err(Error::invalid(format!(
+                "{}: a user file is one BRDF() function: its terms cannot be evaluated alone",
+                self.model.name
+            )));
+        }
         let mut m = self.clone();
         m.key = m.key.with_output(output)?;
         Ok(m)
@@ -75,6 +96,57 @@ impl Material {
     /// The parameters as the shaders see them.
     pub fn params(&self) -> GpuParams {
         self.params
+    }
+
+    /// Whether this is a user's file (evaluated by `user.comp`; no CPU twin).
+    pub fn is_user(&self) -> bool {
+        self.user.is_some()
+    }
+
+    /// The bytes binding 0 holds: the catalogue's parameter block, or a user file's values.
+    pub fn param_bytes(&self) -> Vec<u8> {
+        match &self.model.user {
+            Some(u) => bytemuck::cast_slice(&u.param_block()).to_vec(),
+            None => bytemuck::bytes_of(&self.params).to_vec(),
+        }
+    }
+
+    /// The defines (and, for a user file, the translated source) that select this material's code.
+    pub fn preamble(&self, precision: Precision) -> Preamble {
+        match &self.user {
+            Some(src) => {
+                let p = Preamble::new().source(
+                    USER_INCLUDE,
+                    src[usize::from(precision == Precision::F64)].clone(),
+                );
+                p.flag("USER_F64", precision == Precision::F64)
+            }
+            None => Preamble::for_variant(&self.key),
+        }
+    }
+
+    /// A compile error of a user file in the file's terms (its lines, the offending line); any
+    /// other error as it is.
+    pub fn explain(&self, e: Error) -> Error {
+        match (&self.model.user, e) {
+            (Some(u), Error::Shader { log, .. }) => Error::invalid(format!(
+                "GLSL error: {}",
+                crate::shader::user::map_log(&u.brdf, &log)
+            )),
+            (Some(u), Error::Timeout(s)) => Error::invalid(format!(
+                "{}: its shader ran past the {s} s fence timeout (a loop that never ends?); the device was abandoned (VKBRDF_FENCE_TIMEOUT_S sets the limit)",
+                u.path
+            )),
+            (_, e) => e,
+        }
+    }
+
+    /// A name for the compiled variant in messages: the variant key, or the file.
+    pub fn label(&self) -> String {
+        match &self.model.user {
+            Some(u) => u.path.clone(),
+            None => self.key.to_string(),
+        }
     }
 
     /// The albedo table, for multiple-scattering variants.

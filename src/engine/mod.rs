@@ -8,6 +8,7 @@
 
 pub mod albedo;
 pub mod cpu;
+mod double;
 mod material;
 mod options;
 pub mod plan;
@@ -29,6 +30,7 @@ use crate::shader::{Preamble, SpirvCache};
 use crate::vk::{Buffer, BufferUse, DeviceInfo, Gpu, GpuOptions, Pipeline};
 
 pub use cpu::{eval_cpu, eval_cpu_at, rounded_dirs, try_eval_cpu, try_eval_cpu_at};
+pub use double::{F64Run, records_to_vectors, vectors_to_records};
 pub use material::Material;
 pub use options::{EvalOptions, ProgressFn};
 pub(crate) use plan::CHUNK_BUDGET;
@@ -49,6 +51,8 @@ pub enum Backend {
     Cpu,
     /// The CPU twin in f64 (the reference).
     CpuF64,
+    /// A user file's f64 build on the device (its reference: it has no twin).
+    GpuF64,
 }
 
 impl std::str::FromStr for Backend {
@@ -58,8 +62,9 @@ impl std::str::FromStr for Backend {
             "gpu" => Ok(Backend::Gpu),
             "cpu" => Ok(Backend::Cpu),
             "cpu-f64" => Ok(Backend::CpuF64),
+            "gpu-f64" => Ok(Backend::GpuF64),
             _ => Err(Error::invalid(format!(
-                "unknown backend `{s}`; choose gpu, cpu or cpu-f64"
+                "unknown backend `{s}`; choose gpu, cpu, cpu-f64 or gpu-f64 (user files)"
             ))),
         }
     }
@@ -71,6 +76,7 @@ impl std::fmt::Display for Backend {
             Backend::Gpu => "gpu",
             Backend::Cpu => "cpu",
             Backend::CpuF64 => "cpu-f64",
+            Backend::GpuF64 => "gpu-f64",
         })
     }
 }
@@ -248,6 +254,7 @@ impl Evaluator {
                 cache_dir: opts.cache_dir.clone(),
                 faults: opts.faults.clone(),
                 on_warning: opts.on_warning.clone(),
+                fence_timeout_s: opts.fence_timeout_s.unwrap_or(0),
             },
         )?;
         let mut chunk_bytes = CHUNK_BUDGET.min(gpu.info().max_storage_buffer_range as usize);
@@ -454,11 +461,19 @@ impl Evaluator {
 
     /// Evaluates a material at a list of direction pairs (6 floats each: cos/sin θi, θo, φ) for
     /// each entry of a roughness table.
+    /// A user file's material sees each record at φ_i = 0.
     pub fn eval_points(&self, m: &Material, points: &[f32], rough: &[[f32; 4]]) -> Result<GpuRun> {
+        let vectors;
+        let table = if m.is_user() {
+            vectors = records_to_vectors(points);
+            &vectors
+        } else {
+            points
+        };
         self.run(
             &Kernel::default(),
             m,
-            points,
+            table,
             Layout::Points(points.len() / 6),
             rough,
             run::Target::Own,

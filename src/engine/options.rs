@@ -46,6 +46,9 @@ pub struct EvalOptions {
     pub on_warning: Option<WarnFn>,
     /// Where the progress of work split into several dispatches goes; `None` reports none.
     pub on_progress: Option<ProgressFn>,
+    /// Seconds one dispatch may run before the device is abandoned (a user shader that never
+    /// ends); `None` is [`crate::vk::FENCE_TIMEOUT_S`].
+    pub fence_timeout_s: Option<u64>,
 }
 
 impl std::fmt::Debug for EvalOptions {
@@ -59,6 +62,7 @@ impl std::fmt::Debug for EvalOptions {
             .field("cache_dir", &self.cache_dir)
             .field("poison_output", &self.poison_output)
             .field("faults", &!self.faults.is_empty())
+            .field("fence_timeout_s", &self.fence_timeout_s)
             .finish_non_exhaustive()
     }
 }

@@ -14,7 +14,7 @@ use super::tuning::Tuning;
 use super::{ChunkSink, DeviceArray, Evaluator, GpuRun, Kernel, Layout, Material, OutputLoan};
 use crate::error::{Error, Result};
 use crate::kernels::EvalPush;
-use crate::shader::Preamble;
+use crate::shader::user::Precision;
 use crate::vk::{Bind, Buffer, Pipeline};
 
 /// Where a run's values go.
@@ -96,7 +96,9 @@ impl Evaluator {
         if let Target::InPlace(arr) = &mut target
             && let Some(plan) = self.plan_in_place(&req, res.parts)
         {
-            let (kernel_s, chunks) = self.execute_in_place(&req, &res, &inputs, arr, &plan)?;
+            let (kernel_s, chunks) = self
+                .execute_in_place(&req, &res, &inputs, arr, &plan)
+                .map_err(|e| m.explain(e))?;
             return Ok(GpuRun {
                 values: Vec::new(),
                 kernel_s,
@@ -112,7 +114,9 @@ impl Evaluator {
             ChunkOrder::AllRoughness
         };
         let (chunks, obuf, alloc_retries) = self.plan(&req, order)?;
-        let (values, kernel_s) = self.execute(&req, &res, &inputs, &chunks, obuf, &mut target)?;
+        let (values, kernel_s) = self
+            .execute(&req, &res, &inputs, &chunks, obuf, &mut target)
+            .map_err(|e| m.explain(e))?;
         Ok(GpuRun {
             values,
             kernel_s,
@@ -138,9 +142,21 @@ impl Evaluator {
             req.rough.len(),
             req.points(),
         );
-        let bound = kernel.spec.bindings as usize;
+        // A user file's material runs the user kernel in eval.comp's place.
+        let spec = match (req.m.is_user(), kernel.spec == crate::kernels::EVAL) {
+            (false, _) => kernel.spec,
+            (true, true) => crate::kernels::USER,
+            (true, false) => {
+                return Err(Error::invalid(format!(
+                    "{}: a user file evaluates with its own kernel, not {}",
+                    req.m.label(),
+                    kernel.spec.entry
+                )));
+            }
+        };
+        let bound = spec.bindings as usize;
         let parts = match (target, req.layout) {
-            (Target::InPlace(_), Layout::Grid { .. }) if kernel.spec == crate::kernels::EVAL => {
+            (Target::InPlace(_), Layout::Grid { .. }) if spec == crate::kernels::EVAL => {
                 in_place_parts(
                     req.layout.dirs(),
                     req.rough.len(),
@@ -158,16 +174,15 @@ impl Evaluator {
             _ => None,
         };
         tuning.out_parts = parts.map(|p| p.0);
-        let preamble = Preamble::for_variant(&req.m.key())
+        let preamble = req
+            .m
+            .preamble(Precision::F32)
             .with(&tuning.preamble())
             .with(&kernel.extra);
         let bindings = bound + parts.map_or(0, |p| p.0 - 1);
-        let pipe = self.kernel_with(
-            &kernel.spec,
-            &preamble,
-            &req.m.key().to_string(),
-            bindings as u32,
-        )?;
+        let pipe = self
+            .kernel_with(&spec, &preamble, &req.m.label(), bindings as u32)
+            .map_err(|e| req.m.explain(e))?;
         Ok(Resolved {
             pipe,
             tuning,
@@ -200,7 +215,7 @@ impl Evaluator {
             }
         };
         let lut = self.lut_buffer(req.m)?;
-        let params = g.upload(bytemuck::bytes_of(&req.m.params()), "params")?;
+        let params = g.upload(&req.m.param_bytes(), "params")?;
         let tables = if req.points() {
             None
         } else {

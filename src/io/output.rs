@@ -395,3 +395,74 @@ pub fn check_distinct(inputs: &[&Path], outputs: &[&Path]) -> Result<()> {
     }
     Ok(())
 }
+
+/// Direction pairs read from a `.npy` ([`read_direction_pairs`]).
+#[derive(Clone, Debug)]
+pub struct DirectionPairs {
+    /// ω_i then ω_o per pair, unit length, f32.
+    pub vectors: Vec<f32>,
+    /// Pairs that had a vector of length other than 1 (normalised here).
+    pub normalised: usize,
+}
+
+/// Most direction pairs one `--points` file holds.
+pub const MAX_DIRECTION_PAIRS: u64 = 1 << 28;
+
+/// Reads an N×6 `.npy` of direction pairs (f32 or f64, C order): ω_i then ω_o in the local frame.
+/// Vectors need not be unit length (they are normalised in f64 and counted); a zero, NaN or
+/// infinite component is an error naming the pair.
+pub fn read_direction_pairs(path: &Path) -> Result<DirectionPairs> {
+    let name = path.display();
+    let bad = |what: String| Error::invalid(format!("{name}: {what}"));
+    let f = std::fs::File::open(path).map_err(|e| bad(format!("cannot open: {e}")))?;
+    let npy = npyz::NpyFile::new(std::io::BufReader::new(f))
+        .map_err(|e| bad(format!("not a .npy file: {e}")))?;
+    let shape = npy.shape().to_vec();
+    if shape.len() != 2 || shape[1] != 6 || shape[0] == 0 {
+        return Err(bad(format!(
+            "shape {shape:?}: direction pairs are N×6 (ω_i then ω_o), N ≥ 1"
+        )));
+    }
+    if shape[0] > MAX_DIRECTION_PAIRS {
+        return Err(bad(format!(
+            "{} pairs are over the {MAX_DIRECTION_PAIRS} one file may hold",
+            shape[0]
+        )));
+    }
+    if npy.order() != npyz::Order::C {
+        return Err(bad("Fortran order: save the array in C order".into()));
+    }
+    let dtype = npy.dtype();
+    let raw: Vec<f64> = match dtype.descr().as_str() {
+        "'<f4'" => npy
+            .into_vec::<f32>()
+            .map_err(|e| bad(format!("cannot read its f32 data: {e}")))?
+            .into_iter()
+            .map(f64::from)
+            .collect(),
+        "'<f8'" => npy
+            .into_vec::<f64>()
+            .map_err(|e| bad(format!("cannot read its f64 data: {e}")))?,
+        d => return Err(bad(format!("dtype {d}: give float32 or float64"))),
+    };
+    let mut vectors = Vec::with_capacity(raw.len());
+    let mut normalised = 0;
+    for (k, p) in raw.chunks_exact(6).enumerate() {
+        let mut off = false;
+        for v in [&p[..3], &p[3..]] {
+            let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            if !len.is_finite() || len == 0.0 {
+                return Err(bad(format!(
+                    "pair {k} has a zero or non-finite vector {v:?}"
+                )));
+            }
+            off |= (len - 1.0).abs() > 1e-6;
+            vectors.extend(v.iter().map(|x| (x / len) as f32));
+        }
+        normalised += usize::from(off);
+    }
+    Ok(DirectionPairs {
+        vectors,
+        normalised,
+    })
+}

@@ -264,7 +264,15 @@ pub fn load_str(path: &Path, text: &str) -> Result<Scene> {
                 format!("material `{name}` given twice"),
             ));
         }
-        let mut model = Model::parse(m.model.get_ref()).map_err(|e| {
+        let spec = m.model.get_ref();
+        // A user file's path is relative to the scene.
+        let loaded = if super::brdf::is_file_spec(spec) {
+            let dir = path.parent().unwrap_or(Path::new("."));
+            super::brdf::read(&dir.join(spec))
+        } else {
+            Model::parse(spec)
+        };
+        let mut model = loaded.map_err(|e| {
             at(
                 m.model.span().start,
                 format!("material `{name}`: model: {e}"),

@@ -6,15 +6,20 @@ use serde_json::{Value, json};
 use crate::engine::{Backend, Material};
 use crate::grid::{CONVENTIONS, Grid};
 
-/// The `.npy` shape of a grid's values: `[roughness, θi, θo, φ, 3]`.
-pub fn npy_shape(grid: &Grid) -> [u64; 5] {
-    [
-        grid.roughness.len() as u64,
-        grid.theta_i.count as u64,
-        grid.theta_o.count as u64,
-        grid.phi.count as u64,
-        3,
-    ]
+/// The `.npy` shape of a grid's values: `[roughness, θi, θo, φ, 3]`, or with a φ_i axis
+/// `[roughness, φ_i, θi, θo, φ, 3]`.
+pub fn npy_shape(grid: &Grid) -> Vec<u64> {
+    grid.shape()
+}
+
+/// The axes in output order, by name.
+fn axes(grid: &Grid) -> Value {
+    let mut names = vec!["roughness"];
+    if grid.phi_i.is_some() {
+        names.push("phi_i");
+    }
+    names.extend(["theta_i", "theta_o", "phi", "rgb"]);
+    json!(names)
 }
 
 /// The sidecar of a grid's values; `extra` holds the run's own figures (kernel time, chunks…).
@@ -26,15 +31,28 @@ pub fn sidecar(
     extra: Value,
 ) -> Value {
     let model = m.model();
+    let mut degrees = json!({"theta_i": grid.theta_i.values(), "theta_o": grid.theta_o.values(), "phi": grid.phi.values()});
+    if grid.phi_i.is_some() {
+        degrees["phi_i"] = json!(grid.phi_i_values());
+    }
+    let (params, variant) = match &model.user {
+        Some(u) => (
+            json!({"file": u.path, "values": u.settings().into_iter().map(|(n, v)| (n.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
+                   "declared": u.brdf.params, "sweep": u.sweep_name()}),
+            "user file".to_string(),
+        ),
+        None => (json!(model.params), m.key().to_string()),
+    };
     json!({
         "model": model.name,
-        "variant": m.key().to_string(),
+        "variant": variant,
         "terms": terms(m),
-        "params": model.params,
+        "params": params,
         "f0_used": model.f0(),
         "grid": grid,
         "shape": npy_shape(grid),
-        "axes_degrees": {"theta_i": grid.theta_i.values(), "theta_o": grid.theta_o.values(), "phi": grid.phi.values()},
+        "axes": axes(grid),
+        "axes_degrees": degrees,
         "conventions": CONVENTIONS,
         "backend": backend,
         "device": device,
@@ -45,6 +63,9 @@ pub fn sidecar(
 
 /// The terms a material uses, each with its role and citation.
 pub fn terms(m: &Material) -> Value {
+    if let Some(u) = &m.model().user {
+        return json!([{"role": "brdf", "term": u.path, "citation": "user file (BRDF Explorer format)"}]);
+    }
     m.model()
         .terms_used()
         .iter()

@@ -56,7 +56,8 @@ impl KernelSpec {
     }
 }
 
-/// Push constants of `eval.comp`, `eval64.comp` and `bench_lambert.comp` (twin of their `Push`).
+/// Push constants of `eval.comp`, `user.comp`, `catalogue64.comp` and `bench_lambert.comp` (twin
+/// of their `Push`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct EvalPush {
@@ -167,8 +168,6 @@ pub struct Chi2Push {
 pub const EVAL: KernelSpec = KernelSpec::new::<EvalPush>("eval.comp", 5);
 /// The hand-written Lambert kernel of the benchmark, with `eval.comp`'s interface.
 pub const BENCH_LAMBERT: KernelSpec = KernelSpec::new::<EvalPush>("bench_lambert.comp", 5);
-/// The f64 evaluation kernel: params, tables, roughness table, output.
-pub const EVAL64: KernelSpec = KernelSpec::new::<EvalPush>("eval64.comp", 4);
 /// The white-furnace integrator: params, μ table, roughness table, partial sums, albedo table.
 pub const ALBEDO: KernelSpec = KernelSpec::new::<AlbedoPush>("albedo.comp", 5);
 /// The per-term probe: arguments, results.
@@ -178,15 +177,25 @@ pub const ROOFLINE_FMA: KernelSpec = KernelSpec::new::<FmaPush>("roofline_fma.co
 /// The write-bandwidth roofline probe: output.
 pub const ROOFLINE_WRITE: KernelSpec = KernelSpec::new::<WritePush>("roofline_write.comp", 1);
 
+/// A user BRDF file in f32 (`USER_F64`: f64), with `eval.comp`'s interface (the albedo table
+/// unused).
+pub const USER: KernelSpec = KernelSpec::new::<EvalPush>("user.comp", 5);
+/// The catalogue's terms built at f64 (the `brdf/` tree promoted, `math64.glsl`): params (the f32
+/// block), f64 direction tables, f64 roughness table, f64 output.
+pub const CATALOGUE64: KernelSpec = KernelSpec::new::<EvalPush>("catalogue64.comp", 4);
+/// One f64 math function over a list of arguments: arguments, results.
+pub const MATH64: KernelSpec = KernelSpec::new::<ProbePush>("math64.comp", 2);
+
 /// The χ² sampler: the histogram (cells, then the NaN and rejected counters).
 pub const CHI2: KernelSpec = KernelSpec::new::<Chi2Push>("chi2.comp", 1);
 
 /// Every kernel, for the layout tests.
-pub const ALL: [KernelSpec; 8] = [
+pub const ALL: [KernelSpec; 9] = [
     CHI2,
+    CATALOGUE64,
+    MATH64,
     EVAL,
     BENCH_LAMBERT,
-    EVAL64,
     ALBEDO,
     PROBE,
     ROOFLINE_FMA,

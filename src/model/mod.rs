@@ -2,6 +2,7 @@
 //! and the variant key that decides the compiled code.
 
 pub mod terms;
+pub mod user;
 
 use serde::Serialize;
 
@@ -216,6 +217,49 @@ pub struct Model {
     pub ms: MultiScatter,
     /// Numbers.
     pub params: Params,
+    /// A user's BRDF file, with its parameter values: the model is that file's GLSL, and the
+    /// term fields above are unused.
+    pub user: Option<UserModel>,
+}
+
+/// A user BRDF file as a model: the parsed file and its parameter values.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct UserModel {
+    /// The parsed file.
+    #[serde(skip)]
+    pub brdf: std::sync::Arc<user::UserBrdf>,
+    /// The file's path.
+    pub path: String,
+    /// Each parameter's values, in file order (3 for a colour).
+    pub values: Vec<Vec<f64>>,
+    /// The float parameter the roughness axis drives (`--sweep`), by index.
+    pub sweep: Option<usize>,
+}
+
+impl UserModel {
+    /// Each parameter's name and values.
+    pub fn settings(&self) -> Vec<(&str, &[f64])> {
+        self.brdf
+            .params
+            .iter()
+            .zip(&self.values)
+            .map(|(p, v)| (p.name.as_str(), v.as_slice()))
+            .collect()
+    }
+
+    /// The parameter block both precisions read: every value in file order as f32.
+    pub fn param_block(&self) -> Vec<f32> {
+        let mut v: Vec<f32> = self.values.iter().flatten().map(|&x| x as f32).collect();
+        if v.is_empty() {
+            v.push(0.0);
+        }
+        v
+    }
+
+    /// The name of the swept parameter.
+    pub fn sweep_name(&self) -> Option<&str> {
+        self.sweep.map(|i| self.brdf.params[i].name.as_str())
+    }
 }
 
 /// A preset: a seed sample with its typos corrected.
@@ -397,6 +441,61 @@ impl Model {
         Ok(m)
     }
 
+    /// A user BRDF file as a model, every parameter at its default.
+    ///
+    /// ```
+    /// use vkbrdf::model::{Model, user::UserBrdf};
+    /// let text = "analytic\n::begin parameters\nfloat k 0 2 1\n::end parameters\n::begin shader\n\
+    ///             vec3 BRDF(vec3 L, vec3 V, vec3 N, vec3 X, vec3 Y) { return vec3(k); }\n::end shader\n";
+    /// let mut m = Model::from_user(UserBrdf::parse("k.brdf", text).unwrap());
+    /// m.set("k", &[1.5]).unwrap();
+    /// assert!(m.set("k", &[3.0]).is_err());
+    /// assert!(m.is_user());
+    /// ```
+    pub fn from_user(brdf: user::UserBrdf) -> Model {
+        let values = brdf.params.iter().map(|p| p.default.clone()).collect();
+        Model {
+            name: brdf.path.clone(),
+            diffuse: Diffuse::None,
+            specular: Specular::None,
+            ndf: Ndf::Ggx,
+            geometry: Geometry::SmithCorrelated,
+            fresnel: Fresnel::None,
+            weighting: Weighting::Sum,
+            ms: MultiScatter::None,
+            params: Params::default(),
+            user: Some(UserModel {
+                path: brdf.path.clone(),
+                brdf: std::sync::Arc::new(brdf),
+                values,
+                sweep: None,
+            }),
+        }
+    }
+
+    /// Whether the model is a user's file (no Rust twin: its reference is the f64 build of the
+    /// same source).
+    pub fn is_user(&self) -> bool {
+        self.user.is_some()
+    }
+
+    /// Binds the roughness axis of a file model to its float parameter `name` (`--sweep`).
+    pub fn sweep(&mut self, name: &str) -> Result<()> {
+        let u = self.user.as_mut().ok_or_else(|| {
+            Error::invalid(
+                "--sweep binds a user file's parameter to the roughness axis; a catalogue model sweeps roughness with --roughness or --alpha",
+            )
+        })?;
+        let (i, p) = u.brdf.param(name)?;
+        if !matches!(p.kind, user::UserKind::Float { .. }) {
+            return Err(Error::invalid(format!(
+                "--sweep {name}: only a float parameter can be swept"
+            )));
+        }
+        u.sweep = Some(i);
+        Ok(())
+    }
+
     /// A preset name or a term spec such as `diffuse=lambert,d=ggx,g=smith-correlated,f=schlick`.
     ///
     /// ```
@@ -497,6 +596,7 @@ impl Model {
             weighting: weighting.unwrap_or(Weighting::Sum),
             ms: ms.unwrap_or(MultiScatter::None),
             params: Params::default(),
+            user: None,
         };
         if m.diffuse == Diffuse::None && m.specular == Specular::None {
             return Err(Error::invalid(
@@ -525,6 +625,11 @@ impl Model {
     /// assert!(m.set("roughnes", &[0.5]).unwrap_err().to_string().contains("roughness"));
     /// ```
     pub fn set(&mut self, name: &str, values: &[f64]) -> Result<()> {
+        if let Some(u) = self.user.as_mut() {
+            let (i, p) = u.brdf.param(name)?;
+            u.values[i] = p.check(values, "--set")?;
+            return Ok(());
+        }
         let spec = PARAMS.iter().find(|p| p.name == name).ok_or_else(|| {
             let hint = if name == "roughness" || name == "roughnes" || name == "alpha" {
                 " (roughness is a grid axis: use --roughness or --alpha)".to_string()
@@ -681,6 +786,9 @@ impl Model {
     /// Terms that go through GLSL's approximate transcendental functions (atan, exp, pow) carry
     /// a larger budget than the ones built from +, ×, ÷ and sqrt.
     pub fn tolerance(&self) -> f64 {
+        if let Some(u) = &self.user {
+            return u.brdf.tolerance();
+        }
         let k = self.variant_key();
         let mut t: f64 = 1e-5;
         if k.specular == Specular::Microfacet {

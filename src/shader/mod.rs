@@ -5,6 +5,7 @@
 pub mod cache;
 pub mod preamble;
 pub mod reflect;
+pub mod user;
 
 pub use cache::SpirvCache;
 pub use preamble::Preamble;
@@ -57,7 +58,13 @@ pub(crate) const SOURCES: &[(&str, &str)] = &[
     ("probe.comp", include_str!("../../shaders/probe.comp")),
     ("albedo.comp", include_str!("../../shaders/albedo.comp")),
     ("chi2.comp", include_str!("../../shaders/chi2.comp")),
-    ("eval64.comp", include_str!("../../shaders/eval64.comp")),
+    ("user.comp", include_str!("../../shaders/user.comp")),
+    (
+        "catalogue64.comp",
+        include_str!("../../shaders/catalogue64.comp"),
+    ),
+    ("math64.glsl", include_str!("../../shaders/math64.glsl")),
+    ("math64.comp", include_str!("../../shaders/math64.comp")),
     (
         "roofline_fma.comp",
         include_str!("../../shaders/roofline_fma.comp"),
@@ -101,7 +108,7 @@ pub(crate) fn module_key(entry: &str, preamble: &Preamble, optimize: bool) -> u6
         entry.as_bytes(),
         &[u8::from(optimize)],
         tree.as_bytes(),
-        preamble.text().as_bytes(),
+        preamble.identity().as_bytes(),
     ])
 }
 
@@ -142,11 +149,23 @@ pub fn compile(
         shaderc::OptimizationLevel::Zero
     });
     opts.set_include_callback(|name, _ty, requester, _depth| {
+        if let Some(text) = preamble.source_text(name) {
+            return Ok(shaderc::ResolvedInclude {
+                resolved_name: name.to_string(),
+                content: text.to_string(),
+            });
+        }
         let path = resolve(requester, name);
+        // The catalogue's f64 build: its terms promoted as a user file's are.
+        let f64_terms = preamble.defines("VKB_F64_TERMS") && path.starts_with("brdf/");
         source(&path)
             .map(|content| shaderc::ResolvedInclude {
                 resolved_name: path.clone(),
-                content: content.to_string(),
+                content: if f64_terms {
+                    user::promote_f64(content)
+                } else {
+                    content.to_string()
+                },
             })
             .ok_or_else(|| format!("cannot resolve #include \"{name}\" from {requester}"))
     });

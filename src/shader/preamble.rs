@@ -11,6 +11,8 @@ use crate::model::VariantKey;
 #[derive(Clone, Debug, Default, PartialEq, Eq, Hash)]
 pub struct Preamble {
     lines: Vec<(String, String)>,
+    /// Generated include files (a user BRDF's translated source), found before the embedded tree.
+    sources: Vec<(String, String)>,
 }
 
 impl Preamble {
@@ -46,10 +48,36 @@ impl Preamble {
         if on { self.define(name, 1) } else { self }
     }
 
-    /// Adds every line of `other`, after this one's.
+    /// Adds every line and source of `other`, after this one's.
     pub fn with(mut self, other: &Preamble) -> Preamble {
         self.lines.extend(other.lines.iter().cloned());
+        self.sources.extend(other.sources.iter().cloned());
         self
+    }
+
+    /// Adds a generated include file `name` holding `text`; `#include "name"` finds it before the
+    /// embedded tree.
+    pub fn source(mut self, name: &str, text: impl Into<String>) -> Preamble {
+        self.sources.push((name.to_string(), text.into()));
+        self
+    }
+
+    /// The generated include file `name`.
+    pub fn source_text(&self, name: &str) -> Option<&str> {
+        self.sources
+            .iter()
+            .rev()
+            .find(|(n, _)| n == name)
+            .map(|(_, t)| t.as_str())
+    }
+
+    /// The defines and every generated source, whole: what a cache key hashes.
+    pub fn identity(&self) -> String {
+        let mut s = self.text();
+        for (n, t) in &self.sources {
+            s.push_str(&format!("//source {n} {}\n{t}", t.len()));
+        }
+        s
     }
 
     /// The `#define` lines inserted after `#version`.
@@ -69,7 +97,7 @@ impl Preamble {
     pub fn key(&self, entry: &str) -> u64 {
         let mut h = std::collections::hash_map::DefaultHasher::new();
         entry.hash(&mut h);
-        self.text().hash(&mut h);
+        self.identity().hash(&mut h);
         h.finish()
     }
 }

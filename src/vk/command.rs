@@ -8,7 +8,7 @@ use super::device::Gpu;
 use super::fault::Fault;
 use super::memory::{Bind, Buffer};
 use super::pipeline::Pipeline;
-use super::{FENCE_TIMEOUT_S, vkerr};
+use super::vkerr;
 use crate::error::{Error, Result};
 
 impl Gpu {
@@ -33,6 +33,11 @@ impl Gpu {
         groups: [u32; 3],
     ) -> Result<f64> {
         self.check_dispatch(p, binds, push, groups)?;
+        if self.shared.is_abandoned() {
+            return Err(Error::invalid(
+                "the device was abandoned after a fence timeout: open a new evaluator",
+            ));
+        }
         let _turn = self
             .submit
             .lock()
@@ -53,14 +58,21 @@ impl Gpu {
         // SAFETY: valid device; the pool is destroyed at the end of this call, after the fence.
         let dpool = unsafe { d.create_descriptor_pool(&dpinfo, None) }
             .map_err(vkerr("vkCreateDescriptorPool"))?;
-        struct PoolGuard<'a>(&'a ash::Device, vk::DescriptorPool);
+        struct PoolGuard<'a>(
+            &'a ash::Device,
+            vk::DescriptorPool,
+            &'a super::device::Shared,
+        );
         impl Drop for PoolGuard<'_> {
             fn drop(&mut self) {
+                if self.2.is_abandoned() {
+                    return; // the timed-out dispatch may still read its set
+                }
                 // SAFETY: the dispatch using its set finished (or never started).
                 unsafe { self.0.destroy_descriptor_pool(self.1, None) };
             }
         }
-        let _guard = PoolGuard(d, dpool);
+        let _guard = PoolGuard(d, dpool, &self.shared);
         let layouts = [p.set_layout];
         let sinfo = vk::DescriptorSetAllocateInfo::default()
             .descriptor_pool(dpool)
@@ -213,8 +225,11 @@ impl Gpu {
             }
             d.queue_submit(self.queue, &submit, self.fence)
                 .map_err(vkerr("vkQueueSubmit"))?;
-            let mut waited =
-                d.wait_for_fences(&[self.fence], true, FENCE_TIMEOUT_S * 1_000_000_000);
+            let mut waited = d.wait_for_fences(
+                &[self.fence],
+                true,
+                self.fence_timeout_s.saturating_mul(1_000_000_000),
+            );
             if self.faults.hit(Fault::Fence) {
                 waited = Err(vk::Result::TIMEOUT);
             } else if self.faults.hit(Fault::Lost) {
@@ -223,10 +238,12 @@ impl Gpu {
             match waited {
                 Ok(()) => {}
                 Err(vk::Result::TIMEOUT) => {
-                    // The device may still use the command buffer: wait it out before returning.
-                    let _ = d.device_wait_idle();
-                    let _ = d.reset_fences(&[self.fence]);
-                    return Err(Error::Timeout(FENCE_TIMEOUT_S));
+                    // The device may still run it (a loop that never ends): waiting could take
+                    // forever, so the device is abandoned, with every handle of it.
+                    self.shared
+                        .abandoned
+                        .store(true, std::sync::atomic::Ordering::Release);
+                    return Err(Error::Timeout(self.fence_timeout_s));
                 }
                 Err(r) => {
                     return Err(Error::Vk {

@@ -26,10 +26,24 @@ pub(super) struct Shared {
     pub(super) device: ash::Device,
     pub(super) allocator: ManuallyDrop<Mutex<Allocator>>,
     messages: Box<Mutex<Vec<String>>>,
+    /// Set when a submission ran past the fence timeout: the device may still be executing it
+    /// (a shader loop that never ends), so nothing is waited on or destroyed any more; the
+    /// handles are left to the process's exit.
+    pub(super) abandoned: std::sync::atomic::AtomicBool,
+}
+
+impl Shared {
+    /// Whether the device was abandoned after a timeout.
+    pub(super) fn is_abandoned(&self) -> bool {
+        self.abandoned.load(std::sync::atomic::Ordering::Acquire)
+    }
 }
 
 impl Drop for Shared {
     fn drop(&mut self) {
+        if self.is_abandoned() {
+            return;
+        }
         // SAFETY: every object created from this device holds an Arc<Shared>, so none is alive now;
         // the allocator is dropped before the device it allocates from, the device before the instance.
         unsafe {
@@ -59,6 +73,7 @@ pub struct Gpu {
     // One command buffer and fence: dispatches from several threads take turns.
     pub(super) submit: Mutex<()>,
     pub(super) shared: Arc<Shared>,
+    pub(super) fence_timeout_s: u64,
 }
 
 /// How a device is opened.
@@ -72,10 +87,15 @@ pub struct GpuOptions {
     pub faults: FaultPlan,
     /// Where warnings go (a stale cache file, say).
     pub on_warning: Option<WarnFn>,
+    /// Seconds a submission may run before it is abandoned ([`super::FENCE_TIMEOUT_S`] when 0).
+    pub fence_timeout_s: u64,
 }
 
 impl Drop for Gpu {
     fn drop(&mut self) {
+        if self.shared.is_abandoned() {
+            return;
+        }
         // SAFETY: dispatch waits on its fence before returning, so the queue is idle; each handle
         // is destroyed once, before `shared` (which may own the device) is released.
         unsafe {
@@ -216,6 +236,7 @@ impl Gpu {
             device,
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             messages,
+            abandoned: std::sync::atomic::AtomicBool::new(false),
         });
         partial.instance = None; // owned by Shared now
         let d = &shared.device;
@@ -302,6 +323,11 @@ impl Gpu {
             validation,
             submit: Mutex::new(()),
             shared,
+            fence_timeout_s: if opts.fence_timeout_s == 0 {
+                super::FENCE_TIMEOUT_S
+            } else {
+                opts.fence_timeout_s
+            },
         })
     }
 

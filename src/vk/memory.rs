@@ -98,6 +98,9 @@ impl<'a> From<&'a Buffer> for Bind<'a> {
 
 impl Drop for Buffer {
     fn drop(&mut self) {
+        if self.shared.is_abandoned() {
+            return;
+        }
         // SAFETY: the buffer is idle (every dispatch waits on its fence before returning), and the
         // allocation is taken exactly once here.
         unsafe {

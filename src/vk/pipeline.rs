@@ -36,6 +36,9 @@ pub enum Binding {
 
 impl Drop for Pipeline {
     fn drop(&mut self) {
+        if self.shared.is_abandoned() {
+            return;
+        }
         // SAFETY: no dispatch is in flight (dispatch waits), so the handles are unused; each is
         // destroyed once.
         unsafe {

@@ -1,0 +1,84 @@
+#version 450
+// The catalogue at f64 on the device: shaders/brdf/ promoted to double by the include resolver
+// (VKB_F64_TERMS, shader::user::promote_f64) with math64.glsl for exp, log, pow, atan…, so every
+// term runs in f64 and is checked against the CPU f64 twin (cost report, tests/twins.rs). One pair
+// per invocation; the inputs are the f32 kernel's, widened: the parameter block as floats, the
+// direction tables and (r, α, Gaussian normalisation) as doubles.
+#extension GL_GOOGLE_include_directive : require
+#extension GL_ARB_gpu_shader_fp64 : require
+layout(local_size_x = 64) in;
+
+// model::GpuParams, 28 floats (std430; tests/layout.rs).
+layout(std430, set = 0, binding = 0) readonly buffer ParamsBuf { float pin[]; };
+// cos θi, sin θi, cos θo, sin θo, cos φ, sin φ (POINT_LIST: 6 doubles per pair).
+layout(std430, set = 0, binding = 1) readonly buffer TablesBuf { double tables[]; };
+layout(std430, set = 0, binding = 2) readonly buffer RoughBuf { dvec4 rough_in[]; };
+layout(std430, set = 0, binding = 3) writeonly buffer OutBuf { double outv[]; };
+
+// Rust twin: kernels::EvalPush.
+layout(push_constant) uniform Push {
+    uint dir_offset;
+    uint dir_count;
+    uint rough_offset;
+    uint rough_count;
+    uint n_ti;
+    uint n_to;
+    uint n_phi;
+    uint row_invocations;
+} pc;
+
+#include "math64.glsl"
+#include "brdf/brdf.glsl"
+
+dvec4 v4(uint o) {
+    return dvec4(double(pin[o]), double(pin[o + 1u]), double(pin[o + 2u]), double(pin[o + 3u]));
+}
+
+void main() {
+    uint local = gl_GlobalInvocationID.y * pc.row_invocations + gl_GlobalInvocationID.x;
+    if (local >= pc.dir_count) {
+        return;
+    }
+    Params p;
+    p.albedo = v4(0u);
+    p.f0 = v4(4u);
+    p.specular = v4(8u);
+    p.eta = v4(12u);
+    p.k = v4(16u);
+    p.f90 = double(pin[20]);
+    p.metallic = double(pin[21]);
+    p.ior = double(pin[22]);
+    p.exponent = double(pin[23]);
+    p.gamma = double(pin[24]);
+    p.oren_nayar_l2 = double(pin[25]);
+    p.blinn_norm = double(pin[26]);
+    p.pad0 = 0.0LF;
+    uint d = pc.dir_offset + local;
+#ifdef POINT_LIST
+    uint b = 6u * local;
+    Geom g = make_geom(tables[b], tables[b + 1u], tables[b + 2u], tables[b + 3u], tables[b + 4u],
+                       tables[b + 5u]);
+#else
+    uint iphi = d % pc.n_phi;
+    uint ito = (d / pc.n_phi) % pc.n_to;
+    uint iti = d / (pc.n_phi * pc.n_to);
+    uint o_to = 2u * pc.n_ti;
+    uint o_phi = o_to + 2u * pc.n_to;
+    Geom g = make_geom(tables[iti], tables[pc.n_ti + iti], tables[o_to + ito],
+                       tables[o_to + pc.n_to + ito], tables[o_phi + iphi],
+                       tables[o_phi + pc.n_phi + iphi]);
+#endif
+    for (uint j = 0u; j < pc.rough_count; ++j) {
+        dvec4 r = rough_in[pc.rough_offset + j];
+        Rough re;
+        re.r = r.x;
+        re.alpha = r.y;
+        re.gauss_norm = r.z;
+        re.pad0 = 0.0LF;
+        dvec3 f = eval_brdf(g, re, p);
+        uint o = (j * pc.dir_count + local) * 3u;
+        outv[o] = f.r;
+        outv[o + 1u] = f.g;
+        outv[o + 2u] = f.b;
+    }
+}
