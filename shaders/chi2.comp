@@ -29,6 +29,14 @@ uint pcg_hash(uint x) {
     return (word >> 22u) ^ word;
 }
 
+// The sampler: the host compiles one kernel per sampler (CHI2_SAMPLER), so the loop holds only its
+// code (and `bench --samplers` counts only its flops).
+#ifdef CHI2_SAMPLER
+#define WHICH CHI2_SAMPLER
+#else
+#define WHICH pc.which
+#endif
+
 void main() {
     uint id = gl_GlobalInvocationID.y * pc.row_invocations + gl_GlobalInvocationID.x;
     if (id >= pc.count) {
@@ -44,17 +52,17 @@ void main() {
         // 24 bits: exactly representable and < 1.
         vec2 u = vec2(float(h1 >> 8), float(h2 >> 8)) * (1.0 / 16777216.0);
         vec3 l;
-        if (pc.which == 0u) {
+        if (WHICH == 0u) {
             l = sample_cosine(u);
-        } else if (pc.which == 1u) {
+        } else if (WHICH == 1u) {
             l = reflect_about(v, sample_ggx_ndf(alpha, u));
-        } else if (pc.which == 2u) {
+        } else if (WHICH == 2u) {
             l = reflect_about(v, sample_ggx_vndf(v, alpha, u));
-        } else if (pc.which == 3u) {
+        } else if (WHICH == 3u) {
             l = reflect_about(v, sample_beckmann_ndf(alpha, u));
-        } else if (pc.which == 4u) {
+        } else if (WHICH == 4u) {
             l = reflect_about(v, sample_ggx_caps(v, alpha, u));
-        } else if (pc.which == 6u) {
+        } else if (WHICH == 6u) {
             l = reflect_about(v, sample_beckmann_vndf(v, alpha, u));
         } else {
             float k = bounded_vndf_k(v.z, length(v.xy), alpha);

@@ -175,3 +175,23 @@ fn the_chi2_command_writes_its_rows_and_refuses_bad_input() {
         );
     }
 }
+
+#[test]
+fn every_sampler_has_its_bench_row_counted_cost_and_roofline_fraction() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let roof = vkbrdf::analysis::bench::Roofline {
+        flops_per_s: 1e11,
+        write_bytes_per_s: 1e10,
+    };
+    let rows = vkbrdf::analysis::bench::sampler_bench(ev, roof, 1 << 16, 1).unwrap();
+    assert_eq!(rows.len(), vkbrdf::analysis::chi2::SAMPLERS.len());
+    for r in &rows {
+        assert!(r.samples_per_s > 0.0 && r.cost.flops > 10.0, "{r:?}");
+        assert!((r.fraction_of_roofline - r.samples_per_s / (1e11 / r.cost.flops)).abs() < 1e-9);
+    }
+    // Specialised per sampler: the VNDF's loop holds more than the cosine sampler's.
+    let flops = |n: &str| rows.iter().find(|r| r.sampler == n).unwrap().cost.flops;
+    assert!(flops("ggx-vndf") > flops("cosine"));
+}

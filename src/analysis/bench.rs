@@ -145,8 +145,6 @@ pub fn counted_cost(model: &Model) -> Result<Cost> {
 
 /// [`counted_cost`] of the kernel built with extra defines (the cost report's `USE_POW`).
 pub fn counted_cost_with(model: &Model, extra: &Preamble) -> Result<Cost> {
-    use rspirv::dr::Operand;
-    use rspirv::spirv::Op;
     let key = model.variant_key();
     let spirv = if model.is_user() {
         // A user file: user.comp with its translated source; the loop over a chunk's pairs holds
@@ -164,8 +162,16 @@ pub fn counted_cost_with(model: &Model, extra: &Preamble) -> Result<Cost> {
         let preamble = crate::engine::tuning::variant_preamble(&key).with(extra);
         crate::shader::compile("eval.comp", &preamble, &key.to_string(), true, None)?
     };
-    let module =
-        rspirv::dr::load_words(&spirv).map_err(|e| crate::Error::invalid(e.to_string()))?;
+    counted_spirv(&spirv, DIRS_PER_INVOCATION as f64)
+}
+
+/// The float instructions of a compute module, weighted by component count: those inside its
+/// outermost loop divided by `per_iteration` (the evaluations one iteration makes), and those
+/// outside it.
+pub fn counted_spirv(spirv: &[u32], per_iteration: f64) -> Result<Cost> {
+    use rspirv::dr::Operand;
+    use rspirv::spirv::Op;
+    let module = rspirv::dr::load_words(spirv).map_err(|e| crate::Error::invalid(e.to_string()))?;
     // Component count of each float scalar or vector type.
     let mut width = std::collections::HashMap::new();
     for t in &module.types_global_values {
@@ -255,7 +261,7 @@ pub fn counted_cost_with(model: &Model, extra: &Preamble) -> Result<Cost> {
             }
         }
     }
-    let q = DIRS_PER_INVOCATION as f64;
+    let q = per_iteration;
     Ok(Cost {
         flops: in_loop[0] / q,
         special: in_loop[1] / q,
@@ -443,4 +449,68 @@ pub fn bench(
         runs,
         samples: s,
     })
+}
+
+/// One sampler's throughput in the χ² kernel (`bench --samplers`).
+#[derive(Clone, Debug, Serialize)]
+pub struct SamplerBench {
+    /// The sampler.
+    pub sampler: &'static str,
+    /// Samples drawn and histogrammed per run.
+    pub samples: u64,
+    /// Median kernel time, s.
+    pub kernel_s: f64,
+    /// Samples per second (kernel).
+    pub samples_per_s: f64,
+    /// Counted cost per sample (the kernel's sample loop, specialised to this sampler; includes the
+    /// hash and the cell lookup).
+    pub cost: Cost,
+    /// FMA rate / flops per sample: the compute roofline (the histogram's atomic adds are not
+    /// plain writes, so no bandwidth bound is claimed).
+    pub roofline_samples_per_s: f64,
+    /// samples_per_s / roofline_samples_per_s.
+    pub fraction_of_roofline: f64,
+}
+
+/// Every sampler of the χ² harness timed at ω_i 45° from the normal, α = 0.3, `samples` samples a
+/// run, median of `runs` runs (after a warm-up), against the roofline `roof` of the same session.
+pub fn sampler_bench(
+    ev: &Evaluator,
+    roof: Roofline,
+    samples: u64,
+    runs: usize,
+) -> Result<Vec<SamplerBench>> {
+    use crate::analysis::chi2::{Chi2Options, SAMPLERS, histogram, sampler_preamble};
+    let v = [
+        std::f64::consts::FRAC_1_SQRT_2,
+        0.0,
+        std::f64::consts::FRAC_1_SQRT_2,
+    ];
+    let o = Chi2Options {
+        samples,
+        ..Chi2Options::default()
+    };
+    let mut out = Vec::new();
+    for (s, name, _) in SAMPLERS {
+        let _ = histogram(ev, s, v, 0.3, &o)?;
+        let mut t = Vec::with_capacity(runs);
+        for _ in 0..runs.max(1) {
+            t.push(histogram(ev, s, v, 0.3, &o)?.3);
+        }
+        let kt = median(&t);
+        let spirv = ev.compile(crate::kernels::CHI2.entry, &sampler_preamble(s), name)?;
+        let cost = counted_spirv(&spirv, 1.0)?;
+        let roof_s = roof.flops_per_s / cost.flops.max(1.0);
+        let rate = samples as f64 / kt;
+        out.push(SamplerBench {
+            sampler: name,
+            samples,
+            kernel_s: kt,
+            samples_per_s: rate,
+            cost,
+            roofline_samples_per_s: roof_s,
+            fraction_of_roofline: rate / roof_s,
+        });
+    }
+    Ok(out)
 }

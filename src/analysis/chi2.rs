@@ -217,6 +217,11 @@ pub struct Chi2Row {
 const PER: u32 = 256;
 const INVOCATIONS: usize = 1 << 16;
 
+/// The defines of `chi2.comp` specialised to one sampler (its loop then holds that sampler alone).
+pub fn sampler_preamble(sampler: Sampler) -> Preamble {
+    Preamble::new().define("CHI2_SAMPLER", format!("{}u", sampler.id()))
+}
+
 /// The device histogram of `samples` samples: counts per cell (`[cos][phi]`), NaN, rejected, and
 /// the kernel time (sampling and histogramming) in seconds.
 pub fn histogram(
@@ -233,7 +238,7 @@ pub fn histogram(
         return Err(Error::invalid("--samples must be in 1..=4294967295"));
     }
     let cells = o.res * o.res;
-    let pipe = ev.kernel(&CHI2, &Preamble::new(), sampler.name())?;
+    let pipe = ev.kernel(&CHI2, &sampler_preamble(sampler), sampler.name())?;
     let g = ev.gpu();
     let mut buf = g.buffer(
         ((cells + 2) * 4) as u64,

@@ -35,6 +35,10 @@ pub struct BenchArgs {
     /// Timed runs per figure (after one warm-up); medians are reported.
     #[arg(long, default_value_t = 3)]
     runs: usize,
+    /// Time the χ² harness's samplers instead of models: samples/s, counted flops per sample and
+    /// the fraction of the compute roofline, this many samples a run.
+    #[arg(long, value_name = "SAMPLES")]
+    samplers: Option<u64>,
     #[command(flatten)]
     r: ReportArgs,
     #[command(flatten)]
@@ -77,6 +81,9 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode> {
     let runs = a.runs;
     let ev = a.d.open()?;
     let roof = vkbrdf::analysis::bench::roofline(&ev)?;
+    if let Some(n) = a.samplers {
+        return samplers(a, &ev, roof, n);
+    }
     say!(
         "device {} ({}, {} stores): roofline {:.3e} FMA flop/s, {:.2} GB/s writes; grid {} points; medians of {runs} runs after a warm-up",
         ev.device().name,
@@ -132,6 +139,50 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode> {
     }
     if let Some(p) = &a.r.plot {
         vkbrdf::plot::bench_plot(p, &reps)?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `bench --samplers N`: every sampler of the χ² harness, side by side with the roofline.
+fn samplers(
+    a: &BenchArgs,
+    ev: &vkbrdf::Evaluator,
+    roof: vkbrdf::analysis::bench::Roofline,
+    n: u64,
+) -> Result<ExitCode> {
+    if n == 0 || n > u64::from(u32::MAX) {
+        bail!("--samplers takes 1..=4294967295 samples");
+    }
+    let rows = vkbrdf::analysis::bench::sampler_bench(ev, roof, n, a.runs)?;
+    say!(
+        "device {} ({}): roofline {:.3e} FMA flop/s; {n} samples a run at theta_i 45 deg, alpha 0.3, histogrammed on 101x101 cells; medians of {} runs",
+        ev.device().name,
+        ev.device().driver,
+        roof.flops_per_s,
+        a.runs
+    );
+    say!(
+        "{:<16} {:>12} {:>10} {:>8} {:>12} {:>9}",
+        "sampler",
+        "samples/s",
+        "flops",
+        "special",
+        "roofline/s",
+        "fraction"
+    );
+    for r in &rows {
+        say!(
+            "{:<16} {:>12.3e} {:>10.1} {:>8.1} {:>12.3e} {:>9.3}",
+            r.sampler,
+            r.samples_per_s,
+            r.cost.flops,
+            r.cost.special,
+            r.roofline_samples_per_s,
+            r.fraction_of_roofline
+        );
+    }
+    if let Some(p) = &a.r.json {
+        vkbrdf::io::write_json(p, &rows)?;
     }
     Ok(ExitCode::SUCCESS)
 }
