@@ -162,15 +162,27 @@ double vkb_log_m(double m, out double f, out double hfsq) {
     return s * (hfsq + (t2 + t1)); // log(m) = f - hfsq + this
 }
 
-double vkb_log(double x) {
+// log and log2 at NaN, +Inf, x < 0 and ±0 (true, with the value in r), else false.
+bool vkb_log_special(double x, out double r) {
+    r = x;
     if (isnan(x) || x == VKB_INF) {
-        return x;
+        return true;
     }
     if (x < 0.0LF) {
-        return vkb_nan();
+        r = vkb_nan();
+        return true;
     }
     if (x == 0.0LF) {
-        return -VKB_INF;
+        r = -VKB_INF;
+        return true;
+    }
+    return false;
+}
+
+double vkb_log(double x) {
+    double special;
+    if (vkb_log_special(x, special)) {
+        return special;
     }
     int k;
     double m = vkb_split_exponent(x, k);
@@ -181,14 +193,9 @@ double vkb_log(double x) {
 }
 
 double vkb_log2(double x) {
-    if (isnan(x) || x == VKB_INF) {
-        return x;
-    }
-    if (x < 0.0LF) {
-        return vkb_nan();
-    }
-    if (x == 0.0LF) {
-        return -VKB_INF;
+    double special;
+    if (vkb_log_special(x, special)) {
+        return special;
     }
     int k;
     double m = vkb_split_exponent(x, k);

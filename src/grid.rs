@@ -193,13 +193,7 @@ pub fn parse_values(name: &str, s: &str) -> Result<Vec<f64>> {
                 "--{name}: START {a} is greater than END {b}"
             )));
         }
-        if n == 1 {
-            vec![a]
-        } else {
-            (0..n)
-                .map(|k| a + (b - a) * k as f64 / (n - 1) as f64)
-                .collect()
-        }
+        linspace(a, b, n)
     } else if parts.len() == 1 {
         s.split(',')
             .map(|p| p.trim().parse::<f64>().map_err(|_| bad(p.trim())))
@@ -218,6 +212,16 @@ pub fn parse_values(name: &str, s: &str) -> Result<Vec<f64>> {
         return Err(Error::invalid(format!("--{name}: no values")));
     }
     Ok(vals)
+}
+
+/// `n` values from `a` to `b`, both included (`a` alone for one).
+fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
+    if n == 1 {
+        return vec![a];
+    }
+    (0..n)
+        .map(|k| a + (b - a) * k as f64 / (n - 1) as f64)
+        .collect()
 }
 
 /// A user parameter's values for `--sweep NAME=…`: a list or `START:END:COUNT`, any finite numbers
@@ -251,13 +255,7 @@ pub fn parse_sweep(name: &str, s: &str) -> Result<Vec<f64>> {
                     "--sweep {name}: COUNT must be 1 to {MAX_ROUGHNESS_VALUES}"
                 )));
             }
-            if n == 1 {
-                vec![a]
-            } else {
-                (0..n)
-                    .map(|k| a + (b - a) * k as f64 / (n - 1) as f64)
-                    .collect()
-            }
+            linspace(a, b, n)
         }
         [_] => s.split(',').map(num).collect::<Result<Vec<_>>>()?,
         _ => {

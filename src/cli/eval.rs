@@ -58,17 +58,7 @@ pub fn run(a: &EvalArgs) -> Result<ExitCode> {
         return stream(&model, &grid, &a.out, &a.d);
     }
     let side = checked_sidecar(&a.out)?;
-    // Multiple-scattering models need their albedo table, which the GPU integrates.
-    let needs_table = model.variant_key().ms != MultiScatter::None;
-    let ev = if matches!(a.backend, Backend::Gpu | Backend::GpuF64) || needs_table {
-        Some(a.d.open()?)
-    } else {
-        None
-    };
-    let m = match &ev {
-        Some(ev) => ev.prepare(&model)?,
-        None => Material::new(&model)?,
-    };
+    let (ev, m) = open_for(a, &model)?;
     let t0 = Instant::now();
     let (values, device, extra) = match a.backend {
         Backend::Gpu => {
@@ -136,16 +126,7 @@ fn points(
     let side = checked_sidecar(&a.out)?;
     super::check_io(&[path], std::iter::once(&a.out))?;
     let pts = vkbrdf::io::read_direction_pairs(path)?;
-    let needs_table = model.variant_key().ms != MultiScatter::None;
-    let ev = if matches!(a.backend, Backend::Gpu | Backend::GpuF64) || needs_table {
-        Some(a.d.open()?)
-    } else {
-        None
-    };
-    let m = match &ev {
-        Some(ev) => ev.prepare(model)?,
-        None => Material::new(model)?,
-    };
+    let (ev, m) = open_for(a, model)?;
     let rough = grid.tables().rough;
     let t0 = Instant::now();
     let values: Vec<f32> = match (a.backend, &ev) {
@@ -210,6 +191,22 @@ fn points(
         sidecar_note(side.as_deref())
     );
     non_finite(bad)
+}
+
+/// The device when the backend or the model needs one (a multiple-scattering model's albedo
+/// table is integrated on the GPU), and the material.
+fn open_for(a: &EvalArgs, model: &vkbrdf::Model) -> Result<(Option<vkbrdf::Evaluator>, Material)> {
+    let needs_table = model.variant_key().ms != MultiScatter::None;
+    let ev = if matches!(a.backend, Backend::Gpu | Backend::GpuF64) || needs_table {
+        Some(a.d.open()?)
+    } else {
+        None
+    };
+    let m = match &ev {
+        Some(ev) => ev.prepare(model)?,
+        None => Material::new(model)?,
+    };
+    Ok((ev, m))
 }
 
 /// A result with NaN or Inf is written (the sidecar counts them) but the run says so and fails.
