@@ -22,8 +22,8 @@ pub struct EvalArgs {
     m: ModelArgs,
     #[command(flatten)]
     g: GridArgs,
-    /// Who evaluates: gpu, cpu (f32), cpu-f64 (the catalogue's twin) or gpu-f64 (a user file's
-    /// f64 build).
+    /// Who evaluates: gpu, cpu (f32), cpu-f64 (the catalogue's twin) or gpu-f64 (the f64 build on
+    /// the device: a user file's, or the catalogue's terms promoted; not ms= variants).
     #[arg(long, default_value = "gpu")]
     backend: Backend,
     /// Evaluate at these direction pairs instead of a grid: an N×6 .npy (f32 or f64), ω_i then

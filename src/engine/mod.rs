@@ -51,7 +51,8 @@ pub enum Backend {
     Cpu,
     /// The CPU twin in f64 (the reference).
     CpuF64,
-    /// A user file's f64 build on the device (its reference: it has no twin).
+    /// The f64 build on the device: a user file's (its reference: it has no twin), or the
+    /// catalogue's terms promoted (`catalogue64.comp`).
     GpuF64,
 }
 
