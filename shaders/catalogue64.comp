@@ -52,7 +52,7 @@ void main() {
     p.gamma = double(pin[24]);
     p.oren_nayar_l2 = double(pin[25]);
     p.blinn_norm = double(pin[26]);
-    p.pad0 = 0.0LF;
+    p.sampler_id = double(pin[27]);
     uint d = pc.dir_offset + local;
 #ifdef POINT_LIST
     uint b = 6u * local;

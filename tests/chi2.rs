@@ -195,3 +195,46 @@ fn every_sampler_has_its_bench_row_counted_cost_and_roofline_fraction() {
     let flops = |n: &str| rows.iter().find(|r| r.sampler == n).unwrap().cost.flops;
     assert!(flops("ggx-vndf") > flops("cosine"));
 }
+
+#[test]
+fn eval_term_pdf_gives_each_samplers_density_over_the_grid() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    use vkbrdf::grid::Axis;
+    // Midpoints over the hemisphere of ω_o at θi = 30°: ∫ pdf dω_o is the mass above the horizon.
+    let ax = |s: &str, hi: f64| Axis::parse("x", s, true, (0.0, hi)).unwrap();
+    let g = vkbrdf::Grid::new(
+        Axis::parse("theta-i", "30", false, (0.0, 90.0)).unwrap(),
+        ax("0:90:180", 90.0),
+        ax("0:360:360", 360.0),
+        &[0.25],
+        true,
+    )
+    .unwrap();
+    let (dt, dp) = (90f64.to_radians() / 180.0, 360f64.to_radians() / 360.0);
+    let to = g.theta_o.values();
+    for (s, name) in [
+        (0.0, "cosine"),
+        (2.0, "ggx-vndf"),
+        (5.0, "ggx-bounded"),
+        (6.0, "beckmann-vndf"),
+    ] {
+        let mut m = vkbrdf::Model::parse("d=ggx").unwrap();
+        m.set("sampler", &[s]).unwrap();
+        let mat = ev
+            .prepare(&m)
+            .unwrap()
+            .with_output(vkbrdf::model::Output::Pdf)
+            .unwrap();
+        let v = ev.eval(&mat, &g).unwrap().values;
+        let np = g.phi.count;
+        let mass: f64 = (0..g.dirs())
+            .map(|d| f64::from(v[d * 3]) * to[d / np].to_radians().sin() * dt * dp)
+            .sum();
+        assert!(mass <= 1.0 + 2e-3 && mass > 0.9, "{name}: ∫ pdf = {mass}");
+        if s == 0.0 {
+            assert!((mass - 1.0).abs() < 1e-3, "cosine: ∫ pdf = {mass}");
+        }
+    }
+}

@@ -55,7 +55,7 @@ fn params_and_rough_blocks_match_std430() {
         offset_of!(GpuParams, gamma),
         offset_of!(GpuParams, oren_nayar_l2),
         offset_of!(GpuParams, blinn_norm),
-        offset_of!(GpuParams, pad0),
+        offset_of!(GpuParams, sampler_id),
     ];
     assert_eq!(params.iter().map(|&o| o as usize).collect::<Vec<_>>(), rust);
     assert_eq!(size_of::<GpuParams>(), 112);

@@ -14,6 +14,9 @@
 #if MS != MS_NONE
 #include "lut.glsl"
 #endif
+#if OUTPUT == OUT_PDF
+#include "sample.glsl"
+#endif
 
 // std430 block; Rust twin: model::GpuParams (layout checked by tests/layout.rs).
 struct Params {
@@ -29,7 +32,7 @@ struct Params {
     float gamma;
     float oren_nayar_l2;
     float blinn_norm;
-    float pad0;
+    float sampler_id; // the sampler of OUTPUT == OUT_PDF (analysis::chi2::Sampler ids)
 };
 
 // One roughness value: perceptual r, alpha, and per-alpha constants precomputed on the host.
@@ -205,8 +208,33 @@ DirTerms dir_terms(Geom g, Params p) {
 
 // f_r(l, v) for one roughness above both horizons, given the direction pair's roughness-free terms
 // t = dir_terms(g, p).
+#if OUTPUT == OUT_PDF
+// The density of ω_o = v given ω_i = l under the sampler p.sampler (the χ² harness's samplers,
+// sample.glsl): the given direction is the grid's θi.
+float pdf_sampler(Geom g, Rough re, Params p) {
+    uint which = uint(p.sampler_id + 0.5);
+    if (which == 0u) {
+        return pdf_cosine(g.n_dot_v);
+    } else if (which == 1u) {
+        return pdf_ggx_ndf(g.n_dot_v, g.n_dot_h, g.n_cross_h2, g.l_dot_h, re.alpha);
+    } else if (which == 2u) {
+        return pdf_ggx_vndf(g.n_dot_l, g.n_dot_h, g.n_cross_h2, re.alpha);
+    } else if (which == 3u) {
+        return pdf_beckmann_ndf(g.n_dot_v, g.n_dot_h, g.n_cross_h2, g.l_dot_h, re.alpha);
+    } else if (which == 4u) {
+        return pdf_ggx_bounded(g.n_dot_l, g.sin_l, g.n_dot_h, g.n_cross_h2, re.alpha, 1.0);
+    } else if (which == 5u) {
+        float k = bounded_vndf_k(g.n_dot_l, g.sin_l, re.alpha);
+        return pdf_ggx_bounded(g.n_dot_l, g.sin_l, g.n_dot_h, g.n_cross_h2, re.alpha, k);
+    }
+    return pdf_beckmann_vndf(g.n_dot_l, g.n_dot_h, g.n_cross_h2, re.alpha);
+}
+#endif
+
 vec3 eval_brdf_lit(Geom g, DirTerms t, Rough re, Params p) {
-#if OUTPUT == OUT_D
+#if OUTPUT == OUT_PDF
+    return vec3(pdf_sampler(g, re, p));
+#elif OUTPUT == OUT_D
     return vec3(distribution(g, re, p));
 #elif OUTPUT == OUT_G
     return vec3(visibility(g, re) * 4.0 * g.n_dot_l * g.n_dot_v);

@@ -30,6 +30,10 @@ pub struct EvalArgs {
     /// ω_o in the local frame (z = normal); the output is N×3 (× the roughness axis).
     #[arg(long, conflicts_with = "stream")]
     points: Option<PathBuf>,
+    /// One term alone: d, g, f, diffuse, specular, or pdf (the density of the sampler
+    /// `--set sampler=N` picks, pdf(wo | wi)); default: the full BRDF.
+    #[arg(long)]
+    term: Option<String>,
     /// Output .npy (float32, shape [roughness, theta_i, theta_o, phi, 3]; with --phi-i
     /// [roughness, phi_i, theta_i, theta_o, phi, 3]).
     #[arg(long)]
@@ -205,6 +209,10 @@ fn open_for(a: &EvalArgs, model: &vkbrdf::Model) -> Result<(Option<vkbrdf::Evalu
     let m = match &ev {
         Some(ev) => ev.prepare(model)?,
         None => Material::new(model)?,
+    };
+    let m = match &a.term {
+        Some(t) => m.with_output(vkbrdf::model::terms::parse_term(t)?)?,
+        None => m,
     };
     Ok((ev, m))
 }

@@ -19,6 +19,9 @@ pub struct ParityArgs {
     /// Write the report as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
+    /// One term alone (d, g, f, diffuse, specular, pdf), as `eval --term`.
+    #[arg(long)]
+    term: Option<String>,
     /// The tolerance on max_rel_err instead of the model's documented one.
     #[arg(long)]
     tolerance: Option<f64>,
@@ -32,7 +35,11 @@ pub fn run(a: &ParityArgs) -> Result<ExitCode> {
     let grid = a.m.fit_grid(&model, a.g.build_with_phi_i(&EVAL_GRID)?)?;
     check_outputs(&a.json)?;
     let ev = a.d.open()?;
-    let mut rep = vkbrdf::analysis::parity::run(&ev, &ev.prepare(&model)?, &grid)?;
+    let mut m = ev.prepare(&model)?;
+    if let Some(t) = &a.term {
+        m = m.with_output(vkbrdf::model::terms::parse_term(t)?)?;
+    }
+    let mut rep = vkbrdf::analysis::parity::run(&ev, &m, &grid)?;
     if let Some(t) = a.tolerance {
         rep.tolerance = t;
         rep.pass = rep.pass_at(t);

@@ -42,6 +42,8 @@ pub struct Params<T> {
     pub oren_nayar_l2: T,
     /// Blinn-Phong normalisation mode.
     pub blinn_norm: T,
+    /// The sampler of `Output::Pdf`.
+    pub sampler_id: T,
 }
 
 impl<T: Real> Params<T> {
@@ -61,6 +63,7 @@ impl<T: Real> Params<T> {
             gamma: T::from_f32(p.gamma),
             oren_nayar_l2: T::from_f32(p.oren_nayar_l2),
             blinn_norm: T::from_f32(p.blinn_norm),
+            sampler_id: T::from_f32(p.sampler_id),
         }
     }
 }
@@ -275,6 +278,27 @@ pub fn eval_brdf_dir<T: Real>(
     }
 }
 
+/// Twin of `pdf_sampler`: the density of ω_o given ω_i under `p.sampler`.
+pub fn pdf_sampler<T: Real>(g: &Geom<T>, re: &Rough<T>, p: &Params<T>) -> T {
+    use super::sample::{
+        bounded_vndf_k, pdf_beckmann_ndf, pdf_beckmann_vndf, pdf_cosine, pdf_ggx_bounded,
+        pdf_ggx_ndf, pdf_ggx_vndf,
+    };
+    let a = re.alpha;
+    match (p.sampler_id + T::lit(0.5)).to_f64() as u32 {
+        0 => pdf_cosine(g.n_dot_v),
+        1 => pdf_ggx_ndf(g.n_dot_v, g.n_dot_h, g.n_cross_h2, g.l_dot_h, a),
+        2 => pdf_ggx_vndf(g.n_dot_l, g.n_dot_h, g.n_cross_h2, a),
+        3 => pdf_beckmann_ndf(g.n_dot_v, g.n_dot_h, g.n_cross_h2, g.l_dot_h, a),
+        4 => pdf_ggx_bounded(g.n_dot_l, g.sin_l, g.n_dot_h, g.n_cross_h2, a, T::one()),
+        5 => {
+            let k = bounded_vndf_k(g.n_dot_l, g.sin_l, a);
+            pdf_ggx_bounded(g.n_dot_l, g.sin_l, g.n_dot_h, g.n_cross_h2, a, k)
+        }
+        _ => pdf_beckmann_vndf(g.n_dot_l, g.n_dot_h, g.n_cross_h2, a),
+    }
+}
+
 /// Twin of `eval_brdf_lit`: [`eval_brdf_dir`] above both horizons.
 pub fn eval_brdf_lit<T: Real>(
     k: &VariantKey,
@@ -292,6 +316,7 @@ pub fn eval_brdf_lit<T: Real>(
         Output::F => return t.f,
         Output::Diffuse => return diffuse(k, g, re, p, diffuse_lobe(k, g, re)),
         Output::Specular => return specular(k, g, re, p, t.f, lut),
+        Output::Pdf => return Rgb::splat(pdf_sampler(g, re, p)),
         Output::Brdf => {}
     }
     let mut fs = specular(k, g, re, p, t.f, lut);

@@ -38,6 +38,8 @@ pub struct Params {
     pub specular: [f64; 3],
     /// Blinn-Phong normalisation: 0 exact, 1 (n+8)/(8π), 2 the seed's.
     pub blinn_norm: f64,
+    /// The sampler whose density `--term pdf` outputs (`analysis::chi2::Sampler` ids).
+    pub sampler: f64,
 }
 
 impl Default for Params {
@@ -56,6 +58,7 @@ impl Default for Params {
             oren_nayar_l2: 0.0,
             specular: [1.0, 1.0, 1.0],
             blinn_norm: 0.0,
+            sampler: 2.0,
         }
     }
 }
@@ -193,6 +196,15 @@ pub const PARAMS: &[ParamSpec] = &[
         min_exclusive: false,
         choice: true,
         help: "Blinn-Phong normalisation: 0 exact, 1 (n+8)/(8 pi), 2 seed (default 0)",
+    },
+    ParamSpec {
+        name: "sampler",
+        channels: 1,
+        min: 0.0,
+        max: 6.0,
+        min_exclusive: false,
+        choice: true,
+        help: "sampler of --term pdf: 0 cosine, 1 ggx-ndf, 2 ggx-vndf (default), 3 beckmann-ndf, 4 ggx-caps, 5 ggx-bounded, 6 beckmann-vndf",
     },
 ];
 
@@ -365,6 +377,8 @@ impl VariantKey {
             Output::F => micro && self.fresnel != Fresnel::None,
             Output::Diffuse => self.diffuse != Diffuse::None,
             Output::Specular => self.specular != Specular::None,
+            // The cosine sampler needs no lobe; the others sample a microfacet D.
+            Output::Pdf => true,
         };
         if !ok {
             return Err(Error::invalid(format!(
@@ -404,8 +418,8 @@ pub struct GpuParams {
     pub oren_nayar_l2: f32,
     /// 0/1/2.
     pub blinn_norm: f32,
-    /// std430 padding.
-    pub pad0: f32,
+    /// The sampler of `--term pdf` (0..=6).
+    pub sampler_id: f32,
 }
 
 fn rgb4(v: [f64; 3]) -> [f32; 4] {
@@ -694,6 +708,7 @@ impl Model {
             "oren_nayar_l2" => p.oren_nayar_l2 = vals[0],
             "specular" => p.specular = rgb(),
             "blinn_norm" => p.blinn_norm = vals[0],
+            "sampler" => p.sampler = vals[0],
             _ => unreachable!("every PARAMS entry is matched"),
         }
         Ok(())
@@ -756,7 +771,7 @@ impl Model {
             gamma: p.gamma as f32,
             oren_nayar_l2: p.oren_nayar_l2 as f32,
             blinn_norm: p.blinn_norm as f32,
-            pad0: 0.0,
+            sampler_id: p.sampler as f32,
         }
     }
 

@@ -168,6 +168,8 @@ term_enum!(
     Diffuse = ("diffuse", "OUT_DIFFUSE", "the diffuse lobe with albedo, before weighting", []),
     /// The specular lobe.
     Specular = ("specular", "OUT_SPECULAR", "the specular lobe, before weighting", []),
+    /// A sampler's density.
+    Pdf = ("pdf", "OUT_PDF", "the density pdf(wo | wi) in solid angle of the sampler --set sampler=N picks, at the grid's roughness (docs/sampling.md)", ["sampler"]),
 ]);
 
 /// The GLSL defines, as (name, value), that name every variant of a family and select one; the
