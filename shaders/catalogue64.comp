@@ -53,6 +53,8 @@ void main() {
     p.oren_nayar_l2 = double(pin[25]);
     p.blinn_norm = double(pin[26]);
     p.sampler_id = double(pin[27]);
+    p.aniso = v4(28u);
+    p.alpha_xy = v4(32u);
     uint d = pc.dir_offset + local;
 #ifdef POINT_LIST
     uint b = 6u * local;
@@ -74,7 +76,16 @@ void main() {
         re.r = r.x;
         re.alpha = r.y;
         re.gauss_norm = r.z;
-        re.pad0 = 0.0LF;
+        re.pad0 = r.w;
+#if ANISO
+        // φ_i's (cos, sin) pair follows φ's table; .w is 1 + its index (points: φ_i = 0).
+        uint at = 2u * (pc.n_ti + pc.n_to + pc.n_phi) + 2u * (uint(max(r.w, 1.0LF)) - 1u);
+        bool has = r.w >= 0.5LF;
+#ifdef POINT_LIST
+        has = false;
+#endif
+        aniso_row(has ? tables[at] : 1.0LF, has ? tables[at + 1u] : 0.0LF, re.alpha, p);
+#endif
         dvec3 f = eval_brdf(g, re, p);
         uint o = (j * pc.dir_count + local) * 3u;
         outv[o] = f.r;

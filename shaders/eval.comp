@@ -140,6 +140,21 @@ void main() {
     }
 #endif
     uint plane = plane_words(pc.dir_count);
+#if ANISO && !defined(POINT_LIST)
+    // The row's tangent frame: φ_i's (cos, sin) pair follows φ's table (grid::Grid::tables);
+    // .pad0 is 1 + its index, 0 for φ_i = 0.
+    uint o_phi_i = 2u * (pc.n_ti + pc.n_to + pc.n_phi);
+#define ANISO_ROW(RE)                                                                              \
+    {                                                                                              \
+        bool has = RE.pad0 >= 0.5;                                                                 \
+        uint at = has ? o_phi_i + 2u * (uint(RE.pad0) - 1u) : 0u; /* index 0: always in range */  \
+        aniso_row(has ? TABLE(at) : 1.0, has ? TABLE(at + 1u) : 0.0, RE.alpha, p);               \
+    }
+#elif ANISO
+#define ANISO_ROW(RE) aniso_row(1.0, 0.0, RE.alpha, p);
+#else
+#define ANISO_ROW(RE)
+#endif
     Params p = params;
     DirTerms t[EVAL_DIRS];
     [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {
@@ -149,6 +164,7 @@ void main() {
 #define ROUGH_ROWS(J0, J1, STORE)                                                                  \
     for (uint j = (J0); j < (J1); ++j) {                                                           \
         Rough re = rough[pc.rough_offset + j];                                                     \
+        ANISO_ROW(re)                                                                              \
         float f[3u * EVAL_DIRS];                                                                   \
         [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {                                         \
             vec3 v = eval_brdf_dir(g[k], t[k], re, p);                                             \

@@ -56,9 +56,11 @@ fn params_and_rough_blocks_match_std430() {
         offset_of!(GpuParams, oren_nayar_l2),
         offset_of!(GpuParams, blinn_norm),
         offset_of!(GpuParams, sampler_id),
+        offset_of!(GpuParams, aniso),
+        offset_of!(GpuParams, alpha_xy),
     ];
     assert_eq!(params.iter().map(|&o| o as usize).collect::<Vec<_>>(), rust);
-    assert_eq!(size_of::<GpuParams>(), 112);
+    assert_eq!(size_of::<GpuParams>(), 144);
     let rough = s.get("Rough").expect("Rough struct in SPIR-V");
     assert_eq!(rough, &vec![0, 4, 8, 12], "Rough is [f32; 4] on the host");
 }

@@ -33,6 +33,8 @@ struct Params {
     float oren_nayar_l2;
     float blinn_norm;
     float sampler_id; // the sampler of OUTPUT == OUT_PDF (analysis::chi2::Sampler ids)
+    vec4 aniso;       // A, the map (0 kulla, 1 burley, 2 openpbr), cos and sin of the tangent rotation
+    vec4 alpha_xy;    // α_x, α_y, 1 when given directly
 };
 
 // One roughness value: perceptual r, alpha, and per-alpha constants precomputed on the host.
@@ -43,8 +45,51 @@ struct Rough {
     float pad0;
 };
 
+#if ANISO
+// (α_x, α_y) of a roughness row: given directly, or from the row's α and the anisotropy A by the
+// chosen map. A negative A swaps the two axes in every map (so −A is a 90° turn of the tangent).
+// kulla: α(1 ± A) (Kulla & Conty 2017, Filament); burley: α / aspect, α · aspect with
+// aspect = sqrt(1 − 0.9|A|), each at least 1e-3 (Burley 2012, Disney's BRDF); openpbr:
+// α_t = α sqrt(2 / (1 + (1 − |A|)²)), α_b = (1 − |A|) α_t (OpenPBR Surface 1.0, specular
+// anisotropy). Each is kept at least ALPHA_MIN (1e-12: D's normalisation 1/(α_x α_y) stays finite).
+vec2 aniso_alphas(float alpha, Params p) {
+    if (p.alpha_xy.z > 0.5) {
+        return p.alpha_xy.xy;
+    }
+    float a = abs(p.aniso.x);
+    vec2 xy;
+    if (p.aniso.y < 0.5) {
+        xy = vec2(alpha * (1.0 + a), alpha * (1.0 - a));
+    } else if (p.aniso.y < 1.5) {
+        float aspect = sqrt(1.0 - 0.9 * a);
+        xy = max(vec2(alpha / aspect, alpha * aspect), vec2(1e-3));
+    } else {
+        float t = alpha * sqrt(2.0 / (1.0 + (1.0 - a) * (1.0 - a)));
+        xy = vec2(t, (1.0 - a) * t);
+    }
+    xy = max(xy, vec2(1e-12));
+    return p.aniso.x < 0.0 ? xy.yx : xy;
+}
+
+// The tangent frame of the current row: (cos, sin) of ψ = φ_i − tangent rotation (the azimuth
+// of ω_i from the tangent), and the row's (α_x, α_y); set per row by aniso_row.
+vec2 aniso_frame = vec2(1.0, 0.0);
+vec2 aniso_a = vec2(1.0);
+
+// Sets the row's tangent frame from φ_i's (cos, sin) and its α.
+void aniso_row(float cos_phi_i, float sin_phi_i, float alpha, Params p) {
+    float cr = p.aniso.z, sr = p.aniso.w;
+    aniso_frame = vec2(cos_phi_i * cr + sin_phi_i * sr, sin_phi_i * cr - cos_phi_i * sr);
+    aniso_a = aniso_alphas(alpha, p);
+}
+#endif
+
 float distribution(Geom g, Rough re, Params p) {
-#if NDF == NDF_GAUSSIAN
+#if ANISO
+    // The half vector turned from the pair's frame into the tangent frame.
+    float c = aniso_frame.x, s = aniso_frame.y;
+    return d_ggx_aniso(c * g.h_x - s * g.h_y, s * g.h_x + c * g.h_y, g.n_dot_h, aniso_a.x, aniso_a.y);
+#elif NDF == NDF_GAUSSIAN
     return d_gaussian(g.n_dot_h, g.n_cross_h2, re.alpha, re.gauss_norm);
 #elif NDF == NDF_BECKMANN
     return d_beckmann(g.n_dot_h, g.n_cross_h2, re.alpha);
@@ -70,7 +115,18 @@ float mu_lambda(float mu, float alpha) {
 }
 
 float visibility(Geom g, Rough re) {
-#if GEOM == G_COOK_TORRANCE
+#if ANISO
+    // Each direction's Λ at its projected roughness: ω_i at azimuth ψ, ω_o at ψ + φ.
+    float c = aniso_frame.x, s = aniso_frame.y;
+    float cv = c * g.cos_phi - s * g.sin_phi, sv = s * g.cos_phi + c * g.sin_phi;
+    float ml = mu_lambda_ggx(g.n_dot_l, alpha_projected(c, s, aniso_a.x, aniso_a.y));
+    float mv = mu_lambda_ggx(g.n_dot_v, alpha_projected(cv, sv, aniso_a.x, aniso_a.y));
+#if GEOM == G_SMITH_SEPARABLE
+    return v_smith_separable(g.n_dot_l, g.n_dot_v, ml, mv);
+#else
+    return v_smith_correlated(g.n_dot_l, g.n_dot_v, ml, mv);
+#endif
+#elif GEOM == G_COOK_TORRANCE
     return v_cook_torrance(g.n_dot_l, g.n_dot_v, g.n_dot_h, g.l_dot_h);
 #elif GEOM == G_SMITH_SEPARABLE
     return v_smith_separable(g.n_dot_l, g.n_dot_v, mu_lambda(g.n_dot_l, re.alpha), mu_lambda(g.n_dot_v, re.alpha));

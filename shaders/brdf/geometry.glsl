@@ -19,6 +19,13 @@ struct Geom {
     float r_dot_v;        // reflect(l)·v = cos θi cos θo - sin θi sin θo cos φ
     float one_minus_r_dot_v; // 1 - reflect(l)·v, as |r - v|²/2
     float s_on;           // l·v - (n·l)(n·v) = sin θi sin θo cos φ (Oren-Nayar)
+#if ANISO
+    // The unit half vector's x, y in the pair's frame (l at azimuth 0), and sin φ: what the
+    // anisotropic terms turn into the tangent frame.
+    float h_x;
+    float h_y;
+    float sin_phi;
+#endif
 };
 
 Geom make_geom(float cti, float sti, float cto, float sto, float cphi, float sphi) {
@@ -47,6 +54,11 @@ Geom make_geom(float cti, float sti, float cto, float sto, float cphi, float sph
     g.one_minus_r_dot_v = 0.5 * (t2 + dz * dz);
     g.r_dot_v = cti * cto - sti * sto * cphi;
     g.s_on = sti * sto * cphi;
+#if ANISO
+    g.h_x = (sti + sto * cphi) * inv;
+    g.h_y = sto * sphi * inv;
+    g.sin_phi = sphi;
+#endif
     return g;
 }
 

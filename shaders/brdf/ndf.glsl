@@ -44,6 +44,16 @@ float d_ggx(float n_dot_h, float n_cross_h2, float alpha) {
     return INV_PI * q * q / a;
 }
 
+// Anisotropic GGX, Walter et al. 2007 eq. 33 with α_x, α_y (Heitz 2014 §5.2 eq. 85):
+// D = 1 / (π α_x α_y ((h_x/α_x)² + (h_y/α_y)² + (n·h)²)²), h in the tangent frame; written with
+// 1/S so nothing overflows for tiny α (S ≥ (n·h)², and 1/S ≤ 1/(n·h)²).
+float d_ggx_aniso(float h_x, float h_y, float n_dot_h, float ax, float ay) {
+    float u = h_x / ax;
+    float w = h_y / ay;
+    float s = 1.0 / (u * u + w * w + n_dot_h * n_dot_h);
+    return INV_PI / (ax * ay) * s * s;
+}
+
 // Generalised Trowbridge-Reitz, Burley 2012 appendix B.2, eq. (4)/(5):
 // D = c / (α² cos²θh + sin²θh)^γ with c = (γ-1)(α²-1) / (π (1 - (α²)^(1-γ))).
 // Rewritten as D = K/(π a) (a/den)^γ, K = [(a-1)/ln a] / φ((γ-1) ln a), φ(x) = expm1(x)/x,

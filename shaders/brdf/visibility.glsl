@@ -23,6 +23,12 @@ float mu_lambda_beckmann(float mu, float alpha) {
     return 0.5 * (alpha * s * exp(-c * c) / SQRT_PI - mu * erfc_(c));
 }
 
+// The projected roughness of a direction at azimuth (cos, sin) = (c, s) in the tangent frame,
+// Heitz 2014 eq. (86): α₀ = sqrt(cos²φ α_x² + sin²φ α_y²), the α its Λ takes.
+float alpha_projected(float c, float s, float ax, float ay) {
+    return sqrt(c * c * ax * ax + s * s * ay * ay);
+}
+
 // Height-correlated Smith, Heitz 2014 eq. (99): G2 = 1 / (1 + Λ(l) + Λ(v)), so
 // V = 1 / (4 (n·l n·v + n·v μlΛl + n·l μvΛv)).
 float v_smith_correlated(float n_dot_l, float n_dot_v, float ml, float mv) {

@@ -285,7 +285,7 @@ pub fn run(
     let reference: Vec<f64> = try_eval_cpu(model, grid, &rounded_dirs(grid))?;
     let cpu_s = t.elapsed().as_secs_f64();
     let exact: Vec<f64> = try_eval_cpu(model, grid, &grid.dirs_f64())?;
-    let input = max_rel(&reference, &exact, grid.dirs(), grid.roughness.len());
+    let input = max_rel(&reference, &exact, grid.dirs(), grid.rows());
     Ok(compare(
         model,
         &ev.device().name,

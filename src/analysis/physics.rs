@@ -35,11 +35,11 @@ pub fn albedo_quadrature(m: &Material, theta_o_deg: f64, rough: RoughValue) -> [
     let key = m.key();
     let params: Params<f64> = Params::from_gpu(&m.params());
     let rt = rough_table(&[rough])[0];
-    let re = Rough {
-        r: f64::from(rt[0]),
-        alpha: f64::from(rt[1]),
-        gauss_norm: crate::cpu::ndf::gaussian_norm(f64::from(rt[1])),
-    };
+    let re = Rough::iso(
+        f64::from(rt[0]),
+        f64::from(rt[1]),
+        crate::cpu::ndf::gaussian_norm(f64::from(rt[1])),
+    );
     let (co, so) = crate::grid::cos_sin_deg(theta_o_deg);
     let (co, so) = (f64::from(co as f32), f64::from(so as f32));
     if co <= 0.0 {

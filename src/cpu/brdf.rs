@@ -44,6 +44,10 @@ pub struct Params<T> {
     pub blinn_norm: T,
     /// The sampler of `Output::Pdf`.
     pub sampler_id: T,
+    /// A, the map, cos and sin of the tangent rotation.
+    pub aniso: [T; 4],
+    /// α_x, α_y, 1 when given directly.
+    pub alpha_xy: [T; 4],
 }
 
 impl<T: Real> Params<T> {
@@ -64,6 +68,8 @@ impl<T: Real> Params<T> {
             oren_nayar_l2: T::from_f32(p.oren_nayar_l2),
             blinn_norm: T::from_f32(p.blinn_norm),
             sampler_id: T::from_f32(p.sampler_id),
+            aniso: p.aniso.map(T::from_f32),
+            alpha_xy: p.alpha_xy.map(T::from_f32),
         }
     }
 }
@@ -77,10 +83,76 @@ pub struct Rough<T> {
     pub alpha: T,
     /// Gaussian D normalisation for this α.
     pub gauss_norm: T,
+    /// The row's tangent frame (GLSL `aniso_frame`): cos, sin of φ_i − the tangent rotation.
+    pub frame: [T; 2],
+    /// The row's (α_x, α_y) (GLSL `aniso_a`).
+    pub alphas: [T; 2],
+}
+
+impl<T: Real> Rough<T> {
+    /// An isotropic row (the frame unused).
+    pub fn iso(r: T, alpha: T, gauss_norm: T) -> Self {
+        Rough {
+            r,
+            alpha,
+            gauss_norm,
+            frame: [T::one(), T::zero()],
+            alphas: [alpha, alpha],
+        }
+    }
+}
+
+/// Twin of `aniso_alphas`: (α_x, α_y) of a row from its α and the anisotropy parameters.
+pub fn aniso_alphas<T: Real>(alpha: T, p: &Params<T>) -> [T; 2] {
+    if p.alpha_xy[2] > T::lit(0.5) {
+        return [p.alpha_xy[0], p.alpha_xy[1]];
+    }
+    let one = T::one();
+    let a = p.aniso[0].abs();
+    let mut xy = if p.aniso[1] < T::lit(0.5) {
+        [alpha * (one + a), alpha * (one - a)]
+    } else if p.aniso[1] < T::lit(1.5) {
+        let aspect = (one - T::lit(0.9) * a).sqrt();
+        [
+            (alpha / aspect).max(T::lit(1e-3)),
+            (alpha * aspect).max(T::lit(1e-3)),
+        ]
+    } else {
+        let t = alpha * (T::lit(2.0) / (one + (one - a) * (one - a))).sqrt();
+        [t, (one - a) * t]
+    };
+    xy = xy.map(|x| x.max(T::lit(1e-12)));
+    if p.aniso[0] < T::zero() {
+        xy.swap(0, 1);
+    }
+    xy
+}
+
+/// Twin of `aniso_row`: the row's tangent frame (cos, sin of ψ = φ_i − rotation) and (α_x, α_y).
+pub fn aniso_row<T: Real>(cos_phi_i: T, sin_phi_i: T, alpha: T, p: &Params<T>) -> ([T; 2], [T; 2]) {
+    let (cr, sr) = (p.aniso[2], p.aniso[3]);
+    (
+        [
+            cos_phi_i * cr + sin_phi_i * sr,
+            sin_phi_i * cr - cos_phi_i * sr,
+        ],
+        aniso_alphas(alpha, p),
+    )
 }
 
 /// Twin of `distribution`.
 pub fn distribution<T: Real>(k: &VariantKey, g: &Geom<T>, re: &Rough<T>, p: &Params<T>) -> T {
+    if k.aniso {
+        let [c, s] = re.frame;
+        let [ax, ay] = re.alphas;
+        return d_ggx_aniso(
+            c * g.h_x - s * g.h_y,
+            s * g.h_x + c * g.h_y,
+            g.n_dot_h,
+            ax,
+            ay,
+        );
+    }
     match k.ndf {
         Ndf::Gaussian => d_gaussian(g.n_dot_h, g.n_cross_h2, re.alpha, re.gauss_norm),
         Ndf::Beckmann => d_beckmann(g.n_dot_h, g.n_cross_h2, re.alpha),
@@ -101,6 +173,18 @@ pub fn mu_lambda<T: Real>(k: &VariantKey, mu: T, alpha: T) -> T {
 /// Twin of `visibility`.
 pub fn visibility<T: Real>(k: &VariantKey, g: &Geom<T>, re: &Rough<T>) -> T {
     let (nl, nv) = (g.n_dot_l, g.n_dot_v);
+    if k.aniso {
+        let [c, s] = re.frame;
+        let [ax, ay] = re.alphas;
+        let (cv, sv) = (c * g.cos_phi - s * g.sin_phi, s * g.cos_phi + c * g.sin_phi);
+        let ml = mu_lambda_ggx(nl, alpha_projected(c, s, ax, ay));
+        let mv = mu_lambda_ggx(nv, alpha_projected(cv, sv, ax, ay));
+        return if k.geometry == Geometry::SmithSeparable {
+            v_smith_separable(nl, nv, ml, mv)
+        } else {
+            v_smith_correlated(nl, nv, ml, mv)
+        };
+    }
     match k.geometry {
         Geometry::CookTorrance => v_cook_torrance(nl, nv, g.n_dot_h, g.l_dot_h),
         Geometry::SmithSeparable => v_smith_separable(

@@ -29,10 +29,16 @@ pub struct Geom<T> {
     pub one_minus_r_dot_v: T,
     /// sin θi sin θo cos φ.
     pub s_on: T,
+    /// The unit half vector's x in the pair's frame (l at azimuth 0).
+    pub h_x: T,
+    /// Its y.
+    pub h_y: T,
+    /// sin φ.
+    pub sin_phi: T,
 }
 
 /// Twin of `make_geom`.
-pub fn make_geom<T: Real>(cti: T, sti: T, cto: T, sto: T, cphi: T, _sphi: T) -> Geom<T> {
+pub fn make_geom<T: Real>(cti: T, sti: T, cto: T, sto: T, cphi: T, sphi: T) -> Geom<T> {
     let zero = T::zero();
     let ds = sti - sto;
     let t2 = ds * ds + T::lit(2.0) * sti * sto * (T::one() + cphi);
@@ -56,5 +62,8 @@ pub fn make_geom<T: Real>(cti: T, sti: T, cto: T, sto: T, cphi: T, _sphi: T) -> 
         one_minus_r_dot_v: T::lit(0.5) * (t2 + dz * dz),
         r_dot_v: cti * cto - sti * sto * cphi,
         s_on: sti * sto * cphi,
+        h_x: (sti + sto * cphi) * inv,
+        h_y: sto * sphi * inv,
+        sin_phi: sphi,
     }
 }

@@ -20,6 +20,13 @@ pub fn d_beckmann<T: Real>(n_dot_h: T, n_cross_h2: T, alpha: T) -> T {
     (-x).exp() * T::FRAC_1_PI() / (a * c2 * c2)
 }
 
+/// Twin of `d_ggx_aniso` (Walter et al. 2007 eq. 33 with α_x, α_y; Heitz 2014 eq. 85).
+pub fn d_ggx_aniso<T: Real>(h_x: T, h_y: T, n_dot_h: T, ax: T, ay: T) -> T {
+    let (u, w) = (h_x / ax, h_y / ay);
+    let s = T::one() / (u * u + w * w + n_dot_h * n_dot_h);
+    T::FRAC_1_PI() / (ax * ay) * s * s
+}
+
 /// Twin of `d_berry` (Burley 2012 appendix B.2, GTR with γ = 1).
 pub fn d_berry<T: Real>(n_dot_h: T, n_cross_h2: T, alpha: T) -> T {
     let a = alpha * alpha;

@@ -20,6 +20,11 @@ pub fn mu_lambda_beckmann<T: Real>(mu: T, alpha: T) -> T {
     T::lit(0.5) * (alpha * s * (-c * c).exp() / T::PI().sqrt() - mu * erfc_(c))
 }
 
+/// Twin of `alpha_projected` (Heitz 2014 eq. 86).
+pub fn alpha_projected<T: Real>(c: T, s: T, ax: T, ay: T) -> T {
+    (c * c * ax * ax + s * s * ay * ay).sqrt()
+}
+
 /// Twin of `v_smith_correlated` (Heitz 2014 eq. 99).
 pub fn v_smith_correlated<T: Real>(n_dot_l: T, n_dot_v: T, ml: T, mv: T) -> T {
     T::lit(0.25) / (n_dot_l * n_dot_v + n_dot_v * ml + n_dot_l * mv)

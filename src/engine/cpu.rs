@@ -74,16 +74,35 @@ fn eval_cpu_fill<T: Real>(
     }
     let key = &m.key();
     let params: Params<T> = Params::from_gpu(&m.params());
+    // φ_i's (cos, sin) pairs follow φ's table on a grid (row .w = 1 + the index); points: φ_i = 0.
+    let o_phi_i = match layout {
+        Layout::Grid { ni, no, np } => Some(2 * (ni + no + np)),
+        Layout::Points(_) => None,
+    };
     let rough: Vec<Rough<T>> = rough_table
         .iter()
-        .map(|r| Rough {
-            r: T::from_f32(r[0]),
-            alpha: T::from_f32(r[1]),
-            gauss_norm: if std::mem::size_of::<T>() == 8 {
-                T::lit(crate::cpu::ndf::gaussian_norm(f64::from(r[1])))
-            } else {
-                T::from_f32(r[2])
-            },
+        .map(|r| {
+            let alpha = T::from_f32(r[1]);
+            let mut re = Rough::iso(
+                T::from_f32(r[0]),
+                alpha,
+                if std::mem::size_of::<T>() == 8 {
+                    T::lit(crate::cpu::ndf::gaussian_norm(f64::from(r[1])))
+                } else {
+                    T::from_f32(r[2])
+                },
+            );
+            if key.aniso {
+                let (c, s) = match o_phi_i {
+                    Some(o) if r[3] >= 0.5 => {
+                        let at = o + 2 * (r[3] as usize - 1);
+                        (T::lit(table[at]), T::lit(table[at + 1]))
+                    }
+                    _ => (T::one(), T::zero()),
+                };
+                (re.frame, re.alphas) = crate::cpu::brdf::aniso_row(c, s, alpha, &params);
+            }
+            re
         })
         .collect();
     let t = |i: usize| T::lit(table[i]);

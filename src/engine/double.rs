@@ -120,7 +120,12 @@ impl Evaluator {
                 .iter()
                 .map(|r| {
                     let a = f64::from(r[1]);
-                    [f64::from(r[0]), a, crate::cpu::ndf::gaussian_norm(a), 0.0]
+                    [
+                        f64::from(r[0]),
+                        a,
+                        crate::cpu::ndf::gaussian_norm(a),
+                        f64::from(r[3]),
+                    ]
                 })
                 .collect();
             g.upload(bytemuck::cast_slice(&r64), "roughness table")?

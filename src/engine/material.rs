@@ -41,6 +41,29 @@ impl Material {
     /// for other variants). An error when the variant needs a table and none is given.
     pub fn with_table(model: &Model, table: Option<Arc<LutView>>) -> Result<Material> {
         let key = model.variant_key();
+        let p = &model.params;
+        if p.alpha_x.is_some() != p.alpha_y.is_some() {
+            return Err(Error::invalid(
+                "alpha_x and alpha_y are given together (both axes of the anisotropic GGX)",
+            ));
+        }
+        if (p.anisotropy != 0.0 || p.alpha_x.is_some()) && !key.aniso {
+            return Err(Error::invalid(format!(
+                "model {}: anisotropy and alpha_x/alpha_y apply to the GGX microfacet lobe (d=ggx)",
+                model.name
+            )));
+        }
+        if key.aniso
+            && (!matches!(
+                key.geometry,
+                crate::model::Geometry::SmithSeparable | crate::model::Geometry::SmithCorrelated
+            ) || key.ms != MultiScatter::None)
+        {
+            return Err(Error::invalid(format!(
+                "model {}: anisotropic GGX takes g=smith-separable or g=smith-correlated (Λ at the projected roughness) and no ms=",
+                model.name
+            )));
+        }
         if key.ms != MultiScatter::None && table.is_none() {
             return Err(Error::invalid(format!(
                 "model {} uses ms={} and needs its albedo table: prepare it with Evaluator::prepare",

@@ -40,6 +40,16 @@ pub struct Params {
     pub blinn_norm: f64,
     /// The sampler whose density `--term pdf` outputs (`analysis::chi2::Sampler` ids).
     pub sampler: f64,
+    /// Anisotropy A in [-1, 1] of GGX (`aniso_map` turns it and the grid's α into α_x, α_y).
+    pub anisotropy: f64,
+    /// How A maps to (α_x, α_y): 0 Kulla & Conty / Filament, 1 Burley (Disney), 2 OpenPBR.
+    pub aniso_map: f64,
+    /// The tangent's rotation from the surface X axis, degrees.
+    pub tangent_rotation: f64,
+    /// α along the tangent, given directly (with `alpha_y`: overrides the roughness axis' α).
+    pub alpha_x: Option<f64>,
+    /// α along the bitangent, given directly.
+    pub alpha_y: Option<f64>,
 }
 
 impl Default for Params {
@@ -59,9 +69,17 @@ impl Default for Params {
             specular: [1.0, 1.0, 1.0],
             blinn_norm: 0.0,
             sampler: 2.0,
+            anisotropy: 0.0,
+            aniso_map: 0.0,
+            tangent_rotation: 0.0,
+            alpha_x: None,
+            alpha_y: None,
         }
     }
 }
+
+/// What `aniso_map` names (docs/anisotropy.md).
+pub const ANISO_MAPS: [&str; 3] = ["kulla", "burley", "openpbr"];
 
 /// One parameter's name, shape, range and meaning, for `vkbrdf models` and validation.
 #[derive(Clone, Copy, Debug, Serialize)]
@@ -206,6 +224,51 @@ pub const PARAMS: &[ParamSpec] = &[
         choice: true,
         help: "sampler of --term pdf: 0 cosine, 1 ggx-ndf, 2 ggx-vndf (default), 3 beckmann-ndf, 4 ggx-caps, 5 ggx-bounded, 6 beckmann-vndf",
     },
+    ParamSpec {
+        name: "anisotropy",
+        channels: 1,
+        min: -1.0,
+        max: 1.0,
+        min_exclusive: false,
+        choice: false,
+        help: "GGX anisotropy A (default 0); -A swaps alpha_x and alpha_y",
+    },
+    ParamSpec {
+        name: "aniso_map",
+        channels: 1,
+        min: 0.0,
+        max: 2.0,
+        min_exclusive: false,
+        choice: true,
+        help: "A -> (alpha_x, alpha_y): 0 kulla (alpha(1+A), alpha(1-A)), 1 burley (aspect sqrt(1-0.9A)), 2 openpbr",
+    },
+    ParamSpec {
+        name: "tangent_rotation",
+        channels: 1,
+        min: -360.0,
+        max: 360.0,
+        min_exclusive: false,
+        choice: false,
+        help: "tangent rotation from the surface X axis, degrees (default 0)",
+    },
+    ParamSpec {
+        name: "alpha_x",
+        channels: 1,
+        min: 0.0,
+        max: 1.0,
+        min_exclusive: true,
+        choice: false,
+        help: "GGX alpha along the tangent, given directly (with alpha_y; overrides the roughness axis)",
+    },
+    ParamSpec {
+        name: "alpha_y",
+        channels: 1,
+        min: 0.0,
+        max: 1.0,
+        min_exclusive: true,
+        choice: false,
+        help: "GGX alpha along the bitangent, given directly (with alpha_x)",
+    },
 ];
 
 /// A complete BRDF: one term per role plus its numbers.
@@ -334,6 +397,8 @@ pub struct VariantKey {
     pub ms: MultiScatter,
     /// Full BRDF or one term.
     pub output: Output,
+    /// Anisotropic GGX (α_x ≠ α_y somewhere, or a tangent frame that matters).
+    pub aniso: bool,
 }
 
 impl std::fmt::Display for VariantKey {
@@ -348,6 +413,9 @@ impl std::fmt::Display for VariantKey {
         }
         if self.output != Output::Brdf {
             write!(f, ",term={}", self.output)?;
+        }
+        if self.aniso {
+            f.write_str(",aniso")?;
         }
         Ok(())
     }
@@ -365,6 +433,7 @@ impl VariantKey {
         d.extend(terms::defines(self.weighting));
         d.extend(terms::defines(self.ms));
         d.extend(terms::defines(self.output));
+        d.push(("ANISO", u8::from(self.aniso).to_string()));
         d
     }
 
@@ -420,6 +489,10 @@ pub struct GpuParams {
     pub blinn_norm: f32,
     /// The sampler of `--term pdf` (0..=6).
     pub sampler_id: f32,
+    /// Anisotropy: (A, the map id, cos, sin of the tangent rotation).
+    pub aniso: [f32; 4],
+    /// (α_x, α_y, 1 when given directly else 0, pad).
+    pub alpha_xy: [f32; 4],
 }
 
 fn rgb4(v: [f64; 3]) -> [f32; 4] {
@@ -709,6 +782,11 @@ impl Model {
             "specular" => p.specular = rgb(),
             "blinn_norm" => p.blinn_norm = vals[0],
             "sampler" => p.sampler = vals[0],
+            "anisotropy" => p.anisotropy = vals[0],
+            "aniso_map" => p.aniso_map = vals[0],
+            "tangent_rotation" => p.tangent_rotation = vals[0],
+            "alpha_x" => p.alpha_x = Some(vals[0]),
+            "alpha_y" => p.alpha_y = Some(vals[0]),
             _ => unreachable!("every PARAMS entry is matched"),
         }
         Ok(())
@@ -746,6 +824,12 @@ impl Model {
             weighting: self.weighting,
             ms: if micro { self.ms } else { MultiScatter::None },
             output: Output::Brdf,
+            // Compiled in only where it changes a value: A = 0 without α_x, α_y is the isotropic
+            // code, bit for bit.
+            aniso: micro
+                && self.ndf == Ndf::Ggx
+                && (self.params.anisotropy != 0.0
+                    || (self.params.alpha_x.is_some() && self.params.alpha_y.is_some())),
         }
     }
 
@@ -772,6 +856,14 @@ impl Model {
             oren_nayar_l2: p.oren_nayar_l2 as f32,
             blinn_norm: p.blinn_norm as f32,
             sampler_id: p.sampler as f32,
+            aniso: {
+                let (s, c) = p.tangent_rotation.to_radians().sin_cos();
+                [p.anisotropy as f32, p.aniso_map as f32, c as f32, s as f32]
+            },
+            alpha_xy: match (p.alpha_x, p.alpha_y) {
+                (Some(x), Some(y)) => [x as f32, y as f32, 1.0, 0.0],
+                _ => [0.0; 4],
+            },
         }
     }
 

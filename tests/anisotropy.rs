@@ -1,0 +1,135 @@
+//! Anisotropic GGX (α_x ≠ α_y): parity with φ_i, A = 0 is the isotropic code, −A is a 90° turn of
+//! the tangent, and the (α_x, α_y) maps.
+
+mod common;
+
+use vkbrdf::Model;
+use vkbrdf::cpu::brdf::{Params, aniso_alphas};
+use vkbrdf::grid::Axis;
+
+fn phi_i_grid(phi_i: &str, alphas: &[f64]) -> vkbrdf::Grid {
+    common::grid("0:90:19", "0:90:19", "0:360:37", alphas)
+        .with_phi_i(Axis::parse("phi-i", phi_i, false, (0.0, 360.0)).unwrap())
+        .unwrap()
+}
+
+fn model(sets: &[(&str, f64)]) -> Model {
+    let mut m = Model::parse("d=ggx,g=smith-correlated,f=schlick").unwrap();
+    for (k, v) in sets {
+        m.set(k, &[*v]).unwrap();
+    }
+    m
+}
+
+#[test]
+fn parity_with_phi_i_on_the_hard_grid() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    for g in ["smith-correlated", "smith-separable"] {
+        let mut m = Model::parse(&format!("d=ggx,g={g},f=schlick")).unwrap();
+        m.set("anisotropy", &[0.7]).unwrap();
+        let grid = phi_i_grid("0:180:7", &[1e-4, 0.01, 0.1, 0.5, 1.0]);
+        let rep = vkbrdf::analysis::parity::run(ev, &ev.prepare(&m).unwrap(), &grid).unwrap();
+        assert!(
+            rep.pass && rep.max_rel_err <= 1e-5,
+            "{g}: {:e}",
+            rep.max_rel_err
+        );
+    }
+}
+
+#[test]
+fn zero_anisotropy_is_the_isotropic_code_and_phi_i_does_not_matter() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let iso = model(&[]);
+    let zero = model(&[("anisotropy", 0.0), ("tangent_rotation", 30.0)]);
+    assert_eq!(iso.variant_key(), zero.variant_key());
+    let g = phi_i_grid("0:90:4", &[0.3]);
+    let a = ev.eval(&ev.prepare(&iso).unwrap(), &g).unwrap().values;
+    let b = ev.eval(&ev.prepare(&zero).unwrap(), &g).unwrap().values;
+    assert_eq!(a, b);
+    let per = g.dirs() * 3;
+    assert!((1..4).all(|k| a[k * per..(k + 1) * per] == a[..per]));
+}
+
+#[test]
+fn a_sign_flip_of_the_anisotropy_is_a_quarter_turn_of_the_tangent() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    for map in [0.0, 1.0, 2.0] {
+        let plus = model(&[("anisotropy", 0.6), ("aniso_map", map)]);
+        let minus = model(&[("anisotropy", -0.6), ("aniso_map", map)]);
+        let a = ev
+            .eval(&ev.prepare(&plus).unwrap(), &phi_i_grid("0:60:3", &[0.3]))
+            .unwrap()
+            .values;
+        let b = ev
+            .eval(
+                &ev.prepare(&minus).unwrap(),
+                &phi_i_grid("90:150:3", &[0.3]),
+            )
+            .unwrap()
+            .values;
+        let peak = a.iter().fold(0f32, |m, &x| m.max(x));
+        let worst = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| (x - y).abs() / x.abs().max(1e-6 * peak))
+            .fold(0f32, f32::max);
+        assert!(worst < 1e-5, "map {map}: {worst:e}");
+        assert!(
+            a != ev
+                .eval(&ev.prepare(&plus).unwrap(), &phi_i_grid("90:150:3", &[0.3]))
+                .unwrap()
+                .values
+        );
+    }
+}
+
+#[test]
+fn the_maps_give_the_documented_axes() {
+    let mut m = model(&[("anisotropy", 0.5)]);
+    let p = |m: &Model| Params::<f64>::from_gpu(&m.gpu_params());
+    let close = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).abs() < 1e-6 && (a[1] - b[1]).abs() < 1e-6;
+    assert!(close(aniso_alphas(0.2, &p(&m)), [0.3, 0.1]));
+    m.set("aniso_map", &[1.0]).unwrap();
+    let aspect = (1.0f64 - 0.45).sqrt();
+    assert!(close(
+        aniso_alphas(0.2, &p(&m)),
+        [0.2 / aspect, 0.2 * aspect]
+    ));
+    m.set("aniso_map", &[2.0]).unwrap();
+    let t = 0.2 * (2.0f64 / 1.25).sqrt();
+    assert!(close(aniso_alphas(0.2, &p(&m)), [t, 0.5 * t]));
+    m.set("alpha_x", &[0.05]).unwrap();
+    m.set("alpha_y", &[0.4]).unwrap();
+    assert!(close(aniso_alphas(0.2, &p(&m)), [0.05, 0.4]));
+    // One axis alone, or anisotropy on a lobe that has none, is refused.
+    let mut one = model(&[]);
+    one.set("alpha_x", &[0.1]).unwrap();
+    assert!(vkbrdf::Material::new(&one).is_err());
+    let mut beck = Model::parse("d=beckmann").unwrap();
+    beck.set("anisotropy", &[0.5]).unwrap();
+    assert!(vkbrdf::Material::new(&beck).is_err());
+    let mut ct = Model::parse("d=ggx,g=cook-torrance").unwrap();
+    ct.set("anisotropy", &[0.5]).unwrap();
+    assert!(vkbrdf::Material::new(&ct).is_err());
+}
+
+#[test]
+fn the_f64_build_on_the_device_equals_the_twin_with_phi_i() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let m = model(&[("anisotropy", -0.8), ("tangent_rotation", 20.0)]);
+    let g = phi_i_grid("0:180:5", &[1e-3, 0.2, 1.0]);
+    let mat = ev.prepare(&m).unwrap();
+    let gpu = ev.eval_f64(&mat, &g).unwrap().values;
+    let cpu: Vec<f64> = vkbrdf::try_eval_cpu(&mat, &g, &vkbrdf::rounded_dirs(&g)).unwrap();
+    let e = vkbrdf::analysis::parity::max_rel(&gpu, &cpu, g.dirs(), g.rows());
+    assert!(e <= 1e-12, "{e:e}");
+}
