@@ -213,6 +213,18 @@ pub const TERMS: &[ProbeTerm] = &[
         family: "sample",
         tolerance: 1e-5,
     },
+    ProbeTerm {
+        id: 31,
+        name: "d_ggx_aniso",
+        family: "ndf",
+        tolerance: 1e-5,
+    },
+    ProbeTerm {
+        id: 32,
+        name: "alpha_projected",
+        family: "visibility",
+        tolerance: 1e-5,
+    },
 ];
 
 const ALPHAS: &[f64] = &[1e-4, 1e-3, 0.01, 0.05, 0.1, 0.25, 0.5, 0.75, 1.0];
@@ -232,7 +244,13 @@ fn angles(n: usize) -> Vec<(f64, f64)> {
 pub fn inputs(t: &ProbeTerm) -> Vec<Vec<[f64; 8]>> {
     let th = angles(48);
     let mut groups = Vec::new();
-    match t.family {
+    // The anisotropic terms take their own inputs (tangent-frame half vectors, azimuths).
+    let family = if matches!(t.id, 31 | 32) {
+        "aniso"
+    } else {
+        t.family
+    };
+    match family {
         "ndf" => {
             let gammas: &[f64] = if t.id == 4 {
                 &[0.5, 1.0, 1.5, 2.0, 3.0, 10.0]
@@ -334,6 +352,33 @@ pub fn inputs(t: &ProbeTerm) -> Vec<Vec<[f64; 8]>> {
                 groups.push(grp);
             }
         }
+        "aniso" => {
+            // Half vectors (or, for the projected roughness, azimuths) from the peak outwards in
+            // four azimuths, for axis pairs from strongly anisotropic to isotropic.
+            let r = |x: f64| f64::from(x as f32);
+            for &(ax, ay) in &[
+                (1e-3f64, 0.1f64),
+                (0.05, 0.5),
+                (0.3, 0.3),
+                (1.0, 0.01),
+                (0.2, 0.05),
+            ] {
+                let mut grp = Vec::new();
+                for k in 0..=80 {
+                    let th = (ax.max(ay) * 4.0).min(1.5) * f64::from(k) / 80.0;
+                    for &ph in &[0.0f64, 0.7, std::f64::consts::FRAC_PI_2, 2.5] {
+                        let (c, s) = (ph.cos(), ph.sin());
+                        if t.id == 31 {
+                            let h = [th.sin() * c, th.sin() * s, th.cos()];
+                            grp.push([r(h[0]), r(h[1]), r(h[2]), ax, ay, 0.0, 0.0, 0.0]);
+                        } else {
+                            grp.push([r(c), r(s), ax, ay, 0.0, 0.0, 0.0, 0.0]);
+                        }
+                    }
+                }
+                groups.push(grp);
+            }
+        }
         "sample" => {
             // The densities at a view direction v and a half vector h from the peak outwards, with
             // the reflected direction's cosine: [n·l, n·h, |n×h|², v·h, α, n·v].
@@ -407,6 +452,8 @@ pub fn cpu_term(id: u32, a: &[f64; 8]) -> [f64; 3] {
         28 => s(sample::pdf_ggx_vndf(a[5], a[1], a[2], a[4])),
         29 => s(sample::pdf_beckmann_vndf(a[5], a[1], a[2], a[4])),
         30 => s(sample::pdf_ggx_bounded(a[5], a[6], a[1], a[2], a[4], a[7])),
+        31 => s(ndf::d_ggx_aniso(a[0], a[1], a[2], a[3], a[4])),
+        32 => s(visibility::alpha_projected(a[0], a[1], a[2], a[3])),
         4 => s(ndf::d_gtr(a[0], a[1], a[2], a[3])),
         5 => s(visibility::v_cook_torrance(a[0], a[1], a[2], a[3])),
         6 => s(visibility::v_smith_separable(
