@@ -133,3 +133,38 @@ fn the_f64_build_on_the_device_equals_the_twin_with_phi_i() {
     let e = vkbrdf::analysis::parity::max_rel(&gpu, &cpu, g.dirs(), g.rows());
     assert!(e <= 1e-12, "{e:e}");
 }
+
+/// The weak white furnace (Heitz 2014 eq. 23): G1(ω_o) ∫ D(m) max(0, ω_o·m) dm = cos θ_o for the
+/// anisotropic D and the Λ at the projected roughness, in f64 on the twin. In slope space scaled
+/// by (α_x, α_y) the radial integral is closed-form, so only the azimuth is summed numerically.
+#[test]
+fn the_weak_white_furnace_holds_for_strong_anisotropy() {
+    use vkbrdf::cpu::visibility::{alpha_projected, mu_lambda_ggx};
+    for ratio in [1.0f64, 4.0, 16.0] {
+        let (ax, ay) = (0.8, 0.8 / ratio);
+        for (th, ph) in [(0.3f64, 0.2f64), (1.0, 1.1), (1.4, 2.5), (1.5, -0.7)] {
+            let o = [th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()];
+            let n = 200_000;
+            let mut integral = 0.0;
+            for k in 0..n {
+                let phi = std::f64::consts::TAU * (k as f64 + 0.5) / n as f64;
+                let b = o[0] * ax * phi.cos() + o[1] * ay * phi.sin();
+                integral += if b <= 0.0 {
+                    o[2] / 2.0 - b * std::f64::consts::FRAC_PI_4
+                } else {
+                    let t0 = (o[2] / b).atan();
+                    o[2] * t0.sin().powi(2) / 2.0 - b * (t0 / 2.0 - (2.0 * t0).sin() / 4.0)
+                };
+            }
+            integral *= std::f64::consts::TAU / n as f64 / std::f64::consts::PI;
+            let a0 = alpha_projected(ph.cos(), ph.sin(), ax, ay);
+            let g1 = o[2] / (o[2] + mu_lambda_ggx(o[2], a0));
+            let got = g1 * integral;
+            assert!(
+                (got - o[2]).abs() <= 1e-4 * o[2],
+                "ratio {ratio}, θ {th}, φ {ph}: {got} vs cos θ {}",
+                o[2]
+            );
+        }
+    }
+}
