@@ -39,7 +39,7 @@ pub struct CostRow {
 }
 
 fn errors(v: &[f32], reference: &[f64], grid: &Grid) -> (f64, f64) {
-    let (dirs, roughs) = (grid.dirs(), grid.roughness.len());
+    let (dirs, roughs) = (grid.dirs(), grid.rows());
     let fl = floors(reference, dirs, roughs);
     let (mut max, mut s2) = (0.0f64, 0.0f64);
     for (i, (&a, &b)) in v.iter().zip(reference).enumerate() {
@@ -110,14 +110,7 @@ pub fn file_rows(ev: &Evaluator, m: &Material, grid: &Grid, reps: usize) -> Resu
         t64.push(ev.eval_f64(m, grid)?.kernel_s);
     }
     let (t, v) = timed_set(ev, &[(&Kernel::default(), m)], grid, reps)?.remove(0);
-    let (dirs, roughs) = (grid.dirs(), grid.rows());
-    let fl = floors(&reference.values, dirs, roughs);
-    let (mut max, mut s2) = (0.0f64, 0.0f64);
-    for (i, (&a, &b)) in v.iter().zip(&reference.values).enumerate() {
-        let r = (f64::from(a) - b).abs() / b.abs().max(fl[i / (dirs * 3)]);
-        max = max.max(r);
-        s2 += r * r;
-    }
+    let (max, rms) = errors(&v, &reference.values, grid);
     let counted = counted(&Kernel::default(), m, grid)?;
     let t64 = median(&t64);
     Ok(vec![
@@ -125,7 +118,7 @@ pub fn file_rows(ev: &Evaluator, m: &Material, grid: &Grid, reps: usize) -> Resu
             axis: "precision".into(),
             config: format!("{} gpu f32", m.label()),
             max_rel_err: max,
-            rms_rel_err: (s2 / v.len().max(1) as f64).sqrt(),
+            rms_rel_err: rms,
             time_s: t,
             per_s: n / t,
             flops: counted.0,

@@ -11,7 +11,7 @@
 
 use serde::Serialize;
 
-use crate::analysis::parity::REL_FLOOR;
+use crate::analysis::parity::{REL_FLOOR, floors};
 use crate::grid::Grid;
 
 /// One of the worst points.
@@ -73,15 +73,7 @@ pub fn distance(grid: &Grid, a_name: &str, b_name: &str, a: &[f64], b: &[f64]) -
         grid.phi.values(),
     );
     let (no, np) = (grid.theta_o.count, grid.phi.count);
-    let mut floors = Vec::with_capacity(rows);
-    for j in 0..rows {
-        let s = &b[j * dirs * 3..(j + 1) * dirs * 3];
-        let m = s
-            .iter()
-            .filter(|x| x.is_finite())
-            .fold(0.0f64, |m, &x| m.max(x.abs()));
-        floors.push((REL_FLOOR * m).max(f64::MIN_POSITIVE));
-    }
+    let floors = floors(b, dirs, rows);
     let (mut max_rel, mut s2, mut max_abs, mut ngan, mut low) = (0.0f64, 0.0, 0.0f64, 0.0, 0.0);
     let (mut n, mut skipped) = (0usize, 0usize);
     let mut scored: Vec<(f64, usize)> = Vec::new();

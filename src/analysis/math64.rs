@@ -6,6 +6,7 @@
 
 use serde::Serialize;
 
+use crate::analysis::stats::SplitMix64;
 use crate::engine::{Evaluator, groups_for};
 use crate::error::Result;
 use crate::kernels::{MATH64, ProbePush};
@@ -112,33 +113,6 @@ pub fn ulp_distance64(a: f64, b: f64) -> u64 {
     (o(a) - o(b)).unsigned_abs().min(u64::MAX as u128) as u64
 }
 
-/// splitmix64: a small, well-mixed generator, so the samples are reproducible from the seed.
-struct Mix(u64);
-
-impl Mix {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Any double, NaN aside: a uniform bit pattern.
-    fn any(&mut self) -> f64 {
-        loop {
-            let x = f64::from_bits(self.next());
-            if !x.is_nan() {
-                return x;
-            }
-        }
-    }
-}
-
 /// The edge arguments every function is measured at.
 pub fn edges() -> Vec<f64> {
     let mut v = vec![
@@ -183,7 +157,7 @@ pub fn edges() -> Vec<f64> {
 /// The arguments (x, y) measured for `f`: `n` random ones plus the edges (for a binary function,
 /// every pair of edges too).
 pub fn arguments(f: &Function, n: usize, seed: u64) -> Vec<(f64, f64)> {
-    let mut rng = Mix(seed ^ (u64::from(f.id) << 32));
+    let mut rng = SplitMix64(seed ^ (u64::from(f.id) << 32));
     let e = edges();
     let mut args: Vec<(f64, f64)> = if f.binary {
         e.iter()
@@ -194,7 +168,7 @@ pub fn arguments(f: &Function, n: usize, seed: u64) -> Vec<(f64, f64)> {
     };
     let (lo, hi) = f.range;
     for k in 0..n {
-        let draw = |rng: &mut Mix, k: usize| match k % 4 {
+        let draw = |rng: &mut SplitMix64, k: usize| match k % 4 {
             0 | 1 => lo + (hi - lo) * rng.unit(),
             2 => rng.any(),
             // Magnitudes log-uniform over the whole exponent range, either sign.

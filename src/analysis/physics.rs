@@ -458,15 +458,10 @@ pub fn albedo_cosine(
 
 /// A replica's Cranley–Patterson shift in [0, 1)², from splitmix64 of (seed, replica).
 fn shift(seed: u32, replica: u32) -> (f64, f64) {
-    let mut z = (u64::from(seed) << 32 | u64::from(replica)).wrapping_add(0x9e37_79b9_7f4a_7c15);
-    let mut next = || {
-        z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut x = z;
-        x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((x ^ (x >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    };
-    (next(), next())
+    let mut g = super::stats::SplitMix64(
+        (u64::from(seed) << 32 | u64::from(replica)).wrapping_add(0x9e37_79b9_7f4a_7c15),
+    );
+    (g.unit(), g.unit())
 }
 
 /// CPU f64 values of a grid (for tests that need the reference next to a check).

@@ -8,7 +8,7 @@ use clap::Args;
 
 use vkbrdf::model::PRESETS;
 
-use super::{DeviceArgs, GridArgs, GridDefaults, ReportArgs, build_model, check_outputs};
+use super::{DeviceArgs, GridArgs, GridDefaults, ReportArgs, check_outputs};
 
 /// The bench grid: 90 × 90 × 180 × 16 = 23.3M points.
 const BENCH_GRID: GridDefaults = GridDefaults {
@@ -57,27 +57,24 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode> {
     } else {
         a.models.clone()
     };
+    // A user file's roughness axis is its swept parameter (`--sweep`); the catalogue's stays the
+    // grid's.
     let ms = specs
         .iter()
-        .map(|s| build_model(s, &a.set))
+        .map(|s| {
+            let margs = super::ModelArgs {
+                model: s.clone(),
+                set: a.set.clone(),
+                sweep: a
+                    .sweep
+                    .clone()
+                    .filter(|_| vkbrdf::io::brdf::is_file_spec(s)),
+            };
+            let m = margs.build()?;
+            let grid = margs.fit_grid(&m, g.clone())?;
+            Ok((m, grid))
+        })
         .collect::<Result<Vec<_>>>()?;
-    // A user file's roughness axis is its swept parameter; the catalogue's stays the grid's.
-    let fit = |m: &vkbrdf::Model| -> Result<(vkbrdf::Model, vkbrdf::Grid)> {
-        if !m.is_user() {
-            return Ok((m.clone(), g.clone()));
-        }
-        let margs = super::ModelArgs {
-            model: m.name.clone(),
-            set: Vec::new(),
-            sweep: a.sweep.clone(),
-        };
-        let mut m = m.clone();
-        if let Some(s) = &a.sweep {
-            m.sweep(s.split_once('=').map_or(s.as_str(), |x| x.0).trim())?;
-        }
-        let grid = margs.fit_grid(&m, g.clone())?;
-        Ok((m, grid))
-    };
     let runs = a.runs;
     let ev = a.d.open()?;
     let roof = vkbrdf::analysis::bench::roofline(&ev)?;
@@ -106,9 +103,8 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode> {
         "fraction"
     );
     let mut reps = Vec::new();
-    for m in &ms {
-        let (m, mg) = fit(m)?;
-        let r = vkbrdf::analysis::bench::bench(&ev, &ev.prepare(&m)?, &mg, runs, roof)?;
+    for (m, mg) in &ms {
+        let r = vkbrdf::analysis::bench::bench(&ev, &ev.prepare(m)?, mg, runs, roof)?;
         say!(
             "{:<20} {:>12.3e} {:>12.3e} {:>12.3e} {:>12.3e} {:>12.3e} {:>7} {:>12.3e} {:>9.3}",
             r.model,

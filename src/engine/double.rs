@@ -6,7 +6,7 @@ use super::plan::{ChunkOrder, plan_chunks};
 use super::{Evaluator, Layout, Material};
 use crate::error::{Error, Result};
 use crate::grid::Grid;
-use crate::kernels::{CATALOGUE64, EvalPush, USER};
+use crate::kernels::{CATALOGUE64, USER};
 use crate::shader::user::Precision;
 use crate::vk::BufferUse;
 
@@ -146,10 +146,6 @@ impl Evaluator {
             Some(g.upload(table.bytes(0, table.len()), "direction tables")?)
         };
         let dirs = layout.dirs();
-        let counts = match layout {
-            Layout::Grid { ni, no, np } => [ni, no, np],
-            Layout::Points(p) => [p, 1, 1],
-        };
         // Half the f32 path's budget: twice the bytes per value.
         let chunks = plan_chunks(
             dirs,
@@ -186,16 +182,7 @@ impl Evaluator {
                 c.dirs.div_ceil(per_invocation),
                 self.device().max_workgroup_count_x,
             );
-            let push = EvalPush {
-                dir_offset: if points { 0 } else { c.dir0 as u32 },
-                dir_count: c.dirs as u32,
-                rough_offset: c.rough0 as u32,
-                rough_count: c.roughs as u32,
-                n_ti: counts[0] as u32,
-                n_to: counts[1] as u32,
-                n_phi: counts[2] as u32,
-                row_invocations: row,
-            };
+            let push = layout.push(c, row);
             let binds: &[&crate::vk::Buffer] = if user {
                 &[&params, tbuf, &rows, &out, &lut]
             } else {

@@ -92,14 +92,14 @@ impl Material {
 
     /// The same material evaluating one term alone; an error when the model has no such term.
     pub fn with_output(&self, output: Output) -> Result<Material> {
-        if self.is_user() && output == Output::Brdf {
-            return Ok(self.clone());
-        }
         if self.is_user() {
-            return Err(Error::invalid(format!(
-                "{}: a user file is one BRDF() function: its terms cannot be evaluated alone",
-                self.model.name
-            )));
+            return match output {
+                Output::Brdf => Ok(self.clone()),
+                _ => Err(Error::invalid(format!(
+                    "{}: a user file is one BRDF() function: its terms cannot be evaluated alone",
+                    self.model.name
+                ))),
+            };
         }
         let mut m = self.clone();
         m.key = m.key.with_output(output)?;

@@ -225,6 +225,34 @@ impl Layout {
         }
     }
 
+    /// (θi, θo, φ) counts as the push block carries them (a point list is one axis).
+    pub fn counts(&self) -> [usize; 3] {
+        match *self {
+            Layout::Grid { ni, no, np } => [ni, no, np],
+            Layout::Points(p) => [p, 1, 1],
+        }
+    }
+
+    /// The push block of chunk `c` with `row` invocations per workgroup row; a point chunk's
+    /// table starts at its first pair (it is uploaded chunk by chunk).
+    pub(crate) fn push(&self, c: &Chunk, row: u32) -> crate::kernels::EvalPush {
+        let n = self.counts();
+        crate::kernels::EvalPush {
+            dir_offset: if matches!(self, Layout::Points(_)) {
+                0
+            } else {
+                c.dir0 as u32
+            },
+            dir_count: c.dirs as u32,
+            rough_offset: c.rough0 as u32,
+            rough_count: c.roughs as u32,
+            n_ti: n[0] as u32,
+            n_to: n[1] as u32,
+            n_phi: n[2] as u32,
+            row_invocations: row,
+        }
+    }
+
     /// The separable layout of a grid's direction tables.
     pub fn of(grid: &Grid) -> Layout {
         Layout::Grid {

@@ -41,14 +41,6 @@ impl Request<'_> {
     fn points(&self) -> bool {
         matches!(self.layout, Layout::Points(_))
     }
-
-    /// (θi, θo, φ) counts as the push block carries them (a point list is one axis).
-    fn counts(&self) -> [usize; 3] {
-        match self.layout {
-            Layout::Grid { ni, no, np } => [ni, no, np],
-            Layout::Points(p) => [p, 1, 1],
-        }
-    }
 }
 
 /// The pipeline and the tuning it was compiled with.
@@ -324,19 +316,9 @@ impl Evaluator {
         }
     }
 
-    /// The push block of a chunk; a point chunk's table starts at its first pair.
+    /// The push block of a chunk.
     fn push_for(req: &Request<'_>, c: &Chunk, row: u32) -> EvalPush {
-        let n = req.counts();
-        EvalPush {
-            dir_offset: if req.points() { 0 } else { c.dir0 as u32 },
-            dir_count: c.dirs as u32,
-            rough_offset: c.rough0 as u32,
-            rough_count: c.roughs as u32,
-            n_ti: n[0] as u32,
-            n_to: n[1] as u32,
-            n_phi: n[2] as u32,
-            row_invocations: row,
-        }
+        req.layout.push(c, row)
     }
 
     fn groups_of(&self, c: &Chunk) -> ([u32; 3], u32) {

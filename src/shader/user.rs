@@ -339,48 +339,7 @@ pub fn translate(brdf: &UserBrdf, sweep: Option<usize>, prec: Precision) -> Resu
     renamed.sort();
     renamed.dedup();
     let f64 = prec == Precision::F64;
-    let mut body = String::with_capacity(brdf.shader.len() * 2);
-    let mut prev_sig: Option<&Tok> = None;
-    let mut skip_line = false;
-    for t in &toks {
-        if skip_line {
-            // A `#version` line is the kernel's; its newline is kept for the line count.
-            if t.kind == Kind::Space && t.text.contains('\n') {
-                skip_line = false;
-                body.push_str(&t.text[t.text.find('\n').unwrap_or(0)..]);
-            }
-            continue;
-        }
-        let after_dot = prev_sig.is_some_and(|p| p.text == ".");
-        match t.kind {
-            Kind::Ident if t.text == "version" && prev_sig.is_some_and(|p| p.text == "#") => {
-                // Drop the `#` already written.
-                if let Some(pos) = body.rfind('#') {
-                    body.truncate(pos);
-                }
-                skip_line = true;
-            }
-            Kind::Ident if !after_dot && renamed.contains(&t.text) => {
-                body.push_str("u_");
-                body.push_str(&t.text);
-            }
-            Kind::Ident if f64 && !after_dot && type_f64(&t.text).is_some() => {
-                body.push_str(&type_f64(&t.text).unwrap_or_default());
-            }
-            Kind::Ident if f64 && !after_dot && MATH64.contains(&t.text.as_str()) => {
-                body.push_str("vkb_");
-                body.push_str(&t.text);
-            }
-            Kind::Number if f64 && is_float_literal(&t.text) => {
-                body.push_str(t.text.trim_end_matches(['f', 'F', 'l', 'L']));
-                body.push_str("LF");
-            }
-            _ => body.push_str(&t.text),
-        }
-        if t.kind != Kind::Space {
-            prev_sig = Some(t);
-        }
-    }
+    let body = rewrite(&toks, &renamed, f64);
     let (real, vec3) = if f64 {
         ("double", "dvec3")
     } else {
@@ -434,19 +393,45 @@ pub fn translate(brdf: &UserBrdf, sweep: Option<usize>, prec: Precision) -> Resu
 /// assert_eq!(s, "double f(dvec3 v) { return vkb_exp(v.x * 0.5LF); }");
 /// ```
 pub fn promote_f64(src: &str) -> String {
-    let mut out = String::with_capacity(src.len() + src.len() / 4);
-    let mut prev_sig: Option<Tok> = None;
-    for t in tokenize(src) {
-        let after_dot = prev_sig.as_ref().is_some_and(|p| p.text == ".");
+    rewrite(&tokenize(src), &[], true)
+}
+
+/// The token stream written back: helpers in `renamed` as `u_NAME`, a `#version` line dropped (its
+/// newline kept for the line count), and with `f64` the types, float literals and functions GLSL
+/// lacks at f64 promoted. Whitespace and comments pass through; a `.field` is never rewritten.
+fn rewrite(toks: &[Tok], renamed: &[String], f64: bool) -> String {
+    let mut out = String::with_capacity(toks.iter().map(|t| t.text.len()).sum::<usize>() * 5 / 4);
+    let mut prev_sig: Option<&Tok> = None;
+    let mut skip_line = false;
+    for t in toks {
+        if skip_line {
+            if t.kind == Kind::Space && t.text.contains('\n') {
+                skip_line = false;
+                out.push_str(&t.text[t.text.find('\n').unwrap_or(0)..]);
+            }
+            continue;
+        }
+        let after_dot = prev_sig.is_some_and(|p| p.text == ".");
         match t.kind {
-            Kind::Ident if !after_dot && type_f64(&t.text).is_some() => {
+            Kind::Ident if t.text == "version" && prev_sig.is_some_and(|p| p.text == "#") => {
+                // Drop the `#` already written.
+                if let Some(pos) = out.rfind('#') {
+                    out.truncate(pos);
+                }
+                skip_line = true;
+            }
+            Kind::Ident if !after_dot && renamed.contains(&t.text) => {
+                out.push_str("u_");
+                out.push_str(&t.text);
+            }
+            Kind::Ident if f64 && !after_dot && type_f64(&t.text).is_some() => {
                 out.push_str(&type_f64(&t.text).unwrap_or_default());
             }
-            Kind::Ident if !after_dot && MATH64.contains(&t.text.as_str()) => {
+            Kind::Ident if f64 && !after_dot && MATH64.contains(&t.text.as_str()) => {
                 out.push_str("vkb_");
                 out.push_str(&t.text);
             }
-            Kind::Number if is_float_literal(&t.text) => {
+            Kind::Number if f64 && is_float_literal(&t.text) => {
                 out.push_str(t.text.trim_end_matches(['f', 'F', 'l', 'L']));
                 out.push_str("LF");
             }
