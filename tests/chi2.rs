@@ -238,3 +238,22 @@ fn eval_term_pdf_gives_each_samplers_density_over_the_grid() {
         }
     }
 }
+
+#[test]
+fn every_samplers_density_on_the_device_matches_its_twin() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let g = common::grid("0:90:13", "0:90:13", "0:360:25", &[1e-3, 0.1, 0.5, 1.0]);
+    for s in 0..=6 {
+        let mut m = vkbrdf::Model::parse("d=ggx").unwrap();
+        m.set("sampler", &[f64::from(s)]).unwrap();
+        let mat = ev
+            .prepare(&m)
+            .unwrap()
+            .with_output(vkbrdf::model::Output::Pdf)
+            .unwrap();
+        let rep = vkbrdf::analysis::parity::run(ev, &mat, &g).unwrap();
+        assert!(rep.pass, "sampler {s}: max rel {:e}", rep.max_rel_err);
+    }
+}

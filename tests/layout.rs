@@ -20,6 +20,20 @@ fn compiled(spec: &KernelSpec, optimize: bool) -> Vec<u32> {
     let preamble = match spec.entry {
         "probe.comp" | "roofline_fma.comp" | "chi2.comp" | "math64.comp" => Preamble::new(),
         "catalogue64.comp" => Preamble::for_variant(&key).flag("VKB_F64_TERMS", true),
+        // A user file's kernel, with a small file's translated source.
+        "user.comp" => {
+            let m = vkbrdf::io::brdf::from_text(
+                "layout.brdf",
+                "analytic\n::begin parameters\nfloat k 0 1 0.5\n::end parameters\n::begin shader\n\
+                 vec3 BRDF(vec3 L, vec3 V, vec3 N, vec3 X, vec3 Y) { return vec3(k * dot(N, L)); }\n\
+                 ::end shader\n",
+            )
+            .unwrap();
+            vkbrdf::Material::new(&m)
+                .unwrap()
+                .preamble(vkbrdf::shader::user::Precision::F32)
+                .with(&variant_preamble(&key))
+        }
         "roofline_write.comp" => {
             vkbrdf::engine::tuning::store_preamble(vkbrdf::engine::OutputStores::Vec4)
         }
@@ -77,7 +91,12 @@ fn every_push_block_matches_its_pod() {
         offset_of!(EvalPush, n_phi),
         offset_of!(EvalPush, row_invocations),
     ];
-    for spec in [kernels::EVAL, kernels::BENCH_LAMBERT, kernels::CATALOGUE64] {
+    for spec in [
+        kernels::EVAL,
+        kernels::BENCH_LAMBERT,
+        kernels::CATALOGUE64,
+        kernels::USER,
+    ] {
         assert_eq!(push_offsets(&spec), eval, "{}", spec.entry);
     }
     let albedo = vec![
@@ -126,7 +145,7 @@ fn every_push_block_matches_its_pod() {
 
 #[test]
 fn every_kernel_interface_fits_its_spec() {
-    for spec in kernels::ALL {
+    for spec in kernels::ALL.into_iter().chain([kernels::USER]) {
         let words = compiled(&spec, true);
         let iface = interface(&words).unwrap();
         assert_eq!(iface.push_size, spec.push_size, "{}", spec.entry);
