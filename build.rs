@@ -1,4 +1,4 @@
-//! Links shaderc's static dependencies in one group (Debian ships them as separate archives).
+// Links shaderc's static dependencies in one group (Debian ships them as separate archives).
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     let dir =

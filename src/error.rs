@@ -36,6 +36,10 @@ pub enum Error {
         "GPU work did not finish within {0} s (fence wait timed out; the device was abandoned)"
     )]
     Timeout(u64),
+    /// The caller's cancel flag ([`crate::EvalOptions::cancel`]) was set: the run stopped before
+    /// its next dispatch.
+    #[error("cancelled: the run stopped before its next dispatch")]
+    Cancelled,
     /// gpu-allocator refused an allocation.
     #[error("GPU memory allocation of {bytes} bytes for {what} failed: {msg}")]
     Alloc {

@@ -170,3 +170,39 @@ proptest! {
         prop_assert!(vkbrdf::grid::parse_values("alpha", &v.to_string()).is_err());
     }
 }
+
+#[test]
+fn a_set_cancel_flag_stops_the_next_dispatch_and_clearing_it_resumes() {
+    if common::evaluator().is_none() {
+        return;
+    }
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let cancel = Arc::new(AtomicBool::new(false));
+    let ev = vkbrdf::Evaluator::new(&vkbrdf::EvalOptions {
+        chunk_bytes: Some(1 << 16),
+        cancel: Some(cancel.clone()),
+        ..common::options()
+    })
+    .unwrap();
+    let m = ev.prepare(&vkbrdf::Model::preset("ue4").unwrap()).unwrap();
+    let grid = common::grid("0:90:30", "0:90:30", "0:360:60", &[0.3, 0.6]);
+    let first = ev.eval(&m, &grid).unwrap().values;
+    // Set from another thread part-way through a run of many dispatches.
+    let flag = cancel.clone();
+    let stopper = std::thread::spawn(move || {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        flag.store(true, Ordering::Release);
+    });
+    let big = common::grid("0:90:91", "0:90:91", "0:360:180", &[0.1, 0.3, 0.5, 0.7]);
+    let r = ev.eval(&m, &big);
+    stopper.join().unwrap();
+    assert!(
+        matches!(r, Err(vkbrdf::Error::Cancelled)),
+        "{:?}",
+        r.map(|_| ())
+    );
+    cancel.store(false, Ordering::Release);
+    assert_eq!(ev.eval(&m, &grid).unwrap().values, first);
+    common::assert_no_validation_messages(&ev);
+}

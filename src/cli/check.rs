@@ -3,7 +3,7 @@
 
 use std::process::ExitCode;
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 use clap::Args;
 
 use vkbrdf::analysis::physics::{Sampling, check};
@@ -35,15 +35,15 @@ pub fn run(a: &CheckArgs) -> Result<ExitCode> {
     let model = a.m.build()?;
     let grid = a.m.fit_grid(&model, a.g.build(&EVAL_GRID)?)?;
     check_outputs(a.r.json.iter().chain(&a.r.plot))?;
-    if a.replicas < 2 || a.samples < a.replicas || a.samples > (1 << 26) {
-        bail!("--replicas must be at least 2 and --samples between --replicas and 2^26");
-    }
-    let ev = a.d.open()?;
     let s = Sampling {
         samples: a.samples,
         replicas: a.replicas,
         seed: 0x5eed,
     };
+    s.validate().map_err(|_| {
+        anyhow::anyhow!("--replicas must be at least 2 and --samples between --replicas and 2^26")
+    })?;
+    let ev = a.d.open()?;
     let rep = check(&ev, &ev.prepare(&model)?, &grid, s)?;
     print_check(&rep)?;
     if let Some(j) = &a.r.json {

@@ -141,19 +141,11 @@ fn points(
             .into_iter()
             .map(|x| x as f32)
             .collect(),
-        (b, _) => {
-            let recs: Vec<f64> = vkbrdf::engine::vectors_to_records(&pts.vectors)
-                .into_iter()
-                .map(f64::from)
-                .collect();
-            let layout = vkbrdf::engine::Layout::Points(pts.vectors.len() / 6);
-            if b == Backend::Cpu {
-                vkbrdf::engine::try_eval_cpu_at::<f32>(&m, &recs, layout, &rough)?
-            } else {
-                let v: Vec<f64> = vkbrdf::engine::try_eval_cpu_at(&m, &recs, layout, &rough)?;
-                v.into_iter().map(|x| x as f32).collect()
-            }
-        }
+        (Backend::Cpu, _) => vkbrdf::engine::try_eval_cpu_vectors::<f32>(&m, &pts.vectors, &rough)?,
+        _ => vkbrdf::engine::try_eval_cpu_vectors::<f64>(&m, &pts.vectors, &rough)?
+            .into_iter()
+            .map(|x| x as f32)
+            .collect(),
     };
     let secs = t0.elapsed().as_secs_f64();
     let n = pts.vectors.len() / 6;

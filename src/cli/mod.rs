@@ -59,11 +59,12 @@ pub struct ModelArgs {
 impl ModelArgs {
     /// The model with every `--set` applied (and the `--sweep` parameter bound).
     pub fn build(&self) -> Result<Model> {
-        let mut m = build_model(&self.model, &self.set)?;
-        if let Some((name, _)) = self.sweep_values()? {
-            m.sweep(&name)?;
-        }
-        Ok(m)
+        let sweep = self.sweep_values()?;
+        Ok(vkbrdf::io::brdf::load_model(
+            &self.model,
+            &self.set,
+            sweep.as_ref().map(|(n, _)| n.as_str()),
+        )?)
     }
 
     /// `--sweep` as (name, values).
@@ -78,41 +79,20 @@ impl ModelArgs {
         Ok(Some((name.trim().to_string(), values)))
     }
 
-    /// `grid` for `model`: a user file's roughness axis is its swept parameter's values (one
-    /// row without `--sweep`), range-checked against the file's MIN and MAX.
+    /// `grid` for `model` ([`vkbrdf::io::brdf::fit_grid`] with `--sweep`).
     pub fn fit_grid(&self, model: &Model, grid: Grid) -> Result<Grid> {
-        let Some(u) = &model.user else {
-            anyhow::ensure!(
-                self.sweep.is_none(),
-                "--sweep binds a user file's parameter; a catalogue model sweeps roughness with --roughness or --alpha"
-            );
-            return Ok(grid);
-        };
-        let values = match self.sweep_values()? {
-            Some((name, v)) => {
-                let (_, p) = u.brdf.param(&name)?;
-                for &x in &v {
-                    p.check(&[x], "--sweep")?;
-                }
-                v
-            }
-            None => vec![0.0],
-        };
-        Ok(grid.with_sweep(&values)?)
+        let sweep = self.sweep_values()?;
+        Ok(vkbrdf::io::brdf::fit_grid(
+            model,
+            grid,
+            sweep.as_ref().map(|(n, v)| (n.as_str(), v.as_slice())),
+        )?)
     }
 }
 
 /// A model spec (a preset, terms, or a `.brdf`/`.glsl` file) with `NAME=V` settings applied.
 pub fn build_model(spec: &str, set: &[String]) -> Result<Model> {
-    let mut m = if vkbrdf::io::brdf::is_file_spec(spec) {
-        vkbrdf::io::brdf::read(Path::new(spec))?
-    } else {
-        Model::parse(spec)?
-    };
-    for s in set {
-        m.set_str(s)?;
-    }
-    Ok(m)
+    Ok(vkbrdf::io::brdf::load_model(spec, set, None)?)
 }
 
 /// The grid flags every command that takes a grid takes; each command sets its own defaults
@@ -301,6 +281,7 @@ pub fn options_from_env() -> Result<EvalOptions> {
         on_warning: Some(Arc::new(|msg: &str| eprintln!("vkbrdf: warning: {msg}"))),
         on_progress: Some(progress_bar()),
         fence_timeout_s: parse_usize("VKBRDF_FENCE_TIMEOUT_S")?.map(|v| v as u64),
+        cancel: None,
     })
 }
 

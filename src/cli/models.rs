@@ -62,13 +62,6 @@ fn file(path: &std::path::Path, json_out: bool) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn family<E: TermEnum>() -> serde_json::Value {
-    E::ALL
-        .iter()
-        .map(|v| json!({"name": v.name(), "citation": v.citation(), "params": v.params()}))
-        .collect()
-}
-
 /// Runs the command.
 pub fn run(a: &ModelsArgs) -> Result<ExitCode> {
     let json_out = a.json;
@@ -77,18 +70,10 @@ pub fn run(a: &ModelsArgs) -> Result<ExitCode> {
     }
     use vkbrdf::model::{Diffuse, Fresnel, Geometry, MultiScatter, Ndf, Specular, Weighting};
     if json_out {
-        let presets: Vec<_> = PRESETS
-            .iter()
-            .map(|p| json!({"name": p.name, "what": p.what, "terms": p.spec, "sets": p.sets}))
-            .collect();
-        let v = json!({
-            "diffuse": family::<Diffuse>(), "specular": family::<Specular>(), "d": family::<Ndf>(),
-            "g": family::<Geometry>(), "f": family::<Fresnel>(), "weight": family::<Weighting>(),
-            "ms": family::<MultiScatter>(),
-            "term": family::<Output>(), "params": PARAMS, "presets": presets,
-            "samplers": vkbrdf::analysis::chi2::SAMPLERS.iter().map(|(_, n, c)| json!({"name": n, "citation": c})).collect::<Vec<_>>(),
-        });
-        say!("{}", serde_json::to_string_pretty(&v)?);
+        say!(
+            "{}",
+            serde_json::to_string_pretty(&vkbrdf::analysis::catalogue())?
+        );
         return Ok(ExitCode::SUCCESS);
     }
     fn list<E: TermEnum>(title: &str) -> Result<()> {

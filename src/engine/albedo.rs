@@ -47,6 +47,25 @@ pub struct Sampling {
     pub seed: u32,
 }
 
+impl Sampling {
+    /// Checks the counts: at least 2 replicas (the error bar's sample), and between `replicas`
+    /// and 2^26 samples.
+    ///
+    /// ```
+    /// use vkbrdf::analysis::physics::Sampling;
+    /// assert!(Sampling::default().validate().is_ok());
+    /// assert!(Sampling { replicas: 1, ..Sampling::default() }.validate().is_err());
+    /// ```
+    pub fn validate(&self) -> crate::Result<()> {
+        if self.replicas < 2 || self.samples < self.replicas || self.samples > (1 << 26) {
+            return Err(crate::Error::invalid(
+                "replicas must be at least 2 and samples between replicas and 2^26",
+            ));
+        }
+        Ok(())
+    }
+}
+
 impl Default for Sampling {
     fn default() -> Self {
         Sampling {

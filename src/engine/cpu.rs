@@ -46,6 +46,20 @@ pub fn try_eval_cpu_at<T: Real>(
     Ok(out)
 }
 
+/// The CPU twin at direction pairs given as unit vectors (ω_i then ω_o, 6 floats a pair), at the
+/// same (θi, θo, φ) records the GPU's catalogue kernels read ([`super::vectors_to_records`]).
+pub fn try_eval_cpu_vectors<T: Real>(
+    m: &Material,
+    vectors: &[f32],
+    rough_table: &[[f32; 4]],
+) -> Result<Vec<T>> {
+    let recs: Vec<f64> = super::vectors_to_records(vectors)
+        .into_iter()
+        .map(f64::from)
+        .collect();
+    try_eval_cpu_at(m, &recs, Layout::Points(vectors.len() / 6), rough_table)
+}
+
 /// The CPU twin for any layout of directions (`table`) and roughness table.
 pub fn eval_cpu_at<T: Real>(
     m: &Material,

@@ -29,7 +29,9 @@ use crate::model::{Model, MultiScatter};
 use crate::shader::{Preamble, SpirvCache};
 use crate::vk::{Buffer, BufferUse, DeviceInfo, Gpu, GpuOptions, Pipeline};
 
-pub use cpu::{eval_cpu, eval_cpu_at, rounded_dirs, try_eval_cpu, try_eval_cpu_at};
+pub use cpu::{
+    eval_cpu, eval_cpu_at, rounded_dirs, try_eval_cpu, try_eval_cpu_at, try_eval_cpu_vectors,
+};
 pub use double::{F64Run, records_to_vectors, vectors_to_records};
 pub use material::Material;
 pub use options::{EvalOptions, ProgressFn};
@@ -112,7 +114,8 @@ impl DeviceArray {
             .unwrap_or_default()
     }
 
-    fn values_mut(&mut self) -> &mut [f32] {
+    /// The values, writable: memory a caller hands on (a NumPy array) without a copy.
+    pub fn values_mut(&mut self) -> &mut [f32] {
         let n = self.len * 4;
         self.buf
             .read_mut()
@@ -284,6 +287,7 @@ impl Evaluator {
                 faults: opts.faults.clone(),
                 on_warning: opts.on_warning.clone(),
                 fence_timeout_s: opts.fence_timeout_s.unwrap_or(0),
+                cancel: opts.cancel.clone(),
             },
         )?;
         let mut chunk_bytes = CHUNK_BUDGET.min(gpu.info().max_storage_buffer_range as usize);

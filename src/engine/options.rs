@@ -49,6 +49,9 @@ pub struct EvalOptions {
     /// Seconds one dispatch may run before the device is abandoned (a user shader that never
     /// ends); `None` is [`crate::vk::FENCE_TIMEOUT_S`].
     pub fence_timeout_s: Option<u64>,
+    /// A flag the caller sets to stop a long run (an interrupt): every later dispatch fails with
+    /// [`crate::Error::Cancelled`]; the caller clears it before the next run.
+    pub cancel: Option<Arc<std::sync::atomic::AtomicBool>>,
 }
 
 impl std::fmt::Debug for EvalOptions {
@@ -63,6 +66,7 @@ impl std::fmt::Debug for EvalOptions {
             .field("poison_output", &self.poison_output)
             .field("faults", &!self.faults.is_empty())
             .field("fence_timeout_s", &self.fence_timeout_s)
+            .field("cancel", &self.cancel.is_some())
             .finish_non_exhaustive()
     }
 }

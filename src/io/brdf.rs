@@ -6,6 +6,7 @@
 use std::path::Path;
 
 use crate::error::{Error, Result};
+use crate::grid::Grid;
 use crate::model::Model;
 use crate::model::user::UserBrdf;
 use crate::shader::user::{Precision, translate};
@@ -51,4 +52,53 @@ pub fn from_text(name: &str, text: &str) -> Result<Model> {
     translate(&brdf, None, Precision::F32)?;
     translate(&brdf, None, Precision::F64)?;
     Ok(Model::from_user(brdf))
+}
+
+/// A model as every front end names one: a preset, terms, or a `.brdf`/`.glsl` file, with each
+/// `NAME=V[,V,V]` setting applied and, for a file, `sweep` naming the float parameter the
+/// roughness axis carries.
+///
+/// ```
+/// let m = vkbrdf::io::brdf::load_model("ue4", &["metallic=1".into()], None).unwrap();
+/// assert_eq!(m.name, "ue4");
+/// assert!(vkbrdf::io::brdf::load_model("ue4", &["metalic=1".into()], None).is_err());
+/// ```
+pub fn load_model(spec: &str, set: &[String], sweep: Option<&str>) -> Result<Model> {
+    let mut m = if is_file_spec(spec) {
+        read(Path::new(spec))?
+    } else {
+        Model::parse(spec)?
+    };
+    for s in set {
+        m.set_str(s)?;
+    }
+    if let Some(name) = sweep {
+        m.sweep(name)?;
+    }
+    Ok(m)
+}
+
+/// `grid` fitted to `model`: a user file's roughness axis becomes its swept parameter's values
+/// (`sweep`, range-checked against the file's MIN and MAX; one row without it); a catalogue model
+/// keeps the grid and refuses a sweep.
+pub fn fit_grid(model: &Model, grid: Grid, sweep: Option<(&str, &[f64])>) -> Result<Grid> {
+    let Some(u) = &model.user else {
+        if sweep.is_some() {
+            return Err(Error::invalid(
+                "--sweep binds a user file's parameter; a catalogue model sweeps roughness with --roughness or --alpha",
+            ));
+        }
+        return Ok(grid);
+    };
+    let values = match sweep {
+        Some((name, v)) => {
+            let (_, p) = u.brdf.param(name)?;
+            for &x in v {
+                p.check(&[x], "--sweep")?;
+            }
+            v.to_vec()
+        }
+        None => vec![0.0],
+    };
+    grid.with_sweep(&values)
 }

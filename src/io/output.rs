@@ -445,6 +445,31 @@ pub fn read_direction_pairs(path: &Path) -> Result<DirectionPairs> {
             .map_err(|e| bad(format!("cannot read its f64 data: {e}")))?,
         d => return Err(bad(format!("dtype {d}: give float32 or float64"))),
     };
+    direction_pairs(&raw).map_err(|e| bad(e.to_string()))
+}
+
+/// Direction pairs from memory: `raw` holds N × 6 values, ω_i then ω_o, checked and normalised
+/// as [`read_direction_pairs`] does.
+///
+/// ```
+/// let p = vkbrdf::io::direction_pairs(&[0.0, 0.0, 2.0, 0.0, 0.6, 0.8]).unwrap();
+/// assert_eq!(p.vectors, vec![0.0, 0.0, 1.0, 0.0, 0.6, 0.8]);
+/// assert_eq!(p.normalised, 1);
+/// assert!(vkbrdf::io::direction_pairs(&[0.0; 6]).is_err());
+/// ```
+pub fn direction_pairs(raw: &[f64]) -> Result<DirectionPairs> {
+    if raw.is_empty() || !raw.len().is_multiple_of(6) {
+        return Err(Error::invalid(format!(
+            "{} values: direction pairs are N×6 (ω_i then ω_o), N ≥ 1",
+            raw.len()
+        )));
+    }
+    if raw.len() as u64 / 6 > MAX_DIRECTION_PAIRS {
+        return Err(Error::invalid(format!(
+            "{} pairs are over the {MAX_DIRECTION_PAIRS} one evaluation may hold",
+            raw.len() / 6
+        )));
+    }
     let mut vectors = Vec::with_capacity(raw.len());
     let mut normalised = 0;
     for (k, p) in raw.chunks_exact(6).enumerate() {
@@ -452,7 +477,7 @@ pub fn read_direction_pairs(path: &Path) -> Result<DirectionPairs> {
         for v in [&p[..3], &p[3..]] {
             let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
             if !len.is_finite() || len == 0.0 {
-                return Err(bad(format!(
+                return Err(Error::invalid(format!(
                     "pair {k} has a zero or non-finite vector {v:?}"
                 )));
             }

@@ -214,6 +214,13 @@ impl Gpu {
         let d = &self.shared.device;
         let cmds = [cmd];
         let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
+        if self
+            .cancel
+            .as_ref()
+            .is_some_and(|c| c.load(std::sync::atomic::Ordering::Acquire))
+        {
+            return Err(Error::Cancelled);
+        }
         let t0 = std::time::Instant::now();
         // SAFETY: the command buffer is fully recorded; the fence is unsignalled and owned by us.
         unsafe {

@@ -39,8 +39,18 @@ impl Shared {
     }
 }
 
+/// Devices this process holds open: each [`Gpu`] and every buffer made from it keep theirs.
+static OPEN_DEVICES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// How many Vulkan devices this process holds open now (an abandoned one counts as released): a
+/// caller checks that closing an evaluator released its device.
+pub fn open_devices() -> usize {
+    OPEN_DEVICES.load(std::sync::atomic::Ordering::Acquire)
+}
+
 impl Drop for Shared {
     fn drop(&mut self) {
+        OPEN_DEVICES.fetch_sub(1, std::sync::atomic::Ordering::AcqRel);
         if self.is_abandoned() {
             return;
         }
@@ -74,6 +84,7 @@ pub struct Gpu {
     pub(super) submit: Mutex<()>,
     pub(super) shared: Arc<Shared>,
     pub(super) fence_timeout_s: u64,
+    pub(super) cancel: Option<Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// How a device is opened.
@@ -89,6 +100,9 @@ pub struct GpuOptions {
     pub on_warning: Option<WarnFn>,
     /// Seconds a submission may run before it is abandoned ([`super::FENCE_TIMEOUT_S`] when 0).
     pub fence_timeout_s: u64,
+    /// When set, every later submission fails with [`crate::Error::Cancelled`] instead of running
+    /// (a caller's interrupt); the one in flight finishes first.
+    pub cancel: Option<Arc<std::sync::atomic::AtomicBool>>,
 }
 
 impl Drop for Gpu {
@@ -238,6 +252,7 @@ impl Gpu {
             messages,
             abandoned: std::sync::atomic::AtomicBool::new(false),
         });
+        OPEN_DEVICES.fetch_add(1, std::sync::atomic::Ordering::AcqRel);
         partial.instance = None; // owned by Shared now
         let d = &shared.device;
         // SAFETY: family index was validated above; queue 0 exists (we asked for one).
@@ -328,6 +343,7 @@ impl Gpu {
             } else {
                 opts.fence_timeout_s
             },
+            cancel: opts.cancel.clone(),
         })
     }
 

@@ -19,7 +19,7 @@ use ash::vk;
 
 use crate::error::Error;
 pub use conv::DeviceKind;
-pub use device::{Gpu, GpuOptions};
+pub use device::{Gpu, GpuOptions, open_devices};
 pub use fault::FaultPlan;
 pub use instance::{
     DeviceInfo, DeviceSelector, list_devices, validation_layer_installed, validation_message_count,

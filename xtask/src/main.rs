@@ -19,6 +19,7 @@ const PACKAGES: &[&str] = &[
     "vulkan-validationlayers",
     "openexr",
     "python3-numpy",
+    "python3-venv",
     "fonts-dejavu-core",
 ];
 
@@ -180,6 +181,66 @@ fn setup() -> Result<(), String> {
     Ok(())
 }
 
+/// The Python module's tests (python/tests) in a venv of their own: the wheel built from
+/// ./python, installed with its dependencies (and matplotlib, which the example notebook plots
+/// with), run with pytest against the release CLI. Skipped
+/// only with `VKBRDF_SKIP_PYTHON=1`.
+fn python_tests() -> bool {
+    if std::env::var_os("VKBRDF_SKIP_PYTHON").is_some_and(|v| v == "1") {
+        eprintln!("xtask: VKBRDF_SKIP_PYTHON=1: the Python module's tests are skipped");
+        return true;
+    }
+    let ws = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap_or(std::path::Path::new("."))
+        .to_path_buf();
+    let target = ws.join("target");
+    let venv = target.join("py-test-venv");
+    let python = std::env::var("VKBRDF_PYTHON").unwrap_or_else(|_| "python3".into());
+    let vpy = venv.join("bin").join("python");
+    if !vpy.is_file() && !run(Command::new(&python).args(["-m", "venv"]).arg(&venv)) {
+        eprintln!(
+            "xtask: `{python} -m venv` failed: install Python 3.9+ with venv (`apt-get install python3-venv`), or set VKBRDF_PYTHON"
+        );
+        return false;
+    }
+    let wheels = target.join("wheels");
+    let _ = std::fs::remove_dir_all(&wheels);
+    let pip = |args: &[&str]| {
+        run(Command::new(&vpy)
+            .args(["-m", "pip", "--disable-pip-version-check", "-q"])
+            .args(args))
+    };
+    if !pip(&["install", "numpy>=1.22", "pytest>=7", "matplotlib>=3.5"]) {
+        return false;
+    }
+    let wheels_s = wheels.to_string_lossy().to_string();
+    let python_dir = ws.join("python").to_string_lossy().to_string();
+    if !pip(&["wheel", "--no-deps", "-w", &wheels_s, &python_dir]) {
+        return false;
+    }
+    let Some(wheel) = std::fs::read_dir(&wheels)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.path())
+        .find(|p| p.extension().is_some_and(|x| x == "whl"))
+    else {
+        eprintln!("xtask: pip wheel wrote no wheel into {}", wheels.display());
+        return false;
+    };
+    let wheel_s = wheel.to_string_lossy().to_string();
+    if !pip(&["install", "--force-reinstall", "--no-deps", &wheel_s]) {
+        return false;
+    }
+    run(Command::new(&vpy)
+        .args(["-m", "pytest", "-q", "-p", "no:cacheprovider"])
+        .arg(ws.join("python").join("tests"))
+        .current_dir(&target)
+        .env("VKBRDF_BIN", target.join("release").join("vkbrdf"))
+        .env("VKBRDF_WHEEL", &wheel))
+}
+
 fn cargo() -> Command {
     Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
 }
@@ -224,9 +285,13 @@ fn main() -> ExitCode {
                 "demo" => run(cargo()
                     .args(["run", "--release", "-p", "vkbrdf", "--", "demo"])
                     .args(&rest)),
-                "test" => run(cargo()
-                    .args(["test", "--release", "--workspace"])
-                    .args(&rest)),
+                "test" => {
+                    run(cargo()
+                        .args(["test", "--release", "--workspace"])
+                        .args(["--exclude", "vkbrdf-python"])
+                        .args(&rest))
+                        && python_tests()
+                }
                 _ => true,
             }
         }

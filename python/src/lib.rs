@@ -1,0 +1,1152 @@
+//! `import vkbrdf`: the library's evaluator and checks for Python, arrays in and out as NumPy.
+//!
+//! Every call goes through the same library functions the CLI calls (`vkbrdf::io::brdf` for
+//! models, `vkbrdf::grid::GridSpec` for axes, `vkbrdf::analysis` for the checks), so a request gives
+//! the CLI's values. Device work runs on a worker thread with the GIL released while the calling
+//! thread waits, checking for signals: Ctrl-C sets the evaluator's cancel flag, the run stops
+//! before its next dispatch, and the caller gets `KeyboardInterrupt`.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{RecvTimeoutError, channel};
+use std::time::{Duration, Instant};
+
+use numpy::ndarray::{ArrayViewMutD, IxDyn};
+use numpy::{AllowTypeChange, PyArray, PyArray1, PyArrayLike2, PyArrayMethods};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use vkbrdf::analysis::chi2::{Chi2Options, Sampler};
+use vkbrdf::analysis::physics::Sampling;
+use vkbrdf::engine::DeviceArray;
+use vkbrdf::grid::GridSpec;
+use vkbrdf::vk::DeviceSelector;
+use vkbrdf::{Backend, EvalOptions, Grid, Material, Model};
+
+pyo3::create_exception!(
+    vkbrdf,
+    DeviceError,
+    PyRuntimeError,
+    "A Vulkan failure: no loader or device, a lost device, a timeout, an allocation the device refused."
+);
+
+/// The library's error as a Python exception: bad input is `ValueError`, an interrupt
+/// `KeyboardInterrupt`, anything of the device `DeviceError`; the message is the library's line.
+fn py_err(e: vkbrdf::Error) -> PyErr {
+    use vkbrdf::Error as E;
+    match e {
+        E::Invalid(_) | E::Io { .. } | E::Shader { .. } | E::DeviceNotFound { .. } => {
+            PyValueError::new_err(e.to_string())
+        }
+        E::Cancelled => PyKeyboardInterrupt::new_err(e.to_string()),
+        _ => DeviceError::new_err(e.to_string()),
+    }
+}
+
+fn invalid(msg: impl Into<String>) -> PyErr {
+    PyValueError::new_err(msg.into())
+}
+
+/// A serialisable report as plain Python dicts, lists and floats.
+fn to_py<'py, T: serde::Serialize + ?Sized>(py: Python<'py>, v: &T) -> PyResult<Bound<'py, PyAny>> {
+    Ok(pythonize::pythonize(py, v)?)
+}
+
+/// An open device and the flag that cancels its runs.
+struct Inner {
+    ev: vkbrdf::Evaluator,
+    cancel: Arc<AtomicBool>,
+}
+
+/// Runs `f` on a worker thread with the GIL released; the caller's thread waits and checks for
+/// signals every 50 ms. On a signal's exception (KeyboardInterrupt) the cancel flag stops the run
+/// before its next dispatch, and that exception is raised once the worker has stopped.
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    inner: &Inner,
+    f: impl FnOnce(&vkbrdf::Evaluator) -> vkbrdf::Result<T> + Send,
+) -> PyResult<T> {
+    inner.cancel.store(false, Ordering::Release);
+    let ev = &inner.ev;
+    let cancel = &inner.cancel;
+    py.detach(|| {
+        let (tx, rx) = channel();
+        std::thread::scope(|s| {
+            s.spawn(move || {
+                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(ev)));
+                let _ = tx.send(r);
+            });
+            let mut interrupted: Option<PyErr> = None;
+            loop {
+                match rx.recv_timeout(Duration::from_millis(50)) {
+                    Ok(r) => {
+                        return match (interrupted, r) {
+                            (Some(e), _) => Err(e),
+                            (None, Ok(v)) => v.map_err(py_err),
+                            (None, Err(_)) => Err(PyRuntimeError::new_err(
+                                "vkbrdf: the evaluation panicked (a bug: please report it)",
+                            )),
+                        };
+                    }
+                    Err(RecvTimeoutError::Timeout) if interrupted.is_none() => {
+                        if let Err(e) = Python::attach(|py| py.check_signals()) {
+                            cancel.store(true, Ordering::Release);
+                            interrupted = Some(e);
+                        }
+                    }
+                    Err(RecvTimeoutError::Timeout) => {}
+                    Err(RecvTimeoutError::Disconnected) => {
+                        return Err(PyRuntimeError::new_err(
+                            "vkbrdf: the worker ended without a result",
+                        ));
+                    }
+                }
+            }
+        })
+    })
+}
+
+/// A number as the library's parsers read it back exactly (shortest round-trip form).
+fn num(x: f64) -> String {
+    format!("{x}")
+}
+
+/// An angle axis as the grid's `START:END:COUNT`: a string as given, a number as a one-value
+/// axis, an evenly spaced array (np.linspace) as its range.
+fn axis_text(name: &str, v: &Bound<'_, PyAny>) -> PyResult<String> {
+    if let Ok(s) = v.extract::<String>() {
+        return Ok(s);
+    }
+    if let Ok(x) = v.extract::<f64>() {
+        return Ok(num(x));
+    }
+    let vals: Vec<f64> = v.extract().map_err(|_| {
+        invalid(format!(
+            "{name}: give \"START:END:COUNT\", a number, or a 1-D array of degrees"
+        ))
+    })?;
+    match vals.as_slice() {
+        [] => Err(invalid(format!("{name}: the array is empty"))),
+        [x] => Ok(num(*x)),
+        [a, .., b] => {
+            let n = vals.len();
+            let step = (b - a) / (n - 1) as f64;
+            let tol = 1e-9 * (b - a).abs().max(1.0);
+            if vals
+                .iter()
+                .enumerate()
+                .any(|(k, x)| (x - (a + step * k as f64)).abs() > tol)
+            {
+                return Err(invalid(format!(
+                    "{name}: the values are not evenly spaced; this call takes START:END:COUNT or np.linspace (eval takes any angles; eval_points any directions)"
+                )));
+            }
+            Ok(format!("{}:{}:{n}", num(*a), num(*b)))
+        }
+    }
+}
+
+/// The values of an angle array that is not evenly spaced (`None` for anything else).
+fn irregular(v: Option<&Bound<'_, PyAny>>) -> Option<Vec<f64>> {
+    let v = v?;
+    if v.extract::<String>().is_ok() || v.extract::<f64>().is_ok() {
+        return None;
+    }
+    let vals: Vec<f64> = v.extract().ok()?;
+    axis_text("", v).is_err().then_some(vals)
+}
+
+/// Most direction records one evaluation over listed angles may hold.
+const MAX_LISTED_DIRECTIONS: usize = 1 << 26;
+
+/// An angle axis's values in degrees: a list as given (range-checked), else the parsed axis.
+fn axis_values(
+    name: &str,
+    v: Option<&Bound<'_, PyAny>>,
+    default: &str,
+    midpoints: bool,
+    max: f64,
+) -> PyResult<Vec<f64>> {
+    if let Some(list) = irregular(v) {
+        if let Some(bad) = list.iter().find(|x| !(0.0..=max).contains(*x)) {
+            return Err(invalid(format!(
+                "{name}: {bad} is outside [0, {max}] degrees"
+            )));
+        }
+        return Ok(list);
+    }
+    let text = v
+        .map(|v| axis_text(name, v))
+        .transpose()?
+        .unwrap_or_else(|| default.to_string());
+    let flag = name.replace('_', "-");
+    Ok(
+        vkbrdf::grid::Axis::parse(&flag, &text, midpoints, (0.0, max))
+            .map_err(py_err)?
+            .values(),
+    )
+}
+
+/// Roughness or α values: a string (list or `START:END:COUNT`), a number, or an array.
+fn values_text(name: &str, v: &Bound<'_, PyAny>) -> PyResult<String> {
+    if let Ok(s) = v.extract::<String>() {
+        return Ok(s);
+    }
+    if let Ok(x) = v.extract::<f64>() {
+        return Ok(num(x));
+    }
+    let vals: Vec<f64> = v.extract().map_err(|_| {
+        invalid(format!(
+            "{name}: give a number, a list or array, or \"START:END:COUNT\""
+        ))
+    })?;
+    if vals.is_empty() {
+        return Err(invalid(format!("{name}: the array is empty")));
+    }
+    Ok(vals.iter().map(|x| num(*x)).collect::<Vec<_>>().join(","))
+}
+
+/// `params={"metallic": 1, "albedo": (0.8, 0.6, 0.4)}` as the library's `NAME=V[,V,V]` settings.
+fn settings(params: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<String>> {
+    let Some(d) = params else {
+        return Ok(Vec::new());
+    };
+    let mut out = Vec::new();
+    for (k, v) in d.iter() {
+        let name: String = k
+            .extract()
+            .map_err(|_| invalid("params: the keys are parameter names (str)"))?;
+        let text = if let Ok(b) = v.extract::<bool>() {
+            if b { "1".into() } else { "0".into() }
+        } else {
+            values_text(&format!("params[{name:?}]"), &v)?
+        };
+        out.push(format!("{name}={text}"));
+    }
+    Ok(out)
+}
+
+/// What one call asks for: the model and its grid, built as the CLI builds them.
+struct Request {
+    model: Model,
+    grid: Grid,
+}
+
+/// The grid's axes as Python gives them; `None` takes `defaults`.
+#[derive(Clone, Copy)]
+struct Axes<'a, 'py> {
+    theta_i: Option<&'a Bound<'py, PyAny>>,
+    theta_o: Option<&'a Bound<'py, PyAny>>,
+    phi: Option<&'a Bound<'py, PyAny>>,
+    roughness: Option<&'a Bound<'py, PyAny>>,
+    alpha: Option<&'a Bound<'py, PyAny>>,
+    phi_i: Option<&'a Bound<'py, PyAny>>,
+    midpoints: bool,
+}
+
+/// A command's default axes (the CLI's defaults).
+struct Defaults {
+    theta_i: &'static str,
+    theta_o: &'static str,
+    phi: &'static str,
+    roughness: &'static str,
+}
+
+/// `eval`, `parity`, `check`: 91 × 91 × 180 × 16.
+const EVAL_GRID: Defaults = Defaults {
+    theta_i: "0:90:91",
+    theta_o: "0:90:91",
+    phi: "0:360:180",
+    roughness: "0.05:1:16",
+};
+
+/// `bench`: 90 × 90 × 180 × 16.
+const BENCH_GRID: Defaults = Defaults {
+    theta_i: "0:90:90",
+    theta_o: "0:90:90",
+    phi: "0:360:180",
+    roughness: "0.05:1:16",
+};
+
+/// `cost`: 31 × 31 × 61 × 8.
+const COST_GRID: Defaults = Defaults {
+    theta_i: "0:90:31",
+    theta_o: "0:90:31",
+    phi: "0:360:61",
+    roughness: "0.05:1:8",
+};
+
+impl Axes<'_, '_> {
+    fn grid(&self, d: &Defaults, allow_phi_i: bool) -> PyResult<Grid> {
+        let text = |name: &str, v: Option<&Bound<'_, PyAny>>, def: &str| -> PyResult<String> {
+            v.map(|v| axis_text(name, v))
+                .transpose()
+                .map(|s| s.unwrap_or_else(|| def.to_string()))
+        };
+        if self.roughness.is_some() && self.alpha.is_some() {
+            return Err(invalid("give roughness or alpha, not both"));
+        }
+        let spec = GridSpec {
+            theta_i: text("theta_i", self.theta_i, d.theta_i)?,
+            theta_o: text("theta_o", self.theta_o, d.theta_o)?,
+            phi: text("phi", self.phi, d.phi)?,
+            midpoints: self.midpoints,
+            roughness: self
+                .roughness
+                .map(|v| values_text("roughness", v))
+                .transpose()?
+                .unwrap_or_else(|| d.roughness.to_string()),
+            alpha: self.alpha.map(|v| values_text("alpha", v)).transpose()?,
+        };
+        let g = spec.build().map_err(py_err)?;
+        match self.phi_i {
+            None => Ok(g),
+            Some(_) if !allow_phi_i => Err(invalid(
+                "phi_i is taken by eval and parity; this check evaluates at phi_i = 0",
+            )),
+            Some(v) => {
+                let s = axis_text("phi_i", v)?;
+                let ax = vkbrdf::grid::Axis::parse("phi-i", &s, self.midpoints, (0.0, 360.0))
+                    .map_err(py_err)?;
+                g.with_phi_i(ax).map_err(py_err)
+            }
+        }
+    }
+}
+
+/// The model and grid of a request; `sweep` is a user file's (name, values) on the roughness axis.
+fn request(
+    model: &str,
+    params: Option<&Bound<'_, PyDict>>,
+    sweep: Option<(String, Bound<'_, PyAny>)>,
+    grid: Grid,
+) -> PyResult<Request> {
+    let set = settings(params)?;
+    let sweep = sweep
+        .map(|(name, v)| -> PyResult<(String, Vec<f64>)> {
+            let text = values_text("sweep", &v)?;
+            let vals = vkbrdf::grid::parse_sweep(&name, &text).map_err(py_err)?;
+            Ok((name, vals))
+        })
+        .transpose()?;
+    let m = vkbrdf::io::brdf::load_model(model, &set, sweep.as_ref().map(|(n, _)| n.as_str()))
+        .map_err(py_err)?;
+    let grid = vkbrdf::io::brdf::fit_grid(
+        &m,
+        grid,
+        sweep.as_ref().map(|(n, v)| (n.as_str(), v.as_slice())),
+    )
+    .map_err(py_err)?;
+    Ok(Request { model: m, grid })
+}
+
+/// Device memory a NumPy array views: the array's base object, so the memory (and the device it
+/// belongs to) lives as long as the array does.
+#[pyclass(module = "vkbrdf", frozen)]
+struct DeviceMemory {
+    arr: std::sync::Mutex<DeviceArray>,
+}
+
+impl DeviceMemory {
+    /// Values held (0 when the lock is poisoned: never reused).
+    fn len(&self) -> usize {
+        self.arr.lock().map(|a| a.len()).unwrap_or(0)
+    }
+}
+
+/// `values` as a NumPy array of `shape`, moved, not copied.
+fn array_of<'py, T: numpy::Element>(
+    py: Python<'py>,
+    values: Vec<T>,
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyAny>> {
+    Ok(PyArray1::from_vec(py, values)
+        .reshape(IxDyn(shape))?
+        .into_any())
+}
+
+/// A NumPy array of `shape` over `owner`'s device memory, `owner` its base.
+fn array_over_device<'py>(
+    py: Python<'py>,
+    owner: Bound<'py, DeviceMemory>,
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyAny>> {
+    let _ = py;
+    let mut guard = owner
+        .get()
+        .arr
+        .lock()
+        .map_err(|_| PyRuntimeError::new_err("device memory lock poisoned"))?;
+    let view = ArrayViewMutD::from_shape(IxDyn(shape), guard.values_mut())
+        .map_err(|e| PyRuntimeError::new_err(format!("device array shape: {e}")))?;
+    // SAFETY: the array's base is `owner`, which owns the mapped device memory `view` points into;
+    // the mapping never moves or unmaps while the buffer lives, and the buffer lives until the
+    // owner is collected, which NumPy defers until no array views it. The evaluator writes the
+    // memory again only when no array views it (`PyEvaluator::plan`).
+    let out = unsafe { PyArray::borrow_from_array(&view, owner.clone().into_any()) };
+    drop(guard);
+    Ok(out.into_any())
+}
+
+/// Where a GPU evaluation's values go.
+enum Plan {
+    /// Into a kept device array no NumPy array views any more, in place.
+    Reuse(Py<DeviceMemory>),
+    /// Into a new device array, in place, kept for the next evaluation of this size.
+    Fresh,
+    /// The library's evaluation into a fresh host array, moved into NumPy.
+    Copy,
+}
+
+/// Device arrays an evaluator keeps for a sweep of one size: two, so that `f = ev.eval(...)` in a
+/// loop finds one free while the previous result is still bound to `f`.
+const KEPT_ARRAYS: usize = 2;
+
+#[derive(Default)]
+struct Kept {
+    arrays: Vec<Py<DeviceMemory>>,
+    last_len: usize,
+}
+
+/// A Vulkan evaluator: one device, its compiled pipelines and albedo tables.
+///
+/// Use it as a context manager (`with vkbrdf.Evaluator() as ev:`) or call `close()`; either
+/// releases the device once no array returned by `eval` still views its memory.
+#[pyclass(module = "vkbrdf", name = "Evaluator")]
+struct PyEvaluator {
+    inner: Option<Arc<Inner>>,
+    backend: Backend,
+    kept: std::sync::Mutex<Kept>,
+}
+
+impl PyEvaluator {
+    fn inner(&self) -> PyResult<Arc<Inner>> {
+        self.inner
+            .clone()
+            .ok_or_else(|| invalid("this Evaluator is closed"))
+    }
+
+    /// Where a GPU evaluation of `len` values goes: a kept device array no array views (refcount
+    /// 1: only this list holds it), else a new one when this size repeats (a sweep), else the copy.
+    fn plan(&self, py: Python<'_>, len: usize) -> Plan {
+        let Ok(mut k) = self.kept.lock() else {
+            return Plan::Copy;
+        };
+        let repeat = k.last_len == len;
+        k.last_len = len;
+        k.arrays.retain(|a| a.get().len() == len);
+        // SAFETY: each pointer is a live object this list holds a reference to, read with the GIL.
+        let free = k
+            .arrays
+            .iter()
+            .find(|a| unsafe { pyo3::ffi::Py_REFCNT(a.as_ptr()) } == 1);
+        if let Some(free) = free {
+            return Plan::Reuse(free.clone_ref(py));
+        }
+        if repeat && k.arrays.len() < KEPT_ARRAYS {
+            Plan::Fresh
+        } else {
+            Plan::Copy
+        }
+    }
+
+    /// `eval` over angle arrays that are not evenly spaced: every (θi, θo, φ) combination as a
+    /// direction record, in the grid's order, so the result has the grid's shape.
+    #[allow(clippy::too_many_arguments)]
+    fn eval_listed<'py>(
+        &self,
+        py: Python<'py>,
+        inner: &Inner,
+        backend: Backend,
+        model: &str,
+        axes: Axes<'_, 'py>,
+        params: Option<&Bound<'py, PyDict>>,
+        sweep: Option<(String, Bound<'py, PyAny>)>,
+        term: Option<&str>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        if axes.phi_i.is_some() {
+            return Err(invalid(
+                "phi_i takes evenly spaced theta_i, theta_o and phi (or use eval_points)",
+            ));
+        }
+        let d = &EVAL_GRID;
+        let ti = axis_values("theta_i", axes.theta_i, d.theta_i, axes.midpoints, 90.0)?;
+        let to = axis_values("theta_o", axes.theta_o, d.theta_o, axes.midpoints, 90.0)?;
+        let ph = axis_values("phi", axes.phi, d.phi, axes.midpoints, 360.0)?;
+        let n = ti.len() * to.len() * ph.len();
+        if n > MAX_LISTED_DIRECTIONS {
+            return Err(invalid(format!(
+                "{n} directions are over the {MAX_LISTED_DIRECTIONS} listed angles may give; use evenly spaced axes"
+            )));
+        }
+        let roughness_only = Axes {
+            theta_i: None,
+            theta_o: None,
+            phi: None,
+            ..axes
+        };
+        let r = request(model, params, sweep, roughness_only.grid(d, false)?)?;
+        let rough = r.grid.tables().rough;
+        let cs = |deg: &[f64]| -> Vec<(f64, f64)> {
+            deg.iter().map(|&x| vkbrdf::grid::cos_sin_deg(x)).collect()
+        };
+        let (ci, co, cp) = (cs(&ti), cs(&to), cs(&ph));
+        let mut records = Vec::with_capacity(n * 6);
+        for a in &ci {
+            for b in &co {
+                for c in &cp {
+                    records.extend([a.0, a.1, b.0, b.1, c.0, c.1].map(|x| x as f32));
+                }
+            }
+        }
+        let shape = vec![rough.len(), ti.len(), to.len(), ph.len(), 3];
+        enum Out {
+            F32(Vec<f32>),
+            F64(Vec<f64>),
+        }
+        let recs = &records;
+        let out = interruptible(py, inner, |ev| {
+            let m = ev.prepare(&r.model)?;
+            let m = with_term(m, term).map_err(|e| vkbrdf::Error::invalid(e.to_string()))?;
+            let layout = vkbrdf::engine::Layout::Points(n);
+            let wide: Vec<f64> = match backend {
+                Backend::Cpu | Backend::CpuF64 => recs.iter().map(|&x| f64::from(x)).collect(),
+                _ => Vec::new(),
+            };
+            Ok(match backend {
+                Backend::Gpu => Out::F32(ev.eval_points(&m, recs, &rough)?.values),
+                Backend::GpuF64 => {
+                    let v = vkbrdf::engine::records_to_vectors(recs);
+                    Out::F64(ev.eval_f64_vectors(&m, &v, &rough)?.values)
+                }
+                Backend::Cpu => {
+                    Out::F32(vkbrdf::engine::try_eval_cpu_at(&m, &wide, layout, &rough)?)
+                }
+                Backend::CpuF64 => {
+                    Out::F64(vkbrdf::engine::try_eval_cpu_at(&m, &wide, layout, &rough)?)
+                }
+            })
+        })?;
+        match out {
+            Out::F32(v) => array_of(py, v, &shape),
+            Out::F64(v) => array_of(py, v, &shape),
+        }
+    }
+
+    /// Keeps a new device array for the next evaluations of its size.
+    fn keep(&self, mem: Py<DeviceMemory>) {
+        if let Ok(mut k) = self.kept.lock() {
+            k.arrays.push(mem);
+        }
+    }
+
+    fn backend(&self, b: Option<&str>) -> PyResult<Backend> {
+        b.map(|s| s.parse::<Backend>().map_err(py_err))
+            .transpose()
+            .map(|b| b.unwrap_or(self.backend))
+    }
+}
+
+/// `m` with one term's output instead of the whole BRDF (`term="d"`, `"pdf"`, …).
+fn with_term(m: Material, term: Option<&str>) -> PyResult<Material> {
+    match term {
+        None => Ok(m),
+        Some(t) => {
+            let out = vkbrdf::model::terms::parse_term(t).map_err(py_err)?;
+            m.with_output(out).map_err(py_err)
+        }
+    }
+}
+
+#[pymethods]
+impl PyEvaluator {
+    /// Opens a device: `device` is an index, a name substring, or None (a GPU if present, else a
+    /// CPU device such as lavapipe); `backend` is the default of `eval` and `eval_points`: "gpu",
+    /// "gpu-f64", "cpu" or "cpu-f64". `chunk_bytes` caps one dispatch's output (smaller chunks
+    /// stop sooner on Ctrl-C); `cache_dir` keeps compiled shaders between sessions.
+    #[new]
+    #[pyo3(signature = (device=None, backend="gpu", chunk_bytes=None, cache_dir=None, validation=false))]
+    fn new(
+        py: Python<'_>,
+        device: Option<&Bound<'_, PyAny>>,
+        backend: &str,
+        chunk_bytes: Option<usize>,
+        cache_dir: Option<std::path::PathBuf>,
+        validation: bool,
+    ) -> PyResult<Self> {
+        let selector = match device {
+            None => DeviceSelector::Auto,
+            Some(d) => {
+                let s = if let Ok(i) = d.extract::<usize>() {
+                    i.to_string()
+                } else {
+                    d.extract::<String>()
+                        .map_err(|_| invalid("device: an index, a name substring, or None"))?
+                };
+                s.parse::<DeviceSelector>().map_err(py_err)?
+            }
+        };
+        let backend = backend.parse::<Backend>().map_err(py_err)?;
+        let cancel = Arc::new(AtomicBool::new(false));
+        let opts = EvalOptions {
+            device: selector,
+            validation,
+            chunk_bytes,
+            cache_dir,
+            cancel: Some(cancel.clone()),
+            ..EvalOptions::default()
+        };
+        let ev = py
+            .detach(|| vkbrdf::Evaluator::new(&opts))
+            .map_err(py_err)?;
+        Ok(PyEvaluator {
+            inner: Some(Arc::new(Inner { ev, cancel })),
+            backend,
+            kept: std::sync::Mutex::new(Kept::default()),
+        })
+    }
+
+    fn __enter__(slf: PyRef<'_, Self>) -> PyRef<'_, Self> {
+        slf
+    }
+
+    #[pyo3(signature = (*_args))]
+    fn __exit__(&mut self, _args: &Bound<'_, pyo3::types::PyTuple>) -> bool {
+        self.close();
+        false
+    }
+
+    /// Releases the device (after the last array viewing its memory is gone). Idempotent.
+    fn close(&mut self) {
+        self.inner = None;
+        if let Ok(mut k) = self.kept.lock() {
+            k.arrays.clear();
+        }
+    }
+
+    /// Whether `close()` was called.
+    #[getter]
+    fn closed(&self) -> bool {
+        self.inner.is_none()
+    }
+
+    /// The open device: name, kind, driver, limits.
+    #[getter]
+    fn device<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, self.inner()?.ev.device())
+    }
+
+    /// Every Vulkan 1.2 device of this machine (the indices `device=` takes).
+    fn devices<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        devices(py)
+    }
+
+    fn __repr__(&self) -> String {
+        match &self.inner {
+            Some(i) => format!(
+                "vkbrdf.Evaluator(device={:?}, backend={:?})",
+                i.ev.device().name,
+                self.backend.to_string()
+            ),
+            None => "vkbrdf.Evaluator(closed)".into(),
+        }
+    }
+
+    /// A model over a grid: float32 `[roughness, theta_i, theta_o, phi, 3]` (with `phi_i`,
+    /// `[roughness, phi_i, theta_i, theta_o, phi, 3]`); float64 from the f64 backends.
+    ///
+    /// Axes in degrees take "START:END:COUNT", a number, or an evenly spaced array;
+    /// `roughness` (perceptual, α = r²) or `alpha` a list, array or range. `model` is a preset,
+    /// terms ("d=ggx,g=smith-correlated,f=schlick") or a .brdf/.glsl path; `params` sets its
+    /// parameters; `sweep=("name", values)` puts a user file's parameter on the roughness axis;
+    /// `term` evaluates one term ("d", "g", "f", "diffuse", "specular", "pdf").
+    #[pyo3(signature = (model="ue4", theta_i=None, theta_o=None, phi=None, roughness=None, alpha=None, *, phi_i=None, params=None, sweep=None, term=None, midpoints=false, backend=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn eval<'py>(
+        &self,
+        py: Python<'py>,
+        model: &str,
+        theta_i: Option<&Bound<'py, PyAny>>,
+        theta_o: Option<&Bound<'py, PyAny>>,
+        phi: Option<&Bound<'py, PyAny>>,
+        roughness: Option<&Bound<'py, PyAny>>,
+        alpha: Option<&Bound<'py, PyAny>>,
+        phi_i: Option<&Bound<'py, PyAny>>,
+        params: Option<&Bound<'py, PyDict>>,
+        sweep: Option<(String, Bound<'py, PyAny>)>,
+        term: Option<&str>,
+        midpoints: bool,
+        backend: Option<&str>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let inner = self.inner()?;
+        let backend = self.backend(backend)?;
+        let axes = Axes {
+            theta_i,
+            theta_o,
+            phi,
+            roughness,
+            alpha,
+            phi_i,
+            midpoints,
+        };
+        if [theta_i, theta_o, phi]
+            .iter()
+            .any(|v| irregular(*v).is_some())
+        {
+            return self.eval_listed(py, &inner, backend, model, axes, params, sweep, term);
+        }
+        let r = request(model, params, sweep, axes.grid(&EVAL_GRID, true)?)?;
+        let shape: Vec<usize> = r.grid.shape().iter().map(|&n| n as usize).collect();
+        enum Out {
+            Reused,
+            Device(DeviceArray),
+            F32(Vec<f32>),
+            F64(Vec<f64>),
+        }
+        let plan = match backend {
+            Backend::Gpu => self.plan(py, r.grid.points() * 3),
+            _ => Plan::Copy,
+        };
+        let reuse = match &plan {
+            Plan::Reuse(mem) => Some(mem.clone_ref(py)),
+            _ => None,
+        };
+        let out = interruptible(py, &inner, |ev| {
+            let m = ev.prepare(&r.model)?;
+            let m = with_term(m, term).map_err(|e| vkbrdf::Error::invalid(e.to_string()))?;
+            let g = &r.grid;
+            Ok(match (backend, &plan) {
+                (Backend::Gpu, Plan::Reuse(_)) => {
+                    let mem = reuse.as_ref().map(|m| m.get()).ok_or_else(|| {
+                        vkbrdf::Error::invalid("device memory to reuse is missing")
+                    })?;
+                    let mut arr = mem
+                        .arr
+                        .lock()
+                        .map_err(|_| vkbrdf::Error::invalid("device memory lock poisoned"))?;
+                    ev.eval_in_place(&m, g, &mut arr)?;
+                    Out::Reused
+                }
+                (Backend::Gpu, Plan::Fresh) => match ev.device_array(g) {
+                    Ok(mut arr) => {
+                        ev.eval_in_place(&m, g, &mut arr)?;
+                        Out::Device(arr)
+                    }
+                    // Memory the device cannot map for the whole grid: its chunked copy.
+                    Err(vkbrdf::Error::Alloc { .. }) => Out::F32(ev.eval(&m, g)?.values),
+                    Err(e) => return Err(e),
+                },
+                (Backend::Gpu, Plan::Copy) => Out::F32(ev.eval(&m, g)?.values),
+                (Backend::GpuF64, _) => Out::F64(ev.eval_f64(&m, g)?.values),
+                (Backend::Cpu, _) => {
+                    Out::F32(vkbrdf::try_eval_cpu(&m, g, &vkbrdf::rounded_dirs(g))?)
+                }
+                (Backend::CpuF64, _) => {
+                    Out::F64(vkbrdf::try_eval_cpu(&m, g, &vkbrdf::rounded_dirs(g))?)
+                }
+            })
+        })?;
+        match out {
+            Out::Reused => {
+                let mem = reuse.ok_or_else(|| PyRuntimeError::new_err("reused memory missing"))?;
+                array_over_device(py, mem.into_bound(py), &shape)
+            }
+            Out::Device(arr) => {
+                let mem = Bound::new(
+                    py,
+                    DeviceMemory {
+                        arr: std::sync::Mutex::new(arr),
+                    },
+                )?;
+                self.keep(mem.clone().unbind());
+                array_over_device(py, mem, &shape)
+            }
+            Out::F32(v) => array_of(py, v, &shape),
+            Out::F64(v) => array_of(py, v, &shape),
+        }
+    }
+
+    /// A model at direction pairs: `wi`, `wo` are (N, 3) arrays in the local frame (z the normal,
+    /// x the tangent; normalised if not unit). Returns `[roughness, N, 3]`, or `[N, 3]` with one
+    /// roughness value (float64 from the f64 backends).
+    #[pyo3(signature = (model, wi, wo, roughness=None, alpha=None, *, params=None, sweep=None, term=None, backend=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn eval_points<'py>(
+        &self,
+        py: Python<'py>,
+        model: &str,
+        wi: PyArrayLike2<'py, f64, AllowTypeChange>,
+        wo: PyArrayLike2<'py, f64, AllowTypeChange>,
+        roughness: Option<&Bound<'py, PyAny>>,
+        alpha: Option<&Bound<'py, PyAny>>,
+        params: Option<&Bound<'py, PyDict>>,
+        sweep: Option<(String, Bound<'py, PyAny>)>,
+        term: Option<&str>,
+        backend: Option<&str>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let inner = self.inner()?;
+        let backend = self.backend(backend)?;
+        let (a, b) = (wi.as_array(), wo.as_array());
+        if a.shape() != b.shape() || a.ncols() != 3 || a.nrows() == 0 {
+            return Err(invalid(format!(
+                "wi and wo are (N, 3) arrays of one shape; got {:?} and {:?}",
+                a.shape(),
+                b.shape()
+            )));
+        }
+        let mut raw = Vec::with_capacity(a.nrows() * 6);
+        for (x, y) in a.rows().into_iter().zip(b.rows()) {
+            raw.extend(x.iter().chain(y.iter()));
+        }
+        let pairs = vkbrdf::io::direction_pairs(&raw).map_err(py_err)?;
+        let axes = Axes {
+            theta_i: None,
+            theta_o: None,
+            phi: None,
+            roughness,
+            alpha,
+            phi_i: None,
+            midpoints: false,
+        };
+        let r = request(model, params, sweep, axes.grid(&EVAL_GRID, false)?)?;
+        let rough = r.grid.tables().rough;
+        let n = pairs.vectors.len() / 6;
+        let shape: Vec<usize> = if rough.len() == 1 {
+            vec![n, 3]
+        } else {
+            vec![rough.len(), n, 3]
+        };
+        enum Out {
+            F32(Vec<f32>),
+            F64(Vec<f64>),
+        }
+        let v = &pairs.vectors;
+        let out = interruptible(py, &inner, |ev| {
+            let m = ev.prepare(&r.model)?;
+            let m = with_term(m, term).map_err(|e| vkbrdf::Error::invalid(e.to_string()))?;
+            Ok(match backend {
+                Backend::Gpu => Out::F32(ev.eval_vectors(&m, v, &rough)?.values),
+                Backend::GpuF64 => Out::F64(ev.eval_f64_vectors(&m, v, &rough)?.values),
+                Backend::Cpu => Out::F32(vkbrdf::engine::try_eval_cpu_vectors(&m, v, &rough)?),
+                Backend::CpuF64 => Out::F64(vkbrdf::engine::try_eval_cpu_vectors(&m, v, &rough)?),
+            })
+        })?;
+        match out {
+            Out::F32(v) => array_of(py, v, &shape),
+            Out::F64(v) => array_of(py, v, &shape),
+        }
+    }
+
+    /// GPU f32 against the f64 reference (the CPU twin, or a user file's f64 build) over a grid:
+    /// the report as a dict (`max_rel_err`, `tolerance`, `pass`, ULP percentiles, worst points).
+    #[pyo3(signature = (model="ue4", theta_i=None, theta_o=None, phi=None, roughness=None, alpha=None, *, phi_i=None, params=None, sweep=None, term=None, tolerance=None, midpoints=false))]
+    #[allow(clippy::too_many_arguments)]
+    fn parity<'py>(
+        &self,
+        py: Python<'py>,
+        model: &str,
+        theta_i: Option<&Bound<'py, PyAny>>,
+        theta_o: Option<&Bound<'py, PyAny>>,
+        phi: Option<&Bound<'py, PyAny>>,
+        roughness: Option<&Bound<'py, PyAny>>,
+        alpha: Option<&Bound<'py, PyAny>>,
+        phi_i: Option<&Bound<'py, PyAny>>,
+        params: Option<&Bound<'py, PyDict>>,
+        sweep: Option<(String, Bound<'py, PyAny>)>,
+        term: Option<&str>,
+        tolerance: Option<f64>,
+        midpoints: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let inner = self.inner()?;
+        let axes = Axes {
+            theta_i,
+            theta_o,
+            phi,
+            roughness,
+            alpha,
+            phi_i,
+            midpoints,
+        };
+        let r = request(model, params, sweep, axes.grid(&EVAL_GRID, true)?)?;
+        let rep = interruptible(py, &inner, |ev| {
+            let m = ev.prepare(&r.model)?;
+            let m = with_term(m, term).map_err(|e| vkbrdf::Error::invalid(e.to_string()))?;
+            let mut rep = vkbrdf::analysis::parity::run(ev, &m, &r.grid)?;
+            if let Some(t) = tolerance {
+                rep.tolerance = t;
+                rep.pass = rep.pass_at(t);
+            }
+            Ok(rep)
+        })?;
+        to_py(py, &rep)
+    }
+
+    /// The physical checks on the device: positivity census, reciprocity, and the white furnace
+    /// (directional albedo E(μ) with its error bar from `replicas` scrambles of `samples`).
+    #[pyo3(signature = (model="ue4", theta_i=None, theta_o=None, phi=None, roughness=None, alpha=None, *, params=None, sweep=None, samples=16384, replicas=16, seed=0x5eed, midpoints=false))]
+    #[allow(clippy::too_many_arguments)]
+    fn check<'py>(
+        &self,
+        py: Python<'py>,
+        model: &str,
+        theta_i: Option<&Bound<'py, PyAny>>,
+        theta_o: Option<&Bound<'py, PyAny>>,
+        phi: Option<&Bound<'py, PyAny>>,
+        roughness: Option<&Bound<'py, PyAny>>,
+        alpha: Option<&Bound<'py, PyAny>>,
+        params: Option<&Bound<'py, PyDict>>,
+        sweep: Option<(String, Bound<'py, PyAny>)>,
+        samples: u32,
+        replicas: u32,
+        seed: u32,
+        midpoints: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let inner = self.inner()?;
+        let s = Sampling {
+            samples,
+            replicas,
+            seed,
+        };
+        s.validate().map_err(py_err)?;
+        let axes = Axes {
+            theta_i,
+            theta_o,
+            phi,
+            roughness,
+            alpha,
+            phi_i: None,
+            midpoints,
+        };
+        let r = request(model, params, sweep, axes.grid(&EVAL_GRID, false)?)?;
+        let rep = interruptible(py, &inner, |ev| {
+            vkbrdf::analysis::physics::check(ev, &ev.prepare(&r.model)?, &r.grid, s)
+        })?;
+        to_py(py, &rep)
+    }
+
+    /// The stability suite: hard directions and parameter extremes on the device against the f64
+    /// reference, with the properties each must keep. `models` is a list of model specs (default:
+    /// every model of the suite, with the limit cases).
+    #[pyo3(signature = (models=None, *, params=None))]
+    fn stress<'py>(
+        &self,
+        py: Python<'py>,
+        models: Option<Vec<String>>,
+        params: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let inner = self.inner()?;
+        let set = settings(params)?;
+        let (list, all) = match models {
+            None => (vkbrdf::analysis::stress::all_models(), true),
+            Some(specs) => (
+                specs
+                    .iter()
+                    .map(|s| vkbrdf::io::brdf::load_model(s, &set, None))
+                    .collect::<vkbrdf::Result<Vec<_>>>()
+                    .map_err(py_err)?,
+                false,
+            ),
+        };
+        let rep = interruptible(py, &inner, |ev| {
+            vkbrdf::analysis::stress::run(ev, &list, all)
+        })?;
+        to_py(py, &rep)
+    }
+
+    /// What accuracy costs in time: every approximation axis's error against f64 and its GPU
+    /// time, as a list of rows (the `vkbrdf cost` table). `model` (a user file) gives that file's
+    /// precision rows instead of the catalogue's.
+    #[pyo3(signature = (model=None, theta_i=None, theta_o=None, phi=None, roughness=None, alpha=None, *, params=None, quick=true))]
+    #[allow(clippy::too_many_arguments)]
+    fn cost<'py>(
+        &self,
+        py: Python<'py>,
+        model: Option<&str>,
+        theta_i: Option<&Bound<'py, PyAny>>,
+        theta_o: Option<&Bound<'py, PyAny>>,
+        phi: Option<&Bound<'py, PyAny>>,
+        roughness: Option<&Bound<'py, PyAny>>,
+        alpha: Option<&Bound<'py, PyAny>>,
+        params: Option<&Bound<'py, PyDict>>,
+        quick: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let inner = self.inner()?;
+        let axes = Axes {
+            theta_i,
+            theta_o,
+            phi,
+            roughness,
+            alpha,
+            phi_i: None,
+            midpoints: false,
+        };
+        let g = axes.grid(&COST_GRID, false)?;
+        let file = match model {
+            None => None,
+            Some(spec) => {
+                let m =
+                    vkbrdf::io::brdf::load_model(spec, &settings(params)?, None).map_err(py_err)?;
+                if !m.is_user() {
+                    return Err(invalid(
+                        "cost(model=...) takes a user file; the catalogue's report covers every preset and term (call cost() without a model)",
+                    ));
+                }
+                Some(m)
+            }
+        };
+        let rows = interruptible(py, &inner, |ev| match &file {
+            None => vkbrdf::analysis::cost::report(ev, &g, quick),
+            Some(m) => vkbrdf::analysis::cost::file_rows(
+                ev,
+                &ev.prepare(m)?,
+                &g.clone().with_sweep(&[0.0])?,
+                if quick { 3 } else { 5 },
+            ),
+        })?;
+        to_py(py, &rows)
+    }
+
+    /// Throughput of one model on the device beside the CPU twin, with its counted flops and the
+    /// fraction of the roofline measured in the same run (medians of `runs`).
+    #[pyo3(signature = (model="ue4", theta_i=None, theta_o=None, phi=None, roughness=None, alpha=None, *, params=None, sweep=None, runs=3))]
+    #[allow(clippy::too_many_arguments)]
+    fn bench<'py>(
+        &self,
+        py: Python<'py>,
+        model: &str,
+        theta_i: Option<&Bound<'py, PyAny>>,
+        theta_o: Option<&Bound<'py, PyAny>>,
+        phi: Option<&Bound<'py, PyAny>>,
+        roughness: Option<&Bound<'py, PyAny>>,
+        alpha: Option<&Bound<'py, PyAny>>,
+        params: Option<&Bound<'py, PyDict>>,
+        sweep: Option<(String, Bound<'py, PyAny>)>,
+        runs: usize,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let inner = self.inner()?;
+        if !(1..=100).contains(&runs) {
+            return Err(invalid("runs must be in 1..=100"));
+        }
+        let axes = Axes {
+            theta_i,
+            theta_o,
+            phi,
+            roughness,
+            alpha,
+            phi_i: None,
+            midpoints: false,
+        };
+        let r = request(model, params, sweep, axes.grid(&BENCH_GRID, false)?)?;
+        let rep = interruptible(py, &inner, |ev| {
+            let roof = vkbrdf::analysis::bench::roofline(ev)?;
+            vkbrdf::analysis::bench::bench(ev, &ev.prepare(&r.model)?, &r.grid, runs, roof)
+        })?;
+        to_py(py, &rep)
+    }
+
+    /// Pearson's χ² of a sampler's GPU samples against its density, for every θi × α, Šidák-
+    /// corrected over the run at `significance`. Returns `{"device", "seconds", "pass", "rows"}`.
+    #[pyo3(signature = (sampler, theta_i=vec![15.0, 30.0, 80.0], alpha=vec![0.125, 0.5], *, samples=1_000_000, res=101, seed=7, significance=0.01))]
+    #[allow(clippy::too_many_arguments)]
+    fn chi2<'py>(
+        &self,
+        py: Python<'py>,
+        sampler: &Bound<'py, PyAny>,
+        theta_i: Vec<f64>,
+        alpha: Vec<f64>,
+        samples: u64,
+        res: usize,
+        seed: u32,
+        significance: f64,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let inner = self.inner()?;
+        let names: Vec<String> = match sampler.extract::<String>() {
+            Ok(s) => vec![s],
+            Err(_) => sampler
+                .extract()
+                .map_err(|_| invalid("sampler: a name or a list of names"))?,
+        };
+        let samplers = names
+            .iter()
+            .map(|s| s.parse::<Sampler>())
+            .collect::<vkbrdf::Result<Vec<_>>>()
+            .map_err(py_err)?;
+        if !(significance > 0.0 && significance < 1.0) {
+            return Err(invalid("significance must be in (0, 1)"));
+        }
+        let o = Chi2Options {
+            samples,
+            res,
+            seed,
+            significance,
+            tests: samplers.len() * theta_i.len() * alpha.len(),
+        };
+        let t0 = Instant::now();
+        let rows = interruptible(py, &inner, |ev| {
+            let mut rows = Vec::new();
+            for &s in &samplers {
+                for &t in &theta_i {
+                    for &a in &alpha {
+                        rows.push(vkbrdf::analysis::chi2::run(ev, s, t, a, &o, None)?);
+                    }
+                }
+            }
+            Ok(rows)
+        })?;
+        let out = serde_json::json!({
+            "device": inner.ev.device().name,
+            "seconds": t0.elapsed().as_secs_f64(),
+            "pass": rows.iter().all(|r| r.pass),
+            "rows": rows,
+        });
+        to_py(py, &out)
+    }
+}
+
+/// Every Vulkan 1.2 device of this machine: index, name, kind, driver, limits.
+#[pyfunction]
+fn devices(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+    let list = py.detach(vkbrdf::vk::list_devices).map_err(py_err)?;
+    to_py(py, &list)
+}
+
+/// The catalogue: every term family with its citation and parameters, the parameters with their
+/// ranges, the presets, the one-term outputs and the samplers.
+#[pyfunction]
+fn models(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+    to_py(py, &vkbrdf::analysis::catalogue())
+}
+
+/// A user file's parameters (name, kind, range, default) and the helpers its loading renamed.
+#[pyfunction]
+fn file_params<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResult<Bound<'py, PyAny>> {
+    let m = vkbrdf::io::brdf::read(&path).map_err(py_err)?;
+    let u = m
+        .user
+        .as_ref()
+        .ok_or_else(|| invalid(format!("{}: not a user file", path.display())))?;
+    let out =
+        serde_json::json!({"file": u.path, "params": u.brdf.params, "tolerance": m.tolerance()});
+    to_py(py, &out)
+}
+
+/// How many Vulkan devices this process holds open (a closed Evaluator's device is released once
+/// no array views its memory).
+#[pyfunction]
+fn open_devices() -> usize {
+    vkbrdf::vk::open_devices()
+}
+
+#[pymodule]
+fn _vkbrdf(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyEvaluator>()?;
+    m.add_class::<DeviceMemory>()?;
+    m.add_function(wrap_pyfunction!(devices, m)?)?;
+    m.add_function(wrap_pyfunction!(models, m)?)?;
+    m.add_function(wrap_pyfunction!(file_params, m)?)?;
+    m.add_function(wrap_pyfunction!(open_devices, m)?)?;
+    m.add("DeviceError", m.py().get_type::<DeviceError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
