@@ -160,18 +160,32 @@ void main() {
     [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {
         t[k] = dir_terms(g[k], p);
     }
+    // Pair K of row `re`: its RGB into f.
+#define ROW_PAIR(K)                                                                                \
+    {                                                                                              \
+        vec3 v = eval_brdf_dir(g[K], t[K], re, p);                                                 \
+        f[3u * (K)] = v.r;                                                                         \
+        f[3u * (K) + 1u] = v.g;                                                                    \
+        f[3u * (K) + 2u] = v.b;                                                                    \
+    }
+#if ANISO
+    // Written out: spirv-opt's unroller drops the NoContraction decorations of the copies it
+    // makes, and the turned half vector's error-free products need them (brdf.glsl, aniso_half).
+    // The array below fails to compile unless EVAL_DIRS is the 8 written out.
+    float eval_dirs_is_8[EVAL_DIRS == 8u ? 1 : -1];
+#define ROW_PAIRS                                                                                  \
+    ROW_PAIR(0u) ROW_PAIR(1u) ROW_PAIR(2u) ROW_PAIR(3u) ROW_PAIR(4u) ROW_PAIR(5u) ROW_PAIR(6u)     \
+    ROW_PAIR(7u)
+#else
+#define ROW_PAIRS [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) ROW_PAIR(k)
+#endif
     // Roughness rows [J0, J1) of the chunk, row j at row j - J0 of the output STORE writes.
 #define ROUGH_ROWS(J0, J1, STORE)                                                                  \
     for (uint j = (J0); j < (J1); ++j) {                                                           \
         Rough re = rough[pc.rough_offset + j];                                                     \
         ANISO_ROW(re)                                                                              \
         float f[3u * EVAL_DIRS];                                                                   \
-        [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {                                         \
-            vec3 v = eval_brdf_dir(g[k], t[k], re, p);                                             \
-            f[3u * k] = v.r;                                                                       \
-            f[3u * k + 1u] = v.g;                                                                  \
-            f[3u * k + 2u] = v.b;                                                                  \
-        }                                                                                          \
+        ROW_PAIRS                                                                                  \
         STORE((j - (J0)) * plane + inv * PAIR_WORDS, f);                                           \
     }
 #if defined(OUT_PARTS) && OUT_PARTS > 1

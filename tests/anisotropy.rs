@@ -40,6 +40,38 @@ fn parity_with_phi_i_on_the_hard_grid() {
 }
 
 #[test]
+fn extreme_axis_ratios_keep_parity_with_a_turned_tangent() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    // α_x = 1e-4 with α_y = 1 and the reverse: D's sensitivity to the turned half vector is
+    // 1/α_x², where the plain f32 turn reached 1.1e-4 (the compensated turn, brdf.glsl aniso_half).
+    let grid = common::grid("0:90:31", "0:90:31", "0:360:37", &[0.5])
+        .with_phi_i(Axis::parse("phi-i", "0:360:13", false, (0.0, 360.0)).unwrap())
+        .unwrap();
+    for (ax, ay, rot) in [
+        (1e-4, 1.0, 0.0),
+        (1.0, 1e-4, 0.0),
+        (1e-4, 0.5, 33.0),
+        (1e-3, 1.0, 0.0),
+    ] {
+        for g in ["smith-correlated", "smith-separable"] {
+            let mut m = Model::parse(&format!("d=ggx,g={g},f=schlick")).unwrap();
+            m.set("alpha_x", &[ax]).unwrap();
+            m.set("alpha_y", &[ay]).unwrap();
+            m.set("tangent_rotation", &[rot]).unwrap();
+            let rep = vkbrdf::analysis::parity::run(ev, &ev.prepare(&m).unwrap(), &grid).unwrap();
+            assert!(
+                rep.max_rel_err <= 1e-5,
+                "{g} alpha {ax} x {ay}, rotation {rot}: {:e}",
+                rep.max_rel_err
+            );
+        }
+    }
+    common::assert_no_validation_messages(ev);
+}
+
+#[test]
 fn zero_anisotropy_is_the_isotropic_code_and_phi_i_does_not_matter() {
     let Some(ev) = common::evaluator() else {
         return;

@@ -76,19 +76,102 @@ vec2 aniso_alphas(float alpha, Params p) {
 vec2 aniso_frame = vec2(1.0, 0.0);
 vec2 aniso_a = vec2(1.0);
 
+#ifndef VKB_F64_TERMS
+// Error-free transformations in f32 for the turned half vector. `precise` keeps the compiler from
+// reassociating or contracting them, and no fma is used: llvmpipe computes fma as a rounded
+// multiply and a rounded add, which would not be exact.
+// a·b = hi + lo exactly (Dekker 1971, Veltkamp's split by 2^12 + 1).
+vec2 two_prod(float a, float b) {
+    precise float p = a * b;
+    precise float ta = 4097.0 * a;
+    precise float ah = ta - (ta - a);
+    precise float al = a - ah;
+    precise float tb = 4097.0 * b;
+    precise float bh = tb - (tb - b);
+    precise float bl = b - bh;
+    precise float e = ((ah * bh - p) + ah * bl + al * bh) + al * bl;
+    return vec2(p, e);
+}
+
+// a + b = hi + lo exactly (Knuth's TwoSum).
+vec2 two_sum(float a, float b) {
+    precise float s = a + b;
+    precise float bb = s - a;
+    precise float e = (a - (s - bb)) + (b - bb);
+    return vec2(s, e);
+}
+
+// x·y + z·w as hi + lo with an error of order 2^-48 |x·y| + |z·w|.
+vec2 two_dot(float x, float y, float z, float w) {
+    vec2 p = two_prod(x, y), q = two_prod(z, w);
+    vec2 t = two_sum(p.x, q.x);
+    precise float lo = t.y + (p.y + q.y);
+    return vec2(t.x, lo);
+}
+
+// What the f32 frame dropped (aniso_frame + aniso_frame_lo is the frame to ~2^-48).
+vec2 aniso_frame_lo = vec2(0.0);
+#endif
+
 // Sets the row's tangent frame from φ_i's (cos, sin) and its α.
 void aniso_row(float cos_phi_i, float sin_phi_i, float alpha, Params p) {
     float cr = p.aniso.z, sr = p.aniso.w;
+#ifdef VKB_F64_TERMS
     aniso_frame = vec2(cos_phi_i * cr + sin_phi_i * sr, sin_phi_i * cr - cos_phi_i * sr);
+#else
+    vec2 c = two_dot(cos_phi_i, cr, sin_phi_i, sr), s = two_dot(sin_phi_i, cr, -cos_phi_i, sr);
+    aniso_frame = vec2(c.x, s.x);
+    aniso_frame_lo = vec2(c.y, s.y);
+#endif
     aniso_a = aniso_alphas(alpha, p);
+}
+
+// The half vector in the tangent frame: the pair-frame (h_x, h_y) turned by the row's frame.
+// The turn cancels where the half vector lies near the tangent plane of one axis; with that
+// axis narrow (α_x = 1e-4, α_y = 1) D's sensitivity 4u/(α S) multiplies f32's rounding there up
+// to 1e-4. Where the estimated relative error of D passes 3.8e-6 (2^-18), the tangent components
+// are recomputed from the f32 inputs in double-f32 (error-free products and sums), so the result
+// is the f32 rounding of the exact value; elsewhere the plain turn stays within that bound.
+vec2 aniso_half(Geom g) {
+    float c = aniso_frame.x, s = aniso_frame.y;
+    vec2 ht = vec2(c * g.h_x - s * g.h_y, s * g.h_x + c * g.h_y);
+#ifndef VKB_F64_TERMS
+    float ax = aniso_a.x, ay = aniso_a.y;
+    float u = ht.x / ax, w = ht.y / ay;
+    float sum = u * u + w * w + g.n_dot_h * g.n_dot_h;
+    // The f32 error of each component: a few ulp of the magnitudes its sums cancel, |A| before
+    // A = sin θi + sin θo cos φ cancels and |B|; D's relative error is 4 (|u|/α_x + |w|/α_y) e / S.
+    float inv_len = g.l_dot_h > 0.0 ? 0.5 / g.l_dot_h : 0.0;
+    float a_mag = (g.sin_l + g.sin_v * abs(g.cos_phi)) * inv_len;
+    float e = 1.2e-7 * ((abs(c) + abs(s)) * (a_mag + abs(g.h_y)));
+    float est = 4.0 * (abs(u) / ax + abs(w) / ay) * e / max(sum, 1e-30);
+#ifdef VKB_COUNT_COMMON_PATH
+    ht.x += 0.0 * est; // the cost counter's build: the estimate, without the rare branch
+#else
+    if (est > 3.8e-6 && inv_len > 0.0) {
+        float sti = g.sin_l, sto = g.sin_v;
+        vec2 pa = two_prod(sto, g.cos_phi);
+        vec2 a = two_sum(sti, pa.x);
+        precise float a_lo = a.y + pa.y;
+        vec2 b = two_prod(sto, g.sin_phi);
+        vec2 cl = aniso_frame_lo;
+        // x = c·A − s·B, y = s·A + c·B, with A = sin θi + sin θo cos φ, B = sin θo sin φ.
+        vec2 tx = two_dot(c, a.x, -s, b.x);
+        vec2 ty = two_dot(s, a.x, c, b.x);
+        precise float x_lo = tx.y + ((c * a_lo - s * b.y) + (cl.x * a.x - cl.y * b.x));
+        precise float y_lo = ty.y + ((s * a_lo + c * b.y) + (cl.y * a.x + cl.x * b.x));
+        ht = vec2(tx.x + x_lo, ty.x + y_lo) * inv_len;
+    }
+#endif
+#endif
+    return ht;
 }
 #endif
 
 float distribution(Geom g, Rough re, Params p) {
 #if ANISO
-    // The half vector turned from the pair's frame into the tangent frame.
-    float c = aniso_frame.x, s = aniso_frame.y;
-    return d_ggx_aniso(c * g.h_x - s * g.h_y, s * g.h_x + c * g.h_y, g.n_dot_h, aniso_a.x, aniso_a.y);
+    vec2 ht = aniso_half(g);
+    return d_ggx_aniso(ht.x, ht.y, g.n_dot_h, aniso_a.x, aniso_a.y);
 #elif NDF == NDF_GAUSSIAN
     return d_gaussian(g.n_dot_h, g.n_cross_h2, re.alpha, re.gauss_norm);
 #elif NDF == NDF_BECKMANN

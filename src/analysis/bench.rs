@@ -159,7 +159,11 @@ pub fn counted_cost_with(model: &Model, extra: &Preamble) -> Result<Cost> {
             .with(extra);
         crate::shader::compile("user.comp", &preamble, &m.label(), true, None)?
     } else {
-        let preamble = crate::engine::tuning::variant_preamble(&key).with(extra);
+        // The common path: a branch that few points take (the anisotropic D's compensated half
+        // vector) is left out of the count, as it is out of most lanes' work.
+        let preamble = crate::engine::tuning::variant_preamble(&key)
+            .flag("VKB_COUNT_COMMON_PATH", true)
+            .with(extra);
         crate::shader::compile("eval.comp", &preamble, &key.to_string(), true, None)?
     };
     counted_spirv(&spirv, DIRS_PER_INVOCATION as f64)
