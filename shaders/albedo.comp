@@ -169,7 +169,14 @@ void main() {
         float sl = sqrt(l.x * l.x + l.y * l.y);
         float cphi = sl > 0.0 ? l.x / sl : 1.0;
         float sphi = sl > 0.0 ? l.y / sl : 0.0;
+#if ANISO
+        // ω_i = l at azimuth φ_l from the tangent (before its rotation), ω_o = v at azimuth 0: the
+        // row's frame is l's, and v sits at −φ_l from it.
+        aniso_row(cphi, sphi, re.alpha, p);
+        Geom g = make_geom(l.z, sl, v.z, v.x, cphi, -sphi);
+#else
         Geom g = make_geom(l.z, sl, v.z, v.x, cphi, sphi);
+#endif
         float pdf = (1.0 - p_spec) * l.z * INV_PI;
 #if SPECULAR == SPECULAR_MICROFACET && (NDF == NDF_BECKMANN || NDF == NDF_GAUSSIAN)
         pdf += p_spec * pdf_beckmann_vndf(v.z, g.n_dot_h, g.n_cross_h2, re.alpha);
