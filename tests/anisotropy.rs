@@ -200,3 +200,72 @@ fn the_weak_white_furnace_holds_for_strong_anisotropy() {
         }
     }
 }
+
+/// E(θo) of an anisotropic model by midpoint quadrature of the f64 twin over ω_i, each sample with
+/// its own tangent frame (ω_o at azimuth 0 before the tangent's rotation).
+fn albedo_by_quadrature(m: &Model, alpha: f64, theta_o_deg: f64) -> f64 {
+    use vkbrdf::cpu::brdf::{Rough, aniso_row, eval_brdf};
+    use vkbrdf::cpu::geometry::make_geom;
+    let k = m.variant_key();
+    let p = Params::<f64>::from_gpu(&m.gpu_params());
+    let (co, so) = (
+        theta_o_deg.to_radians().cos(),
+        theta_o_deg.to_radians().sin(),
+    );
+    let (nt, np) = (600, 1200);
+    let mut sum = 0.0;
+    for it in 0..nt {
+        let t = (it as f64 + 0.5) / nt as f64 * std::f64::consts::FRAC_PI_2;
+        let (ci, si) = (t.cos(), t.sin());
+        for ip in 0..np {
+            let ph = (ip as f64 + 0.5) / np as f64 * std::f64::consts::TAU;
+            let (cp, sp) = (ph.cos(), ph.sin());
+            let (frame, alphas) = aniso_row(cp, sp, alpha, &p);
+            let re = Rough {
+                frame,
+                alphas,
+                ..Rough::iso(alpha.sqrt(), alpha, 1.0)
+            };
+            let g = make_geom(ci, si, co, so, cp, -sp);
+            sum += eval_brdf(&k, &g, &re, &p, None).0[1] * ci * si;
+        }
+    }
+    sum * (std::f64::consts::FRAC_PI_2 / nt as f64) * (std::f64::consts::TAU / np as f64)
+}
+
+#[test]
+fn the_white_furnace_of_an_anisotropic_lobe_matches_quadrature_in_every_tangent_direction() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    // F = 1, α 0.25 with A = ±0.6 (α_x, α_y = 0.4, 0.1): the tangent turned 0°, 45° and 90° under
+    // ω_o, so E depends on the direction of ω_o relative to the tangent.
+    let grid = common::grid("0:90:4", "0:90:7", "0:360:4", &[0.25]);
+    for (a, rot) in [(0.6, 0.0), (0.6, 45.0), (0.6, 90.0), (-0.6, 0.0)] {
+        let m = model(&[("anisotropy", a), ("tangent_rotation", rot), ("f0", 1.0)]);
+        let s = vkbrdf::analysis::physics::Sampling {
+            samples: 1 << 16,
+            replicas: 16,
+            seed: 7,
+        };
+        let rep = vkbrdf::analysis::physics::check(ev, &ev.prepare(&m).unwrap(), &grid, s).unwrap();
+        for row in rep.albedo.iter().filter(|r| r.theta_o < 89.0) {
+            let want = albedo_by_quadrature(&m, 0.25, row.theta_o);
+            let (e, err) = (row.albedo[1], row.albedo_err[1]);
+            assert!(
+                (e - want).abs() <= 5.0 * err + 2e-3,
+                "A {a}, rotation {rot}, θo {}: {e} ± {err} against {want}",
+                row.theta_o
+            );
+        }
+    }
+    // At normal incidence the direction of the tangent cannot matter.
+    let e = |a: f64, rot: f64| {
+        albedo_by_quadrature(
+            &model(&[("anisotropy", a), ("tangent_rotation", rot), ("f0", 1.0)]),
+            0.25,
+            0.0,
+        )
+    };
+    assert!((e(0.6, 0.0) - e(-0.6, 30.0)).abs() < 1e-6);
+}
