@@ -269,3 +269,25 @@ fn the_white_furnace_of_an_anisotropic_lobe_matches_quadrature_in_every_tangent_
     };
     assert!((e(0.6, 0.0) - e(-0.6, 30.0)).abs() < 1e-6);
 }
+
+#[test]
+fn check_judges_an_anisotropic_models_reciprocity_with_the_tangent_turned() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let grid = common::grid("0:90:10", "0:90:13", "0:360:12", &[0.01, 0.25]);
+    let s = vkbrdf::analysis::physics::Sampling {
+        samples: 1 << 12,
+        replicas: 4,
+        seed: 3,
+    };
+    for (a, rot) in [(0.8, 20.0), (-0.5, 0.0), (0.95, 137.0)] {
+        let m = model(&[("anisotropy", a), ("tangent_rotation", rot)]);
+        let rep = vkbrdf::analysis::physics::check(ev, &ev.prepare(&m).unwrap(), &grid, s).unwrap();
+        assert!(
+            rep.reciprocity_max_rel <= 1e-5 && rep.pass,
+            "A {a}, rotation {rot}: asymmetry {:e}",
+            rep.reciprocity_max_rel
+        );
+    }
+}

@@ -167,6 +167,9 @@ pub fn reciprocity(
     if model.is_user() {
         return reciprocity_vectors(ev, model, grid);
     }
+    if model.key().aniso {
+        return reciprocity_aniso(ev, model, grid, values);
+    }
     let swapped;
     let (other, g2): (&[f32], Grid) = if grid.theta_i == grid.theta_o {
         (values, grid.clone())
@@ -207,6 +210,72 @@ pub fn reciprocity(
     let max = rels.last().copied().unwrap_or(0.0);
     let p99 = super::stats::quantile(&rels, 0.99);
     Ok((max, p99))
+}
+
+/// Reciprocity of an anisotropic catalogue model: the pair (ω_i at ψ from the tangent, ω_o at
+/// ψ + φ) swapped is ω_o at ψ + φ, ω_i at −φ from it, which is the grid's (θo, θi, −φ) with the
+/// tangent turned by φ more. One evaluation per φ value, the tangent rotation set to match.
+fn reciprocity_aniso(
+    ev: &Evaluator,
+    model: &Material,
+    grid: &Grid,
+    values: &[f32],
+) -> Result<(f64, f64)> {
+    if grid.phi_i.is_some() {
+        return Err(crate::Error::invalid(
+            "reciprocity of an anisotropic model is judged at φ_i = 0 (drop the φ_i axis)",
+        ));
+    }
+    let (ni, no, np) = (grid.theta_i.count, grid.theta_o.count, grid.phi.count);
+    let dirs = grid.dirs();
+    let base = model.model();
+    let rot = base.params.tangent_rotation;
+    let mut rels = Vec::with_capacity(values.len());
+    let mut peaks = Vec::with_capacity(grid.roughness.len());
+    for j in 0..grid.roughness.len() {
+        let slice = &values[j * dirs * 3..(j + 1) * dirs * 3];
+        let peak = slice
+            .iter()
+            .filter(|x| x.is_finite())
+            .fold(0.0f32, |m, &x| m.max(x.abs())) as f64;
+        peaks.push((1e-6 * peak).max(f64::MIN_POSITIVE));
+    }
+    for ip in 0..np {
+        let phi = grid.phi.value(ip);
+        let mut turned = base.clone();
+        turned.set("tangent_rotation", &[(rot - phi).rem_euclid(360.0)])?;
+        let mut g2 = grid.clone();
+        std::mem::swap(&mut g2.theta_i, &mut g2.theta_o);
+        let back = (360.0 - phi).rem_euclid(360.0);
+        g2.phi = crate::grid::Axis {
+            start: back,
+            end: back,
+            count: 1,
+            midpoints: false,
+        };
+        let other = ev.eval(&ev.prepare(&turned)?, &g2)?.values;
+        for (j, &floor) in peaks.iter().enumerate() {
+            for it in 0..ni {
+                for io in 0..no {
+                    let a = ((j * ni + it) * no + io) * np + ip;
+                    let b = (j * no + io) * ni + it;
+                    for c in 0..3 {
+                        let (x, y) = (f64::from(values[a * 3 + c]), f64::from(other[b * 3 + c]));
+                        rels.push(if x == y {
+                            0.0
+                        } else {
+                            (x - y).abs() / x.abs().max(y.abs()).max(floor)
+                        });
+                    }
+                }
+            }
+        }
+    }
+    rels.sort_by(f64::total_cmp);
+    Ok((
+        rels.last().copied().unwrap_or(0.0),
+        super::stats::quantile(&rels, 0.99),
+    ))
 }
 
 /// Reciprocity by swapping the vectors themselves: f(ω_i, ω_o) against f(ω_o, ω_i) at every grid

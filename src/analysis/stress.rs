@@ -165,6 +165,83 @@ pub(crate) fn parameter_cases(m: &Model) -> Vec<Case> {
         sets: vec![],
     }];
     let micro = k.specular == Specular::Microfacet;
+    if k.aniso {
+        // One axis narrow and the other wide, both narrow, and each map at |A| = 1 (kulla's
+        // narrow axis is then the 1e-12 floor), each with the tangent turned under the pairs.
+        type Sets = Vec<(Cow<'static, str>, Vec<f64>)>;
+        let axes: [(&str, Sets); 7] = [
+            (
+                "alpha_x 1e-4, alpha_y 1",
+                vec![
+                    ("alpha_x".into(), vec![1e-4]),
+                    ("alpha_y".into(), vec![1.0]),
+                ],
+            ),
+            (
+                "alpha_x 1, alpha_y 1e-4",
+                vec![
+                    ("alpha_x".into(), vec![1.0]),
+                    ("alpha_y".into(), vec![1e-4]),
+                ],
+            ),
+            (
+                "alpha_x 1e-7, alpha_y 1e-4",
+                vec![
+                    ("alpha_x".into(), vec![1e-7]),
+                    ("alpha_y".into(), vec![1e-4]),
+                ],
+            ),
+            (
+                "kulla A 1",
+                vec![
+                    ("anisotropy".into(), vec![1.0]),
+                    ("aniso_map".into(), vec![0.0]),
+                ],
+            ),
+            (
+                "kulla A -1",
+                vec![
+                    ("anisotropy".into(), vec![-1.0]),
+                    ("aniso_map".into(), vec![0.0]),
+                ],
+            ),
+            (
+                "burley A 1",
+                vec![
+                    ("anisotropy".into(), vec![1.0]),
+                    ("aniso_map".into(), vec![1.0]),
+                ],
+            ),
+            (
+                "openpbr A 1",
+                vec![
+                    ("anisotropy".into(), vec![1.0]),
+                    ("aniso_map".into(), vec![2.0]),
+                ],
+            ),
+        ];
+        // The mirror sweep and the whole cos grid × Δφ: h's tangent component takes every sign.
+        let mut dirs = probe_dirs();
+        for &ci in COS {
+            for &co in COS {
+                for &p in DPHI {
+                    dirs.push(rec(ci, co, p));
+                }
+            }
+        }
+        for (name, sets) in axes {
+            for rot in [0.0, 30.0, 90.0, 137.0] {
+                let mut s = sets.clone();
+                s.push(("tangent_rotation".into(), vec![rot]));
+                v.push(Case {
+                    name: format!("{name}, tangent turned {rot} deg"),
+                    points: dirs.clone(),
+                    alphas: vec![1e-4, 0.5, 1.0],
+                    sets: s,
+                });
+            }
+        }
+    }
     if micro && k.ndf == Ndf::Gtr {
         for g in [0.9999, 1.0, 1.0001, 2.0, 20.0] {
             v.push(Case {
@@ -286,6 +363,14 @@ pub fn all_models() -> Vec<Model> {
         ));
     }
     let mut out = Vec::new();
+    for g in ["smith-correlated", "smith-separable"] {
+        // Anisotropic GGX: its corners are the parameter cases of an anisotropic variant.
+        if let Ok(mut m) = Model::parse(&format!("d=ggx,g={g},f=schlick")) {
+            let _ = m.set("anisotropy", &[0.7]);
+            m.name = format!("d=ggx,g={g},f=schlick (anisotropy 0.7)");
+            out.push(m);
+        }
+    }
     for s in specs {
         // Every spec above is valid; an invalid one would be a bug caught by the stress test.
         if let Ok(mut m) = Model::parse(&s) {
@@ -439,7 +524,9 @@ fn row(ev: &Evaluator, m: &Model, case: &Case) -> Result<Row> {
             }
         }
     }
-    let reciprocity = if mm.reciprocal() {
+    // An anisotropic catalogue model's point records put ω_i on the tangent's azimuth, so their
+    // swap is another pair; `check` judges its reciprocity on the grid with the tangent turned.
+    let reciprocity = if mm.reciprocal() && !mm.variant_key().aniso {
         let s = if mm.is_user() {
             // The vectors themselves swapped: a user file may be anisotropic, and the records'
             // (θo, θi, −φ) is the swap only up to a rotation about the normal.
@@ -485,8 +572,9 @@ fn row(ev: &Evaluator, m: &Model, case: &Case) -> Result<Row> {
     if let Some(r) = reciprocity {
         props.push(("reciprocal".to_string(), r <= tol));
     }
-    // (A user file may be anisotropic: the other direction's azimuth then matters.)
-    if case.name == "one direction on the normal" && !mm.is_user() {
+    // (An anisotropic model, or a user file that may be one: the other direction's azimuth from
+    // the tangent then matters.)
+    if case.name == "one direction on the normal" && !mm.is_user() && !mm.variant_key().aniso {
         // φ is undefined there: the value must not depend on it (records come in groups of 4 φ).
         let mut spread: f64 = 0.0;
         for j in 0..case.alphas.len() {
