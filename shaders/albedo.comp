@@ -129,6 +129,12 @@ void main() {
 #else
     float p_spec = 0.6;
 #endif
+#if ANISO
+    // The lobe's own sampler: v and h in the tangent frame (world azimuth − the tangent rotation).
+    vec2 axy = aniso_alphas(re.alpha, p);
+    float cr = p.aniso.z, sr = p.aniso.w;
+    vec3 vt = vec3(v.x * cr + v.y * sr, -v.x * sr + v.y * cr, v.z);
+#endif
     vec3 sum = vec3(0.0);
     // One scramble per replica; its parts take consecutive index ranges of the same sequence.
     uint seed = pc.seed ^ (((ir * pc.n_mu + imu) * pc.replicas + rep) * 0x9e3779b9u);
@@ -146,6 +152,10 @@ void main() {
         } else {
 #if SPECULAR == SPECULAR_MICROFACET && (NDF == NDF_BECKMANN || NDF == NDF_GAUSSIAN)
             vec3 h = sample_beckmann_vndf(v, re.alpha, u);
+            l = 2.0 * dot(v, h) * h - v;
+#elif SPECULAR == SPECULAR_MICROFACET && ANISO
+            vec3 ht = sample_ggx_vndf_aniso(vt, axy, u);
+            vec3 h = vec3(ht.x * cr - ht.y * sr, ht.x * sr + ht.y * cr, ht.z);
             l = 2.0 * dot(v, h) * h - v;
 #elif SPECULAR == SPECULAR_MICROFACET
             vec3 h = sample_ggx_vndf(v, re.alpha, u);
@@ -180,6 +190,10 @@ void main() {
         float pdf = (1.0 - p_spec) * l.z * INV_PI;
 #if SPECULAR == SPECULAR_MICROFACET && (NDF == NDF_BECKMANN || NDF == NDF_GAUSSIAN)
         pdf += p_spec * pdf_beckmann_vndf(v.z, g.n_dot_h, g.n_cross_h2, re.alpha);
+#elif SPECULAR == SPECULAR_MICROFACET && ANISO
+        vec3 hw = normalize(l + v);
+        vec3 ht = vec3(hw.x * cr + hw.y * sr, -hw.x * sr + hw.y * cr, hw.z);
+        pdf += p_spec * pdf_ggx_vndf_aniso(vt, ht, axy);
 #elif SPECULAR == SPECULAR_MICROFACET
         pdf += p_spec * pdf_ggx_vndf(v.z, g.n_dot_h, g.n_cross_h2, re.alpha);
 #elif SPECULAR == SPECULAR_PHONG || SPECULAR == SPECULAR_PHONG_NORMALIZED

@@ -253,7 +253,7 @@ fn the_white_furnace_of_an_anisotropic_lobe_matches_quadrature_in_every_tangent_
             let want = albedo_by_quadrature(&m, 0.25, row.theta_o);
             let (e, err) = (row.albedo[1], row.albedo_err[1]);
             assert!(
-                (e - want).abs() <= 5.0 * err + 2e-3,
+                (e - want).abs() <= 5.0 * err + 5e-4,
                 "A {a}, rotation {rot}, θo {}: {e} ± {err} against {want}",
                 row.theta_o
             );

@@ -257,3 +257,48 @@ fn every_samplers_density_on_the_device_matches_its_twin() {
         assert!(rep.pass, "sampler {s}: max rel {:e}", rep.max_rel_err);
     }
 }
+
+#[test]
+fn the_anisotropic_vndf_passes_and_a_swapped_density_is_rejected() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    use vkbrdf::analysis::chi2::run_at;
+    let s = Sampler::GgxVndfAniso;
+    let wi = [1.0, 1.0, 1.0];
+    // The pair and pbrt-v4's, at 10⁶ and 10⁸ samples, and θi = 80° along the tangent.
+    let cases = [
+        (wi, [0.2, 0.05], 1_000_000),
+        (wi, [0.3, 0.15], 1_000_000),
+        (wi, [0.2, 0.05], 100_000_000),
+        (wi, [0.3, 0.15], 100_000_000),
+        ([0.985, 0.0, 0.174], [0.05, 0.5], 1_000_000),
+    ];
+    for (v, a, n) in cases {
+        let r = run_at(ev, s, v, a, &opts(n, cases.len() + 1), None).unwrap();
+        assert!(r.pass, "{a:?} at {v:?}, {n}: {:?}", r.failure);
+        assert!((r.acceptance - r.pdf_integral).abs() < 1e-3, "{r:?}");
+    }
+    // The density with α_x and α_y swapped, the samples right: rejected.
+    let swapped = |v: [f64; 3], l: [f64; 3], a: [f64; 2]| s.pdf_aniso(v, l, [a[1], a[0]]);
+    let r = run_at(ev, s, wi, [0.2, 0.05], &opts(1_000_000, 1), Some(&swapped)).unwrap();
+    assert!(!r.pass, "a swapped density passed: {r:?}");
+    // Isotropic α: the anisotropic sampler is the isotropic one.
+    let iso = run_at(
+        ev,
+        s,
+        [0.5, 0.0, 0.75f64.sqrt()],
+        [0.3, 0.3],
+        &opts(1_000_000, 1),
+        None,
+    )
+    .unwrap();
+    assert!(iso.pass, "{:?}", iso.failure);
+    let l = [0.3, -0.2, (1.0f64 - 0.13).sqrt()];
+    let v = [0.5, 0.0, 0.75f64.sqrt()];
+    let (p1, p2) = (
+        s.pdf_aniso(v, l, [0.3, 0.3]),
+        Sampler::GgxVndf.pdf(v, l, 0.3),
+    );
+    assert!((p1 - p2).abs() <= 1e-12 * p2, "{p1} vs {p2}");
+}

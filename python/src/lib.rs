@@ -1045,9 +1045,11 @@ impl PyEvaluator {
         to_py(py, &rep)
     }
 
-    /// Pearson's χ² of a sampler's GPU samples against its density, for every θi × α, Šidák-
-    /// corrected over the run at `significance`. Returns `{"device", "seconds", "pass", "rows"}`.
-    #[pyo3(signature = (sampler, theta_i=vec![15.0, 30.0, 80.0], alpha=vec![0.125, 0.5], *, samples=1_000_000, res=101, seed=7, significance=0.01))]
+    /// Pearson's χ² of a sampler's GPU samples against its density, for every ω_i × α, Šidák-
+    /// corrected over the run at `significance`. ω_i is each `theta_i` in the x-z plane, or `wi`
+    /// (x, y, z in the tangent frame); `alpha_y` pairs with `alpha` for "ggx-vndf-aniso".
+    /// Returns `{"device", "seconds", "pass", "rows"}`.
+    #[pyo3(signature = (sampler, theta_i=vec![15.0, 30.0, 80.0], alpha=vec![0.125, 0.5], *, alpha_y=None, wi=None, samples=1_000_000, res=101, seed=7, significance=0.01))]
     #[allow(clippy::too_many_arguments)]
     fn chi2<'py>(
         &self,
@@ -1055,6 +1057,8 @@ impl PyEvaluator {
         sampler: &Bound<'py, PyAny>,
         theta_i: Vec<f64>,
         alpha: Vec<f64>,
+        alpha_y: Option<Vec<f64>>,
+        wi: Option<[f64; 3]>,
         samples: u64,
         res: usize,
         seed: u32,
@@ -1075,20 +1079,48 @@ impl PyEvaluator {
         if !(significance > 0.0 && significance < 1.0) {
             return Err(invalid("significance must be in (0, 1)"));
         }
+        let pairs: Vec<[f64; 2]> = match alpha_y {
+            None => alpha.iter().map(|&a| [a, a]).collect(),
+            Some(ys) if ys.len() == alpha.len() => {
+                alpha.iter().zip(&ys).map(|(&x, &y)| [x, y]).collect()
+            }
+            Some(ys) => {
+                return Err(invalid(format!(
+                    "alpha_y takes one value per alpha value ({} and {})",
+                    ys.len(),
+                    alpha.len()
+                )));
+            }
+        };
+        let dirs: Vec<[f64; 3]> = match wi {
+            Some(w) => vec![w],
+            None => {
+                if let Some(t) = theta_i.iter().find(|t| !(0.0..90.0).contains(*t)) {
+                    return Err(invalid(format!("theta_i {t} is not in [0, 90)")));
+                }
+                theta_i
+                    .iter()
+                    .map(|&t| {
+                        let (c, s) = vkbrdf::grid::cos_sin_deg(t);
+                        [s, 0.0, c]
+                    })
+                    .collect()
+            }
+        };
         let o = Chi2Options {
             samples,
             res,
             seed,
             significance,
-            tests: samplers.len() * theta_i.len() * alpha.len(),
+            tests: samplers.len() * dirs.len() * pairs.len(),
         };
         let t0 = Instant::now();
         let rows = interruptible(py, &inner, |ev| {
             let mut rows = Vec::new();
             for &s in &samplers {
-                for &t in &theta_i {
-                    for &a in &alpha {
-                        rows.push(vkbrdf::analysis::chi2::run(ev, s, t, a, &o, None)?);
+                for &w in &dirs {
+                    for &a in &pairs {
+                        rows.push(vkbrdf::analysis::chi2::run_at(ev, s, w, a, &o, None)?);
                     }
                 }
             }

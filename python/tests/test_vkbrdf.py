@@ -179,6 +179,7 @@ def test_a_sweep_writes_device_memory_and_keeps_every_result(ev):
         (lambda e: e.eval_points("ue4", [[0, 0, np.nan]], [[0, 0, 1]]), "non-finite"),
         (lambda e: e.check("ue4", replicas=1), "replicas"),
         (lambda e: e.chi2("no-such-sampler"), "sampler"),
+        (lambda e: e.chi2("ggx-vndf", alpha=[0.2], alpha_y=[0.1]), "isotropic"),
         (lambda e: e.bench("ue4", runs=0), "runs"),
         (lambda e: e.cost(model="ue4"), "user file"),
     ],
@@ -290,6 +291,8 @@ def test_parity_check_stress_cost_bench_chi2(ev):
     assert b["gpu_evals_per_s"] > 0 and 0 < b["fraction_of_roofline"]
     x = ev.chi2("ggx-vndf", theta_i=[30.0], alpha=[0.5], samples=200_000)
     assert x["pass"] and x["rows"][0]["dof"] > 100
+    y = ev.chi2("ggx-vndf-aniso", alpha=[0.2], alpha_y=[0.05], wi=(1.0, 1.0, 1.0), samples=200_000)
+    assert y["pass"] and y["rows"][0]["alpha_y"] == 0.05
     bad = ev.parity("ue4", roughness=0.5, tolerance=1e-12, **SMALL)
     assert not bad["pass"]
 

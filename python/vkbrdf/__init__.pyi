@@ -181,13 +181,16 @@ class Evaluator:
         theta_i: Sequence[float] = (15.0, 30.0, 80.0),
         alpha: Sequence[float] = (0.125, 0.5),
         *,
+        alpha_y: Optional[Sequence[float]] = None,
+        wi: Optional[Tuple[float, float, float]] = None,
         samples: int = 1_000_000,
         res: int = 101,
         seed: int = 7,
         significance: float = 0.01,
     ) -> dict[str, Any]:
         """Pearson's chi-square of a sampler's GPU samples against its density for every
-        theta_i x alpha, Sidak-corrected: `{"device", "seconds", "pass", "rows"}`."""
+        omega_i x alpha, Sidak-corrected: `{"device", "seconds", "pass", "rows"}`. omega_i is each
+        theta_i in the x-z plane, or `wi`; `alpha_y` pairs with `alpha` for "ggx-vndf-aniso"."""
 
 def devices() -> list[dict[str, Any]]:
     """Every Vulkan 1.2 device of this machine: index, name, kind, driver, limits."""

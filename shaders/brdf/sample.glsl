@@ -76,6 +76,33 @@ vec3 sample_ggx_vndf(vec3 v, float alpha, vec2 u) {
     return normalize(vec3(alpha * nh.x, alpha * nh.y, max(0.0, nh.z)));
 }
 
+// Heitz 2018 listing 1 with α_x ≠ α_y (the listing's general form): v stretched by (α_x, α_y, 1),
+// a visible normal of the hemisphere, unstretched. v and the normal in the tangent frame.
+vec3 sample_ggx_vndf_aniso(vec3 v, vec2 a, vec2 u) {
+    vec3 vh = normalize(vec3(a.x * v.x, a.y * v.y, v.z));
+    float lensq = vh.x * vh.x + vh.y * vh.y;
+    vec3 t1 = lensq > 0.0 ? vec3(-vh.y, vh.x, 0.0) * inversesqrt(lensq) : vec3(1.0, 0.0, 0.0);
+    vec3 t2 = cross(vh, t1);
+    float r = sqrt(u.x);
+    float phi = 2.0 * PI * u.y;
+    float p1 = r * cos(phi);
+    float p2 = r * sin(phi);
+    float s = 0.5 * (1.0 + vh.z);
+    p2 = (1.0 - s) * sqrt(max(0.0, 1.0 - p1 * p1)) + s * p2;
+    vec3 nh = p1 * t1 + p2 * t2 + sqrt(max(0.0, 1.0 - p1 * p1 - p2 * p2)) * vh;
+    return normalize(vec3(a.x * nh.x, a.y * nh.y, max(0.0, nh.z)));
+}
+
+// Density of l = reflect(v, h), h from sample_ggx_vndf_aniso: G1(v) D(h) / (4 n·v), with D the
+// anisotropic GGX at the unit h and G1's Λ at v's projected roughness (Heitz 2014 eq. 86).
+float pdf_ggx_vndf_aniso(vec3 v, vec3 h, vec2 a) {
+    float d = d_ggx_aniso(h.x, h.y, h.z, a.x, a.y);
+    float sv = length(v.xy);
+    float c = sv > 0.0 ? v.x / sv : 1.0, s = sv > 0.0 ? v.y / sv : 0.0;
+    float g1 = v.z / (v.z + mu_lambda_ggx(v.z, alpha_projected(c, s, a.x, a.y)));
+    return g1 * d / (4.0 * v.z);
+}
+
 // Eto & Tokuyoshi 2023, "Bounded VNDF Sampling for Smith-GGX Reflections" (SIGGRAPH Asia TC),
 // listing 1: the shrink factor k of the spherical cap, which then leaves out (isotropic) the
 // normals whose reflection of v falls below the horizon.

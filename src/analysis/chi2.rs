@@ -36,10 +36,12 @@ pub enum Sampler {
     GgxBounded = 5,
     /// Beckmann visible normals, reflected (Heitz & d'Eon 2014).
     BeckmannVndf = 6,
+    /// GGX visible normals with α_x ≠ α_y, reflected (Heitz 2018).
+    GgxVndfAniso = 7,
 }
 
 /// Every sampler, with its name and citation.
-pub const SAMPLERS: [(Sampler, &str, &str); 7] = [
+pub const SAMPLERS: [(Sampler, &str, &str); 8] = [
     (
         Sampler::Cosine,
         "cosine",
@@ -74,6 +76,11 @@ pub const SAMPLERS: [(Sampler, &str, &str); 7] = [
         Sampler::BeckmannVndf,
         "beckmann-vndf",
         "Beckmann visible normals, Heitz & d'Eon 2014 (pbrt-v3's inversion)",
+    ),
+    (
+        Sampler::GgxVndfAniso,
+        "ggx-vndf-aniso",
+        "anisotropic GGX visible normals (alpha_x, alpha_y), Heitz 2018 (JCGT 7(4)) listing 1",
     ),
 ];
 
@@ -111,6 +118,13 @@ impl Sampler {
     /// The f64 density of l given v (both unit, local frame), in solid angle: the twin's, 0 below
     /// the horizon (where the sampler rejects).
     pub fn pdf(self, v: [f64; 3], l: [f64; 3], alpha: f64) -> f64 {
+        self.pdf_aniso(v, l, [alpha, alpha])
+    }
+
+    /// [`Sampler::pdf`] with (α_x, α_y) in the tangent frame (v and l in it); the isotropic
+    /// samplers take α_x.
+    pub fn pdf_aniso(self, v: [f64; 3], l: [f64; 3], a: [f64; 2]) -> f64 {
+        let alpha = a[0];
         if l[2] <= 0.0 {
             return 0.0;
         }
@@ -139,9 +153,12 @@ impl Sampler {
             Sampler::BeckmannVndf if n_dot_h > 0.0 => {
                 twin::pdf_beckmann_vndf(v[2], n_dot_h, n_cross_h2, alpha)
             }
-            Sampler::GgxVndf | Sampler::GgxCaps | Sampler::GgxBounded | Sampler::BeckmannVndf => {
-                0.0
-            }
+            Sampler::GgxVndfAniso if n_dot_h > 0.0 => twin::pdf_ggx_vndf_aniso(v, h, a),
+            Sampler::GgxVndf
+            | Sampler::GgxCaps
+            | Sampler::GgxBounded
+            | Sampler::BeckmannVndf
+            | Sampler::GgxVndfAniso => 0.0,
         }
     }
 }
@@ -180,8 +197,12 @@ pub struct Chi2Row {
     pub sampler: Sampler,
     /// θi in degrees.
     pub theta_i: f64,
-    /// α.
+    /// α (α_x for the anisotropic sampler).
     pub alpha: f64,
+    /// α_y (= α for the isotropic samplers).
+    pub alpha_y: f64,
+    /// ω_i (unit, tangent frame) as the device sees it.
+    pub wi: [f64; 3],
     /// Samples drawn.
     pub samples: u64,
     /// Cells per axis.
@@ -228,7 +249,7 @@ pub fn histogram(
     ev: &Evaluator,
     sampler: Sampler,
     v: [f64; 3],
-    alpha: f64,
+    a: [f64; 2],
     o: &Chi2Options,
 ) -> Result<(Vec<u64>, u64, u64, f64)> {
     if o.res < 3 || o.res.is_multiple_of(2) || o.res > 1001 {
@@ -262,7 +283,7 @@ pub fn histogram(
         buf.fill(0)?;
         let (groups, row) = groups_for(count, g.info().max_workgroup_count_x);
         let push = Chi2Push {
-            v_alpha: [v[0] as f32, v[1] as f32, v[2] as f32, alpha as f32],
+            v_alpha: [v[0] as f32, v[1] as f32, v[2] as f32, a[0] as f32],
             count: count as u32,
             row_invocations: row,
             per,
@@ -271,6 +292,7 @@ pub fn histogram(
             which: sampler.id(),
             res_cos: o.res as u32,
             res_phi: o.res as u32,
+            alpha_y: a[1] as f32,
         };
         kernel_s += g.dispatch(&pipe, &[&buf], bytemuck::bytes_of(&push), groups)?;
         let counts: &[u32] = bytemuck::cast_slice(&buf.read()?[..(cells + 2) * 4]);
@@ -413,12 +435,54 @@ pub fn run(
         ));
     }
     let (c, s) = crate::grid::cos_sin_deg(theta_i_deg);
+    let iso = pdf.map(|p| move |v: [f64; 3], l: [f64; 3], a: [f64; 2]| p(v, l, a[0]));
+    let mut row = run_at(
+        ev,
+        sampler,
+        [s, 0.0, c],
+        [alpha, alpha],
+        o,
+        iso.as_ref().map(|f| f as &AnisoDensity<'_>),
+    )?;
+    row.theta_i = theta_i_deg;
+    Ok(row)
+}
+
+/// A density with (α_x, α_y), for the anisotropic sampler's planted bugs.
+pub type AnisoDensity<'a> = dyn Fn([f64; 3], [f64; 3], [f64; 2]) -> f64 + Sync + 'a;
+
+/// Runs one test at any ω_i `wi` (normalised; tangent frame, z the normal) with (α_x, α_y), against
+/// `pdf` or the sampler's twin density.
+pub fn run_at(
+    ev: &Evaluator,
+    sampler: Sampler,
+    wi: [f64; 3],
+    a: [f64; 2],
+    o: &Chi2Options,
+    pdf: Option<&AnisoDensity<'_>>,
+) -> Result<Chi2Row> {
+    let len = (wi[0] * wi[0] + wi[1] * wi[1] + wi[2] * wi[2]).sqrt();
+    if !(len.is_finite() && len > 0.0 && wi[2] / len > 0.0) {
+        return Err(Error::invalid(
+            "chi2 needs ω_i above the horizon (z > 0) and finite",
+        ));
+    }
+    if !a.iter().all(|x| *x > 0.0 && *x <= 1.0) {
+        return Err(Error::invalid("chi2 needs alpha_x and alpha_y in (0, 1]"));
+    }
+    if sampler != Sampler::GgxVndfAniso && a[0] != a[1] {
+        return Err(Error::invalid(format!(
+            "{} is isotropic: alpha_y is ggx-vndf-aniso's",
+            sampler.name()
+        )));
+    }
     // The direction the device sees, rounded to f32, so both sides test the same ω_i.
-    let v = [f64::from(s as f32), 0.0, f64::from(c as f32)];
-    let (observed, nan, rejected, kernel_s) = histogram(ev, sampler, v, alpha, o)?;
+    let v = wi.map(|x| f64::from((x / len) as f32));
+    let (observed, nan, rejected, kernel_s) = histogram(ev, sampler, v, a, o)?;
+    let alpha = a[0];
     let density = |l: [f64; 3]| match pdf {
-        Some(p) => p(v, l, alpha),
-        None => sampler.pdf(v, l, alpha),
+        Some(p) => p(v, l, a),
+        None => sampler.pdf_aniso(v, l, a),
     };
     let integrals = cell_integrals(&density, o.res);
     let pdf_integral: f64 = integrals.iter().sum();
@@ -468,8 +532,10 @@ pub fn run(
     };
     Ok(Chi2Row {
         sampler,
-        theta_i: theta_i_deg,
+        theta_i: v[2].clamp(-1.0, 1.0).acos().to_degrees(),
         alpha,
+        alpha_y: a[1],
+        wi: v,
         samples: o.samples,
         res: o.res,
         chi2,
@@ -507,6 +573,14 @@ mod tests {
                     assert!((i - 1.0).abs() < 1e-6, "{} alpha {alpha}: {i}", s.name());
                 }
             }
+        }
+        // Anisotropic: ω_i off both axes, strong ratios either way.
+        let w = [1.0 / 3f64.sqrt(); 3];
+        for a in [[0.2, 0.05], [0.05, 0.2], [0.3, 0.15], [1.0, 0.01]] {
+            let i: f64 = cell_integrals(&|l| Sampler::GgxVndfAniso.pdf_aniso(w, l, a), 51)
+                .iter()
+                .sum();
+            assert!(i <= 1.0 + 1e-4 && i > 0.5, "{a:?}: {i}");
         }
     }
 

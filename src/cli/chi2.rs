@@ -9,7 +9,7 @@ use anyhow::Result;
 use clap::Args;
 use serde_json::json;
 
-use vkbrdf::analysis::chi2::{Chi2Options, Sampler, run as chi2};
+use vkbrdf::analysis::chi2::{Chi2Options, Sampler, run_at as chi2};
 use vkbrdf::grid::parse_values;
 
 use super::{DeviceArgs, check_outputs, verdict};
@@ -17,15 +17,22 @@ use super::{DeviceArgs, check_outputs, verdict};
 /// Chi-square test of importance samplers against their densities, samples drawn on the GPU.
 #[derive(Args, Debug)]
 pub struct Chi2Args {
-    /// Sampler(s): cosine, ggx-ndf, ggx-vndf, ggx-caps, ggx-bounded, beckmann-ndf, beckmann-vndf (repeatable).
+    /// Sampler(s): cosine, ggx-ndf, ggx-vndf, ggx-caps, ggx-bounded, beckmann-ndf, beckmann-vndf,
+    /// ggx-vndf-aniso (repeatable).
     #[arg(long = "sampler", required = true)]
     samplers: Vec<String>,
     /// θi values in degrees, a list (0 <= θi < 90).
     #[arg(long, default_value = "15,30,80", allow_hyphen_values = true)]
     theta_i: String,
-    /// α values, a list or START:END:COUNT.
+    /// α values, a list or START:END:COUNT (α_x for ggx-vndf-aniso).
     #[arg(long, default_value = "0.125,0.5", allow_hyphen_values = true)]
     alpha: String,
+    /// α_y of ggx-vndf-aniso, one per --alpha value (paired in order); default α_y = α_x.
+    #[arg(long, allow_hyphen_values = true)]
+    alpha_y: Option<String>,
+    /// ω_i as X,Y,Z in the tangent frame (normalised; z the normal) instead of --theta-i.
+    #[arg(long, allow_hyphen_values = true, conflicts_with = "theta_i")]
+    wi: Option<String>,
     /// Samples per test.
     #[arg(long, default_value_t = 1_000_000)]
     samples: u64,
@@ -64,8 +71,41 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
     if alphas.iter().any(|&x| x <= 0.0) {
         anyhow::bail!("--alpha values must be in (0, 1]");
     }
+    let pairs: Vec<[f64; 2]> = match &a.alpha_y {
+        None => alphas.iter().map(|&x| [x, x]).collect(),
+        Some(s) => {
+            let ys = parse_values("alpha-y", s)?;
+            anyhow::ensure!(
+                ys.len() == alphas.len(),
+                "--alpha-y takes one value per --alpha value ({} and {})",
+                ys.len(),
+                alphas.len()
+            );
+            alphas.iter().zip(&ys).map(|(&x, &y)| [x, y]).collect()
+        }
+    };
+    // ω_i: each θi in the x-z plane, or the one vector --wi gives.
+    let dirs: Vec<[f64; 3]> = match &a.wi {
+        Some(w) => {
+            let v: Vec<f64> = w
+                .split(',')
+                .map(|x| x.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .ok()
+                .filter(|v: &Vec<f64>| v.len() == 3 && v.iter().all(|x| x.is_finite()))
+                .ok_or_else(|| anyhow::anyhow!("--wi `{w}` is not X,Y,Z"))?;
+            vec![[v[0], v[1], v[2]]]
+        }
+        None => thetas
+            .iter()
+            .map(|&t| {
+                let (c, s) = vkbrdf::grid::cos_sin_deg(t);
+                [s, 0.0, c]
+            })
+            .collect(),
+    };
     check_outputs(&a.json)?;
-    let tests = samplers.len() * thetas.len() * alphas.len();
+    let tests = samplers.len() * dirs.len() * pairs.len();
     let o = Chi2Options {
         samples: a.samples,
         res: a.res,
@@ -82,10 +122,11 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
         r = a.res
     );
     say!(
-        "{:<14} {:>7} {:>7} {:>12} {:>6} {:>10} {:>9} {:>9} {:>10}  result",
+        "{:<14} {:>7} {:>7} {:>7} {:>12} {:>6} {:>10} {:>9} {:>9} {:>10}  result",
         "sampler",
         "theta_i",
         "alpha",
+        "alpha_y",
         "chi2",
         "dof",
         "p",
@@ -95,14 +136,15 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
     );
     let mut rows = Vec::new();
     for &s in &samplers {
-        for &t in &thetas {
-            for &al in &alphas {
-                let r = chi2(&ev, s, t, al, &o, None)?;
+        for &wi in &dirs {
+            for &al in &pairs {
+                let r = chi2(&ev, s, wi, al, &o, None)?;
                 say!(
-                    "{:<14} {:>7.2} {:>7.4} {:>12.1} {:>6} {:>10.3e} {:>9.5} {:>9.5} {:>10.3e}  {}",
+                    "{:<14} {:>7.2} {:>7.4} {:>7.4} {:>12.1} {:>6} {:>10.3e} {:>9.5} {:>9.5} {:>10.3e}  {}",
                     s.name(),
-                    t,
-                    al,
+                    r.theta_i,
+                    al[0],
+                    al[1],
                     r.chi2,
                     r.dof,
                     r.p_value,

@@ -145,6 +145,47 @@ pub fn pdf_ggx_vndf<T: Real>(n_dot_v: T, n_dot_h: T, n_cross_h2: T, alpha: T) ->
     g1 * d / (T::lit(4.0) * n_dot_v)
 }
 
+/// Twin of `sample_ggx_vndf_aniso` (Heitz 2018 listing 1, α_x ≠ α_y; tangent frame).
+pub fn sample_ggx_vndf_aniso<T: Real>(v: [T; 3], a: [T; 2], u: [T; 2]) -> [T; 3] {
+    let (zero, one) = (T::zero(), T::one());
+    let vh = normalize([a[0] * v[0], a[1] * v[1], v[2]]);
+    let lensq = vh[0] * vh[0] + vh[1] * vh[1];
+    let t1 = if lensq > zero {
+        let k = one / lensq.sqrt();
+        [-vh[1] * k, vh[0] * k, zero]
+    } else {
+        [one, zero, zero]
+    };
+    let t2 = [
+        vh[1] * t1[2] - vh[2] * t1[1],
+        vh[2] * t1[0] - vh[0] * t1[2],
+        vh[0] * t1[1] - vh[1] * t1[0],
+    ];
+    let r = u[0].sqrt();
+    let phi = T::lit(2.0) * T::PI() * u[1];
+    let p1 = r * phi.cos();
+    let mut p2 = r * phi.sin();
+    let s = T::lit(0.5) * (one + vh[2]);
+    p2 = (one - s) * (one - p1 * p1).max(zero).sqrt() + s * p2;
+    let p3 = (one - p1 * p1 - p2 * p2).max(zero).sqrt();
+    let nh: [T; 3] = std::array::from_fn(|i| p1 * t1[i] + p2 * t2[i] + p3 * vh[i]);
+    normalize([a[0] * nh[0], a[1] * nh[1], nh[2].max(zero)])
+}
+
+/// Twin of `pdf_ggx_vndf_aniso`: G1(v) D(h) / (4 n·v) with α_x, α_y (tangent frame, h unit).
+pub fn pdf_ggx_vndf_aniso<T: Real>(v: [T; 3], h: [T; 3], a: [T; 2]) -> T {
+    let d = crate::cpu::ndf::d_ggx_aniso(h[0], h[1], h[2], a[0], a[1]);
+    let sv = (v[0] * v[0] + v[1] * v[1]).sqrt();
+    let (c, s) = if sv > T::zero() {
+        (v[0] / sv, v[1] / sv)
+    } else {
+        (T::one(), T::zero())
+    };
+    let ap = crate::cpu::visibility::alpha_projected(c, s, a[0], a[1]);
+    let g1 = v[2] / (v[2] + mu_lambda_ggx(v[2], ap));
+    g1 * d / (T::lit(4.0) * v[2])
+}
+
 /// Twin of `pdf_beckmann_vndf`.
 pub fn pdf_beckmann_vndf<T: Real>(n_dot_v: T, n_dot_h: T, n_cross_h2: T, alpha: T) -> T {
     let d = d_beckmann(n_dot_h, n_cross_h2, alpha);

@@ -161,6 +161,8 @@ pub struct Chi2Push {
     pub res_cos: u32,
     /// Cells in φ over [0, 2π).
     pub res_phi: u32,
+    /// α_y of the anisotropic sampler (α_x is `v_alpha.w`).
+    pub alpha_y: f32,
 }
 
 /// The evaluation kernel: params, direction tables, roughness table, output, albedo table (and
