@@ -6,6 +6,7 @@ pub mod bench;
 pub mod chi2;
 pub mod cost;
 pub mod cull;
+pub mod dfg;
 pub mod distance;
 pub mod lut;
 pub mod math64;

@@ -22,9 +22,19 @@ pub struct LutArgs {
     /// Parameter NAME=V (gamma matters for d=gtr).
     #[arg(long = "set", value_name = "NAME=V")]
     set: Vec<String>,
-    /// Nodes per axis (mu and alpha).
-    #[arg(long, default_value_t = 32)]
-    size: usize,
+    /// Nodes per axis (mu and alpha) [default: 32; 128 with --dfg].
+    #[arg(long)]
+    size: Option<usize>,
+    /// The split-sum DFG table instead (GGX, height-correlated Smith; Karis 2013 in Filament's
+    /// multiple-scattering form) by deterministic quadrature on the device: R = DFG.x, G = DFG.y.
+    #[arg(long)]
+    dfg: bool,
+    /// --dfg: quadrature panels per axis and piece (8 × 8 Gauss–Legendre points each).
+    #[arg(long, default_value_t = 8, requires = "dfg")]
+    panels: usize,
+    /// --dfg: write the EXR as 16-bit floats (what engines ship) instead of 32-bit.
+    #[arg(long, requires = "dfg")]
+    half: bool,
     /// mu axis: masking (t = mu/(mu + alpha sin theta)), sqrt or linear.
     #[arg(long, default_value = "masking")]
     mu_axis: String,
@@ -47,8 +57,62 @@ pub struct LutArgs {
     d: DeviceArgs,
 }
 
+/// `lut --dfg`: the split-sum table by quadrature, with its checks on request.
+fn dfg(a: &LutArgs) -> Result<ExitCode> {
+    if a.model != "d=ggx,g=smith-correlated" || !a.set.is_empty() {
+        bail!(
+            "--dfg tabulates GGX with height-correlated Smith (Filament's DFG); drop --model and --set"
+        );
+    }
+    let side = a.npy.as_ref().map(|p| p.with_extension("json"));
+    check_outputs(a.out.iter().chain(&a.npy).chain(&side))?;
+    let n = a.size.unwrap_or(128);
+    let ev = a.d.open()?;
+    let t0 = Instant::now();
+    let t = vkbrdf::analysis::dfg::gpu(&ev, n, a.panels)?;
+    say!(
+        "DFG {n}x{n} (GGX, height-correlated Smith), {} x {} Gauss-Legendre points per texel, on {} in {:.2} s (kernel {:.3} s)",
+        2 * 8 * a.panels,
+        8 * a.panels,
+        ev.device().name,
+        t0.elapsed().as_secs_f64(),
+        t.gpu_s
+    );
+    if a.measure {
+        let r = vkbrdf::analysis::dfg::measure(&ev, &t)?;
+        say!(
+            "  GPU f32 against the same rule in f64: max |diff| {:.2e}; the rule from {} to {} panels: max change {:.2e}",
+            r.max_abs_vs_f64,
+            r.panels,
+            2 * r.panels,
+            r.rule_change
+        );
+        say!(
+            "  {:.3e} quadrature points/s, {:.0} counted flops a point: {:.3} of the FMA roofline",
+            r.points_per_s,
+            r.flops_per_point,
+            r.fraction_of_roofline
+        );
+        for row in &r.interpolation {
+            say!(
+                "  bilinear from {s}x{s} at the centres of 256x256: max {:.2e} (inside its texel centres {:.2e}), rms {:.2e}",
+                row.max_abs,
+                row.max_abs_inside,
+                row.rms,
+                s = row.size
+            );
+        }
+    }
+    vkbrdf::io::lut::write_dfg(&t, a.out.as_deref(), a.half, a.npy.as_deref())?;
+    Ok(ExitCode::SUCCESS)
+}
+
 /// Runs the command.
 pub fn run(a: &LutArgs) -> Result<ExitCode> {
+    if a.dfg {
+        return dfg(a);
+    }
+    let size = a.size.unwrap_or(32);
     let m = ModelArgs {
         model: a.model.clone(),
         set: a.set.clone(),
@@ -65,12 +129,12 @@ pub fn run(a: &LutArgs) -> Result<ExitCode> {
     }
     let side = a.npy.as_ref().map(|p| p.with_extension("json"));
     check_outputs(a.out.iter().chain(&a.npy).chain(&side))?;
-    if !(2..=1024).contains(&a.size) || !(16..=1 << 24).contains(&a.samples) {
+    if !(2..=1024).contains(&size) || !(16..=1 << 24).contains(&a.samples) {
         bail!("--size must be in 2..=1024 and --samples in 16..=2^24");
     }
     let spec = LutSpec {
-        n_mu: a.size,
-        n_alpha: a.size,
+        n_mu: size,
+        n_alpha: size,
         mu_axis: a.mu_axis.parse()?,
         alpha_r: !a.linear_alpha,
         samples: a.samples,
@@ -89,7 +153,7 @@ pub fn run(a: &LutArgs) -> Result<ExitCode> {
             "r = sqrt(alpha)"
         },
         t0.elapsed().as_secs_f64(),
-        s = a.size,
+        s = size,
     );
     if a.measure {
         let e =

@@ -3,6 +3,7 @@
 
 pub mod brdf;
 pub mod common;
+pub mod dfg;
 pub mod diffuse;
 pub mod fresnel;
 pub mod geometry;

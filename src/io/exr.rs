@@ -72,6 +72,53 @@ impl Slice {
     }
 }
 
+/// Writes named channels (row-major, width × height each) as a single-part EXR, f32 or f16
+/// (`half`), ZIP compression, atomically.
+pub fn write_channels(
+    path: &Path,
+    width: usize,
+    height: usize,
+    channels: &[(&str, &[f32])],
+    half: bool,
+    attributes: &[(String, String)],
+) -> Result<()> {
+    let n = width * height;
+    let mut list: Vec<AnyChannel<FlatSamples>> = Vec::new();
+    for (name, data) in channels {
+        if data.len() != n {
+            return Err(Error::invalid("EXR channel size does not match the image"));
+        }
+        let samples = if half {
+            FlatSamples::F16(data.iter().map(|&x| f16::from_f32(x)).collect())
+        } else {
+            FlatSamples::F32(data.to_vec())
+        };
+        list.push(AnyChannel::new(text(name), samples));
+    }
+    let mut attrs = LayerAttributes::named(text("vkbrdf"));
+    for (k, v) in attributes {
+        attrs
+            .other
+            .insert(text(&format!("vkbrdf:{k}")), AttributeValue::Text(text(v)));
+    }
+    let encoding = Encoding {
+        compression: Compression::ZIP16,
+        ..Encoding::default()
+    };
+    let layer = Layer::new(
+        (width, height),
+        attrs,
+        encoding,
+        AnyChannels::sort(list.into()),
+    );
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    Image::from_layer(layer)
+        .write()
+        .to_buffered(&mut bytes)
+        .map_err(|e| Error::io(path, e))?;
+    crate::io::write_bytes(path, bytes.get_ref())
+}
+
 /// Reads back the main RGB channels of an EXR written by [`Slice::write`] (for tests and tools).
 pub fn read_rgb(path: &Path) -> Result<(usize, usize, Vec<f32>)> {
     let img = read_first_rgba_layer_from_file(

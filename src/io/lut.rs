@@ -83,3 +83,63 @@ pub fn write(
     }
     Ok(())
 }
+
+/// Writes a split-sum DFG table as engines load it: EXR with R = DFG.x (∫ Fc Gv) and
+/// G = DFG.y (∫ Gv = E with F = 1), x = μ texel, y = perceptual roughness texel with r = 0 at the
+/// bottom row (f32, or f16 with `half`), and/or `.npy` float32 [r, μ, 2] with a JSON sidecar.
+pub fn write_dfg(
+    t: &crate::analysis::dfg::DfgTable,
+    exr: Option<&std::path::Path>,
+    half: bool,
+    npy: Option<&std::path::Path>,
+) -> Result<()> {
+    let n = t.n;
+    let about = "split-sum DFG of GGX with height-correlated Smith (Karis 2013; Filament's multiple-scattering form): R = DFG.x = integral of Fc Gv, G = DFG.y = integral of Gv = E(mu) with F = 1; specular albedo = mix(DFG.x, DFG.y, f0), energy compensation 1 + f0 (1/DFG.y - 1)";
+    let axes = format!(
+        "texel centres: x = mu = (i + 0.5)/{n}, y = perceptual roughness r = (j + 0.5)/{n} (alpha = r^2), r = 0 at the bottom row"
+    );
+    if let Some(p) = exr {
+        let (mut r, mut g) = (vec![0f32; n * n], vec![0f32; n * n]);
+        for j in 0..n {
+            // EXR rows run top to bottom: roughness row j is image row n - 1 - j.
+            let row = n - 1 - j;
+            for i in 0..n {
+                r[row * n + i] = t.values[j * n + i][0];
+                g[row * n + i] = t.values[j * n + i][1];
+            }
+        }
+        super::exr::write_channels(
+            p,
+            n,
+            n,
+            &[("R", &r), ("G", &g)],
+            half,
+            &[
+                ("table".into(), about.into()),
+                ("axes".into(), axes.clone()),
+                ("quadrature_panels".into(), t.panels.to_string()),
+            ],
+        )?;
+    }
+    if let Some(p) = npy {
+        let flat: Vec<f32> = t.values.iter().flat_map(|v| [v[0], v[1]]).collect();
+        let side = serde_json::json!({
+            "table": about,
+            "shape": [n, n, 2],
+            "layout": "dfg[r_index][mu_index][x, y], float32, C order",
+            "axes": axes,
+            "mu_nodes": (0..n).map(|i| crate::analysis::dfg::node(i, n)).collect::<Vec<_>>(),
+            "r_nodes": (0..n).map(|j| crate::analysis::dfg::node(j, n)).collect::<Vec<_>>(),
+            "quadrature_panels": t.panels,
+            "interpolation": "bilinear at texel centres, clamp to edge",
+        });
+        super::write_npy_with_sidecar(
+            p,
+            &[n as u64, n as u64, 2],
+            &flat,
+            Some(&p.with_extension("json")),
+            side,
+        )?;
+    }
+    Ok(())
+}

@@ -191,9 +191,31 @@ pub const MATH64: KernelSpec = KernelSpec::new::<ProbePush>("math64.comp", 2);
 /// The χ² sampler: the histogram (cells, then the NaN and rejected counters).
 pub const CHI2: KernelSpec = KernelSpec::new::<Chi2Push>("chi2.comp", 1);
 
+/// The split-sum DFG table by quadrature: its output (a vec2 per texel).
+pub const DFG: KernelSpec = KernelSpec::new::<DfgPush>("dfg.comp", 1);
+
+/// `dfg.comp`'s push block.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct DfgPush {
+    /// Texels along μ.
+    pub n_mu: u32,
+    /// Texels along perceptual roughness.
+    pub n_r: u32,
+    /// Quadrature panels per axis (8 × 8 points each).
+    pub panels: u32,
+    /// Texels in this dispatch.
+    pub count: u32,
+    /// Invocations per workgroup row.
+    pub row_invocations: u32,
+    /// First texel of this dispatch.
+    pub first: u32,
+}
+
 /// Every kernel, for the layout tests.
-pub const ALL: [KernelSpec; 9] = [
+pub const ALL: [KernelSpec; 10] = [
     CHI2,
+    DFG,
     CATALOGUE64,
     MATH64,
     EVAL,

@@ -41,6 +41,7 @@ pub(crate) const SOURCES: &[(&str, &str)] = &[
         include_str!("../../shaders/brdf/phong.glsl"),
     ),
     ("brdf/lut.glsl", include_str!("../../shaders/brdf/lut.glsl")),
+    ("brdf/dfg.glsl", include_str!("../../shaders/brdf/dfg.glsl")),
     (
         "brdf/sample.glsl",
         include_str!("../../shaders/brdf/sample.glsl"),
@@ -58,6 +59,7 @@ pub(crate) const SOURCES: &[(&str, &str)] = &[
     ("probe.comp", include_str!("../../shaders/probe.comp")),
     ("albedo.comp", include_str!("../../shaders/albedo.comp")),
     ("chi2.comp", include_str!("../../shaders/chi2.comp")),
+    ("dfg.comp", include_str!("../../shaders/dfg.comp")),
     ("user.comp", include_str!("../../shaders/user.comp")),
     (
         "catalogue64.comp",
