@@ -135,6 +135,8 @@ void main() {
     float cr = p.aniso.z, sr = p.aniso.w;
     vec3 vt = vec3(v.x * cr + v.y * sr, -v.x * sr + v.y * cr, v.z);
 #endif
+    // v = (sin θo, 0, cos θo): |v_xy| = v.x.
+    float k_bounded = bounded_vndf_k(v.z, v.x, re.alpha);
     vec3 sum = vec3(0.0);
     // One scramble per replica; its parts take consecutive index ranges of the same sequence.
     uint seed = pc.seed ^ (((ir * pc.n_mu + imu) * pc.replicas + rep) * 0x9e3779b9u);
@@ -158,7 +160,9 @@ void main() {
             vec3 h = vec3(ht.x * cr - ht.y * sr, ht.x * sr + ht.y * cr, ht.z);
             l = 2.0 * dot(v, h) * h - v;
 #elif SPECULAR == SPECULAR_MICROFACET
-            vec3 h = sample_ggx_vndf(v, re.alpha, u);
+            // The bounded VNDF: the least error per second of the GGX samplers in the cost
+            // report's sampling axis (fewer reflections lost below the horizon).
+            vec3 h = sample_ggx_bounded(v, re.alpha, k_bounded, u);
             l = 2.0 * dot(v, h) * h - v;
 #elif SPECULAR == SPECULAR_PHONG || SPECULAR == SPECULAR_PHONG_NORMALIZED
             float c = pow(1.0 - u.x, 1.0 / (n_exp + 1.0));
@@ -195,7 +199,7 @@ void main() {
         vec3 ht = vec3(hw.x * cr + hw.y * sr, -hw.x * sr + hw.y * cr, hw.z);
         pdf += p_spec * pdf_ggx_vndf_aniso(vt, ht, axy);
 #elif SPECULAR == SPECULAR_MICROFACET
-        pdf += p_spec * pdf_ggx_vndf(v.z, g.n_dot_h, g.n_cross_h2, re.alpha);
+        pdf += p_spec * pdf_ggx_bounded(v.z, v.x, g.n_dot_h, g.n_cross_h2, re.alpha, k_bounded);
 #elif SPECULAR == SPECULAR_PHONG || SPECULAR == SPECULAR_PHONG_NORMALIZED
         float rl = dot(rv, l);
         pdf += rl > 0.0 ? p_spec * (n_exp + 1.0) / (2.0 * PI) * pow(rl, n_exp) : 0.0;

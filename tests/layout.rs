@@ -7,7 +7,7 @@ use std::mem::{offset_of, size_of};
 
 use vkbrdf::engine::tuning::variant_preamble;
 use vkbrdf::kernels::{
-    self, AlbedoPush, Chi2Push, EvalPush, FmaPush, KernelSpec, ProbePush, WritePush,
+    self, AlbedoPush, Chi2Push, DfgPush, EvalPush, FmaPush, KernelSpec, ProbePush, WritePush,
 };
 use vkbrdf::model::{GpuParams, Model};
 use vkbrdf::shader::{Preamble, compile, interface, struct_offsets};
@@ -139,8 +139,18 @@ fn every_push_block_matches_its_pod() {
         offset_of!(Chi2Push, which),
         offset_of!(Chi2Push, res_cos),
         offset_of!(Chi2Push, res_phi),
+        offset_of!(Chi2Push, alpha_y),
     ];
     assert_eq!(push_offsets(&kernels::CHI2), chi2);
+    let dfg = vec![
+        offset_of!(DfgPush, n_mu),
+        offset_of!(DfgPush, n_r),
+        offset_of!(DfgPush, panels),
+        offset_of!(DfgPush, count),
+        offset_of!(DfgPush, row_invocations),
+        offset_of!(DfgPush, first),
+    ];
+    assert_eq!(push_offsets(&kernels::DFG), dfg);
 }
 
 #[test]

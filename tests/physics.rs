@@ -262,9 +262,41 @@ fn the_cost_report_covers_every_axis() {
         "integer powers",
         "albedo table",
         "albedo samples",
+        "dfg table (quadrature)",
     ] {
         assert!(rows.iter().any(|r| r.axis == axis), "missing axis {axis}");
     }
+    // The sampling axis: every (α, θo) cell names one best sampler, and the VNDF family beats the
+    // cosine sampler per sample on the narrow lobe.
+    let cells: std::collections::BTreeSet<&str> = rows
+        .iter()
+        .filter(|r| r.axis.starts_with("sampling"))
+        .map(|r| r.axis.as_str())
+        .collect();
+    assert_eq!(cells.len(), 6, "{cells:?}");
+    for c in &cells {
+        let best = rows
+            .iter()
+            .filter(|r| r.axis == *c && r.note.ends_with("best error per second"))
+            .count();
+        assert_eq!(best, 1, "{c}");
+    }
+    let sigma = |axis: &str, s: &str| {
+        rows.iter()
+            .find(|r| r.axis == axis && r.config == s)
+            .unwrap()
+            .max_rel_err
+    };
+    let narrow = "sampling (GGX alpha 0.1, theta_o 30)";
+    assert!(sigma(narrow, "ggx-vndf") < 0.2 * sigma(narrow, "cosine"));
+    assert!(sigma(narrow, "ggx-bounded") <= sigma(narrow, "ggx-vndf"));
+    // The DFG quadrature: more panels, a smaller change of the rule.
+    let dfg: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.axis == "dfg table (quadrature)")
+        .map(|r| r.max_rel_err)
+        .collect();
+    assert!(dfg.windows(2).all(|w| w[1] < w[0]), "{dfg:?}");
     for r in rows.iter().filter(|r| r.config.ends_with("gpu f32")) {
         assert!(r.max_rel_err <= 3e-5, "{r:?}");
     }

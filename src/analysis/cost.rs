@@ -386,6 +386,140 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
             "median wall time of the furnace dispatch; absolute error vs f64 quadrature",
         );
     }
+    rows.extend(sampling_rows(ev, quick)?);
+    rows.extend(dfg_rows(ev, quick)?);
+    Ok(rows)
+}
+
+/// The furnace estimator of one sampler: relative standard deviation of f cos θl / pdf per sample
+/// (GGX, height-correlated Smith, F = 1; a sample below the horizon counts 0), from the f64 twins.
+fn furnace_sigma(s: crate::analysis::chi2::Sampler, v: [f64; 3], alpha: f64, n: usize) -> f64 {
+    use crate::analysis::chi2::Sampler as S;
+    use crate::cpu::ndf::d_ggx;
+    use crate::cpu::sample as twin;
+    use crate::cpu::visibility::mu_lambda_ggx;
+    let mut rng = super::stats::SplitMix64(0x5eed ^ s as u64);
+    let (mut m1, mut m2) = (0.0f64, 0.0f64);
+    let mv = mu_lambda_ggx(v[2], alpha);
+    for _ in 0..n {
+        let u = [rng.unit(), rng.unit()];
+        let l = match s {
+            S::Cosine => twin::sample_cosine(u),
+            S::GgxNdf => twin::reflect_about(v, twin::sample_ggx_ndf(alpha, u)),
+            S::GgxCaps => twin::reflect_about(v, twin::sample_ggx_caps(v, alpha, u)),
+            S::GgxBounded => {
+                let k = twin::bounded_vndf_k(v[2], (v[0] * v[0] + v[1] * v[1]).sqrt(), alpha);
+                twin::reflect_about(v, twin::sample_ggx_bounded(v, alpha, k, u))
+            }
+            _ => twin::reflect_about(v, twin::sample_ggx_vndf(v, alpha, u)),
+        };
+        let w = if l[2] > 0.0 {
+            let hs = [v[0] + l[0], v[1] + l[1], v[2] + l[2]];
+            let hn = (hs[0] * hs[0] + hs[1] * hs[1] + hs[2] * hs[2]).sqrt();
+            let h = hs.map(|x| x / hn);
+            let d = d_ggx(h[2], h[0] * h[0] + h[1] * h[1], alpha);
+            let ml = mu_lambda_ggx(l[2], alpha);
+            let g2 = l[2] * v[2] / (l[2] * v[2] + v[2] * ml + l[2] * mv);
+            let f = d * g2 / (4.0 * l[2] * v[2]);
+            let pdf = s.pdf(v, l, alpha);
+            if pdf > 0.0 { f * l[2] / pdf } else { 0.0 }
+        } else {
+            0.0
+        };
+        m1 += w;
+        m2 += w * w;
+    }
+    let mean = m1 / n as f64;
+    let var = (m2 / n as f64 - mean * mean).max(0.0);
+    var.sqrt() / mean
+}
+
+/// What sampling costs: for each GGX sampler, the white-furnace estimator's relative standard
+/// deviation per sample (max column), the device's sampling rate (the χ² kernel: sampling and a
+/// histogram add, not the BRDF), and the relative error one second of such samples reaches
+/// (σ/E / √rate, rms column), with the best sampler of each (α, θo) named.
+fn sampling_rows(ev: &Evaluator, quick: bool) -> Result<Vec<CostRow>> {
+    use crate::analysis::chi2::{Chi2Options, Sampler, histogram};
+    let samplers = [
+        Sampler::Cosine,
+        Sampler::GgxNdf,
+        Sampler::GgxVndf,
+        Sampler::GgxCaps,
+        Sampler::GgxBounded,
+    ];
+    let n = if quick { 1 << 14 } else { 1 << 18 };
+    let o = Chi2Options {
+        samples: if quick { 1 << 18 } else { 1 << 22 },
+        ..Chi2Options::default()
+    };
+    let mut rows = Vec::new();
+    for alpha in [0.1, 0.5, 1.0] {
+        for theta in [30.0f64, 75.0] {
+            let (c, sn) = crate::grid::cos_sin_deg(theta);
+            let v = [sn, 0.0, c];
+            let mut group = Vec::new();
+            for &s in &samplers {
+                let sigma = furnace_sigma(s, v, alpha, n);
+                let t = histogram(ev, s, v, [alpha, alpha], &o)?.3;
+                let rate = o.samples as f64 / t.max(1e-12);
+                group.push((s, sigma, rate, sigma / rate.sqrt()));
+            }
+            let best = group.iter().min_by(|a, b| a.3.total_cmp(&b.3)).map(|g| g.0);
+            for (s, sigma, rate, per_second) in group {
+                rows.push(CostRow {
+                    axis: format!("sampling (GGX alpha {alpha}, theta_o {theta})"),
+                    config: s.name().to_string(),
+                    max_rel_err: sigma,
+                    rms_rel_err: per_second,
+                    time_s: 1.0 / rate,
+                    per_s: rate,
+                    flops: None,
+                    special: None,
+                    note: format!(
+                        "max: furnace sigma/E per sample (f64 twins, {n} samples); rms: sigma/E after 1 s at this rate; time: one sample (chi2 kernel){}",
+                        if Some(s) == best { "; best error per second" } else { "" }
+                    ),
+                });
+            }
+        }
+    }
+    Ok(rows)
+}
+
+/// What the DFG table's quadrature costs: panels per axis against the largest change to the rule
+/// at twice the panels (f64, a 16 × 16 subset; quick: 8 × 8) and the device's time for a 128²
+/// table.
+fn dfg_rows(ev: &Evaluator, quick: bool) -> Result<Vec<CostRow>> {
+    use crate::analysis::dfg::{gpu, node};
+    use crate::cpu::dfg::dfg_node;
+    use rayon::prelude::*;
+    let m = if quick { 8 } else { 16 };
+    let size = if quick { 32 } else { 128 };
+    let mut rows = Vec::new();
+    for panels in [2usize, 4, 8, 16] {
+        let change = (0..m * m)
+            .into_par_iter()
+            .map(|k| {
+                let (mu, r) = (node(k % m, m), node(k / m, m));
+                let a = dfg_node(mu, r * r, panels);
+                let b = dfg_node(mu, r * r, 2 * panels);
+                (a[0] - b[0]).abs().max((a[1] - b[1]).abs())
+            })
+            .reduce(|| 0.0, f64::max);
+        let t = gpu(ev, size, panels)?;
+        rows.push(CostRow {
+            axis: "dfg table (quadrature)".into(),
+            config: format!("{panels} panels, {size}x{size}"),
+            max_rel_err: change,
+            rms_rel_err: change,
+            time_s: t.gpu_s,
+            per_s: (size * size) as f64 / t.gpu_s.max(1e-12),
+            flops: None,
+            special: None,
+            note: "absolute change of the f64 rule at twice the panels; GPU kernel time; texels/s"
+                .into(),
+        });
+    }
     Ok(rows)
 }
 

@@ -196,7 +196,11 @@ impl Figure for Cost<'_> {
         let rows = self.0;
         let e = plot_err::<DB::ErrorType>;
         let (left, right) = root.split_horizontally(880);
-        let ms = |r: &crate::analysis::cost::CostRow| Some(r.time_s * 1e3);
+        // A sampling row's time is one sample's, and its error one sample's σ/E: another scale,
+        // so it stays in the table (its own figure is σ/E after one second).
+        let ms = |r: &crate::analysis::cost::CostRow| {
+            (!r.axis.starts_with("sampling")).then_some(r.time_s * 1e3)
+        };
         cost_panel(
             &left,
             rows,
