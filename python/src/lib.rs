@@ -112,49 +112,69 @@ fn num(x: f64) -> String {
     format!("{x}")
 }
 
+/// What a Python axis or value argument holds.
+enum Given {
+    /// A string, passed to the library's parser as it is.
+    Text(String),
+    /// One number.
+    One(f64),
+    /// A sequence or 1-D array of numbers.
+    Many(Vec<f64>),
+}
+
+/// `v` as text, one number or numbers; `what` names the forms in the error.
+fn given(name: &str, v: &Bound<'_, PyAny>, what: &str) -> PyResult<Given> {
+    if let Ok(s) = v.extract::<String>() {
+        return Ok(Given::Text(s));
+    }
+    if let Ok(x) = v.extract::<f64>() {
+        return Ok(Given::One(x));
+    }
+    let vals: Vec<f64> = v
+        .extract()
+        .map_err(|_| invalid(format!("{name}: give {what}")))?;
+    if vals.is_empty() {
+        return Err(invalid(format!("{name}: the array is empty")));
+    }
+    Ok(Given::Many(vals))
+}
+
+/// The range an evenly spaced list is (`START:END:COUNT`), or `None`.
+fn as_range(vals: &[f64]) -> Option<String> {
+    let (a, b, n) = (vals[0], vals[vals.len() - 1], vals.len());
+    if n == 1 {
+        return Some(num(a));
+    }
+    let step = (b - a) / (n - 1) as f64;
+    let tol = 1e-9 * (b - a).abs().max(1.0);
+    vals.iter()
+        .enumerate()
+        .all(|(k, x)| (x - (a + step * k as f64)).abs() <= tol)
+        .then(|| format!("{}:{}:{n}", num(a), num(b)))
+}
+
+const AXIS_FORMS: &str = "\"START:END:COUNT\", a number, or a 1-D array of degrees";
+
 /// An angle axis as the grid's `START:END:COUNT`: a string as given, a number as a one-value
 /// axis, an evenly spaced array (np.linspace) as its range.
 fn axis_text(name: &str, v: &Bound<'_, PyAny>) -> PyResult<String> {
-    if let Ok(s) = v.extract::<String>() {
-        return Ok(s);
-    }
-    if let Ok(x) = v.extract::<f64>() {
-        return Ok(num(x));
-    }
-    let vals: Vec<f64> = v.extract().map_err(|_| {
-        invalid(format!(
-            "{name}: give \"START:END:COUNT\", a number, or a 1-D array of degrees"
-        ))
-    })?;
-    match vals.as_slice() {
-        [] => Err(invalid(format!("{name}: the array is empty"))),
-        [x] => Ok(num(*x)),
-        [a, .., b] => {
-            let n = vals.len();
-            let step = (b - a) / (n - 1) as f64;
-            let tol = 1e-9 * (b - a).abs().max(1.0);
-            if vals
-                .iter()
-                .enumerate()
-                .any(|(k, x)| (x - (a + step * k as f64)).abs() > tol)
-            {
-                return Err(invalid(format!(
-                    "{name}: the values are not evenly spaced; this call takes START:END:COUNT or np.linspace (eval takes any angles; eval_points any directions)"
-                )));
-            }
-            Ok(format!("{}:{}:{n}", num(*a), num(*b)))
-        }
+    match given(name, v, AXIS_FORMS)? {
+        Given::Text(s) => Ok(s),
+        Given::One(x) => Ok(num(x)),
+        Given::Many(vals) => as_range(&vals).ok_or_else(|| {
+            invalid(format!(
+                "{name}: the values are not evenly spaced; this call takes START:END:COUNT or np.linspace (eval takes any angles; eval_points any directions)"
+            ))
+        }),
     }
 }
 
 /// The values of an angle array that is not evenly spaced (`None` for anything else).
 fn irregular(v: Option<&Bound<'_, PyAny>>) -> Option<Vec<f64>> {
-    let v = v?;
-    if v.extract::<String>().is_ok() || v.extract::<f64>().is_ok() {
-        return None;
+    match given("", v?, AXIS_FORMS).ok()? {
+        Given::Many(vals) if as_range(&vals).is_none() => Some(vals),
+        _ => None,
     }
-    let vals: Vec<f64> = v.extract().ok()?;
-    axis_text("", v).is_err().then_some(vals)
 }
 
 /// Most direction records one evaluation over listed angles may hold.
@@ -190,21 +210,13 @@ fn axis_values(
 
 /// Roughness or α values: a string (list or `START:END:COUNT`), a number, or an array.
 fn values_text(name: &str, v: &Bound<'_, PyAny>) -> PyResult<String> {
-    if let Ok(s) = v.extract::<String>() {
-        return Ok(s);
-    }
-    if let Ok(x) = v.extract::<f64>() {
-        return Ok(num(x));
-    }
-    let vals: Vec<f64> = v.extract().map_err(|_| {
-        invalid(format!(
-            "{name}: give a number, a list or array, or \"START:END:COUNT\""
-        ))
-    })?;
-    if vals.is_empty() {
-        return Err(invalid(format!("{name}: the array is empty")));
-    }
-    Ok(vals.iter().map(|x| num(*x)).collect::<Vec<_>>().join(","))
+    Ok(
+        match given(name, v, "a number, a list or array, or \"START:END:COUNT\"")? {
+            Given::Text(s) => s,
+            Given::One(x) => num(x),
+            Given::Many(vals) => vals.iter().map(|x| num(*x)).collect::<Vec<_>>().join(","),
+        },
+    )
 }
 
 /// `params={"metallic": 1, "albedo": (0.8, 0.6, 0.4)}` as the library's `NAME=V[,V,V]` settings.
@@ -277,7 +289,26 @@ const COST_GRID: Defaults = Defaults {
     roughness: "0.05:1:8",
 };
 
-impl Axes<'_, '_> {
+impl<'a, 'py> Axes<'a, 'py> {
+    /// The three angle axes and roughness of a grid call, no φ_i, endpoint axes.
+    fn angles(
+        theta_i: Option<&'a Bound<'py, PyAny>>,
+        theta_o: Option<&'a Bound<'py, PyAny>>,
+        phi: Option<&'a Bound<'py, PyAny>>,
+        roughness: Option<&'a Bound<'py, PyAny>>,
+        alpha: Option<&'a Bound<'py, PyAny>>,
+    ) -> Self {
+        Axes {
+            theta_i,
+            theta_o,
+            phi,
+            roughness,
+            alpha,
+            phi_i: None,
+            midpoints: false,
+        }
+    }
+
     fn grid(&self, d: &Defaults, allow_phi_i: bool) -> PyResult<Grid> {
         let text = |name: &str, v: Option<&Bound<'_, PyAny>>, def: &str| -> PyResult<String> {
             v.map(|v| axis_text(name, v))
@@ -507,8 +538,7 @@ impl PyEvaluator {
         }
         let recs = &records;
         let out = interruptible(py, inner, |ev| {
-            let m = ev.prepare(&r.model)?;
-            let m = with_term(m, term).map_err(|e| vkbrdf::Error::invalid(e.to_string()))?;
+            let m = prepared(ev, &r.model, term)?;
             let layout = vkbrdf::engine::Layout::Points(n);
             let wide: Vec<f64> = match backend {
                 Backend::Cpu | Backend::CpuF64 => recs.iter().map(|&x| f64::from(x)).collect(),
@@ -548,14 +578,13 @@ impl PyEvaluator {
     }
 }
 
-/// `m` with one term's output instead of the whole BRDF (`term="d"`, `"pdf"`, …).
-fn with_term(m: Material, term: Option<&str>) -> PyResult<Material> {
+/// `model` resolved on `ev`, with one term's output instead of the whole BRDF when `term` names
+/// one (`"d"`, `"pdf"`, …).
+fn prepared(ev: &vkbrdf::Evaluator, model: &Model, term: Option<&str>) -> vkbrdf::Result<Material> {
+    let m = ev.prepare(model)?;
     match term {
         None => Ok(m),
-        Some(t) => {
-            let out = vkbrdf::model::terms::parse_term(t).map_err(py_err)?;
-            m.with_output(out).map_err(py_err)
-        }
+        Some(t) => m.with_output(vkbrdf::model::terms::parse_term(t)?),
     }
 }
 
@@ -682,13 +711,9 @@ impl PyEvaluator {
         let inner = self.inner()?;
         let backend = self.backend(backend)?;
         let axes = Axes {
-            theta_i,
-            theta_o,
-            phi,
-            roughness,
-            alpha,
             phi_i,
             midpoints,
+            ..Axes::angles(theta_i, theta_o, phi, roughness, alpha)
         };
         if [theta_i, theta_o, phi]
             .iter()
@@ -713,8 +738,7 @@ impl PyEvaluator {
             _ => None,
         };
         let out = interruptible(py, &inner, |ev| {
-            let m = ev.prepare(&r.model)?;
-            let m = with_term(m, term).map_err(|e| vkbrdf::Error::invalid(e.to_string()))?;
+            let m = prepared(ev, &r.model, term)?;
             let g = &r.grid;
             Ok(match (backend, &plan) {
                 (Backend::Gpu, Plan::Reuse(_)) => {
@@ -800,15 +824,7 @@ impl PyEvaluator {
             raw.extend(x.iter().chain(y.iter()));
         }
         let pairs = vkbrdf::io::direction_pairs(&raw).map_err(py_err)?;
-        let axes = Axes {
-            theta_i: None,
-            theta_o: None,
-            phi: None,
-            roughness,
-            alpha,
-            phi_i: None,
-            midpoints: false,
-        };
+        let axes = Axes::angles(None, None, None, roughness, alpha);
         let r = request(model, params, sweep, axes.grid(&EVAL_GRID, false)?)?;
         let rough = r.grid.tables().rough;
         let n = pairs.vectors.len() / 6;
@@ -823,8 +839,7 @@ impl PyEvaluator {
         }
         let v = &pairs.vectors;
         let out = interruptible(py, &inner, |ev| {
-            let m = ev.prepare(&r.model)?;
-            let m = with_term(m, term).map_err(|e| vkbrdf::Error::invalid(e.to_string()))?;
+            let m = prepared(ev, &r.model, term)?;
             Ok(match backend {
                 Backend::Gpu => Out::F32(ev.eval_vectors(&m, v, &rough)?.values),
                 Backend::GpuF64 => Out::F64(ev.eval_f64_vectors(&m, v, &rough)?.values),
@@ -860,18 +875,13 @@ impl PyEvaluator {
     ) -> PyResult<Bound<'py, PyAny>> {
         let inner = self.inner()?;
         let axes = Axes {
-            theta_i,
-            theta_o,
-            phi,
-            roughness,
-            alpha,
             phi_i,
             midpoints,
+            ..Axes::angles(theta_i, theta_o, phi, roughness, alpha)
         };
         let r = request(model, params, sweep, axes.grid(&EVAL_GRID, true)?)?;
         let rep = interruptible(py, &inner, |ev| {
-            let m = ev.prepare(&r.model)?;
-            let m = with_term(m, term).map_err(|e| vkbrdf::Error::invalid(e.to_string()))?;
+            let m = prepared(ev, &r.model, term)?;
             let mut rep = vkbrdf::analysis::parity::run(ev, &m, &r.grid)?;
             if let Some(t) = tolerance {
                 rep.tolerance = t;
@@ -910,13 +920,8 @@ impl PyEvaluator {
         };
         s.validate().map_err(py_err)?;
         let axes = Axes {
-            theta_i,
-            theta_o,
-            phi,
-            roughness,
-            alpha,
-            phi_i: None,
             midpoints,
+            ..Axes::angles(theta_i, theta_o, phi, roughness, alpha)
         };
         let r = request(model, params, sweep, axes.grid(&EVAL_GRID, false)?)?;
         let rep = interruptible(py, &inner, |ev| {
@@ -972,15 +977,7 @@ impl PyEvaluator {
         quick: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         let inner = self.inner()?;
-        let axes = Axes {
-            theta_i,
-            theta_o,
-            phi,
-            roughness,
-            alpha,
-            phi_i: None,
-            midpoints: false,
-        };
+        let axes = Axes::angles(theta_i, theta_o, phi, roughness, alpha);
         let g = axes.grid(&COST_GRID, false)?;
         let file = match model {
             None => None,
@@ -1028,15 +1025,7 @@ impl PyEvaluator {
         if !(1..=100).contains(&runs) {
             return Err(invalid("runs must be in 1..=100"));
         }
-        let axes = Axes {
-            theta_i,
-            theta_o,
-            phi,
-            roughness,
-            alpha,
-            phi_i: None,
-            midpoints: false,
-        };
+        let axes = Axes::angles(theta_i, theta_o, phi, roughness, alpha);
         let r = request(model, params, sweep, axes.grid(&BENCH_GRID, false)?)?;
         let rep = interruptible(py, &inner, |ev| {
             let roof = vkbrdf::analysis::bench::roofline(ev)?;

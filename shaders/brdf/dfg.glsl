@@ -68,18 +68,7 @@ vec2 dfg_map(float t1, float t2, uint piece, float s) {
 }
 
 float dfg_phi_max(float n_dot_v, float alpha, float t) {
-    float a2 = alpha * alpha;
-    float u = 1.0 - t * t;
-    float den = t * t + a2 * u;
-    float ch = t / sqrt(den);
-    float sh = sqrt(a2 * u / den);
-    float sv = sqrt(max(0.0, 1.0 - n_dot_v * n_dot_v));
-    float num = n_dot_v * (a2 * u - t * t) / den;
-    float q = 2.0 * ch * sv * sh;
-    if (q <= 0.0) {
-        return num < 0.0 ? PI : 0.0;
-    }
-    float c = num / q;
+    float c = dfg_edge(n_dot_v, alpha, t);
     return c <= -1.0 ? PI : (c >= 1.0 ? 0.0 : acos(c));
 }
 

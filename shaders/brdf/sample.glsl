@@ -60,22 +60,6 @@ float pdf_beckmann_ndf(float n_dot_l, float n_dot_h, float n_cross_h2, float v_d
     return d_beckmann(n_dot_h, n_cross_h2, alpha) * n_dot_h / (4.0 * v_dot_h);
 }
 
-// Heitz 2018, "Sampling the GGX Distribution of Visible Normals", JCGT 7(4), listing 1 (isotropic).
-vec3 sample_ggx_vndf(vec3 v, float alpha, vec2 u) {
-    vec3 vh = normalize(vec3(alpha * v.x, alpha * v.y, v.z));
-    float lensq = vh.x * vh.x + vh.y * vh.y;
-    vec3 t1 = lensq > 0.0 ? vec3(-vh.y, vh.x, 0.0) * inversesqrt(lensq) : vec3(1.0, 0.0, 0.0);
-    vec3 t2 = cross(vh, t1);
-    float r = sqrt(u.x);
-    float phi = 2.0 * PI * u.y;
-    float p1 = r * cos(phi);
-    float p2 = r * sin(phi);
-    float s = 0.5 * (1.0 + vh.z);
-    p2 = (1.0 - s) * sqrt(max(0.0, 1.0 - p1 * p1)) + s * p2;
-    vec3 nh = p1 * t1 + p2 * t2 + sqrt(max(0.0, 1.0 - p1 * p1 - p2 * p2)) * vh;
-    return normalize(vec3(alpha * nh.x, alpha * nh.y, max(0.0, nh.z)));
-}
-
 // Heitz 2018 listing 1 with α_x ≠ α_y (the listing's general form): v stretched by (α_x, α_y, 1),
 // a visible normal of the hemisphere, unstretched. v and the normal in the tangent frame.
 vec3 sample_ggx_vndf_aniso(vec3 v, vec2 a, vec2 u) {
@@ -91,6 +75,12 @@ vec3 sample_ggx_vndf_aniso(vec3 v, vec2 a, vec2 u) {
     p2 = (1.0 - s) * sqrt(max(0.0, 1.0 - p1 * p1)) + s * p2;
     vec3 nh = p1 * t1 + p2 * t2 + sqrt(max(0.0, 1.0 - p1 * p1 - p2 * p2)) * vh;
     return normalize(vec3(a.x * nh.x, a.y * nh.y, max(0.0, nh.z)));
+}
+
+// Heitz 2018, "Sampling the GGX Distribution of Visible Normals", JCGT 7(4), listing 1 (isotropic):
+// the anisotropic listing at α_x = α_y, the same operations.
+vec3 sample_ggx_vndf(vec3 v, float alpha, vec2 u) {
+    return sample_ggx_vndf_aniso(v, vec2(alpha), u);
 }
 
 // Density of l = reflect(v, h), h from sample_ggx_vndf_aniso: G1(v) D(h) / (4 n·v), with D the

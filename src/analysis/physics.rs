@@ -155,6 +155,39 @@ pub fn census(grid: &Grid, values: &[f32]) -> Census {
     c
 }
 
+/// 1e-6 of each roughness slice's largest finite |value|: the floor of its relative asymmetries.
+fn slice_floors(values: &[f32], dirs: usize) -> Vec<f64> {
+    values
+        .chunks(dirs * 3)
+        .map(|slice| {
+            let peak = slice
+                .iter()
+                .filter(|x| x.is_finite())
+                .fold(0.0f32, |m, &x| m.max(x.abs()));
+            (1e-6 * f64::from(peak)).max(f64::MIN_POSITIVE)
+        })
+        .collect()
+}
+
+/// |x − y| relative to the larger of the two, floored.
+fn asymmetry(x: f32, y: f32, floor: f64) -> f64 {
+    let (x, y) = (f64::from(x), f64::from(y));
+    if x == y {
+        0.0
+    } else {
+        (x - y).abs() / x.abs().max(y.abs()).max(floor)
+    }
+}
+
+/// The largest and the 99th-percentile asymmetry.
+fn max_p99(mut rels: Vec<f64>) -> (f64, f64) {
+    rels.sort_by(f64::total_cmp);
+    (
+        rels.last().copied().unwrap_or(0.0),
+        super::stats::quantile(&rels, 0.99),
+    )
+}
+
 /// Reciprocity of the GPU values: f(θi, θo, φ) against f(θo, θi, φ) (isotropic: swapping l and v
 /// maps φ to −φ, the same value). Max and p99 relative asymmetry, floored at 1e-6 of each roughness
 /// slice's max. Evaluates the transposed grid when the θi and θo axes differ.
@@ -180,36 +213,22 @@ pub fn reciprocity(
         (&swapped, g2)
     };
     let (ni, no, np) = (grid.theta_i.count, grid.theta_o.count, grid.phi.count);
-    let dirs = grid.dirs();
+    let floors = slice_floors(values, grid.dirs());
     let mut rels = Vec::with_capacity(values.len());
-    for j in 0..grid.roughness.len() {
-        let slice = &values[j * dirs * 3..(j + 1) * dirs * 3];
-        let peak = slice
-            .iter()
-            .filter(|x| x.is_finite())
-            .fold(0.0f32, |m, &x| m.max(x.abs())) as f64;
-        let floor = (1e-6 * peak).max(f64::MIN_POSITIVE);
+    for (j, &floor) in floors.iter().enumerate() {
         for it in 0..ni {
             for io in 0..no {
                 for ip in 0..np {
                     let a = ((j * ni + it) * no + io) * np + ip;
                     let b = ((j * g2.theta_i.count + io) * g2.theta_o.count + it) * np + ip;
                     for c in 0..3 {
-                        let (x, y) = (f64::from(values[a * 3 + c]), f64::from(other[b * 3 + c]));
-                        rels.push(if x == y {
-                            0.0
-                        } else {
-                            (x - y).abs() / x.abs().max(y.abs()).max(floor)
-                        });
+                        rels.push(asymmetry(values[a * 3 + c], other[b * 3 + c], floor));
                     }
                 }
             }
         }
     }
-    rels.sort_by(f64::total_cmp);
-    let max = rels.last().copied().unwrap_or(0.0);
-    let p99 = super::stats::quantile(&rels, 0.99);
-    Ok((max, p99))
+    Ok(max_p99(rels))
 }
 
 /// Reciprocity of an anisotropic catalogue model: the pair (ω_i at ψ from the tangent, ω_o at
@@ -227,19 +246,10 @@ fn reciprocity_aniso(
         ));
     }
     let (ni, no, np) = (grid.theta_i.count, grid.theta_o.count, grid.phi.count);
-    let dirs = grid.dirs();
     let base = model.model();
     let rot = base.params.tangent_rotation;
+    let peaks = slice_floors(values, grid.dirs());
     let mut rels = Vec::with_capacity(values.len());
-    let mut peaks = Vec::with_capacity(grid.roughness.len());
-    for j in 0..grid.roughness.len() {
-        let slice = &values[j * dirs * 3..(j + 1) * dirs * 3];
-        let peak = slice
-            .iter()
-            .filter(|x| x.is_finite())
-            .fold(0.0f32, |m, &x| m.max(x.abs())) as f64;
-        peaks.push((1e-6 * peak).max(f64::MIN_POSITIVE));
-    }
     for ip in 0..np {
         let phi = grid.phi.value(ip);
         let mut turned = base.clone();
@@ -260,22 +270,13 @@ fn reciprocity_aniso(
                     let a = ((j * ni + it) * no + io) * np + ip;
                     let b = (j * no + io) * ni + it;
                     for c in 0..3 {
-                        let (x, y) = (f64::from(values[a * 3 + c]), f64::from(other[b * 3 + c]));
-                        rels.push(if x == y {
-                            0.0
-                        } else {
-                            (x - y).abs() / x.abs().max(y.abs()).max(floor)
-                        });
+                        rels.push(asymmetry(values[a * 3 + c], other[b * 3 + c], floor));
                     }
                 }
             }
         }
     }
-    rels.sort_by(f64::total_cmp);
-    Ok((
-        rels.last().copied().unwrap_or(0.0),
-        super::stats::quantile(&rels, 0.99),
-    ))
+    Ok(max_p99(rels))
 }
 
 /// Reciprocity by swapping the vectors themselves: f(ω_i, ω_o) against f(ω_o, ω_i) at every grid
@@ -302,28 +303,16 @@ fn reciprocity_vectors(ev: &Evaluator, model: &Material, grid: &Grid) -> Result<
     }
     let a = ev.eval_vectors(model, &fwd, &t.rough)?.values;
     let b = ev.eval_vectors(model, &rev, &t.rough)?.values;
-    let dirs = grid.dirs();
+    let floors = slice_floors(&a, grid.dirs());
     let mut rels = Vec::with_capacity(a.len());
-    for (sa, sb) in a.chunks(dirs * 3).zip(b.chunks(dirs * 3)) {
-        let peak = sa
-            .iter()
-            .filter(|x| x.is_finite())
-            .fold(0.0f32, |m, &x| m.max(x.abs())) as f64;
-        let floor = (1e-6 * peak).max(f64::MIN_POSITIVE);
-        for (&x, &y) in sa.iter().zip(sb) {
-            let (x, y) = (f64::from(x), f64::from(y));
-            rels.push(if x == y {
-                0.0
-            } else {
-                (x - y).abs() / x.abs().max(y.abs()).max(floor)
-            });
-        }
+    for ((sa, sb), &floor) in a
+        .chunks(grid.dirs() * 3)
+        .zip(b.chunks(grid.dirs() * 3))
+        .zip(&floors)
+    {
+        rels.extend(sa.iter().zip(sb).map(|(&x, &y)| asymmetry(x, y, floor)));
     }
-    rels.sort_by(f64::total_cmp);
-    Ok((
-        rels.last().copied().unwrap_or(0.0),
-        super::stats::quantile(&rels, 0.99),
-    ))
+    Ok(max_p99(rels))
 }
 
 /// Models known to gain energy (albedo above 1 somewhere), with why.

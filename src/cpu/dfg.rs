@@ -53,23 +53,11 @@ pub fn dfg_split<T: Real>(n_dot_v: T, alpha: T, c: T) -> T {
 
 /// Twin of `dfg_phi_max`: the azimuth of h beyond which l falls below the horizon.
 pub fn dfg_phi_max<T: Real>(n_dot_v: T, alpha: T, t: T) -> T {
-    let (zero, one) = (T::zero(), T::one());
-    let a2 = alpha * alpha;
-    let u = one - t * t;
-    let den = t * t + a2 * u;
-    let ch = t / den.sqrt();
-    let sh = (a2 * u / den).sqrt();
-    let sv = (one - n_dot_v * n_dot_v).max(zero).sqrt();
-    let num = n_dot_v * (a2 * u - t * t) / den;
-    let q = T::lit(2.0) * ch * sv * sh;
-    if q <= zero {
-        return if num < zero { T::PI() } else { zero };
-    }
-    let c = num / q;
-    if c <= -one {
+    let c = dfg_edge(n_dot_v, alpha, t);
+    if c <= -T::one() {
         T::PI()
-    } else if c >= one {
-        zero
+    } else if c >= T::one() {
+        T::zero()
     } else {
         c.acos()
     }

@@ -73,29 +73,7 @@ pub fn pdf_beckmann_ndf<T: Real>(n_dot_l: T, n_dot_h: T, n_cross_h2: T, v_dot_h:
 
 /// Twin of `sample_ggx_vndf` (Heitz 2018, listing 1).
 pub fn sample_ggx_vndf<T: Real>(v: [T; 3], alpha: T, u: [T; 2]) -> [T; 3] {
-    let (zero, one) = (T::zero(), T::one());
-    let vh = normalize([alpha * v[0], alpha * v[1], v[2]]);
-    let lensq = vh[0] * vh[0] + vh[1] * vh[1];
-    let t1 = if lensq > zero {
-        let k = one / lensq.sqrt();
-        [-vh[1] * k, vh[0] * k, zero]
-    } else {
-        [one, zero, zero]
-    };
-    let t2 = [
-        vh[1] * t1[2] - vh[2] * t1[1],
-        vh[2] * t1[0] - vh[0] * t1[2],
-        vh[0] * t1[1] - vh[1] * t1[0],
-    ];
-    let r = u[0].sqrt();
-    let phi = T::lit(2.0) * T::PI() * u[1];
-    let p1 = r * phi.cos();
-    let mut p2 = r * phi.sin();
-    let s = T::lit(0.5) * (one + vh[2]);
-    p2 = (one - s) * (one - p1 * p1).max(zero).sqrt() + s * p2;
-    let p3 = (one - p1 * p1 - p2 * p2).max(zero).sqrt();
-    let nh: [T; 3] = std::array::from_fn(|i| p1 * t1[i] + p2 * t2[i] + p3 * vh[i]);
-    normalize([alpha * nh[0], alpha * nh[1], nh[2].max(zero)])
+    sample_ggx_vndf_aniso(v, [alpha, alpha], u)
 }
 
 /// Twin of `sample_ggx_caps` (Dupuy & Benyoub 2023, listing 3).

@@ -46,30 +46,35 @@ impl Slice {
                 channels.push(AnyChannel::new(text(&full), FlatSamples::F32(samples)));
             }
         }
-        let mut attrs = LayerAttributes::named(text("vkbrdf"));
-        for (k, v) in &self.attributes {
-            attrs
-                .other
-                .insert(text(&format!("vkbrdf:{k}")), AttributeValue::Text(text(v)));
-        }
-        let encoding = Encoding {
-            compression: Compression::ZIP16,
-            ..Encoding::default()
-        };
-        let layer = Layer::new(
-            (self.width, self.height),
-            attrs,
-            encoding,
-            AnyChannels::sort(channels.into()),
-        );
-        let image = Image::from_layer(layer);
-        let mut bytes = std::io::Cursor::new(Vec::new());
-        image
-            .write()
-            .to_buffered(&mut bytes)
-            .map_err(|e| Error::io(path, e))?;
-        crate::io::write_bytes(path, bytes.get_ref())
+        write_layer(path, (self.width, self.height), channels, &self.attributes)
     }
+}
+
+/// One ZIP-compressed layer of `channels` with `vkbrdf:`-prefixed text attributes, written
+/// atomically.
+fn write_layer(
+    path: &Path,
+    size: (usize, usize),
+    channels: Vec<AnyChannel<FlatSamples>>,
+    attributes: &[(String, String)],
+) -> Result<()> {
+    let mut attrs = LayerAttributes::named(text("vkbrdf"));
+    for (k, v) in attributes {
+        attrs
+            .other
+            .insert(text(&format!("vkbrdf:{k}")), AttributeValue::Text(text(v)));
+    }
+    let encoding = Encoding {
+        compression: Compression::ZIP16,
+        ..Encoding::default()
+    };
+    let layer = Layer::new(size, attrs, encoding, AnyChannels::sort(channels.into()));
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    Image::from_layer(layer)
+        .write()
+        .to_buffered(&mut bytes)
+        .map_err(|e| Error::io(path, e))?;
+    crate::io::write_bytes(path, bytes.get_ref())
 }
 
 /// Writes named channels (row-major, width × height each) as a single-part EXR, f32 or f16
@@ -95,28 +100,7 @@ pub fn write_channels(
         };
         list.push(AnyChannel::new(text(name), samples));
     }
-    let mut attrs = LayerAttributes::named(text("vkbrdf"));
-    for (k, v) in attributes {
-        attrs
-            .other
-            .insert(text(&format!("vkbrdf:{k}")), AttributeValue::Text(text(v)));
-    }
-    let encoding = Encoding {
-        compression: Compression::ZIP16,
-        ..Encoding::default()
-    };
-    let layer = Layer::new(
-        (width, height),
-        attrs,
-        encoding,
-        AnyChannels::sort(list.into()),
-    );
-    let mut bytes = std::io::Cursor::new(Vec::new());
-    Image::from_layer(layer)
-        .write()
-        .to_buffered(&mut bytes)
-        .map_err(|e| Error::io(path, e))?;
-    crate::io::write_bytes(path, bytes.get_ref())
+    write_layer(path, (width, height), list, attributes)
 }
 
 /// Reads back the main RGB channels of an EXR written by [`Slice::write`] (for tests and tools).
