@@ -61,6 +61,7 @@ void main() {
     case 30u: r.x = pdf_ggx_bounded(b.y, b.z, a.y, a.z, b.x, b.w); break;
     case 31u: r.x = d_ggx_aniso(a.x, a.y, a.z, a.w, b.x); break;
     case 32u: r.x = alpha_projected(a.x, a.y, a.z, a.w); break;
+    case 33u: r.x = d_beckmann_aniso(a.x, a.y, a.z, a.w, b.x); break;
     default: r = vec3(-1.0); break;
     }
     res[i] = vec4(r, 0.0);

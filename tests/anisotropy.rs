@@ -144,9 +144,9 @@ fn the_maps_give_the_documented_axes() {
     let mut one = model(&[]);
     one.set("alpha_x", &[0.1]).unwrap();
     assert!(vkbrdf::Material::new(&one).is_err());
-    let mut beck = Model::parse("d=beckmann").unwrap();
-    beck.set("anisotropy", &[0.5]).unwrap();
-    assert!(vkbrdf::Material::new(&beck).is_err());
+    let mut berry = Model::parse("d=berry").unwrap();
+    berry.set("anisotropy", &[0.5]).unwrap();
+    assert!(vkbrdf::Material::new(&berry).is_err());
     let mut ct = Model::parse("d=ggx,g=cook-torrance").unwrap();
     ct.set("anisotropy", &[0.5]).unwrap();
     assert!(vkbrdf::Material::new(&ct).is_err());
@@ -157,13 +157,19 @@ fn the_f64_build_on_the_device_equals_the_twin_with_phi_i() {
     let Some(ev) = common::evaluator() else {
         return;
     };
-    let m = model(&[("anisotropy", -0.8), ("tangent_rotation", 20.0)]);
-    let g = phi_i_grid("0:180:5", &[1e-3, 0.2, 1.0]);
-    let mat = ev.prepare(&m).unwrap();
-    let gpu = ev.eval_f64(&mat, &g).unwrap().values;
-    let cpu: Vec<f64> = vkbrdf::try_eval_cpu(&mat, &g, &vkbrdf::rounded_dirs(&g)).unwrap();
-    let e = vkbrdf::analysis::parity::max_rel(&gpu, &cpu, g.dirs(), g.rows());
-    assert!(e <= 1e-12, "{e:e}");
+    let mut beck = Model::parse("d=beckmann,g=smith-separable,f=schlick").unwrap();
+    beck.set("anisotropy", &[0.6]).unwrap();
+    for m in [
+        model(&[("anisotropy", -0.8), ("tangent_rotation", 20.0)]),
+        beck,
+    ] {
+        let g = phi_i_grid("0:180:5", &[1e-3, 0.2, 1.0]);
+        let mat = ev.prepare(&m).unwrap();
+        let gpu = ev.eval_f64(&mat, &g).unwrap().values;
+        let cpu: Vec<f64> = vkbrdf::try_eval_cpu(&mat, &g, &vkbrdf::rounded_dirs(&g)).unwrap();
+        let e = vkbrdf::analysis::parity::max_rel(&gpu, &cpu, g.dirs(), g.rows());
+        assert!(e <= 1e-12, "{}: {e:e}", m.name);
+    }
 }
 
 /// The weak white furnace (Heitz 2014 eq. 23): G1(ω_o) ∫ D(m) max(0, ω_o·m) dm = cos θ_o for the
@@ -289,5 +295,99 @@ fn check_judges_an_anisotropic_models_reciprocity_with_the_tangent_turned() {
             "A {a}, rotation {rot}: asymmetry {:e}",
             rep.reciprocity_max_rel
         );
+    }
+}
+
+#[test]
+fn anisotropic_beckmann_keeps_parity_the_quarter_turn_the_isotropic_code_and_its_furnace() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let beck = |sets: &[(&str, f64)], g: &str| {
+        let mut m = Model::parse(&format!("d=beckmann,g={g},f=schlick")).unwrap();
+        for (k, v) in sets {
+            m.set(k, &[*v]).unwrap();
+        }
+        m
+    };
+    // Parity with φ_i, moderate and extreme axis ratios, both Smith forms.
+    let grid = phi_i_grid("0:360:13", &[1e-4, 0.01, 0.1, 0.5, 1.0]);
+    for g in ["smith-correlated", "smith-separable"] {
+        for sets in [
+            vec![("anisotropy", 0.7)],
+            vec![("alpha_x", 1e-4), ("alpha_y", 1.0)],
+            vec![
+                ("alpha_x", 1.0),
+                ("alpha_y", 1e-4),
+                ("tangent_rotation", 33.0),
+            ],
+        ] {
+            let m = beck(&sets, g);
+            let rep = vkbrdf::analysis::parity::run(ev, &ev.prepare(&m).unwrap(), &grid).unwrap();
+            assert!(rep.pass, "{g} {sets:?}: {:e}", rep.max_rel_err);
+            assert!(
+                rep.max_rel_err <= 1e-5,
+                "{g} {sets:?}: {:e}",
+                rep.max_rel_err
+            );
+        }
+    }
+    // −A is a 90° turn of the tangent.
+    let plus = beck(&[("anisotropy", 0.6)], "smith-correlated");
+    let minus = beck(&[("anisotropy", -0.6)], "smith-correlated");
+    let a = ev
+        .eval(&ev.prepare(&plus).unwrap(), &phi_i_grid("0:60:3", &[0.3]))
+        .unwrap()
+        .values;
+    let b = ev
+        .eval(
+            &ev.prepare(&minus).unwrap(),
+            &phi_i_grid("90:150:3", &[0.3]),
+        )
+        .unwrap()
+        .values;
+    let peak = a.iter().fold(0f32, |m, &x| m.max(x));
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs() / x.abs().max(1e-6 * peak))
+        .fold(0f32, f32::max);
+    assert!(worst < 1e-5, "{worst:e}");
+    // A = 0 compiles the isotropic Beckmann, bit for bit.
+    let g = common::grid("0:90:10", "0:90:10", "0:360:12", &[0.05, 0.5]);
+    let zero = beck(&[("anisotropy", 0.0)], "smith-correlated");
+    let iso = beck(&[], "smith-correlated");
+    assert!(!zero.variant_key().aniso);
+    assert_eq!(
+        ev.eval(&ev.prepare(&zero).unwrap(), &g).unwrap().values,
+        ev.eval(&ev.prepare(&iso).unwrap(), &g).unwrap().values
+    );
+    // The white furnace against the twin's quadrature with per-sample frames.
+    let grid = common::grid("0:90:4", "0:90:7", "0:360:4", &[0.25]);
+    for rot in [0.0, 90.0] {
+        let m = beck(
+            &[("anisotropy", 0.6), ("tangent_rotation", rot), ("f0", 1.0)],
+            "smith-correlated",
+        );
+        let s = vkbrdf::analysis::physics::Sampling {
+            samples: 1 << 16,
+            replicas: 16,
+            seed: 7,
+        };
+        let rep = vkbrdf::analysis::physics::check(ev, &ev.prepare(&m).unwrap(), &grid, s).unwrap();
+        assert!(
+            rep.reciprocity_max_rel <= 3e-5,
+            "{:e}",
+            rep.reciprocity_max_rel
+        );
+        for row in rep.albedo.iter().filter(|r| r.theta_o < 89.0) {
+            let want = albedo_by_quadrature(&m, 0.25, row.theta_o);
+            let (e, err) = (row.albedo[1], row.albedo_err[1]);
+            assert!(
+                (e - want).abs() <= 5.0 * err + 1e-3,
+                "rotation {rot}, θo {}: {e} ± {err} against {want}",
+                row.theta_o
+            );
+        }
     }
 }

@@ -144,7 +144,12 @@ vec2 aniso_half(Geom g) {
     float inv_len = g.l_dot_h > 0.0 ? 0.5 / g.l_dot_h : 0.0;
     float a_mag = (g.sin_l + g.sin_v * abs(g.cos_phi)) * inv_len;
     float e = 1.2e-7 * ((abs(c) + abs(s)) * (a_mag + abs(g.h_y)));
+#if NDF == NDF_BECKMANN
+    // Beckmann: ln D = −(u² + w²)/cos²θh + …, so ∂ ln D/∂h_x = −2u/(α_x cos²θh).
+    float est = 2.0 * (abs(u) / ax + abs(w) / ay) * e / max(g.n_dot_h * g.n_dot_h, 1e-30);
+#else
     float est = 4.0 * (abs(u) / ax + abs(w) / ay) * e / max(sum, 1e-30);
+#endif
 #ifdef VKB_COUNT_COMMON_PATH
     ht.x += 0.0 * est; // the cost counter's build: the estimate, without the rare branch
 #else
@@ -171,7 +176,11 @@ vec2 aniso_half(Geom g) {
 float distribution(Geom g, Rough re, Params p) {
 #if ANISO
     vec2 ht = aniso_half(g);
+#if NDF == NDF_BECKMANN
+    return d_beckmann_aniso(ht.x, ht.y, g.n_dot_h, aniso_a.x, aniso_a.y);
+#else
     return d_ggx_aniso(ht.x, ht.y, g.n_dot_h, aniso_a.x, aniso_a.y);
+#endif
 #elif NDF == NDF_GAUSSIAN
     return d_gaussian(g.n_dot_h, g.n_cross_h2, re.alpha, re.gauss_norm);
 #elif NDF == NDF_BECKMANN
@@ -202,8 +211,13 @@ float visibility(Geom g, Rough re) {
     // Each direction's Λ at its projected roughness: ω_i at azimuth ψ, ω_o at ψ + φ.
     float c = aniso_frame.x, s = aniso_frame.y;
     float cv = c * g.cos_phi - s * g.sin_phi, sv = s * g.cos_phi + c * g.sin_phi;
+#if NDF == NDF_BECKMANN
+    float ml = mu_lambda_beckmann(g.n_dot_l, alpha_projected(c, s, aniso_a.x, aniso_a.y));
+    float mv = mu_lambda_beckmann(g.n_dot_v, alpha_projected(cv, sv, aniso_a.x, aniso_a.y));
+#else
     float ml = mu_lambda_ggx(g.n_dot_l, alpha_projected(c, s, aniso_a.x, aniso_a.y));
     float mv = mu_lambda_ggx(g.n_dot_v, alpha_projected(cv, sv, aniso_a.x, aniso_a.y));
+#endif
 #if GEOM == G_SMITH_SEPARABLE
     return v_smith_separable(g.n_dot_l, g.n_dot_v, ml, mv);
 #else

@@ -54,6 +54,20 @@ float d_ggx_aniso(float h_x, float h_y, float n_dot_h, float ax, float ay) {
     return INV_PI / (ax * ay) * s * s;
 }
 
+// Anisotropic Beckmann, Walter et al. 2007 eq. 25 with α_x, α_y (Heitz 2014 eq. 84):
+// D = exp(−(u² + w²)/cos²θh) / (π α_x α_y cos⁴θh), u = h_x/α_x, w = h_y/α_y; the limit 0 where exp
+// underflows (cos⁴ may underflow too: not 0/0).
+float d_beckmann_aniso(float h_x, float h_y, float n_dot_h, float ax, float ay) {
+    float u = h_x / ax;
+    float w = h_y / ay;
+    float c2 = n_dot_h * n_dot_h;
+    float x = (u * u + w * w) / c2;
+    if (x > EXP_UNDERFLOW) {
+        return 0.0;
+    }
+    return exp(-x) * INV_PI / (ax * ay * c2 * c2);
+}
+
 // Generalised Trowbridge-Reitz, Burley 2012 appendix B.2, eq. (4)/(5):
 // D = c / (α² cos²θh + sin²θh)^γ with c = (γ-1)(α²-1) / (π (1 - (α²)^(1-γ))).
 // Rewritten as D = K/(π a) (a/den)^γ, K = [(a-1)/ln a] / φ((γ-1) ln a), φ(x) = expm1(x)/x,

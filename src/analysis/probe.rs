@@ -225,6 +225,12 @@ pub const TERMS: &[ProbeTerm] = &[
         family: "visibility",
         tolerance: 1e-5,
     },
+    ProbeTerm {
+        id: 33,
+        name: "d_beckmann_aniso",
+        family: "ndf",
+        tolerance: 3e-5,
+    },
 ];
 
 const ALPHAS: &[f64] = &[1e-4, 1e-3, 0.01, 0.05, 0.1, 0.25, 0.5, 0.75, 1.0];
@@ -245,7 +251,7 @@ pub fn inputs(t: &ProbeTerm) -> Vec<Vec<[f64; 8]>> {
     let th = angles(48);
     let mut groups = Vec::new();
     // The anisotropic terms take their own inputs (tangent-frame half vectors, azimuths).
-    let family = if matches!(t.id, 31 | 32) {
+    let family = if matches!(t.id, 31..=33) {
         "aniso"
     } else {
         t.family
@@ -368,7 +374,7 @@ pub fn inputs(t: &ProbeTerm) -> Vec<Vec<[f64; 8]>> {
                     let th = (ax.max(ay) * 4.0).min(1.5) * f64::from(k) / 80.0;
                     for &ph in &[0.0f64, 0.7, std::f64::consts::FRAC_PI_2, 2.5] {
                         let (c, s) = (ph.cos(), ph.sin());
-                        if t.id == 31 {
+                        if t.id != 32 {
                             let h = [th.sin() * c, th.sin() * s, th.cos()];
                             grp.push([r(h[0]), r(h[1]), r(h[2]), ax, ay, 0.0, 0.0, 0.0]);
                         } else {
@@ -454,6 +460,7 @@ pub fn cpu_term(id: u32, a: &[f64; 8]) -> [f64; 3] {
         30 => s(sample::pdf_ggx_bounded(a[5], a[6], a[1], a[2], a[4], a[7])),
         31 => s(ndf::d_ggx_aniso(a[0], a[1], a[2], a[3], a[4])),
         32 => s(visibility::alpha_projected(a[0], a[1], a[2], a[3])),
+        33 => s(ndf::d_beckmann_aniso(a[0], a[1], a[2], a[3], a[4])),
         4 => s(ndf::d_gtr(a[0], a[1], a[2], a[3])),
         5 => s(visibility::v_cook_torrance(a[0], a[1], a[2], a[3])),
         6 => s(visibility::v_smith_separable(

@@ -363,11 +363,15 @@ pub fn all_models() -> Vec<Model> {
         ));
     }
     let mut out = Vec::new();
-    for g in ["smith-correlated", "smith-separable"] {
-        // Anisotropic GGX: its corners are the parameter cases of an anisotropic variant.
-        if let Ok(mut m) = Model::parse(&format!("d=ggx,g={g},f=schlick")) {
+    for (d, g) in [
+        ("ggx", "smith-correlated"),
+        ("ggx", "smith-separable"),
+        ("beckmann", "smith-correlated"),
+    ] {
+        // Anisotropic lobes: their corners are the parameter cases of an anisotropic variant.
+        if let Ok(mut m) = Model::parse(&format!("d={d},g={g},f=schlick")) {
             let _ = m.set("anisotropy", &[0.7]);
-            m.name = format!("d=ggx,g={g},f=schlick (anisotropy 0.7)");
+            m.name = format!("d={d},g={g},f=schlick (anisotropy 0.7)");
             out.push(m);
         }
     }

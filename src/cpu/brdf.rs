@@ -145,13 +145,12 @@ pub fn distribution<T: Real>(k: &VariantKey, g: &Geom<T>, re: &Rough<T>, p: &Par
     if k.aniso {
         let [c, s] = re.frame;
         let [ax, ay] = re.alphas;
-        return d_ggx_aniso(
-            c * g.h_x - s * g.h_y,
-            s * g.h_x + c * g.h_y,
-            g.n_dot_h,
-            ax,
-            ay,
-        );
+        let (hx, hy) = (c * g.h_x - s * g.h_y, s * g.h_x + c * g.h_y);
+        return if k.ndf == Ndf::Beckmann {
+            crate::cpu::ndf::d_beckmann_aniso(hx, hy, g.n_dot_h, ax, ay)
+        } else {
+            d_ggx_aniso(hx, hy, g.n_dot_h, ax, ay)
+        };
     }
     match k.ndf {
         Ndf::Gaussian => d_gaussian(g.n_dot_h, g.n_cross_h2, re.alpha, re.gauss_norm),
@@ -177,8 +176,15 @@ pub fn visibility<T: Real>(k: &VariantKey, g: &Geom<T>, re: &Rough<T>) -> T {
         let [c, s] = re.frame;
         let [ax, ay] = re.alphas;
         let (cv, sv) = (c * g.cos_phi - s * g.sin_phi, s * g.cos_phi + c * g.sin_phi);
-        let ml = mu_lambda_ggx(nl, alpha_projected(c, s, ax, ay));
-        let mv = mu_lambda_ggx(nv, alpha_projected(cv, sv, ax, ay));
+        let lam = |mu: T, a: T| {
+            if k.ndf == Ndf::Beckmann {
+                mu_lambda_beckmann(mu, a)
+            } else {
+                mu_lambda_ggx(mu, a)
+            }
+        };
+        let ml = lam(nl, alpha_projected(c, s, ax, ay));
+        let mv = lam(nv, alpha_projected(cv, sv, ax, ay));
         return if k.geometry == Geometry::SmithSeparable {
             v_smith_separable(nl, nv, ml, mv)
         } else {

@@ -20,6 +20,17 @@ pub fn d_beckmann<T: Real>(n_dot_h: T, n_cross_h2: T, alpha: T) -> T {
     (-x).exp() * T::FRAC_1_PI() / (a * c2 * c2)
 }
 
+/// Twin of `d_beckmann_aniso` (Walter et al. 2007 eq. 25 with α_x, α_y; Heitz 2014 eq. 84).
+pub fn d_beckmann_aniso<T: Real>(h_x: T, h_y: T, n_dot_h: T, ax: T, ay: T) -> T {
+    let (u, w) = (h_x / ax, h_y / ay);
+    let c2 = n_dot_h * n_dot_h;
+    let x = (u * u + w * w) / c2;
+    if x > T::lit(T::EXP_UNDERFLOW) {
+        return T::zero();
+    }
+    (-x).exp() * T::FRAC_1_PI() / (ax * ay * c2 * c2)
+}
+
 /// Twin of `d_ggx_aniso` (Walter et al. 2007 eq. 33 with α_x, α_y; Heitz 2014 eq. 85).
 pub fn d_ggx_aniso<T: Real>(h_x: T, h_y: T, n_dot_h: T, ax: T, ay: T) -> T {
     let (u, w) = (h_x / ax, h_y / ay);

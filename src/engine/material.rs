@@ -44,12 +44,12 @@ impl Material {
         let p = &model.params;
         if p.alpha_x.is_some() != p.alpha_y.is_some() {
             return Err(Error::invalid(
-                "alpha_x and alpha_y are given together (both axes of the anisotropic GGX)",
+                "alpha_x and alpha_y are given together (both axes of the anisotropic lobe)",
             ));
         }
         if (p.anisotropy != 0.0 || p.alpha_x.is_some()) && !key.aniso {
             return Err(Error::invalid(format!(
-                "model {}: anisotropy and alpha_x/alpha_y apply to the GGX microfacet lobe (d=ggx)",
+                "model {}: anisotropy and alpha_x/alpha_y apply to the GGX and Beckmann microfacet lobes (d=ggx, d=beckmann)",
                 model.name
             )));
         }
@@ -60,7 +60,7 @@ impl Material {
             ) || key.ms != MultiScatter::None)
         {
             return Err(Error::invalid(format!(
-                "model {}: anisotropic GGX takes g=smith-separable or g=smith-correlated (Λ at the projected roughness) and no ms=",
+                "model {}: an anisotropic lobe takes g=smith-separable or g=smith-correlated (Λ at the projected roughness) and no ms=",
                 model.name
             )));
         }

@@ -40,7 +40,8 @@ pub struct Params {
     pub blinn_norm: f64,
     /// The sampler whose density `--term pdf` outputs (`analysis::chi2::Sampler` ids).
     pub sampler: f64,
-    /// Anisotropy A in [-1, 1] of GGX (`aniso_map` turns it and the grid's α into α_x, α_y).
+    /// Anisotropy A in [-1, 1] of GGX or Beckmann (`aniso_map` turns it and the grid's α into
+    /// α_x, α_y).
     pub anisotropy: f64,
     /// How A maps to (α_x, α_y): 0 Kulla & Conty / Filament, 1 Burley (Disney), 2 OpenPBR.
     pub aniso_map: f64,
@@ -231,7 +232,7 @@ pub const PARAMS: &[ParamSpec] = &[
         max: 1.0,
         min_exclusive: false,
         choice: false,
-        help: "GGX anisotropy A (default 0); -A swaps alpha_x and alpha_y",
+        help: "anisotropy A of GGX or Beckmann (default 0); -A swaps alpha_x and alpha_y",
     },
     ParamSpec {
         name: "aniso_map",
@@ -827,7 +828,7 @@ impl Model {
             // Compiled in only where it changes a value: A = 0 without α_x, α_y is the isotropic
             // code, bit for bit.
             aniso: micro
-                && self.ndf == Ndf::Ggx
+                && matches!(self.ndf, Ndf::Ggx | Ndf::Beckmann)
                 && (self.params.anisotropy != 0.0
                     || (self.params.alpha_x.is_some() && self.params.alpha_y.is_some())),
         }
