@@ -87,6 +87,26 @@ fn zero_anisotropy_is_the_isotropic_code_and_phi_i_does_not_matter() {
     assert!((1..4).all(|k| a[k * per..(k + 1) * per] == a[..per]));
 }
 
+/// `plus` at φ_i 0:60:3 against `minus` at φ_i 90:150:3 (a quarter turn later): the values of
+/// `plus` and the largest floored relative difference.
+fn quarter_turn_error(ev: &vkbrdf::Evaluator, plus: &Model, minus: &Model) -> (Vec<f32>, f32) {
+    let a = ev
+        .eval(&ev.prepare(plus).unwrap(), &phi_i_grid("0:60:3", &[0.3]))
+        .unwrap()
+        .values;
+    let b = ev
+        .eval(&ev.prepare(minus).unwrap(), &phi_i_grid("90:150:3", &[0.3]))
+        .unwrap()
+        .values;
+    let peak = a.iter().fold(0f32, |m, &x| m.max(x));
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs() / x.abs().max(1e-6 * peak))
+        .fold(0f32, f32::max);
+    (a, worst)
+}
+
 #[test]
 fn a_sign_flip_of_the_anisotropy_is_a_quarter_turn_of_the_tangent() {
     let Some(ev) = common::evaluator() else {
@@ -95,23 +115,7 @@ fn a_sign_flip_of_the_anisotropy_is_a_quarter_turn_of_the_tangent() {
     for map in [0.0, 1.0, 2.0] {
         let plus = model(&[("anisotropy", 0.6), ("aniso_map", map)]);
         let minus = model(&[("anisotropy", -0.6), ("aniso_map", map)]);
-        let a = ev
-            .eval(&ev.prepare(&plus).unwrap(), &phi_i_grid("0:60:3", &[0.3]))
-            .unwrap()
-            .values;
-        let b = ev
-            .eval(
-                &ev.prepare(&minus).unwrap(),
-                &phi_i_grid("90:150:3", &[0.3]),
-            )
-            .unwrap()
-            .values;
-        let peak = a.iter().fold(0f32, |m, &x| m.max(x));
-        let worst = a
-            .iter()
-            .zip(&b)
-            .map(|(x, y)| (x - y).abs() / x.abs().max(1e-6 * peak))
-            .fold(0f32, f32::max);
+        let (a, worst) = quarter_turn_error(ev, &plus, &minus);
         assert!(worst < 1e-5, "map {map}: {worst:e}");
         assert!(
             a != ev
@@ -335,23 +339,7 @@ fn anisotropic_beckmann_keeps_parity_the_quarter_turn_the_isotropic_code_and_its
     // −A is a 90° turn of the tangent.
     let plus = beck(&[("anisotropy", 0.6)], "smith-correlated");
     let minus = beck(&[("anisotropy", -0.6)], "smith-correlated");
-    let a = ev
-        .eval(&ev.prepare(&plus).unwrap(), &phi_i_grid("0:60:3", &[0.3]))
-        .unwrap()
-        .values;
-    let b = ev
-        .eval(
-            &ev.prepare(&minus).unwrap(),
-            &phi_i_grid("90:150:3", &[0.3]),
-        )
-        .unwrap()
-        .values;
-    let peak = a.iter().fold(0f32, |m, &x| m.max(x));
-    let worst = a
-        .iter()
-        .zip(&b)
-        .map(|(x, y)| (x - y).abs() / x.abs().max(1e-6 * peak))
-        .fold(0f32, f32::max);
+    let (_, worst) = quarter_turn_error(ev, &plus, &minus);
     assert!(worst < 1e-5, "{worst:e}");
     // A = 0 compiles the isotropic Beckmann, bit for bit.
     let g = common::grid("0:90:10", "0:90:10", "0:360:12", &[0.05, 0.5]);
