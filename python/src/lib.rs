@@ -1083,18 +1083,11 @@ impl PyEvaluator {
         };
         let dirs: Vec<[f64; 3]> = match wi {
             Some(w) => vec![w],
-            None => {
-                if let Some(t) = theta_i.iter().find(|t| !(0.0..90.0).contains(*t)) {
-                    return Err(invalid(format!("theta_i {t} is not in [0, 90)")));
-                }
-                theta_i
-                    .iter()
-                    .map(|&t| {
-                        let (c, s) = vkbrdf::grid::cos_sin_deg(t);
-                        [s, 0.0, c]
-                    })
-                    .collect()
-            }
+            None => theta_i
+                .iter()
+                .map(|&t| vkbrdf::analysis::chi2::incident(t))
+                .collect::<vkbrdf::Result<_>>()
+                .map_err(py_err)?,
         };
         let o = Chi2Options {
             samples,

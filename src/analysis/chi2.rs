@@ -429,23 +429,35 @@ pub fn run(
     o: &Chi2Options,
     pdf: Option<&Density>,
 ) -> Result<Chi2Row> {
-    if !((0.0..90.0).contains(&theta_i_deg) && alpha > 0.0 && alpha <= 1.0) {
-        return Err(Error::invalid(
-            "chi2 needs theta_i in [0, 90) degrees and alpha in (0, 1]",
-        ));
-    }
-    let (c, s) = crate::grid::cos_sin_deg(theta_i_deg);
+    let wi = incident(theta_i_deg)?;
     let iso = pdf.map(|p| move |v: [f64; 3], l: [f64; 3], a: [f64; 2]| p(v, l, a[0]));
     let mut row = run_at(
         ev,
         sampler,
-        [s, 0.0, c],
+        wi,
         [alpha, alpha],
         o,
         iso.as_ref().map(|f| f as &AnisoDensity<'_>),
     )?;
     row.theta_i = theta_i_deg;
     Ok(row)
+}
+
+/// ω_i at `theta_i_deg` in the x-z plane, the direction of a θi test (θi in [0, 90)).
+///
+/// ```
+/// let w = vkbrdf::analysis::chi2::incident(90.0 - 30.0).unwrap();
+/// assert!((w[0] - 0.75f64.sqrt()).abs() < 1e-15 && w[1] == 0.0);
+/// assert!(vkbrdf::analysis::chi2::incident(90.0).is_err());
+/// ```
+pub fn incident(theta_i_deg: f64) -> Result<[f64; 3]> {
+    if !(0.0..90.0).contains(&theta_i_deg) {
+        return Err(Error::invalid(format!(
+            "chi2 needs theta_i in [0, 90) degrees, not {theta_i_deg}"
+        )));
+    }
+    let (c, s) = crate::grid::cos_sin_deg(theta_i_deg);
+    Ok([s, 0.0, c])
 }
 
 /// A density with (α_x, α_y), for the anisotropic sampler's planted bugs.

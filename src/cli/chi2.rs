@@ -63,8 +63,7 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
             t.trim()
                 .parse::<f64>()
                 .ok()
-                .filter(|t| (0.0..90.0).contains(t))
-                .ok_or_else(|| anyhow::anyhow!("--theta-i `{t}` is not an angle in [0, 90)"))
+                .ok_or_else(|| anyhow::anyhow!("--theta-i `{t}` is not a number"))
         })
         .collect::<Result<_>>()?;
     let alphas = parse_values("alpha", &a.alpha)?;
@@ -98,11 +97,8 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
         }
         None => thetas
             .iter()
-            .map(|&t| {
-                let (c, s) = vkbrdf::grid::cos_sin_deg(t);
-                [s, 0.0, c]
-            })
-            .collect(),
+            .map(|&t| vkbrdf::analysis::chi2::incident(t))
+            .collect::<vkbrdf::Result<_>>()?,
     };
     check_outputs(&a.json)?;
     let tests = samplers.len() * dirs.len() * pairs.len();
