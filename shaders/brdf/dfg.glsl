@@ -92,8 +92,9 @@ vec2 dfg_integrand(float n_dot_v, float alpha, float t, float u2) {
     }
     float ml = mu_lambda_ggx(n_dot_l, alpha);
     float mv = mu_lambda_ggx(n_dot_v, alpha);
-    float g2 = n_dot_l * n_dot_v / (n_dot_l * n_dot_v + n_dot_v * ml + n_dot_l * mv);
-    float gv = g2 * v_dot_h / (ch * n_dot_v) * (2.0 * t * pm * INV_PI);
+    // Gv = G2 (v·h) / ((n·h)(n·v)) with G2 = 4 (n·l)(n·v) V.
+    float vis = v_smith_correlated(n_dot_l, n_dot_v, ml, mv);
+    float gv = 4.0 * n_dot_l * vis * v_dot_h / ch * (2.0 * t * pm * INV_PI);
     float c = 1.0 - v_dot_h;
     float c2 = c * c;
     return vec2(c2 * c2 * c * gv, gv);

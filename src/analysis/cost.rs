@@ -397,7 +397,7 @@ fn furnace_sigma(s: crate::analysis::chi2::Sampler, v: [f64; 3], alpha: f64, n: 
     use crate::analysis::chi2::Sampler as S;
     use crate::cpu::ndf::d_ggx;
     use crate::cpu::sample as twin;
-    use crate::cpu::visibility::mu_lambda_ggx;
+    use crate::cpu::visibility::{mu_lambda_ggx, v_smith_correlated};
     let mut rng = super::stats::SplitMix64(0x5eed ^ s as u64);
     let (mut m1, mut m2) = (0.0f64, 0.0f64);
     let mv = mu_lambda_ggx(v[2], alpha);
@@ -419,8 +419,7 @@ fn furnace_sigma(s: crate::analysis::chi2::Sampler, v: [f64; 3], alpha: f64, n: 
             let h = hs.map(|x| x / hn);
             let d = d_ggx(h[2], h[0] * h[0] + h[1] * h[1], alpha);
             let ml = mu_lambda_ggx(l[2], alpha);
-            let g2 = l[2] * v[2] / (l[2] * v[2] + v[2] * ml + l[2] * mv);
-            let f = d * g2 / (4.0 * l[2] * v[2]);
+            let f = d * v_smith_correlated(l[2], v[2], ml, mv);
             let pdf = s.pdf(v, l, alpha);
             if pdf > 0.0 { f * l[2] / pdf } else { 0.0 }
         } else {

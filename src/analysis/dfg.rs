@@ -56,7 +56,7 @@ pub fn gpu(ev: &Evaluator, n: usize, panels: usize) -> Result<DfgTable> {
     let pipe = ev.kernel(&DFG, &Preamble::new(), "dfg")?;
     let g = ev.gpu();
     let texels = n * n;
-    let mut buf = g.buffer((texels * 8) as u64, BufferUse::Readback, "dfg table")?;
+    let buf = g.buffer((texels * 8) as u64, BufferUse::Readback, "dfg table")?;
     // Dispatches of at most 2^16 texels, so one dispatch stays well inside the fence timeout.
     let per = 1usize << 16;
     let mut gpu_s = 0.0;
@@ -77,7 +77,6 @@ pub fn gpu(ev: &Evaluator, n: usize, panels: usize) -> Result<DfgTable> {
         let out: &[f32] = bytemuck::cast_slice(&buf.read()?[..count * 8]);
         values.extend(out.chunks_exact(2).map(|p| [p[0], p[1]]));
         first += count;
-        buf.fill(0)?;
     }
     Ok(DfgTable {
         n,

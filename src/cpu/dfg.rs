@@ -2,7 +2,7 @@
 //! multiple-scattering form) of GGX with height-correlated Smith, and its quadrature rule.
 
 use super::real::Real;
-use super::visibility::mu_lambda_ggx;
+use super::visibility::{mu_lambda_ggx, v_smith_correlated};
 
 /// Twin of `dfg_sin2_h`: sin²θh at NDF CDF value u = 1 − t², α² u / (t² + α² u).
 pub fn dfg_sin2_h<T: Real>(alpha: T, t: T) -> T {
@@ -85,8 +85,9 @@ pub fn dfg_integrand<T: Real>(n_dot_v: T, alpha: T, t: T, u2: T) -> [T; 2] {
     }
     let ml = mu_lambda_ggx(n_dot_l, alpha);
     let mv = mu_lambda_ggx(n_dot_v, alpha);
-    let g2 = n_dot_l * n_dot_v / (n_dot_l * n_dot_v + n_dot_v * ml + n_dot_l * mv);
-    let gv = g2 * v_dot_h / (ch * n_dot_v) * (T::lit(2.0) * t * pm / T::PI());
+    // Gv = G2 (v·h) / ((n·h)(n·v)) with G2 = 4 (n·l)(n·v) V.
+    let vis = v_smith_correlated(n_dot_l, n_dot_v, ml, mv);
+    let gv = T::lit(4.0) * n_dot_l * vis * v_dot_h / ch * (T::lit(2.0) * t * pm / T::PI());
     let c = one - v_dot_h;
     let c2 = c * c;
     [c2 * c2 * c * gv, gv]
