@@ -60,9 +60,8 @@ fn next_up(x: f32) -> f32 {
 
 const ALPHAS: &[f64] = &[1e-4, 0.01, 0.5, 1.0];
 
-/// The direction cases, each with the default α set.
-pub(crate) fn direction_cases() -> Vec<Case> {
-    let mut v = Vec::new();
+/// Every (cos θi, cos θo, Δφ) of [`COS`] × [`COS`] × [`DPHI`].
+fn cos_grid() -> Vec<[f64; 6]> {
     let mut grid = Vec::new();
     for &ci in COS {
         for &co in COS {
@@ -71,7 +70,13 @@ pub(crate) fn direction_cases() -> Vec<Case> {
             }
         }
     }
-    v.push(("cos grid x dphi", grid));
+    grid
+}
+
+/// The direction cases, each with the default α set.
+pub(crate) fn direction_cases() -> Vec<Case> {
+    let mut v = Vec::new();
+    v.push(("cos grid x dphi", cos_grid()));
     v.push(("wi = wo", COS.iter().map(|&c| rec(c, c, 0.0)).collect()));
     v.push((
         "mirror (n.h = 1)",
@@ -222,13 +227,7 @@ pub(crate) fn parameter_cases(m: &Model) -> Vec<Case> {
         ];
         // The mirror sweep and the whole cos grid × Δφ: h's tangent component takes every sign.
         let mut dirs = probe_dirs();
-        for &ci in COS {
-            for &co in COS {
-                for &p in DPHI {
-                    dirs.push(rec(ci, co, p));
-                }
-            }
-        }
+        dirs.extend(cos_grid());
         for (name, sets) in axes {
             for rot in [0.0, 30.0, 90.0, 137.0] {
                 let mut s = sets.clone();
