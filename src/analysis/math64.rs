@@ -7,11 +7,9 @@
 use serde::Serialize;
 
 use crate::analysis::stats::SplitMix64;
-use crate::engine::{Evaluator, groups_for};
+use crate::engine::Evaluator;
 use crate::error::Result;
-use crate::kernels::{MATH64, ProbePush};
-use crate::shader::Preamble;
-use crate::vk::BufferUse;
+use crate::kernels::MATH64;
 
 /// One function of the library: its switch case in `math64.comp` and its Rust reference.
 #[derive(Clone, Copy)]
@@ -200,8 +198,6 @@ pub fn arguments(f: &Function, n: usize, seed: u64) -> Vec<(f64, f64)> {
 /// Measures every function (or the one called `only`) over `n` random arguments each plus the
 /// edges, on the device.
 pub fn measure(ev: &Evaluator, n: usize, seed: u64, only: Option<&str>) -> Result<Vec<UlpRow>> {
-    let pipe = ev.kernel(&MATH64, &Preamble::new(), "math64")?;
-    let g = ev.gpu();
     let mut rows = Vec::new();
     for f in FUNCTIONS
         .iter()
@@ -209,20 +205,14 @@ pub fn measure(ev: &Evaluator, n: usize, seed: u64, only: Option<&str>) -> Resul
     {
         let args = arguments(f, n, seed);
         let flat: Vec<f64> = args.iter().flat_map(|&(x, y)| [x, y]).collect();
-        let abuf = g.upload(bytemuck::cast_slice(&flat), "math64 arguments")?;
-        let obuf = g.buffer(
-            (args.len() * 8) as u64,
-            BufferUse::Readback,
-            "math64 results",
+        let got: Vec<f64> = crate::analysis::probe::probe_dispatch(
+            ev,
+            &MATH64,
+            f.id,
+            bytemuck::cast_slice(&flat),
+            args.len(),
+            args.len(),
         )?;
-        let (groups, row) = groups_for(args.len(), g.info().max_workgroup_count_x);
-        let push = ProbePush {
-            count: args.len() as u32,
-            row_invocations: row,
-            term: f.id,
-        };
-        g.dispatch(&pipe, &[&abuf, &obuf], bytemuck::bytes_of(&push), groups)?;
-        let got: Vec<f64> = bytemuck::cast_slice(&obuf.read()?[..args.len() * 8]).to_vec();
         rows.push(compare(f, &args, &got));
     }
     Ok(rows)

@@ -529,25 +529,42 @@ pub struct ProbeReport {
     pub pass: bool,
 }
 
-/// Evaluates one probed term on the device at f32-rounded argument records.
-pub(crate) fn eval_term(ev: &Evaluator, id: u32, records: &[[f64; 8]]) -> Result<Vec<[f32; 3]>> {
-    let pipe = ev.kernel(&PROBE, &Preamble::new(), "probe")?;
+/// One dispatch of a kernel with the probe interface (`ProbePush`; arguments in, results out):
+/// `count` records of `args`, `out_len` results of type T, function `id`.
+pub(crate) fn probe_dispatch<T: bytemuck::Pod>(
+    ev: &Evaluator,
+    spec: &crate::kernels::KernelSpec,
+    id: u32,
+    args: &[u8],
+    count: usize,
+    out_len: usize,
+) -> Result<Vec<T>> {
+    let out_bytes = out_len * std::mem::size_of::<T>();
+    let pipe = ev.kernel(spec, &Preamble::new(), spec.entry)?;
     let g = ev.gpu();
-    let args: Vec<f32> = records.iter().flat_map(|r| r.map(|x| x as f32)).collect();
-    let abuf = g.upload(bytemuck::cast_slice(&args), "probe args")?;
-    let rbuf = g.buffer(
-        (records.len() * 16) as u64,
-        BufferUse::Readback,
-        "probe results",
-    )?;
-    let (groups, row) = groups_for(records.len(), g.info().max_workgroup_count_x);
+    let abuf = g.upload(args, "probe arguments")?;
+    let rbuf = g.buffer(out_bytes as u64, BufferUse::Readback, "probe results")?;
+    let (groups, row) = groups_for(count, g.info().max_workgroup_count_x);
     let push = ProbePush {
-        count: records.len() as u32,
+        count: count as u32,
         row_invocations: row,
         term: id,
     };
     g.dispatch(&pipe, &[&abuf, &rbuf], bytemuck::bytes_of(&push), groups)?;
-    let out: &[f32] = bytemuck::cast_slice(rbuf.read()?);
+    Ok(bytemuck::cast_slice(&rbuf.read()?[..out_bytes]).to_vec())
+}
+
+/// Evaluates one probed term on the device at f32-rounded argument records.
+pub(crate) fn eval_term(ev: &Evaluator, id: u32, records: &[[f64; 8]]) -> Result<Vec<[f32; 3]>> {
+    let args: Vec<f32> = records.iter().flat_map(|r| r.map(|x| x as f32)).collect();
+    let out: Vec<f32> = probe_dispatch(
+        ev,
+        &PROBE,
+        id,
+        bytemuck::cast_slice(&args),
+        records.len(),
+        records.len() * 4,
+    )?;
     Ok((0..records.len())
         .map(|i| [out[i * 4], out[i * 4 + 1], out[i * 4 + 2]])
         .collect())
