@@ -179,28 +179,34 @@ bool vkb_log_special(double x, out double r) {
     return false;
 }
 
-double vkb_log(double x) {
-    double special;
+// log's reduction, shared by log and log2: x = 2^k m, and log(m) = f − hfsq + r (fdlibm), or true
+// with the special value in `special` (x ≤ 0, ∞, NaN).
+bool vkb_log_reduce(double x, out double special, out int k, out double f, out double hfsq,
+                    out double r) {
     if (vkb_log_special(x, special)) {
+        return true;
+    }
+    double m = vkb_split_exponent(x, k);
+    r = vkb_log_m(m, f, hfsq);
+    return false;
+}
+
+double vkb_log(double x) {
+    double special, f, hfsq, r;
+    int k;
+    if (vkb_log_reduce(x, special, k, f, hfsq, r)) {
         return special;
     }
-    int k;
-    double m = vkb_split_exponent(x, k);
-    double f, hfsq;
-    double r = vkb_log_m(m, f, hfsq);
     double dk = double(k);
     return r + dk * VKB_LN2_LO - hfsq + f + dk * VKB_LN2_HI;
 }
 
 double vkb_log2(double x) {
-    double special;
-    if (vkb_log_special(x, special)) {
+    double special, f, hfsq, r;
+    int k;
+    if (vkb_log_reduce(x, special, k, f, hfsq, r)) {
         return special;
     }
-    int k;
-    double m = vkb_split_exponent(x, k);
-    double f, hfsq;
-    double r = vkb_log_m(m, f, hfsq);
     // log(m) as hi + lo with hi = f - hfsq rounded, then times 1/ln 2 in two parts.
     precise double hi = f - hfsq;
     precise double lo = (f - hi) - hfsq + r;
