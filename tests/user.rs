@@ -228,20 +228,9 @@ fn a_file_that_reimplements_a_catalogue_model_equals_it() {
     assert!(d.max_rel <= 1e-12, "f64: max rel {:e}", d.max_rel);
     // f32: two formulations on the device; near the grazing mirror the f32 tables (not exactly
     // unit vectors) and the two formulations' rounding part them by up to ~3e-5.
-    let a: Vec<f64> = ev
-        .eval(&fm, &gf)
-        .unwrap()
-        .values
-        .into_iter()
-        .map(f64::from)
-        .collect();
-    let b: Vec<f64> = ev
-        .eval(&cm, &g)
-        .unwrap()
-        .values
-        .into_iter()
-        .map(f64::from)
-        .collect();
+    let wide = |v: Vec<f32>| v.into_iter().map(f64::from).collect::<Vec<f64>>();
+    let a = wide(ev.eval(&fm, &gf).unwrap().values);
+    let b = wide(ev.eval(&cm, &g).unwrap().values);
     let d = vkbrdf::analysis::distance::distance(&g, "file", "catalogue", &a, &b);
     assert!(d.rms_rel <= 1e-6, "f32: rms rel {:e}", d.rms_rel);
     assert!(d.max_rel <= 5e-5, "f32: max rel {:e}", d.max_rel);

@@ -399,11 +399,9 @@ fn array_of<'py, T: numpy::Element>(
 
 /// A NumPy array of `shape` over `owner`'s device memory, `owner` its base.
 fn array_over_device<'py>(
-    py: Python<'py>,
     owner: Bound<'py, DeviceMemory>,
     shape: &[usize],
 ) -> PyResult<Bound<'py, PyAny>> {
-    let _ = py;
     let mut guard = owner
         .get()
         .arr
@@ -774,7 +772,7 @@ impl PyEvaluator {
         match out {
             Out::Reused => {
                 let mem = reuse.ok_or_else(|| PyRuntimeError::new_err("reused memory missing"))?;
-                array_over_device(py, mem.into_bound(py), &shape)
+                array_over_device(mem.into_bound(py), &shape)
             }
             Out::Device(arr) => {
                 let mem = Bound::new(
@@ -784,7 +782,7 @@ impl PyEvaluator {
                     },
                 )?;
                 self.keep(mem.clone().unbind());
-                array_over_device(py, mem, &shape)
+                array_over_device(mem, &shape)
             }
             Out::F32(v) => array_of(py, v, &shape),
             Out::F64(v) => array_of(py, v, &shape),
