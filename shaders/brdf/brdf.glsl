@@ -144,6 +144,8 @@ vec2 aniso_half(Geom g) {
     float inv_len = g.l_dot_h > 0.0 ? 0.5 / g.l_dot_h : 0.0;
     float a_mag = (g.sin_l + g.sin_v * abs(g.cos_phi)) * inv_len;
     float e = 1.2e-7 * ((abs(c) + abs(s)) * (a_mag + abs(g.h_y)));
+    // The 1e-30 floors keep the estimate finite for a half vector on the horizon (n·h = 0,
+    // where D is 0 and the estimate only decides a branch).
 #if NDF == NDF_BECKMANN
     // Beckmann: ln D = −(u² + w²)/cos²θh + …, so ∂ ln D/∂h_x = −2u/(α_x cos²θh).
     float est = 2.0 * (abs(u) / ax + abs(w) / ay) * e / max(g.n_dot_h * g.n_dot_h, 1e-30);

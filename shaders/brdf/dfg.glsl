@@ -36,7 +36,7 @@ float dfg_edge(float n_dot_v, float alpha, float t) {
     float den = t * t + a2 * u;
     float ch = t / sqrt(den);
     float sh = sqrt(a2 * u / den);
-    float sv = sqrt(max(0.0, 1.0 - n_dot_v * n_dot_v));
+    float sv = sqrt(max(0.0, 1.0 - n_dot_v * n_dot_v)); // rounding may make 1 − μ² < 0 at μ = 1
     float num = n_dot_v * (a2 * u - t * t) / den;
     float q = 2.0 * ch * sv * sh;
     return q > 0.0 ? num / q : (num < 0.0 ? -1e30 : 1e30);
