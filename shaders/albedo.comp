@@ -4,7 +4,9 @@
 // of the replica means gives an error estimate. Strategies, mixed by one-sample MIS with the balance
 // heuristic (estimator f cos / Σ c_k p_k): cosine sampling (always, as the defensive strategy),
 // visible normals for microfacet lobes (Beckmann's for Beckmann and the Gaussian, Heitz & d'Eon 2014;
-// GGX's for GGX, Berry and GTR, Heitz 2018), and the lobe's own density for the Phong family.
+// GGX's for GGX, Berry and GTR, Heitz 2018), the lobe's own density for the Phong family
+// (sample_phong, sample_blinn_phong), Beckmann normals for Ward's lobe and for the anisotropic
+// Ward and Ashikhmin-Shirley lobes (Walter 2005).
 #extension GL_GOOGLE_include_directive : require
 #include "brdf/brdf.glsl"
 #include "brdf/sample.glsl"
@@ -93,15 +95,6 @@ vec2 sobol_owen(uint i, uint seed) {
     return vec2(float(a >> 8), float(b >> 8)) * (1.0 / 16777216.0);
 }
 
-void frame(vec3 n, out vec3 t, out vec3 b) {
-    // Duff et al. 2017, "Building an Orthonormal Basis, Revisited".
-    float sgn = n.z >= 0.0 ? 1.0 : -1.0;
-    float a = -1.0 / (sgn + n.z);
-    float bb = n.x * n.y * a;
-    t = vec3(1.0 + sgn * n.x * n.x * a, sgn * bb, -sgn * n.x);
-    b = vec3(bb, sgn + n.y * n.y * a, -n.y);
-}
-
 void main() {
     uint local_id = gl_GlobalInvocationID.y * pc.row_invocations + gl_GlobalInvocationID.x;
     if (local_id >= pc.count) {
@@ -148,7 +141,6 @@ void main() {
         u.x = spec ? u.x / p_spec : (u.x - p_spec) / (1.0 - p_spec);
         u.x = min(u.x, 0.99999994);
         vec3 l;
-        vec3 rv = vec3(-v.x, -v.y, v.z); // reflect(v) about n
         if (!spec) {
             l = sample_cosine(u);
         } else {
@@ -164,17 +156,18 @@ void main() {
             // report's sampling axis (fewer reflections lost below the horizon).
             vec3 h = sample_ggx_bounded(v, re.alpha, k_bounded, u);
             l = 2.0 * dot(v, h) * h - v;
-#elif SPECULAR == SPECULAR_PHONG || SPECULAR == SPECULAR_PHONG_NORMALIZED
-            float c = pow(1.0 - u.x, 1.0 / (n_exp + 1.0));
-            float sn = sqrt(max(0.0, 1.0 - c * c));
-            vec3 t, b;
-            frame(rv, t, b);
-            l = sn * cos(2.0 * PI * u.y) * t + sn * sin(2.0 * PI * u.y) * b + c * rv;
-#else
-            float c = pow(1.0 - u.x, 1.0 / (n_exp + 2.0));
-            float sn = sqrt(max(0.0, 1.0 - c * c));
-            vec3 h = vec3(sn * cos(2.0 * PI * u.y), sn * sin(2.0 * PI * u.y), c);
+#elif ANISO
+            // Ward's and Ashikhmin-Shirley's anisotropic lobes: Beckmann normals of (α_x, α_y)
+            // (Walter 2005), in the tangent frame.
+            vec3 ht = sample_beckmann_ndf_aniso(axy, u);
+            vec3 h = vec3(ht.x * cr - ht.y * sr, ht.x * sr + ht.y * cr, ht.z);
             l = 2.0 * dot(v, h) * h - v;
+#elif SPECULAR == SPECULAR_WARD || SPECULAR == SPECULAR_WARD_BOUNDED
+            l = reflect_about(v, sample_beckmann_ndf(re.alpha, u));
+#elif SPECULAR == SPECULAR_PHONG || SPECULAR == SPECULAR_PHONG_NORMALIZED
+            l = sample_phong(v, n_exp, u);
+#else
+            l = reflect_about(v, sample_blinn_phong(n_exp, u));
 #endif
         }
         if (l.z <= 0.0) {
@@ -200,12 +193,16 @@ void main() {
         pdf += p_spec * pdf_ggx_vndf_aniso(vt, ht, axy);
 #elif SPECULAR == SPECULAR_MICROFACET
         pdf += p_spec * pdf_ggx_bounded(v.z, v.x, g.n_dot_h, g.n_cross_h2, re.alpha, k_bounded);
+#elif ANISO
+        vec3 hw = normalize(l + v);
+        vec3 ht = vec3(hw.x * cr + hw.y * sr, -hw.x * sr + hw.y * cr, hw.z);
+        pdf += p_spec * pdf_beckmann_ndf_aniso(l.z, ht, dot(v, hw), axy);
+#elif SPECULAR == SPECULAR_WARD || SPECULAR == SPECULAR_WARD_BOUNDED
+        pdf += p_spec * pdf_beckmann_ndf(l.z, g.n_dot_h, g.n_cross_h2, g.l_dot_h, re.alpha);
 #elif SPECULAR == SPECULAR_PHONG || SPECULAR == SPECULAR_PHONG_NORMALIZED
-        float rl = dot(rv, l);
-        pdf += rl > 0.0 ? p_spec * (n_exp + 1.0) / (2.0 * PI) * pow(rl, n_exp) : 0.0;
+        pdf += p_spec * pdf_phong(l.z, g.r_dot_v, g.one_minus_r_dot_v, n_exp);
 #elif SPECULAR != SPECULAR_NONE
-        vec3 hm = normalize(l + v);
-        pdf += p_spec * (n_exp + 2.0) / (2.0 * PI) * pow(hm.z, n_exp + 1.0) / (4.0 * dot(v, hm));
+        pdf += p_spec * pdf_blinn_phong(l.z, g.n_dot_h, g.one_minus_n_dot_h, g.l_dot_h, n_exp);
 #endif
         if (!(pdf > 0.0)) {
             continue;

@@ -17,10 +17,10 @@ layout(push_constant) uniform Push {
     uint per;         // samples per invocation
     uint first;       // first sample index of this dispatch
     uint seed;
-    uint which;       // the sampler: 0 cosine, 1 GGX NDF, 2 GGX VNDF, 3 Beckmann NDF, 4 caps, 5 bounded, 6 Beckmann VNDF, 7 anisotropic GGX VNDF
+    uint which;       // the sampler (analysis::chi2::Sampler ids)
     uint res_cos;     // cells in cos θ over [-1, 1]
     uint res_phi;     // cells in φ over [0, 2π)
-    float alpha_y;    // α_y of the anisotropic sampler (7); α_x is v_alpha.w
+    float second;     // α_y of the anisotropic samplers (7, 8; α_x is v_alpha.w), γ of GTR (12)
 } pc;
 
 // Jarzynski & Olano 2020, "Hash Functions for GPU Rendering", JCGT 9(3): PCG hash.
@@ -66,7 +66,17 @@ void main() {
         } else if (WHICH == 6u) {
             l = reflect_about(v, sample_beckmann_vndf(v, alpha, u));
         } else if (WHICH == 7u) {
-            l = reflect_about(v, sample_ggx_vndf_aniso(v, vec2(alpha, pc.alpha_y), u));
+            l = reflect_about(v, sample_ggx_vndf_aniso(v, vec2(alpha, pc.second), u));
+        } else if (WHICH == 8u) {
+            l = reflect_about(v, sample_beckmann_ndf_aniso(vec2(alpha, pc.second), u));
+        } else if (WHICH == 9u) {
+            l = sample_phong(v, phong_exponent_from_alpha(alpha), u);
+        } else if (WHICH == 10u) {
+            l = reflect_about(v, sample_blinn_phong(blinn_exponent_from_alpha(alpha), u));
+        } else if (WHICH == 11u) {
+            l = reflect_about(v, sample_gtr_ndf(alpha, 1.0, u));
+        } else if (WHICH == 12u) {
+            l = reflect_about(v, sample_gtr_ndf(alpha, pc.second, u));
         } else {
             float k = bounded_vndf_k(v.z, length(v.xy), alpha);
             l = reflect_about(v, sample_ggx_bounded(v, alpha, k, u));

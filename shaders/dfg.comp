@@ -19,13 +19,6 @@ layout(push_constant) uniform Push {
     uint first;           // first texel of this dispatch
 } pc;
 
-const float GL_X[8] = float[8](0.019855071751231912, 0.10166676129318664, 0.2372337950418355,
-                               0.4082826787521751, 0.5917173212478248, 0.7627662049581645,
-                               0.8983332387068134, 0.9801449282487681);
-const float GL_W[8] = float[8](0.050614268145188344, 0.11119051722668717, 0.15685332293894352,
-                               0.18134189168918088, 0.18134189168918088, 0.15685332293894352,
-                               0.11119051722668717, 0.050614268145188344);
-
 void main() {
     uint id = gl_GlobalInvocationID.y * pc.row_invocations + gl_GlobalInvocationID.x;
     if (id >= pc.count) {

@@ -8,6 +8,7 @@
 #include "brdf/fresnel.glsl"
 #include "brdf/diffuse.glsl"
 #include "brdf/phong.glsl"
+#include "brdf/ward.glsl"
 #include "brdf/sample.glsl"
 
 layout(local_size_x = 64) in;
@@ -62,6 +63,15 @@ void main() {
     case 31u: r.x = d_ggx_aniso(a.x, a.y, a.z, a.w, b.x); break;
     case 32u: r.x = alpha_projected(a.x, a.y, a.z, a.w); break;
     case 33u: r.x = d_beckmann_aniso(a.x, a.y, a.z, a.w, b.x); break;
+    case 34u: r.x = fs_ward(a.x, a.y, a.z, a.w, b.x, b.y); break;
+    case 35u: r.x = fs_ward_bounded(a.z, b.z, a.w, b.x, b.y); break;
+    case 36u: r.x = fs_ashikhmin_shirley(a.x, a.y, a.z, a.w, b.x, b.y, b.z, b.w); break;
+    case 37u: r.x = fd_ashikhmin_shirley(a.x, a.y); break;
+    case 38u: r.x = pdf_phong(1.0, a.x, a.y, a.z); break;
+    case 39u: r.x = pdf_blinn_phong(1.0, a.x, a.y, 0.7, a.z); break;
+    case 40u: r.x = pdf_berry_ndf(a.x, a.y, a.z, a.w, b.x); break;
+    case 41u: r.x = pdf_gtr_ndf(a.x, a.y, a.z, a.w, b.x, b.w); break;
+    case 42u: r.x = pdf_beckmann_ndf_aniso(1.0, a.xyz, 0.8, vec2(a.w, b.x)); break;
     default: r = vec3(-1.0); break;
     }
     res[i] = vec4(r, 0.0);

@@ -379,3 +379,128 @@ fn anisotropic_beckmann_keeps_parity_the_quarter_turn_the_isotropic_code_and_its
         }
     }
 }
+
+/// Ward's, the bounded Ward and Ashikhmin-Shirley's lobes (with its coupled diffuse), each with
+/// `sets` applied.
+fn empirical(sets: &[(&str, f64)]) -> Vec<Model> {
+    [
+        "specular=ward",
+        "specular=ward-bounded",
+        "diffuse=ashikhmin-shirley,specular=ashikhmin-shirley",
+    ]
+    .iter()
+    .map(|spec| {
+        let mut m = Model::parse(spec).unwrap();
+        m.set("specular", &[0.5]).unwrap();
+        for (k, v) in sets {
+            m.set(k, &[*v]).unwrap();
+        }
+        m
+    })
+    .collect()
+}
+
+#[test]
+fn ward_and_ashikhmin_shirley_keep_parity_the_quarter_turn_and_the_isotropic_code() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let grid = common::grid("0:90:31", "0:90:31", "0:360:37", &[0.01, 0.25, 1.0])
+        .with_phi_i(Axis::parse("phi-i", "0:360:13", false, (0.0, 360.0)).unwrap())
+        .unwrap();
+    for sets in [
+        vec![("anisotropy", 0.7)],
+        vec![("alpha_x", 1e-4), ("alpha_y", 1.0)],
+        vec![
+            ("alpha_x", 1.0),
+            ("alpha_y", 1e-4),
+            ("tangent_rotation", 33.0),
+        ],
+        vec![("anisotropy", -0.5), ("aniso_map", 1.0)],
+    ] {
+        for m in empirical(&sets) {
+            assert!(m.variant_key().aniso);
+            let rep = vkbrdf::analysis::parity::run(ev, &ev.prepare(&m).unwrap(), &grid).unwrap();
+            assert!(
+                rep.pass && rep.max_rel_err <= 1e-5,
+                "{} {sets:?}: {:e}",
+                m.name,
+                rep.max_rel_err
+            );
+        }
+    }
+    let plus = empirical(&[("anisotropy", 0.6)]);
+    let minus = empirical(&[("anisotropy", -0.6)]);
+    for (p, m) in plus.iter().zip(&minus) {
+        let (_, worst) = quarter_turn_error(ev, p, m);
+        assert!(worst < 1e-5, "{}: {worst:e}", p.name);
+    }
+    let g = common::grid("0:90:10", "0:90:10", "0:360:12", &[0.05, 0.5]);
+    for (zero, iso) in empirical(&[("anisotropy", 0.0)]).iter().zip(empirical(&[])) {
+        assert!(!zero.variant_key().aniso);
+        assert_eq!(
+            ev.eval(&ev.prepare(zero).unwrap(), &g).unwrap().values,
+            ev.eval(&ev.prepare(&iso).unwrap(), &g).unwrap().values
+        );
+    }
+    common::assert_no_validation_messages(ev);
+}
+
+#[test]
+fn the_furnace_and_reciprocity_of_ward_and_ashikhmin_shirley_with_a_tangent() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let grid = common::grid("0:90:4", "0:90:7", "0:360:4", &[0.25]);
+    let s = vkbrdf::analysis::physics::Sampling {
+        samples: 1 << 16,
+        replicas: 16,
+        seed: 7,
+    };
+    for rot in [0.0, 60.0] {
+        for m in empirical(&[("anisotropy", 0.6), ("tangent_rotation", rot)]) {
+            let rep =
+                vkbrdf::analysis::physics::check(ev, &ev.prepare(&m).unwrap(), &grid, s).unwrap();
+            assert!(
+                rep.reciprocity_max_rel <= 3e-5,
+                "{}: {:e}",
+                m.name,
+                rep.reciprocity_max_rel
+            );
+            for row in rep.albedo.iter().filter(|r| r.theta_o < 89.0) {
+                let want = albedo_by_quadrature(&m, 0.25, row.theta_o);
+                let (e, err) = (row.albedo[1], row.albedo_err[1]);
+                assert!(
+                    (e - want).abs() <= 5.0 * err + 1e-3,
+                    "{} rotation {rot}, θo {}: {e} ± {err} against {want}",
+                    m.name,
+                    row.theta_o
+                );
+            }
+        }
+    }
+    // The bounded Ward's albedo stays below ρ_s where Ward's own grows at grazing.
+    let bounded = &empirical(&[("anisotropy", 0.6)])[1];
+    for t in [60.0, 80.0, 88.0] {
+        assert!(
+            albedo_by_quadrature(bounded, 0.25, t) <= 0.5 + 1e-3,
+            "θo {t}"
+        );
+    }
+}
+
+#[test]
+fn ashikhmin_shirley_checks_its_inputs() {
+    let mut m = Model::parse("specular=ashikhmin-shirley").unwrap();
+    m.set("specular", &[1.5]).unwrap();
+    let e = vkbrdf::Material::new(&m).unwrap_err().to_string();
+    assert!(e.contains("at most 1"), "{e}");
+    let mut m = Model::parse("specular=ashikhmin-shirley").unwrap();
+    m.set("anisotropy", &[0.5]).unwrap();
+    m.set("exponent", &[100.0]).unwrap();
+    let e = vkbrdf::Material::new(&m).unwrap_err().to_string();
+    assert!(e.contains("alpha_x"), "{e}");
+    let mut m = Model::parse("specular=phong").unwrap();
+    m.set("anisotropy", &[0.5]).unwrap();
+    assert!(vkbrdf::Material::new(&m).is_err());
+}

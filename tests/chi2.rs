@@ -3,7 +3,7 @@
 
 mod common;
 
-use vkbrdf::analysis::chi2::{Chi2Options, Sampler, run};
+use vkbrdf::analysis::chi2::{AnisoDensity, Chi2Options, Sampler, run};
 use vkbrdf::cpu::sample as twin;
 
 type Pdf = dyn Fn([f64; 3], [f64; 3], f64) -> f64 + Sync;
@@ -219,6 +219,10 @@ fn eval_term_pdf_gives_each_samplers_density_over_the_grid() {
         (2.0, "ggx-vndf"),
         (5.0, "ggx-bounded"),
         (6.0, "beckmann-vndf"),
+        (9.0, "phong"),
+        (10.0, "blinn-phong"),
+        (11.0, "berry"),
+        (12.0, "gtr"),
     ] {
         let mut m = vkbrdf::Model::parse("d=ggx").unwrap();
         m.set("sampler", &[s]).unwrap();
@@ -232,7 +236,16 @@ fn eval_term_pdf_gives_each_samplers_density_over_the_grid() {
         let mass: f64 = (0..g.dirs())
             .map(|d| f64::from(v[d * 3]) * to[d / np].to_radians().sin() * dt * dp)
             .sum();
-        assert!(mass <= 1.0 + 2e-3 && mass > 0.9, "{name}: ∫ pdf = {mass}");
+        // The mass above the horizon, from the twin by the χ² harness's cell rule (GTR at γ 2).
+        let sampler: Sampler = name.parse().unwrap();
+        let w = vkbrdf::analysis::chi2::incident(30.0).unwrap();
+        let want: f64 = vkbrdf::analysis::chi2::cell_integrals(&|l| sampler.pdf(w, l, 0.25), 51)
+            .iter()
+            .sum();
+        assert!(
+            mass <= 1.0 + 2e-3 && (mass - want).abs() < 3e-3,
+            "{name}: ∫ pdf = {mass}, the twin's {want}"
+        );
         if s == 0.0 {
             assert!((mass - 1.0).abs() < 1e-3, "cosine: ∫ pdf = {mass}");
         }
@@ -245,9 +258,10 @@ fn every_samplers_density_on_the_device_matches_its_twin() {
         return;
     };
     let g = common::grid("0:90:13", "0:90:13", "0:360:25", &[1e-3, 0.1, 0.5, 1.0]);
-    for s in 0..=6 {
+    for s in (0..=6).chain(9..=12) {
         let mut m = vkbrdf::Model::parse("d=ggx").unwrap();
         m.set("sampler", &[f64::from(s)]).unwrap();
+        m.set("gamma", &[1.5]).unwrap();
         let mat = ev
             .prepare(&m)
             .unwrap()
@@ -301,4 +315,103 @@ fn the_anisotropic_vndf_passes_and_a_swapped_density_is_rejected() {
         Sampler::GgxVndf.pdf(v, l, 0.3),
     );
     assert!((p1 - p2).abs() <= 1e-12 * p2, "{p1} vs {p2}");
+}
+
+#[test]
+fn the_phong_blinn_phong_gtr_and_anisotropic_beckmann_samplers_pass_and_their_bugs_fail() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    use vkbrdf::analysis::chi2::run_at;
+    let mut cases: Vec<(Sampler, [f64; 3], [f64; 2], u64)> = Vec::new();
+    for t in [30.0, 80.0] {
+        let w = vkbrdf::analysis::chi2::incident(t).unwrap();
+        for a in [0.05, 0.3, 1.0] {
+            for s in [Sampler::Phong, Sampler::BlinnPhong, Sampler::Berry] {
+                cases.push((s, w, [a, a], 1_000_000));
+            }
+            for g in [0.5, 1.5, 3.0] {
+                cases.push((Sampler::Gtr, w, [a, g], 1_000_000));
+            }
+            cases.push((Sampler::BeckmannNdfAniso, w, [a, a], 1_000_000));
+        }
+    }
+    let wi = [1.0, 1.0, 1.0];
+    for a in [[0.2, 0.05], [0.3, 0.15], [0.05, 1.0]] {
+        cases.push((Sampler::BeckmannNdfAniso, wi, a, 1_000_000));
+    }
+    cases.push((
+        Sampler::Phong,
+        [0.5, 0.0, 0.75f64.sqrt()],
+        [0.3, 0.3],
+        100_000_000,
+    ));
+    cases.push((
+        Sampler::Gtr,
+        [0.5, 0.0, 0.75f64.sqrt()],
+        [0.3, 1.5],
+        100_000_000,
+    ));
+    cases.push((Sampler::BeckmannNdfAniso, wi, [0.2, 0.05], 100_000_000));
+    let n = cases.len() + 3;
+    for &(s, w, a, samples) in &cases {
+        let r = run_at(ev, s, w, a, &opts(samples, n), None).unwrap();
+        assert!(
+            r.pass,
+            "{} {w:?} {a:?} at {samples}: {:?}",
+            s.name(),
+            r.failure
+        );
+        let sigma = (r.acceptance * (1.0 - r.acceptance) / samples as f64).sqrt();
+        assert!(
+            (r.pdf_integral - r.acceptance).abs() < 5.0 * sigma + 1e-6,
+            "{} {a:?}: ∫pdf {} vs accepted {}",
+            s.name(),
+            r.pdf_integral,
+            r.acceptance
+        );
+    }
+    // Planted: GTR judged at γ + 0.25, Phong at n + 1, the anisotropic Beckmann with its axes
+    // swapped in the density alone.
+    let v = [0.5, 0.0, 0.75f64.sqrt()];
+    let gtr =
+        |v: [f64; 3], l: [f64; 3], a: [f64; 2]| Sampler::Gtr.pdf_aniso(v, l, [a[0], a[1] + 0.25]);
+    let phong = |v: [f64; 3], l: [f64; 3], a: [f64; 2]| {
+        let (n, m) = (
+            Sampler::Phong.exponent(a[0]),
+            Sampler::Phong.exponent(a[0]) + 1.0,
+        );
+        let r = [-v[0], -v[1], v[2]];
+        let rl = r[0] * l[0] + r[1] * l[1] + r[2] * l[2];
+        if l[2] <= 0.0 || rl <= 0.0 {
+            return 0.0;
+        }
+        // The sampler's own density, its exponent one higher.
+        Sampler::Phong.pdf_aniso(v, l, a) * (m + 1.0) / (n + 1.0) * rl
+    };
+    let swapped = |v: [f64; 3], l: [f64; 3], a: [f64; 2]| {
+        Sampler::BeckmannNdfAniso.pdf_aniso(v, l, [a[1], a[0]])
+    };
+    type Bug<'a> = (&'a str, Sampler, [f64; 3], [f64; 2], &'a AnisoDensity<'a>);
+    let bugs: [Bug<'_>; 3] = [
+        ("gtr at gamma + 0.25", Sampler::Gtr, v, [0.3, 1.5], &gtr),
+        ("phong at n + 1", Sampler::Phong, v, [0.3, 0.3], &phong),
+        (
+            "beckmann-ndf-aniso swapped",
+            Sampler::BeckmannNdfAniso,
+            wi,
+            [0.2, 0.05],
+            &swapped,
+        ),
+    ];
+    for (what, s, w, a, pdf) in bugs {
+        let r = run_at(ev, s, w, a, &opts(1_000_000, n), Some(pdf)).unwrap();
+        assert!(!r.pass, "{what} passed: {r:?}");
+    }
+    // GTR at γ = 1 and γ = 2 is Berry's and GGX's NDF density.
+    let l = [0.3, -0.2, (1.0f64 - 0.13).sqrt()];
+    for (g, other) in [(1.0, Sampler::Berry), (2.0, Sampler::GgxNdf)] {
+        let (p1, p2) = (Sampler::Gtr.pdf_aniso(v, l, [0.3, g]), other.pdf(v, l, 0.3));
+        assert!((p1 - p2).abs() <= 1e-9 * p2, "gamma {g}: {p1} vs {p2}");
+    }
 }

@@ -7,7 +7,8 @@ use std::mem::{offset_of, size_of};
 
 use vkbrdf::engine::tuning::variant_preamble;
 use vkbrdf::kernels::{
-    self, AlbedoPush, Chi2Push, DfgPush, EvalPush, FmaPush, KernelSpec, ProbePush, WritePush,
+    self, AlbedoPush, AlbedoQuadPush, Chi2Push, DfgPush, EvalPush, FmaPush, KernelSpec, ProbePush,
+    WritePush,
 };
 use vkbrdf::model::{GpuParams, Model};
 use vkbrdf::shader::{Preamble, compile, interface, struct_offsets};
@@ -139,7 +140,7 @@ fn every_push_block_matches_its_pod() {
         offset_of!(Chi2Push, which),
         offset_of!(Chi2Push, res_cos),
         offset_of!(Chi2Push, res_phi),
-        offset_of!(Chi2Push, alpha_y),
+        offset_of!(Chi2Push, second),
     ];
     assert_eq!(push_offsets(&kernels::CHI2), chi2);
     let dfg = vec![
@@ -151,6 +152,15 @@ fn every_push_block_matches_its_pod() {
         offset_of!(DfgPush, first),
     ];
     assert_eq!(push_offsets(&kernels::DFG), dfg);
+    let quad = vec![
+        offset_of!(AlbedoQuadPush, n_mu),
+        offset_of!(AlbedoQuadPush, n_rough),
+        offset_of!(AlbedoQuadPush, panels),
+        offset_of!(AlbedoQuadPush, count),
+        offset_of!(AlbedoQuadPush, row_invocations),
+        offset_of!(AlbedoQuadPush, first),
+    ];
+    assert_eq!(push_offsets(&kernels::ALBEDO_QUAD), quad);
 }
 
 #[test]

@@ -38,6 +38,12 @@ fn compensated_ggx_furnace_stays_within_2e_3() {
     for r in &rows {
         let e = r.albedo[0];
         assert!(e.is_finite(), "alpha {} mu {}: {e}", r.alpha, r.mu);
+        // Below α = 0.01 at grazing the compensation lobe lives at μi ≲ 10 α, where neither the
+        // cosine nor the visible-normal strategy puts samples: the furnace misses it there (at
+        // α 1e-4, μ 1e-3 it read 0.9963 ± 5e-5), so that corner is judged below, by quadrature.
+        if r.alpha < 0.01 && r.mu < 0.1 {
+            continue;
+        }
         assert!(
             (e - 1.0).abs() <= 2e-3 + 3.0 * r.albedo_err[0],
             "alpha {} mu {}: E = {e} ± {}",
@@ -45,6 +51,30 @@ fn compensated_ggx_furnace_stays_within_2e_3() {
             r.mu,
             r.albedo_err[0]
         );
+    }
+    // The corner: E = E_ss(μo) + the Kulla-Conty lobe's albedo, which is separable with F = 1,
+    // C(μo) · 2∫C(μi) μi dμi / C_avg, each by quadrature (E_ss on the device, the rest of the
+    // table's own interpolant in f64).
+    let lut = m.table().unwrap();
+    let ss = vkbrdf::Material::new(&vkbrdf::engine::tables::single_scatter(m.model())).unwrap();
+    for &a in &[1e-4, 5e-4, 1e-3, 5e-3] {
+        let rv = rough_values(&[a], true)[0];
+        let n = 1 << 16;
+        let c = |mu: f64| vkbrdf::cpu::lut::lut_c::<f64>(lut, mu, rv.alpha_eval as f32 as f64);
+        let integral: f64 = (0..n)
+            .map(|k| {
+                let mu = (k as f64 + 0.5) / n as f64;
+                2.0 * c(mu) * mu / n as f64
+            })
+            .sum();
+        let c_avg = vkbrdf::cpu::lut::lut_c_avg::<f64>(lut, rv.alpha_eval as f32 as f64);
+        for mu in [1e-3f64, 0.01] {
+            let node = [mu, (1.0 - mu * mu).sqrt()];
+            let e_ss =
+                vkbrdf::engine::albedo::albedo_quad_gpu(ev, &ss, &[node], &[rv], 16).unwrap()[0];
+            let e = e_ss + c(mu) * integral / c_avg;
+            assert!((e - 1.0).abs() <= 2e-3, "alpha {a} mu {mu}: E = {e}");
+        }
     }
     common::assert_no_validation_messages(ev);
 }

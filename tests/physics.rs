@@ -273,7 +273,8 @@ fn the_cost_report_covers_every_axis() {
         .filter(|r| r.axis.starts_with("sampling"))
         .map(|r| r.axis.as_str())
         .collect();
-    assert_eq!(cells.len(), 6, "{cells:?}");
+    // GGX at 3 α, Berry, the bounded Ward, Phong and Blinn-Phong at 2, each at 2 θo.
+    assert_eq!(cells.len(), 22, "{cells:?}");
     for c in &cells {
         let best = rows
             .iter()
@@ -290,6 +291,23 @@ fn the_cost_report_covers_every_axis() {
     let narrow = "sampling (GGX alpha 0.1, theta_o 30)";
     assert!(sigma(narrow, "ggx-vndf") < 0.2 * sigma(narrow, "cosine"));
     assert!(sigma(narrow, "ggx-bounded") <= sigma(narrow, "ggx-vndf"));
+    // Each lobe's own sampler beats the cosine on its narrow lobe.
+    for (lobe, own) in [
+        ("Berry D", "berry"),
+        ("ward-bounded", "beckmann-ndf"),
+        ("phong-normalized", "phong"),
+        ("blinn-phong-normalized", "blinn-phong"),
+    ] {
+        let axis = format!("sampling ({lobe} alpha 0.1, theta_o 30)");
+        assert!(sigma(&axis, own) < 0.5 * sigma(&axis, "cosine"), "{axis}");
+    }
+    // The bounded cap rejects no more than Heitz 2018's VNDF, whose rejection the caps share.
+    for a in ["0.1", "0.5", "1"] {
+        let axis = format!("rejection (GGX alpha {a}, theta_o 30)");
+        let (b, v) = (sigma(&axis, "ggx-bounded"), sigma(&axis, "ggx-vndf"));
+        assert!(b <= v + 1e-3, "{axis}: {b} vs {v}");
+        assert!((sigma(&axis, "ggx-caps") - v).abs() < 0.01, "{axis}");
+    }
     // The DFG quadrature: more panels, a smaller change of the rule.
     let dfg: Vec<f64> = rows
         .iter()

@@ -17,7 +17,7 @@ use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use vkbrdf::analysis::chi2::{Chi2Options, Sampler};
+use vkbrdf::analysis::chi2::{Chi2Options, Sampler, test_params};
 use vkbrdf::analysis::physics::Sampling;
 use vkbrdf::engine::DeviceArray;
 use vkbrdf::grid::GridSpec;
@@ -1034,9 +1034,10 @@ impl PyEvaluator {
 
     /// Pearson's χ² of a sampler's GPU samples against its density, for every ω_i × α, Šidák-
     /// corrected over the run at `significance`. ω_i is each `theta_i` in the x-z plane, or `wi`
-    /// (x, y, z in the tangent frame); `alpha_y` pairs with `alpha` for "ggx-vndf-aniso".
+    /// (x, y, z in the tangent frame); `alpha_y` pairs with `alpha` for "ggx-vndf-aniso" and
+    /// "beckmann-ndf-aniso", `gamma` is "gtr"'s γ (default 2).
     /// Returns `{"device", "seconds", "pass", "rows"}`.
-    #[pyo3(signature = (sampler, theta_i=vec![15.0, 30.0, 80.0], alpha=vec![0.125, 0.5], *, alpha_y=None, wi=None, samples=1_000_000, res=101, seed=7, significance=0.01))]
+    #[pyo3(signature = (sampler, theta_i=vec![15.0, 30.0, 80.0], alpha=vec![0.125, 0.5], *, alpha_y=None, gamma=None, wi=None, samples=1_000_000, res=101, seed=7, significance=0.01))]
     #[allow(clippy::too_many_arguments)]
     fn chi2<'py>(
         &self,
@@ -1045,6 +1046,7 @@ impl PyEvaluator {
         theta_i: Vec<f64>,
         alpha: Vec<f64>,
         alpha_y: Option<Vec<f64>>,
+        gamma: Option<f64>,
         wi: Option<[f64; 3]>,
         samples: u64,
         res: usize,
@@ -1066,19 +1068,11 @@ impl PyEvaluator {
         if !(significance > 0.0 && significance < 1.0) {
             return Err(invalid("significance must be in (0, 1)"));
         }
-        let pairs: Vec<[f64; 2]> = match alpha_y {
-            None => alpha.iter().map(|&a| [a, a]).collect(),
-            Some(ys) if ys.len() == alpha.len() => {
-                alpha.iter().zip(&ys).map(|(&x, &y)| [x, y]).collect()
-            }
-            Some(ys) => {
-                return Err(invalid(format!(
-                    "alpha_y takes one value per alpha value ({} and {})",
-                    ys.len(),
-                    alpha.len()
-                )));
-            }
-        };
+        let pairs: Vec<(Sampler, Vec<[f64; 2]>)> = samplers
+            .iter()
+            .map(|&s| Ok((s, test_params(s, &alpha, alpha_y.as_deref(), gamma)?)))
+            .collect::<vkbrdf::Result<_>>()
+            .map_err(py_err)?;
         let dirs: Vec<[f64; 3]> = match wi {
             Some(w) => vec![w],
             None => theta_i
@@ -1092,14 +1086,15 @@ impl PyEvaluator {
             res,
             seed,
             significance,
-            tests: samplers.len() * dirs.len() * pairs.len(),
+            tests: dirs.len() * pairs.iter().map(|(_, p)| p.len()).sum::<usize>(),
         };
         let t0 = Instant::now();
         let rows = interruptible(py, &inner, |ev| {
             let mut rows = Vec::new();
-            for &s in &samplers {
+            for (s, ps) in &pairs {
+                let s = *s;
                 for &w in &dirs {
-                    for &a in &pairs {
+                    for &a in ps {
                         rows.push(vkbrdf::analysis::chi2::run_at(ev, s, w, a, &o, None)?);
                     }
                 }

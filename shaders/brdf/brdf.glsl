@@ -10,6 +10,7 @@
 #include "fresnel.glsl"
 #include "diffuse.glsl"
 #include "phong.glsl"
+#include "ward.glsl"
 #include "multiscatter.glsl"
 #if MS != MS_NONE
 #include "lut.glsl"
@@ -146,8 +147,10 @@ vec2 aniso_half(Geom g) {
     float e = 1.2e-7 * ((abs(c) + abs(s)) * (a_mag + abs(g.h_y)));
     // The 1e-30 floors keep the estimate finite for a half vector on the horizon (n·h = 0,
     // where D is 0 and the estimate only decides a branch).
-#if NDF == NDF_BECKMANN
-    // Beckmann: ln D = −(u² + w²)/cos²θh + …, so ∂ ln D/∂h_x = −2u/(α_x cos²θh).
+#if NDF == NDF_BECKMANN || SPECULAR != SPECULAR_MICROFACET
+    // Beckmann: ln D = −(u² + w²)/cos²θh + …, so ∂ ln D/∂h_x = −2u/(α_x cos²θh); Ward's lobe has
+    // the same exponent, and Ashikhmin-Shirley's −½ (n_u h_x² + n_v h_y²) log1p_over_x(−|n×h|²)
+    // with n = 2/α² − 2 the same to first order.
     float est = 2.0 * (abs(u) / ax + abs(w) / ay) * e / max(g.n_dot_h * g.n_dot_h, 1e-30);
 #else
     float est = 4.0 * (abs(u) / ax + abs(w) / ay) * e / max(sum, 1e-30);
@@ -275,6 +278,8 @@ float diffuse_lobe(Geom g, Rough re) {
     return fd_burley(g.n_dot_l, g.n_dot_v, g.l_dot_h, re.r);
 #elif DIFFUSE == DIFFUSE_FROSTBITE
     return fd_frostbite(g.n_dot_l, g.n_dot_v, g.l_dot_h, re.r);
+#elif DIFFUSE == DIFFUSE_ASHIKHMIN_SHIRLEY
+    return fd_ashikhmin_shirley(g.n_dot_l, g.n_dot_v);
 #else
     return 0.0;
 #endif
@@ -293,6 +298,9 @@ float diffuse_lobe_free() {
 vec3 diffuse(Geom g, Rough re, Params p, float lobe) {
     vec3 rho = p.albedo.rgb;
     vec3 d = rho * lobe;
+#if DIFFUSE == DIFFUSE_ASHIKHMIN_SHIRLEY
+    d *= vec3(1.0) - p.specular.rgb; // the energy the coupled specular R_s takes
+#endif
 #if DIFFUSE == DIFFUSE_OREN_NAYAR
     if (p.oren_nayar_l2 > 0.5) {
         d += rho * rho * fd_oren_nayar_l2(g.n_dot_l, g.sin_l, g.n_dot_v, g.sin_v, g.cos_phi, re.r);
@@ -307,6 +315,38 @@ float phong_exponent(Rough re, Params p) {
 #else
     return p.exponent >= 0.0 ? p.exponent : blinn_exponent_from_alpha(re.alpha);
 #endif
+}
+
+// Ward's lobe: t2 = (h_x/α_x)² + (h_y/α_y)² from the row's turned half vector and (α_x, α_y) when
+// anisotropic, |n×h|²/α² otherwise.
+float ward_lobe(Geom g, Rough re) {
+#if ANISO
+    vec2 ht = aniso_half(g);
+    vec2 a = aniso_a;
+    float t2 = sq(ht.x / a.x) + sq(ht.y / a.y);
+#else
+    vec2 a = vec2(re.alpha);
+    float t2 = g.n_cross_h2 / sq(re.alpha);
+#endif
+#if SPECULAR == SPECULAR_WARD_BOUNDED
+    return fs_ward_bounded(g.n_dot_h, g.l_dot_h, t2, a.x, a.y);
+#else
+    return fs_ward(g.n_dot_l, g.n_dot_v, g.n_dot_h, t2, a.x, a.y);
+#endif
+}
+
+// Ashikhmin-Shirley's lobe without F: exponents n = 2/α² − 2 of the row's (α_x, α_y) when
+// anisotropic (Walter et al. 2007 §5.2's match to Beckmann), phong_exponent otherwise.
+float ashikhmin_shirley_lobe(Geom g, Rough re, Params p) {
+#if ANISO
+    vec2 ht = aniso_half(g);
+    float nu = blinn_exponent_from_alpha(aniso_a.x), nv = blinn_exponent_from_alpha(aniso_a.y);
+    float e_num = nu * ht.x * ht.x + nv * ht.y * ht.y;
+#else
+    float nu = phong_exponent(re, p), nv = nu;
+    float e_num = nu * g.n_cross_h2;
+#endif
+    return fs_ashikhmin_shirley(g.n_dot_l, g.n_dot_v, g.n_dot_h, g.l_dot_h, g.n_cross_h2, e_num, nu, nv);
 }
 
 vec3 specular(Geom g, Rough re, Params p, vec3 f) {
@@ -327,6 +367,10 @@ vec3 specular(Geom g, Rough re, Params p, vec3 f) {
     return p.specular.rgb * fs_blinn_phong(g.n_dot_h, g.one_minus_n_dot_h, phong_exponent(re, p));
 #elif SPECULAR == SPECULAR_BLINN_PHONG_NORMALIZED
     return p.specular.rgb * fs_blinn_phong_normalized(g.n_dot_h, g.one_minus_n_dot_h, phong_exponent(re, p), p.blinn_norm);
+#elif SPECULAR == SPECULAR_WARD || SPECULAR == SPECULAR_WARD_BOUNDED
+    return p.specular.rgb * ward_lobe(g, re);
+#elif SPECULAR == SPECULAR_ASHIKHMIN_SHIRLEY
+    return f_schlick(p.specular.rgb, 1.0, g.l_dot_h) * ashikhmin_shirley_lobe(g, re, p);
 #else
     return vec3(0.0);
 #endif
@@ -381,6 +425,14 @@ float pdf_sampler(Geom g, Rough re, Params p) {
     } else if (which == 5u) {
         float k = bounded_vndf_k(g.n_dot_l, g.sin_l, re.alpha);
         return pdf_ggx_bounded(g.n_dot_l, g.sin_l, g.n_dot_h, g.n_cross_h2, re.alpha, k);
+    } else if (which == 9u) {
+        return pdf_phong(g.n_dot_v, g.r_dot_v, g.one_minus_r_dot_v, phong_exponent_from_alpha(re.alpha));
+    } else if (which == 10u) {
+        return pdf_blinn_phong(g.n_dot_v, g.n_dot_h, g.one_minus_n_dot_h, g.l_dot_h, blinn_exponent_from_alpha(re.alpha));
+    } else if (which == 11u) {
+        return pdf_berry_ndf(g.n_dot_v, g.n_dot_h, g.n_cross_h2, g.l_dot_h, re.alpha);
+    } else if (which == 12u) {
+        return pdf_gtr_ndf(g.n_dot_v, g.n_dot_h, g.n_cross_h2, g.l_dot_h, re.alpha, p.gamma);
     }
     return pdf_beckmann_vndf(g.n_dot_l, g.n_dot_h, g.n_cross_h2, re.alpha);
 }

@@ -9,6 +9,14 @@
 #include "common.glsl"
 #include "visibility.glsl"
 
+// Gauss–Legendre nodes and weights on [0, 1], 8 points (cpu::dfg::GL8).
+const float GL_X[8] = float[8](0.019855071751231912, 0.10166676129318664, 0.2372337950418355,
+                               0.4082826787521751, 0.5917173212478248, 0.7627662049581645,
+                               0.8983332387068134, 0.9801449282487681);
+const float GL_W[8] = float[8](0.050614268145188344, 0.11119051722668717, 0.15685332293894352,
+                               0.18134189168918088, 0.18134189168918088, 0.15685332293894352,
+                               0.11119051722668717, 0.050614268145188344);
+
 // The half vector that D(h) cos θh puts at CDF value u = 1 − t² (Walter et al. 2007 eq. 35,
 // tan²θh = α² u / (1 − u)). The rule runs over t: the integrand's 1/cos θh ~ (1 − u)^(−1/2) at
 // θh → 90° becomes smooth (du = 2t dt), and 1 − u = t² is exact.

@@ -32,6 +32,13 @@ float fd_frostbite(float n_dot_l, float n_dot_v, float l_dot_h, float linear_rou
     return INV_PI * fl * fv * energy_factor;
 }
 
+// Ashikhmin & Shirley 2000 eq. 5 without ρ_d (1 − R_s), which diffuse() applies:
+// 28/(23π) (1 − (1 − n·l/2)⁵)(1 − (1 − n·v/2)⁵), the diffuse part of their coupled model; each
+// factor by pow5_complement's polynomial, which does not cancel at grazing (where it is ≈ 5 n·l/2).
+float fd_ashikhmin_shirley(float n_dot_l, float n_dot_v) {
+    return 28.0 / (23.0 * PI) * pow5_complement(0.5 * n_dot_l) * pow5_complement(0.5 * n_dot_v);
+}
+
 // Oren & Nayar 1994 eq. (30)-(32), the full L1 term (C1, C2, C3), σ in radians:
 // f1 = (1/π)[C1 + cos φ C2 tan β + (1 - |cos φ|) C3 tan((α+β)/2)], α = max(θi,θo), β = min(θi,θo).
 // Stable forms: tan((α+β)/2) = (sin α + sin β)/(cos α + cos β); the C2 factor sin α - (2β/π)³, which

@@ -55,13 +55,30 @@ float lut_c(float mu, float alpha) {
     return mix(mix(e00, e01, wi), mix(e10, e11, wi), wj);
 }
 
-// Linear C_avg(α) = 1 - E_avg(α).
+// The α of table row j, as its nodes were integrated (at least 1e-5, the albedo integrators'
+// smallest α: engine::albedo::ALBEDO_ALPHA_MIN).
+float lut_row_alpha(uint j) {
+    float y = float(j) / float(lut_n_alpha - 1u);
+    return max(lut_alpha_r == 1u ? y * y : y, 1e-5);
+}
+
+// C_avg(α) = 1 - E_avg(α), between rows as the lookup's own μ-integral behaves: on the masking
+// axis C is a function of μ/α at small α with an α/μ tail, so 2∫C(μ)μ dμ grows as α there and
+// C_avg/α is what is interpolated (a plain lerp in r = √α overstated it 3x at α = 1e-4, between
+// the rows at 1e-5 and 1e-3, and a compensated furnace lost 5e-3 at grazing); on the other axes
+// C_avg itself.
 float lut_c_avg(float alpha) {
     uint j;
     float wj;
     lut_coord(lut_alpha_r == 1u ? sqrt(alpha) : alpha, lut_n_alpha, j, wj);
     uint base = lut_n_alpha * lut_n_mu;
-    return mix(lut_data[base + j], lut_data[base + j + 1u], wj);
+    float c0 = lut_data[base + j], c1 = lut_data[base + j + 1u];
+    if (lut_mu_axis != 2u) {
+        return mix(c0, c1, wj);
+    }
+    // Below the first row past 0, C_avg/α of that row (the rows' own α there is the 1e-5 floor,
+    // whose C_avg/α belongs to its clamped nodes, not to the small-α limit).
+    float k1 = c1 / lut_row_alpha(j + 1u);
+    return alpha * (j == 0u ? k1 : mix(c0 / lut_row_alpha(j), k1, wj));
 }
-
 #endif

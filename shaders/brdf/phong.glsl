@@ -56,4 +56,16 @@ float blinn_exponent_from_alpha(float alpha) { return max(2.0 / (alpha * alpha) 
 // Phong exponent ≈ a quarter of the Blinn-Phong one (r·v falls off twice as fast in angle as n·h).
 float phong_exponent_from_alpha(float alpha) { return 0.25 * blinn_exponent_from_alpha(alpha); }
 
+// Ashikhmin & Shirley 2000 eq. 4, the lobe without its Fresnel factor:
+// sqrt((n_u+1)(n_v+1)) / (8π) · (n·h)^E / ((l·h) max(n·l, n·v)), E = (n_u h_x² + n_v h_y²) / |n×h|².
+// With e_num = n_u h_x² + n_v h_y² and s = |n×h|², ln (n·h)^E is −½ e_num log1p_over_x(−s) while
+// s < ½ (finite at the peak, where E alone is 0/0) and (e_num/s) log(n·h) beyond (near the horizon
+// 1 − s cancels, n·h does not), as cos_pow does; no pow on a rounded n·h.
+// The square root is taken per factor: (n_u+1)(n_v+1) overflows f32 for n ≳ 1.8e19 (α ≲ 3e-10).
+float fs_ashikhmin_shirley(float n_dot_l, float n_dot_v, float n_dot_h, float l_dot_h, float n_cross_h2, float e_num, float nu, float nv) {
+    float s = n_cross_h2;
+    float ln = s < 0.5 ? -0.5 * e_num * log1p_over_x(-s) : e_num / s * log(n_dot_h);
+    return sqrt(nu + 1.0) * sqrt(nv + 1.0) / (8.0 * PI) * exp(ln) / (l_dot_h * max(n_dot_l, n_dot_v));
+}
+
 #endif

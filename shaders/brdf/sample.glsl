@@ -6,6 +6,7 @@
 #include "common.glsl"
 #include "ndf.glsl"
 #include "visibility.glsl"
+#include "phong.glsl"
 
 // The mirror of v about h: l = 2 (v·h) h - v.
 vec3 reflect_about(vec3 v, vec3 h) {
@@ -236,6 +237,124 @@ vec3 sample_beckmann_vndf(vec3 v, float alpha, vec2 u) {
     float sp = sl > 0.0 ? vs.y / sl : 0.0;
     vec2 r = vec2(cp * s.x - sp * s.y, sp * s.x + cp * s.y) * alpha;
     return normalize(vec3(-r.x, -r.y, 1.0));
+}
+
+// Anisotropic Beckmann normals by D(h) cos θh (Walter 2005, "Notes on the Ward BRDF", the sampler of
+// Ward's lobe; Walter et al. 2007 eqs. 28-29 with α_x ≠ α_y): Beckmann slopes are Gaussian with
+// σ = α/√2 per axis, so a slope is sqrt(−ln(1 − u₁)) (α_x cos 2πu₂, α_y sin 2πu₂) and h = (−slope, 1)
+// normalised. Tangent frame.
+vec3 sample_beckmann_ndf_aniso(vec2 a, vec2 u) {
+    float r = sqrt(-log1p_(-u.x));
+    float phi = 2.0 * PI * u.y;
+    return normalize(vec3(-r * a.x * cos(phi), -r * a.y * sin(phi), 1.0));
+}
+
+// Density of l = reflect(v, h), h from sample_beckmann_ndf_aniso: D(h) cos θh / (4 v·h), D the
+// anisotropic Beckmann at the unit h (tangent frame); 0 below the horizon or for h facing away.
+float pdf_beckmann_ndf_aniso(float n_dot_l, vec3 h, float v_dot_h, vec2 a) {
+    if (n_dot_l <= 0.0 || v_dot_h <= 0.0) {
+        return 0.0;
+    }
+    return d_beckmann_aniso(h.x, h.y, h.z, a.x, a.y) * h.z / (4.0 * v_dot_h);
+}
+
+// The unit direction at cosine c (sine sn) from the unit axis w, at azimuth φ about it, in the
+// basis of Duff et al. 2017 ("Building an Orthonormal Basis, Revisited", JCGT 6(1)).
+vec3 around(vec3 w, float c, float sn, float phi) {
+    float sgn = w.z >= 0.0 ? 1.0 : -1.0;
+    float a = -1.0 / (sgn + w.z);
+    float b = w.x * w.y * a;
+    vec3 t = vec3(1.0 + sgn * w.x * w.x * a, sgn * b, -sgn * w.x);
+    vec3 bt = vec3(b, sgn + w.y * w.y * a, -w.y);
+    return sn * cos(phi) * t + sn * sin(phi) * bt + c * w;
+}
+
+// Phong lobes about the mirror direction r of v, density (n+1)/(2π) (r·l)^n (Lafortune & Willems
+// 1994, "Using the modified Phong reflectance model for physically based rendering", §4):
+// cos = (1 − u₁)^(1/(n+1)) as exp(log1p(−u₁)/(n+1)), and 1 − cos² as −expm1(2 ln cos) (no
+// cancellation for the narrow lobes, where cos → 1). Directions below the horizon are rejected.
+// (The sampler of the Phong lobes.)
+vec3 sample_phong(vec3 v, float n, vec2 u) {
+    float lc = log1p_(-u.x) / (n + 1.0);
+    float c = exp(lc);
+    float sn = sqrt(max(0.0, -2.0 * lc * expm1_over_x(2.0 * lc)));
+    return around(vec3(-v.x, -v.y, v.z), c, sn, 2.0 * PI * u.y);
+}
+
+// Density of sample_phong at r·l = 1 − d (d given without cancellation): (n+1)/(2π) (r·l)^n on
+// the hemisphere about r (at n = 0 too, where cos_pow's 0^0 = 1 would spread it past r's horizon).
+float pdf_phong(float n_dot_l, float r_dot_l, float one_minus_r_dot_l, float n) {
+    if (n_dot_l <= 0.0 || r_dot_l <= 0.0) {
+        return 0.0;
+    }
+    return (n + 1.0) / (2.0 * PI) * cos_pow(r_dot_l, one_minus_r_dot_l, n);
+}
+
+// Blinn-Phong normals by D(h) cos θh with D = (n+2)/(2π) cos^n θh: cos θh = (1 − u₁)^(1/(n+2)),
+// as sample_phong's cosine; reflected. (The sampler of the Blinn-Phong and Ashikhmin-Shirley lobes.)
+vec3 sample_blinn_phong(float n, vec2 u) {
+    float lc = log1p_(-u.x) / (n + 2.0);
+    float c = exp(lc);
+    float sn = sqrt(max(0.0, -2.0 * lc * expm1_over_x(2.0 * lc)));
+    float phi = 2.0 * PI * u.y;
+    return vec3(sn * cos(phi), sn * sin(phi), c);
+}
+
+// Density of l = reflect(v, h), h from sample_blinn_phong: (n+2)/(2π) cos^(n+1) θh / (4 v·h).
+float pdf_blinn_phong(float n_dot_l, float n_dot_h, float one_minus_n_dot_h, float v_dot_h, float n) {
+    if (n_dot_l <= 0.0 || v_dot_h <= 0.0) {
+        return 0.0;
+    }
+    return (n + 2.0) / (2.0 * PI) * cos_pow(n_dot_h, one_minus_n_dot_h, n + 1.0) / (4.0 * v_dot_h);
+}
+
+// GTR normals by inversion (Burley 2012 appendix B.2, eqs. 6-7, for any γ > 0): with
+// s = α² cos²θh + sin²θh, D cos θh dω ∝ s^(−γ) d(cos²θh), so s^(1−γ) is uniform between α^(2(1−γ))
+// and 1. Both cos²θh = (1 − s)/(1 − α²) and sin²θh = (s − α²)/(1 − α²) are formed from logarithms,
+// ln s = log1p((1 − u₁) expm1(qL))/q and ln(s/α²) = log1p(u₁ expm1(−qL))/q (q = 1 − γ, L = ln α²),
+// as ratios of expm1: neither cancels at the peak, at the horizon or at α → 1 (L → 0, where
+// cos²θh → 1 − u₁), and q = 0 is Berry's (1 − u₁) L and −u₁ L.
+vec3 sample_gtr_ndf(float alpha, float gamma, vec2 u) {
+    float l = 2.0 * log(alpha);
+    float q = 1.0 - gamma;
+    float c2, s2;
+    if (l == 0.0) {
+        c2 = 1.0 - u.x;
+        s2 = u.x;
+    } else {
+        float ln_s, ln_r;
+        if (q == 0.0) {
+            ln_s = (1.0 - u.x) * l;
+            ln_r = -u.x * l;
+        } else {
+            ln_r = log1p_(-u.x * q * l * expm1_over_x(-q * l)) / q;
+            // For γ > 1, expm1(qL) overflows f32 once (γ − 1)|L| > 88; ln s = L + ln(s/α²) there
+            // (the sum loses ulps of L only where s → 1, a region of no mass at that γ).
+            ln_s = q * l > 0.0 ? l + ln_r : log1p_((1.0 - u.x) * q * l * expm1_over_x(q * l)) / q;
+        }
+        float em = l * expm1_over_x(l); // expm1(L) = α² − 1 < 0
+        c2 = ln_s * expm1_over_x(ln_s) / em;
+        s2 = -alpha * alpha * (ln_r * expm1_over_x(ln_r)) / em;
+    }
+    float c = sqrt(max(c2, 0.0)), sn = sqrt(max(s2, 0.0));
+    float phi = 2.0 * PI * u.y;
+    return vec3(sn * cos(phi), sn * sin(phi), c);
+}
+
+// Density of l = reflect(v, h), h from sample_gtr_ndf: D_GTR cos θh / (4 v·h).
+float pdf_gtr_ndf(float n_dot_l, float n_dot_h, float n_cross_h2, float v_dot_h, float alpha, float gamma) {
+    if (n_dot_l <= 0.0 || v_dot_h <= 0.0) {
+        return 0.0;
+    }
+    return d_gtr(n_dot_h, n_cross_h2, alpha, gamma) * n_dot_h / (4.0 * v_dot_h);
+}
+
+// The same with Berry's D (γ = 1; sample_gtr_ndf at γ = 1).
+float pdf_berry_ndf(float n_dot_l, float n_dot_h, float n_cross_h2, float v_dot_h, float alpha) {
+    if (n_dot_l <= 0.0 || v_dot_h <= 0.0) {
+        return 0.0;
+    }
+    return d_berry(n_dot_h, n_cross_h2, alpha) * n_dot_h / (4.0 * v_dot_h);
 }
 
 #endif

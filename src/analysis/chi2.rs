@@ -38,10 +38,20 @@ pub enum Sampler {
     BeckmannVndf = 6,
     /// GGX visible normals with α_x ≠ α_y, reflected (Heitz 2018).
     GgxVndfAniso = 7,
+    /// Beckmann normals by D(h) cos θh with α_x ≠ α_y, reflected (Walter 2005: Ward's sampler).
+    BeckmannNdfAniso = 8,
+    /// About the mirror direction by (r·l)^n, n = ¼(2/α² − 2) (Lafortune & Willems 1994).
+    Phong = 9,
+    /// Blinn-Phong normals by cos^(n+1) θh, n = 2/α² − 2, reflected.
+    BlinnPhong = 10,
+    /// Berry (GTR1) normals by inversion, reflected (Burley 2012 appendix B).
+    Berry = 11,
+    /// GTR-γ normals by inversion, reflected (Burley 2012 appendix B); γ is the second parameter.
+    Gtr = 12,
 }
 
 /// Every sampler, with its name and citation.
-pub const SAMPLERS: [(Sampler, &str, &str); 8] = [
+pub const SAMPLERS: [(Sampler, &str, &str); 13] = [
     (
         Sampler::Cosine,
         "cosine",
@@ -82,7 +92,61 @@ pub const SAMPLERS: [(Sampler, &str, &str); 8] = [
         "ggx-vndf-aniso",
         "anisotropic GGX visible normals (alpha_x, alpha_y), Heitz 2018 (JCGT 7(4)) listing 1",
     ),
+    (
+        Sampler::BeckmannNdfAniso,
+        "beckmann-ndf-aniso",
+        "anisotropic Beckmann normals by D cos (alpha_x, alpha_y), Walter 2005 (Notes on the Ward BRDF): Ward's sampler",
+    ),
+    (
+        Sampler::Phong,
+        "phong",
+        "(r.l)^n about the mirror direction, n = (2/alpha^2 - 2)/4, Lafortune & Willems 1994",
+    ),
+    (
+        Sampler::BlinnPhong,
+        "blinn-phong",
+        "Blinn-Phong normals by cos^(n+1), n = 2/alpha^2 - 2 (Walter et al. 2007 5.2), reflected",
+    ),
+    (
+        Sampler::Berry,
+        "berry",
+        "Berry (GTR1) normals by inversion, Burley 2012 appendix B.2",
+    ),
+    (
+        Sampler::Gtr,
+        "gtr",
+        "GTR-gamma normals by inversion (--gamma), Burley 2012 appendix B.2",
+    ),
 ];
+
+/// The samplers of a catalogue lobe, by its role (`diffuse`, `specular`, `d`) and term name: those
+/// that draw its own distribution (a diffuse lobe's is the cosine; a microfacet D's, its NDF and
+/// visible-normal samplers; the empirical lobes', their exponent's). Empty where none is exact
+/// (the Gaussian D: its θh integral has no closed-form inverse; the furnace samples it with
+/// Beckmann's visible normals as a proposal).
+///
+/// ```
+/// use vkbrdf::analysis::chi2::{Sampler, samplers_of};
+/// assert!(samplers_of("d", "ggx").contains(&Sampler::GgxBounded));
+/// assert_eq!(samplers_of("diffuse", "burley"), vec![Sampler::Cosine]);
+/// assert!(samplers_of("d", "gaussian").is_empty());
+/// ```
+pub fn samplers_of(role: &str, term: &str) -> Vec<Sampler> {
+    use Sampler::*;
+    match (role, term) {
+        (_, "none") => vec![],
+        ("diffuse", _) => vec![Cosine],
+        ("specular", "phong" | "phong-normalized") => vec![Phong],
+        ("specular", "blinn-phong" | "blinn-phong-normalized") => vec![BlinnPhong],
+        ("specular", "ward" | "ward-bounded") => vec![BeckmannNdf, BeckmannNdfAniso],
+        ("specular", "ashikhmin-shirley") => vec![BlinnPhong, BeckmannNdfAniso],
+        ("d", "ggx") => vec![GgxNdf, GgxVndf, GgxCaps, GgxBounded, GgxVndfAniso],
+        ("d", "beckmann") => vec![BeckmannNdf, BeckmannVndf, BeckmannNdfAniso],
+        ("d", "berry") => vec![Berry],
+        ("d", "gtr") => vec![Gtr],
+        _ => vec![],
+    }
+}
 
 impl std::str::FromStr for Sampler {
     type Err = Error;
@@ -111,22 +175,52 @@ impl Sampler {
     }
 
     /// The shader's sampler id.
-    fn id(self) -> u32 {
+    pub fn id(self) -> u32 {
         self as u32
+    }
+
+    /// The sampler's second parameter beside α, if it has one: `alpha_y` of the anisotropic
+    /// samplers, `gamma` of GTR.
+    pub fn second(self) -> Option<&'static str> {
+        match self {
+            Sampler::GgxVndfAniso | Sampler::BeckmannNdfAniso => Some("alpha_y"),
+            Sampler::Gtr => Some("gamma"),
+            _ => None,
+        }
+    }
+
+    /// The parameter pair of an isotropic test at α: (α, α), or (α, γ = 2) for GTR.
+    pub fn params(self, alpha: f64) -> [f64; 2] {
+        [alpha, if self == Sampler::Gtr { 2.0 } else { alpha }]
+    }
+
+    /// The Phong-family exponent n of a test at α (the catalogue's maps from α).
+    pub fn exponent(self, alpha: f64) -> f64 {
+        match self {
+            Sampler::Phong => crate::cpu::phong::phong_exponent_from_alpha(alpha),
+            _ => crate::cpu::phong::blinn_exponent_from_alpha(alpha),
+        }
     }
 
     /// The f64 density of l given v (both unit, local frame), in solid angle: the twin's, 0 below
     /// the horizon (where the sampler rejects).
     pub fn pdf(self, v: [f64; 3], l: [f64; 3], alpha: f64) -> f64 {
-        self.pdf_aniso(v, l, [alpha, alpha])
+        self.pdf_aniso(v, l, self.params(alpha))
     }
 
-    /// [`Sampler::pdf`] with (α_x, α_y) in the tangent frame (v and l in it); the isotropic
-    /// samplers take α_x.
+    /// [`Sampler::pdf`] with the parameter pair `a`: (α_x, α_y) in the tangent frame (v and l in
+    /// it) for the anisotropic samplers, (α, γ) for GTR; the others take α = a[0].
     pub fn pdf_aniso(self, v: [f64; 3], l: [f64; 3], a: [f64; 2]) -> f64 {
         let alpha = a[0];
         if l[2] <= 0.0 {
             return 0.0;
+        }
+        if self == Sampler::Phong {
+            let r = [-v[0], -v[1], v[2]];
+            let d = [r[0] - l[0], r[1] - l[1], r[2] - l[2]];
+            let rl = r[0] * l[0] + r[1] * l[1] + r[2] * l[2];
+            let one_minus = 0.5 * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+            return twin::pdf_phong(l[2], rl, one_minus, self.exponent(alpha));
         }
         let hs = [v[0] + l[0], v[1] + l[1], v[2] + l[2]];
         let n = (hs[0] * hs[0] + hs[1] * hs[1] + hs[2] * hs[2]).sqrt();
@@ -154,6 +248,14 @@ impl Sampler {
                 twin::pdf_beckmann_vndf(v[2], n_dot_h, n_cross_h2, alpha)
             }
             Sampler::GgxVndfAniso if n_dot_h > 0.0 => twin::pdf_ggx_vndf_aniso(v, h, a),
+            Sampler::BeckmannNdfAniso => twin::pdf_beckmann_ndf_aniso(l[2], h, v_dot_h, a),
+            Sampler::BlinnPhong => {
+                let one_minus = n_cross_h2 / (1.0 + n_dot_h);
+                twin::pdf_blinn_phong(l[2], n_dot_h, one_minus, v_dot_h, self.exponent(alpha))
+            }
+            Sampler::Berry => twin::pdf_berry_ndf(l[2], n_dot_h, n_cross_h2, v_dot_h, alpha),
+            Sampler::Gtr => twin::pdf_gtr_ndf(l[2], n_dot_h, n_cross_h2, v_dot_h, alpha, a[1]),
+            Sampler::Phong => 0.0,
             Sampler::GgxVndf
             | Sampler::GgxCaps
             | Sampler::GgxBounded
@@ -201,6 +303,8 @@ pub struct Chi2Row {
     pub alpha: f64,
     /// α_y (= α for the isotropic samplers).
     pub alpha_y: f64,
+    /// GTR's γ (`gtr` only).
+    pub gamma: Option<f64>,
     /// ω_i (unit, tangent frame) as the device sees it.
     pub wi: [f64; 3],
     /// Samples drawn.
@@ -292,7 +396,7 @@ pub fn histogram(
             which: sampler.id(),
             res_cos: o.res as u32,
             res_phi: o.res as u32,
-            alpha_y: a[1] as f32,
+            second: a[1] as f32,
         };
         kernel_s += g.dispatch(&pipe, &[&buf], bytemuck::bytes_of(&push), groups)?;
         let counts: &[u32] = bytemuck::cast_slice(&buf.read()?[..(cells + 2) * 4]);
@@ -435,7 +539,7 @@ pub fn run(
         ev,
         sampler,
         wi,
-        [alpha, alpha],
+        sampler.params(alpha),
         o,
         iso.as_ref().map(|f| f as &AnisoDensity<'_>),
     )?;
@@ -460,6 +564,41 @@ pub fn incident(theta_i_deg: f64) -> Result<[f64; 3]> {
     Ok([s, 0.0, c])
 }
 
+/// The parameter pairs of a sampler's tests: (α, α_y) for each α (α_y = α unless `alpha_y` gives
+/// one per α, paired in order), or (α, γ) for GTR (γ = 2 unless given).
+///
+/// ```
+/// use vkbrdf::analysis::chi2::{Sampler, test_params};
+/// assert_eq!(test_params(Sampler::Gtr, &[0.5], None, Some(1.5)).unwrap(), vec![[0.5, 1.5]]);
+/// assert_eq!(test_params(Sampler::GgxVndf, &[0.5], None, None).unwrap(), vec![[0.5, 0.5]]);
+/// assert!(test_params(Sampler::GgxVndfAniso, &[0.5], Some(&[0.1, 0.2]), None).is_err());
+/// ```
+pub fn test_params(
+    sampler: Sampler,
+    alphas: &[f64],
+    alpha_y: Option<&[f64]>,
+    gamma: Option<f64>,
+) -> Result<Vec<[f64; 2]>> {
+    if let Some(ys) = alpha_y
+        && ys.len() != alphas.len()
+    {
+        return Err(Error::invalid(format!(
+            "alpha_y takes one value per alpha value ({} and {})",
+            ys.len(),
+            alphas.len()
+        )));
+    }
+    Ok(alphas
+        .iter()
+        .enumerate()
+        .map(|(i, &x)| match (sampler, alpha_y) {
+            (Sampler::Gtr, _) => [x, gamma.unwrap_or(2.0)],
+            (_, Some(ys)) => [x, ys[i]],
+            (_, None) => [x, x],
+        })
+        .collect())
+}
+
 /// A density with (α_x, α_y), for the anisotropic sampler's planted bugs.
 pub type AnisoDensity<'a> = dyn Fn([f64; 3], [f64; 3], [f64; 2]) -> f64 + Sync + 'a;
 
@@ -479,14 +618,25 @@ pub fn run_at(
             "chi2 needs ω_i above the horizon (z > 0) and finite",
         ));
     }
-    if !a.iter().all(|x| *x > 0.0 && *x <= 1.0) {
-        return Err(Error::invalid("chi2 needs alpha_x and alpha_y in (0, 1]"));
-    }
-    if sampler != Sampler::GgxVndfAniso && a[0] != a[1] {
-        return Err(Error::invalid(format!(
-            "{} is isotropic: alpha_y is ggx-vndf-aniso's",
-            sampler.name()
-        )));
+    match sampler.second() {
+        Some("gamma") => {
+            if !(a[0] > 0.0 && a[0] <= 1.0 && a[1] > 0.0 && a[1] <= 50.0) {
+                return Err(Error::invalid(
+                    "chi2 gtr needs alpha in (0, 1] and gamma in (0, 50]",
+                ));
+            }
+        }
+        second => {
+            if !a.iter().all(|x| *x > 0.0 && *x <= 1.0) {
+                return Err(Error::invalid("chi2 needs alpha_x and alpha_y in (0, 1]"));
+            }
+            if second.is_none() && a[0] != a[1] {
+                return Err(Error::invalid(format!(
+                    "{} is isotropic: alpha_y is ggx-vndf-aniso's and beckmann-ndf-aniso's",
+                    sampler.name()
+                )));
+            }
+        }
     }
     // The direction the device sees, rounded to f32, so both sides test the same ω_i.
     let v = wi.map(|x| f64::from((x / len) as f32));
@@ -546,7 +696,8 @@ pub fn run_at(
         sampler,
         theta_i: v[2].clamp(-1.0, 1.0).acos().to_degrees(),
         alpha,
-        alpha_y: a[1],
+        alpha_y: if sampler == Sampler::Gtr { alpha } else { a[1] },
+        gamma: (sampler == Sampler::Gtr).then_some(a[1]),
         wi: v,
         samples: o.samples,
         res: o.res,

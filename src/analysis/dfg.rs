@@ -21,7 +21,7 @@ use crate::vk::BufferUse;
 pub const MAX_SIZE: usize = 1024;
 
 /// Most quadrature panels per axis (each 8 × 8 Gauss–Legendre points).
-pub const MAX_PANELS: usize = 64;
+pub const MAX_PANELS: usize = crate::engine::albedo::QUAD_PANELS_MAX;
 
 /// A DFG table: `values[j * n + i]` = (DFG.x, DFG.y) at μ node i, roughness node j.
 #[derive(Clone, Debug)]

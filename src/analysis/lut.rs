@@ -3,17 +3,19 @@
 
 use crate::cpu::lut::{LutView, lut_c};
 use crate::engine::Evaluator;
-use crate::engine::albedo::{Sampling, albedo_gpu};
+use crate::engine::albedo::{QUAD_PANELS, Sampling, albedo_gpu, albedo_quad_gpu};
 #[cfg(test)]
 use crate::engine::tables::fresnel_averages;
-use crate::engine::tables::{MuAxis, single_scatter};
+use crate::engine::tables::{MuAxis, quadrature_applies, single_scatter};
 use crate::error::Result;
 use crate::grid::rough_values;
 use crate::model::Model;
 use serde::Serialize;
 
 /// Interpolation error of a table: at the centre of every cell (in the axis coordinates), the
-/// bilinear lookup against a direct estimate with `samples` samples.
+/// bilinear lookup against a direct value: the albedo quadrature where it applies
+/// ([`crate::engine::tables::quadrature_applies`]; `mc_sigma` is then 0), else the white furnace
+/// with `samples` samples.
 pub fn interpolation_error(
     ev: &Evaluator,
     model: &Model,
@@ -42,25 +44,41 @@ pub fn interpolation_error(
             .into_iter()
             .map(|x| mu_axis.mu(x, a).clamp(1e-3, 1.0).acos().to_degrees())
             .collect();
-        let rows = albedo_gpu(
-            ev,
-            &crate::Material::new(&single_scatter(model))?,
-            &thetas,
-            &rough_values(&[a], true),
-            Sampling {
+        let material = crate::Material::new(&single_scatter(model))?;
+        let rough = rough_values(&[a], true);
+        // (μ, α, E, its 1σ) at each centre.
+        let direct: Vec<(f64, f64, f64, f64)> = if quadrature_applies(&material.key()) {
+            let nodes: Vec<[f64; 2]> = thetas
+                .iter()
+                .map(|&t| {
+                    let (c, s) = crate::grid::cos_sin_deg(t);
+                    [c, s]
+                })
+                .collect();
+            albedo_quad_gpu(ev, &material, &nodes, &rough, QUAD_PANELS)?
+                .into_iter()
+                .zip(&nodes)
+                .map(|(e, n)| (f64::from(n[0] as f32), a, e, 0.0))
+                .collect()
+        } else {
+            let s = Sampling {
                 samples,
                 replicas: 16,
                 seed: 0xc0ffee,
-            },
-        )?;
-        for r in &rows {
-            let d = (1.0 - lut_c::<f64>(t, r.mu, r.alpha) - r.albedo[0]).abs();
+            };
+            albedo_gpu(ev, &material, &thetas, &rough, s)?
+                .iter()
+                .map(|r| (r.mu, r.alpha, r.albedo[0], r.albedo_err[0]))
+                .collect()
+        };
+        for (mu, alpha, e, sigma) in direct {
+            let d = (1.0 - lut_c::<f64>(t, mu, alpha) - e).abs();
             if d > max {
                 max = d;
-                at = (r.mu, r.alpha);
+                at = (mu, alpha);
             }
             sum2 += d * d;
-            err = err.max(r.albedo_err[0]);
+            err = err.max(sigma);
             n += 1;
         }
     }
@@ -80,7 +98,7 @@ pub struct InterpError {
     pub max: f64,
     /// RMS over the cell centres.
     pub rms: f64,
-    /// Largest 1σ of the direct estimates.
+    /// Largest 1σ of the direct estimates (0 for the quadrature).
     pub mc_sigma: f64,
     /// Where the largest error is.
     pub worst_mu: f64,

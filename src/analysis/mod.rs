@@ -33,7 +33,14 @@ pub fn catalogue() -> serde_json::Value {
     fn family<E: TermEnum>() -> serde_json::Value {
         E::ALL
             .iter()
-            .map(|v| json!({"name": v.name(), "citation": v.citation(), "params": v.params()}))
+            .map(|v| {
+                let samplers: Vec<&str> = chi2::samplers_of(E::KEY, v.name())
+                    .iter()
+                    .map(|s| s.name())
+                    .collect();
+                json!({"name": v.name(), "citation": v.citation(), "params": v.params(),
+                       "samplers": samplers})
+            })
             .collect()
     }
     let presets: Vec<_> = PRESETS

@@ -7,7 +7,7 @@ use crate::kernels::{PROBE, ProbePush};
 use crate::shader::Preamble;
 
 use crate::analysis::parity::ulp_distance;
-use crate::cpu::{Rgb, common, diffuse, fresnel, ndf, phong, sample, visibility};
+use crate::cpu::{Rgb, common, diffuse, fresnel, ndf, phong, sample, visibility, ward};
 use crate::engine::{Evaluator, groups_for};
 use crate::error::Result;
 use crate::vk::BufferUse;
@@ -231,6 +231,60 @@ pub const TERMS: &[ProbeTerm] = &[
         family: "ndf",
         tolerance: 3e-5,
     },
+    ProbeTerm {
+        id: 34,
+        name: "fs_ward",
+        family: "ward",
+        tolerance: 3e-5,
+    },
+    ProbeTerm {
+        id: 35,
+        name: "fs_ward_bounded",
+        family: "ward",
+        tolerance: 3e-5,
+    },
+    ProbeTerm {
+        id: 36,
+        name: "fs_ashikhmin_shirley",
+        family: "phong",
+        tolerance: 3e-5,
+    },
+    ProbeTerm {
+        id: 37,
+        name: "fd_ashikhmin_shirley",
+        family: "diffuse",
+        tolerance: 1e-5,
+    },
+    ProbeTerm {
+        id: 38,
+        name: "pdf_phong",
+        family: "sample",
+        tolerance: 3e-5,
+    },
+    ProbeTerm {
+        id: 39,
+        name: "pdf_blinn_phong",
+        family: "sample",
+        tolerance: 3e-5,
+    },
+    ProbeTerm {
+        id: 40,
+        name: "pdf_berry_ndf",
+        family: "sample",
+        tolerance: 1e-5,
+    },
+    ProbeTerm {
+        id: 41,
+        name: "pdf_gtr_ndf",
+        family: "sample",
+        tolerance: 3e-5,
+    },
+    ProbeTerm {
+        id: 42,
+        name: "pdf_beckmann_ndf_aniso",
+        family: "sample",
+        tolerance: 3e-5,
+    },
 ];
 
 const ALPHAS: &[f64] = &[1e-4, 1e-3, 0.01, 0.05, 0.1, 0.25, 0.5, 0.75, 1.0];
@@ -251,10 +305,12 @@ pub fn inputs(t: &ProbeTerm) -> Vec<Vec<[f64; 8]>> {
     let th = angles(48);
     let mut groups = Vec::new();
     // The anisotropic terms take their own inputs (tangent-frame half vectors, azimuths).
-    let family = if matches!(t.id, 31..=33) {
-        "aniso"
-    } else {
-        t.family
+    // (Ward's and Ashikhmin-Shirley's lobes and the anisotropic density too; the Phong-family
+    // densities take the Phong lobes' inputs.)
+    let family = match t.id {
+        31..=36 | 42 => "aniso",
+        38 | 39 => "phong",
+        _ => t.family,
     };
     match family {
         "ndf" => {
@@ -374,12 +430,23 @@ pub fn inputs(t: &ProbeTerm) -> Vec<Vec<[f64; 8]>> {
                     let th = (ax.max(ay) * 4.0).min(1.5) * f64::from(k) / 80.0;
                     for &ph in &[0.0f64, 0.7, std::f64::consts::FRAC_PI_2, 2.5] {
                         let (c, s) = (ph.cos(), ph.sin());
-                        if t.id != 32 {
-                            let h = [th.sin() * c, th.sin() * s, th.cos()];
-                            grp.push([r(h[0]), r(h[1]), r(h[2]), ax, ay, 0.0, 0.0, 0.0]);
-                        } else {
-                            grp.push([r(c), r(s), ax, ay, 0.0, 0.0, 0.0, 0.0]);
-                        }
+                        let h = [r(th.sin() * c), r(th.sin() * s), r(th.cos())];
+                        let (hx2, hy2) = (h[0] * h[0], h[1] * h[1]);
+                        let n = |a: f64| phong::blinn_exponent_from_alpha(a);
+                        grp.push(match t.id {
+                            32 => [r(c), r(s), ax, ay, 0.0, 0.0, 0.0, 0.0],
+                            // n·l, n·v, n·h, t2, α_x, α_y, l·h.
+                            34 | 35 => {
+                                let t2 = hx2 / (ax * ax) + hy2 / (ay * ay);
+                                [0.6, 0.8, h[2], t2, ax, ay, 0.9, 0.0]
+                            }
+                            // n·l, n·v, n·h, l·h, |n×h|², e_num, n_u, n_v.
+                            36 => {
+                                let (nu, nv) = (r(n(ax)), r(n(ay)));
+                                [0.6, 0.8, h[2], 0.9, hx2 + hy2, nu * hx2 + nv * hy2, nu, nv]
+                            }
+                            _ => [h[0], h[1], h[2], ax, ay, 0.0, 0.0, 0.0],
+                        });
                     }
                 }
                 groups.push(grp);
@@ -399,7 +466,11 @@ pub fn inputs(t: &ProbeTerm) -> Vec<Vec<[f64; 8]>> {
                             let h = [sh * ph.cos(), sh * ph.sin(), ch];
                             let vh = sv * h[0] + cv * h[2];
                             let nl = 2.0 * vh * h[2] - cv;
-                            let k = sample::bounded_vndf_k(cv, sv, a);
+                            let k = if t.id == 41 {
+                                [0.5, 1.5, 3.0][grp.len() % 3] // γ of GTR
+                            } else {
+                                sample::bounded_vndf_k(cv, sv, a)
+                            };
                             grp.push([nl, ch, sh * sh, vh, a, cv, sv, k]);
                         }
                     }
@@ -461,6 +532,22 @@ pub fn cpu_term(id: u32, a: &[f64; 8]) -> [f64; 3] {
         31 => s(ndf::d_ggx_aniso(a[0], a[1], a[2], a[3], a[4])),
         32 => s(visibility::alpha_projected(a[0], a[1], a[2], a[3])),
         33 => s(ndf::d_beckmann_aniso(a[0], a[1], a[2], a[3], a[4])),
+        34 => s(ward::fs_ward(a[0], a[1], a[2], a[3], a[4], a[5])),
+        35 => s(ward::fs_ward_bounded(a[2], a[6], a[3], a[4], a[5])),
+        36 => s(phong::fs_ashikhmin_shirley(
+            a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7],
+        )),
+        37 => s(diffuse::fd_ashikhmin_shirley(a[0], a[1])),
+        38 => s(sample::pdf_phong(1.0, a[0], a[1], a[2])),
+        39 => s(sample::pdf_blinn_phong(1.0, a[0], a[1], 0.7, a[2])),
+        40 => s(sample::pdf_berry_ndf(a[0], a[1], a[2], a[3], a[4])),
+        41 => s(sample::pdf_gtr_ndf(a[0], a[1], a[2], a[3], a[4], a[7])),
+        42 => s(sample::pdf_beckmann_ndf_aniso(
+            1.0,
+            [a[0], a[1], a[2]],
+            0.8,
+            [a[3], a[4]],
+        )),
         4 => s(ndf::d_gtr(a[0], a[1], a[2], a[3])),
         5 => s(visibility::v_cook_torrance(a[0], a[1], a[2], a[3])),
         6 => s(visibility::v_smith_separable(

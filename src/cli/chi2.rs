@@ -9,7 +9,7 @@ use anyhow::Result;
 use clap::Args;
 use serde_json::json;
 
-use vkbrdf::analysis::chi2::{Chi2Options, Sampler, run_at as chi2};
+use vkbrdf::analysis::chi2::{Chi2Options, Sampler, run_at as chi2, test_params};
 use vkbrdf::grid::parse_values;
 
 use super::{DeviceArgs, check_outputs, verdict};
@@ -18,7 +18,7 @@ use super::{DeviceArgs, check_outputs, verdict};
 #[derive(Args, Debug)]
 pub struct Chi2Args {
     /// Sampler(s): cosine, ggx-ndf, ggx-vndf, ggx-caps, ggx-bounded, beckmann-ndf, beckmann-vndf,
-    /// ggx-vndf-aniso (repeatable).
+    /// ggx-vndf-aniso, beckmann-ndf-aniso, phong, blinn-phong, berry, gtr (repeatable).
     #[arg(long = "sampler", required = true)]
     samplers: Vec<String>,
     /// θi values in degrees, a list (0 <= θi < 90).
@@ -27,9 +27,13 @@ pub struct Chi2Args {
     /// α values, a list or START:END:COUNT (α_x for ggx-vndf-aniso).
     #[arg(long, default_value = "0.125,0.5", allow_hyphen_values = true)]
     alpha: String,
-    /// α_y of ggx-vndf-aniso, one per --alpha value (paired in order); default α_y = α_x.
+    /// α_y of ggx-vndf-aniso and beckmann-ndf-aniso, one per --alpha value (paired in order);
+    /// default α_y = α_x.
     #[arg(long, allow_hyphen_values = true)]
     alpha_y: Option<String>,
+    /// γ of the gtr sampler (default 2).
+    #[arg(long, allow_hyphen_values = true)]
+    gamma: Option<f64>,
     /// ω_i as X,Y,Z in the tangent frame (normalised; z the normal) instead of --theta-i.
     #[arg(long, allow_hyphen_values = true, conflicts_with = "theta_i")]
     wi: Option<String>,
@@ -70,19 +74,15 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
     if alphas.iter().any(|&x| x <= 0.0) {
         anyhow::bail!("--alpha values must be in (0, 1]");
     }
-    let pairs: Vec<[f64; 2]> = match &a.alpha_y {
-        None => alphas.iter().map(|&x| [x, x]).collect(),
-        Some(s) => {
-            let ys = parse_values("alpha-y", s)?;
-            anyhow::ensure!(
-                ys.len() == alphas.len(),
-                "--alpha-y takes one value per --alpha value ({} and {})",
-                ys.len(),
-                alphas.len()
-            );
-            alphas.iter().zip(&ys).map(|(&x, &y)| [x, y]).collect()
-        }
-    };
+    let ys = a
+        .alpha_y
+        .as_deref()
+        .map(|s| parse_values("alpha-y", s))
+        .transpose()?;
+    let pairs: Vec<(Sampler, Vec<[f64; 2]>)> = samplers
+        .iter()
+        .map(|&s| Ok((s, test_params(s, &alphas, ys.as_deref(), a.gamma)?)))
+        .collect::<vkbrdf::Result<_>>()?;
     // ω_i: each θi in the x-z plane, or the one vector --wi gives.
     let dirs: Vec<[f64; 3]> = match &a.wi {
         Some(w) => {
@@ -101,7 +101,7 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
             .collect::<vkbrdf::Result<_>>()?,
     };
     check_outputs(&a.json)?;
-    let tests = samplers.len() * dirs.len() * pairs.len();
+    let tests = dirs.len() * pairs.iter().map(|(_, p)| p.len()).sum::<usize>();
     let o = Chi2Options {
         samples: a.samples,
         res: a.res,
@@ -122,7 +122,7 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
         "sampler",
         "theta_i",
         "alpha",
-        "alpha_y",
+        "a_y|gam",
         "chi2",
         "dof",
         "p",
@@ -131,9 +131,10 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
         "samples/s"
     );
     let mut rows = Vec::new();
-    for &s in &samplers {
+    for (s, ps) in &pairs {
+        let s = *s;
         for &wi in &dirs {
-            for &al in &pairs {
+            for &al in ps {
                 let r = chi2(&ev, s, wi, al, &o, None)?;
                 say!(
                     "{:<14} {:>7.2} {:>7.4} {:>7.4} {:>12.1} {:>6} {:>10.3e} {:>9.5} {:>9.5} {:>10.3e}  {}",

@@ -41,9 +41,14 @@ pub struct LutArgs {
     /// alpha axis uniform in alpha instead of r = sqrt(alpha).
     #[arg(long)]
     linear_alpha: bool,
-    /// Monte Carlo samples per node.
+    /// Monte Carlo samples per node (for the lobes the quadrature does not cover, or with
+    /// --monte-carlo).
     #[arg(long, default_value_t = 1 << 14)]
     samples: u32,
+    /// Build E by the white furnace's Monte Carlo even where the quadrature applies (GGX, Beckmann,
+    /// Gaussian D with a smooth G).
+    #[arg(long)]
+    monte_carlo: bool,
     /// Measure the bilinear interpolation error at every cell centre against a direct estimate.
     #[arg(long)]
     measure: bool,
@@ -138,19 +143,27 @@ pub fn run(a: &LutArgs) -> Result<ExitCode> {
         mu_axis: a.mu_axis.parse()?,
         alpha_r: !a.linear_alpha,
         samples: a.samples,
+        quadrature: !a.monte_carlo,
     };
     let ev = a.d.open()?;
     let t0 = Instant::now();
     let t = build(&ev, &m, spec)?;
+    let ss = single_scatter(&m).variant_key();
+    let quad = spec.quadrature && vkbrdf::engine::tables::quadrature_applies(&ss);
     say!(
-        "{} [{}]: {s}x{s} table ({} mu axis, alpha axis uniform in {}) in {:.2} s",
+        "{} [{}]: {s}x{s} table ({} mu axis, alpha axis uniform in {}; E by {}) in {:.2} s",
         m.name,
-        single_scatter(&m).variant_key(),
+        ss,
         a.mu_axis,
         if a.linear_alpha {
             "alpha"
         } else {
             "r = sqrt(alpha)"
+        },
+        if quad {
+            "quadrature, 16 panels".to_string()
+        } else {
+            format!("Monte Carlo, {} samples a node", a.samples)
         },
         t0.elapsed().as_secs_f64(),
         s = size,
@@ -159,12 +172,16 @@ pub fn run(a: &LutArgs) -> Result<ExitCode> {
         let e =
             vkbrdf::analysis::lut::interpolation_error(&ev, &m, &t, (a.samples * 4).min(1 << 24))?;
         say!(
-            "  bilinear interpolation error at cell centres (mu >= 1e-3): max {:.2e} at mu {:.3e} alpha {:.3e}, rms {:.2e} (direct estimate 1 sigma <= {:.1e})",
+            "  bilinear interpolation error at cell centres (mu >= 1e-3): max {:.2e} at mu {:.3e} alpha {:.3e}, rms {:.2e} ({})",
             e.max,
             e.worst_mu,
             e.worst_alpha,
             e.rms,
-            e.mc_sigma
+            if e.mc_sigma == 0.0 {
+                "against the quadrature there".to_string()
+            } else {
+                format!("direct estimate 1 sigma <= {:.1e}", e.mc_sigma)
+            }
         );
     }
     vkbrdf::io::lut::write(&t, &m, a.out.as_deref(), a.npy.as_deref())?;

@@ -85,7 +85,16 @@ pub fn run(a: &ModelsArgs) -> Result<ExitCode> {
             } else {
                 format!("  [params: {}]", p.join(", "))
             };
-            say!("  {:<24} {}{}", v.name(), v.citation(), ps);
+            let samplers: Vec<&str> = vkbrdf::analysis::chi2::samplers_of(E::KEY, v.name())
+                .iter()
+                .map(|s| s.name())
+                .collect();
+            let ss = if samplers.is_empty() {
+                String::new()
+            } else {
+                format!("  [samplers: {}]", samplers.join(", "))
+            };
+            say!("  {:<24} {}{}{}", v.name(), v.citation(), ps, ss);
         }
         Ok(())
     }

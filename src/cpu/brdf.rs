@@ -143,9 +143,8 @@ pub fn aniso_row<T: Real>(cos_phi_i: T, sin_phi_i: T, alpha: T, p: &Params<T>) -
 /// Twin of `distribution`.
 pub fn distribution<T: Real>(k: &VariantKey, g: &Geom<T>, re: &Rough<T>, p: &Params<T>) -> T {
     if k.aniso {
-        let [c, s] = re.frame;
         let [ax, ay] = re.alphas;
-        let (hx, hy) = (c * g.h_x - s * g.h_y, s * g.h_x + c * g.h_y);
+        let [hx, hy] = turned_half(g, re);
         return if k.ndf == Ndf::Beckmann {
             crate::cpu::ndf::d_beckmann_aniso(hx, hy, g.n_dot_h, ax, ay)
         } else {
@@ -242,6 +241,7 @@ pub fn diffuse_lobe<T: Real>(k: &VariantKey, g: &Geom<T>, re: &Rough<T>) -> T {
         Diffuse::OrenNayarFast => fd_oren_nayar_fast(g.s_on, g.n_dot_l, g.n_dot_v, re.r),
         Diffuse::Burley => fd_burley(g.n_dot_l, g.n_dot_v, g.l_dot_h, re.r),
         Diffuse::Frostbite => fd_frostbite(g.n_dot_l, g.n_dot_v, g.l_dot_h, re.r),
+        Diffuse::AshikhminShirley => fd_ashikhmin_shirley(g.n_dot_l, g.n_dot_v),
         Diffuse::None => T::zero(),
     }
 }
@@ -256,6 +256,9 @@ pub fn diffuse<T: Real>(
 ) -> Rgb<T> {
     let rho = p.albedo;
     let mut d = rho * lobe;
+    if k.diffuse == Diffuse::AshikhminShirley {
+        d = d * Rgb(p.specular.0.map(|s| T::one() - s));
+    }
     if k.diffuse == Diffuse::OrenNayar && p.oren_nayar_l2 > T::lit(0.5) {
         let l2 = fd_oren_nayar_l2(g.n_dot_l, g.sin_l, g.n_dot_v, g.sin_v, g.cos_phi, re.r);
         d = d + rho * rho * l2;
@@ -272,6 +275,56 @@ pub fn phong_exponent<T: Real>(k: &VariantKey, re: &Rough<T>, p: &Params<T>) -> 
         Specular::Phong | Specular::PhongNormalized => phong_exponent_from_alpha(re.alpha),
         _ => blinn_exponent_from_alpha(re.alpha),
     }
+}
+
+/// Twin of `ward_lobe`.
+pub fn ward_lobe<T: Real>(k: &VariantKey, g: &Geom<T>, re: &Rough<T>) -> T {
+    let ([ax, ay], t2) = if k.aniso {
+        let [hx, hy] = turned_half(g, re);
+        let [ax, ay] = re.alphas;
+        (re.alphas, (hx / ax) * (hx / ax) + (hy / ay) * (hy / ay))
+    } else {
+        ([re.alpha; 2], g.n_cross_h2 / (re.alpha * re.alpha))
+    };
+    if k.specular == Specular::WardBounded {
+        super::ward::fs_ward_bounded(g.n_dot_h, g.l_dot_h, t2, ax, ay)
+    } else {
+        super::ward::fs_ward(g.n_dot_l, g.n_dot_v, g.n_dot_h, t2, ax, ay)
+    }
+}
+
+/// Twin of `ashikhmin_shirley_lobe`.
+pub fn ashikhmin_shirley_lobe<T: Real>(
+    k: &VariantKey,
+    g: &Geom<T>,
+    re: &Rough<T>,
+    p: &Params<T>,
+) -> T {
+    let (nu, nv, e_num) = if k.aniso {
+        let [hx, hy] = turned_half(g, re);
+        let nu = blinn_exponent_from_alpha(re.alphas[0]);
+        let nv = blinn_exponent_from_alpha(re.alphas[1]);
+        (nu, nv, nu * hx * hx + nv * hy * hy)
+    } else {
+        let n = phong_exponent(k, re, p);
+        (n, n, n * g.n_cross_h2)
+    };
+    fs_ashikhmin_shirley(
+        g.n_dot_l,
+        g.n_dot_v,
+        g.n_dot_h,
+        g.l_dot_h,
+        g.n_cross_h2,
+        e_num,
+        nu,
+        nv,
+    )
+}
+
+/// The pair-frame half vector turned into the row's tangent frame (GLSL `aniso_half`, exact here).
+fn turned_half<T: Real>(g: &Geom<T>, re: &Rough<T>) -> [T; 2] {
+    let [c, s] = re.frame;
+    [c * g.h_x - s * g.h_y, s * g.h_x + c * g.h_y]
 }
 
 /// Twin of `specular`. `lut` is the albedo table of multiple-scattering variants.
@@ -308,6 +361,10 @@ pub fn specular<T: Real>(
         Specular::BlinnPhongNormalized => {
             p.specular
                 * fs_blinn_phong_normalized(g.n_dot_h, g.one_minus_n_dot_h, n(), p.blinn_norm)
+        }
+        Specular::Ward | Specular::WardBounded => p.specular * ward_lobe(k, g, re),
+        Specular::AshikhminShirley => {
+            f_schlick(p.specular, T::one(), g.l_dot_h) * ashikhmin_shirley_lobe(k, g, re, p)
         }
         Specular::None => Rgb::splat(T::zero()),
     }
@@ -371,8 +428,8 @@ pub fn eval_brdf_dir<T: Real>(
 /// Twin of `pdf_sampler`: the density of ω_o given ω_i under `p.sampler`.
 pub fn pdf_sampler<T: Real>(g: &Geom<T>, re: &Rough<T>, p: &Params<T>) -> T {
     use super::sample::{
-        bounded_vndf_k, pdf_beckmann_ndf, pdf_beckmann_vndf, pdf_cosine, pdf_ggx_bounded,
-        pdf_ggx_ndf, pdf_ggx_vndf,
+        bounded_vndf_k, pdf_beckmann_ndf, pdf_beckmann_vndf, pdf_berry_ndf, pdf_blinn_phong,
+        pdf_cosine, pdf_ggx_bounded, pdf_ggx_ndf, pdf_ggx_vndf, pdf_gtr_ndf, pdf_phong,
     };
     let a = re.alpha;
     match (p.sampler_id + T::lit(0.5)).to_f64() as u32 {
@@ -385,6 +442,21 @@ pub fn pdf_sampler<T: Real>(g: &Geom<T>, re: &Rough<T>, p: &Params<T>) -> T {
             let k = bounded_vndf_k(g.n_dot_l, g.sin_l, a);
             pdf_ggx_bounded(g.n_dot_l, g.sin_l, g.n_dot_h, g.n_cross_h2, a, k)
         }
+        9 => pdf_phong(
+            g.n_dot_v,
+            g.r_dot_v,
+            g.one_minus_r_dot_v,
+            phong_exponent_from_alpha(a),
+        ),
+        10 => pdf_blinn_phong(
+            g.n_dot_v,
+            g.n_dot_h,
+            g.one_minus_n_dot_h,
+            g.l_dot_h,
+            blinn_exponent_from_alpha(a),
+        ),
+        11 => pdf_berry_ndf(g.n_dot_v, g.n_dot_h, g.n_cross_h2, g.l_dot_h, a),
+        12 => pdf_gtr_ndf(g.n_dot_v, g.n_dot_h, g.n_cross_h2, g.l_dot_h, a, p.gamma),
         _ => pdf_beckmann_vndf(g.n_dot_l, g.n_dot_h, g.n_cross_h2, a),
     }
 }

@@ -117,3 +117,11 @@ pub fn oren_nayar_fast_factor<T: Real>(s: T, n_dot_l: T, n_dot_v: T, sigma: T) -
     };
     a + b * s / t
 }
+
+/// Twin of `fd_ashikhmin_shirley` (Ashikhmin & Shirley 2000 eq. 5 without ρ_d (1 − R_s)).
+pub fn fd_ashikhmin_shirley<T: Real>(n_dot_l: T, n_dot_v: T) -> T {
+    let h = T::lit(0.5);
+    T::lit(28.0) / (T::lit(23.0) * T::PI())
+        * pow5_complement(h * n_dot_l)
+        * pow5_complement(h * n_dot_v)
+}

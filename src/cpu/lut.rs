@@ -60,14 +60,26 @@ pub fn lut_c<T: Real>(t: &LutView, mu: T, alpha: T) -> T {
     mix(e0, e1, wj)
 }
 
-/// Twin of `lut_c_avg`: linear 1 - E_avg(α).
+/// Twin of `lut_row_alpha`: the α row j was integrated at (at least 1e-5).
+pub fn lut_row_alpha<T: Real>(t: &LutView, j: usize) -> T {
+    let y = T::lit(j as f64) / T::lit((t.n_alpha - 1) as f64);
+    let a = if t.alpha_r { y * y } else { y };
+    a.max(T::lit(1e-5))
+}
+
+/// Twin of `lut_c_avg`: 1 − E_avg(α), C_avg/α interpolated on the masking axis.
 pub fn lut_c_avg<T: Real>(t: &LutView, alpha: T) -> T {
     let y = if t.alpha_r { alpha.sqrt() } else { alpha };
     let (j, wj) = lut_coord(y, t.n_alpha);
     let base = t.n_alpha * t.n_mu;
-    mix(
+    let (c0, c1) = (
         T::from_f32(t.data[base + j]),
         T::from_f32(t.data[base + j + 1]),
-        wj,
-    )
+    );
+    if t.mu_axis != 2 {
+        return mix(c0, c1, wj);
+    }
+    let (a0, a1) = (lut_row_alpha::<T>(t, j), lut_row_alpha::<T>(t, j + 1));
+    let k1 = c1 / a1;
+    alpha * if j == 0 { k1 } else { mix(c0 / a0, k1, wj) }
 }

@@ -14,5 +14,6 @@ pub mod phong;
 pub mod real;
 pub mod sample;
 pub mod visibility;
+pub mod ward;
 
 pub use real::{Real, Rgb};

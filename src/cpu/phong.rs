@@ -57,3 +57,25 @@ pub fn blinn_exponent_from_alpha<T: Real>(alpha: T) -> T {
 pub fn phong_exponent_from_alpha<T: Real>(alpha: T) -> T {
     T::lit(0.25) * blinn_exponent_from_alpha(alpha)
 }
+
+/// Twin of `fs_ashikhmin_shirley` (Ashikhmin & Shirley 2000 eq. 4 without F).
+#[allow(clippy::too_many_arguments)]
+pub fn fs_ashikhmin_shirley<T: Real>(
+    n_dot_l: T,
+    n_dot_v: T,
+    n_dot_h: T,
+    l_dot_h: T,
+    n_cross_h2: T,
+    e_num: T,
+    nu: T,
+    nv: T,
+) -> T {
+    let s = n_cross_h2;
+    let ln = if s < T::lit(0.5) {
+        T::lit(-0.5) * e_num * super::common::log1p_over_x(-s)
+    } else {
+        e_num / s * n_dot_h.ln()
+    };
+    (nu + T::one()).sqrt() * (nv + T::one()).sqrt() / (T::lit(8.0) * T::PI()) * ln.exp()
+        / (l_dot_h * n_dot_l.max(n_dot_v))
+}

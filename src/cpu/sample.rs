@@ -1,8 +1,9 @@
 //! Twin of `shaders/brdf/sample.glsl`: samplers (uniform u → direction) and their densities in
 //! solid-angle measure of l given v. Directions are `[x, y, z]` in the local frame, z = normal.
 
-use super::common::{atan2_, erfc_};
-use super::ndf::{d_beckmann, d_ggx};
+use super::common::{atan2_, erfc_, expm1_over_x, log1p_};
+use super::ndf::{d_beckmann, d_beckmann_aniso, d_berry, d_ggx, d_gtr};
+use super::phong::cos_pow;
 use super::real::Real;
 use super::visibility::{mu_lambda_beckmann, mu_lambda_ggx};
 
@@ -278,6 +279,133 @@ pub fn sample_beckmann_vndf<T: Real>(v: [T; 3], alpha: T, u: [T; 2]) -> [T; 3] {
     normalize([-r[0], -r[1], one])
 }
 
+/// Twin of `sample_beckmann_ndf_aniso` (Walter 2005; the sampler of Ward's lobe).
+pub fn sample_beckmann_ndf_aniso<T: Real>(a: [T; 2], u: [T; 2]) -> [T; 3] {
+    let r = (-log1p_(-u[0])).sqrt();
+    let phi = T::lit(2.0) * T::PI() * u[1];
+    normalize([-r * a[0] * phi.cos(), -r * a[1] * phi.sin(), T::one()])
+}
+
+/// Twin of `pdf_beckmann_ndf_aniso`: D(h) cos θh / (4 v·h), h in the tangent frame.
+pub fn pdf_beckmann_ndf_aniso<T: Real>(n_dot_l: T, h: [T; 3], v_dot_h: T, a: [T; 2]) -> T {
+    if n_dot_l <= T::zero() || v_dot_h <= T::zero() {
+        return T::zero();
+    }
+    d_beckmann_aniso(h[0], h[1], h[2], a[0], a[1]) * h[2] / (T::lit(4.0) * v_dot_h)
+}
+
+/// Twin of `around`: the direction at cosine `c` (sine `sn`) from `w`, azimuth `phi` about it.
+pub fn around<T: Real>(w: [T; 3], c: T, sn: T, phi: T) -> [T; 3] {
+    let one = T::one();
+    let sgn = if w[2] >= T::zero() { one } else { -one };
+    let a = -one / (sgn + w[2]);
+    let b = w[0] * w[1] * a;
+    let t = [one + sgn * w[0] * w[0] * a, sgn * b, -sgn * w[0]];
+    let bt = [b, sgn + w[1] * w[1] * a, -w[1]];
+    let (x, y) = (sn * phi.cos(), sn * phi.sin());
+    [
+        x * t[0] + y * bt[0] + c * w[0],
+        x * t[1] + y * bt[1] + c * w[1],
+        x * t[2] + y * bt[2] + c * w[2],
+    ]
+}
+
+/// The cosine and sine of (1 − u)^(1/k) as `sample_phong` forms them.
+fn power_cosine<T: Real>(u: T, k: T) -> (T, T) {
+    let lc = log1p_(-u) / k;
+    let s2 = -T::lit(2.0) * lc * expm1_over_x(T::lit(2.0) * lc);
+    (lc.exp(), s2.max(T::zero()).sqrt())
+}
+
+/// Twin of `sample_phong` (Lafortune & Willems 1994 §4).
+pub fn sample_phong<T: Real>(v: [T; 3], n: T, u: [T; 2]) -> [T; 3] {
+    let (c, sn) = power_cosine(u[0], n + T::one());
+    around([-v[0], -v[1], v[2]], c, sn, T::lit(2.0) * T::PI() * u[1])
+}
+
+/// Twin of `pdf_phong`: (n+1)/(2π) (r·l)^n above the horizon.
+pub fn pdf_phong<T: Real>(n_dot_l: T, r_dot_l: T, one_minus_r_dot_l: T, n: T) -> T {
+    if n_dot_l <= T::zero() || r_dot_l <= T::zero() {
+        return T::zero();
+    }
+    (n + T::one()) / (T::lit(2.0) * T::PI()) * cos_pow(r_dot_l, one_minus_r_dot_l, n)
+}
+
+/// Twin of `sample_blinn_phong`.
+pub fn sample_blinn_phong<T: Real>(n: T, u: [T; 2]) -> [T; 3] {
+    let (c, sn) = power_cosine(u[0], n + T::lit(2.0));
+    let phi = T::lit(2.0) * T::PI() * u[1];
+    [sn * phi.cos(), sn * phi.sin(), c]
+}
+
+/// Twin of `pdf_blinn_phong`: (n+2)/(2π) cos^(n+1) θh / (4 v·h).
+pub fn pdf_blinn_phong<T: Real>(
+    n_dot_l: T,
+    n_dot_h: T,
+    one_minus_n_dot_h: T,
+    v_dot_h: T,
+    n: T,
+) -> T {
+    if n_dot_l <= T::zero() || v_dot_h <= T::zero() {
+        return T::zero();
+    }
+    (n + T::lit(2.0)) / (T::lit(2.0) * T::PI()) * cos_pow(n_dot_h, one_minus_n_dot_h, n + T::one())
+        / (T::lit(4.0) * v_dot_h)
+}
+
+/// Twin of `sample_gtr_ndf` (Burley 2012 appendix B.2, by logarithms).
+pub fn sample_gtr_ndf<T: Real>(alpha: T, gamma: T, u: [T; 2]) -> [T; 3] {
+    let (zero, one) = (T::zero(), T::one());
+    let l = T::lit(2.0) * alpha.ln();
+    let q = one - gamma;
+    let (c2, s2) = if l == zero {
+        (one - u[0], u[0])
+    } else {
+        let (ln_s, ln_r) = if q == zero {
+            ((one - u[0]) * l, -u[0] * l)
+        } else {
+            let ln_r = log1p_(-u[0] * q * l * expm1_over_x(-q * l)) / q;
+            let ln_s = if q * l > zero {
+                l + ln_r
+            } else {
+                log1p_((one - u[0]) * q * l * expm1_over_x(q * l)) / q
+            };
+            (ln_s, ln_r)
+        };
+        let em = l * expm1_over_x(l);
+        (
+            ln_s * expm1_over_x(ln_s) / em,
+            -alpha * alpha * (ln_r * expm1_over_x(ln_r)) / em,
+        )
+    };
+    let (c, sn) = (c2.max(zero).sqrt(), s2.max(zero).sqrt());
+    let phi = T::lit(2.0) * T::PI() * u[1];
+    [sn * phi.cos(), sn * phi.sin(), c]
+}
+
+/// Twin of `pdf_gtr_ndf`: D_GTR cos θh / (4 v·h).
+pub fn pdf_gtr_ndf<T: Real>(
+    n_dot_l: T,
+    n_dot_h: T,
+    n_cross_h2: T,
+    v_dot_h: T,
+    alpha: T,
+    gamma: T,
+) -> T {
+    if n_dot_l <= T::zero() || v_dot_h <= T::zero() {
+        return T::zero();
+    }
+    d_gtr(n_dot_h, n_cross_h2, alpha, gamma) * n_dot_h / (T::lit(4.0) * v_dot_h)
+}
+
+/// Twin of `pdf_berry_ndf`.
+pub fn pdf_berry_ndf<T: Real>(n_dot_l: T, n_dot_h: T, n_cross_h2: T, v_dot_h: T, alpha: T) -> T {
+    if n_dot_l <= T::zero() || v_dot_h <= T::zero() {
+        return T::zero();
+    }
+    d_berry(n_dot_h, n_cross_h2, alpha) * n_dot_h / (T::lit(4.0) * v_dot_h)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -322,5 +450,49 @@ mod tests {
         }
         assert!(bounded_vndf_k(0.5, 0.75f64.sqrt(), 1.0) == 0.0);
         assert!(bounded_vndf_k(1.0, 0.0, 0.0) == 1.0);
+    }
+
+    #[test]
+    fn the_gtr_inversion_is_continuous_and_exact_at_its_limits() {
+        // cos² + sin² = 1 without forming 1 − cos², across γ (including Berry's and GGX's) and α.
+        for &g in &[0.5f64, 1.0, 1.5, 2.0, 10.0, 50.0] {
+            for &a in &[1e-6f64, 0.05, 0.5, 0.999, 1.0] {
+                for &u in &[1e-9f64, 0.1, 0.5, 0.9, 1.0 - 1e-9] {
+                    let h = sample_gtr_ndf(a, g, [u, 0.3]);
+                    assert!((dot(h, h) - 1.0).abs() < 1e-12, "γ {g} α {a} u {u}: {h:?}");
+                }
+            }
+        }
+        // γ = 2 is GGX's inversion, tan²θh = α² u/(1 − u).
+        for &u in &[0.01f64, 0.3, 0.7, 0.99] {
+            let (a, b) = (
+                sample_gtr_ndf(0.3, 2.0, [u, 0.2]),
+                sample_ggx_ndf(0.3, [u, 0.2]),
+            );
+            assert!((a[2] - b[2]).abs() < 1e-12, "{a:?} vs {b:?}");
+        }
+        // Continuous through γ = 1 and α = 1 (where cos²θh = 1 − u).
+        let at = |a: f64, g: f64| sample_gtr_ndf(a, g, [0.4, 0.0])[2];
+        assert!((at(0.2, 1.0 + 1e-9) - at(0.2, 1.0)).abs() < 1e-8);
+        assert!((at(0.2, 1.0 - 1e-9) - at(0.2, 1.0)).abs() < 1e-8);
+        assert!((at(1.0 - 1e-12, 3.0) - 0.6f64.sqrt()).abs() < 1e-9);
+        assert!((at(1.0, 3.0) - 0.6f64.sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_phong_samplers_keep_their_cosines_without_cancellation() {
+        // A narrow lobe: 1 − cos = −expm1(ln(1 − u)/(n + 1)) resolves to its own scale.
+        let v = [0.6, 0.0, 0.8];
+        let l = sample_phong(v, 1e8, [0.5, 0.25]);
+        let r = [-0.6, 0.0, 0.8];
+        let d = [l[0] - r[0], l[1] - r[1], l[2] - r[2]];
+        let one_minus = 0.5 * dot(d, d);
+        let want = -(0.5f64.ln() / (1e8 + 1.0)).exp_m1();
+        assert!(
+            (one_minus - want).abs() < 1e-6 * want,
+            "{one_minus} vs {want}"
+        );
+        let h = sample_blinn_phong(0.0f64, [0.75, 0.0]);
+        assert!((h[2] - 0.5).abs() < 1e-15, "{h:?}");
     }
 }

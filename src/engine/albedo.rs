@@ -1,6 +1,6 @@
 //! The white-furnace integrator on the device: directional albedo E(μo) by importance sampling,
-//! with scrambled replicas for its error bar. The physical checks report it; the albedo tables are
-//! built from it.
+//! with scrambled replicas for its error bar (the physical checks report it), and by deterministic
+//! quadrature with its f64 twin (what the multiple-scattering tables are built from).
 
 use serde::Serialize;
 
@@ -9,7 +9,7 @@ use super::Material;
 use super::plan::groups_for;
 use crate::error::{Error, Result};
 use crate::grid::{RoughValue, rough_table};
-use crate::kernels::{ALBEDO, AlbedoPush};
+use crate::kernels::{ALBEDO, ALBEDO_QUAD, AlbedoPush, AlbedoQuadPush};
 use crate::shader::Preamble;
 use crate::vk::BufferUse;
 
@@ -103,14 +103,7 @@ pub fn albedo_gpu(
         .collect();
     // Smooth-surface threshold: below ALBEDO_ALPHA_MIN the lobe is narrower than f32 directions
     // resolve (1e-7 rad), and the sampled directions no longer follow their density.
-    let clamped: Vec<RoughValue> = rough
-        .iter()
-        .map(|r| RoughValue {
-            alpha_eval: r.alpha_eval.max(ALBEDO_ALPHA_MIN),
-            ..*r
-        })
-        .collect();
-    let rt = rough_table(&clamped);
+    let rt = rough_table(&clamp_rough(rough));
     let pbuf = g.upload(bytemuck::bytes_of(&params), "params")?;
     let mbuf = g.upload(bytemuck::cast_slice(&mus), "mu table")?;
     let rbuf = g.upload(bytemuck::cast_slice(&rt), "roughness table")?;
@@ -215,4 +208,161 @@ fn rows(
         }
     }
     rows
+}
+
+/// Quadrature panels per axis of the albedo tables' rule (8 × 8 Gauss–Legendre points each, in
+/// each of the rule's two pieces: 32768 points a node).
+pub const QUAD_PANELS: usize = 16;
+
+/// Most panels `albedo_quad.comp` takes (the DFG kernel's bound too): 2 (8 · 64)² points a node.
+pub const QUAD_PANELS_MAX: usize = 64;
+
+/// E(μ) with F = 1 of a microfacet material (its single-scattering lobe, [`super::tables::single_scatter`])
+/// by deterministic quadrature on the device, at each (μ node, roughness) pair: `[rough][mu]`.
+/// μ nodes are (cos θo, sin θo); α below [`ALBEDO_ALPHA_MIN`] is evaluated at it. The rule is
+/// `albedo_quad.comp`'s (the DFG table's change of variables, `panels` × `panels` cells of
+/// 8 × 8 Gauss–Legendre points per piece); [`albedo_quad_cpu`] is its f64 twin.
+pub fn albedo_quad_gpu(
+    ev: &Evaluator,
+    material: &Material,
+    mus: &[[f64; 2]],
+    rough: &[RoughValue],
+    panels: usize,
+) -> Result<Vec<f64>> {
+    if !(1..=QUAD_PANELS_MAX).contains(&panels) {
+        return Err(Error::invalid(format!(
+            "quadrature panels must be in 1..={QUAD_PANELS_MAX}"
+        )));
+    }
+    let key = material.key();
+    let pipe = ev.kernel(&ALBEDO_QUAD, &Preamble::for_variant(&key), &key.to_string())?;
+    let g = ev.gpu();
+    let params = material.params();
+    let m32: Vec<[f32; 2]> = mus.iter().map(|m| [m[0] as f32, m[1] as f32]).collect();
+    let rt = rough_table(&clamp_rough(rough));
+    let n = m32.len() * rt.len();
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    let pbuf = g.upload(bytemuck::bytes_of(&params), "params")?;
+    let mbuf = g.upload(bytemuck::cast_slice(&m32), "mu nodes")?;
+    let rbuf = g.upload(bytemuck::cast_slice(&rt), "roughness table")?;
+    // A few thousand nodes per dispatch keep each submission short (8192 points a node).
+    let per_dispatch = n.min(4096);
+    let obuf = g.buffer(
+        (per_dispatch * 4) as u64,
+        BufferUse::Readback,
+        "albedo nodes",
+    )?;
+    let mut out = Vec::with_capacity(n);
+    for first in (0..n).step_by(per_dispatch) {
+        let count = per_dispatch.min(n - first);
+        let (groups, row) = groups_for(count, g.info().max_workgroup_count_x);
+        let push = AlbedoQuadPush {
+            n_mu: m32.len() as u32,
+            n_rough: rt.len() as u32,
+            panels: panels as u32,
+            count: count as u32,
+            row_invocations: row,
+            first: first as u32,
+        };
+        g.dispatch(
+            &pipe,
+            &[&pbuf, &mbuf, &rbuf, &obuf],
+            bytemuck::bytes_of(&push),
+            groups,
+        )?;
+        let v: &[f32] = bytemuck::cast_slice(&obuf.read()?[..count * 4]);
+        out.extend(v.iter().map(|&x| f64::from(x)));
+    }
+    Ok(out)
+}
+
+/// Roughness values with α at least [`ALBEDO_ALPHA_MIN`].
+fn clamp_rough(rough: &[RoughValue]) -> Vec<RoughValue> {
+    rough
+        .iter()
+        .map(|r| RoughValue {
+            alpha_eval: r.alpha_eval.max(ALBEDO_ALPHA_MIN),
+            ..*r
+        })
+        .collect()
+}
+
+/// The f64 twin of `albedo_quad.comp`'s rule at one node, from the same f32 inputs (μ node, the
+/// roughness table's row, the parameter block).
+pub fn albedo_quad_cpu(material: &Material, mu: [f64; 2], rough: RoughValue, panels: usize) -> f64 {
+    use crate::cpu::brdf::{Params, Rough, eval_brdf};
+    use crate::cpu::dfg::{GL8, dfg_cos2_h, dfg_map, dfg_phi_max, dfg_sin2_h, dfg_split};
+    use crate::cpu::geometry::Geom;
+    let key = material.key();
+    let p = Params::<f64>::from_gpu(&material.params());
+    let rt = rough_table(&clamp_rough(&[rough]))[0];
+    let alpha = f64::from(rt[1]);
+    let re = Rough::iso(
+        f64::from(rt[0]),
+        alpha,
+        crate::cpu::ndf::gaussian_norm(alpha),
+    );
+    let (mu, sv) = (f64::from(mu[0] as f32), f64::from(mu[1] as f32));
+    // NaN-safe, as the shader's `!(x > 0.0)`: a comparison with NaN is never Greater.
+    let positive = |x: f64| x.partial_cmp(&0.0) == Some(std::cmp::Ordering::Greater);
+    let term = |t: f64, u2: f64| -> f64 {
+        let pm = dfg_phi_max(mu, alpha, t);
+        if !positive(pm) {
+            return 0.0;
+        }
+        let s2 = dfg_sin2_h(alpha, t);
+        let (ch, sh) = (dfg_cos2_h(alpha, t).sqrt(), s2.sqrt());
+        let (sph, cph) = (pm * u2).sin_cos();
+        let vh = sv * sh * cph + mu * ch;
+        let (lx, ly, lz) = (
+            2.0 * vh * sh * cph - sv,
+            2.0 * vh * sh * sph,
+            2.0 * vh * ch - mu,
+        );
+        if !positive(lz) || !positive(vh) {
+            return 0.0;
+        }
+        let sl = (lx * lx + ly * ly).sqrt();
+        let cos_phi = if sl > 0.0 { lx / sl } else { 1.0 };
+        let g = Geom {
+            n_dot_l: lz,
+            n_dot_v: mu,
+            sin_l: sl,
+            sin_v: sv,
+            cos_phi,
+            n_dot_h: ch,
+            n_cross_h2: s2,
+            l_dot_h: vh,
+            one_minus_n_dot_h: s2 / (1.0 + ch),
+            r_dot_v: lz * mu - sl * sv * cos_phi,
+            one_minus_r_dot_v: 0.5 * ((lx + sv).powi(2) + ly * ly + (lz - mu).powi(2)),
+            s_on: sl * sv * cos_phi,
+            h_x: sh * cph,
+            h_y: sh * sph,
+            sin_phi: if sl > 0.0 { ly / sl } else { 0.0 },
+        };
+        let f = eval_brdf(&key, &g, &re, &p, None).0[0];
+        let density = crate::cpu::ndf::d_ggx(ch, s2, alpha) * ch / (4.0 * vh);
+        f * lz / density * (2.0 * t * pm / std::f64::consts::PI)
+    };
+    let t1 = dfg_split(mu, alpha, 1.0);
+    let t2 = dfg_split(mu, alpha, -1.0);
+    let hp = 1.0 / panels as f64;
+    let mut sum = 0.0;
+    for piece in 0..2 {
+        for p1 in 0..panels {
+            for &(x1, w1) in &GL8 {
+                let (t, dt) = dfg_map(t1, t2, piece, (p1 as f64 + x1) * hp);
+                for p2 in 0..panels {
+                    for &(x2, w2) in &GL8 {
+                        let u2 = (p2 as f64 + x2) * hp;
+                        sum += w1 * w2 * hp * hp * dt * term(t, u2);
+                    }
+                }
+            }
+        }
+    }
+    sum
 }

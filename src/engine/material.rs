@@ -49,11 +49,29 @@ impl Material {
         }
         if (p.anisotropy != 0.0 || p.alpha_x.is_some()) && !key.aniso {
             return Err(Error::invalid(format!(
-                "model {}: anisotropy and alpha_x/alpha_y apply to the GGX and Beckmann microfacet lobes (d=ggx, d=beckmann)",
+                "model {}: anisotropy and alpha_x/alpha_y apply to the GGX and Beckmann microfacet lobes (d=ggx, d=beckmann) and to specular=ward, ward-bounded, ashikhmin-shirley",
+                model.name
+            )));
+        }
+        let coupled = model.specular == crate::model::Specular::AshikhminShirley
+            || model.diffuse == crate::model::Diffuse::AshikhminShirley;
+        if coupled && p.specular.iter().any(|&s| s > 1.0) {
+            return Err(Error::invalid(format!(
+                "model {}: Ashikhmin-Shirley's specular is its reflectance R_s and is at most 1 (got {:?})",
+                model.name, p.specular
+            )));
+        }
+        if key.aniso
+            && key.specular == crate::model::Specular::AshikhminShirley
+            && p.exponent.is_some()
+        {
+            return Err(Error::invalid(format!(
+                "model {}: an anisotropic ashikhmin-shirley lobe takes its exponents from alpha_x, alpha_y (n = 2/alpha^2 - 2), not exponent",
                 model.name
             )));
         }
         if key.aniso
+            && key.specular == crate::model::Specular::Microfacet
             && (!matches!(
                 key.geometry,
                 crate::model::Geometry::SmithSeparable | crate::model::Geometry::SmithCorrelated

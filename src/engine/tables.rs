@@ -1,11 +1,12 @@
-//! Albedo tables E(μ, α) and E_avg(α) of a microfacet D × G pair (F = 1), computed on the GPU by the
-//! white-furnace integrator ([`super::albedo`]), and the Fresnel averages the multiple-scattering
-//! terms need: what [`Evaluator::prepare`] resolves for a multiple-scattering model.
+//! Albedo tables E(μ, α) and E_avg(α) of a microfacet D × G pair (F = 1), computed on the GPU by
+//! deterministic quadrature where its rule converges, else by the white-furnace integrator
+//! ([`super::albedo`]), and the Fresnel averages the multiple-scattering terms need: what
+//! [`Evaluator::prepare`] resolves for a multiple-scattering model.
 
 use serde::Serialize;
 
 use super::Evaluator;
-use super::albedo::{Sampling, albedo_gpu};
+use super::albedo::{Sampling, albedo_gpu, albedo_quad_gpu};
 use crate::cpu::fresnel;
 use crate::cpu::lut::{LutView, lut_c};
 use crate::error::{Error, Result};
@@ -73,8 +74,11 @@ pub struct LutSpec {
     pub mu_axis: MuAxis,
     /// α nodes uniform in r = √α (else in α).
     pub alpha_r: bool,
-    /// Monte Carlo samples per node.
+    /// Monte Carlo samples per node (where the quadrature does not apply, or is turned off).
     pub samples: u32,
+    /// E by deterministic quadrature where its rule converges ([`quadrature_applies`]); else,
+    /// and when false, by the white furnace's Monte Carlo.
+    pub quadrature: bool,
 }
 
 impl Default for LutSpec {
@@ -85,13 +89,36 @@ impl Default for LutSpec {
             mu_axis: MuAxis::Masking,
             alpha_r: true,
             samples: 1 << 14,
+            quadrature: true,
         }
     }
+}
+
+/// Whether the albedo quadrature (`albedo_quad.comp`, its change of variables GGX's NDF) converges
+/// for a lobe: D GGX, Beckmann or Gaussian (tails no heavier than the map's) with a smooth G. Its
+/// rule moves by at most 4.5e-6 from 16 to 32 panels there; Berry's and GTR's heavier tails (the
+/// ratio D/D_GGX spans 1/α² at small α) and the V-cavity's kinks (5.5e-5) keep the Monte Carlo.
+///
+/// ```
+/// use vkbrdf::{Model, engine::tables::quadrature_applies};
+/// assert!(quadrature_applies(&Model::parse("d=beckmann,g=smith-separable").unwrap().variant_key()));
+/// assert!(!quadrature_applies(&Model::parse("d=berry,g=smith-correlated").unwrap().variant_key()));
+/// ```
+pub fn quadrature_applies(key: &crate::model::VariantKey) -> bool {
+    use crate::model::{Geometry, Ndf};
+    matches!(key.ndf, Ndf::Ggx | Ndf::Beckmann | Ndf::Gaussian)
+        && key.geometry != Geometry::CookTorrance
 }
 
 /// Smallest μ a table node is integrated at: f_r is 0 at μ = 0 by the horizon contract, and the
 /// table wants the limit there.
 pub const MU_MIN: f64 = 1e-5;
+
+/// The quadrature's smallest μ node: on the masking axis a row's nodes sit at μ = t α / … down
+/// to 1e-7 α, and the rule resolves them there (at MU_MIN those of the small-α rows were all the
+/// same node, so the rows no longer followed the masking coordinate and C_avg's interpolation
+/// across α failed).
+pub const MU_MIN_QUADRATURE: f64 = 1e-20;
 
 pub(crate) fn axis(n: usize, squared: bool) -> Vec<f64> {
     (0..n)
@@ -127,6 +154,27 @@ pub(crate) fn table_values(ev: &Evaluator, model: &Model, spec: LutSpec) -> Resu
             .map(|&x| spec.mu_axis.mu(x, a).clamp(MU_MIN, 1.0).acos().to_degrees())
             .collect()
     };
+    if spec.quadrature && quadrature_applies(&m.key()) {
+        let nodes = |a: f64| -> Vec<[f64; 2]> {
+            xs.iter()
+                .map(|&x| {
+                    let mu = spec.mu_axis.mu(x, a).clamp(MU_MIN_QUADRATURE, 1.0);
+                    [mu, (1.0 - mu * mu).sqrt()]
+                })
+                .collect()
+        };
+        let panels = super::albedo::QUAD_PANELS;
+        if uniform {
+            let e = albedo_quad_gpu(ev, &m, &nodes(0.0), &rough_values(&alphas, true), panels)?;
+            out.extend(e.iter().map(|&e| (1.0 - e) as f32));
+        } else {
+            for &a in &alphas {
+                let e = albedo_quad_gpu(ev, &m, &nodes(a), &rough_values(&[a], true), panels)?;
+                out.extend(e.iter().map(|&e| (1.0 - e) as f32));
+            }
+        }
+        return Ok(out);
+    }
     let s = Sampling {
         samples: spec.samples,
         replicas: 16,
@@ -145,18 +193,25 @@ pub(crate) fn table_values(ev: &Evaluator, model: &Model, spec: LutSpec) -> Resu
     Ok(out)
 }
 
-/// C_avg(α_j) = 2∫ C(μ) μ dμ = 1 - E_avg of the table's own interpolant along each α row.
-pub(crate) fn c_avg_rows(view: &LutView, alphas: &[f64]) -> Vec<f32> {
-    let n = 8192;
+/// C_avg(α_j) = 2∫ C(μ) μ dμ = 1 - E_avg of the table's own interpolant along each α row: cell
+/// by cell of the table's μ axis (within one the interpolant is smooth in μ), 8-point
+/// Gauss–Legendre in μ over each cell's [μ_k, μ_k+1], so a row's narrow grazing cells count as
+/// much as its wide ones.
+pub(crate) fn c_avg_rows(view: &LutView, axis: MuAxis, alphas: &[f64]) -> Vec<f32> {
+    let cells = view.n_mu - 1;
     alphas
         .iter()
         .map(|&a| {
             let mut s = 0.0f64;
-            for k in 0..n {
-                let mu = (k as f64 + 0.5) / n as f64;
-                s += lut_c(view, mu, a) * mu;
+            for c in 0..cells {
+                let m0 = axis.mu(c as f64 / cells as f64, a);
+                let m1 = axis.mu((c + 1) as f64 / cells as f64, a);
+                for &(g, w) in &crate::cpu::dfg::GL8 {
+                    let mu = m0 + (m1 - m0) * g;
+                    s += w * (m1 - m0) * lut_c(view, mu, a) * mu;
+                }
             }
-            (2.0 * s / n as f64) as f32
+            (2.0 * s) as f32
         })
         .collect()
 }
@@ -206,7 +261,12 @@ pub fn build(ev: &Evaluator, model: &Model, spec: LutSpec) -> Result<LutView> {
         data: e,
     };
     view.data.extend(std::iter::repeat_n(0.0, spec.n_alpha));
-    let avg = c_avg_rows(&view, &axis(spec.n_alpha, spec.alpha_r));
+    // At each row's integrated α (row 0's is ALBEDO_ALPHA_MIN, as its nodes'), which lut_c_avg's
+    // C_avg/α interpolation divides by.
+    let row_alphas: Vec<f64> = (0..spec.n_alpha)
+        .map(|j| crate::cpu::lut::lut_row_alpha::<f64>(&view, j))
+        .collect();
+    let avg = c_avg_rows(&view, spec.mu_axis, &row_alphas);
     let base = spec.n_alpha * spec.n_mu;
     view.data[base..].copy_from_slice(&avg);
     let (fa, f0) = fresnel_averages(model);

@@ -161,8 +161,9 @@ pub struct Chi2Push {
     pub res_cos: u32,
     /// Cells in φ over [0, 2π).
     pub res_phi: u32,
-    /// α_y of the anisotropic sampler (α_x is `v_alpha.w`).
-    pub alpha_y: f32,
+    /// The sampler's second parameter: α_y of the anisotropic samplers (α_x is `v_alpha.w`), γ of
+    /// GTR.
+    pub second: f32,
 }
 
 /// The evaluation kernel: params, direction tables, roughness table, output, albedo table (and
@@ -212,10 +213,32 @@ pub struct DfgPush {
     pub first: u32,
 }
 
+/// The albedo quadrature (the multiple-scattering tables): params, μ nodes, roughness, output.
+pub const ALBEDO_QUAD: KernelSpec = KernelSpec::new::<AlbedoQuadPush>("albedo_quad.comp", 4);
+
+/// `albedo_quad.comp`'s push block.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct AlbedoQuadPush {
+    /// μ nodes per roughness row.
+    pub n_mu: u32,
+    /// Roughness rows.
+    pub n_rough: u32,
+    /// Quadrature panels per axis (8 × 8 points each).
+    pub panels: u32,
+    /// Nodes in this dispatch.
+    pub count: u32,
+    /// Invocations per workgroup row.
+    pub row_invocations: u32,
+    /// First node of this dispatch.
+    pub first: u32,
+}
+
 /// Every kernel, for the layout tests.
-pub const ALL: [KernelSpec; 10] = [
+pub const ALL: [KernelSpec; 11] = [
     CHI2,
     DFG,
+    ALBEDO_QUAD,
     CATALOGUE64,
     MATH64,
     EVAL,

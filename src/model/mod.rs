@@ -220,10 +220,10 @@ pub const PARAMS: &[ParamSpec] = &[
         name: "sampler",
         channels: 1,
         min: 0.0,
-        max: 6.0,
+        max: 12.0,
         min_exclusive: false,
         choice: true,
-        help: "sampler of --term pdf: 0 cosine, 1 ggx-ndf, 2 ggx-vndf (default), 3 beckmann-ndf, 4 ggx-caps, 5 ggx-bounded, 6 beckmann-vndf",
+        help: "sampler of --term pdf: 0 cosine, 1 ggx-ndf, 2 ggx-vndf (default), 3 beckmann-ndf, 4 ggx-caps, 5 ggx-bounded, 6 beckmann-vndf, 9 phong, 10 blinn-phong, 11 berry, 12 gtr (with gamma); 7 and 8, the anisotropic ones, are tested by chi2",
     },
     ParamSpec {
         name: "anisotropy",
@@ -232,7 +232,7 @@ pub const PARAMS: &[ParamSpec] = &[
         max: 1.0,
         min_exclusive: false,
         choice: false,
-        help: "anisotropy A of GGX or Beckmann (default 0); -A swaps alpha_x and alpha_y",
+        help: "anisotropy A of GGX, Beckmann, Ward or Ashikhmin-Shirley (default 0); -A swaps alpha_x and alpha_y",
     },
     ParamSpec {
         name: "aniso_map",
@@ -398,7 +398,8 @@ pub struct VariantKey {
     pub ms: MultiScatter,
     /// Full BRDF or one term.
     pub output: Output,
-    /// Anisotropic GGX (α_x ≠ α_y somewhere, or a tangent frame that matters).
+    /// An anisotropic lobe (GGX, Beckmann, Ward or Ashikhmin-Shirley with α_x ≠ α_y somewhere, or
+    /// a tangent frame that matters).
     pub aniso: bool,
 }
 
@@ -767,6 +768,11 @@ impl Model {
                 )));
             }
         }
+        if name == "sampler" && (vals[0] == 7.0 || vals[0] == 8.0) {
+            return Err(Error::invalid(
+                "--term pdf takes the isotropic samplers (0-6, 9-12); the anisotropic ones (7, 8) are tested by `vkbrdf chi2 --alpha-y`",
+            ));
+        }
         let rgb = || [vals[0], vals[vals.len().min(2) - 1], vals[vals.len() - 1]];
         let p = &mut self.params;
         match name {
@@ -827,8 +833,11 @@ impl Model {
             output: Output::Brdf,
             // Compiled in only where it changes a value: A = 0 without α_x, α_y is the isotropic
             // code, bit for bit.
-            aniso: micro
-                && matches!(self.ndf, Ndf::Ggx | Ndf::Beckmann)
+            aniso: (micro && matches!(self.ndf, Ndf::Ggx | Ndf::Beckmann)
+                || matches!(
+                    self.specular,
+                    Specular::Ward | Specular::WardBounded | Specular::AshikhminShirley
+                ))
                 && (self.params.anisotropy != 0.0
                     || (self.params.alpha_x.is_some() && self.params.alpha_y.is_some())),
         }

@@ -40,6 +40,10 @@ pub(crate) const SOURCES: &[(&str, &str)] = &[
         "brdf/phong.glsl",
         include_str!("../../shaders/brdf/phong.glsl"),
     ),
+    (
+        "brdf/ward.glsl",
+        include_str!("../../shaders/brdf/ward.glsl"),
+    ),
     ("brdf/lut.glsl", include_str!("../../shaders/brdf/lut.glsl")),
     ("brdf/dfg.glsl", include_str!("../../shaders/brdf/dfg.glsl")),
     (
@@ -60,6 +64,10 @@ pub(crate) const SOURCES: &[(&str, &str)] = &[
     ("albedo.comp", include_str!("../../shaders/albedo.comp")),
     ("chi2.comp", include_str!("../../shaders/chi2.comp")),
     ("dfg.comp", include_str!("../../shaders/dfg.comp")),
+    (
+        "albedo_quad.comp",
+        include_str!("../../shaders/albedo_quad.comp"),
+    ),
     ("user.comp", include_str!("../../shaders/user.comp")),
     (
         "catalogue64.comp",
