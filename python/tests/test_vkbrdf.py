@@ -293,6 +293,8 @@ def test_parity_check_stress_cost_bench_chi2(ev):
     assert x["pass"] and x["rows"][0]["dof"] > 100
     y = ev.chi2("ggx-vndf-aniso", alpha=[0.2], alpha_y=[0.05], wi=(1.0, 1.0, 1.0), samples=200_000)
     assert y["pass"] and y["rows"][0]["alpha_y"] == 0.05
+    g = ev.chi2(["gtr", "phong"], theta_i=[30.0], alpha=[0.3], gamma=1.5, samples=200_000)
+    assert g["pass"] and g["rows"][0]["gamma"] == 1.5 and g["rows"][1]["gamma"] is None
     bad = ev.parity("ue4", roughness=0.5, tolerance=1e-12, **SMALL)
     assert not bad["pass"]
 
@@ -302,6 +304,7 @@ def test_models_and_devices():
     assert any(p["name"] == "ue4" for p in m["presets"])
     assert any(d["name"] == "ggx" and "Walter" in d["citation"] for d in m["d"])
     assert any(s["name"] == "ggx-vndf" for s in m["samplers"])
+    assert any(s["name"] == "ward" and "beckmann-ndf-aniso" in s["samplers"] for s in m["specular"])
     assert any(p["name"] == "metallic" for p in m["params"])
     devs = vkbrdf.devices()
     assert devs and all("name" in d for d in devs)
