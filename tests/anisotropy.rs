@@ -13,6 +13,21 @@ fn phi_i_grid(phi_i: &str, alphas: &[f64]) -> vkbrdf::Grid {
         .unwrap()
 }
 
+/// The parity cases of an anisotropic lobe: A = 0.7, α_x 1e-4 with α_y 1, the reverse turned 33°,
+/// and Burley's map at A = −0.5.
+fn hard_axes() -> [Vec<(&'static str, f64)>; 4] {
+    [
+        vec![("anisotropy", 0.7)],
+        vec![("alpha_x", 1e-4), ("alpha_y", 1.0)],
+        vec![
+            ("alpha_x", 1.0),
+            ("alpha_y", 1e-4),
+            ("tangent_rotation", 33.0),
+        ],
+        vec![("anisotropy", -0.5), ("aniso_map", 1.0)],
+    ]
+}
+
 fn model(sets: &[(&str, f64)]) -> Model {
     let mut m = Model::parse("d=ggx,g=smith-correlated,f=schlick").unwrap();
     for (k, v) in sets {
@@ -280,6 +295,36 @@ fn the_white_furnace_of_an_anisotropic_lobe_matches_quadrature_in_every_tangent_
     assert!((e(0.6, 0.0) - e(-0.6, 30.0)).abs() < 1e-6);
 }
 
+/// `check` at α 0.25 (2^16 samples in 16 replicas): reciprocity within 3e-5 and E(θo) within
+/// 5σ + 1e-3 of the twin's quadrature with per-sample frames.
+fn assert_furnace_matches_quadrature(
+    ev: &vkbrdf::Evaluator,
+    m: &Model,
+    grid: &vkbrdf::Grid,
+    what: &str,
+) {
+    let s = vkbrdf::analysis::physics::Sampling {
+        samples: 1 << 16,
+        replicas: 16,
+        seed: 7,
+    };
+    let rep = vkbrdf::analysis::physics::check(ev, &ev.prepare(m).unwrap(), grid, s).unwrap();
+    assert!(
+        rep.reciprocity_max_rel <= 3e-5,
+        "{what}: {:e}",
+        rep.reciprocity_max_rel
+    );
+    for row in rep.albedo.iter().filter(|r| r.theta_o < 89.0) {
+        let want = albedo_by_quadrature(m, 0.25, row.theta_o);
+        let (e, err) = (row.albedo[1], row.albedo_err[1]);
+        assert!(
+            (e - want).abs() <= 5.0 * err + 1e-3,
+            "{what}, θo {}: {e} ± {err} against {want}",
+            row.theta_o
+        );
+    }
+}
+
 #[test]
 fn check_judges_an_anisotropic_models_reciprocity_with_the_tangent_turned() {
     let Some(ev) = common::evaluator() else {
@@ -317,16 +362,8 @@ fn anisotropic_beckmann_keeps_parity_the_quarter_turn_the_isotropic_code_and_its
     // Parity with φ_i, moderate and extreme axis ratios, both Smith forms.
     let grid = phi_i_grid("0:360:13", &[1e-4, 0.01, 0.1, 0.5, 1.0]);
     for g in ["smith-correlated", "smith-separable"] {
-        for sets in [
-            vec![("anisotropy", 0.7)],
-            vec![("alpha_x", 1e-4), ("alpha_y", 1.0)],
-            vec![
-                ("alpha_x", 1.0),
-                ("alpha_y", 1e-4),
-                ("tangent_rotation", 33.0),
-            ],
-        ] {
-            let m = beck(&sets, g);
+        for sets in &hard_axes()[..3] {
+            let m = beck(sets, g);
             let rep = vkbrdf::analysis::parity::run(ev, &ev.prepare(&m).unwrap(), &grid).unwrap();
             assert!(rep.pass, "{g} {sets:?}: {:e}", rep.max_rel_err);
             assert!(
@@ -357,26 +394,7 @@ fn anisotropic_beckmann_keeps_parity_the_quarter_turn_the_isotropic_code_and_its
             &[("anisotropy", 0.6), ("tangent_rotation", rot), ("f0", 1.0)],
             "smith-correlated",
         );
-        let s = vkbrdf::analysis::physics::Sampling {
-            samples: 1 << 16,
-            replicas: 16,
-            seed: 7,
-        };
-        let rep = vkbrdf::analysis::physics::check(ev, &ev.prepare(&m).unwrap(), &grid, s).unwrap();
-        assert!(
-            rep.reciprocity_max_rel <= 3e-5,
-            "{:e}",
-            rep.reciprocity_max_rel
-        );
-        for row in rep.albedo.iter().filter(|r| r.theta_o < 89.0) {
-            let want = albedo_by_quadrature(&m, 0.25, row.theta_o);
-            let (e, err) = (row.albedo[1], row.albedo_err[1]);
-            assert!(
-                (e - want).abs() <= 5.0 * err + 1e-3,
-                "rotation {rot}, θo {}: {e} ± {err} against {want}",
-                row.theta_o
-            );
-        }
+        assert_furnace_matches_quadrature(ev, &m, &grid, &format!("rotation {rot}"));
     }
 }
 
@@ -408,17 +426,8 @@ fn ward_and_ashikhmin_shirley_keep_parity_the_quarter_turn_and_the_isotropic_cod
     let grid = common::grid("0:90:31", "0:90:31", "0:360:37", &[0.01, 0.25, 1.0])
         .with_phi_i(Axis::parse("phi-i", "0:360:13", false, (0.0, 360.0)).unwrap())
         .unwrap();
-    for sets in [
-        vec![("anisotropy", 0.7)],
-        vec![("alpha_x", 1e-4), ("alpha_y", 1.0)],
-        vec![
-            ("alpha_x", 1.0),
-            ("alpha_y", 1e-4),
-            ("tangent_rotation", 33.0),
-        ],
-        vec![("anisotropy", -0.5), ("aniso_map", 1.0)],
-    ] {
-        for m in empirical(&sets) {
+    for sets in &hard_axes() {
+        for m in empirical(sets) {
             assert!(m.variant_key().aniso);
             let rep = vkbrdf::analysis::parity::run(ev, &ev.prepare(&m).unwrap(), &grid).unwrap();
             assert!(
@@ -452,31 +461,9 @@ fn the_furnace_and_reciprocity_of_ward_and_ashikhmin_shirley_with_a_tangent() {
         return;
     };
     let grid = common::grid("0:90:4", "0:90:7", "0:360:4", &[0.25]);
-    let s = vkbrdf::analysis::physics::Sampling {
-        samples: 1 << 16,
-        replicas: 16,
-        seed: 7,
-    };
     for rot in [0.0, 60.0] {
         for m in empirical(&[("anisotropy", 0.6), ("tangent_rotation", rot)]) {
-            let rep =
-                vkbrdf::analysis::physics::check(ev, &ev.prepare(&m).unwrap(), &grid, s).unwrap();
-            assert!(
-                rep.reciprocity_max_rel <= 3e-5,
-                "{}: {:e}",
-                m.name,
-                rep.reciprocity_max_rel
-            );
-            for row in rep.albedo.iter().filter(|r| r.theta_o < 89.0) {
-                let want = albedo_by_quadrature(&m, 0.25, row.theta_o);
-                let (e, err) = (row.albedo[1], row.albedo_err[1]);
-                assert!(
-                    (e - want).abs() <= 5.0 * err + 1e-3,
-                    "{} rotation {rot}, θo {}: {e} ± {err} against {want}",
-                    m.name,
-                    row.theta_o
-                );
-            }
+            assert_furnace_matches_quadrature(ev, &m, &grid, &format!("{} rotation {rot}", m.name));
         }
     }
     // The bounded Ward's albedo stays below ρ_s where Ward's own grows at grazing.

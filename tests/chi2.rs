@@ -22,6 +22,21 @@ fn half(v: [f64; 3], l: [f64; 3]) -> [f64; 3] {
     [h[0] / n, h[1] / n, h[2] / n]
 }
 
+/// The density's integral is the sampler's acceptance (within the binomial noise).
+fn assert_integral_is_acceptance(r: &vkbrdf::analysis::chi2::Chi2Row) {
+    let sigma = (r.acceptance * (1.0 - r.acceptance) / r.samples as f64).sqrt();
+    assert!(
+        (r.pdf_integral - r.acceptance).abs() < 5.0 * sigma + 1e-6,
+        "{} θi {} α {} / {}: ∫pdf {} vs accepted {}",
+        r.sampler.name(),
+        r.theta_i,
+        r.alpha,
+        r.alpha_y,
+        r.pdf_integral,
+        r.acceptance
+    );
+}
+
 #[test]
 fn correct_samplers_pass_at_1e6_and_1e8() {
     let Some(ev) = common::evaluator() else {
@@ -51,15 +66,7 @@ fn correct_samplers_pass_at_1e6_and_1e8() {
         let r = run(ev, s, t, a, &opts(samples, n), None).unwrap();
         assert!(r.pass, "{} θi {t} α {a} at {samples}: {r:?}", s.name());
         assert_eq!(r.nan, 0);
-        // The density's integral is the sampler's acceptance (within the binomial noise).
-        let sigma = (r.acceptance * (1.0 - r.acceptance) / samples as f64).sqrt();
-        assert!(
-            (r.pdf_integral - r.acceptance).abs() < 5.0 * sigma + 1e-6,
-            "{} θi {t} α {a}: ∫pdf {} vs accepted {}",
-            s.name(),
-            r.pdf_integral,
-            r.acceptance
-        );
+        assert_integral_is_acceptance(&r);
     }
     common::assert_no_validation_messages(ev);
 }
@@ -362,14 +369,7 @@ fn the_phong_blinn_phong_gtr_and_anisotropic_beckmann_samplers_pass_and_their_bu
             s.name(),
             r.failure
         );
-        let sigma = (r.acceptance * (1.0 - r.acceptance) / samples as f64).sqrt();
-        assert!(
-            (r.pdf_integral - r.acceptance).abs() < 5.0 * sigma + 1e-6,
-            "{} {a:?}: ∫pdf {} vs accepted {}",
-            s.name(),
-            r.pdf_integral,
-            r.acceptance
-        );
+        assert_integral_is_acceptance(&r);
     }
     // Planted: GTR judged at γ + 0.25, Phong at n + 1, the anisotropic Beckmann with its axes
     // swapped in the density alone.

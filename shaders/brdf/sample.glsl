@@ -44,21 +44,23 @@ vec3 sample_beckmann_ndf(float alpha, vec2 u) {
     return vec3(s * cos(phi), s * sin(phi), c);
 }
 
-// Density of l = reflect(v, h) with h from D(h) cos θh: D cos θh / (4 |v·h|) (Walter et al. 2007
-// eqs. (14), (38)); 0 where l is below the horizon or h faces away from v.
-float pdf_ggx_ndf(float n_dot_l, float n_dot_h, float n_cross_h2, float v_dot_h, float alpha) {
+// Density of l = reflect(v, h) with h drawn by D(h) cos θh, given D(h) = d: D cos θh / (4 |v·h|)
+// (Walter et al. 2007 eqs. (14), (38)); 0 where l is below the horizon or h faces away from v.
+float pdf_reflected_ndf(float n_dot_l, float d, float n_dot_h, float v_dot_h) {
     if (n_dot_l <= 0.0 || v_dot_h <= 0.0) {
         return 0.0;
     }
-    return d_ggx(n_dot_h, n_cross_h2, alpha) * n_dot_h / (4.0 * v_dot_h);
+    return d * n_dot_h / (4.0 * v_dot_h);
 }
 
-// The same for Beckmann.
+// GGX's.
+float pdf_ggx_ndf(float n_dot_l, float n_dot_h, float n_cross_h2, float v_dot_h, float alpha) {
+    return pdf_reflected_ndf(n_dot_l, d_ggx(n_dot_h, n_cross_h2, alpha), n_dot_h, v_dot_h);
+}
+
+// Beckmann's.
 float pdf_beckmann_ndf(float n_dot_l, float n_dot_h, float n_cross_h2, float v_dot_h, float alpha) {
-    if (n_dot_l <= 0.0 || v_dot_h <= 0.0) {
-        return 0.0;
-    }
-    return d_beckmann(n_dot_h, n_cross_h2, alpha) * n_dot_h / (4.0 * v_dot_h);
+    return pdf_reflected_ndf(n_dot_l, d_beckmann(n_dot_h, n_cross_h2, alpha), n_dot_h, v_dot_h);
 }
 
 // Heitz 2018 listing 1 with α_x ≠ α_y (the listing's general form): v stretched by (α_x, α_y, 1),
@@ -252,10 +254,7 @@ vec3 sample_beckmann_ndf_aniso(vec2 a, vec2 u) {
 // Density of l = reflect(v, h), h from sample_beckmann_ndf_aniso: D(h) cos θh / (4 v·h), D the
 // anisotropic Beckmann at the unit h (tangent frame); 0 below the horizon or for h facing away.
 float pdf_beckmann_ndf_aniso(float n_dot_l, vec3 h, float v_dot_h, vec2 a) {
-    if (n_dot_l <= 0.0 || v_dot_h <= 0.0) {
-        return 0.0;
-    }
-    return d_beckmann_aniso(h.x, h.y, h.z, a.x, a.y) * h.z / (4.0 * v_dot_h);
+    return pdf_reflected_ndf(n_dot_l, d_beckmann_aniso(h.x, h.y, h.z, a.x, a.y), h.z, v_dot_h);
 }
 
 // The unit direction at cosine c (sine sn) from the unit axis w, at azimuth φ about it, in the
@@ -343,18 +342,12 @@ vec3 sample_gtr_ndf(float alpha, float gamma, vec2 u) {
 
 // Density of l = reflect(v, h), h from sample_gtr_ndf: D_GTR cos θh / (4 v·h).
 float pdf_gtr_ndf(float n_dot_l, float n_dot_h, float n_cross_h2, float v_dot_h, float alpha, float gamma) {
-    if (n_dot_l <= 0.0 || v_dot_h <= 0.0) {
-        return 0.0;
-    }
-    return d_gtr(n_dot_h, n_cross_h2, alpha, gamma) * n_dot_h / (4.0 * v_dot_h);
+    return pdf_reflected_ndf(n_dot_l, d_gtr(n_dot_h, n_cross_h2, alpha, gamma), n_dot_h, v_dot_h);
 }
 
 // The same with Berry's D (γ = 1; sample_gtr_ndf at γ = 1).
 float pdf_berry_ndf(float n_dot_l, float n_dot_h, float n_cross_h2, float v_dot_h, float alpha) {
-    if (n_dot_l <= 0.0 || v_dot_h <= 0.0) {
-        return 0.0;
-    }
-    return d_berry(n_dot_h, n_cross_h2, alpha) * n_dot_h / (4.0 * v_dot_h);
+    return pdf_reflected_ndf(n_dot_l, d_berry(n_dot_h, n_cross_h2, alpha), n_dot_h, v_dot_h);
 }
 
 #endif

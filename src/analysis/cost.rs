@@ -603,41 +603,54 @@ fn sampling_rows(ev: &Evaluator, quick: bool) -> Result<Vec<CostRow>> {
                 }
                 let best = group.iter().min_by(|a, b| a.3.total_cmp(&b.3)).map(|g| g.0);
                 for (s, sigma, rate, per_second) in group {
-                    rows.push(CostRow {
-                        axis: format!("sampling ({lobe_name} alpha {alpha}, theta_o {theta})"),
-                        config: s.name().to_string(),
-                        max_rel_err: sigma,
-                        rms_rel_err: per_second,
-                        time_s: 1.0 / rate,
-                        per_s: rate,
-                        flops: None,
-                        special: None,
-                        note: format!(
+                    rows.push(sampled_row(
+                        format!("sampling ({lobe_name} alpha {alpha}, theta_o {theta})"),
+                        s,
+                        (sigma, per_second),
+                        rate,
+                        format!(
                             "max: furnace sigma/E per sample (f64 twins, {n} samples); rms: sigma/E after 1 s at this rate; time: one sample (chi2 kernel){}",
                             if Some(s) == best { "; best error per second" } else { "" }
                         ),
-                    });
+                    ));
                 }
             }
         }
     }
     for (s, alpha, theta, rejected, rate) in rejection {
-        rows.push(CostRow {
-            axis: format!("rejection (GGX alpha {alpha}, theta_o {theta})"),
-            config: s.name().to_string(),
-            max_rel_err: rejected,
-            rms_rel_err: rejected,
-            time_s: 1.0 / rate,
-            per_s: rate,
-            flops: None,
-            special: None,
-            note: format!(
+        rows.push(sampled_row(
+            format!("rejection (GGX alpha {alpha}, theta_o {theta})"),
+            s,
+            (rejected, rejected),
+            rate,
+            format!(
                 "max = rms: the fraction of {} device samples reflected below the horizon (drawn again by a renderer); Heitz 2018's VNDF is ggx-vndf",
                 o.samples
             ),
-        });
+        ));
     }
     Ok(rows)
+}
+
+/// A row of a sampler measured at `rate` samples/s: (max, rms) as the axis defines them.
+fn sampled_row(
+    axis: String,
+    s: crate::analysis::chi2::Sampler,
+    e: (f64, f64),
+    rate: f64,
+    note: String,
+) -> CostRow {
+    CostRow {
+        axis,
+        config: s.name().to_string(),
+        max_rel_err: e.0,
+        rms_rel_err: e.1,
+        time_s: 1.0 / rate,
+        per_s: rate,
+        flops: None,
+        special: None,
+        note,
+    }
 }
 
 /// What the DFG table's quadrature costs: panels per axis against the largest change to the rule

@@ -41,9 +41,7 @@ pub fn pdf_cosine<T: Real>(n_dot_l: T) -> T {
 /// The half vector of tan²θh = `t2` at azimuth 2π u.
 fn from_tan2<T: Real>(t2: T, u: T) -> [T; 3] {
     let c = T::one() / (T::one() + t2).sqrt();
-    let s = t2.sqrt() * c;
-    let phi = T::lit(2.0) * T::PI() * u;
-    [s * phi.cos(), s * phi.sin(), c]
+    at_azimuth(c, t2.sqrt() * c, u)
 }
 
 /// Twin of `sample_ggx_ndf` (Walter et al. 2007 eqs. 35-36).
@@ -56,20 +54,28 @@ pub fn sample_beckmann_ndf<T: Real>(alpha: T, u: [T; 2]) -> [T; 3] {
     from_tan2(-alpha * alpha * (T::one() - u[0]).ln(), u[1])
 }
 
-/// Twin of `pdf_ggx_ndf`: D cos θh / (4 v·h), 0 below the horizon or for h facing away.
-pub fn pdf_ggx_ndf<T: Real>(n_dot_l: T, n_dot_h: T, n_cross_h2: T, v_dot_h: T, alpha: T) -> T {
+/// Twin of `pdf_reflected_ndf`: D cos θh / (4 v·h) given D(h) = `d`, 0 below the horizon or for h
+/// facing away.
+pub fn pdf_reflected_ndf<T: Real>(n_dot_l: T, d: T, n_dot_h: T, v_dot_h: T) -> T {
     if n_dot_l <= T::zero() || v_dot_h <= T::zero() {
         return T::zero();
     }
-    d_ggx(n_dot_h, n_cross_h2, alpha) * n_dot_h / (T::lit(4.0) * v_dot_h)
+    d * n_dot_h / (T::lit(4.0) * v_dot_h)
+}
+
+/// Twin of `pdf_ggx_ndf`.
+pub fn pdf_ggx_ndf<T: Real>(n_dot_l: T, n_dot_h: T, n_cross_h2: T, v_dot_h: T, alpha: T) -> T {
+    pdf_reflected_ndf(n_dot_l, d_ggx(n_dot_h, n_cross_h2, alpha), n_dot_h, v_dot_h)
 }
 
 /// Twin of `pdf_beckmann_ndf`.
 pub fn pdf_beckmann_ndf<T: Real>(n_dot_l: T, n_dot_h: T, n_cross_h2: T, v_dot_h: T, alpha: T) -> T {
-    if n_dot_l <= T::zero() || v_dot_h <= T::zero() {
-        return T::zero();
-    }
-    d_beckmann(n_dot_h, n_cross_h2, alpha) * n_dot_h / (T::lit(4.0) * v_dot_h)
+    pdf_reflected_ndf(
+        n_dot_l,
+        d_beckmann(n_dot_h, n_cross_h2, alpha),
+        n_dot_h,
+        v_dot_h,
+    )
 }
 
 /// Twin of `sample_ggx_vndf` (Heitz 2018, listing 1).
@@ -288,10 +294,8 @@ pub fn sample_beckmann_ndf_aniso<T: Real>(a: [T; 2], u: [T; 2]) -> [T; 3] {
 
 /// Twin of `pdf_beckmann_ndf_aniso`: D(h) cos θh / (4 v·h), h in the tangent frame.
 pub fn pdf_beckmann_ndf_aniso<T: Real>(n_dot_l: T, h: [T; 3], v_dot_h: T, a: [T; 2]) -> T {
-    if n_dot_l <= T::zero() || v_dot_h <= T::zero() {
-        return T::zero();
-    }
-    d_beckmann_aniso(h[0], h[1], h[2], a[0], a[1]) * h[2] / (T::lit(4.0) * v_dot_h)
+    let d = d_beckmann_aniso(h[0], h[1], h[2], a[0], a[1]);
+    pdf_reflected_ndf(n_dot_l, d, h[2], v_dot_h)
 }
 
 /// Twin of `around`: the direction at cosine `c` (sine `sn`) from `w`, azimuth `phi` about it.
@@ -334,7 +338,12 @@ pub fn pdf_phong<T: Real>(n_dot_l: T, r_dot_l: T, one_minus_r_dot_l: T, n: T) ->
 /// Twin of `sample_blinn_phong`.
 pub fn sample_blinn_phong<T: Real>(n: T, u: [T; 2]) -> [T; 3] {
     let (c, sn) = power_cosine(u[0], n + T::lit(2.0));
-    let phi = T::lit(2.0) * T::PI() * u[1];
+    at_azimuth(c, sn, u[1])
+}
+
+/// The unit vector at cosine `c` (sine `sn`) from the normal, azimuth 2π `u`.
+fn at_azimuth<T: Real>(c: T, sn: T, u: T) -> [T; 3] {
+    let phi = T::lit(2.0) * T::PI() * u;
     [sn * phi.cos(), sn * phi.sin(), c]
 }
 
@@ -378,9 +387,7 @@ pub fn sample_gtr_ndf<T: Real>(alpha: T, gamma: T, u: [T; 2]) -> [T; 3] {
             -alpha * alpha * (ln_r * expm1_over_x(ln_r)) / em,
         )
     };
-    let (c, sn) = (c2.max(zero).sqrt(), s2.max(zero).sqrt());
-    let phi = T::lit(2.0) * T::PI() * u[1];
-    [sn * phi.cos(), sn * phi.sin(), c]
+    at_azimuth(c2.max(zero).sqrt(), s2.max(zero).sqrt(), u[1])
 }
 
 /// Twin of `pdf_gtr_ndf`: D_GTR cos θh / (4 v·h).
@@ -392,18 +399,18 @@ pub fn pdf_gtr_ndf<T: Real>(
     alpha: T,
     gamma: T,
 ) -> T {
-    if n_dot_l <= T::zero() || v_dot_h <= T::zero() {
-        return T::zero();
-    }
-    d_gtr(n_dot_h, n_cross_h2, alpha, gamma) * n_dot_h / (T::lit(4.0) * v_dot_h)
+    let d = d_gtr(n_dot_h, n_cross_h2, alpha, gamma);
+    pdf_reflected_ndf(n_dot_l, d, n_dot_h, v_dot_h)
 }
 
 /// Twin of `pdf_berry_ndf`.
 pub fn pdf_berry_ndf<T: Real>(n_dot_l: T, n_dot_h: T, n_cross_h2: T, v_dot_h: T, alpha: T) -> T {
-    if n_dot_l <= T::zero() || v_dot_h <= T::zero() {
-        return T::zero();
-    }
-    d_berry(n_dot_h, n_cross_h2, alpha) * n_dot_h / (T::lit(4.0) * v_dot_h)
+    pdf_reflected_ndf(
+        n_dot_l,
+        d_berry(n_dot_h, n_cross_h2, alpha),
+        n_dot_h,
+        v_dot_h,
+    )
 }
 
 #[cfg(test)]

@@ -128,11 +128,13 @@ pub fn albedo_gpu(
     // `step_by` needs a non-zero step.
     let per_dispatch = n.min(max_tasks).max(1);
     let obuf = g.buffer((per_dispatch * 16) as u64, BufferUse::Readback, "albedo")?;
-    let mut raw: Vec<[f32; 4]> = Vec::with_capacity(n);
-    for first in (0..n).step_by(per_dispatch) {
-        let count = per_dispatch.min(n - first);
-        let (groups, row) = groups_for(count, g.info().max_workgroup_count_x);
-        let push = AlbedoPush {
+    let raw: Vec<[f32; 4]> = chunked(
+        g,
+        &pipe,
+        &[&pbuf, &mbuf, &rbuf, &obuf, &lbuf],
+        &obuf,
+        (n, per_dispatch),
+        |first, count, row| AlbedoPush {
             n_mu: mus.len() as u32,
             n_rough: rt.len() as u32,
             replicas: s.replicas,
@@ -140,17 +142,10 @@ pub fn albedo_gpu(
             row_invocations: row,
             seed: s.seed,
             parts,
-            id_offset: first as u32,
-            count: count as u32,
-        };
-        g.dispatch(
-            &pipe,
-            &[&pbuf, &mbuf, &rbuf, &obuf, &lbuf],
-            bytemuck::bytes_of(&push),
-            groups,
-        )?;
-        raw.extend_from_slice(bytemuck::cast_slice(&obuf.read()?[..count * 16]));
-    }
+            id_offset: first,
+            count,
+        },
+    )?;
     let replicas = replica_means(&raw, parts, f64::from(per * parts));
     Ok(rows(
         &replicas,
@@ -254,28 +249,45 @@ pub fn albedo_quad_gpu(
         BufferUse::Readback,
         "albedo nodes",
     )?;
-    let mut out = Vec::with_capacity(n);
-    for first in (0..n).step_by(per_dispatch) {
-        let count = per_dispatch.min(n - first);
-        let (groups, row) = groups_for(count, g.info().max_workgroup_count_x);
-        let push = AlbedoQuadPush {
+    let out: Vec<f32> = chunked(
+        g,
+        &pipe,
+        &[&pbuf, &mbuf, &rbuf, &obuf],
+        &obuf,
+        (n, per_dispatch),
+        |first, count, row| AlbedoQuadPush {
             n_mu: m32.len() as u32,
             n_rough: rt.len() as u32,
             panels: panels as u32,
-            count: count as u32,
+            count,
             row_invocations: row,
-            first: first as u32,
-        };
-        g.dispatch(
-            &pipe,
-            &[&pbuf, &mbuf, &rbuf, &obuf],
-            bytemuck::bytes_of(&push),
-            groups,
-        )?;
-        let v: &[f32] = bytemuck::cast_slice(&obuf.read()?[..count * 4]);
-        out.extend(v.iter().map(|&x| f64::from(x)));
+            first,
+        },
+    )?;
+    Ok(out.into_iter().map(f64::from).collect())
+}
+
+/// `n` tasks in dispatches of at most `per` (`sizes`), the push block of each from (first task,
+/// its count, invocations per row), each dispatch's `count` results of T read back from `out`.
+fn chunked<T: bytemuck::Pod, P: bytemuck::Pod>(
+    g: &crate::vk::Gpu,
+    pipe: &crate::vk::Pipeline,
+    buffers: &[&crate::vk::Buffer],
+    out: &crate::vk::Buffer,
+    sizes: (usize, usize),
+    push: impl Fn(u32, u32, u32) -> P,
+) -> Result<Vec<T>> {
+    let (n, per) = sizes;
+    let bytes = std::mem::size_of::<T>();
+    let mut v = Vec::with_capacity(n);
+    for first in (0..n).step_by(per.max(1)) {
+        let count = per.min(n - first);
+        let (groups, row) = groups_for(count, g.info().max_workgroup_count_x);
+        let p = push(first as u32, count as u32, row);
+        g.dispatch(pipe, buffers, bytemuck::bytes_of(&p), groups)?;
+        v.extend_from_slice(bytemuck::cast_slice(&out.read()?[..count * bytes]));
     }
-    Ok(out)
+    Ok(v)
 }
 
 /// Roughness values with α at least [`ALBEDO_ALPHA_MIN`].
