@@ -20,7 +20,7 @@ layout(push_constant) uniform Push {
     uint which;       // the sampler (analysis::chi2::Sampler ids)
     uint res_cos;     // cells in cos θ over [-1, 1]
     uint res_phi;     // cells in φ over [0, 2π)
-    float second;     // α_y of the anisotropic samplers (7, 8; α_x is v_alpha.w), γ of GTR (12)
+    float second;     // α_y of the anisotropic samplers (7, 8; α_x is v_alpha.w), γ of GTR (12), the mixture's weight (13)
 } pc;
 
 // Jarzynski & Olano 2020, "Hash Functions for GPU Rendering", JCGT 9(3): PCG hash.
@@ -77,6 +77,15 @@ void main() {
             l = reflect_about(v, sample_gtr_ndf(alpha, 1.0, u));
         } else if (WHICH == 12u) {
             l = reflect_about(v, sample_gtr_ndf(alpha, pc.second, u));
+        } else if (WHICH == 13u) {
+            // One-sample mixture: u.x picks the strategy and is remapped to [0, 1) within it.
+            float w = pc.second;
+            if (u.x < w) {
+                float k = bounded_vndf_k(v.z, length(v.xy), alpha);
+                l = reflect_about(v, sample_ggx_bounded(v, alpha, k, vec2(min(u.x / w, 0.99999994), u.y)));
+            } else {
+                l = sample_cosine(vec2(min((u.x - w) / (1.0 - w), 0.99999994), u.y));
+            }
         } else {
             float k = bounded_vndf_k(v.z, length(v.xy), alpha);
             l = reflect_about(v, sample_ggx_bounded(v, alpha, k, u));

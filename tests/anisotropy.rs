@@ -491,3 +491,63 @@ fn ashikhmin_shirley_checks_its_inputs() {
     m.set("anisotropy", &[0.5]).unwrap();
     assert!(vkbrdf::Material::new(&m).is_err());
 }
+
+#[test]
+fn direction_pairs_of_an_anisotropic_model_keep_their_azimuth() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    // The same pairs as a grid with φ_i and as vectors: a catalogue kernel reads records (ω_i at
+    // azimuth 0), so the vectors are evaluated one ω_i azimuth at a time with the tangent turned.
+    let grid = phi_i_grid("0:300:6", &[0.2, 0.6]);
+    let (ti, to, ph, pi) = (
+        grid.theta_i.values(),
+        grid.theta_o.values(),
+        grid.phi.values(),
+        grid.phi_i_values(),
+    );
+    let mut v = Vec::new();
+    for &fi in &pi {
+        for &a in &ti {
+            for &b in &to {
+                for &p in &ph {
+                    // Exact at 0° and 90° (cos 90° = 0: on the horizon, as the grid's tables).
+                    let cs = vkbrdf::grid::cos_sin_deg;
+                    let ((ca, sa), (cb, sb)) = (cs(a), cs(b));
+                    let ((cfi, sfi), (cfo, sfo)) = (cs(fi), cs(fi + p));
+                    v.extend([sa * cfi, sa * sfi, ca, sb * cfo, sb * sfo, cb]);
+                }
+            }
+        }
+    }
+    let v: Vec<f32> = v.iter().map(|&x| x as f32).collect();
+    let rt = vkbrdf::grid::rough_table(&grid.roughness);
+    for spec in [
+        "d=ggx,g=smith-correlated,f=schlick",
+        "specular=ward-bounded",
+    ] {
+        let mut m = Model::parse(spec).unwrap();
+        m.set("anisotropy", &[0.6]).unwrap();
+        m.set("tangent_rotation", &[20.0]).unwrap();
+        let mat = ev.prepare(&m).unwrap();
+        let g = ev.eval(&mat, &grid).unwrap().values;
+        let p = ev.eval_vectors(&mat, &v, &rt).unwrap().values;
+        let c: Vec<f64> = vkbrdf::engine::try_eval_cpu_vectors(&mat, &v, &rt).unwrap();
+        // Grid values are [roughness][φ_i][θi][θo][φ][3], the pairs' [roughness][pair][3] in the
+        // same order.
+        assert_eq!(g.len(), p.len());
+        let peak = g.iter().fold(0f32, |a, &b| a.max(b));
+        for k in 0..g.len() {
+            let den = f64::from(g[k]).max(1e-6 * f64::from(peak));
+            let e = (f64::from(p[k]) - f64::from(g[k])).abs() / den;
+            assert!(e < 1e-4, "{spec} at {k}: pairs {} vs grid {}", p[k], g[k]);
+            let ec = (c[k] - f64::from(g[k])).abs() / den;
+            assert!(
+                ec < 1e-4,
+                "{spec} at {k}: cpu pairs {} vs grid {}",
+                c[k],
+                g[k]
+            );
+        }
+    }
+}

@@ -415,3 +415,43 @@ fn the_phong_blinn_phong_gtr_and_anisotropic_beckmann_samplers_pass_and_their_bu
         assert!((p1 - p2).abs() <= 1e-9 * p2, "gamma {g}: {p1} vs {p2}");
     }
 }
+
+#[test]
+fn the_one_sample_mixture_passes_and_a_wrong_weight_is_rejected() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    use vkbrdf::analysis::chi2::run_at;
+    let s = Sampler::Mix;
+    let mut cases = Vec::new();
+    for t in [30.0, 80.0] {
+        for a in [0.1, 0.5] {
+            for w in [0.15, 0.6, 1.0] {
+                cases.push((vkbrdf::analysis::chi2::incident(t).unwrap(), [a, w]));
+            }
+        }
+    }
+    let n = cases.len() + 2;
+    for &(v, a) in &cases {
+        let r = run_at(ev, s, v, a, &opts(1_000_000, n), None).unwrap();
+        assert!(r.pass, "{v:?} {a:?}: {:?}", r.failure);
+        assert_eq!(r.weight, Some(a[1]));
+        assert_integral_is_acceptance(&r);
+    }
+    // The samples judged by the density of another weight: rejected.
+    let v = vkbrdf::analysis::chi2::incident(30.0).unwrap();
+    let wrong = |v: [f64; 3], l: [f64; 3], a: [f64; 2]| s.pdf_aniso(v, l, [a[0], 0.7]);
+    let r = run_at(ev, s, v, [0.1, 0.6], &opts(1_000_000, n), Some(&wrong)).unwrap();
+    assert!(!r.pass, "a wrong weight passed: {r:?}");
+    // w = 1 is the bounded VNDF's density, w = 0 the cosine's.
+    let l = [0.3, -0.2, (1.0f64 - 0.13).sqrt()];
+    assert_eq!(
+        s.pdf_aniso(v, l, [0.3, 1.0]),
+        Sampler::GgxBounded.pdf(v, l, 0.3)
+    );
+    assert_eq!(
+        s.pdf_aniso(v, l, [0.3, 0.0]),
+        Sampler::Cosine.pdf(v, l, 0.3)
+    );
+    assert!(run_at(ev, s, v, [0.3, 1.5], &opts(1000, 1), None).is_err());
+}

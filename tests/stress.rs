@@ -93,7 +93,7 @@ proptest! {
         let r64: Vec<f64> = recs.iter().map(|&x| f64::from(x)).collect();
         let cpu: Vec<f64> = eval_cpu_at(&mat, &r64, Layout::Points(pts.len()), &rt);
         let peak = cpu.iter().fold(0.0f64, |a, &b| a.max(b));
-        let floor = (1e-6 * peak).max(f64::MIN_POSITIVE);
+        let floor = (1e-6 * peak).max(vkbrdf::analysis::stress::F32_FLOOR);
         for (g, c) in gpu.iter().zip(&cpu) {
             prop_assert!(g.is_finite() && *g >= 0.0, "gpu value {g}");
             prop_assert!(c.is_finite() && *c >= 0.0, "cpu value {c}");

@@ -1035,9 +1035,9 @@ impl PyEvaluator {
     /// Pearson's χ² of a sampler's GPU samples against its density, for every ω_i × α, Šidák-
     /// corrected over the run at `significance`. ω_i is each `theta_i` in the x-z plane, or `wi`
     /// (x, y, z in the tangent frame); `alpha_y` pairs with `alpha` for "ggx-vndf-aniso" and
-    /// "beckmann-ndf-aniso", `gamma` is "gtr"'s γ (default 2).
+    /// "beckmann-ndf-aniso", `gamma` is "gtr"'s γ (default 2), `weight` "mix"'s (default 0.5).
     /// Returns `{"device", "seconds", "pass", "rows"}`.
-    #[pyo3(signature = (sampler, theta_i=vec![15.0, 30.0, 80.0], alpha=vec![0.125, 0.5], *, alpha_y=None, gamma=None, wi=None, samples=1_000_000, res=101, seed=7, significance=0.01))]
+    #[pyo3(signature = (sampler, theta_i=vec![15.0, 30.0, 80.0], alpha=vec![0.125, 0.5], *, alpha_y=None, gamma=None, weight=None, wi=None, samples=1_000_000, res=101, seed=7, significance=0.01))]
     #[allow(clippy::too_many_arguments)]
     fn chi2<'py>(
         &self,
@@ -1047,6 +1047,7 @@ impl PyEvaluator {
         alpha: Vec<f64>,
         alpha_y: Option<Vec<f64>>,
         gamma: Option<f64>,
+        weight: Option<f64>,
         wi: Option<[f64; 3]>,
         samples: u64,
         res: usize,
@@ -1070,7 +1071,12 @@ impl PyEvaluator {
         }
         let pairs: Vec<(Sampler, Vec<[f64; 2]>)> = samplers
             .iter()
-            .map(|&s| Ok((s, test_params(s, &alpha, alpha_y.as_deref(), gamma)?)))
+            .map(|&s| {
+                Ok((
+                    s,
+                    test_params(s, &alpha, alpha_y.as_deref(), gamma, weight)?,
+                ))
+            })
             .collect::<vkbrdf::Result<_>>()
             .map_err(py_err)?;
         let dirs: Vec<[f64; 3]> = match wi {

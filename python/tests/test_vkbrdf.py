@@ -293,8 +293,9 @@ def test_parity_check_stress_cost_bench_chi2(ev):
     assert x["pass"] and x["rows"][0]["dof"] > 100
     y = ev.chi2("ggx-vndf-aniso", alpha=[0.2], alpha_y=[0.05], wi=(1.0, 1.0, 1.0), samples=200_000)
     assert y["pass"] and y["rows"][0]["alpha_y"] == 0.05
-    g = ev.chi2(["gtr", "phong"], theta_i=[30.0], alpha=[0.3], gamma=1.5, samples=200_000)
+    g = ev.chi2(["gtr", "phong", "mix"], theta_i=[30.0], alpha=[0.3], gamma=1.5, weight=0.3, samples=200_000)
     assert g["pass"] and g["rows"][0]["gamma"] == 1.5 and g["rows"][1]["gamma"] is None
+    assert g["rows"][2]["weight"] == 0.3
     bad = ev.parity("ue4", roughness=0.5, tolerance=1e-12, **SMALL)
     assert not bad["pass"]
 

@@ -183,6 +183,7 @@ class Evaluator:
         *,
         alpha_y: Optional[Sequence[float]] = None,
         gamma: Optional[float] = None,
+        weight: Optional[float] = None,
         wi: Optional[Tuple[float, float, float]] = None,
         samples: int = 1_000_000,
         res: int = 101,
@@ -192,7 +193,7 @@ class Evaluator:
         """Pearson's chi-square of a sampler's GPU samples against its density for every
         omega_i x alpha, Sidak-corrected: `{"device", "seconds", "pass", "rows"}`. omega_i is each
         theta_i in the x-z plane, or `wi`; `alpha_y` pairs with `alpha` for "ggx-vndf-aniso" and
-        "beckmann-ndf-aniso"; `gamma` is "gtr"'s (default 2)."""
+        "beckmann-ndf-aniso"; `gamma` is "gtr"'s (default 2), `weight` "mix"'s (default 0.5)."""
 
 def devices() -> list[dict[str, Any]]:
     """Every Vulkan 1.2 device of this machine: index, name, kind, driver, limits."""

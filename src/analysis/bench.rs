@@ -496,10 +496,10 @@ pub fn sampler_bench(
     };
     let mut out = Vec::new();
     for (s, name, _) in SAMPLERS {
-        let _ = histogram(ev, s, v, [0.3, 0.3], &o)?;
+        let _ = histogram(ev, s, v, s.params(0.3), &o)?;
         let mut t = Vec::with_capacity(runs);
         for _ in 0..runs.max(1) {
-            t.push(histogram(ev, s, v, [0.3, 0.3], &o)?.3);
+            t.push(histogram(ev, s, v, s.params(0.3), &o)?.3);
         }
         let kt = median(&t);
         let spirv = ev.compile(crate::kernels::CHI2.entry, &sampler_preamble(s), name)?;

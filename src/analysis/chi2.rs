@@ -48,10 +48,13 @@ pub enum Sampler {
     Berry = 11,
     /// GTR-γ normals by inversion, reflected (Burley 2012 appendix B); γ is the second parameter.
     Gtr = 12,
+    /// A one-sample mixture: the bounded GGX VNDF with probability w (the second parameter), the
+    /// cosine otherwise; density w p_bounded + (1 − w) p_cosine (the white furnace's form).
+    Mix = 13,
 }
 
 /// Every sampler, with its name and citation.
-pub const SAMPLERS: [(Sampler, &str, &str); 13] = [
+pub const SAMPLERS: [(Sampler, &str, &str); 14] = [
     (
         Sampler::Cosine,
         "cosine",
@@ -116,6 +119,11 @@ pub const SAMPLERS: [(Sampler, &str, &str); 13] = [
         Sampler::Gtr,
         "gtr",
         "GTR-gamma normals by inversion (--gamma), Burley 2012 appendix B.2",
+    ),
+    (
+        Sampler::Mix,
+        "mix",
+        "one-sample mixture of a diffuse and a specular lobe's samplers: ggx-bounded with probability --weight, cosine otherwise (Veach 1997 9.2.4; the furnace's MIS)",
     ),
 ];
 
@@ -185,13 +193,19 @@ impl Sampler {
         match self {
             Sampler::GgxVndfAniso | Sampler::BeckmannNdfAniso => Some("alpha_y"),
             Sampler::Gtr => Some("gamma"),
+            Sampler::Mix => Some("weight"),
             _ => None,
         }
     }
 
-    /// The parameter pair of an isotropic test at α: (α, α), or (α, γ = 2) for GTR.
+    /// The parameter pair of an isotropic test at α: (α, α), (α, γ = 2) for GTR, (α, w = 0.5) for
+    /// the mixture.
     pub fn params(self, alpha: f64) -> [f64; 2] {
-        [alpha, if self == Sampler::Gtr { 2.0 } else { alpha }]
+        match self {
+            Sampler::Gtr => [alpha, 2.0],
+            Sampler::Mix => [alpha, 0.5],
+            _ => [alpha, alpha],
+        }
     }
 
     /// The Phong-family exponent n of a test at α (the catalogue's maps from α).
@@ -214,6 +228,10 @@ impl Sampler {
         let alpha = a[0];
         if l[2] <= 0.0 {
             return 0.0;
+        }
+        if self == Sampler::Mix {
+            let w = a[1];
+            return w * Sampler::GgxBounded.pdf(v, l, alpha) + (1.0 - w) * twin::pdf_cosine(l[2]);
         }
         if self == Sampler::Phong {
             let r = [-v[0], -v[1], v[2]];
@@ -255,7 +273,7 @@ impl Sampler {
             }
             Sampler::Berry => twin::pdf_berry_ndf(l[2], n_dot_h, n_cross_h2, v_dot_h, alpha),
             Sampler::Gtr => twin::pdf_gtr_ndf(l[2], n_dot_h, n_cross_h2, v_dot_h, alpha, a[1]),
-            Sampler::Phong => 0.0,
+            Sampler::Phong | Sampler::Mix => 0.0,
             Sampler::GgxVndf
             | Sampler::GgxCaps
             | Sampler::GgxBounded
@@ -305,6 +323,8 @@ pub struct Chi2Row {
     pub alpha_y: f64,
     /// GTR's γ (`gtr` only).
     pub gamma: Option<f64>,
+    /// The mixture's weight of its specular sampler (`mix` only).
+    pub weight: Option<f64>,
     /// ω_i (unit, tangent frame) as the device sees it.
     pub wi: [f64; 3],
     /// Samples drawn.
@@ -565,19 +585,22 @@ pub fn incident(theta_i_deg: f64) -> Result<[f64; 3]> {
 }
 
 /// The parameter pairs of a sampler's tests: (α, α_y) for each α (α_y = α unless `alpha_y` gives
-/// one per α, paired in order), or (α, γ) for GTR (γ = 2 unless given).
+/// one per α, paired in order), (α, γ) for GTR (γ = 2 unless given), (α, w) for the mixture
+/// (w = 0.5 unless given).
 ///
 /// ```
 /// use vkbrdf::analysis::chi2::{Sampler, test_params};
-/// assert_eq!(test_params(Sampler::Gtr, &[0.5], None, Some(1.5)).unwrap(), vec![[0.5, 1.5]]);
-/// assert_eq!(test_params(Sampler::GgxVndf, &[0.5], None, None).unwrap(), vec![[0.5, 0.5]]);
-/// assert!(test_params(Sampler::GgxVndfAniso, &[0.5], Some(&[0.1, 0.2]), None).is_err());
+/// assert_eq!(test_params(Sampler::Gtr, &[0.5], None, Some(1.5), None).unwrap(), vec![[0.5, 1.5]]);
+/// assert_eq!(test_params(Sampler::GgxVndf, &[0.5], None, None, None).unwrap(), vec![[0.5, 0.5]]);
+/// assert_eq!(test_params(Sampler::Mix, &[0.5], None, None, Some(0.2)).unwrap(), vec![[0.5, 0.2]]);
+/// assert!(test_params(Sampler::GgxVndfAniso, &[0.5], Some(&[0.1, 0.2]), None, None).is_err());
 /// ```
 pub fn test_params(
     sampler: Sampler,
     alphas: &[f64],
     alpha_y: Option<&[f64]>,
     gamma: Option<f64>,
+    weight: Option<f64>,
 ) -> Result<Vec<[f64; 2]>> {
     if let Some(ys) = alpha_y
         && ys.len() != alphas.len()
@@ -593,6 +616,7 @@ pub fn test_params(
         .enumerate()
         .map(|(i, &x)| match (sampler, alpha_y) {
             (Sampler::Gtr, _) => [x, gamma.unwrap_or(2.0)],
+            (Sampler::Mix, _) => [x, weight.unwrap_or(0.5)],
             (_, Some(ys)) => [x, ys[i]],
             (_, None) => [x, x],
         })
@@ -623,6 +647,13 @@ pub fn run_at(
             if !(a[0] > 0.0 && a[0] <= 1.0 && a[1] > 0.0 && a[1] <= 50.0) {
                 return Err(Error::invalid(
                     "chi2 gtr needs alpha in (0, 1] and gamma in (0, 50]",
+                ));
+            }
+        }
+        Some("weight") => {
+            if !(a[0] > 0.0 && a[0] <= 1.0 && (0.0..=1.0).contains(&a[1])) {
+                return Err(Error::invalid(
+                    "chi2 mix needs alpha in (0, 1] and its weight in [0, 1]",
                 ));
             }
         }
@@ -696,8 +727,13 @@ pub fn run_at(
         sampler,
         theta_i: v[2].clamp(-1.0, 1.0).acos().to_degrees(),
         alpha,
-        alpha_y: if sampler == Sampler::Gtr { alpha } else { a[1] },
+        alpha_y: if sampler.second() == Some("alpha_y") {
+            a[1]
+        } else {
+            alpha
+        },
         gamma: (sampler == Sampler::Gtr).then_some(a[1]),
+        weight: (sampler == Sampler::Mix).then_some(a[1]),
         wi: v,
         samples: o.samples,
         res: o.res,

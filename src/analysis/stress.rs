@@ -506,7 +506,7 @@ fn row(ev: &Evaluator, m: &Model, case: &Case) -> Result<Row> {
         .iter()
         .filter(|x| x.is_finite())
         .fold(0.0f64, |a, &b| a.max(b.abs()));
-    let floor = (1e-6 * peak).max(f64::MIN_POSITIVE);
+    let floor = (1e-6 * peak).max(F32_FLOOR);
     let n = case.points.len();
     let mut max_rel: f64 = 0.0;
     let mut worst = None;
@@ -552,7 +552,7 @@ fn row(ev: &Evaluator, m: &Model, case: &Case) -> Result<Row> {
             eval_both(ev, &mm, Output::Brdf, &swapped(&case.points), &case.alphas)?
         };
         let gp = e.gpu.iter().fold(0.0f32, |a, &b| a.max(b.abs())) as f64;
-        let fl = (1e-6 * gp).max(f64::MIN_POSITIVE);
+        let fl = (1e-6 * gp).max(F32_FLOOR);
         Some(
             e.gpu
                 .iter()
@@ -620,6 +620,11 @@ fn row(ev: &Evaluator, m: &Model, case: &Case) -> Result<Row> {
     })
 }
 
+/// The floor of the relative error of f32 values: f32's smallest normal number. Below it the device
+/// flushes to 0 (a Gaussian D deep in its tail at 1.8e-98 reads 0), where a relative error says
+/// nothing.
+pub const F32_FLOOR: f64 = f32::MIN_POSITIVE as f64;
+
 /// Why a model's f_r cos θ is not bounded at grazing by design, if it is not; reported, not
 /// failed. At the grazing mirror (h = n, l·h = cos θ) the V-cavity G gives G/(4 n·l n·v) =
 /// 1/(4 cos²θ), the bounded Ward 1/(4π α_x α_y (l·h)²) and Ashikhmin-Shirley 1/((l·h) max(n·l,
@@ -685,13 +690,7 @@ fn limits(ev: &Evaluator) -> Result<Vec<(String, bool, String)>> {
         a.gpu
             .iter()
             .zip(&b.gpu)
-            .map(|(&x, &y)| {
-                floored_rel(
-                    f64::from(x),
-                    f64::from(y),
-                    (1e-6 * peak).max(f64::MIN_POSITIVE),
-                )
-            })
+            .map(|(&x, &y)| floored_rel(f64::from(x), f64::from(y), (1e-6 * peak).max(F32_FLOOR)))
             .fold(0.0, f64::max)
     };
     let lam = eval_both(

@@ -18,7 +18,7 @@ use super::{DeviceArgs, check_outputs, verdict};
 #[derive(Args, Debug)]
 pub struct Chi2Args {
     /// Sampler(s): cosine, ggx-ndf, ggx-vndf, ggx-caps, ggx-bounded, beckmann-ndf, beckmann-vndf,
-    /// ggx-vndf-aniso, beckmann-ndf-aniso, phong, blinn-phong, berry, gtr (repeatable).
+    /// ggx-vndf-aniso, beckmann-ndf-aniso, phong, blinn-phong, berry, gtr, mix (repeatable).
     #[arg(long = "sampler", required = true)]
     samplers: Vec<String>,
     /// θi values in degrees, a list (0 <= θi < 90).
@@ -34,6 +34,9 @@ pub struct Chi2Args {
     /// γ of the gtr sampler (default 2).
     #[arg(long, allow_hyphen_values = true)]
     gamma: Option<f64>,
+    /// The mix sampler's probability of its specular strategy (default 0.5).
+    #[arg(long, allow_hyphen_values = true)]
+    weight: Option<f64>,
     /// ω_i as X,Y,Z in the tangent frame (normalised; z the normal) instead of --theta-i.
     #[arg(long, allow_hyphen_values = true, conflicts_with = "theta_i")]
     wi: Option<String>,
@@ -81,7 +84,12 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
         .transpose()?;
     let pairs: Vec<(Sampler, Vec<[f64; 2]>)> = samplers
         .iter()
-        .map(|&s| Ok((s, test_params(s, &alphas, ys.as_deref(), a.gamma)?)))
+        .map(|&s| {
+            Ok((
+                s,
+                test_params(s, &alphas, ys.as_deref(), a.gamma, a.weight)?,
+            ))
+        })
         .collect::<vkbrdf::Result<_>>()?;
     // ω_i: each θi in the x-z plane, or the one vector --wi gives.
     let dirs: Vec<[f64; 3]> = match &a.wi {

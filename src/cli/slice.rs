@@ -81,8 +81,8 @@ pub fn run(a: &SliceArgs) -> Result<ExitCode> {
                     format!("--phi-i of a slice is one angle in degrees, not `{s}`")
                 })?;
             anyhow::ensure!(
-                model.is_user(),
-                "--phi-i turns a user file's frame; catalogue models are isotropic"
+                model.is_user() || model.variant_key().aniso,
+                "--phi-i turns the frame of an anisotropic model (a user file, or anisotropy/alpha_x set); this model is isotropic"
             );
             v
         }
@@ -147,16 +147,18 @@ pub fn write_slice(
 ) -> Result<()> {
     let m = m.with_output(output)?;
     let rt = rough_table(&plan.rough);
-    let vectors = m
-        .is_user()
+    // A user file and an anisotropic lobe see ω_i's azimuth: their pairs go as vectors, turned.
+    let vectors = (m.is_user() || m.key().aniso)
         .then(|| turned(&vkbrdf::engine::records_to_vectors(&plan.points), phi_i_deg));
     let run = match &vectors {
         Some(v) => ev.eval_vectors(&m, v, &rt)?,
         None => ev.eval_points(&m, &plan.points, &rt)?,
     };
-    let reference: Vec<f64> = if let Some(v) = &vectors {
+    let reference: Vec<f64> = if let (Some(v), true) = (&vectors, m.is_user()) {
         // No twin: the file's own f64 build at the same pairs.
         ev.eval_f64_vectors(&m, v, &rt)?.values
+    } else if let Some(v) = &vectors {
+        vkbrdf::engine::try_eval_cpu_vectors(&m, v, &rt)?
     } else {
         let p64: Vec<f64> = plan.points.iter().map(|&x| f64::from(x)).collect();
         try_eval_cpu_at(&m, &p64, Layout::Points(plan.pairs()), &rt)?

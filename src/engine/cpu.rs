@@ -53,6 +53,17 @@ pub fn try_eval_cpu_vectors<T: Real>(
     vectors: &[f32],
     rough_table: &[[f32; 4]],
 ) -> Result<Vec<T>> {
+    let grouped =
+        super::double::by_azimuth(m, vectors, rough_table.len(), T::zero(), |mm, sub| {
+            let recs: Vec<f64> = super::vectors_to_records(sub)
+                .into_iter()
+                .map(f64::from)
+                .collect();
+            try_eval_cpu_at(mm, &recs, Layout::Points(sub.len() / 6), rough_table)
+        })?;
+    if let Some(v) = grouped {
+        return Ok(v);
+    }
     let recs: Vec<f64> = super::vectors_to_records(vectors)
         .into_iter()
         .map(f64::from)

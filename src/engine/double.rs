@@ -55,6 +55,20 @@ impl Evaluator {
         vectors: &[f32],
         rough: &[[f32; 4]],
     ) -> Result<F64Run> {
+        let (mut kernel_s, mut chunks) = (0.0, 0);
+        let grouped = by_azimuth(m, vectors, rough.len(), 0.0f64, |mm, sub| {
+            let r = self.run_f64(mm, Table::F32(sub), Layout::Points(sub.len() / 6), rough)?;
+            kernel_s += r.kernel_s;
+            chunks += r.chunks;
+            Ok(r.values)
+        })?;
+        if let Some(values) = grouped {
+            return Ok(F64Run {
+                values,
+                kernel_s,
+                chunks,
+            });
+        }
         self.run_f64(
             m,
             Table::F32(vectors),
@@ -215,6 +229,26 @@ impl Evaluator {
         vectors: &[f32],
         rough: &[[f32; 4]],
     ) -> Result<super::GpuRun> {
+        let mut timing = (0.0, 0.0, 0, 0);
+        let grouped = by_azimuth(m, vectors, rough.len(), 0.0f32, |mm, sub| {
+            let r = self.eval_points(mm, &vectors_to_records(sub), rough)?;
+            timing = (
+                timing.0 + r.kernel_s,
+                timing.1 + r.wall_s,
+                timing.2 + r.chunks,
+                timing.3 + r.alloc_retries,
+            );
+            Ok(r.values)
+        })?;
+        if let Some(values) = grouped {
+            return Ok(super::GpuRun {
+                values,
+                kernel_s: timing.0,
+                wall_s: timing.1,
+                chunks: timing.2,
+                alloc_retries: timing.3,
+            });
+        }
         if m.is_user() {
             self.run(
                 &super::Kernel::default(),
@@ -252,6 +286,75 @@ impl Table<'_> {
             Table::F64(t) => bytemuck::cast_slice(&t[a..b]),
         }
     }
+}
+
+/// Most distinct ω_i azimuths [`by_azimuth`] evaluates (one dispatch each).
+pub const MAX_AZIMUTHS: usize = 4096;
+
+/// An anisotropic catalogue material at vector pairs: its kernels read records (ω_i at azimuth 0
+/// from the tangent, ω_o relative to it), so the pairs are evaluated in groups of one ω_i azimuth
+/// φ_i, each with the tangent turned by −φ_i (f(ω_i at φ_i, ω_o at φ_i + φ; ρ) = f(ω_i at 0, ω_o
+/// at φ; ρ − φ_i)). `eval` takes a group's material and vectors and returns `[rows][group][3]`;
+/// the result is `[rows][pairs][3]`. None for other materials (their records lose nothing).
+pub(crate) fn by_azimuth<T: Copy>(
+    m: &Material,
+    vectors: &[f32],
+    rows: usize,
+    zero: T,
+    mut eval: impl FnMut(&Material, &[f32]) -> Result<Vec<T>>,
+) -> Result<Option<Vec<T>>> {
+    if m.is_user() || !m.key().aniso {
+        return Ok(None);
+    }
+    // ω_i's azimuth, to f32 (pairs on the normal: 0, as the records take it).
+    let mut groups: std::collections::BTreeMap<u32, Vec<usize>> = Default::default();
+    for (k, p) in vectors.chunks_exact(6).enumerate() {
+        let (x, y) = (f64::from(p[0]), f64::from(p[1]));
+        let az = if x.hypot(y) > 0.0 {
+            y.atan2(x) as f32
+        } else {
+            0.0
+        };
+        groups.entry(az.to_bits()).or_default().push(k);
+    }
+    if groups.len() > MAX_AZIMUTHS {
+        return Err(Error::invalid(format!(
+            "an anisotropic catalogue model evaluates direction pairs one azimuth of ω_i at a time: {} distinct azimuths exceed {MAX_AZIMUTHS} (a grid with --phi-i evaluates any number)",
+            groups.len()
+        )));
+    }
+    let n = vectors.len() / 6;
+    let mut out = vec![zero; rows * n * 3];
+    for (bits, idx) in groups {
+        let az = f64::from(f32::from_bits(bits));
+        let mut model = m.model().clone();
+        model.params.tangent_rotation -= az.to_degrees();
+        let mm = Material::new(&model)?;
+        let (s, c) = az.sin_cos();
+        // Each pair turned by −φ_i about the normal: ω_i then at azimuth 0.
+        let sub: Vec<f32> = idx
+            .iter()
+            .flat_map(|&k| {
+                let p = &vectors[6 * k..6 * k + 6];
+                let turn = |x: f32, y: f32| {
+                    let (x, y) = (f64::from(x), f64::from(y));
+                    [(c * x + s * y) as f32, (c * y - s * x) as f32]
+                };
+                let [ix, iy] = turn(p[0], p[1]);
+                let [ox, oy] = turn(p[3], p[4]);
+                [ix, iy, p[2], ox, oy, p[5]]
+            })
+            .collect();
+        let v = eval(&mm, &sub)?;
+        let g = idx.len();
+        for r in 0..rows {
+            for (j, &k) in idx.iter().enumerate() {
+                out[(r * n + k) * 3..(r * n + k) * 3 + 3]
+                    .copy_from_slice(&v[(r * g + j) * 3..(r * g + j) * 3 + 3]);
+            }
+        }
+    }
+    Ok(Some(out))
 }
 
 /// Point records (cos θi, sin θi, cos θo, sin θo, cos φ, sin φ) from vector pairs (ω_i, ω_o, unit),

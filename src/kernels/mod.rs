@@ -162,7 +162,7 @@ pub struct Chi2Push {
     /// Cells in φ over [0, 2π).
     pub res_phi: u32,
     /// The sampler's second parameter: α_y of the anisotropic samplers (α_x is `v_alpha.w`), γ of
-    /// GTR.
+    /// GTR, the mixture's weight.
     pub second: f32,
 }
 
