@@ -40,26 +40,42 @@ pub fn rusinkiewicz(theta_h: f64, theta_d: f64, phi_d: f64) -> (DVec3, DVec3) {
     (wi, wo)
 }
 
-/// Points of a (θh, θd) slice at fixed φd: `nh` columns of θh in [0, 90°] and `nd` rows of θd in
-/// [0, 90°], endpoints included, row-major (row = θd). θh uses MERL's square-root spacing when
-/// `sqrt_h` (θh = 90° (k/(n-1))²), which resolves the specular peak.
-pub fn rusinkiewicz_points(nh: usize, nd: usize, phi_d_deg: f64, sqrt_h: bool) -> Result<Vec<f32>> {
+/// The (ωi, ωo) pairs of a (θh, θd) slice at fixed φd and φh: `nh` columns of θh in [0, 90°] and
+/// `nd` rows of θd in [0, 90°], endpoints included, row-major (row = θd). θh uses MERL's
+/// square-root spacing when `sqrt_h` (θh = 90° (k/(n-1))²), which resolves the specular peak; φh
+/// turns both directions about the normal (what an anisotropic lobe sees).
+pub fn rusinkiewicz_pairs(
+    nh: usize,
+    nd: usize,
+    phi_d_deg: f64,
+    phi_h_deg: f64,
+    sqrt_h: bool,
+) -> Result<Vec<(DVec3, DVec3)>> {
     if nh < 2 || nd < 2 {
         return Err(Error::invalid(
             "a Rusinkiewicz slice needs at least 2 samples per axis",
         ));
     }
-    let mut out = Vec::with_capacity(nh * nd * 6);
+    let turn = glam::DQuat::from_rotation_z(phi_h_deg.to_radians());
+    let mut out = Vec::with_capacity(nh * nd);
     for j in 0..nd {
         let td = std::f64::consts::FRAC_PI_2 * j as f64 / (nd - 1) as f64;
         for i in 0..nh {
             let u = i as f64 / (nh - 1) as f64;
             let th = std::f64::consts::FRAC_PI_2 * if sqrt_h { u * u } else { u };
             let (wi, wo) = rusinkiewicz(th, td, phi_d_deg.to_radians());
-            out.extend(record(wi, wo).map(|x| x as f32));
+            out.push((turn * wi, turn * wo));
         }
     }
     Ok(out)
+}
+
+/// The records of [`rusinkiewicz_pairs`] at φh = 0.
+pub fn rusinkiewicz_points(nh: usize, nd: usize, phi_d_deg: f64, sqrt_h: bool) -> Result<Vec<f32>> {
+    Ok(rusinkiewicz_pairs(nh, nd, phi_d_deg, 0.0, sqrt_h)?
+        .into_iter()
+        .flat_map(|(wi, wo)| record(wi, wo).map(|x| x as f32))
+        .collect())
 }
 
 /// A lit sphere seen by an orthographic camera on +z: for each pixel on the disc, the record of
@@ -181,6 +197,9 @@ impl Fixed {
 pub struct SlicePlan {
     /// 6 floats per direction pair (cos/sin θi, θo, φ).
     pub points: Vec<f32>,
+    /// The pairs as vectors (ω_i, ω_o), where the view fixes their azimuth (the Rusinkiewicz
+    /// slice's φh): what an anisotropic model is evaluated at. None: ω_i at azimuth 0.
+    pub vectors: Option<Vec<f32>>,
     /// Roughness values evaluated.
     pub rough: Vec<RoughValue>,
     /// Image width.
@@ -203,11 +222,13 @@ pub enum SliceAxisRole {
 }
 
 impl SlicePlan {
-    /// The Rusinkiewicz (θh across, θd up) slice of `size` × `size` at φd and roughness r, as BRDF
-    /// Explorer shows it.
-    pub fn rusinkiewicz(size: usize, phi_d_deg: f64, r: f64) -> Result<SlicePlan> {
-        if !phi_d_deg.is_finite() {
-            return Err(Error::invalid("--phi-d must be a finite angle in degrees"));
+    /// The Rusinkiewicz (θh across, θd up) slice of `size` × `size` at φd, φh and roughness r, as
+    /// BRDF Explorer shows it.
+    pub fn rusinkiewicz(size: usize, phi_d_deg: f64, phi_h_deg: f64, r: f64) -> Result<SlicePlan> {
+        if !phi_d_deg.is_finite() || !phi_h_deg.is_finite() {
+            return Err(Error::invalid(
+                "--phi-d and --phi-h must be finite angles in degrees",
+            ));
         }
         if !(2..=MAX_SLICE_SIDE).contains(&size) {
             return Err(Error::invalid(format!(
@@ -217,14 +238,24 @@ impl SlicePlan {
         if !(0.0..=1.0).contains(&r) {
             return Err(Error::invalid(format!("roughness {r} is outside [0, 1]")));
         }
+        let pairs = rusinkiewicz_pairs(size, size, phi_d_deg, phi_h_deg, true)?;
         Ok(SlicePlan {
-            points: rusinkiewicz_points(size, size, phi_d_deg, true)?,
+            points: pairs
+                .iter()
+                .flat_map(|&(wi, wo)| record(wi, wo).map(|x| x as f32))
+                .collect(),
+            vectors: Some(
+                pairs
+                    .iter()
+                    .flat_map(|&(wi, wo)| [wi.x, wi.y, wi.z, wo.x, wo.y, wo.z].map(|x| x as f32))
+                    .collect(),
+            ),
             rough: rough_values(&[r], false),
             width: size,
             height: size,
             rough_axis: None,
             axes: format!(
-                "x = theta_h in [0, 90] deg with MERL's square-root spacing (theta_h = 90 (k/(n-1))^2); y = theta_d in [0, 90] deg, bottom row 0; phi_d = {phi_d_deg} deg; r = {r}"
+                "x = theta_h in [0, 90] deg with MERL's square-root spacing (theta_h = 90 (k/(n-1))^2); y = theta_d in [0, 90] deg, bottom row 0; phi_d = {phi_d_deg} deg; phi_h = {phi_h_deg} deg; r = {r}"
             ),
         })
     }
@@ -291,6 +322,7 @@ impl SlicePlan {
             }
         }
         Ok(SlicePlan {
+            vectors: None,
             points,
             rough: rough_values(&alphas, true),
             width: w,

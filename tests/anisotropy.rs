@@ -551,3 +551,44 @@ fn direction_pairs_of_an_anisotropic_model_keep_their_azimuth() {
         }
     }
 }
+
+#[test]
+fn rusinkiewicz_slices_take_phi_h() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    use vkbrdf::views::SlicePlan;
+    let rt = vkbrdf::grid::rough_table(&vkbrdf::grid::rough_values(&[0.5], false));
+    let at = |m: &Model, phi_h: f64| {
+        let plan = SlicePlan::rusinkiewicz(24, 90.0, phi_h, 0.5).unwrap();
+        let mat = ev.prepare(m).unwrap();
+        ev.eval_vectors(&mat, plan.vectors.as_ref().unwrap(), &rt)
+            .unwrap()
+            .values
+    };
+    // Pairs off the horizon: at θd = 90° both directions graze (z ~ 6e-17), where f_r grows
+    // without bound and a turn's rounding of z moves it arbitrarily.
+    let plan = SlicePlan::rusinkiewicz(24, 90.0, 0.0, 0.5).unwrap();
+    let lit: Vec<bool> = plan
+        .vectors
+        .as_ref()
+        .unwrap()
+        .chunks_exact(6)
+        .map(|p| p[2].min(p[5]) > 1e-6)
+        .collect();
+    let worst = |a: &[f32], b: &[f32]| {
+        let on = || (0..a.len()).filter(|&k| lit[k / 3]);
+        let peak = on().fold(0f32, |m, k| m.max(a[k]));
+        on().map(|k| (a[k] - b[k]).abs() / a[k].abs().max(1e-6 * peak))
+            .fold(0f32, f32::max)
+    };
+    // φh = 90° with A is φh = 0 with −A (the axes swapped); without anisotropy φh changes nothing.
+    let plus = model(&[("anisotropy", 0.6)]);
+    let minus = model(&[("anisotropy", -0.6)]);
+    let (a90, b0) = (at(&plus, 90.0), at(&minus, 0.0));
+    assert!(worst(&a90, &b0) < 1e-4, "{:e}", worst(&a90, &b0));
+    assert!(worst(&at(&plus, 0.0), &a90) > 1e-2);
+    let iso = model(&[]);
+    let e = worst(&at(&iso, 0.0), &at(&iso, 37.0));
+    assert!(e < 1e-4, "{e:e}");
+}

@@ -40,6 +40,15 @@ pub struct SliceArgs {
     /// φd of the Rusinkiewicz slice, degrees.
     #[arg(long, default_value_t = 90.0)]
     phi_d: f64,
+    /// φh of the Rusinkiewicz slice, degrees: the half vector's azimuth from the tangent (what an
+    /// anisotropic model sees; an isotropic one is the same at every φh).
+    #[arg(
+        long,
+        default_value_t = 0.0,
+        allow_hyphen_values = true,
+        requires = "rusinkiewicz"
+    )]
+    phi_h: f64,
     /// Samples per axis of the Rusinkiewicz slice.
     #[arg(long, default_value_t = 256)]
     size: usize,
@@ -93,7 +102,7 @@ pub fn run(a: &SliceArgs) -> Result<ExitCode> {
         ..a.g.clone()
     };
     let plan = if a.rusinkiewicz {
-        SlicePlan::rusinkiewicz(a.size, a.phi_d, fixed.0[3])?
+        SlicePlan::rusinkiewicz(a.size, a.phi_d, a.phi_h, fixed.0[3])?
     } else {
         let (x, y): (SliceAxis, SliceAxis) = (a.x.parse()?, a.y.parse()?);
         SlicePlan::axes(
@@ -148,8 +157,13 @@ pub fn write_slice(
     let m = m.with_output(output)?;
     let rt = rough_table(&plan.rough);
     // A user file and an anisotropic lobe see ω_i's azimuth: their pairs go as vectors, turned.
-    let vectors = (m.is_user() || m.key().aniso)
-        .then(|| turned(&vkbrdf::engine::records_to_vectors(&plan.points), phi_i_deg));
+    let vectors = (m.is_user() || m.key().aniso).then(|| {
+        let v = match &plan.vectors {
+            Some(v) => v.clone(),
+            None => vkbrdf::engine::records_to_vectors(&plan.points),
+        };
+        turned(&v, phi_i_deg)
+    });
     let run = match &vectors {
         Some(v) => ev.eval_vectors(&m, v, &rt)?,
         None => ev.eval_points(&m, &plan.points, &rt)?,
@@ -218,7 +232,7 @@ pub fn standard_slice(
     stem: &str,
 ) -> Result<PathBuf> {
     let plan = if rusinkiewicz {
-        SlicePlan::rusinkiewicz(256, 90.0, r)?
+        SlicePlan::rusinkiewicz(256, 90.0, 0.0, r)?
     } else {
         let grid = vkbrdf::Grid::parse("0:90:91", "0:90:181", "0:360:361", &format!("{r}"))?;
         let mut fixed = Fixed::default();
