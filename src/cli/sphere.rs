@@ -94,8 +94,9 @@ pub fn render(
     let size = v.size;
     let px = sphere_points(size, v.light_theta, v.light_phi);
     let rt = rough_table(&rough_values(&[v.roughness], false));
-    let run = if m.is_user() {
-        // A user file may be anisotropic: it sees each pixel's tangent frame.
+    let run = if m.is_user() || m.key().aniso {
+        // A user file may be anisotropic, and an anisotropic lobe is: it sees each pixel's
+        // tangent frame.
         ev.eval_vectors(
             m,
             &vkbrdf::views::sphere_vectors(size, v.light_theta, v.light_phi),

@@ -288,8 +288,8 @@ impl Table<'_> {
     }
 }
 
-/// Most distinct ω_i azimuths [`by_azimuth`] evaluates (one dispatch each).
-pub const MAX_AZIMUTHS: usize = 4096;
+/// Most distinct ω_i azimuths [`by_azimuth`] evaluates (one dispatch each): a 256² sphere's pixels.
+pub const MAX_AZIMUTHS: usize = 1 << 16;
 
 /// An anisotropic catalogue material at vector pairs: its kernels read records (ω_i at azimuth 0
 /// from the tangent, ω_o relative to it), so the pairs are evaluated in groups of one ω_i azimuth
