@@ -592,3 +592,46 @@ fn rusinkiewicz_slices_take_phi_h() {
     let e = worst(&at(&iso, 0.0), &at(&iso, 37.0));
     assert!(e < 1e-4, "{e:e}");
 }
+
+#[test]
+fn check_runs_the_furnace_and_reciprocity_over_phi_i() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let s = vkbrdf::analysis::physics::Sampling {
+        samples: 1 << 12,
+        replicas: 4,
+        seed: 5,
+    };
+    let m = model(&[("anisotropy", 0.6), ("tangent_rotation", 10.0), ("f0", 1.0)]);
+    let grid = common::grid("0:90:4", "0:80:3", "0:360:8", &[0.25])
+        .with_phi_i(Axis::parse("phi-i", "0:90:3", false, (0.0, 360.0)).unwrap())
+        .unwrap();
+    let rep = vkbrdf::analysis::physics::check(ev, &ev.prepare(&m).unwrap(), &grid, s).unwrap();
+    assert!(
+        rep.pass && rep.reciprocity_max_rel <= 1e-5,
+        "{:e}",
+        rep.reciprocity_max_rel
+    );
+    assert_eq!(rep.albedo.len(), 3 * 3);
+    // ω_o at φ_i − 10° from the tangent: the same furnace as the tangent turned to 10° − φ_i.
+    for (k, phi) in [0.0, 45.0, 90.0].into_iter().enumerate() {
+        let turned = model(&[
+            ("anisotropy", 0.6),
+            ("tangent_rotation", 10.0 - phi),
+            ("f0", 1.0),
+        ]);
+        let g0 = common::grid("0:90:4", "0:80:3", "0:360:8", &[0.25]);
+        let one =
+            vkbrdf::analysis::physics::check(ev, &ev.prepare(&turned).unwrap(), &g0, s).unwrap();
+        for (a, b) in rep.albedo[3 * k..3 * k + 3].iter().zip(&one.albedo) {
+            assert_eq!(a.azimuth, Some((phi - 10.0f64).rem_euclid(360.0)));
+            assert!(
+                (a.albedo[1] - b.albedo[1]).abs() < 1e-6,
+                "{phi}: {a:?} vs {b:?}"
+            );
+        }
+    }
+    // ω_o's direction from the tangent matters at θo 80° (A = 0.6).
+    assert!((rep.albedo[2].albedo[1] - rep.albedo[8].albedo[1]).abs() > 1e-2);
+}

@@ -392,6 +392,29 @@ pub struct CheckReport {
 pub fn check(ev: &Evaluator, m: &Material, grid: &Grid, s: Sampling) -> Result<CheckReport> {
     let run = ev.eval(m, grid)?;
     let c = census(grid, &run.values);
+    if !m.is_user() && m.key().aniso && grid.phi_i.is_some() {
+        // Over φ_i: at each value the tangent turned by −φ_i (ω_i at φ_i from it is ω_i at 0 from
+        // the turned one), the reciprocity on the grid without φ_i and the furnace with ω_o at
+        // φ_i − tangent_rotation from the tangent.
+        let mut g0 = grid.clone();
+        g0.phi_i = None;
+        let base = m.model();
+        let rot = base.params.tangent_rotation;
+        let (mut rmax, mut rp99, mut albedo) = (0.0f64, 0.0f64, Vec::new());
+        for phi in grid.phi_i_values() {
+            let mut turned = base.clone();
+            turned.params.tangent_rotation = (rot - phi).rem_euclid(360.0);
+            let mat = Material::new(&turned)?;
+            let vals = ev.eval(&mat, &g0)?.values;
+            let (a, b) = reciprocity(ev, &mat, &g0, &vals)?;
+            (rmax, rp99) = (rmax.max(a), rp99.max(b));
+            for mut r in albedo_gpu(ev, &mat, &g0.theta_o.values(), &g0.roughness, s)? {
+                r.azimuth = Some((phi - rot).rem_euclid(360.0));
+                albedo.push(r);
+            }
+        }
+        return Ok(report(m, grid, ev, c, (rmax, rp99), albedo, s));
+    }
     let (rmax, rp99) = reciprocity(ev, m, grid, &run.values)?;
     let albedo = if m.is_user() {
         albedo_cosine(
@@ -405,6 +428,19 @@ pub fn check(ev: &Evaluator, m: &Material, grid: &Grid, s: Sampling) -> Result<C
     } else {
         albedo_gpu(ev, m, &grid.theta_o.values(), &grid.roughness, s)?
     };
+    Ok(report(m, grid, ev, c, (rmax, rp99), albedo, s))
+}
+
+/// The check's verdict and report from its parts.
+fn report(
+    m: &Material,
+    grid: &Grid,
+    ev: &Evaluator,
+    c: Census,
+    (rmax, rp99): (f64, f64),
+    albedo: Vec<AlbedoRow>,
+    s: Sampling,
+) -> CheckReport {
     let model = m.model();
     let (mut max_e, mut max_err) = (0.0f64, 0.0f64);
     for r in &albedo {
@@ -420,7 +456,7 @@ pub fn check(ev: &Evaluator, m: &Material, grid: &Grid, s: Sampling) -> Result<C
     let recip = model.reciprocal();
     let clean = c.negative + c.nan + c.inf == 0;
     let pass = clean && (!recip || rmax <= model.tolerance()) && (energy || gain.is_some());
-    Ok(CheckReport {
+    CheckReport {
         model: model.name.clone(),
         variant: m.label(),
         device: ev.device().name.clone(),
@@ -439,7 +475,7 @@ pub fn check(ev: &Evaluator, m: &Material, grid: &Grid, s: Sampling) -> Result<C
         known_energy_gain: gain,
         sampling: s,
         pass,
-    })
+    }
 }
 
 /// E(μo) by cosine-weighted sampling of ω_i for each (θo, row of `rough`): E = π · mean f over
@@ -516,6 +552,7 @@ pub fn albedo_cosine(
                 mu: crate::grid::cos_sin_deg(t).0,
                 albedo,
                 albedo_err: err,
+                azimuth: None,
             });
         }
     }

@@ -33,7 +33,12 @@ pub struct CheckArgs {
 /// Runs the command.
 pub fn run(a: &CheckArgs) -> Result<ExitCode> {
     let model = a.m.build()?;
-    let grid = a.m.fit_grid(&model, a.g.build(&EVAL_GRID)?)?;
+    // φ_i: the furnace and reciprocity of an anisotropic lobe at each value.
+    let grid = a.m.fit_grid(&model, a.g.build_with_phi_i(&EVAL_GRID)?)?;
+    anyhow::ensure!(
+        grid.phi_i.is_none() || (!model.is_user() && model.variant_key().aniso),
+        "check takes --phi-i for an anisotropic catalogue lobe (anisotropy or alpha_x/alpha_y set); other models are checked at φ_i = 0"
+    );
     check_outputs(a.r.json.iter().chain(&a.r.plot))?;
     let s = Sampling {
         samples: a.samples,

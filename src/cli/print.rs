@@ -108,13 +108,19 @@ pub fn print_check(r: &CheckReport) -> Result<()> {
     if let Some(why) = r.known_energy_gain {
         say!("  known to gain energy: {why}");
     }
-    let mut last = f64::NAN;
+    let mut last = (f64::NAN, None);
     let mut line = String::new();
     for a in &r.albedo {
-        if a.roughness != last {
+        if (a.roughness, a.azimuth) != last {
             say!("{line}");
             line = format!("  r={:.3} (alpha {:.4}):", a.roughness, a.alpha);
-            last = a.roughness;
+            if let Some(az) = a.azimuth {
+                line = format!(
+                    "  r={:.3} (alpha {:.4}), w_o at {az:.1}deg from the tangent:",
+                    a.roughness, a.alpha
+                );
+            }
+            last = (a.roughness, a.azimuth);
         }
         line += &format!(
             " {:.0}deg {:.4}",

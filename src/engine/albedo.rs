@@ -34,6 +34,9 @@ pub struct AlbedoRow {
     pub albedo: [f64; 3],
     /// Standard error per channel (spread of the replica means / √replicas).
     pub albedo_err: [f64; 3],
+    /// ω_o's azimuth from the tangent in degrees, where a check runs over a φ_i axis (an
+    /// anisotropic lobe); None: ω_o at −`tangent_rotation` from it.
+    pub azimuth: Option<f64>,
 }
 
 /// Monte Carlo settings.
@@ -199,6 +202,7 @@ fn rows(
                 mu: f64::from(mus[i][0]),
                 albedo: mean,
                 albedo_err: err,
+                azimuth: None,
             });
         }
     }
