@@ -223,7 +223,8 @@ impl Sampler {
     }
 
     /// [`Sampler::pdf`] with the parameter pair `a`: (α_x, α_y) in the tangent frame (v and l in
-    /// it) for the anisotropic samplers, (α, γ) for GTR; the others take α = a[0].
+    /// it) for the anisotropic samplers, (α, γ) for GTR, (α, w) for the mixture; the others take
+    /// α = `a[0]`.
     pub fn pdf_aniso(self, v: [f64; 3], l: [f64; 3], a: [f64; 2]) -> f64 {
         let alpha = a[0];
         if l[2] <= 0.0 {
