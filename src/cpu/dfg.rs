@@ -110,10 +110,23 @@ pub const GL8: [(f64, f64); 8] = [
 /// (3s² − 2s³) so the integrand is smooth in s; [t₂, 1] as it is. Each in `panels` panels of 8
 /// Gauss–Legendre points, × `panels` × 8 in u2.
 pub fn dfg_node<T: Real>(n_dot_v: T, alpha: T, panels: usize) -> [T; 2] {
+    dfg_rule(n_dot_v, alpha, panels, |t, u2| {
+        dfg_integrand(n_dot_v, alpha, t, u2)
+    })
+}
+
+/// [`dfg_node`]'s rule over any integrand f(t, u2) of K components (the albedo quadrature's
+/// twin, `engine::albedo::albedo_quad_cpu`, runs it with the model's own f).
+pub fn dfg_rule<T: Real, const K: usize>(
+    n_dot_v: T,
+    alpha: T,
+    panels: usize,
+    f: impl Fn(T, T) -> [T; K],
+) -> [T; K] {
     let one = T::one();
     let t1 = dfg_split(n_dot_v, alpha, one);
     let t2 = dfg_split(n_dot_v, alpha, -one);
-    let mut sum = [T::zero(); 2];
+    let mut sum = [T::zero(); K];
     let hp = one / T::lit(panels as f64);
     for piece in 0..2 {
         for p1 in 0..panels {
@@ -123,10 +136,11 @@ pub fn dfg_node<T: Real>(n_dot_v: T, alpha: T, panels: usize) -> [T; 2] {
                 for p2 in 0..panels {
                     for &(x2, w2) in &GL8 {
                         let u2 = (T::lit(p2 as f64) + T::lit(x2)) * hp;
-                        let f = dfg_integrand(n_dot_v, alpha, t, u2);
+                        let v = f(t, u2);
                         let w = T::lit(w1 * w2) * hp * hp * dt;
-                        sum[0] = sum[0] + w * f[0];
-                        sum[1] = sum[1] + w * f[1];
+                        for (acc, x) in sum.iter_mut().zip(v) {
+                            *acc = *acc + w * x;
+                        }
                     }
                 }
             }

@@ -309,7 +309,7 @@ fn clamp_rough(rough: &[RoughValue]) -> Vec<RoughValue> {
 /// roughness table's row, the parameter block).
 pub fn albedo_quad_cpu(material: &Material, mu: [f64; 2], rough: RoughValue, panels: usize) -> f64 {
     use crate::cpu::brdf::{Params, Rough, eval_brdf};
-    use crate::cpu::dfg::{GL8, dfg_cos2_h, dfg_map, dfg_phi_max, dfg_sin2_h, dfg_split};
+    use crate::cpu::dfg::{dfg_cos2_h, dfg_phi_max, dfg_rule, dfg_sin2_h};
     use crate::cpu::geometry::Geom;
     let key = material.key();
     let p = Params::<f64>::from_gpu(&material.params());
@@ -363,22 +363,5 @@ pub fn albedo_quad_cpu(material: &Material, mu: [f64; 2], rough: RoughValue, pan
         let density = crate::cpu::ndf::d_ggx(ch, s2, alpha) * ch / (4.0 * vh);
         f * lz / density * (2.0 * t * pm / std::f64::consts::PI)
     };
-    let t1 = dfg_split(mu, alpha, 1.0);
-    let t2 = dfg_split(mu, alpha, -1.0);
-    let hp = 1.0 / panels as f64;
-    let mut sum = 0.0;
-    for piece in 0..2 {
-        for p1 in 0..panels {
-            for &(x1, w1) in &GL8 {
-                let (t, dt) = dfg_map(t1, t2, piece, (p1 as f64 + x1) * hp);
-                for p2 in 0..panels {
-                    for &(x2, w2) in &GL8 {
-                        let u2 = (p2 as f64 + x2) * hp;
-                        sum += w1 * w2 * hp * hp * dt * term(t, u2);
-                    }
-                }
-            }
-        }
-    }
-    sum
+    dfg_rule(mu, alpha, panels, |t, u2| [term(t, u2)])[0]
 }
