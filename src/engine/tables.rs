@@ -115,9 +115,9 @@ pub fn quadrature_applies(key: &crate::model::VariantKey) -> bool {
 pub const MU_MIN: f64 = 1e-5;
 
 /// The quadrature's smallest μ node: on the masking axis a row's nodes sit at μ = t α / … down
-/// to 1e-7 α, and the rule resolves them there (at MU_MIN those of the small-α rows were all the
-/// same node, so the rows no longer followed the masking coordinate and C_avg's interpolation
-/// across α failed).
+/// to 1e-7 α, and the rule resolves them there; clamped at MU_MIN, the first nodes of the
+/// small-α rows all fall on one μ (row α = 1e-5: nodes up to x ≈ 0.3), and those rows no longer
+/// follow the masking coordinate.
 pub const MU_MIN_QUADRATURE: f64 = 1e-20;
 
 pub(crate) fn axis(n: usize, squared: bool) -> Vec<f64> {
@@ -147,48 +147,44 @@ pub(crate) fn table_values(ev: &Evaluator, model: &Model, spec: LutSpec) -> Resu
     let m = super::Material::new(&single_scatter(model))?;
     let xs = axis(spec.n_mu, false);
     let alphas = axis(spec.n_alpha, spec.alpha_r);
-    let mut out = Vec::with_capacity(spec.n_mu * spec.n_alpha);
-    let uniform = spec.mu_axis != MuAxis::Masking;
-    let all_thetas = |a: f64| -> Vec<f64> {
-        xs.iter()
-            .map(|&x| spec.mu_axis.mu(x, a).clamp(MU_MIN, 1.0).acos().to_degrees())
-            .collect()
-    };
-    if spec.quadrature && quadrature_applies(&m.key()) {
-        let nodes = |a: f64| -> Vec<[f64; 2]> {
-            xs.iter()
-                .map(|&x| {
-                    let mu = spec.mu_axis.mu(x, a).clamp(MU_MIN_QUADRATURE, 1.0);
-                    [mu, (1.0 - mu * mu).sqrt()]
-                })
-                .collect()
-        };
-        let panels = super::albedo::QUAD_PANELS;
-        if uniform {
-            let e = albedo_quad_gpu(ev, &m, &nodes(0.0), &rough_values(&alphas, true), panels)?;
-            out.extend(e.iter().map(|&e| (1.0 - e) as f32));
-        } else {
-            for &a in &alphas {
-                let e = albedo_quad_gpu(ev, &m, &nodes(a), &rough_values(&[a], true), panels)?;
-                out.extend(e.iter().map(|&e| (1.0 - e) as f32));
-            }
-        }
-        return Ok(out);
-    }
+    let quadrature = spec.quadrature && quadrature_applies(&m.key());
     let s = Sampling {
         samples: spec.samples,
         replicas: 16,
         seed: 0x1a7e,
     };
-    if uniform {
-        // One dispatch: every row shares its μ nodes.
-        let rows = albedo_gpu(ev, &m, &all_thetas(0.0), &rough_values(&alphas, true), s)?;
-        out.extend(rows.iter().map(|r| (1.0 - r.albedo[0]) as f32));
-    } else {
-        for &a in &alphas {
-            let rows = albedo_gpu(ev, &m, &all_thetas(a), &rough_values(&[a], true), s)?;
-            out.extend(rows.iter().map(|r| (1.0 - r.albedo[0]) as f32));
-        }
+    // C at the μ nodes of a row of α `a` for the roughness values `rows` (`[rows][mu]`).
+    let row_values = |a: f64, rows: &[f64]| -> Result<Vec<f32>> {
+        let rough = rough_values(rows, true);
+        let mu = |x: f64, lo: f64| spec.mu_axis.mu(x, a).clamp(lo, 1.0);
+        let e: Vec<f64> = if quadrature {
+            let nodes: Vec<[f64; 2]> = xs
+                .iter()
+                .map(|&x| {
+                    let c = mu(x, MU_MIN_QUADRATURE);
+                    [c, (1.0 - c * c).sqrt()]
+                })
+                .collect();
+            albedo_quad_gpu(ev, &m, &nodes, &rough, super::albedo::QUAD_PANELS)?
+        } else {
+            let thetas: Vec<f64> = xs
+                .iter()
+                .map(|&x| mu(x, MU_MIN).acos().to_degrees())
+                .collect();
+            albedo_gpu(ev, &m, &thetas, &rough, s)?
+                .iter()
+                .map(|r| r.albedo[0])
+                .collect()
+        };
+        Ok(e.iter().map(|&e| (1.0 - e) as f32).collect())
+    };
+    if spec.mu_axis != MuAxis::Masking {
+        // One pass: every row shares its μ nodes.
+        return row_values(0.0, &alphas);
+    }
+    let mut out = Vec::with_capacity(spec.n_mu * spec.n_alpha);
+    for &a in &alphas {
+        out.extend(row_values(a, &[a])?);
     }
     Ok(out)
 }
