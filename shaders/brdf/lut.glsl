@@ -65,8 +65,8 @@ float lut_row_alpha(uint j) {
 // C_avg(α) = 1 - E_avg(α), between rows as the lookup's own μ-integral behaves: on the masking
 // axis C is a function of μ/α at small α with an α/μ tail, so 2∫C(μ)μ dμ grows as α there and
 // C_avg/α is what is interpolated (a plain lerp in r = √α overstated it 3x at α = 1e-4, between
-// the rows at 1e-5 and 1e-3, and a compensated furnace lost 5e-3 at grazing); on the other axes
-// C_avg itself.
+// the rows at 1e-5 and 1e-3, and a compensated furnace lost 3.7e-3 at grazing); on the other
+// axes C_avg itself.
 float lut_c_avg(float alpha) {
     uint j;
     float wj;
@@ -76,8 +76,9 @@ float lut_c_avg(float alpha) {
     if (lut_mu_axis != 2u) {
         return mix(c0, c1, wj);
     }
-    // Below the first row past 0, C_avg/α of that row (the rows' own α there is the 1e-5 floor,
-    // whose C_avg/α belongs to its clamped nodes, not to the small-α limit).
+    // Below the first row past 0, that row's C_avg/α: it changes little down to α ~ 1e-4 (GGX:
+    // 0.065 to 0.066) and rises only below (0.078 at the 1e-5 row), where C is nonzero only at
+    // μ ≲ 1e-3.
     float k1 = c1 / lut_row_alpha(j + 1u);
     return alpha * (j == 0u ? k1 : mix(c0 / lut_row_alpha(j), k1, wj));
 }
