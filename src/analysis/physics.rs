@@ -401,11 +401,21 @@ pub fn check(ev: &Evaluator, m: &Material, grid: &Grid, s: Sampling) -> Result<C
         let base = m.model();
         let rot = base.params.tangent_rotation;
         let (mut rmax, mut rp99, mut albedo) = (0.0f64, 0.0f64, Vec::new());
-        for phi in grid.phi_i_values() {
+        // The run's values are [roughness][φ_i][g0's pairs][3]: each φ_i's slice is the turned
+        // material's values on g0.
+        let (per, n_phi_i) = (g0.dirs() * 3, grid.phi_i_values().len());
+        for (k, phi) in grid.phi_i_values().into_iter().enumerate() {
             let mut turned = base.clone();
             turned.params.tangent_rotation = (rot - phi).rem_euclid(360.0);
             let mat = Material::new(&turned)?;
-            let vals = ev.eval(&mat, &g0)?.values;
+            let vals: Vec<f32> = run
+                .values
+                .chunks_exact(per)
+                .skip(k)
+                .step_by(n_phi_i)
+                .flatten()
+                .copied()
+                .collect();
             let (a, b) = reciprocity(ev, &mat, &g0, &vals)?;
             (rmax, rp99) = (rmax.max(a), rp99.max(b));
             for mut r in albedo_gpu(ev, &mat, &g0.theta_o.values(), &g0.roughness, s)? {
