@@ -505,15 +505,6 @@ fn furnace_sigma(
 fn sampling_rows(ev: &Evaluator, quick: bool) -> Result<Vec<CostRow>> {
     use crate::analysis::chi2::{Chi2Options, Sampler as S, histogram};
     use crate::cpu::ndf::{d_berry, d_ggx};
-    use crate::cpu::phong::{blinn_exponent_from_alpha, phong_exponent_from_alpha};
-    use crate::cpu::visibility::{mu_lambda_ggx, v_smith_correlated};
-    let ggx_v = |d: fn(f64, f64, f64) -> f64, alpha: f64| {
-        move |v: [f64; 3], l: [f64; 3]| {
-            let (h, s2) = half_of(v, l);
-            let (ml, mv) = (mu_lambda_ggx(l[2], alpha), mu_lambda_ggx(v[2], alpha));
-            d(h[2], s2, alpha) * v_smith_correlated(l[2], v[2], ml, mv)
-        }
-    };
     let n = if quick { 1 << 14 } else { 1 << 18 };
     let o = Chi2Options {
         samples: if quick { 1 << 18 } else { 1 << 22 },
@@ -522,61 +513,42 @@ fn sampling_rows(ev: &Evaluator, quick: bool) -> Result<Vec<CostRow>> {
     let mut rows = Vec::new();
     let mut rates = std::collections::HashMap::new();
     let mut rejection = Vec::new();
-    for (lobe_name, samplers, alphas) in [
+    type MakeLobe = fn(f64) -> Box<Lobe>;
+    let lobes: [(&str, &[S], &[f64], MakeLobe); 5] = [
         (
             "GGX",
-            &[S::Cosine, S::GgxNdf, S::GgxVndf, S::GgxCaps, S::GgxBounded][..],
-            &[0.1, 0.5, 1.0][..],
+            &[S::Cosine, S::GgxNdf, S::GgxVndf, S::GgxCaps, S::GgxBounded],
+            &[0.1, 0.5, 1.0],
+            |a| smith_lobe(d_ggx, a),
         ),
         (
             "Berry D",
-            &[S::Cosine, S::Berry, S::GgxVndf][..],
-            &[0.1, 0.5][..],
+            &[S::Cosine, S::Berry, S::GgxVndf],
+            &[0.1, 0.5],
+            |a| smith_lobe(d_berry, a),
         ),
         (
             "ward-bounded",
-            &[S::Cosine, S::BeckmannNdf, S::BlinnPhong][..],
-            &[0.1, 0.5][..],
+            &[S::Cosine, S::BeckmannNdf, S::BlinnPhong],
+            &[0.1, 0.5],
+            ward_bounded_lobe,
         ),
         (
             "phong-normalized",
-            &[S::Cosine, S::Phong][..],
-            &[0.1, 0.5][..],
+            &[S::Cosine, S::Phong],
+            &[0.1, 0.5],
+            phong_lobe,
         ),
         (
             "blinn-phong-normalized",
-            &[S::Cosine, S::BlinnPhong][..],
-            &[0.1, 0.5][..],
+            &[S::Cosine, S::BlinnPhong],
+            &[0.1, 0.5],
+            blinn_phong_lobe,
         ),
-    ] {
+    ];
+    for (lobe_name, samplers, alphas, make) in lobes {
         for &alpha in alphas {
-            let lobe: Box<Lobe> = match lobe_name {
-                "GGX" => Box::new(ggx_v(d_ggx, alpha)),
-                "Berry D" => Box::new(ggx_v(d_berry, alpha)),
-                "ward-bounded" => Box::new(move |v: [f64; 3], l: [f64; 3]| {
-                    let (h, s2) = half_of(v, l);
-                    let lh = v[0] * h[0] + v[1] * h[1] + v[2] * h[2];
-                    let t2 = s2 / (alpha * alpha);
-                    crate::cpu::ward::fs_ward_bounded(h[2], lh, t2, alpha, alpha)
-                }),
-                "phong-normalized" => Box::new(move |v: [f64; 3], l: [f64; 3]| {
-                    let rl = -v[0] * l[0] - v[1] * l[1] + v[2] * l[2];
-                    crate::cpu::phong::fs_phong_normalized(
-                        rl,
-                        1.0 - rl,
-                        phong_exponent_from_alpha(alpha),
-                    )
-                }),
-                _ => Box::new(move |v: [f64; 3], l: [f64; 3]| {
-                    let (h, s2) = half_of(v, l);
-                    crate::cpu::phong::fs_blinn_phong_normalized(
-                        h[2],
-                        s2 / (1.0 + h[2]),
-                        blinn_exponent_from_alpha(alpha),
-                        0.0,
-                    )
-                }),
-            };
+            let lobe = make(alpha);
             for theta in [30.0f64, 75.0] {
                 let (c, sn) = crate::grid::cos_sin_deg(theta);
                 let v = [sn, 0.0, c];
@@ -630,6 +602,43 @@ fn sampling_rows(ev: &Evaluator, quick: bool) -> Result<Vec<CostRow>> {
         ));
     }
     Ok(rows)
+}
+
+/// D with height-correlated Smith (GGX's Λ) at α, F = 1.
+fn smith_lobe(d: fn(f64, f64, f64) -> f64, alpha: f64) -> Box<Lobe> {
+    use crate::cpu::visibility::{mu_lambda_ggx, v_smith_correlated};
+    Box::new(move |v: [f64; 3], l: [f64; 3]| {
+        let (h, s2) = half_of(v, l);
+        let (ml, mv) = (mu_lambda_ggx(l[2], alpha), mu_lambda_ggx(v[2], alpha));
+        d(h[2], s2, alpha) * v_smith_correlated(l[2], v[2], ml, mv)
+    })
+}
+
+/// The bounded Ward lobe at α (isotropic).
+fn ward_bounded_lobe(alpha: f64) -> Box<Lobe> {
+    Box::new(move |v: [f64; 3], l: [f64; 3]| {
+        let (h, s2) = half_of(v, l);
+        let lh = v[0] * h[0] + v[1] * h[1] + v[2] * h[2];
+        crate::cpu::ward::fs_ward_bounded(h[2], lh, s2 / (alpha * alpha), alpha, alpha)
+    })
+}
+
+/// Normalised Phong with the exponent of α.
+fn phong_lobe(alpha: f64) -> Box<Lobe> {
+    let n = crate::cpu::phong::phong_exponent_from_alpha(alpha);
+    Box::new(move |v: [f64; 3], l: [f64; 3]| {
+        let rl = -v[0] * l[0] - v[1] * l[1] + v[2] * l[2];
+        crate::cpu::phong::fs_phong_normalized(rl, 1.0 - rl, n)
+    })
+}
+
+/// Normalised Blinn-Phong (exact normalisation) with the exponent of α.
+fn blinn_phong_lobe(alpha: f64) -> Box<Lobe> {
+    let n = crate::cpu::phong::blinn_exponent_from_alpha(alpha);
+    Box::new(move |v: [f64; 3], l: [f64; 3]| {
+        let (h, s2) = half_of(v, l);
+        crate::cpu::phong::fs_blinn_phong_normalized(h[2], s2 / (1.0 + h[2]), n, 0.0)
+    })
 }
 
 /// A row of a sampler measured at `rate` samples/s: (max, rms) as the axis defines them.
