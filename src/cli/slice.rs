@@ -168,14 +168,14 @@ pub fn write_slice(
         Some(v) => ev.eval_vectors(&m, v, &rt)?,
         None => ev.eval_points(&m, &plan.points, &rt)?,
     };
-    let reference: Vec<f64> = if let (Some(v), true) = (&vectors, m.is_user()) {
+    let reference: Vec<f64> = match &vectors {
         // No twin: the file's own f64 build at the same pairs.
-        ev.eval_f64_vectors(&m, v, &rt)?.values
-    } else if let Some(v) = &vectors {
-        vkbrdf::engine::try_eval_cpu_vectors(&m, v, &rt)?
-    } else {
-        let p64: Vec<f64> = plan.points.iter().map(|&x| f64::from(x)).collect();
-        try_eval_cpu_at(&m, &p64, Layout::Points(plan.pairs()), &rt)?
+        Some(v) if m.is_user() => ev.eval_f64_vectors(&m, v, &rt)?.values,
+        Some(v) => vkbrdf::engine::try_eval_cpu_vectors(&m, v, &rt)?,
+        None => {
+            let p64: Vec<f64> = plan.points.iter().map(|&x| f64::from(x)).collect();
+            try_eval_cpu_at(&m, &p64, Layout::Points(plan.pairs()), &rt)?
+        }
     };
     let gpu_img = plan.image(|k| run.values[k]);
     let mut img_layers = vec![(String::new(), gpu_img.clone())];
