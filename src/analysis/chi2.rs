@@ -615,11 +615,14 @@ pub fn test_params(
     Ok(alphas
         .iter()
         .enumerate()
-        .map(|(i, &x)| match (sampler, alpha_y) {
-            (Sampler::Gtr, _) => [x, gamma.unwrap_or(2.0)],
-            (Sampler::Mix, _) => [x, weight.unwrap_or(0.5)],
-            (_, Some(ys)) => [x, ys[i]],
-            (_, None) => [x, x],
+        .map(|(i, &x)| {
+            let [_, default] = sampler.params(x);
+            match (sampler, alpha_y) {
+                (Sampler::Gtr, _) => [x, gamma.unwrap_or(default)],
+                (Sampler::Mix, _) => [x, weight.unwrap_or(default)],
+                (_, Some(ys)) => [x, ys[i]],
+                (_, None) => [x, default],
+            }
         })
         .collect())
 }
