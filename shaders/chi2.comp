@@ -78,7 +78,8 @@ void main() {
         } else if (WHICH == 12u) {
             l = reflect_about(v, sample_gtr_ndf(alpha, pc.second, u));
         } else if (WHICH == 13u) {
-            // One-sample mixture: u.x picks the strategy and is remapped to [0, 1) within it.
+            // One-sample mixture: u.x picks the strategy and is remapped to [0, 1) within it
+            // (min: the remap's rounding could reach 1, where the samplers' inversions end).
             float w = pc.second;
             if (u.x < w) {
                 float k = bounded_vndf_k(v.z, length(v.xy), alpha);

@@ -276,6 +276,7 @@ vec3 around(vec3 w, float c, float sn, float phi) {
 vec3 sample_phong(vec3 v, float n, vec2 u) {
     float lc = log1p_(-u.x) / (n + 1.0);
     float c = exp(lc);
+    // max: lc ≤ 0 makes the product ≥ 0 exactly; it only keeps a rounding's −0 out of sqrt.
     float sn = sqrt(max(0.0, -2.0 * lc * expm1_over_x(2.0 * lc)));
     return around(vec3(-v.x, -v.y, v.z), c, sn, 2.0 * PI * u.y);
 }
@@ -294,7 +295,7 @@ float pdf_phong(float n_dot_l, float r_dot_l, float one_minus_r_dot_l, float n) 
 vec3 sample_blinn_phong(float n, vec2 u) {
     float lc = log1p_(-u.x) / (n + 2.0);
     float c = exp(lc);
-    float sn = sqrt(max(0.0, -2.0 * lc * expm1_over_x(2.0 * lc)));
+    float sn = sqrt(max(0.0, -2.0 * lc * expm1_over_x(2.0 * lc))); // as sample_phong's
     float phi = 2.0 * PI * u.y;
     return vec3(sn * cos(phi), sn * sin(phi), c);
 }
@@ -335,6 +336,8 @@ vec3 sample_gtr_ndf(float alpha, float gamma, vec2 u) {
         c2 = ln_s * expm1_over_x(ln_s) / em;
         s2 = -alpha * alpha * (ln_r * expm1_over_x(ln_r)) / em;
     }
+    // max: both ratios are ≥ 0 in exact arithmetic; a rounding at the ends (u₁ → 0 or 1) must
+    // not give sqrt a negative.
     float c = sqrt(max(c2, 0.0)), sn = sqrt(max(s2, 0.0));
     float phi = 2.0 * PI * u.y;
     return vec3(sn * cos(phi), sn * sin(phi), c);
