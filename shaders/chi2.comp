@@ -21,6 +21,7 @@ layout(push_constant) uniform Push {
     uint res_cos;     // cells in cos θ over [-1, 1]
     uint res_phi;     // cells in φ over [0, 2π)
     float second;     // α_y of the anisotropic samplers (7, 8; α_x is v_alpha.w), γ of GTR (12), the mixture's weight (13)
+    float third;      // the mixture's lobe's second parameter (13)
 } pc;
 
 // Jarzynski & Olano 2020, "Hash Functions for GPU Rendering", JCGT 9(3): PCG hash.
@@ -37,6 +38,42 @@ uint pcg_hash(uint x) {
 #else
 #define WHICH pc.which
 #endif
+// The mixture's lobe (13): the bounded GGX VNDF unless the host names another.
+#ifndef MIX_LOBE
+#define MIX_LOBE 5u
+#endif
+
+// One sample of sampler `which` (a constant where the host specialised the kernel) for ω_i = v
+// with α and its second parameter.
+vec3 draw(uint which, vec3 v, float alpha, float second, vec2 u) {
+    if (which == 0u) {
+        return sample_cosine(u);
+    } else if (which == 1u) {
+        return reflect_about(v, sample_ggx_ndf(alpha, u));
+    } else if (which == 2u) {
+        return reflect_about(v, sample_ggx_vndf(v, alpha, u));
+    } else if (which == 3u) {
+        return reflect_about(v, sample_beckmann_ndf(alpha, u));
+    } else if (which == 4u) {
+        return reflect_about(v, sample_ggx_caps(v, alpha, u));
+    } else if (which == 6u) {
+        return reflect_about(v, sample_beckmann_vndf(v, alpha, u));
+    } else if (which == 7u) {
+        return reflect_about(v, sample_ggx_vndf_aniso(v, vec2(alpha, second), u));
+    } else if (which == 8u) {
+        return reflect_about(v, sample_beckmann_ndf_aniso(vec2(alpha, second), u));
+    } else if (which == 9u) {
+        return sample_phong(v, phong_exponent_from_alpha(alpha), u);
+    } else if (which == 10u) {
+        return reflect_about(v, sample_blinn_phong(blinn_exponent_from_alpha(alpha), u));
+    } else if (which == 11u) {
+        return reflect_about(v, sample_gtr_ndf(alpha, 1.0, u));
+    } else if (which == 12u) {
+        return reflect_about(v, sample_gtr_ndf(alpha, second, u));
+    }
+    float k = bounded_vndf_k(v.z, length(v.xy), alpha);
+    return reflect_about(v, sample_ggx_bounded(v, alpha, k, u));
+}
 
 void main() {
     uint id = gl_GlobalInvocationID.y * pc.row_invocations + gl_GlobalInvocationID.x;
@@ -48,48 +85,24 @@ void main() {
     uint cells = pc.res_cos * pc.res_phi;
     for (uint k = 0u; k < pc.per; ++k) {
         uint s = pc.first + id * pc.per + k;
-        uint h1 = pcg_hash(s ^ pc.seed);
+        // The seed hashed first: s ^ seed with a small seed only permutes the indices of a run
+        // whose length is a multiple of 16, so seeds 0-15 drew one and the same sample set.
+        uint h1 = pcg_hash(s ^ pcg_hash(pc.seed));
         uint h2 = pcg_hash(h1 ^ 0x9e3779b9u);
         // 24 bits: exactly representable and < 1.
         vec2 u = vec2(float(h1 >> 8), float(h2 >> 8)) * (1.0 / 16777216.0);
         vec3 l;
-        if (WHICH == 0u) {
-            l = sample_cosine(u);
-        } else if (WHICH == 1u) {
-            l = reflect_about(v, sample_ggx_ndf(alpha, u));
-        } else if (WHICH == 2u) {
-            l = reflect_about(v, sample_ggx_vndf(v, alpha, u));
-        } else if (WHICH == 3u) {
-            l = reflect_about(v, sample_beckmann_ndf(alpha, u));
-        } else if (WHICH == 4u) {
-            l = reflect_about(v, sample_ggx_caps(v, alpha, u));
-        } else if (WHICH == 6u) {
-            l = reflect_about(v, sample_beckmann_vndf(v, alpha, u));
-        } else if (WHICH == 7u) {
-            l = reflect_about(v, sample_ggx_vndf_aniso(v, vec2(alpha, pc.second), u));
-        } else if (WHICH == 8u) {
-            l = reflect_about(v, sample_beckmann_ndf_aniso(vec2(alpha, pc.second), u));
-        } else if (WHICH == 9u) {
-            l = sample_phong(v, phong_exponent_from_alpha(alpha), u);
-        } else if (WHICH == 10u) {
-            l = reflect_about(v, sample_blinn_phong(blinn_exponent_from_alpha(alpha), u));
-        } else if (WHICH == 11u) {
-            l = reflect_about(v, sample_gtr_ndf(alpha, 1.0, u));
-        } else if (WHICH == 12u) {
-            l = reflect_about(v, sample_gtr_ndf(alpha, pc.second, u));
-        } else if (WHICH == 13u) {
+        if (WHICH == 13u) {
             // One-sample mixture: u.x picks the strategy and is remapped to [0, 1) within it
             // (min: the remap's rounding could reach 1, where the samplers' inversions end).
             float w = pc.second;
             if (u.x < w) {
-                float k = bounded_vndf_k(v.z, length(v.xy), alpha);
-                l = reflect_about(v, sample_ggx_bounded(v, alpha, k, vec2(min(u.x / w, 0.99999994), u.y)));
+                l = draw(MIX_LOBE, v, alpha, pc.third, vec2(min(u.x / w, 0.99999994), u.y));
             } else {
                 l = sample_cosine(vec2(min((u.x - w) / (1.0 - w), 0.99999994), u.y));
             }
         } else {
-            float k = bounded_vndf_k(v.z, length(v.xy), alpha);
-            l = reflect_about(v, sample_ggx_bounded(v, alpha, k, u));
+            l = draw(WHICH, v, alpha, pc.second, u);
         }
         if (any(isnan(l)) || any(isinf(l))) {
             atomicAdd(counts[cells], 1u);

@@ -61,6 +61,8 @@ fn correct_samplers_pass_at_1e6_and_1e8() {
     cases.push((Sampler::GgxBounded, 15.0, 0.5, 100_000_000));
     // The case that caught the Beckmann inversion's loose tolerance (1e-5 of the CDF).
     cases.push((Sampler::BeckmannVndf, 15.0, 0.125, 100_000_000));
+    // The case that caught the cut lower tail of its visible slopes (1 + erf x resolved in f32).
+    cases.push((Sampler::BeckmannVndf, 89.0, 0.05, 100_000_000));
     let n = cases.len();
     for (s, t, a, samples) in cases {
         let r = run(ev, s, t, a, &opts(samples, n), None).unwrap();
@@ -165,8 +167,63 @@ fn the_chi2_command_writes_its_rows_and_refuses_bad_input() {
     // Two tests at 0.01: each judged at 1 - 0.99^(1/2).
     let s = rows[0]["significance"].as_f64().unwrap();
     assert!((s - (1.0 - 0.99f64.sqrt())).abs() < 1e-12);
+    // A model's sampler, with its pictures (one per test, numbered).
+    let png = dir.path().join("m.png");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_vkbrdf"))
+        .args(["chi2", "--model", "ue4", "--set", "metallic=0.5"])
+        .args([
+            "--theta-i",
+            "30,70",
+            "--roughness",
+            "0.6",
+            "--samples",
+            "200000",
+        ])
+        .arg("--json")
+        .arg(&j)
+        .arg("--png")
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&j).unwrap()).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    for r in rows {
+        assert_eq!(r["model"], "ue4");
+        assert_eq!(r["sampler"], "mix");
+        assert_eq!(r["lobe"], "ggx-bounded");
+        assert!((r["roughness"].as_f64().unwrap() - 0.6).abs() < 1e-12);
+        let w = r["model_sampler"]["weight"].as_f64().unwrap();
+        assert!(
+            w > 0.05 && w < 0.95 && r["weight"].as_f64() == Some(w),
+            "{r}"
+        );
+    }
+    for k in ["m-1.png", "m-2.png"] {
+        let b = std::fs::read(dir.path().join(k)).unwrap();
+        assert!(b.starts_with(b"\x89PNG") && b.len() > 10_000, "{k}");
+    }
+    // Flags that do not go together: clap's usage error.
     for args in [
-        &["chi2", "--sampler", "ggx-vndff"][..],
+        &["chi2", "--model", "ue4", "--sampler", "cosine"][..],
+        &["chi2", "--model", "ue4", "--alpha", "0.5"],
+    ] {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_vkbrdf"))
+            .args(args)
+            .output()
+            .unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && e.starts_with("error:"),
+            "{args:?}: {e}"
+        );
+    }
+    for args in [
+        &["chi2", "--model", "ue4", "--roughness", "0"][..],
+        &["chi2", "--model", "ue4", "--set", "anisotropy=0.5"],
+        &["chi2", "--sampler", "cosine", "--set", "metallic=1"],
+        &["chi2", "--sampler", "ggx-vndff"],
         &["chi2", "--sampler", "cosine", "--res", "100"],
         &["chi2", "--sampler", "cosine", "--theta-i", "90"],
         &["chi2", "--sampler", "cosine", "--alpha", "0"],
@@ -454,4 +511,119 @@ fn the_one_sample_mixture_passes_and_a_wrong_weight_is_rejected() {
         Sampler::Cosine.pdf(v, l, 0.3)
     );
     assert!(run_at(ev, s, v, [0.3, 1.5], &opts(1000, 1), None).is_err());
+}
+
+#[test]
+fn whole_model_samplers_pass_with_weights_from_their_lobes_albedos() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    use vkbrdf::analysis::chi2::{Lobe, mixture_pdf, model_sampler, run_model};
+    use vkbrdf::analysis::physics::albedo_quadrature;
+    use vkbrdf::grid::rough_values;
+    let material = |spec: &str, set: &[&str]| {
+        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        vkbrdf::Material::new(&vkbrdf::io::brdf::load_model(spec, &set, None).unwrap()).unwrap()
+    };
+    let ggx = "diffuse=lambert,d=ggx,g=smith-correlated,f=schlick";
+    let cases: Vec<(&str, Vec<&str>, Sampler, f64, f64)> = vec![
+        ("ue4", vec![], Sampler::GgxBounded, 0.35, 15.0),
+        ("ue4", vec![], Sampler::GgxBounded, 0.7, 80.0),
+        (ggx, vec!["metallic=1"], Sampler::GgxBounded, 0.5, 30.0),
+        (
+            "diffuse=lambert,d=beckmann,g=smith-correlated,f=schlick",
+            vec![],
+            Sampler::BeckmannVndf,
+            0.5,
+            30.0,
+        ),
+        (
+            "diffuse=burley,d=berry,g=smith-correlated,f=schlick",
+            vec![],
+            Sampler::Berry,
+            0.5,
+            60.0,
+        ),
+        (
+            "diffuse=lambert,d=gtr,g=smith-correlated,f=schlick",
+            vec!["gamma=1.5"],
+            Sampler::Gtr,
+            0.4,
+            45.0,
+        ),
+        (
+            "diffuse=lambert,specular=phong-normalized",
+            vec!["specular=0.3"],
+            Sampler::Phong,
+            0.5,
+            30.0,
+        ),
+        (
+            "diffuse=lambert,specular=blinn-phong-normalized",
+            vec!["exponent=80"],
+            Sampler::BlinnPhong,
+            0.5,
+            70.0,
+        ),
+        (
+            "diffuse=none,specular=ward-bounded",
+            vec![],
+            Sampler::BeckmannNdf,
+            0.4,
+            30.0,
+        ),
+        (
+            "diffuse=burley,specular=none",
+            vec![],
+            Sampler::Cosine,
+            0.5,
+            30.0,
+        ),
+    ];
+    let n = cases.len() + 1;
+    for (spec, set, lobe, r, t) in &cases {
+        let m = material(spec, set);
+        let rv = rough_values(&[*r], false)[0];
+        let row = run_model(ev, &m, rv, *t, &opts(1_000_000, n), None).unwrap();
+        let ms = row.model_sampler.unwrap();
+        assert!(row.pass, "{spec} {set:?} r {r} θi {t}: {row:?}");
+        assert_eq!(ms.lobe.sampler, *lobe, "{spec}");
+        assert_integral_is_acceptance(&row);
+        // The two albedos split the model's whole albedo at ω_i.
+        let e = albedo_quadrature(&m, *t, rv);
+        let lum = 0.2126 * e[0] + 0.7152 * e[1] + 0.0722 * e[2];
+        assert!(
+            (ms.albedo_specular + ms.albedo_rest - lum).abs() < 1e-9,
+            "{spec}: {ms:?} vs {lum}"
+        );
+    }
+    // The weights follow the lobes: none without a lobe, all without the other, the floor where
+    // one is faint, and Fresnel's rise towards grazing.
+    let at = |spec: &str, set: &[&str], t: f64| {
+        model_sampler(&material(spec, set), rough_values(&[0.5], false)[0], t)
+            .unwrap()
+            .weight
+    };
+    assert_eq!(at("diffuse=burley,specular=none", &[], 30.0), 0.0);
+    assert_eq!(at("diffuse=none,specular=ward-bounded", &[], 30.0), 1.0);
+    assert_eq!(at(ggx, &["metallic=1"], 30.0), 1.0);
+    assert!((at(ggx, &["f0=0.004"], 10.0) - 0.05).abs() < 1e-12);
+    let (w30, w85) = (
+        at(ggx, &["albedo=0.2"], 30.0),
+        at(ggx, &["albedo=0.2"], 85.0),
+    );
+    assert!(w30 > 0.05 && w85 > 2.0 * w30, "{w30} {w85}");
+    // Judged by the density of a weight 0.1 too high: rejected.
+    let m = material(ggx, &["albedo=0.2"]);
+    let rv = rough_values(&[0.5], false)[0];
+    let lobe = Lobe {
+        sampler: Sampler::GgxBounded,
+        second: 0.25,
+    };
+    let wrong: &AnisoDensity = &|v, l, a| mixture_pdf(lobe, v, l, a[0], a[1] + 0.1);
+    let row = run_model(ev, &m, rv, 60.0, &opts(1_000_000, n), Some(wrong)).unwrap();
+    assert!(!row.pass, "a wrong weight passed: {row:?}");
+    // A user file has no sampler, an anisotropic model's lobe is tested by --sampler.
+    let aniso = material(ggx, &["anisotropy=0.5"]);
+    assert!(model_sampler(&aniso, rv, 30.0).is_err());
 }

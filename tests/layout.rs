@@ -141,6 +141,7 @@ fn every_push_block_matches_its_pod() {
         offset_of!(Chi2Push, res_cos),
         offset_of!(Chi2Push, res_phi),
         offset_of!(Chi2Push, second),
+        offset_of!(Chi2Push, third),
     ];
     assert_eq!(push_offsets(&kernels::CHI2), chi2);
     let dfg = vec![

@@ -1093,6 +1093,7 @@ impl PyEvaluator {
             seed,
             significance,
             tests: dirs.len() * pairs.iter().map(|(_, p)| p.len()).sum::<usize>(),
+            keep_cells: false,
         };
         let t0 = Instant::now();
         let rows = interruptible(py, &inner, |ev| {
@@ -1103,6 +1104,63 @@ impl PyEvaluator {
                     for &a in ps {
                         rows.push(vkbrdf::analysis::chi2::run_at(ev, s, w, a, &o, None)?);
                     }
+                }
+            }
+            Ok(rows)
+        })?;
+        let out = serde_json::json!({
+            "device": inner.ev.device().name,
+            "seconds": t0.elapsed().as_secs_f64(),
+            "pass": rows.iter().all(|r| r.pass),
+            "rows": rows,
+        });
+        to_py(py, &out)
+    }
+
+    /// Pearson's χ² of a catalogue model's whole-model sampler (its specular lobe's sampler with
+    /// probability E_s/(E_s + E_rest), the lobes' albedos at ω_i, the cosine otherwise) for every
+    /// roughness × θi, Šidák-corrected over the run. Each row's `model_sampler` holds the lobe,
+    /// the weight and both albedos. Returns `{"device", "seconds", "pass", "rows"}`.
+    #[pyo3(signature = (model="ue4", theta_i=vec![15.0, 30.0, 80.0], roughness=vec![0.35, 0.7], *, params=None, samples=1_000_000, res=101, seed=7, significance=0.01))]
+    #[allow(clippy::too_many_arguments)]
+    fn chi2_model<'py>(
+        &self,
+        py: Python<'py>,
+        model: &str,
+        theta_i: Vec<f64>,
+        roughness: Vec<f64>,
+        params: Option<&Bound<'py, PyDict>>,
+        samples: u64,
+        res: usize,
+        seed: u32,
+        significance: f64,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let inner = self.inner()?;
+        if !(significance > 0.0 && significance < 1.0) {
+            return Err(invalid("significance must be in (0, 1)"));
+        }
+        if roughness.iter().any(|&r| !(r > 0.0 && r <= 1.0)) {
+            return Err(invalid("roughness values must be in (0, 1]"));
+        }
+        let m = vkbrdf::io::brdf::load_model(model, &settings(params)?, None).map_err(py_err)?;
+        let material = vkbrdf::Material::new(&m).map_err(py_err)?;
+        let rough = vkbrdf::grid::rough_values(&roughness, false);
+        let o = Chi2Options {
+            samples,
+            res,
+            seed,
+            significance,
+            tests: theta_i.len() * rough.len(),
+            keep_cells: false,
+        };
+        let t0 = Instant::now();
+        let rows = interruptible(py, &inner, |ev| {
+            let mut rows = Vec::new();
+            for rv in &rough {
+                for &t in &theta_i {
+                    rows.push(vkbrdf::analysis::chi2::run_model(
+                        ev, &material, *rv, t, &o, None,
+                    )?);
                 }
             }
             Ok(rows)

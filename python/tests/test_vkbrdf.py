@@ -180,6 +180,8 @@ def test_a_sweep_writes_device_memory_and_keeps_every_result(ev):
         (lambda e: e.check("ue4", replicas=1), "replicas"),
         (lambda e: e.chi2("no-such-sampler"), "sampler"),
         (lambda e: e.chi2("ggx-vndf", alpha=[0.2], alpha_y=[0.1]), "isotropic"),
+        (lambda e: e.chi2_model("ue4", roughness=[0.0]), "roughness"),
+        (lambda e: e.chi2_model("ue4", params={"anisotropy": 0.5}), "isotropic"),
         (lambda e: e.bench("ue4", runs=0), "runs"),
         (lambda e: e.cost(model="ue4"), "user file"),
     ],
@@ -296,6 +298,9 @@ def test_parity_check_stress_cost_bench_chi2(ev):
     g = ev.chi2(["gtr", "phong", "mix"], theta_i=[30.0], alpha=[0.3], gamma=1.5, weight=0.3, samples=200_000)
     assert g["pass"] and g["rows"][0]["gamma"] == 1.5 and g["rows"][1]["gamma"] is None
     assert g["rows"][2]["weight"] == 0.3
+    m = ev.chi2_model("ue4", theta_i=[40.0], roughness=[0.5], params={"metallic": 0.5}, samples=200_000)
+    ms = m["rows"][0]["model_sampler"]
+    assert m["pass"] and ms["lobe"]["sampler"] == "ggx-bounded" and 0.05 < ms["weight"] < 0.95
     bad = ev.parity("ue4", roughness=0.5, tolerance=1e-12, **SMALL)
     assert not bad["pass"]
 

@@ -202,7 +202,7 @@ vec2 beckmann_sample11(float cos_t, vec2 u) {
     float cot_t = 1.0 / tan_t;
     float a = -1.0;
     float c = erf_(cot_t);
-    float sx = max(u.x, 1e-6);
+    float sx = max(u.x, 2.98023224e-8);
     float theta = atan2_(sin_t, cos_t);
     float fit = 1.0 + theta * (-0.876 + theta * (0.4265 - 0.0594 * theta));
     float b = c - (1.0 + c) * pow(1.0 - sx, fit);
@@ -227,7 +227,21 @@ vec2 beckmann_sample11(float cos_t, vec2 u) {
         }
         b -= value / deriv;
     }
-    return vec2(erfinv_(b), erfinv_(2.0 * max(u.y, 1e-6) - 1.0));
+    // The lower tail: next to -1, f32 resolves 1 + b = 1 + erf(x) only in steps of 6e-8, too
+    // coarse below 1e-3 of the CDF (the χ² test at 1e8 saw the tail cut at θi = 89°, α = 0.05),
+    // so x is refined by Newton on ln C(x) with erfc, which keeps its relative precision there.
+    // C is log-concave (the visible slope density exp(-x²)(1 - x tan θ) is), so ln C's Newton
+    // steps converge from either side.
+    float x = erfinv_(clamp(b, -1.0 + 1.2e-7, c));
+    if (sx < 1e-3) {
+        for (int it = 0; it < 4; ++it) {
+            float e = exp(-x * x);
+            float cdf = norm * (erfc_(-x) + tan_t * e / SQRT_PI);
+            float dcdf = norm * 2.0 / SQRT_PI * e * (1.0 - x * tan_t);
+            x -= log(cdf / sx) * cdf / dcdf;
+        }
+    }
+    return vec2(x, erfinv_(2.0 * max(u.y, 2.98023224e-8) - 1.0));
 }
 
 // A Beckmann visible normal for direction v (stretch, sample the unit slopes, rotate, unstretch).

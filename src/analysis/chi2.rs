@@ -10,8 +10,9 @@ use serde::Serialize;
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 
 use crate::cpu::sample as twin;
-use crate::engine::{Evaluator, groups_for};
+use crate::engine::{Evaluator, Material, groups_for};
 use crate::error::{Error, Result};
+use crate::grid::RoughValue;
 use crate::kernels::{CHI2, Chi2Push};
 use crate::shader::Preamble;
 use crate::vk::BufferUse;
@@ -231,8 +232,11 @@ impl Sampler {
             return 0.0;
         }
         if self == Sampler::Mix {
-            let w = a[1];
-            return w * Sampler::GgxBounded.pdf(v, l, alpha) + (1.0 - w) * twin::pdf_cosine(l[2]);
+            let lobe = Lobe {
+                sampler: Sampler::GgxBounded,
+                second: alpha,
+            };
+            return mixture_pdf(lobe, v, l, alpha, a[1]);
         }
         if self == Sampler::Phong {
             let r = [-v[0], -v[1], v[2]];
@@ -291,12 +295,14 @@ pub struct Chi2Options {
     pub samples: u64,
     /// Cells per axis (odd): `res` in cos θ over [-1, 1] and `res` in φ over [0, 2π).
     pub res: usize,
-    /// Hash seed of the samples.
+    /// The run's seed: each test draws the stream of this seed mixed with its own parameters.
     pub seed: u32,
     /// The significance of the whole run (0.01), before the Šidák correction.
     pub significance: f64,
     /// Tests in the run: each is judged at 1 - (1 - significance)^(1/tests).
     pub tests: usize,
+    /// Keep each test's observed and expected counts per cell in its row (for `--png`).
+    pub keep_cells: bool,
 }
 
 impl Default for Chi2Options {
@@ -307,6 +313,7 @@ impl Default for Chi2Options {
             seed: 7,
             significance: 0.01,
             tests: 1,
+            keep_cells: false,
         }
     }
 }
@@ -314,6 +321,14 @@ impl Default for Chi2Options {
 /// One test's result.
 #[derive(Clone, Debug, Serialize)]
 pub struct Chi2Row {
+    /// The model whose whole-model sampler this tests (`chi2 --model`), or none.
+    pub model: Option<String>,
+    /// The model's roughness r of the test (`chi2 --model`).
+    pub roughness: Option<f64>,
+    /// The mixture's lobe sampler (`mix`: the bounded GGX VNDF unless a model names another).
+    pub lobe: Option<Sampler>,
+    /// The model's sampler: its lobe, weight and the lobes' albedos (`chi2 --model`).
+    pub model_sampler: Option<ModelSampler>,
     /// The sampler.
     pub sampler: Sampler,
     /// θi in degrees.
@@ -356,12 +371,52 @@ pub struct Chi2Row {
     pub gpu_s: f64,
     /// Samples drawn and histogrammed per second on the device.
     pub samples_per_s: f64,
+    /// The counts per cell, where [`Chi2Options::keep_cells`] asks for them.
+    #[serde(skip)]
+    pub cells: Option<Cells>,
+}
+
+/// A test's histogram: `res` × `res` cells (`[cos][phi]`, cos θ over [-1, 1], φ over [0, 2π)).
+#[derive(Clone, Debug)]
+pub struct Cells {
+    /// Cells per axis.
+    pub res: usize,
+    /// Samples counted per cell.
+    pub observed: Vec<u64>,
+    /// Samples the density expects per cell (N ∫ pdf over the cell).
+    pub expected: Vec<f64>,
 }
 
 /// Samples per invocation and invocations per dispatch: within llvmpipe's loop limit, and each
 /// dispatch's counts within a u32 per cell.
 const PER: u32 = 256;
 const INVOCATIONS: usize = 1 << 16;
+
+/// The device seed of one test: the run's seed mixed with what the test draws (sampler, ω_i, its
+/// parameters, the mixture's lobe), so the tests of a run draw independent streams, as the Šidák
+/// correction assumes, and a test draws the same stream in any run with that seed.
+fn stream_seed(seed: u32, sampler: Sampler, v: [f64; 3], a: [f64; 2], lobe: Option<Lobe>) -> u32 {
+    let mut g = crate::analysis::stats::SplitMix64(u64::from(seed));
+    let mut h = g.next();
+    let lobe = lobe.map_or([0, 0], |l| {
+        [u64::from(l.sampler.id()) + 1, l.second.to_bits()]
+    });
+    let words = [
+        u64::from(sampler.id()),
+        (v[0] as f32).to_bits().into(),
+        (v[1] as f32).to_bits().into(),
+        (v[2] as f32).to_bits().into(),
+        (a[0] as f32).to_bits().into(),
+        (a[1] as f32).to_bits().into(),
+        lobe[0],
+        lobe[1],
+    ];
+    for w in words {
+        g.0 ^= h ^ w;
+        h = g.next();
+    }
+    (h >> 32) as u32
+}
 
 /// The defines of `chi2.comp` specialised to one sampler (its loop then holds that sampler alone).
 pub fn sampler_preamble(sampler: Sampler) -> Preamble {
@@ -377,6 +432,18 @@ pub fn histogram(
     a: [f64; 2],
     o: &Chi2Options,
 ) -> Result<(Vec<u64>, u64, u64, f64)> {
+    histogram_of(ev, sampler, v, a, None, o)
+}
+
+/// [`histogram`] with the mixture's lobe named (`Sampler::Mix` only; the bounded GGX VNDF without).
+fn histogram_of(
+    ev: &Evaluator,
+    sampler: Sampler,
+    v: [f64; 3],
+    a: [f64; 2],
+    lobe: Option<Lobe>,
+    o: &Chi2Options,
+) -> Result<(Vec<u64>, u64, u64, f64)> {
     if o.res < 3 || o.res.is_multiple_of(2) || o.res > 1001 {
         return Err(Error::invalid("--res must be odd and in 3..=1001"));
     }
@@ -384,7 +451,14 @@ pub fn histogram(
         return Err(Error::invalid("--samples must be in 1..=4294967295"));
     }
     let cells = o.res * o.res;
-    let pipe = ev.kernel(&CHI2, &sampler_preamble(sampler), sampler.name())?;
+    let (preamble, name) = match lobe {
+        Some(l) if sampler == Sampler::Mix => (
+            sampler_preamble(sampler).define("MIX_LOBE", format!("{}u", l.sampler.id())),
+            format!("mix-{}", l.sampler.name()),
+        ),
+        _ => (sampler_preamble(sampler), sampler.name().to_string()),
+    };
+    let pipe = ev.kernel(&CHI2, &preamble, &name)?;
     let g = ev.gpu();
     let mut buf = g.buffer(
         ((cells + 2) * 4) as u64,
@@ -413,11 +487,12 @@ pub fn histogram(
             row_invocations: row,
             per,
             first: first as u32,
-            seed: o.seed,
+            seed: stream_seed(o.seed, sampler, v, a, lobe),
             which: sampler.id(),
             res_cos: o.res as u32,
             res_phi: o.res as u32,
             second: a[1] as f32,
+            third: lobe.map_or(0.0, |l| l.second as f32),
         };
         kernel_s += g.dispatch(&pipe, &[&buf], bytemuck::bytes_of(&push), groups)?;
         let counts: &[u32] = bytemuck::cast_slice(&buf.read()?[..(cells + 2) * 4]);
@@ -675,13 +750,27 @@ pub fn run_at(
     }
     // The direction the device sees, rounded to f32, so both sides test the same ω_i.
     let v = wi.map(|x| f64::from((x / len) as f32));
-    let (observed, nan, rejected, kernel_s) = histogram(ev, sampler, v, a, o)?;
-    let alpha = a[0];
     let density = |l: [f64; 3]| match pdf {
         Some(p) => p(v, l, a),
         None => sampler.pdf_aniso(v, l, a),
     };
-    let integrals = cell_integrals(&density, o.res);
+    judged(ev, sampler, v, a, None, o, &density)
+}
+
+/// Draws the samples of `sampler` (with the mixture's `lobe`) for ω_i = `v` and judges them against
+/// `density`: Pearson's statistic, its p-value and the hard failures.
+fn judged(
+    ev: &Evaluator,
+    sampler: Sampler,
+    v: [f64; 3],
+    a: [f64; 2],
+    lobe: Option<Lobe>,
+    o: &Chi2Options,
+    density: &(dyn Fn([f64; 3]) -> f64 + Sync),
+) -> Result<Chi2Row> {
+    let (observed, nan, rejected, kernel_s) = histogram_of(ev, sampler, v, a, lobe, o)?;
+    let alpha = a[0];
+    let integrals = cell_integrals(density, o.res);
     let pdf_integral: f64 = integrals.iter().sum();
     let n = o.samples as f64;
     let expected: Vec<f64> = integrals.iter().map(|x| x * n).collect();
@@ -694,6 +783,11 @@ pub fn run_at(
         .sum();
     // The rejected samples are a cell of their own, expected where the density does not reach:
     // a density too large or too small overall shows there even if its shape is right.
+    let cells = o.keep_cells.then(|| Cells {
+        res: o.res,
+        observed: observed.clone(),
+        expected: expected.clone(),
+    });
     let mut observed = observed;
     let mut expected = expected;
     observed.push(rejected);
@@ -728,6 +822,12 @@ pub fn run_at(
         None
     };
     Ok(Chi2Row {
+        model: None,
+        roughness: None,
+        model_sampler: None,
+        lobe: lobe
+            .map(|l| l.sampler)
+            .or((sampler == Sampler::Mix).then_some(Sampler::GgxBounded)),
         sampler,
         theta_i: v[2].clamp(-1.0, 1.0).acos().to_degrees(),
         alpha,
@@ -753,7 +853,180 @@ pub fn run_at(
         failure,
         gpu_s: kernel_s,
         samples_per_s: n / kernel_s.max(1e-12),
+        cells,
     })
+}
+
+/// The lobe of a one-sample mixture: its sampler and that sampler's second parameter (α_y, γ; α
+/// for the isotropic ones), α being the test's.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Lobe {
+    /// The lobe's sampler.
+    pub sampler: Sampler,
+    /// Its second parameter.
+    pub second: f64,
+}
+
+/// The density of the one-sample mixture of `lobe` (probability `w`) and the cosine.
+pub fn mixture_pdf(lobe: Lobe, v: [f64; 3], l: [f64; 3], alpha: f64, w: f64) -> f64 {
+    if l[2] <= 0.0 {
+        return 0.0;
+    }
+    w * lobe.sampler.pdf_aniso(v, l, [alpha, lobe.second]) + (1.0 - w) * twin::pdf_cosine(l[2])
+}
+
+/// The smallest share of either strategy when a model has both lobes: f/pdf of a lobe drawn with
+/// probability w grows as 1/w, so a floor bounds it where the albedo estimate (taken at ω_i only)
+/// underrates a lobe in some direction (Hesterberg 1995's defensive mixture).
+pub const MIN_LOBE_SHARE: f64 = 0.05;
+
+/// A catalogue model's whole-model sampler at one roughness and ω_i: its specular lobe's own
+/// sampler, chosen with probability `weight` = E_s / (E_s + E_d) (each lobe's directional albedo
+/// at ω_i, luminance, by [`crate::analysis::physics::albedo_quadrature`] in f64; E_d is the rest
+/// of the model's albedo, multiple scattering included), the cosine otherwise.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ModelSampler {
+    /// The specular lobe's sampler (the cosine where the model has no specular lobe).
+    pub lobe: Lobe,
+    /// The α the lobe's sampler takes: the model's evaluated α, or, for the Phong family, the α
+    /// whose exponent map gives the model's exponent.
+    pub alpha: f64,
+    /// The probability of the lobe's sampler.
+    pub weight: f64,
+    /// The specular lobe's directional albedo at ω_i (luminance).
+    pub albedo_specular: f64,
+    /// The rest of the model's directional albedo at ω_i (luminance).
+    pub albedo_rest: f64,
+}
+
+/// Rec. 709 luminance, the weight's scalar.
+fn luminance(c: [f64; 3]) -> f64 {
+    0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+}
+
+/// The whole-model sampler of catalogue material `m` at roughness `rough` for ω_i at
+/// `theta_i_deg` (in the x-z plane): an error for a user file (it has no sampler of its own) and
+/// for an anisotropic model (test its lobe with `ggx-vndf-aniso` or `beckmann-ndf-aniso`).
+pub fn model_sampler(m: &Material, rough: RoughValue, theta_i_deg: f64) -> Result<ModelSampler> {
+    use crate::cpu::brdf::{Params, Rough, phong_exponent};
+    use crate::model::{Diffuse, Ndf, Output, Specular};
+    incident(theta_i_deg)?;
+    if m.is_user() {
+        return Err(Error::invalid(format!(
+            "{}: a user file gives no sampler of its own; chi2 --model tests the catalogue's",
+            m.model().name
+        )));
+    }
+    let key = m.key();
+    if key.aniso {
+        return Err(Error::invalid(
+            "chi2 --model takes isotropic models; test an anisotropic lobe's sampler with \
+             --sampler ggx-vndf-aniso or beckmann-ndf-aniso",
+        ));
+    }
+    let alpha = f64::from(rough.alpha_eval as f32);
+    let params: Params<f64> = Params::from_gpu(&m.params());
+    let exponent_alpha = |n: f64, scale: f64| (2.0 / (scale * n + 2.0)).sqrt();
+    let (lobe, alpha) = match key.specular {
+        Specular::None => (Sampler::Cosine, alpha),
+        Specular::Microfacet => match key.ndf {
+            Ndf::Ggx => (Sampler::GgxBounded, alpha),
+            // The Gaussian has no exact sampler: Beckmann's visible normals are its proposal.
+            Ndf::Beckmann | Ndf::Gaussian => (Sampler::BeckmannVndf, alpha),
+            Ndf::Berry => (Sampler::Berry, alpha),
+            Ndf::Gtr => (Sampler::Gtr, alpha),
+        },
+        Specular::Ward | Specular::WardBounded => (Sampler::BeckmannNdf, alpha),
+        Specular::Phong | Specular::PhongNormalized => {
+            let re = Rough::iso(f64::from(rough.r as f32), alpha, 0.0);
+            (
+                Sampler::Phong,
+                exponent_alpha(phong_exponent(&key, &re, &params), 4.0),
+            )
+        }
+        Specular::BlinnPhong | Specular::BlinnPhongNormalized | Specular::AshikhminShirley => {
+            let re = Rough::iso(f64::from(rough.r as f32), alpha, 0.0);
+            (
+                Sampler::BlinnPhong,
+                exponent_alpha(phong_exponent(&key, &re, &params), 1.0),
+            )
+        }
+    };
+    let second = if lobe == Sampler::Gtr {
+        params.gamma
+    } else {
+        alpha
+    };
+    let total = luminance(crate::analysis::physics::albedo_quadrature(
+        m,
+        theta_i_deg,
+        rough,
+    ));
+    let spec = if key.specular == Specular::None {
+        0.0
+    } else {
+        luminance(crate::analysis::physics::albedo_quadrature(
+            &m.with_output(Output::Specular)?,
+            theta_i_deg,
+            rough,
+        ))
+    };
+    let rest = (total - spec).max(0.0);
+    let has_rest = key.diffuse != Diffuse::None || key.ms != crate::model::MultiScatter::None;
+    let weight = match (key.specular == Specular::None, has_rest) {
+        (true, _) => 0.0,
+        (false, false) => 1.0,
+        // A lobe that reflects nothing here (metallic 1's diffuse) is not drawn at all.
+        (false, true) if rest == 0.0 && spec > 0.0 => 1.0,
+        (false, true) if spec == 0.0 && rest > 0.0 => 0.0,
+        (false, true) if spec + rest > 0.0 => {
+            (spec / (spec + rest)).clamp(MIN_LOBE_SHARE, 1.0 - MIN_LOBE_SHARE)
+        }
+        (false, true) => 0.5,
+    };
+    Ok(ModelSampler {
+        lobe: Lobe {
+            sampler: lobe,
+            second,
+        },
+        alpha,
+        weight,
+        albedo_specular: spec,
+        albedo_rest: rest,
+    })
+}
+
+/// Runs one whole-model test: the model's sampler ([`model_sampler`]) at roughness `rough` and
+/// θi, drawn on the device, against its f64 mixture density (or `pdf`, given (α, weight), where a
+/// test plants a wrong one).
+pub fn run_model(
+    ev: &Evaluator,
+    m: &Material,
+    rough: RoughValue,
+    theta_i_deg: f64,
+    o: &Chi2Options,
+    pdf: Option<&AnisoDensity<'_>>,
+) -> Result<Chi2Row> {
+    let ms = model_sampler(m, rough, theta_i_deg)?;
+    let v = incident(theta_i_deg)?.map(|x| f64::from(x as f32));
+    let density = |l: [f64; 3]| match pdf {
+        Some(p) => p(v, l, [ms.alpha, ms.weight]),
+        None => mixture_pdf(ms.lobe, v, l, ms.alpha, ms.weight),
+    };
+    let mut row = judged(
+        ev,
+        Sampler::Mix,
+        v,
+        [ms.alpha, ms.weight],
+        Some(ms.lobe),
+        o,
+        &density,
+    )?;
+    row.model = Some(m.model().name.clone());
+    row.roughness = Some(rough.r);
+    row.theta_i = theta_i_deg;
+    row.model_sampler = Some(ms);
+    Ok(row)
 }
 
 #[cfg(test)]

@@ -19,8 +19,18 @@ use super::{DeviceArgs, check_outputs, verdict};
 pub struct Chi2Args {
     /// Sampler(s): cosine, ggx-ndf, ggx-vndf, ggx-caps, ggx-bounded, beckmann-ndf, beckmann-vndf,
     /// ggx-vndf-aniso, beckmann-ndf-aniso, phong, blinn-phong, berry, gtr, mix (repeatable).
-    #[arg(long = "sampler", required = true)]
+    #[arg(long = "sampler", required_unless_present = "model")]
     samplers: Vec<String>,
+    /// Test a catalogue model's whole-model sampler instead: its specular lobe's sampler with
+    /// probability E_s/(E_s + E_rest) (the lobes' albedos at ω_i), the cosine otherwise.
+    #[arg(long, conflicts_with_all = ["samplers", "alpha", "alpha_y", "gamma", "weight", "wi"])]
+    model: Option<String>,
+    /// The model's parameter NAME=V[,V,V] (repeatable; with --model).
+    #[arg(long = "set", value_name = "NAME=V")]
+    set: Vec<String>,
+    /// The model's perceptual roughness r (α = r²), a list or START:END:COUNT (with --model).
+    #[arg(long, default_value = "0.35,0.7", allow_hyphen_values = true)]
+    roughness: String,
     /// θi values in degrees, a list (0 <= θi < 90).
     #[arg(long, default_value = "15,30,80", allow_hyphen_values = true)]
     theta_i: String,
@@ -52,27 +62,28 @@ pub struct Chi2Args {
     /// Write the rows as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
+    /// Draw each test's observed and expected counts and their normalised difference (.png or
+    /// .svg; with several tests, PATH's stem gets -1, -2, … in the order of the rows).
+    #[arg(long)]
+    png: Option<PathBuf>,
     #[command(flatten)]
     d: DeviceArgs,
 }
 
 /// Runs the command.
 pub fn run(a: &Chi2Args) -> Result<ExitCode> {
+    if let Some(spec) = &a.model {
+        return run_model(a, spec);
+    }
+    if !a.set.is_empty() {
+        anyhow::bail!("--set sets a model's parameter: it goes with --model");
+    }
     let samplers = a
         .samplers
         .iter()
         .map(|s| s.parse::<Sampler>())
         .collect::<vkbrdf::Result<Vec<_>>>()?;
-    let thetas: Vec<f64> = a
-        .theta_i
-        .split(',')
-        .map(|t| {
-            t.trim()
-                .parse::<f64>()
-                .ok()
-                .ok_or_else(|| anyhow::anyhow!("--theta-i `{t}` is not a number"))
-        })
-        .collect::<Result<_>>()?;
+    let thetas = theta_list(&a.theta_i)?;
     let alphas = parse_values("alpha", &a.alpha)?;
     if alphas.iter().any(|&x| x <= 0.0) {
         anyhow::bail!("--alpha values must be in (0, 1]");
@@ -108,7 +119,7 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
             .map(|&t| vkbrdf::analysis::chi2::incident(t))
             .collect::<vkbrdf::Result<_>>()?,
     };
-    check_outputs(&a.json)?;
+    check_outputs(a.json.iter().chain(&a.png))?;
     let tests = dirs.len() * pairs.iter().map(|(_, p)| p.len()).sum::<usize>();
     let o = Chi2Options {
         samples: a.samples,
@@ -116,6 +127,7 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
         seed: a.seed,
         significance: 0.01,
         tests,
+        keep_cells: a.png.is_some(),
     };
     let ev = a.d.open()?;
     let t0 = Instant::now();
@@ -143,7 +155,7 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
         let s = *s;
         for &wi in &dirs {
             for &al in ps {
-                let r = chi2(&ev, s, wi, al, &o, None)?;
+                let mut r = chi2(&ev, s, wi, al, &o, None)?;
                 say!(
                     "{:<14} {:>7.2} {:>7.4} {:>7.4} {:>12.1} {:>6} {:>10.3e} {:>9.5} {:>9.5} {:>10.3e}  {}",
                     s.name(),
@@ -158,6 +170,8 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
                     r.samples_per_s,
                     r.failure.as_deref().unwrap_or("pass")
                 );
+                let label = format!("{} theta_i {:.2} alpha {}", s.name(), r.theta_i, al[0]);
+                picture(a, tests, rows.len(), &label, &mut r)?;
                 rows.push(r);
             }
         }
@@ -176,4 +190,140 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
         )?;
     }
     Ok(verdict(pass))
+}
+
+/// `--theta-i` as numbers.
+fn theta_list(s: &str) -> Result<Vec<f64>> {
+    s.split(',')
+        .map(|t| {
+            t.trim()
+                .parse::<f64>()
+                .ok()
+                .ok_or_else(|| anyhow::anyhow!("--theta-i `{t}` is not a number"))
+        })
+        .collect()
+}
+
+/// `chi2 --model`: the model's sampler at each roughness and θi.
+fn run_model(a: &Chi2Args, spec: &str) -> Result<ExitCode> {
+    let model = super::build_model(spec, &a.set)?;
+    let material = vkbrdf::Material::new(&model)?;
+    let thetas = theta_list(&a.theta_i)?;
+    for &t in &thetas {
+        vkbrdf::analysis::chi2::incident(t)?;
+    }
+    let rs = parse_values("roughness", &a.roughness)?;
+    if rs.iter().any(|&r| !(r > 0.0 && r <= 1.0)) {
+        anyhow::bail!("--roughness values must be in (0, 1]");
+    }
+    let rough = vkbrdf::grid::rough_values(&rs, false);
+    check_outputs(a.json.iter().chain(&a.png))?;
+    let tests = thetas.len() * rough.len();
+    let o = Chi2Options {
+        samples: a.samples,
+        res: a.res,
+        seed: a.seed,
+        significance: 0.01,
+        tests,
+        keep_cells: a.png.is_some(),
+    };
+    let ev = a.d.open()?;
+    let t0 = Instant::now();
+    say!(
+        "chi2 of {}'s sampler on {}: {} samples per test, {r}x{r} (cos theta, phi) cells, {tests} tests at 0.01 (Sidak)",
+        model.name,
+        ev.device().name,
+        a.samples,
+        r = a.res
+    );
+    say!(
+        "{:<14} {:>5} {:>7} {:>7} {:>7} {:>8} {:>8} {:>12} {:>6} {:>10} {:>9}  result",
+        "lobe",
+        "r",
+        "theta_i",
+        "alpha",
+        "weight",
+        "E_spec",
+        "E_rest",
+        "chi2",
+        "dof",
+        "p",
+        "pdf int"
+    );
+    let mut rows = Vec::new();
+    for rv in &rough {
+        for &t in &thetas {
+            let mut r = vkbrdf::analysis::chi2::run_model(&ev, &material, *rv, t, &o, None)?;
+            let ms = r
+                .model_sampler
+                .ok_or_else(|| anyhow::anyhow!("a model row without its sampler"))?;
+            say!(
+                "{:<14} {:>5.3} {:>7.2} {:>7.4} {:>7.4} {:>8.5} {:>8.5} {:>12.1} {:>6} {:>10.3e} {:>9.5}  {}",
+                ms.lobe.sampler.name(),
+                rv.r,
+                t,
+                ms.alpha,
+                ms.weight,
+                ms.albedo_specular,
+                ms.albedo_rest,
+                r.chi2,
+                r.dof,
+                r.p_value,
+                r.pdf_integral,
+                r.failure.as_deref().unwrap_or("pass")
+            );
+            let label = format!(
+                "{} ({} w {:.4}) r {} theta_i {t}",
+                model.name,
+                ms.lobe.sampler.name(),
+                ms.weight,
+                rv.r
+            );
+            picture(a, tests, rows.len(), &label, &mut r)?;
+            rows.push(r);
+        }
+    }
+    let secs = t0.elapsed().as_secs_f64();
+    let pass = rows.iter().all(|r| r.pass);
+    say!(
+        "{} of {} pass in {secs:.1} s",
+        rows.iter().filter(|r| r.pass).count(),
+        rows.len()
+    );
+    if let Some(j) = &a.json {
+        vkbrdf::io::write_json(
+            j,
+            &json!({"device": ev.device().name, "seconds": secs, "rows": rows}),
+        )?;
+    }
+    Ok(verdict(pass))
+}
+
+/// Writes row `k`'s picture where `--png` asks (PATH itself for a one-test run, PATH's stem with
+/// -k+1 otherwise) and drops its cells.
+fn picture(
+    a: &Chi2Args,
+    tests: usize,
+    k: usize,
+    label: &str,
+    r: &mut vkbrdf::analysis::chi2::Chi2Row,
+) -> Result<()> {
+    let (Some(base), Some(cells)) = (&a.png, r.cells.take()) else {
+        return Ok(());
+    };
+    let path = if tests == 1 {
+        base.clone()
+    } else {
+        let stem = base.file_stem().and_then(|s| s.to_str()).unwrap_or("chi2");
+        let ext = base.extension().and_then(|s| s.to_str()).unwrap_or("png");
+        base.with_file_name(format!("{stem}-{}.{ext}", k + 1))
+    };
+    let verdict = r.failure.as_deref().unwrap_or("pass");
+    let title = format!(
+        "{label}: {} samples, chi2 {:.1} ({} dof), p = {:.3e}: {verdict}",
+        r.samples, r.chi2, r.dof, r.p_value
+    );
+    vkbrdf::plot::chi2_plot(&path, &title, &cells)?;
+    say!("  wrote {}", path.display());
+    Ok(())
 }

@@ -242,7 +242,7 @@ pub fn beckmann_sample11<T: Real>(cos_t: T, u: [T; 2]) -> [T; 2] {
     let cot_t = one / tan_t;
     let mut a = -one;
     let mut c = erf_(cot_t);
-    let sx = u[0].max(T::lit(1e-6));
+    let sx = u[0].max(T::lit(2.98023224e-8));
     let theta = atan2_(sin_t, cos_t);
     let fit = one + theta * (T::lit(-0.876) + theta * (T::lit(0.4265) - T::lit(0.0594) * theta));
     let mut b = c - (one + c) * (one - sx).powf(fit);
@@ -264,7 +264,16 @@ pub fn beckmann_sample11<T: Real>(cos_t: T, u: [T; 2]) -> [T; 2] {
         }
         b = b - value / deriv;
     }
-    [erfinv_(b), erfinv_(two * u[1].max(T::lit(1e-6)) - one)]
+    let mut x = erfinv_(b.max(T::lit(-1.0 + 1.2e-7)).min(c));
+    if sx < T::lit(1e-3) {
+        for _ in 0..4 {
+            let e = (-x * x).exp();
+            let cdf = norm * (erfc_(-x) + tan_t * e / sqrt_pi);
+            let dcdf = norm * two / sqrt_pi * e * (one - x * tan_t);
+            x = x - (cdf / sx).ln() * cdf / dcdf;
+        }
+    }
+    [x, erfinv_(two * u[1].max(T::lit(2.98023224e-8)) - one)]
 }
 
 /// Twin of `sample_beckmann_vndf` (stretch, sample the unit slopes, rotate, unstretch).
@@ -484,6 +493,33 @@ mod tests {
         assert!((at(0.2, 1.0 - 1e-9) - at(0.2, 1.0)).abs() < 1e-8);
         assert!((at(1.0 - 1e-12, 3.0) - 0.6f64.sqrt()).abs() < 1e-9);
         assert!((at(1.0, 3.0) - 0.6f64.sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_beckmann_visible_slopes_invert_their_cdf_into_the_far_tail() {
+        // C(x) = (1 + erf x + tan θ e^(−x²)/√π) / (1 + erf(cot θ) + tan θ e^(−cot²θ)/√π), the visible
+        // slope CDF (Heitz & d'Eon 2014 eq. 4), evaluated with libm's erfc in f64; the f32 inversion
+        // holds its relative precision down to the smallest u (2⁻²⁵), where 1 + b alone did not.
+        let c_exact = |x: f64, cos_t: f64| {
+            let tan_t = (1.0 - cos_t * cos_t).sqrt() / cos_t;
+            let cot = 1.0 / tan_t;
+            let sp = std::f64::consts::PI.sqrt();
+            let top = libm::erfc(-x) + tan_t * (-x * x).exp() / sp;
+            top / (1.0 + libm::erf(cot) + tan_t * (-cot * cot).exp() / sp)
+        };
+        for &(theta, alpha) in &[(89f64, 0.05f64), (80.0, 0.5), (30.0, 0.125), (5.0, 0.05)] {
+            let (s, c) = (alpha * theta.to_radians().sin(), theta.to_radians().cos());
+            let cos_t = c / s.hypot(c);
+            for &u in &[2.98e-8f64, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 0.01, 0.5, 0.9] {
+                let x = beckmann_sample11(cos_t as f32, [u as f32, 0.5])[0];
+                let got = c_exact(f64::from(x), f64::from(cos_t as f32));
+                let u = f64::from(u as f32);
+                assert!(
+                    (got / u - 1.0).abs() < 2e-4,
+                    "θ {theta} α {alpha} u {u}: C(x) = {got}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -164,6 +164,8 @@ pub struct Chi2Push {
     /// The sampler's second parameter: α_y of the anisotropic samplers (α_x is `v_alpha.w`), γ of
     /// GTR, the mixture's weight.
     pub second: f32,
+    /// The mixture's lobe's second parameter (its α_y or γ).
+    pub third: f32,
 }
 
 /// The evaluation kernel: params, direction tables, roughness table, output, albedo table (and

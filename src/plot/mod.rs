@@ -447,3 +447,106 @@ impl Figure for Bench<'_> {
         Ok(())
     }
 }
+
+/// Draws a χ² test's histogram as Mitsuba's test does, three panels over the upper hemisphere's
+/// (φ, cos θ) cells: the observed counts, the expected ones (one linear scale for both), and the
+/// normalised difference (o − e)/√e (blue −5 … red +5; a sample in a cell the density does not
+/// reach shows +5), to .png or .svg.
+pub fn chi2_plot(path: &Path, title: &str, cells: &crate::analysis::chi2::Cells) -> Result<()> {
+    let n = cells.res * cells.res;
+    if cells.observed.len() != n || cells.expected.len() != n {
+        return Err(Error::invalid(
+            "chi2 plot: the cells do not match their resolution",
+        ));
+    }
+    render(path, &Chi2Fig { title, cells })
+}
+
+struct Chi2Fig<'a> {
+    title: &'a str,
+    cells: &'a crate::analysis::chi2::Cells,
+}
+
+/// The residual of a cell, clamped to ±5 for the colour scale.
+fn residual(o: u64, e: f64) -> f64 {
+    if e > 0.0 {
+        ((o as f64 - e) / e.sqrt()).clamp(-5.0, 5.0)
+    } else if o > 0 {
+        5.0
+    } else {
+        0.0
+    }
+}
+
+impl Figure for Chi2Fig<'_> {
+    const SIZE: (u32, u32) = (1500, 560);
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, plotters::coord::Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        use plotters::style::colors::colormaps::ViridisRGB;
+        let e = plot_err::<DB::ErrorType>;
+        let c = self.cells;
+        let res = c.res;
+        let top = root.titled(self.title, ("sans-serif", 20)).map_err(e)?;
+        let panels = top.split_evenly((1, 3));
+        let peak = c
+            .expected
+            .iter()
+            .copied()
+            .chain(c.observed.iter().map(|&o| o as f64))
+            .fold(0.0f64, f64::max)
+            .max(1.0);
+        // The upper hemisphere: from the cell that holds cos θ = 0 up.
+        let first = (res - 1) / 2;
+        let (dc, dp) = (2.0 / res as f64, 360.0 / res as f64);
+        let names = [
+            "observed",
+            "expected",
+            "(observed - expected)/sqrt(expected)",
+        ];
+        for (k, area) in panels.iter().enumerate() {
+            let mut chart = ChartBuilder::on(area)
+                .caption(names[k], ("sans-serif", 16))
+                .margin(8)
+                .x_label_area_size(34)
+                .y_label_area_size(44)
+                .build_cartesian_2d(0.0f64..360.0, (-1.0 + dc * first as f64)..1.0f64)
+                .map_err(e)?;
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_desc("phi (degrees)")
+                .y_desc("cos theta")
+                .draw()
+                .map_err(e)?;
+            let rects = (first..res).flat_map(|ic| (0..res).map(move |ip| (ic, ip)));
+            chart
+                .draw_series(rects.map(|(ic, ip)| {
+                    let i = ic * res + ip;
+                    let (o, x) = (c.observed[i], c.expected[i]);
+                    let color = match k {
+                        0 => ViridisRGB::get_color_normalized(o as f64, 0.0, peak),
+                        1 => ViridisRGB::get_color_normalized(x, 0.0, peak),
+                        _ => diverging(residual(o, x) / 5.0),
+                    };
+                    let (y0, x0) = (-1.0 + dc * ic as f64, dp * ip as f64);
+                    Rectangle::new([(x0, y0), (x0 + dp, y0 + dc)], color.filled())
+                }))
+                .map_err(e)?;
+        }
+        root.present().map_err(e)?;
+        Ok(())
+    }
+}
+
+/// Blue (−1) through white (0) to red (+1).
+fn diverging(t: f64) -> RGBColor {
+    let t = t.clamp(-1.0, 1.0);
+    let mix = |a: u8, b: u8, s: f64| (f64::from(a) + (f64::from(b) - f64::from(a)) * s) as u8;
+    if t < 0.0 {
+        RGBColor(mix(255, 33, -t), mix(255, 102, -t), mix(255, 172, -t))
+    } else {
+        RGBColor(mix(255, 178, t), mix(255, 24, t), mix(255, 43, t))
+    }
+}
