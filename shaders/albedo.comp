@@ -18,6 +18,8 @@ layout(std430, set = 0, binding = 1) readonly buffer MuBuf { vec2 mus[]; };
 layout(std430, set = 0, binding = 2) readonly buffer RoughBuf { Rough rough[]; };
 // [rough][mu][replica][part] rgb sum of the part's samples
 layout(std430, set = 0, binding = 3) writeonly buffer OutBuf { vec4 outv[]; };
+// [rough][mu] the probability of the lobe's sampler (binding 4 is the albedo table's)
+layout(std430, set = 0, binding = 5) readonly buffer ShareBuf { float shares[]; };
 
 layout(push_constant) uniform Push {
     uint n_mu;
@@ -117,10 +119,11 @@ void main() {
     float n_exp = phong_exponent(re, p);
 #if SPECULAR == SPECULAR_NONE
     float p_spec = 0.0;
-#elif DIFFUSE == DIFFUSE_NONE
-    float p_spec = 0.85;
 #else
-    float p_spec = 0.6;
+    // The lobe's share of the samples at this node: the host's (the lobes' albedos where a check
+    // knows them, a fixed share otherwise), always below 1 so the cosine stays the defensive
+    // strategy.
+    float p_spec = shares[ir * pc.n_mu + imu];
 #endif
 #if ANISO
     // The lobe's own sampler: v and h in the tangent frame (world azimuth − the tangent rotation).

@@ -909,7 +909,7 @@ fn luminance(c: [f64; 3]) -> f64 {
 /// for an anisotropic model (test its lobe with `ggx-vndf-aniso` or `beckmann-ndf-aniso`).
 pub fn model_sampler(m: &Material, rough: RoughValue, theta_i_deg: f64) -> Result<ModelSampler> {
     use crate::cpu::brdf::{Params, Rough, phong_exponent};
-    use crate::model::{Diffuse, Ndf, Output, Specular};
+    use crate::model::{Ndf, Specular};
     incident(theta_i_deg)?;
     if m.is_user() {
         return Err(Error::invalid(format!(
@@ -957,19 +957,44 @@ pub fn model_sampler(m: &Material, rough: RoughValue, theta_i_deg: f64) -> Resul
     } else {
         alpha
     };
-    let total = luminance(crate::analysis::physics::albedo_quadrature(
-        m,
-        theta_i_deg,
-        rough,
-    ));
+    let (spec, rest, weight) = lobe_albedos(m, rough, theta_i_deg, (96, 384))?;
+    Ok(ModelSampler {
+        lobe: Lobe {
+            sampler: lobe,
+            second,
+        },
+        alpha,
+        weight,
+        albedo_specular: spec,
+        albedo_rest: rest,
+    })
+}
+
+/// The specular lobe's directional albedo at ω_i (θi in the x-z plane), the rest of the model's,
+/// and the weight of the lobe's sampler they give ([`ModelSampler::weight`]), by
+/// [`crate::analysis::physics::albedo_quadrature_with`] at `rule` = (panels, φ points).
+pub fn lobe_albedos(
+    m: &Material,
+    rough: RoughValue,
+    theta_i_deg: f64,
+    rule: (usize, usize),
+) -> Result<(f64, f64, f64)> {
+    use crate::model::{Diffuse, Output, Specular};
+    let key = m.key();
+    let quad = |m: &Material| {
+        luminance(crate::analysis::physics::albedo_quadrature_with(
+            m,
+            theta_i_deg,
+            rough,
+            rule.0,
+            rule.1,
+        ))
+    };
+    let total = quad(m);
     let spec = if key.specular == Specular::None {
         0.0
     } else {
-        luminance(crate::analysis::physics::albedo_quadrature(
-            &m.with_output(Output::Specular)?,
-            theta_i_deg,
-            rough,
-        ))
+        quad(&m.with_output(Output::Specular)?)
     };
     let rest = (total - spec).max(0.0);
     let has_rest = key.diffuse != Diffuse::None || key.ms != crate::model::MultiScatter::None;
@@ -984,16 +1009,7 @@ pub fn model_sampler(m: &Material, rough: RoughValue, theta_i_deg: f64) -> Resul
         }
         (false, true) => 0.5,
     };
-    Ok(ModelSampler {
-        lobe: Lobe {
-            sampler: lobe,
-            second,
-        },
-        alpha,
-        weight,
-        albedo_specular: spec,
-        albedo_rest: rest,
-    })
+    Ok((spec, rest, weight))
 }
 
 /// Runs one whole-model test: the model's sampler ([`model_sampler`]) at roughness `rough` and

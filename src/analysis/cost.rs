@@ -433,6 +433,7 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
         );
     }
     rows.extend(sampling_rows(ev, quick)?);
+    rows.extend(model_sampling_rows(ev, quick)?);
     rows.extend(dfg_rows(ev, quick)?);
     Ok(rows)
 }
@@ -457,26 +458,11 @@ fn furnace_sigma(
     lobe: &Lobe,
     n: usize,
 ) -> f64 {
-    use crate::analysis::chi2::Sampler as S;
-    use crate::cpu::sample as twin;
     let mut rng = super::stats::SplitMix64(0x5eed ^ s as u64);
     let (mut m1, mut m2) = (0.0f64, 0.0f64);
     for _ in 0..n {
         let u = [rng.unit(), rng.unit()];
-        let l = match s {
-            S::Cosine => twin::sample_cosine(u),
-            S::GgxNdf => twin::reflect_about(v, twin::sample_ggx_ndf(alpha, u)),
-            S::GgxCaps => twin::reflect_about(v, twin::sample_ggx_caps(v, alpha, u)),
-            S::GgxBounded => {
-                let k = twin::bounded_vndf_k(v[2], (v[0] * v[0] + v[1] * v[1]).sqrt(), alpha);
-                twin::reflect_about(v, twin::sample_ggx_bounded(v, alpha, k, u))
-            }
-            S::BeckmannNdf => twin::reflect_about(v, twin::sample_beckmann_ndf(alpha, u)),
-            S::Phong => twin::sample_phong(v, s.exponent(alpha), u),
-            S::BlinnPhong => twin::reflect_about(v, twin::sample_blinn_phong(s.exponent(alpha), u)),
-            S::Berry => twin::reflect_about(v, twin::sample_gtr_ndf(alpha, 1.0, u)),
-            _ => twin::reflect_about(v, twin::sample_ggx_vndf(v, alpha, u)),
-        };
+        let l = twin_draw(s, v, alpha, u);
         let w = if l[2] > 0.0 {
             let pdf = s.pdf(v, l, alpha);
             if pdf > 0.0 {
@@ -493,6 +479,157 @@ fn furnace_sigma(
     let mean = m1 / n as f64;
     let var = (m2 / n as f64 - mean * mean).max(0.0);
     var.sqrt() / mean
+}
+
+/// One sample of an isotropic sampler from its f64 twin.
+fn twin_draw(s: crate::analysis::chi2::Sampler, v: [f64; 3], alpha: f64, u: [f64; 2]) -> [f64; 3] {
+    use crate::analysis::chi2::Sampler as S;
+    use crate::cpu::sample as twin;
+    match s {
+        S::Cosine => twin::sample_cosine(u),
+        S::GgxNdf => twin::reflect_about(v, twin::sample_ggx_ndf(alpha, u)),
+        S::GgxCaps => twin::reflect_about(v, twin::sample_ggx_caps(v, alpha, u)),
+        S::GgxBounded => {
+            let k = twin::bounded_vndf_k(v[2], (v[0] * v[0] + v[1] * v[1]).sqrt(), alpha);
+            twin::reflect_about(v, twin::sample_ggx_bounded(v, alpha, k, u))
+        }
+        S::BeckmannNdf => twin::reflect_about(v, twin::sample_beckmann_ndf(alpha, u)),
+        S::BeckmannVndf => twin::reflect_about(v, twin::sample_beckmann_vndf(v, alpha, u)),
+        S::Phong => twin::sample_phong(v, s.exponent(alpha), u),
+        S::BlinnPhong => twin::reflect_about(v, twin::sample_blinn_phong(s.exponent(alpha), u)),
+        S::Berry => twin::reflect_about(v, twin::sample_gtr_ndf(alpha, 1.0, u)),
+        _ => twin::reflect_about(v, twin::sample_ggx_vndf(v, alpha, u)),
+    }
+}
+
+/// What a whole-model sampler's weight buys: the white furnace of whole models (ue4: Lambert
+/// diffuse, GGX, Schlick F0 0.04; at metallic 0.5; with a dark albedo 0.05), sampled by the
+/// one-sample mixture of the GGX bounded VNDF and the cosine at the furnace's former fixed share
+/// 0.6, at the default 0.5, at the lobes' albedos at ω_i (`chi2 --model`'s weight) and at the
+/// share `check`'s pilot picks:
+/// the luminance estimator's σ/E per sample with independent samples (a renderer's view; f64
+/// twins), and the relative standard error `check`'s furnace reaches on the device with its
+/// 2^14 scrambled Sobol' samples (16 replicas), which decides the furnace's shares.
+fn model_sampling_rows(ev: &Evaluator, quick: bool) -> Result<Vec<CostRow>> {
+    use crate::analysis::chi2::{Chi2Options, Sampler, histogram, mixture_pdf, model_sampler};
+    use crate::cpu::brdf::{Params, Rough, eval_brdf};
+    use crate::cpu::geometry::make_geom;
+    use crate::engine::albedo::{Sampling, albedo_gpu_shares};
+    let n = if quick { 1 << 14 } else { 1 << 18 };
+    let o = Chi2Options {
+        samples: if quick { 1 << 18 } else { 1 << 22 },
+        ..Chi2Options::default()
+    };
+    let models: &[(&str, &[f64])] = if quick {
+        &[("", &[])]
+    } else {
+        &[("", &[]), ("metallic", &[0.5]), ("albedo", &[0.05])]
+    };
+    let mut rows = Vec::new();
+    for &(name, value) in models {
+        let mut model = Model::preset("ue4")?;
+        let label = if name.is_empty() {
+            "ue4".to_string()
+        } else {
+            model.set(name, value)?;
+            format!("ue4 {name}={}", value[0])
+        };
+        let m = Material::new(&model)?;
+        let (key, params) = (m.key(), Params::<f64>::from_gpu(&m.params()));
+        for r in [0.1, 0.4, 0.8] {
+            let rv = rough_values(&[r], false)[0];
+            let rt = crate::grid::rough_table(&[rv])[0];
+            let (ra, a32) = (f64::from(rt[0]), f64::from(rt[1]));
+            let re = Rough::iso(ra, a32, crate::cpu::ndf::gaussian_norm(a32));
+            for theta in [30.0f64, 75.0] {
+                let ms = model_sampler(&m, rv, theta)?;
+                let (c, sn) = crate::grid::cos_sin_deg(theta);
+                let v = [f64::from(sn as f32), 0.0, f64::from(c as f32)];
+                let f = |l: [f64; 3]| {
+                    let sl = (l[0] * l[0] + l[1] * l[1]).sqrt();
+                    let (cp, sp) = if sl > 0.0 {
+                        (l[0] / sl, l[1] / sl)
+                    } else {
+                        (1.0, 0.0)
+                    };
+                    let g = make_geom(l[2], sl, v[2], v[0], cp, sp);
+                    let x = eval_brdf(&key, &g, &re, &params, m.table()).0;
+                    0.2126 * x[0] + 0.7152 * x[1] + 0.0722 * x[2]
+                };
+                let weights = [
+                    ("fixed 0.6 (the furnace's former share)", 0.6),
+                    ("fixed 0.5 (the default share)", 0.5),
+                    ("lobe albedos (chi2 --model)", ms.weight),
+                    (
+                        "the pilot's pick (check's furnace)",
+                        crate::analysis::physics::furnace_shares(
+                            ev,
+                            &m,
+                            &[theta],
+                            &[rv],
+                            Sampling::default(),
+                        )?
+                        .map_or(0.5, |s| s[0]),
+                    ),
+                ];
+                let mut group = Vec::new();
+                for (name, w) in weights {
+                    let mut rng = super::stats::SplitMix64(0x3a11 ^ w.to_bits());
+                    let (mut m1, mut m2) = (0.0f64, 0.0f64);
+                    for _ in 0..n {
+                        let u = [rng.unit(), rng.unit()];
+                        let l = if u[0] < w {
+                            twin_draw(ms.lobe.sampler, v, ms.alpha, [u[0] / w, u[1]])
+                        } else {
+                            twin_draw(Sampler::Cosine, v, ms.alpha, [(u[0] - w) / (1.0 - w), u[1]])
+                        };
+                        let pdf = mixture_pdf(ms.lobe, v, l, ms.alpha, w);
+                        let x = if l[2] > 0.0 && pdf > 0.0 {
+                            f(l) * l[2] / pdf
+                        } else {
+                            0.0
+                        };
+                        m1 += x;
+                        m2 += x * x;
+                    }
+                    let mean = m1 / n as f64;
+                    let sigma = (m2 / n as f64 - mean * mean).max(0.0).sqrt() / mean;
+                    let furnace = albedo_gpu_shares(
+                        ev,
+                        &m,
+                        &[theta],
+                        &[rv],
+                        Sampling::default(),
+                        Some(&[w]),
+                    )?;
+                    let e = &furnace[0];
+                    let lum = |x: [f64; 3]| 0.2126 * x[0] + 0.7152 * x[1] + 0.0722 * x[2];
+                    let rel = lum(e.albedo_err) / lum(e.albedo).max(1e-300);
+                    let h = histogram(ev, Sampler::Mix, v, [ms.alpha, w], &o)?;
+                    let rate = o.samples as f64 / h.3.max(1e-12);
+                    group.push((name, w, sigma, rel, rate));
+                }
+                let best = group.iter().min_by(|a, b| a.3.total_cmp(&b.3)).map(|g| g.0);
+                for (name, w, sigma, rel, rate) in group {
+                    rows.push(CostRow {
+                        axis: format!("model sampling ({label}, r {r}, theta_o {theta})"),
+                        config: format!("{name}: w {w:.3}"),
+                        max_rel_err: sigma,
+                        rms_rel_err: rel,
+                        time_s: 1.0 / rate,
+                        per_s: rate,
+                        flops: None,
+                        special: None,
+                        note: format!(
+                            "max: sigma/E per independent sample of the whole model's furnace (luminance, f64 twins, {n} samples); rms: check's furnace relative standard error on the device (2^14 Sobol' samples, 16 replicas); time: one sample (chi2 mix kernel){}",
+                            if Some(name) == best { "; best furnace error" } else { "" }
+                        ),
+                    });
+                }
+            }
+        }
+    }
+    Ok(rows)
 }
 
 /// What sampling costs: for each sampler of a lobe (GGX with height-correlated Smith, Berry's D

@@ -6,8 +6,8 @@ use serde::Serialize;
 
 use crate::cpu::brdf::{Params, Rough, eval_brdf};
 use crate::cpu::geometry::make_geom;
-use crate::engine::albedo::albedo_gpu;
 pub use crate::engine::albedo::{AlbedoRow, Sampling};
+use crate::engine::albedo::{albedo_gpu, albedo_gpu_shares};
 use crate::engine::{Evaluator, Material, eval_cpu, rounded_dirs};
 use crate::error::{Error, Result};
 use crate::grid::{Grid, RoughValue, rough_table};
@@ -31,6 +31,18 @@ fn lobe_scale(model: &Model, alpha: f64) -> f64 {
 /// E(μo) by deterministic quadrature in f64 over the half-vector hemisphere (dωi = 4 v·h dωh), with
 /// nodes concentrated where the lobe is: tan θh = s u / (1 - u), Gauss-Legendre in u, trapezoid in φh.
 pub fn albedo_quadrature(m: &Material, theta_o_deg: f64, rough: RoughValue) -> [f64; 3] {
+    albedo_quadrature_with(m, theta_o_deg, rough, 96, 384)
+}
+
+/// [`albedo_quadrature`] with `panels` Gauss-Legendre panels in θh and `nphi` points in φh (a
+/// coarse rule is enough for a sampling weight).
+pub fn albedo_quadrature_with(
+    m: &Material,
+    theta_o_deg: f64,
+    rough: RoughValue,
+    panels: usize,
+    nphi: usize,
+) -> [f64; 3] {
     let model = m.model();
     let key = m.key();
     let params: Params<f64> = Params::from_gpu(&m.params());
@@ -66,8 +78,6 @@ pub fn albedo_quadrature(m: &Material, theta_o_deg: f64, rough: RoughValue) -> [
         0.222_381_034_453_374_5,
         0.101_228_536_290_376_3,
     ];
-    let panels = 96;
-    let nphi = 384;
     let mut sum = [0.0f64; 3];
     for pnl in 0..panels {
         let (a, b) = (pnl as f64 / panels as f64, (pnl + 1) as f64 / panels as f64);
@@ -436,9 +446,60 @@ pub fn check(ev: &Evaluator, m: &Material, grid: &Grid, s: Sampling) -> Result<C
             s,
         )?
     } else {
-        albedo_gpu(ev, m, &grid.theta_o.values(), &grid.roughness, s)?
+        let thetas = grid.theta_o.values();
+        let shares = furnace_shares(ev, m, &thetas, &grid.roughness, s)?;
+        albedo_gpu_shares(ev, m, &thetas, &grid.roughness, s, shares.as_deref())?
     };
     Ok(report(m, grid, ev, c, (rmax, rp99), albedo, s))
+}
+
+/// The shares of the lobe's sampler the furnace's pilot tries, from a faint lobe's to a metal's:
+/// dyadic (see [`crate::engine::albedo::default_share`]), and at least 1/16 for either strategy
+/// (the cosine is the defensive one: where the lobe's sampler is only a proposal, Berry's and
+/// GTR's tails under the GGX VNDF, f/pdf stays within 16 f cos/p_cos).
+pub const SHARE_CANDIDATES: [f64; 5] = [0.0625, 0.125, 0.25, 0.5, 0.875];
+
+/// The white furnace's share of the lobe's sampler at each (roughness, θo) node (`[rough][θo]`)
+/// of an isotropic catalogue model with two lobes, chosen by a pilot: each of
+/// [`SHARE_CANDIDATES`] runs with ⅛ of the samples (another scramble), and each node takes the
+/// share whose replicas spread least (luminance, relative). The best share moves with roughness
+/// (the cost report's model-sampling axis: a faint smooth lobe wants 1/16, a rough one ½), so it
+/// is measured rather than predicted. None (the fixed share) for a user file, an anisotropic lobe
+/// or one lobe alone.
+pub fn furnace_shares(
+    ev: &Evaluator,
+    m: &Material,
+    theta_o_deg: &[f64],
+    rough: &[RoughValue],
+    s: Sampling,
+) -> Result<Option<Vec<f64>>> {
+    let key = m.key();
+    if m.is_user()
+        || key.aniso
+        || key.specular == Specular::None
+        || key.diffuse == crate::model::Diffuse::None
+    {
+        return Ok(None);
+    }
+    let pilot = Sampling {
+        samples: (s.samples / 8).max(s.replicas),
+        replicas: s.replicas,
+        seed: s.seed ^ 0x9170_7a11,
+    };
+    let n = theta_o_deg.len() * rough.len();
+    let lum = |x: [f64; 3]| 0.2126 * x[0] + 0.7152 * x[1] + 0.0722 * x[2];
+    let mut best = vec![(f64::INFINITY, 0.5); n];
+    for c in SHARE_CANDIDATES {
+        let rows = albedo_gpu_shares(ev, m, theta_o_deg, rough, pilot, Some(&vec![c; n]))?;
+        for (b, r) in best.iter_mut().zip(&rows) {
+            let e = lum(r.albedo);
+            let rel = if e > 0.0 { lum(r.albedo_err) / e } else { 0.0 };
+            if rel < b.0 {
+                *b = (rel, c);
+            }
+        }
+    }
+    Ok(Some(best.into_iter().map(|b| b.1).collect()))
 }
 
 /// The check's verdict and report from its parts.

@@ -79,7 +79,19 @@ impl Default for Sampling {
     }
 }
 
-/// E(μo) for each (θo, roughness) on the device.
+/// The furnace's fixed share of the lobe's sampler where no better one is known: ½ beside a
+/// diffuse lobe, ⅞ alone (the cosine stays the defensive strategy), 0 without a lobe. Dyadic, as
+/// [`dyadic_share`] says why.
+pub fn default_share(key: &crate::model::VariantKey) -> f64 {
+    use crate::model::{Diffuse, Specular};
+    match (key.specular, key.diffuse) {
+        (Specular::None, _) => 0.0,
+        (_, Diffuse::None) => 0.875,
+        _ => 0.5,
+    }
+}
+
+/// E(μo) for each (θo, roughness) on the device, the lobe drawn with [`default_share`].
 pub fn albedo_gpu(
     ev: &Evaluator,
     material: &Material,
@@ -87,12 +99,41 @@ pub fn albedo_gpu(
     rough: &[RoughValue],
     s: Sampling,
 ) -> Result<Vec<AlbedoRow>> {
+    albedo_gpu_shares(ev, material, theta_o_deg, rough, s, None)
+}
+
+/// [`albedo_gpu`] with the lobe's share of the samples per node (`[rough][θo]`, each in [0, 1];
+/// below 1 the cosine stays a defensive strategy), as `check`'s pilot picks them.
+pub fn albedo_gpu_shares(
+    ev: &Evaluator,
+    material: &Material,
+    theta_o_deg: &[f64],
+    rough: &[RoughValue],
+    s: Sampling,
+    shares: Option<&[f64]>,
+) -> Result<Vec<AlbedoRow>> {
     if s.replicas < 2 || s.samples < s.replicas {
         return Err(Error::invalid(
             "albedo needs at least 2 replicas and one sample per replica",
         ));
     }
     let key = material.key();
+    let nodes = theta_o_deg.len() * rough.len();
+    let share: Vec<f32> = match shares {
+        Some(x) if x.len() != nodes => {
+            return Err(Error::invalid(format!(
+                "albedo shares: {} values for {nodes} nodes",
+                x.len()
+            )));
+        }
+        Some(x) if x.iter().any(|w| !(0.0..=1.0).contains(w)) => {
+            return Err(Error::invalid("albedo shares must be in [0, 1]"));
+        }
+        Some(x) => x.iter().map(|&w| w as f32).collect(),
+        None => vec![default_share(&key) as f32; nodes],
+    };
+    // One value at least: an empty storage buffer cannot be bound.
+    let share = if share.is_empty() { vec![0.0] } else { share };
     let pipe = ev.kernel(&ALBEDO, &Preamble::for_variant(&key), &key.to_string())?;
     let lbuf = ev.lut_buffer(material)?;
     let g = ev.gpu();
@@ -109,6 +150,7 @@ pub fn albedo_gpu(
     let rt = rough_table(&clamp_rough(rough));
     let pbuf = g.upload(bytemuck::bytes_of(&params), "params")?;
     let mbuf = g.upload(bytemuck::cast_slice(&mus), "mu table")?;
+    let sbuf = g.upload(bytemuck::cast_slice(&share), "lobe shares")?;
     let rbuf = g.upload(bytemuck::cast_slice(&rt), "roughness table")?;
     let per_replica = s.samples / s.replicas;
     // Split each replica into parts of at most SAMPLES_PER_INVOCATION samples (llvmpipe's loop
@@ -134,7 +176,7 @@ pub fn albedo_gpu(
     let raw: Vec<[f32; 4]> = chunked(
         g,
         &pipe,
-        &[&pbuf, &mbuf, &rbuf, &obuf, &lbuf],
+        &[&pbuf, &mbuf, &rbuf, &obuf, &lbuf, &sbuf],
         &obuf,
         (n, per_dispatch),
         |first, count, row| AlbedoPush {

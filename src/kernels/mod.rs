@@ -173,8 +173,9 @@ pub struct Chi2Push {
 pub const EVAL: KernelSpec = KernelSpec::new::<EvalPush>("eval.comp", 5);
 /// The hand-written Lambert kernel of the benchmark, with `eval.comp`'s interface.
 pub const BENCH_LAMBERT: KernelSpec = KernelSpec::new::<EvalPush>("bench_lambert.comp", 5);
-/// The white-furnace integrator: params, μ table, roughness table, partial sums, albedo table.
-pub const ALBEDO: KernelSpec = KernelSpec::new::<AlbedoPush>("albedo.comp", 5);
+/// The white-furnace integrator: params, μ table, roughness table, partial sums, albedo table,
+/// the lobe's share of the samples per node.
+pub const ALBEDO: KernelSpec = KernelSpec::new::<AlbedoPush>("albedo.comp", 6);
 /// The per-term probe: arguments, results.
 pub const PROBE: KernelSpec = KernelSpec::new::<ProbePush>("probe.comp", 2);
 /// The FMA roofline probe: output.
