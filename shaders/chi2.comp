@@ -70,6 +70,8 @@ vec3 draw(uint which, vec3 v, float alpha, float second, vec2 u) {
         return reflect_about(v, sample_gtr_ndf(alpha, 1.0, u));
     } else if (which == 12u) {
         return reflect_about(v, sample_gtr_ndf(alpha, second, u));
+    } else if (which == 14u) {
+        return reflect_about(v, sample_gaussian_ndf(alpha, u));
     }
     float k = bounded_vndf_k(v.z, length(v.xy), alpha);
     return reflect_about(v, sample_ggx_bounded(v, alpha, k, u));

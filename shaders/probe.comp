@@ -72,6 +72,7 @@ void main() {
     case 40u: r.x = pdf_berry_ndf(a.x, a.y, a.z, a.w, b.x); break;
     case 41u: r.x = pdf_gtr_ndf(a.x, a.y, a.z, a.w, b.x, b.w); break;
     case 42u: r.x = pdf_beckmann_ndf_aniso(1.0, a.xyz, 0.8, vec2(a.w, b.x)); break;
+    case 43u: r.x = pdf_gaussian_ndf(a.x, a.y, a.z, a.w, b.x); break;
     default: r = vec3(-1.0); break;
     }
     res[i] = vec4(r, 0.0);

@@ -204,39 +204,35 @@ fn the_chi2_command_writes_its_rows_and_refuses_bad_input() {
         let b = std::fs::read(dir.path().join(k)).unwrap();
         assert!(b.starts_with(b"\x89PNG") && b.len() > 10_000, "{k}");
     }
-    // Flags that do not go together: clap's usage error.
-    for args in [
-        &["chi2", "--model", "ue4", "--sampler", "cosine"][..],
-        &["chi2", "--model", "ue4", "--alpha", "0.5"],
+    // Bad input: a one-line error, or clap's usage error for flags that do not go together.
+    for (args, clap) in [
+        (&["chi2", "--model", "ue4", "--sampler", "cosine"][..], true),
+        (&["chi2", "--model", "ue4", "--alpha", "0.5"], true),
+        (&["chi2", "--model", "ue4", "--roughness", "0"], false),
+        (
+            &["chi2", "--model", "ue4", "--set", "anisotropy=0.5"],
+            false,
+        ),
+        (
+            &["chi2", "--sampler", "cosine", "--set", "metallic=1"],
+            false,
+        ),
+        (&["chi2", "--sampler", "ggx-vndff"], false),
+        (&["chi2", "--sampler", "cosine", "--res", "100"], false),
+        (&["chi2", "--sampler", "cosine", "--theta-i", "90"], false),
+        (&["chi2", "--sampler", "cosine", "--alpha", "0"], false),
     ] {
         let o = std::process::Command::new(env!("CARGO_BIN_EXE_vkbrdf"))
             .args(args)
             .output()
             .unwrap();
         let e = String::from_utf8_lossy(&o.stderr);
-        assert!(
-            !o.status.success() && e.starts_with("error:"),
-            "{args:?}: {e}"
-        );
-    }
-    for args in [
-        &["chi2", "--model", "ue4", "--roughness", "0"][..],
-        &["chi2", "--model", "ue4", "--set", "anisotropy=0.5"],
-        &["chi2", "--sampler", "cosine", "--set", "metallic=1"],
-        &["chi2", "--sampler", "ggx-vndff"],
-        &["chi2", "--sampler", "cosine", "--res", "100"],
-        &["chi2", "--sampler", "cosine", "--theta-i", "90"],
-        &["chi2", "--sampler", "cosine", "--alpha", "0"],
-    ] {
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_vkbrdf"))
-            .args(args)
-            .output()
-            .unwrap();
-        let e = String::from_utf8_lossy(&o.stderr);
-        assert!(
-            !o.status.success() && e.trim().lines().count() == 1,
-            "{args:?}: {e}"
-        );
+        let shaped = if clap {
+            e.starts_with("error:")
+        } else {
+            e.trim().lines().count() == 1
+        };
+        assert!(!o.status.success() && shaped, "{args:?}: {e}");
     }
 }
 
@@ -287,6 +283,7 @@ fn eval_term_pdf_gives_each_samplers_density_over_the_grid() {
         (10.0, "blinn-phong"),
         (11.0, "berry"),
         (12.0, "gtr"),
+        (14.0, "gaussian"),
     ] {
         let mut m = vkbrdf::Model::parse("d=ggx").unwrap();
         m.set("sampler", &[s]).unwrap();
@@ -322,7 +319,7 @@ fn every_samplers_density_on_the_device_matches_its_twin() {
         return;
     };
     let g = common::grid("0:90:13", "0:90:13", "0:360:25", &[1e-3, 0.1, 0.5, 1.0]);
-    for s in (0..=6).chain(9..=12) {
+    for s in (0..=6).chain(9..=12).chain([14]) {
         let mut m = vkbrdf::Model::parse("d=ggx").unwrap();
         m.set("sampler", &[f64::from(s)]).unwrap();
         m.set("gamma", &[1.5]).unwrap();
@@ -391,7 +388,12 @@ fn the_phong_blinn_phong_gtr_and_anisotropic_beckmann_samplers_pass_and_their_bu
     for t in [30.0, 80.0] {
         let w = vkbrdf::analysis::chi2::incident(t).unwrap();
         for a in [0.05, 0.3, 1.0] {
-            for s in [Sampler::Phong, Sampler::BlinnPhong, Sampler::Berry] {
+            for s in [
+                Sampler::Phong,
+                Sampler::BlinnPhong,
+                Sampler::Berry,
+                Sampler::Gaussian,
+            ] {
                 cases.push((s, w, [a, a], 1_000_000));
             }
             for g in [0.5, 1.5, 3.0] {
@@ -417,7 +419,13 @@ fn the_phong_blinn_phong_gtr_and_anisotropic_beckmann_samplers_pass_and_their_bu
         100_000_000,
     ));
     cases.push((Sampler::BeckmannNdfAniso, wi, [0.2, 0.05], 100_000_000));
-    let n = cases.len() + 3;
+    cases.push((
+        Sampler::Gaussian,
+        [0.5, 0.0, 0.75f64.sqrt()],
+        [0.3, 0.3],
+        100_000_000,
+    ));
+    let n = cases.len() + 4;
     for &(s, w, a, samples) in &cases {
         let r = run_at(ev, s, w, a, &opts(samples, n), None).unwrap();
         assert!(
@@ -449,8 +457,31 @@ fn the_phong_blinn_phong_gtr_and_anisotropic_beckmann_samplers_pass_and_their_bu
     let swapped = |v: [f64; 3], l: [f64; 3], a: [f64; 2]| {
         Sampler::BeckmannNdfAniso.pdf_aniso(v, l, [a[1], a[0]])
     };
+    // The Gaussian's samples judged by D cos θh, the density a sampler of D would have: the
+    // small-angle measure's θh/sin θh is what makes the sampler exact.
+    let d_cos = |v: [f64; 3], l: [f64; 3], a: [f64; 2]| {
+        let (h, hn) = {
+            let s = [v[0] + l[0], v[1] + l[1], v[2] + l[2]];
+            let n = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
+            ([s[0] / n, s[1] / n, s[2] / n], n)
+        };
+        let vh = v[0] * h[0] + v[1] * h[1] + v[2] * h[2];
+        if l[2] <= 0.0 || hn == 0.0 || vh <= 0.0 {
+            return 0.0;
+        }
+        let s2 = h[0] * h[0] + h[1] * h[1];
+        let d = vkbrdf::cpu::ndf::d_gaussian(h[2], s2, a[0], vkbrdf::cpu::ndf::gaussian_norm(a[0]));
+        d * h[2] / (4.0 * vh)
+    };
     type Bug<'a> = (&'a str, Sampler, [f64; 3], [f64; 2], &'a AnisoDensity<'a>);
-    let bugs: [Bug<'_>; 3] = [
+    let bugs: [Bug<'_>; 4] = [
+        (
+            "gaussian judged by D cos",
+            Sampler::Gaussian,
+            v,
+            [0.3, 0.3],
+            &d_cos,
+        ),
         ("gtr at gamma + 0.25", Sampler::Gtr, v, [0.3, 1.5], &gtr),
         ("phong at n + 1", Sampler::Phong, v, [0.3, 0.3], &phong),
         (

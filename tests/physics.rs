@@ -273,8 +273,9 @@ fn the_cost_report_covers_every_axis() {
         .filter(|r| r.axis.starts_with("sampling"))
         .map(|r| r.axis.as_str())
         .collect();
-    // GGX at 3 α, Berry, the bounded Ward, Phong and Blinn-Phong at 2, each at 2 θo.
-    assert_eq!(cells.len(), 22, "{cells:?}");
+    // GGX at 3 α, Berry, the Gaussian D, the bounded Ward, Phong and Blinn-Phong at 2, each at
+    // 2 θo.
+    assert_eq!(cells.len(), 26, "{cells:?}");
     for c in &cells {
         let best = rows
             .iter()
@@ -297,10 +298,48 @@ fn the_cost_report_covers_every_axis() {
         ("ward-bounded", "beckmann-ndf"),
         ("phong-normalized", "phong"),
         ("blinn-phong-normalized", "blinn-phong"),
+        ("Gaussian D", "gaussian"),
     ] {
         let axis = format!("sampling ({lobe} alpha 0.1, theta_o 30)");
         assert!(sigma(&axis, own) < 0.5 * sigma(&axis, "cosine"), "{axis}");
     }
+    // The model-sampling axis (quick: ue4 at 3 r × 2 θo): one best furnace error per cell; with
+    // independent samples the albedo weight beats ½ on the faint smooth lobe, and the furnace's
+    // pilot beats the former 0.6 there.
+    let models: std::collections::BTreeSet<&str> = rows
+        .iter()
+        .filter(|r| r.axis.starts_with("model sampling"))
+        .map(|r| r.axis.as_str())
+        .collect();
+    assert_eq!(models.len(), 6, "{models:?}");
+    for c in &models {
+        let best = rows
+            .iter()
+            .filter(|r| r.axis == *c && r.note.ends_with("best furnace error"))
+            .count();
+        assert_eq!(best, 1, "{c}");
+    }
+    let cell = |c: &str| -> Vec<&vkbrdf::analysis::cost::CostRow> {
+        rows.iter()
+            .filter(|r| {
+                r.axis == "model sampling (ue4, r 0.1, theta_o 30)" && r.config.starts_with(c)
+            })
+            .collect()
+    };
+    let (old, half, lobe, pilot) = (
+        cell("fixed 0.6")[0],
+        cell("fixed 0.5")[0],
+        cell("lobe albedos")[0],
+        cell("the pilot's pick")[0],
+    );
+    assert!(
+        lobe.max_rel_err < 0.1 * half.max_rel_err,
+        "{lobe:?} vs {half:?}"
+    );
+    assert!(
+        pilot.rms_rel_err < 0.5 * old.rms_rel_err,
+        "{pilot:?} vs {old:?}"
+    );
     // The bounded cap rejects no more than Heitz 2018's VNDF, whose rejection the caps share.
     for a in ["0.1", "0.5", "1"] {
         let axis = format!("rejection (GGX alpha {a}, theta_o 30)");

@@ -53,6 +53,22 @@ fn to_py<'py, T: serde::Serialize + ?Sized>(py: Python<'py>, v: &T) -> PyResult<
     Ok(pythonize::pythonize(py, v)?)
 }
 
+/// A χ² run as `{"device", "seconds", "pass", "rows"}`.
+fn chi2_result<'py>(
+    py: Python<'py>,
+    inner: &Inner,
+    t0: Instant,
+    rows: &[vkbrdf::analysis::chi2::Chi2Row],
+) -> PyResult<Bound<'py, PyAny>> {
+    let out = serde_json::json!({
+        "device": inner.ev.device().name,
+        "seconds": t0.elapsed().as_secs_f64(),
+        "pass": rows.iter().all(|r| r.pass),
+        "rows": rows,
+    });
+    to_py(py, &out)
+}
+
 /// An open device and the flag that cancels its runs.
 struct Inner {
     ev: vkbrdf::Evaluator,
@@ -1108,13 +1124,7 @@ impl PyEvaluator {
             }
             Ok(rows)
         })?;
-        let out = serde_json::json!({
-            "device": inner.ev.device().name,
-            "seconds": t0.elapsed().as_secs_f64(),
-            "pass": rows.iter().all(|r| r.pass),
-            "rows": rows,
-        });
-        to_py(py, &out)
+        chi2_result(py, &inner, t0, &rows)
     }
 
     /// Pearson's χ² of a catalogue model's whole-model sampler (its specular lobe's sampler with
@@ -1165,13 +1175,7 @@ impl PyEvaluator {
             }
             Ok(rows)
         })?;
-        let out = serde_json::json!({
-            "device": inner.ev.device().name,
-            "seconds": t0.elapsed().as_secs_f64(),
-            "pass": rows.iter().all(|r| r.pass),
-            "rows": rows,
-        });
-        to_py(py, &out)
+        chi2_result(py, &inner, t0, &rows)
     }
 }
 

@@ -433,6 +433,8 @@ float pdf_sampler(Geom g, Rough re, Params p) {
         return pdf_berry_ndf(g.n_dot_v, g.n_dot_h, g.n_cross_h2, g.l_dot_h, re.alpha);
     } else if (which == 12u) {
         return pdf_gtr_ndf(g.n_dot_v, g.n_dot_h, g.n_cross_h2, g.l_dot_h, re.alpha, p.gamma);
+    } else if (which == 14u) {
+        return pdf_gaussian_ndf(g.n_dot_v, g.n_dot_h, g.n_cross_h2, g.l_dot_h, re.alpha);
     }
     return pdf_beckmann_vndf(g.n_dot_l, g.n_dot_h, g.n_cross_h2, re.alpha);
 }

@@ -202,6 +202,7 @@ vec2 beckmann_sample11(float cos_t, vec2 u) {
     float cot_t = 1.0 / tan_t;
     float a = -1.0;
     float c = erf_(cot_t);
+    // u = 0 (one 24-bit value in 2^24) to the middle of its bin, 2^-25: the inverse CDF is -inf at 0.
     float sx = max(u.x, 2.98023224e-8);
     float theta = atan2_(sin_t, cos_t);
     float fit = 1.0 + theta * (-0.876 + theta * (0.4265 - 0.0594 * theta));
@@ -232,6 +233,8 @@ vec2 beckmann_sample11(float cos_t, vec2 u) {
     // so x is refined by Newton on ln C(x) with erfc, which keeps its relative precision there.
     // C is log-concave (the visible slope density exp(-x²)(1 - x tan θ) is), so ln C's Newton
     // steps converge from either side.
+    // clamp: the last Newton step can leave [-1, c], where erfinv is undefined (or past the
+    // largest visible slope c).
     float x = erfinv_(clamp(b, -1.0 + 1.2e-7, c));
     if (sx < 1e-3) {
         for (int it = 0; it < 4; ++it) {
@@ -241,6 +244,7 @@ vec2 beckmann_sample11(float cos_t, vec2 u) {
             x -= log(cdf / sx) * cdf / dcdf;
         }
     }
+    // u.y as u.x: erfinv(-1) is -inf.
     return vec2(x, erfinv_(2.0 * max(u.y, 2.98023224e-8) - 1.0));
 }
 
@@ -365,6 +369,34 @@ float pdf_gtr_ndf(float n_dot_l, float n_dot_h, float n_cross_h2, float v_dot_h,
 // The same with Berry's D (γ = 1; sample_gtr_ndf at γ = 1).
 float pdf_berry_ndf(float n_dot_l, float n_dot_h, float n_cross_h2, float v_dot_h, float alpha) {
     return pdf_reflected_ndf(n_dot_l, d_berry(n_dot_h, n_cross_h2, alpha), n_dot_h, v_dot_h);
+}
+
+// Normals for the Gaussian of the angle (Cook & Torrance 1982's D = c exp(−(θh/α)²)): D cos θh
+// sin θh has no closed-form inverse, so θh is drawn from exp(−θh²/α²) with the small-angle measure
+// θh dθh on [0, π/2], which inverts: θh = α sqrt(−ln(1 − u Z)), Z = 1 − exp(−(π/2α)²) (no
+// cancellation: (π/2α)² ≥ 2.47 for α ≤ 1). Its weight D cos θh / p(h) = c π α² Z cos θh sin θh/θh
+// stays below c π α² Z, so it is an importance sampler of the Gaussian lobe, exact for its own
+// density (pdf_gaussian_ndf).
+vec3 sample_gaussian_ndf(float alpha, vec2 u) {
+    float z = 1.0 - exp(-sq(0.5 * PI / alpha));
+    // min: rounding could carry θh past the horizon, where h would face away.
+    float th = min(alpha * sqrt(-log1p_(-u.x * z)), 0.5 * PI);
+    float phi = 2.0 * PI * u.y;
+    float s = sin(th);
+    return vec3(s * cos(phi), s * sin(phi), cos(th));
+}
+
+// Density of l = reflect(v, h), h from sample_gaussian_ndf: p(h) / (4 v·h), p(h) = θh exp(−θh²/α²)
+// / (π α² Z sin θh) in solid angle (θh / sin θh → 1 at the pole).
+float pdf_gaussian_ndf(float n_dot_l, float n_dot_h, float n_cross_h2, float v_dot_h, float alpha) {
+    if (n_dot_l <= 0.0 || v_dot_h <= 0.0 || n_dot_h <= 0.0) {
+        return 0.0;
+    }
+    float s = sqrt(n_cross_h2);
+    float th = atan2_(s, n_dot_h);
+    float ratio = s > 0.0 ? th / s : 1.0;
+    float z = 1.0 - exp(-sq(0.5 * PI / alpha));
+    return ratio * exp(-sq(th / alpha)) / (PI * alpha * alpha * z) / (4.0 * v_dot_h);
 }
 
 #endif

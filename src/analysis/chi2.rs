@@ -52,10 +52,13 @@ pub enum Sampler {
     /// A one-sample mixture: the bounded GGX VNDF with probability w (the second parameter), the
     /// cosine otherwise; density w p_bounded + (1 − w) p_cosine (the white furnace's form).
     Mix = 13,
+    /// Normals of the Gaussian of the angle with the small-angle measure (θh by inversion),
+    /// reflected: the Gaussian D's sampler (Cook & Torrance 1982).
+    Gaussian = 14,
 }
 
 /// Every sampler, with its name and citation.
-pub const SAMPLERS: [(Sampler, &str, &str); 14] = [
+pub const SAMPLERS: [(Sampler, &str, &str); 15] = [
     (
         Sampler::Cosine,
         "cosine",
@@ -126,19 +129,24 @@ pub const SAMPLERS: [(Sampler, &str, &str); 14] = [
         "mix",
         "one-sample mixture of a diffuse and a specular lobe's samplers: ggx-bounded with probability --weight, cosine otherwise (Veach 1997 9.2.4; the furnace's MIS)",
     ),
+    (
+        Sampler::Gaussian,
+        "gaussian",
+        "Gaussian-of-the-angle normals, theta_h = alpha sqrt(-ln(1 - u Z)) (the small-angle measure inverts), reflected: Cook & Torrance 1982's D",
+    ),
 ];
 
 /// The samplers of a catalogue lobe, by its role (`diffuse`, `specular`, `d`) and term name: those
 /// that draw its own distribution (a diffuse lobe's is the cosine; a microfacet D's, its NDF and
-/// visible-normal samplers; the empirical lobes', their exponent's). Empty where none is exact
-/// (the Gaussian D: its θh integral has no closed-form inverse; the furnace samples it with
-/// Beckmann's visible normals as a proposal).
+/// visible-normal samplers; the empirical lobes', their exponent's; the Gaussian D's, the Gaussian
+/// of the angle under the small-angle measure, since its own θh integral has no closed-form
+/// inverse).
 ///
 /// ```
 /// use vkbrdf::analysis::chi2::{Sampler, samplers_of};
 /// assert!(samplers_of("d", "ggx").contains(&Sampler::GgxBounded));
 /// assert_eq!(samplers_of("diffuse", "burley"), vec![Sampler::Cosine]);
-/// assert!(samplers_of("d", "gaussian").is_empty());
+/// assert_eq!(samplers_of("d", "gaussian"), vec![Sampler::Gaussian]);
 /// ```
 pub fn samplers_of(role: &str, term: &str) -> Vec<Sampler> {
     use Sampler::*;
@@ -153,6 +161,7 @@ pub fn samplers_of(role: &str, term: &str) -> Vec<Sampler> {
         ("d", "beckmann") => vec![BeckmannNdf, BeckmannVndf, BeckmannNdfAniso],
         ("d", "berry") => vec![Berry],
         ("d", "gtr") => vec![Gtr],
+        ("d", "gaussian") => vec![Gaussian],
         _ => vec![],
     }
 }
@@ -278,6 +287,7 @@ impl Sampler {
             }
             Sampler::Berry => twin::pdf_berry_ndf(l[2], n_dot_h, n_cross_h2, v_dot_h, alpha),
             Sampler::Gtr => twin::pdf_gtr_ndf(l[2], n_dot_h, n_cross_h2, v_dot_h, alpha, a[1]),
+            Sampler::Gaussian => twin::pdf_gaussian_ndf(l[2], n_dot_h, n_cross_h2, v_dot_h, alpha),
             Sampler::Phong | Sampler::Mix => 0.0,
             Sampler::GgxVndf
             | Sampler::GgxCaps
@@ -931,8 +941,8 @@ pub fn model_sampler(m: &Material, rough: RoughValue, theta_i_deg: f64) -> Resul
         Specular::None => (Sampler::Cosine, alpha),
         Specular::Microfacet => match key.ndf {
             Ndf::Ggx => (Sampler::GgxBounded, alpha),
-            // The Gaussian has no exact sampler: Beckmann's visible normals are its proposal.
-            Ndf::Beckmann | Ndf::Gaussian => (Sampler::BeckmannVndf, alpha),
+            Ndf::Beckmann => (Sampler::BeckmannVndf, alpha),
+            Ndf::Gaussian => (Sampler::Gaussian, alpha),
             Ndf::Berry => (Sampler::Berry, alpha),
             Ndf::Gtr => (Sampler::Gtr, alpha),
         },
@@ -1055,9 +1065,10 @@ mod tests {
         for (s, _, _) in SAMPLERS {
             for alpha in [0.05, 0.5, 1.0] {
                 let i: f64 = cell_integrals(&|l| s.pdf(v, l, alpha), 51).iter().sum();
-                // A reflection sampler loses what lands below the horizon; nothing exceeds 1.
+                // A reflection sampler loses what lands below the horizon (half of the Gaussian's
+                // at α = 1 rad, its RMS angle); nothing exceeds 1.
                 assert!(
-                    i <= 1.0 + 1e-4 && i > 0.5,
+                    i <= 1.0 + 1e-4 && i > 0.45,
                     "{} alpha {alpha}: {i}",
                     s.name()
                 );

@@ -498,6 +498,7 @@ fn twin_draw(s: crate::analysis::chi2::Sampler, v: [f64; 3], alpha: f64, u: [f64
         S::Phong => twin::sample_phong(v, s.exponent(alpha), u),
         S::BlinnPhong => twin::reflect_about(v, twin::sample_blinn_phong(s.exponent(alpha), u)),
         S::Berry => twin::reflect_about(v, twin::sample_gtr_ndf(alpha, 1.0, u)),
+        S::Gaussian => twin::reflect_about(v, twin::sample_gaussian_ndf(alpha, u)),
         _ => twin::reflect_about(v, twin::sample_ggx_vndf(v, alpha, u)),
     }
 }
@@ -651,7 +652,7 @@ fn sampling_rows(ev: &Evaluator, quick: bool) -> Result<Vec<CostRow>> {
     let mut rates = std::collections::HashMap::new();
     let mut rejection = Vec::new();
     type MakeLobe = fn(f64) -> Box<Lobe>;
-    let lobes: [(&str, &[S], &[f64], MakeLobe); 5] = [
+    let lobes: [(&str, &[S], &[f64], MakeLobe); 6] = [
         (
             "GGX",
             &[S::Cosine, S::GgxNdf, S::GgxVndf, S::GgxCaps, S::GgxBounded],
@@ -663,6 +664,12 @@ fn sampling_rows(ev: &Evaluator, quick: bool) -> Result<Vec<CostRow>> {
             &[S::Cosine, S::Berry, S::GgxVndf],
             &[0.1, 0.5],
             |a| smith_lobe(d_berry, a),
+        ),
+        (
+            "Gaussian D",
+            &[S::Cosine, S::BeckmannVndf, S::Gaussian],
+            &[0.1, 0.5],
+            gaussian_lobe,
         ),
         (
             "ward-bounded",
@@ -748,6 +755,21 @@ fn smith_lobe(d: fn(f64, f64, f64) -> f64, alpha: f64) -> Box<Lobe> {
         let (h, s2) = half_of(v, l);
         let (ml, mv) = (mu_lambda_ggx(l[2], alpha), mu_lambda_ggx(v[2], alpha));
         d(h[2], s2, alpha) * v_smith_correlated(l[2], v[2], ml, mv)
+    })
+}
+
+/// Cook & Torrance's Gaussian D with height-correlated Smith (Beckmann's Λ) at α, F = 1.
+fn gaussian_lobe(alpha: f64) -> Box<Lobe> {
+    use crate::cpu::ndf::{d_gaussian, gaussian_norm};
+    use crate::cpu::visibility::{mu_lambda_beckmann, v_smith_correlated};
+    let norm = gaussian_norm(alpha);
+    Box::new(move |v: [f64; 3], l: [f64; 3]| {
+        let (h, s2) = half_of(v, l);
+        let (ml, mv) = (
+            mu_lambda_beckmann(l[2], alpha),
+            mu_lambda_beckmann(v[2], alpha),
+        );
+        d_gaussian(h[2], s2, alpha, norm) * v_smith_correlated(l[2], v[2], ml, mv)
     })
 }
 

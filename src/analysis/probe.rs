@@ -285,6 +285,12 @@ pub const TERMS: &[ProbeTerm] = &[
         family: "sample",
         tolerance: 3e-5,
     },
+    ProbeTerm {
+        id: 43,
+        name: "pdf_gaussian_ndf",
+        family: "sample",
+        tolerance: 1e-5,
+    },
 ];
 
 const ALPHAS: &[f64] = &[1e-4, 1e-3, 0.01, 0.05, 0.1, 0.25, 0.5, 0.75, 1.0];
@@ -542,6 +548,7 @@ pub fn cpu_term(id: u32, a: &[f64; 8]) -> [f64; 3] {
         39 => s(sample::pdf_blinn_phong(1.0, a[0], a[1], 0.7, a[2])),
         40 => s(sample::pdf_berry_ndf(a[0], a[1], a[2], a[3], a[4])),
         41 => s(sample::pdf_gtr_ndf(a[0], a[1], a[2], a[3], a[4], a[7])),
+        43 => s(sample::pdf_gaussian_ndf(a[0], a[1], a[2], a[3], a[4])),
         42 => s(sample::pdf_beckmann_ndf_aniso(
             1.0,
             [a[0], a[1], a[2]],

@@ -176,20 +176,7 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
             }
         }
     }
-    let secs = t0.elapsed().as_secs_f64();
-    let pass = rows.iter().all(|r| r.pass);
-    say!(
-        "{} of {} pass in {secs:.1} s",
-        rows.iter().filter(|r| r.pass).count(),
-        rows.len()
-    );
-    if let Some(j) = &a.json {
-        vkbrdf::io::write_json(
-            j,
-            &json!({"device": ev.device().name, "seconds": secs, "rows": rows}),
-        )?;
-    }
-    Ok(verdict(pass))
+    finish(a, &ev, t0, &rows)
 }
 
 /// `--theta-i` as numbers.
@@ -283,20 +270,7 @@ fn run_model(a: &Chi2Args, spec: &str) -> Result<ExitCode> {
             rows.push(r);
         }
     }
-    let secs = t0.elapsed().as_secs_f64();
-    let pass = rows.iter().all(|r| r.pass);
-    say!(
-        "{} of {} pass in {secs:.1} s",
-        rows.iter().filter(|r| r.pass).count(),
-        rows.len()
-    );
-    if let Some(j) = &a.json {
-        vkbrdf::io::write_json(
-            j,
-            &json!({"device": ev.device().name, "seconds": secs, "rows": rows}),
-        )?;
-    }
-    Ok(verdict(pass))
+    finish(a, &ev, t0, &rows)
 }
 
 /// Writes row `k`'s picture where `--png` asks (PATH itself for a one-test run, PATH's stem with
@@ -326,4 +300,27 @@ fn picture(
     vkbrdf::plot::chi2_plot(&path, &title, &cells)?;
     say!("  wrote {}", path.display());
     Ok(())
+}
+
+/// The run's summary line, its JSON and its exit code.
+fn finish(
+    a: &Chi2Args,
+    ev: &vkbrdf::Evaluator,
+    t0: Instant,
+    rows: &[vkbrdf::analysis::chi2::Chi2Row],
+) -> Result<ExitCode> {
+    let secs = t0.elapsed().as_secs_f64();
+    let pass = rows.iter().all(|r| r.pass);
+    say!(
+        "{} of {} pass in {secs:.1} s",
+        rows.iter().filter(|r| r.pass).count(),
+        rows.len()
+    );
+    if let Some(j) = &a.json {
+        vkbrdf::io::write_json(
+            j,
+            &json!({"device": ev.device().name, "seconds": secs, "rows": rows}),
+        )?;
+    }
+    Ok(verdict(pass))
 }

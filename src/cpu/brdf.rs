@@ -429,7 +429,8 @@ pub fn eval_brdf_dir<T: Real>(
 pub fn pdf_sampler<T: Real>(g: &Geom<T>, re: &Rough<T>, p: &Params<T>) -> T {
     use super::sample::{
         bounded_vndf_k, pdf_beckmann_ndf, pdf_beckmann_vndf, pdf_berry_ndf, pdf_blinn_phong,
-        pdf_cosine, pdf_ggx_bounded, pdf_ggx_ndf, pdf_ggx_vndf, pdf_gtr_ndf, pdf_phong,
+        pdf_cosine, pdf_gaussian_ndf, pdf_ggx_bounded, pdf_ggx_ndf, pdf_ggx_vndf, pdf_gtr_ndf,
+        pdf_phong,
     };
     let a = re.alpha;
     match (p.sampler_id + T::lit(0.5)).to_f64() as u32 {
@@ -457,6 +458,7 @@ pub fn pdf_sampler<T: Real>(g: &Geom<T>, re: &Rough<T>, p: &Params<T>) -> T {
         ),
         11 => pdf_berry_ndf(g.n_dot_v, g.n_dot_h, g.n_cross_h2, g.l_dot_h, a),
         12 => pdf_gtr_ndf(g.n_dot_v, g.n_dot_h, g.n_cross_h2, g.l_dot_h, a, p.gamma),
+        14 => pdf_gaussian_ndf(g.n_dot_v, g.n_dot_h, g.n_cross_h2, g.l_dot_h, a),
         _ => pdf_beckmann_vndf(g.n_dot_l, g.n_dot_h, g.n_cross_h2, a),
     }
 }

@@ -1,7 +1,7 @@
 //! Twin of `shaders/brdf/sample.glsl`: samplers (uniform u → direction) and their densities in
 //! solid-angle measure of l given v. Directions are `[x, y, z]` in the local frame, z = normal.
 
-use super::common::{atan2_, erfc_, expm1_over_x, log1p_};
+use super::common::{atan2_, erfc_, expm1_over_x, log1p_, sq};
 use super::ndf::{d_beckmann, d_beckmann_aniso, d_berry, d_ggx, d_gtr};
 use super::phong::cos_pow;
 use super::real::Real;
@@ -420,6 +420,28 @@ pub fn pdf_berry_ndf<T: Real>(n_dot_l: T, n_dot_h: T, n_cross_h2: T, v_dot_h: T,
         n_dot_h,
         v_dot_h,
     )
+}
+
+/// Twin of `sample_gaussian_ndf`: θh = α sqrt(−ln(1 − u Z)) from the Gaussian of the angle with
+/// the small-angle measure, Z = 1 − exp(−(π/2α)²).
+pub fn sample_gaussian_ndf<T: Real>(alpha: T, u: [T; 2]) -> [T; 3] {
+    let half_pi = T::lit(0.5) * T::PI();
+    let z = T::one() - (-sq(half_pi / alpha)).exp();
+    let th = (alpha * (-log1p_(-u[0] * z)).sqrt()).min(half_pi);
+    at_azimuth(th.cos(), th.sin(), u[1])
+}
+
+/// Twin of `pdf_gaussian_ndf`: θh exp(−θh²/α²) / (π α² Z sin θh) / (4 v·h).
+pub fn pdf_gaussian_ndf<T: Real>(n_dot_l: T, n_dot_h: T, n_cross_h2: T, v_dot_h: T, alpha: T) -> T {
+    let zero = T::zero();
+    if n_dot_l <= zero || v_dot_h <= zero || n_dot_h <= zero {
+        return zero;
+    }
+    let s = n_cross_h2.sqrt();
+    let th = atan2_(s, n_dot_h);
+    let ratio = if s > zero { th / s } else { T::one() };
+    let z = T::one() - (-sq(T::lit(0.5) * T::PI() / alpha)).exp();
+    ratio * (-sq(th / alpha)).exp() / (T::PI() * alpha * alpha * z) / (T::lit(4.0) * v_dot_h)
 }
 
 #[cfg(test)]

@@ -220,10 +220,10 @@ pub const PARAMS: &[ParamSpec] = &[
         name: "sampler",
         channels: 1,
         min: 0.0,
-        max: 12.0,
+        max: 14.0,
         min_exclusive: false,
         choice: true,
-        help: "sampler of --term pdf: 0 cosine, 1 ggx-ndf, 2 ggx-vndf (default), 3 beckmann-ndf, 4 ggx-caps, 5 ggx-bounded, 6 beckmann-vndf, 9 phong, 10 blinn-phong, 11 berry, 12 gtr (with gamma); 7 and 8, the anisotropic ones, are tested by chi2",
+        help: "sampler of --term pdf: 0 cosine, 1 ggx-ndf, 2 ggx-vndf (default), 3 beckmann-ndf, 4 ggx-caps, 5 ggx-bounded, 6 beckmann-vndf, 9 phong, 10 blinn-phong, 11 berry, 12 gtr (with gamma), 14 gaussian; 7 and 8, the anisotropic ones, and 13, the mixture, are tested by chi2",
     },
     ParamSpec {
         name: "anisotropy",
@@ -770,7 +770,12 @@ impl Model {
         }
         if name == "sampler" && (vals[0] == 7.0 || vals[0] == 8.0) {
             return Err(Error::invalid(
-                "--term pdf takes the isotropic samplers (0-6, 9-12); the anisotropic ones (7, 8) are tested by `vkbrdf chi2 --alpha-y`",
+                "--term pdf takes the isotropic samplers (0-6, 9-12, 14); the anisotropic ones (7, 8) are tested by `vkbrdf chi2 --alpha-y`",
+            ));
+        }
+        if name == "sampler" && vals[0] == 13.0 {
+            return Err(Error::invalid(
+                "--term pdf takes one sampler (0-6, 9-12, 14); the mixture (13) is tested by `vkbrdf chi2 --sampler mix` and `chi2 --model`",
             ));
         }
         let rgb = || [vals[0], vals[vals.len().min(2) - 1], vals[vals.len() - 1]];
