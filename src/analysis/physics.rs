@@ -7,7 +7,7 @@ use serde::Serialize;
 use crate::cpu::brdf::{Params, Rough, eval_brdf};
 use crate::cpu::geometry::make_geom;
 pub use crate::engine::albedo::{AlbedoRow, Sampling};
-use crate::engine::albedo::{albedo_gpu, albedo_gpu_shares};
+use crate::engine::albedo::{albedo_gpu, albedo_gpu_shares, default_share};
 use crate::engine::{Evaluator, Material, eval_cpu, rounded_dirs};
 use crate::error::{Error, Result};
 use crate::grid::{Grid, RoughValue, rough_table};
@@ -461,8 +461,9 @@ pub const SHARE_CANDIDATES: [f64; 5] = [0.0625, 0.125, 0.25, 0.5, 0.875];
 
 /// The white furnace's share of the lobe's sampler at each (roughness, θo) node (`[rough][θo]`)
 /// of an isotropic catalogue model with two lobes, chosen by a pilot: each of
-/// [`SHARE_CANDIDATES`] runs with ⅛ of the samples (another scramble), and each node takes the
-/// share whose replicas spread least (luminance, relative). The best share moves with roughness
+/// [`SHARE_CANDIDATES`] and the node's E_s/E (from a pilot of the specular lobe alone) runs with
+/// ⅛ of the samples (another scramble), and each node takes the share whose replicas spread least
+/// (luminance, relative). The best share moves with roughness
 /// (the cost report's model-sampling axis: a faint smooth lobe wants 1/16, a rough one ½), so it
 /// is measured rather than predicted. None (the fixed share) for a user file, an anisotropic lobe
 /// or one lobe alone.
@@ -489,16 +490,45 @@ pub fn furnace_shares(
     let n = theta_o_deg.len() * rough.len();
     let lum = |x: [f64; 3]| 0.2126 * x[0] + 0.7152 * x[1] + 0.0722 * x[2];
     let mut best = vec![(f64::INFINITY, 0.5); n];
-    for c in SHARE_CANDIDATES {
-        let rows = albedo_gpu_shares(ev, m, theta_o_deg, rough, pilot, Some(&vec![c; n]))?;
-        for (b, r) in best.iter_mut().zip(&rows) {
+    let mut total = vec![0.0; n];
+    let pick = |shares: &[f64], best: &mut [(f64, f64)], total: &mut [f64]| -> Result<()> {
+        let rows = albedo_gpu_shares(ev, m, theta_o_deg, rough, pilot, Some(shares))?;
+        for (((b, t), r), &c) in best.iter_mut().zip(total.iter_mut()).zip(&rows).zip(shares) {
             let e = lum(r.albedo);
+            *t = e;
             let rel = if e > 0.0 { lum(r.albedo_err) / e } else { 0.0 };
             if rel < b.0 {
                 *b = (rel, c);
             }
         }
+        Ok(())
+    };
+    for c in SHARE_CANDIDATES {
+        pick(&vec![c; n], &mut best, &mut total)?;
     }
+    // One more candidate per node: the lobe's share of the albedo, E_s/E (`chi2 --model`'s
+    // weight), from a pilot of the specular lobe alone; it can beat every dyadic share (a dark
+    // dielectric at r 0.1: 0.444 against ½, 6×).
+    let spec = albedo_gpu_shares(
+        ev,
+        &m.with_output(crate::model::Output::Specular)?,
+        theta_o_deg,
+        rough,
+        pilot,
+        Some(&vec![default_share(&key); n]),
+    )?;
+    let weights: Vec<f64> = spec
+        .iter()
+        .zip(&total)
+        .map(|(r, &e)| {
+            if e > 0.0 {
+                (lum(r.albedo) / e).clamp(SHARE_CANDIDATES[0], 1.0 - SHARE_CANDIDATES[0])
+            } else {
+                0.5
+            }
+        })
+        .collect();
+    pick(&weights, &mut best, &mut total)?;
     Ok(Some(best.into_iter().map(|b| b.1).collect()))
 }
 
