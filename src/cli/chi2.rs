@@ -121,14 +121,7 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
     };
     check_outputs(a.json.iter().chain(&a.png))?;
     let tests = dirs.len() * pairs.iter().map(|(_, p)| p.len()).sum::<usize>();
-    let o = Chi2Options {
-        samples: a.samples,
-        res: a.res,
-        seed: a.seed,
-        significance: 0.01,
-        tests,
-        keep_cells: a.png.is_some(),
-    };
+    let o = options(a, tests);
     let ev = a.d.open()?;
     let t0 = Instant::now();
     say!(
@@ -206,14 +199,7 @@ fn run_model(a: &Chi2Args, spec: &str) -> Result<ExitCode> {
     let rough = vkbrdf::grid::rough_values(&rs, false);
     check_outputs(a.json.iter().chain(&a.png))?;
     let tests = thetas.len() * rough.len();
-    let o = Chi2Options {
-        samples: a.samples,
-        res: a.res,
-        seed: a.seed,
-        significance: 0.01,
-        tests,
-        keep_cells: a.png.is_some(),
-    };
+    let o = options(a, tests);
     let ev = a.d.open()?;
     let t0 = Instant::now();
     say!(
@@ -323,4 +309,16 @@ fn finish(
         )?;
     }
     Ok(verdict(pass))
+}
+
+/// The run's options for `tests` tests at 0.01.
+fn options(a: &Chi2Args, tests: usize) -> Chi2Options {
+    Chi2Options {
+        samples: a.samples,
+        res: a.res,
+        seed: a.seed,
+        significance: 0.01,
+        tests,
+        keep_cells: a.png.is_some(),
+    }
 }
