@@ -120,9 +120,8 @@ void main() {
 #if SPECULAR == SPECULAR_NONE
     float p_spec = 0.0;
 #else
-    // The lobe's share of the samples at this node: the host's (the lobes' albedos where a check
-    // knows them, a fixed share otherwise), always below 1 so the cosine stays the defensive
-    // strategy.
+    // The lobe's share of the samples at this node: the host's (check's pilot pick, a fixed
+    // dyadic share otherwise), below 1 wherever the cosine has to stay the defensive strategy.
     float p_spec = shares[ir * pc.n_mu + imu];
 #endif
 #if ANISO

@@ -87,8 +87,8 @@ void main() {
     uint cells = pc.res_cos * pc.res_phi;
     for (uint k = 0u; k < pc.per; ++k) {
         uint s = pc.first + id * pc.per + k;
-        // The seed hashed first: s ^ seed with a small seed only permutes the indices of a run
-        // whose length is a multiple of 16, so seeds 0-15 drew one and the same sample set.
+        // The host's per-test seed, hashed once more: s ^ seed alone, with seeds close in value,
+        // only permutes the indices (seeds 0-15 once drew one and the same sample set).
         uint h1 = pcg_hash(s ^ pcg_hash(pc.seed));
         uint h2 = pcg_hash(h1 ^ 0x9e3779b9u);
         // 24 bits: exactly representable and < 1.

@@ -460,18 +460,11 @@ fn the_phong_blinn_phong_gtr_and_anisotropic_beckmann_samplers_pass_and_their_bu
     // The Gaussian's samples judged by D cos θh, the density a sampler of D would have: the
     // small-angle measure's θh/sin θh is what makes the sampler exact.
     let d_cos = |v: [f64; 3], l: [f64; 3], a: [f64; 2]| {
-        let (h, hn) = {
-            let s = [v[0] + l[0], v[1] + l[1], v[2] + l[2]];
-            let n = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
-            ([s[0] / n, s[1] / n, s[2] / n], n)
-        };
+        let h = half(v, l);
         let vh = v[0] * h[0] + v[1] * h[1] + v[2] * h[2];
-        if l[2] <= 0.0 || hn == 0.0 || vh <= 0.0 {
-            return 0.0;
-        }
-        let s2 = h[0] * h[0] + h[1] * h[1];
-        let d = vkbrdf::cpu::ndf::d_gaussian(h[2], s2, a[0], vkbrdf::cpu::ndf::gaussian_norm(a[0]));
-        d * h[2] / (4.0 * vh)
+        let norm = vkbrdf::cpu::ndf::gaussian_norm(a[0]);
+        let d = vkbrdf::cpu::ndf::d_gaussian(h[2], h[0] * h[0] + h[1] * h[1], a[0], norm);
+        twin::pdf_reflected_ndf(l[2], d, h[2], vh)
     };
     type Bug<'a> = (&'a str, Sampler, [f64; 3], [f64; 2], &'a AnisoDensity<'a>);
     let bugs: [Bug<'_>; 4] = [
@@ -621,8 +614,7 @@ fn whole_model_samplers_pass_with_weights_from_their_lobes_albedos() {
         assert_eq!(ms.lobe.sampler, *lobe, "{spec}");
         assert_integral_is_acceptance(&row);
         // The two albedos split the model's whole albedo at ω_i.
-        let e = albedo_quadrature(&m, *t, rv);
-        let lum = 0.2126 * e[0] + 0.7152 * e[1] + 0.0722 * e[2];
+        let lum = vkbrdf::analysis::chi2::luminance(albedo_quadrature(&m, *t, rv));
         assert!(
             (ms.albedo_specular + ms.albedo_rest - lum).abs() < 1e-9,
             "{spec}: {ms:?} vs {lum}"

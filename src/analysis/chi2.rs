@@ -909,8 +909,12 @@ pub struct ModelSampler {
     pub albedo_rest: f64,
 }
 
-/// Rec. 709 luminance, the weight's scalar.
-fn luminance(c: [f64; 3]) -> f64 {
+/// Rec. 709 luminance: the scalar of a sampling weight and of the furnace's relative error.
+///
+/// ```
+/// assert!((vkbrdf::analysis::chi2::luminance([1.0; 3]) - 1.0).abs() < 1e-12);
+/// ```
+pub fn luminance(c: [f64; 3]) -> f64 {
     0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
 }
 
@@ -936,7 +940,11 @@ pub fn model_sampler(m: &Material, rough: RoughValue, theta_i_deg: f64) -> Resul
     }
     let alpha = f64::from(rough.alpha_eval as f32);
     let params: Params<f64> = Params::from_gpu(&m.params());
-    let exponent_alpha = |n: f64, scale: f64| (2.0 / (scale * n + 2.0)).sqrt();
+    // The α whose exponent map (n = (2/α² − 2)/scale) gives the model's exponent.
+    let exponent_alpha = |scale: f64| {
+        let re = Rough::iso(f64::from(rough.r as f32), alpha, 0.0);
+        (2.0 / (scale * phong_exponent(&key, &re, &params) + 2.0)).sqrt()
+    };
     let (lobe, alpha) = match key.specular {
         Specular::None => (Sampler::Cosine, alpha),
         Specular::Microfacet => match key.ndf {
@@ -947,19 +955,9 @@ pub fn model_sampler(m: &Material, rough: RoughValue, theta_i_deg: f64) -> Resul
             Ndf::Gtr => (Sampler::Gtr, alpha),
         },
         Specular::Ward | Specular::WardBounded => (Sampler::BeckmannNdf, alpha),
-        Specular::Phong | Specular::PhongNormalized => {
-            let re = Rough::iso(f64::from(rough.r as f32), alpha, 0.0);
-            (
-                Sampler::Phong,
-                exponent_alpha(phong_exponent(&key, &re, &params), 4.0),
-            )
-        }
+        Specular::Phong | Specular::PhongNormalized => (Sampler::Phong, exponent_alpha(4.0)),
         Specular::BlinnPhong | Specular::BlinnPhongNormalized | Specular::AshikhminShirley => {
-            let re = Rough::iso(f64::from(rough.r as f32), alpha, 0.0);
-            (
-                Sampler::BlinnPhong,
-                exponent_alpha(phong_exponent(&key, &re, &params), 1.0),
-            )
+            (Sampler::BlinnPhong, exponent_alpha(1.0))
         }
     };
     let second = if lobe == Sampler::Gtr {
@@ -1067,8 +1065,13 @@ mod tests {
                 let i: f64 = cell_integrals(&|l| s.pdf(v, l, alpha), 51).iter().sum();
                 // A reflection sampler loses what lands below the horizon (half of the Gaussian's
                 // at α = 1 rad, its RMS angle); nothing exceeds 1.
+                let least = if s == Sampler::Gaussian && alpha == 1.0 {
+                    0.45
+                } else {
+                    0.5
+                };
                 assert!(
-                    i <= 1.0 + 1e-4 && i > 0.45,
+                    i <= 1.0 + 1e-4 && i > least,
                     "{} alpha {alpha}: {i}",
                     s.name()
                 );

@@ -512,9 +512,8 @@ fn twin_draw(s: crate::analysis::chi2::Sampler, v: [f64; 3], alpha: f64, u: [f64
 /// twins), and the relative standard error `check`'s furnace reaches on the device with its
 /// 2^14 scrambled Sobol' samples (16 replicas), which decides the furnace's shares.
 fn model_sampling_rows(ev: &Evaluator, quick: bool) -> Result<Vec<CostRow>> {
+    use crate::analysis::chi2::luminance;
     use crate::analysis::chi2::{Chi2Options, Sampler, histogram, mixture_pdf, model_sampler};
-    use crate::cpu::brdf::{Params, Rough, eval_brdf};
-    use crate::cpu::geometry::make_geom;
     use crate::engine::albedo::{Sampling, albedo_gpu_shares};
     let n = if quick { 1 << 14 } else { 1 << 18 };
     let o = Chi2Options {
@@ -536,27 +535,14 @@ fn model_sampling_rows(ev: &Evaluator, quick: bool) -> Result<Vec<CostRow>> {
             format!("ue4 {name}={}", value[0])
         };
         let m = Material::new(&model)?;
-        let (key, params) = (m.key(), Params::<f64>::from_gpu(&m.params()));
         for r in [0.1, 0.4, 0.8] {
             let rv = rough_values(&[r], false)[0];
-            let rt = crate::grid::rough_table(&[rv])[0];
-            let (ra, a32) = (f64::from(rt[0]), f64::from(rt[1]));
-            let re = Rough::iso(ra, a32, crate::cpu::ndf::gaussian_norm(a32));
+            let brdf = crate::analysis::physics::brdf_pair(&m, rv);
             for theta in [30.0f64, 75.0] {
                 let ms = model_sampler(&m, rv, theta)?;
                 let (c, sn) = crate::grid::cos_sin_deg(theta);
                 let v = [f64::from(sn as f32), 0.0, f64::from(c as f32)];
-                let f = |l: [f64; 3]| {
-                    let sl = (l[0] * l[0] + l[1] * l[1]).sqrt();
-                    let (cp, sp) = if sl > 0.0 {
-                        (l[0] / sl, l[1] / sl)
-                    } else {
-                        (1.0, 0.0)
-                    };
-                    let g = make_geom(l[2], sl, v[2], v[0], cp, sp);
-                    let x = eval_brdf(&key, &g, &re, &params, m.table()).0;
-                    0.2126 * x[0] + 0.7152 * x[1] + 0.0722 * x[2]
-                };
+                let f = |l: [f64; 3]| luminance(brdf(v, l));
                 let weights = [
                     ("fixed 0.6 (the furnace's former share)", 0.6),
                     ("fixed 0.5 (the default share)", 0.5),
@@ -604,8 +590,7 @@ fn model_sampling_rows(ev: &Evaluator, quick: bool) -> Result<Vec<CostRow>> {
                         Some(&[w]),
                     )?;
                     let e = &furnace[0];
-                    let lum = |x: [f64; 3]| 0.2126 * x[0] + 0.7152 * x[1] + 0.0722 * x[2];
-                    let rel = lum(e.albedo_err) / lum(e.albedo).max(1e-300);
+                    let rel = luminance(e.albedo_err) / luminance(e.albedo).max(1e-300);
                     let h = histogram(ev, Sampler::Mix, v, [ms.alpha, w], &o)?;
                     let rate = o.samples as f64 / h.3.max(1e-12);
                     group.push((name, w, sigma, rel, rate));

@@ -28,6 +28,28 @@ fn lobe_scale(model: &Model, alpha: f64) -> f64 {
     }
 }
 
+/// The twins' f64 BRDF of catalogue material `m` at roughness `rough` (its f32 table values, as
+/// the device sees them) for a direction pair in the local frame: ω_o = `v` in the x-z plane
+/// (v_y = 0) and ω_i = `l` above the horizon.
+pub(crate) fn brdf_pair(
+    m: &Material,
+    rough: RoughValue,
+) -> impl Fn([f64; 3], [f64; 3]) -> [f64; 3] + '_ {
+    let key = m.key();
+    let params: Params<f64> = Params::from_gpu(&m.params());
+    let re = Rough::from_table_row(rough_table(&[rough])[0]);
+    move |v, l| {
+        let sl = (l[0] * l[0] + l[1] * l[1]).sqrt();
+        let (cp, sp) = if sl > 0.0 {
+            (l[0] / sl, l[1] / sl)
+        } else {
+            (1.0, 0.0)
+        };
+        let g = make_geom(l[2], sl, v[2], v[0], cp, sp);
+        eval_brdf(&key, &g, &re, &params, m.table()).0
+    }
+}
+
 /// E(μo) by deterministic quadrature in f64 over the half-vector hemisphere (dωi = 4 v·h dωh), with
 /// nodes concentrated where the lobe is: tan θh = s u / (1 - u), Gauss-Legendre in u, trapezoid in φh.
 pub fn albedo_quadrature(m: &Material, theta_o_deg: f64, rough: RoughValue) -> [f64; 3] {
@@ -43,21 +65,13 @@ pub fn albedo_quadrature_with(
     panels: usize,
     nphi: usize,
 ) -> [f64; 3] {
-    let model = m.model();
-    let key = m.key();
-    let params: Params<f64> = Params::from_gpu(&m.params());
-    let rt = rough_table(&[rough])[0];
-    let re = Rough::iso(
-        f64::from(rt[0]),
-        f64::from(rt[1]),
-        crate::cpu::ndf::gaussian_norm(f64::from(rt[1])),
-    );
+    let f = brdf_pair(m, rough);
     let (co, so) = crate::grid::cos_sin_deg(theta_o_deg);
     let (co, so) = (f64::from(co as f32), f64::from(so as f32));
     if co <= 0.0 {
         return [0.0; 3];
     }
-    let s = lobe_scale(model, re.alpha);
+    let s = lobe_scale(m.model(), f64::from(rough_table(&[rough])[0][1]));
     const X: [f64; 8] = [
         -0.960_289_856_497_536_3,
         -0.796_666_477_413_626_7,
@@ -98,16 +112,8 @@ pub fn albedo_quadrature_with(
                 if l[2] <= 0.0 {
                     continue;
                 }
-                let sl = (l[0] * l[0] + l[1] * l[1]).sqrt();
-                let (cp, sp) = if sl > 0.0 {
-                    (l[0] / sl, l[1] / sl)
-                } else {
-                    (1.0, 0.0)
-                };
-                let g = make_geom(l[2], sl, co, so, cp, sp);
-                let f = eval_brdf(&key, &g, &re, &params, m.table());
                 let jac = 4.0 * vh * l[2] * wq * (2.0 * std::f64::consts::PI / nphi as f64);
-                for (acc, v) in sum.iter_mut().zip(f.0) {
+                for (acc, v) in sum.iter_mut().zip(f([so, 0.0, co], l)) {
                     *acc += v * jac;
                 }
             }
@@ -488,7 +494,7 @@ pub fn furnace_shares(
         seed: s.seed ^ 0x9170_7a11,
     };
     let n = theta_o_deg.len() * rough.len();
-    let lum = |x: [f64; 3]| 0.2126 * x[0] + 0.7152 * x[1] + 0.0722 * x[2];
+    let lum = crate::analysis::chi2::luminance;
     let mut best = vec![(f64::INFINITY, 0.5); n];
     let mut total = vec![0.0; n];
     let pick = |shares: &[f64], best: &mut [(f64, f64)], total: &mut [f64]| -> Result<()> {

@@ -18,7 +18,8 @@ use super::{DeviceArgs, check_outputs, verdict};
 #[derive(Args, Debug)]
 pub struct Chi2Args {
     /// Sampler(s): cosine, ggx-ndf, ggx-vndf, ggx-caps, ggx-bounded, beckmann-ndf, beckmann-vndf,
-    /// ggx-vndf-aniso, beckmann-ndf-aniso, phong, blinn-phong, berry, gtr, mix (repeatable).
+    /// ggx-vndf-aniso, beckmann-ndf-aniso, phong, blinn-phong, berry, gtr, mix, gaussian
+    /// (repeatable).
     #[arg(long = "sampler", required_unless_present = "model")]
     samplers: Vec<String>,
     /// Test a catalogue model's whole-model sampler instead: its specular lobe's sampler with

@@ -102,6 +102,15 @@ impl<T: Real> Rough<T> {
     }
 }
 
+impl Rough<f64> {
+    /// The isotropic f64 row of a roughness table's f32 row (`grid::rough_table`): r and α as the
+    /// device sees them, the Gaussian's norm recomputed in f64.
+    pub fn from_table_row(row: [f32; 4]) -> Self {
+        let alpha = f64::from(row[1]);
+        Rough::iso(f64::from(row[0]), alpha, super::ndf::gaussian_norm(alpha))
+    }
+}
+
 /// Twin of `aniso_alphas`: (α_x, α_y) of a row from its α and the anisotropy parameters.
 pub fn aniso_alphas<T: Real>(alpha: T, p: &Params<T>) -> [T; 2] {
     if p.alpha_xy[2] > T::lit(0.5) {

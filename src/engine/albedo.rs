@@ -80,8 +80,10 @@ impl Default for Sampling {
 }
 
 /// The furnace's fixed share of the lobe's sampler where no better one is known: ½ beside a
-/// diffuse lobe, ⅞ alone (the cosine stays the defensive strategy), 0 without a lobe. Dyadic, as
-/// [`dyadic_share`] says why.
+/// diffuse lobe, ⅞ alone (the cosine stays the defensive strategy), 0 without a lobe. Dyadic: the
+/// furnace picks the strategy by the first Sobol' coordinate, and a split at k/2^j leaves each
+/// strategy's points a scrambled (0, m, 2)-net, where a split at 0.6 does not (the cost report's
+/// model-sampling axis: ½ gives 2-3× less error than 0.6 at every roughness).
 pub fn default_share(key: &crate::model::VariantKey) -> f64 {
     use crate::model::{Diffuse, Specular};
     match (key.specular, key.diffuse) {
@@ -355,13 +357,8 @@ pub fn albedo_quad_cpu(material: &Material, mu: [f64; 2], rough: RoughValue, pan
     use crate::cpu::geometry::Geom;
     let key = material.key();
     let p = Params::<f64>::from_gpu(&material.params());
-    let rt = rough_table(&clamp_rough(&[rough]))[0];
-    let alpha = f64::from(rt[1]);
-    let re = Rough::iso(
-        f64::from(rt[0]),
-        alpha,
-        crate::cpu::ndf::gaussian_norm(alpha),
-    );
+    let re = Rough::from_table_row(rough_table(&clamp_rough(&[rough]))[0]);
+    let alpha = re.alpha;
     let (mu, sv) = (f64::from(mu[0] as f32), f64::from(mu[1] as f32));
     // NaN-safe, as the shader's `!(x > 0.0)`: a comparison with NaN is never Greater.
     let positive = |x: f64| x.partial_cmp(&0.0) == Some(std::cmp::Ordering::Greater);
