@@ -10,7 +10,7 @@ layout(local_size_x = 64) in;
 
 // model::GpuParams, 28 floats (std430; tests/layout.rs).
 layout(std430, set = 0, binding = 0) readonly buffer ParamsBuf { float pin[]; };
-// cos θi, sin θi, cos θo, sin θo, cos φ, sin φ (POINT_LIST: 6 doubles per pair).
+// The grid's direction tables (grid::Tables::dirs; POINT_LIST: grid::RECORD_WORDS doubles per pair).
 layout(std430, set = 0, binding = 1) readonly buffer TablesBuf { double tables[]; };
 layout(std430, set = 0, binding = 2) readonly buffer RoughBuf { dvec4 rough_in[]; };
 layout(std430, set = 0, binding = 3) writeonly buffer OutBuf { double outv[]; };
@@ -57,18 +57,24 @@ void main() {
     p.alpha_xy = v4(32u);
     uint d = pc.dir_offset + local;
 #ifdef POINT_LIST
-    uint b = 6u * local;
-    Geom g = make_geom(tables[b], tables[b + 1u], tables[b + 2u], tables[b + 3u], tables[b + 4u],
-                       tables[b + 5u]);
+    uint b = 11u * local;
+    Geom g = make_geom_wc(tables[b], tables[b + 1u], tables[b + 2u], tables[b + 3u],
+                          tables[b + 4u], tables[b + 5u], tables[b + 6u], tables[b + 7u],
+                          tables[b + 8u]);
 #else
     uint iphi = d % pc.n_phi;
     uint ito = (d / pc.n_phi) % pc.n_to;
     uint iti = d / (pc.n_phi * pc.n_to);
     uint o_to = 2u * pc.n_ti;
     uint o_phi = o_to + 2u * pc.n_to;
-    Geom g = make_geom(tables[iti], tables[pc.n_ti + iti], tables[o_to + ito],
-                       tables[o_to + pc.n_to + ito], tables[o_phi + iphi],
-                       tables[o_phi + pc.n_phi + iphi]);
+    uint e0 = o_phi + 2u * pc.n_phi;
+    uint e_to = e0 + 2u * pc.n_ti;
+    double cti = tables[iti], sti = tables[pc.n_ti + iti];
+    double cto = tables[o_to + ito], sto = tables[o_to + pc.n_to + ito];
+    double ds = (sti - sto) + (tables[e0 + pc.n_ti + iti] - tables[e_to + pc.n_to + ito]);
+    double dz = (cti - cto) + (tables[e0 + iti] - tables[e_to + ito]);
+    Geom g = make_geom_wc(cti, sti, cto, sto, tables[o_phi + iphi], tables[o_phi + pc.n_phi + iphi],
+                          tables[e_to + 2u * pc.n_to + iphi], ds, dz);
 #endif
     for (uint j = 0u; j < pc.rough_count; ++j) {
         dvec4 r = rough_in[pc.rough_offset + j];
@@ -78,13 +84,15 @@ void main() {
         re.gauss_norm = r.z;
         re.pad0 = r.w;
 #if ANISO
-        // φ_i's (cos, sin) pair follows φ's table; .w is 1 + its index (points: φ_i = 0).
-        uint at = 2u * (pc.n_ti + pc.n_to + pc.n_phi) + 2u * (uint(max(r.w, 1.0LF)) - 1u);
-        bool has = r.w >= 0.5LF;
 #ifdef POINT_LIST
-        has = false;
-#endif
+        // The pair's own tangent frame: ω_i's azimuth from its record.
+        aniso_row(tables[b + 9u], tables[b + 10u], re.alpha, p);
+#else
+        // φ_i's (cos, sin) pair follows the tables; .w is 1 + its index.
+        uint at = 4u * (pc.n_ti + pc.n_to) + 3u * pc.n_phi + 2u * (uint(max(r.w, 1.0LF)) - 1u);
+        bool has = r.w >= 0.5LF;
         aniso_row(has ? tables[at] : 1.0LF, has ? tables[at + 1u] : 0.0LF, re.alpha, p);
+#endif
 #endif
         dvec3 f = eval_brdf(g, re, p);
         uint o = (j * pc.dir_count + local) * 3u;

@@ -22,8 +22,10 @@ layout(local_size_x = EVAL_LOCAL_SIZE) in;
 
 // std140 here equals the std430 layout of the Rust twin (tests/layout.rs).
 layout(std140, set = 0, binding = 0) uniform ParamsBuf { Params params; };
-// grid: cos θi[n_ti], sin θi[n_ti], cos θo[n_to], sin θo[n_to], cos φ[n_phi], sin φ[n_phi];
-// POINT_LIST: 6 floats per direction pair (large, so a storage buffer).
+// grid: cos θi[n_ti], sin θi[n_ti], cos θo[n_to], sin θo[n_to], cos φ[n_phi], sin φ[n_phi], then
+// what f32 dropped of the four θ tables and 1 + cos φ[n_phi], then φ_i's (cos, sin) pairs
+// (grid::Tables::dirs); POINT_LIST: RECORD_WORDS floats per direction pair (large, so a storage
+// buffer).
 #if defined(POINT_LIST) || defined(TABLES_SSBO)
 layout(std430, set = 0, binding = 1) readonly buffer TablesBuf { float tables[]; };
 #define TABLE(i) tables[i]
@@ -58,11 +60,13 @@ layout(push_constant) uniform Push {
 #endif
 
 #ifdef POINT_LIST
-// Per-point directions: tables[6 d ..] = cos θi, sin θi, cos θo, sin θo, cos φ, sin φ.
+// grid::RECORD_WORDS: cos θi, sin θi, cos θo, sin θo, cos φ, sin φ, 1 + cos φ, sin θi − sin θo,
+// cos θi − cos θo, cos φ_i, sin φ_i.
+#define RECORD_WORDS 11u
 Geom geom_at(uint d) {
-    uint b = 6u * d;
-    return make_geom(TABLE(b), TABLE(b + 1u), TABLE(b + 2u), TABLE(b + 3u), TABLE(b + 4u),
-                     TABLE(b + 5u));
+    uint b = RECORD_WORDS * d;
+    return make_geom_wc(TABLE(b), TABLE(b + 1u), TABLE(b + 2u), TABLE(b + 3u), TABLE(b + 4u),
+                        TABLE(b + 5u), TABLE(b + 6u), TABLE(b + 7u), TABLE(b + 8u));
 }
 #else
 // Direction pair d is (θi, θo, φ) = (iti, ito, iphi) with φ fastest.
@@ -72,14 +76,38 @@ vec4 theta_at(uint iti, uint ito) {
     return vec4(TABLE(iti), TABLE(pc.n_ti + iti), TABLE(o_to + ito), TABLE(o_to + pc.n_to + ito));
 }
 
-// The geometry at θ = theta_at(…) and φ index iphi.
-Geom geom_phi(vec4 th, uint iphi) {
+// (sin θi − sin θo, cos θi − cos θo) of a pair from the tables' hi + lo parts: the difference of
+// the hi parts of two close angles is exact (Sterbenz), so the result keeps f32's relative
+// precision however close the angles are. `precise`: the order of the sums is what makes it so.
+vec2 theta_diff(uint iti, uint ito, vec4 th) {
+#ifdef VKB_PLAIN_DIRECTIONS
+    // The cost report's baseline: the f32 cosines and sines alone (no hi + lo parts read).
+    return vec2(th.y - th.w, th.x - th.z);
+#endif
+    uint e0 = 2u * (pc.n_ti + pc.n_to + pc.n_phi);
+    uint e_to = e0 + 2u * pc.n_ti;
+    precise float ds = (th.y - th.w) + (TABLE(e0 + pc.n_ti + iti) - TABLE(e_to + pc.n_to + ito));
+    precise float dz = (th.x - th.z) + (TABLE(e0 + iti) - TABLE(e_to + ito));
+    return vec2(ds, dz);
+}
+
+// The geometry at θ = theta_at(…), its differences dd = theta_diff(…) and φ index iphi.
+Geom geom_phi(vec4 th, vec2 dd, uint iphi) {
     uint o_phi = 2u * (pc.n_ti + pc.n_to);
-    return make_geom(th.x, th.y, th.z, th.w, TABLE(o_phi + iphi), TABLE(o_phi + pc.n_phi + iphi));
+    uint o_opc = 4u * (pc.n_ti + pc.n_to) + 2u * pc.n_phi;
+    float cphi = TABLE(o_phi + iphi);
+#ifdef VKB_PLAIN_DIRECTIONS
+    float opc = 1.0 + cphi; // the baseline: 1 + cos φ from the f32 cos φ
+#else
+    float opc = TABLE(o_opc + iphi);
+#endif
+    return make_geom_wc(th.x, th.y, th.z, th.w, cphi, TABLE(o_phi + pc.n_phi + iphi), opc, dd.x,
+                        dd.y);
 }
 
 Geom geom_grid(uint iti, uint ito, uint iphi) {
-    return geom_phi(theta_at(iti, ito), iphi);
+    vec4 th = theta_at(iti, ito);
+    return geom_phi(th, theta_diff(iti, ito, th), iphi);
 }
 
 // The indices n pairs on, for n ≤ n_phi - iphi (a step within the row or to the next row's start):
@@ -110,6 +138,14 @@ void main() {
     [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {
         g[k] = geom_at(pc.dir_offset + min(local0 + k, last));
     }
+#if ANISO
+    // Each pair's own tangent frame: ω_i's azimuth (cos φ_i, sin φ_i) from its record.
+    vec2 frame[EVAL_DIRS];
+    [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {
+        uint b = RECORD_WORDS * (pc.dir_offset + min(local0 + k, last));
+        frame[k] = vec2(TABLE(b + 9u), TABLE(b + 10u));
+    }
+#endif
 #else
     uint d = pc.dir_offset + local0;
     uint iphi = d % pc.n_phi;
@@ -125,8 +161,9 @@ void main() {
                 step_dir(iti, ito, iphi, 4u); // the next quad: same row, or the next one's start
             }
             vec4 th = theta_at(iti, ito);
+            vec2 dd = theta_diff(iti, ito, th);
             [[unroll]] for (uint k = 0u; k < 4u; ++k) {
-                g[4u * q + k] = geom_phi(th, iphi + k);
+                g[4u * q + k] = geom_phi(th, dd, iphi + k);
             }
         }
     } else {
@@ -143,17 +180,20 @@ void main() {
 #if ANISO && !defined(POINT_LIST)
     // The row's tangent frame: φ_i's (cos, sin) pair follows φ's table (grid::Grid::tables);
     // .pad0 is 1 + its index, 0 for φ_i = 0.
-    uint o_phi_i = 2u * (pc.n_ti + pc.n_to + pc.n_phi);
+    uint o_phi_i = 4u * (pc.n_ti + pc.n_to) + 3u * pc.n_phi;
 #define ANISO_ROW(RE)                                                                              \
     {                                                                                              \
         bool has = RE.pad0 >= 0.5;                                                                 \
         uint at = has ? o_phi_i + 2u * (uint(RE.pad0) - 1u) : 0u; /* index 0: always in range */  \
         aniso_row(has ? TABLE(at) : 1.0, has ? TABLE(at + 1u) : 0.0, RE.alpha, p);               \
     }
-#elif ANISO
-#define ANISO_ROW(RE) aniso_row(1.0, 0.0, RE.alpha, p);
 #else
 #define ANISO_ROW(RE)
+#endif
+#if ANISO && defined(POINT_LIST)
+#define PAIR_FRAME(K) aniso_row(frame[K].x, frame[K].y, re.alpha, p);
+#else
+#define PAIR_FRAME(K)
 #endif
     Params p = params;
     DirTerms t[EVAL_DIRS];
@@ -163,6 +203,7 @@ void main() {
     // Pair K of row `re`: its RGB into f.
 #define ROW_PAIR(K)                                                                                \
     {                                                                                              \
+        PAIR_FRAME(K)                                                                              \
         vec3 v = eval_brdf_dir(g[K], t[K], re, p);                                                 \
         f[3u * (K)] = v.r;                                                                         \
         f[3u * (K) + 1u] = v.g;                                                                    \

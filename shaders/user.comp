@@ -25,7 +25,8 @@ layout(local_size_x = EVAL_LOCAL_SIZE) in;
 // The file's parameters in file order (a colour is 3 floats), read once by vkb_load_params().
 layout(std430, set = 0, binding = 0) readonly buffer ParamsBuf { float uparams[]; };
 // Grid: cos θi[n_ti], sin θi[n_ti], cos θo[n_to], sin θo[n_to], cos φ[n_phi], sin φ[n_phi],
-// then (cos φi, sin φi) pairs. POINT_LIST: ω_i then ω_o, 6 floats per pair.
+// then the parts the catalogue's well-conditioned differences read, then (cos φi, sin φi) pairs
+// (grid::Tables::dirs). POINT_LIST: ω_i then ω_o, 6 floats per pair.
 #ifdef USER_TABLES64
 // Exact f64 direction tables (the f64 build compared with another model's f64 reference).
 layout(std430, set = 0, binding = 1) readonly buffer TablesBuf { double tables[]; };
@@ -90,7 +91,7 @@ void main() {
     const VEC3 X = VEC3(1.0, 0.0, 0.0);
     const VEC3 Y = VEC3(0.0, 1.0, 0.0);
     uint last = pc.dir_count - 1u;
-    uint o_phi_i = 2u * (pc.n_ti + pc.n_to + pc.n_phi);
+    uint o_phi_i = 4u * (pc.n_ti + pc.n_to) + 3u * pc.n_phi; // grid::table_phi_i_offset
     // Pairs past the chunk repeat its last one into the padding (the host skips it).
     Pair q[EVAL_DIRS];
     [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {

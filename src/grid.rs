@@ -316,10 +316,127 @@ pub struct Grid {
     pub phi_i: Option<Axis>,
 }
 
+/// Words of one direction record, what the catalogue kernels read about a direction pair:
+/// cos θi, sin θi, cos θo, sin θo, cos φ, sin φ, then the well-conditioned differences the half
+/// vector needs, 1 + cos φ, sin θi − sin θo, cos θi − cos θo (each made in f64 and rounded once, so
+/// the mirror and grazing configurations keep f32's relative precision), then ω_i's azimuth from
+/// the tangent, cos φ_i, sin φ_i (the tangent frame of an anisotropic lobe, per pair).
+pub const RECORD_WORDS: usize = 11;
+
+/// One direction record in f64 ([`RECORD_WORDS`]).
+pub type Record = [f64; RECORD_WORDS];
+
+/// sin a − sin b without cancellation when a ≈ b: near grazing (cosines below the sines) as
+/// (cos b − cos a)(cos b + cos a)/(sin a + sin b), from the cosines' full relative precision.
+fn diff_sin(ca: f64, sa: f64, cb: f64, sb: f64) -> f64 {
+    if ca + cb < sa + sb {
+        (cb - ca) * (cb + ca) / (sa + sb)
+    } else {
+        sa - sb
+    }
+}
+
+/// The record of a pair given by the cosines and sines of θi, θo and φ (ω_i at azimuth 0), with
+/// 1 + cos φ given too (`opc`; 2 cos²(φ/2) from the angle keeps it exact near the mirror).
+///
+/// ```
+/// let r = vkbrdf::grid::record_cs(0.6, 0.8, 0.8, 0.6, -1.0, 0.0, 0.0);
+/// assert_eq!(r[7], 0.8 - 0.6); // sin θi − sin θo
+/// assert_eq!(r[9], 1.0); // ω_i on the tangent
+/// ```
+pub fn record_cs(cti: f64, sti: f64, cto: f64, sto: f64, cphi: f64, sphi: f64, opc: f64) -> Record {
+    [
+        cti,
+        sti,
+        cto,
+        sto,
+        cphi,
+        sphi,
+        opc,
+        diff_sin(cti, sti, cto, sto),
+        diff_sin(sti, cti, sto, cto),
+        1.0,
+        0.0,
+    ]
+}
+
+/// The record of a pair of vectors in the local frame (z = normal; normalised here in f64): φ is
+/// ω_o's azimuth relative to ω_i's, and (cos φ_i, sin φ_i) ω_i's own azimuth. Where either
+/// direction is on the normal its azimuth is taken as 0. 1 + cos φ comes from the Lagrange
+/// identity (sin φ)² / (1 − cos φ) where cos φ < 0, so a nearly mirrored pair keeps its digits.
+///
+/// ```
+/// use glam::DVec3;
+/// let r = vkbrdf::grid::record(DVec3::new(0.6, 0.0, 0.8), DVec3::new(-0.6, 1e-9, 0.8));
+/// assert!((r[6] - 0.5 * (1e-9f64 / 0.6).powi(2)).abs() < 1e-30); // 1 + cos φ
+/// assert_eq!(r[7], 0.0); // sin θi − sin θo
+/// ```
+pub fn record(wi: glam::DVec3, wo: glam::DVec3) -> Record {
+    let (wi, wo) = (wi.normalize(), wo.normalize());
+    let si = wi.x.hypot(wi.y);
+    let so = wo.x.hypot(wo.y);
+    let (ci_x, ci_y) = if si > 0.0 {
+        (wi.x / si, wi.y / si)
+    } else {
+        (1.0, 0.0)
+    };
+    let (co_x, co_y) = if so > 0.0 {
+        (wo.x / so, wo.y / so)
+    } else {
+        (1.0, 0.0)
+    };
+    let (mut cp, mut sp) = (co_x * ci_x + co_y * ci_y, co_y * ci_x - co_x * ci_y);
+    let n = cp.hypot(sp);
+    (cp, sp) = (cp / n, sp / n);
+    let opc = if cp < 0.0 {
+        sp * sp / (1.0 - cp)
+    } else {
+        1.0 + cp
+    };
+    let mut r = record_cs(wi.z, si, wo.z, so, cp, sp, opc);
+    r[9] = ci_x;
+    r[10] = ci_y;
+    r
+}
+
+/// The record of a pair given by its angles in degrees (θi, θo, φ; ω_i at azimuth 0), exact at
+/// multiples of 90° and with 1 + cos φ as 2 cos²(φ/2).
+///
+/// ```
+/// let r = vkbrdf::grid::record_deg(80.0, 80.0, 180.0);
+/// assert_eq!((r[4], r[6], r[7]), (-1.0, 0.0, 0.0)); // the mirror: 1 + cos φ and the sine gap 0
+/// ```
+pub fn record_deg(theta_i: f64, theta_o: f64, phi: f64) -> Record {
+    let (ci, si) = cos_sin_deg(theta_i);
+    let (co, so) = cos_sin_deg(theta_o);
+    let (cp, sp) = cos_sin_deg(phi);
+    let h = cos_sin_deg(0.5 * phi).0;
+    record_cs(ci, si, co, so, cp, sp, 2.0 * h * h)
+}
+
+/// A record's f64 words as the f32 the kernels read.
+pub fn record_f32(r: &Record) -> [f32; RECORD_WORDS] {
+    r.map(|x| x as f32)
+}
+
+/// Offset of the well-conditioned part of a grid's direction table ([`Tables::dirs`]).
+pub const fn table_ext_offset(ni: usize, no: usize, np: usize) -> usize {
+    2 * (ni + no + np)
+}
+
+/// Offset of the φ_i (cos, sin) pairs in a grid's direction table ([`Tables::dirs`]).
+pub const fn table_phi_i_offset(ni: usize, no: usize, np: usize) -> usize {
+    4 * (ni + no) + 3 * np
+}
+
 /// The f32 tables both backends evaluate at.
 #[derive(Clone, Debug)]
 pub struct Tables {
-    /// cos θi, sin θi, cos θo, sin θo, cos φ, sin φ, concatenated.
+    /// cos θi, sin θi, cos θo, sin θo, cos φ, sin φ; then what f32 dropped of each θ table (cos θi
+    /// − its f32, sin θi − its f32, the same for θo: hi + lo is the value to ~2⁻⁴⁸, so sin θi −
+    /// sin θo and cos θi − cos θo keep their digits at any two close angles) and 1 + cos φ
+    /// (2 cos²(φ/2), exact near the mirror); then the φ_i (cos, sin) pairs, concatenated
+    /// ([`table_ext_offset`], [`table_phi_i_offset`]).
     pub dirs: Vec<f32>,
     /// (r, α, gaussian norm, pad) per roughness.
     pub rough: Vec<[f32; 4]>,
@@ -544,12 +661,12 @@ impl Grid {
 
     /// The f64 → f32 direction and roughness tables.
     pub fn tables(&self) -> Tables {
-        let mut dirs =
-            Vec::with_capacity(2 * (self.theta_i.count + self.theta_o.count + self.phi.count));
-        for ax in [&self.theta_i, &self.theta_o, &self.phi] {
-            let cs: Vec<(f64, f64)> = ax.values().into_iter().map(cos_sin_deg).collect();
-            dirs.extend(cs.iter().map(|c| c.0 as f32));
-            dirs.extend(cs.iter().map(|c| c.1 as f32));
+        let exact = self.dirs_f64();
+        let mut dirs: Vec<f32> = exact.iter().map(|&x| x as f32).collect();
+        // What rounding dropped of each θ table: hi + lo carries the f64 value.
+        let e0 = table_ext_offset(self.theta_i.count, self.theta_o.count, self.phi.count);
+        for k in 0..2 * (self.theta_i.count + self.theta_o.count) {
+            dirs[e0 + k] = (exact[k] - f64::from(exact[k] as f32)) as f32;
         }
         let mut rough = if self.roughness_kind == RoughnessKind::Sweep {
             // Values as given: no α, no Gaussian normalisation (user.comp reads .x only).
@@ -561,11 +678,7 @@ impl Grid {
             rough_table(&self.roughness)
         };
         if let Some(ax) = &self.phi_i {
-            // Rows [roughness][φ_i]; .w = 1 + the φ_i index into (cos, sin) pairs after φ's table.
-            for v in ax.values() {
-                let (c, s) = cos_sin_deg(v);
-                dirs.extend([c as f32, s as f32]);
-            }
+            // Rows [roughness][φ_i]; .w = 1 + the φ_i index into (cos, sin) pairs after the tables.
             rough = rough
                 .iter()
                 .flat_map(|r| (0..ax.count).map(move |k| [r[0], r[1], r[2], (k + 1) as f32]))
@@ -583,7 +696,8 @@ impl Grid {
         [idx / (np * no * ni), d / (np * no), (d / np) % no, d % np]
     }
 
-    /// The direction tables in exact f64 (to measure what rounding them to f32 costs).
+    /// The direction tables in exact f64 (to measure what rounding them to f32 costs), laid out
+    /// as [`Tables::dirs`] (the dropped parts 0).
     pub fn dirs_f64(&self) -> Vec<f64> {
         let mut dirs = Vec::new();
         for ax in [&self.theta_i, &self.theta_o, &self.phi] {
@@ -591,6 +705,15 @@ impl Grid {
             dirs.extend(cs.iter().map(|c| c.0));
             dirs.extend(cs.iter().map(|c| c.1));
         }
+        dirs.extend(std::iter::repeat_n(
+            0.0,
+            2 * (self.theta_i.count + self.theta_o.count),
+        ));
+        // 1 + cos φ = 2 cos²(φ/2): no cancellation at the mirror.
+        dirs.extend(self.phi.values().into_iter().map(|v| {
+            let c = cos_sin_deg(0.5 * v).0;
+            2.0 * c * c
+        }));
         if let Some(ax) = &self.phi_i {
             for v in ax.values() {
                 let (c, s) = cos_sin_deg(v);

@@ -5,24 +5,12 @@
 use glam::DVec3;
 
 use crate::error::{Error, Result};
-use crate::grid::{Grid, RoughValue, RoughnessKind, cos_sin_deg, rough_values};
+use crate::grid::{
+    Grid, RECORD_WORDS, Record, RoughValue, RoughnessKind, record_deg, record_f32, rough_values,
+};
 
-/// cos/sin of θi, θo and of the relative azimuth φ for a pair of unit vectors in the local frame
-/// (z = normal), as the 6-float record the point-list kernel reads. φ is undefined when either
-/// direction is on the normal: then cos φ = 1, sin φ = 0 (the BRDF does not depend on it there).
-pub fn record(wi: DVec3, wo: DVec3) -> [f64; 6] {
-    let si = (wi.x * wi.x + wi.y * wi.y).sqrt();
-    let so = (wo.x * wo.x + wo.y * wo.y).sqrt();
-    let (cp, sp) = if si > 0.0 && so > 0.0 {
-        let c = (wi.x * wo.x + wi.y * wo.y) / (si * so);
-        let s = (wi.x * wo.y - wi.y * wo.x) / (si * so);
-        let n = (c * c + s * s).sqrt();
-        (c / n, s / n)
-    } else {
-        (1.0, 0.0)
-    };
-    [wi.z, si, wo.z, so, cp, sp]
-}
+/// The direction record of a pair of vectors in the local frame ([`crate::grid::record`]).
+pub use crate::grid::record;
 
 /// The (ωi, ωo) pair of Rusinkiewicz coordinates (θh, θd, φd in radians, φh = 0), as in the MERL
 /// reader: ωi is the difference vector rotated by θh about y; ωo its mirror about h.
@@ -74,7 +62,7 @@ pub fn rusinkiewicz_pairs(
 pub fn rusinkiewicz_points(nh: usize, nd: usize, phi_d_deg: f64, sqrt_h: bool) -> Result<Vec<f32>> {
     Ok(rusinkiewicz_pairs(nh, nd, phi_d_deg, 0.0, sqrt_h)?
         .into_iter()
-        .flat_map(|(wi, wo)| record(wi, wo).map(|x| x as f32))
+        .flat_map(|(wi, wo)| record_f32(&record(wi, wo)))
         .collect())
 }
 
@@ -84,7 +72,7 @@ pub fn sphere_points(
     size: usize,
     light_theta_deg: f64,
     light_phi_deg: f64,
-) -> Vec<Option<([f64; 6], f64)>> {
+) -> Vec<Option<(Record, f64)>> {
     let (lt, lp) = (light_theta_deg.to_radians(), light_phi_deg.to_radians());
     let light = DVec3::new(lt.sin() * lp.cos(), lt.sin() * lp.sin(), lt.cos());
     let view = DVec3::Z;
@@ -195,7 +183,7 @@ impl Fixed {
 /// at, the image size, and how the `[roughness][points][3]` values map onto the image.
 #[derive(Clone, Debug)]
 pub struct SlicePlan {
-    /// 6 floats per direction pair (cos/sin θi, θo, φ).
+    /// [`RECORD_WORDS`] floats per direction pair ([`crate::grid::record`]).
     pub points: Vec<f32>,
     /// The pairs as vectors (ω_i, ω_o), where the view fixes their azimuth (the Rusinkiewicz
     /// slice's φh): what an anisotropic model is evaluated at. None: ω_i at azimuth 0.
@@ -242,7 +230,7 @@ impl SlicePlan {
         Ok(SlicePlan {
             points: pairs
                 .iter()
-                .flat_map(|&(wi, wo)| record(wi, wo).map(|x| x as f32))
+                .flat_map(|&(wi, wo)| record_f32(&record(wi, wo)))
                 .collect(),
             vectors: Some(
                 pairs
@@ -305,7 +293,7 @@ impl SlicePlan {
         }
         let nx = if x == SliceAxis::Roughness { 1 } else { w };
         let ny = if y == SliceAxis::Roughness { 1 } else { h };
-        let mut points = Vec::with_capacity(nx * ny * 6);
+        let mut points = Vec::with_capacity(nx * ny * RECORD_WORDS);
         for &yv in ys.iter().take(ny) {
             for &xv in xs.iter().take(nx) {
                 let mut c = f;
@@ -315,10 +303,7 @@ impl SlicePlan {
                 if y != SliceAxis::Roughness {
                     c[y.index()] = yv;
                 }
-                let (cti, sti) = cos_sin_deg(c[0]);
-                let (cto, sto) = cos_sin_deg(c[1]);
-                let (cp, sp) = cos_sin_deg(c[2]);
-                points.extend([cti, sti, cto, sto, cp, sp].map(|v| v as f32));
+                points.extend(record_f32(&record_deg(c[0], c[1], c[2])));
             }
         }
         Ok(SlicePlan {
@@ -345,7 +330,7 @@ impl SlicePlan {
 
     /// Direction pairs in the plan.
     pub fn pairs(&self) -> usize {
-        self.points.len() / 6
+        self.points.len() / RECORD_WORDS
     }
 
     /// Arranges values in the evaluation's layout (`[roughness][pairs][3]`, read through `value`)
@@ -409,20 +394,17 @@ pub fn sphere_vectors(size: usize, light_theta_deg: f64, light_phi_deg: f64) -> 
     out
 }
 
-/// The sphere's direction records (6 floats per pixel; off-disc and unlit pixels get a harmless
-/// normal-incidence record whose value is never shown).
-pub fn sphere_records(px: &[Option<([f64; 6], f64)>]) -> Vec<f32> {
+/// The sphere's direction records ([`RECORD_WORDS`] floats per pixel; off-disc and unlit pixels
+/// get a harmless normal-incidence record whose value is never shown).
+pub fn sphere_records(px: &[Option<(Record, f64)>]) -> Vec<f32> {
     px.iter()
-        .flat_map(|p| {
-            p.map_or([0.0, 1.0, 1.0, 0.0, 1.0, 0.0], |(rec, _)| rec)
-                .map(|x| x as f32)
-        })
+        .flat_map(|p| record_f32(&p.map_or_else(|| record_deg(0.0, 0.0, 0.0), |(rec, _)| rec)))
         .collect()
 }
 
 /// Shades a sphere from its f_r values (`[pixel][3]`): L_o = f_r E n·l with irradiance E = π, so a
 /// white Lambertian facing the light has radiance 1; pixels off the disc or unlit are black.
-pub fn shade_sphere(px: &[Option<([f64; 6], f64)>], values: &[f32]) -> Vec<f32> {
+pub fn shade_sphere(px: &[Option<(Record, f64)>], values: &[f32]) -> Vec<f32> {
     let mut img = vec![0f32; px.len() * 3];
     for (i, p) in px.iter().enumerate() {
         if let Some((_, nl)) = p {
@@ -483,6 +465,6 @@ mod tests {
         let img = shade_sphere(&px, &vals);
         let lit: Vec<f32> = img.chunks(3).map(|c| c[0]).filter(|&v| v > 0.0).collect();
         assert!(lit.iter().all(|&v| v <= 1.0 + 1e-6) && lit.iter().any(|&v| v > 0.9));
-        assert_eq!(sphere_records(&px).len(), px.len() * 6);
+        assert_eq!(sphere_records(&px).len(), px.len() * RECORD_WORDS);
     }
 }

@@ -177,31 +177,38 @@ fn a_set_cancel_flag_stops_the_next_dispatch_and_clearing_it_resumes() {
         return;
     }
     use std::sync::Arc;
-    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
     let cancel = Arc::new(AtomicBool::new(false));
+    // The flag is set from inside the run, after its third dispatch: provably part-way through.
+    let dispatches = Arc::new(AtomicU64::new(0));
+    let (flag, seen) = (cancel.clone(), dispatches.clone());
+    let armed = Arc::new(AtomicBool::new(false));
+    let arm = armed.clone();
     let ev = vkbrdf::Evaluator::new(&vkbrdf::EvalOptions {
         chunk_bytes: Some(1 << 16),
         cancel: Some(cancel.clone()),
+        on_progress: Some(Arc::new(move |_, _| {
+            if arm.load(Ordering::Acquire) && seen.fetch_add(1, Ordering::AcqRel) + 1 == 3 {
+                flag.store(true, Ordering::Release);
+            }
+        })),
         ..common::options()
     })
     .unwrap();
     let m = ev.prepare(&vkbrdf::Model::preset("ue4").unwrap()).unwrap();
     let grid = common::grid("0:90:30", "0:90:30", "0:360:60", &[0.3, 0.6]);
     let first = ev.eval(&m, &grid).unwrap().values;
-    // Set from another thread part-way through a run of many dispatches.
-    let flag = cancel.clone();
-    let stopper = std::thread::spawn(move || {
-        std::thread::sleep(std::time::Duration::from_millis(20));
-        flag.store(true, Ordering::Release);
-    });
+    armed.store(true, Ordering::Release);
     let big = common::grid("0:90:91", "0:90:91", "0:360:180", &[0.1, 0.3, 0.5, 0.7]);
     let r = ev.eval(&m, &big);
-    stopper.join().unwrap();
     assert!(
         matches!(r, Err(vkbrdf::Error::Cancelled)),
         "{:?}",
         r.map(|_| ())
     );
+    // The fourth dispatch was refused: no progress after the flag.
+    assert_eq!(dispatches.load(Ordering::Acquire), 3);
+    armed.store(false, Ordering::Release);
     cancel.store(false, Ordering::Release);
     assert_eq!(ev.eval(&m, &grid).unwrap().values, first);
     common::assert_no_validation_messages(&ev);

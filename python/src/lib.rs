@@ -73,6 +73,49 @@ fn chi2_result<'py>(
 struct Inner {
     ev: vkbrdf::Evaluator,
     cancel: Arc<AtomicBool>,
+    /// The tests' gate (`_test_gate=True`), else None.
+    gate: Option<Arc<Gate>>,
+}
+
+/// A test-only gate inside a run: once armed, the run's first progress report (after its first
+/// dispatch) marks the run started and waits until the gate is opened or the run is cancelled, so
+/// a test can act while a run is provably in flight, with no clock in the order of events. A gate
+/// left closed for [`GATE_WAIT`] cancels the run (the test then fails, never hangs).
+#[derive(Default)]
+struct Gate {
+    /// (armed, started, open).
+    state: std::sync::Mutex<(bool, bool, bool)>,
+    changed: std::sync::Condvar,
+}
+
+/// How long a run waits at a closed gate before it cancels itself.
+const GATE_WAIT: Duration = Duration::from_secs(60);
+
+impl Gate {
+    /// The progress hook: at the first report of an armed run, wait for the gate.
+    fn at_progress(&self, cancel: &AtomicBool) {
+        let Ok(mut st) = self.state.lock() else {
+            return;
+        };
+        if !st.0 || st.1 {
+            return;
+        }
+        st.1 = true;
+        self.changed.notify_all();
+        let t0 = Instant::now();
+        while !st.2 && !cancel.load(Ordering::Acquire) {
+            if t0.elapsed() > GATE_WAIT {
+                cancel.store(true, Ordering::Release);
+                break;
+            }
+            // The cancel flag is set without a notification: look again every 10 ms.
+            st = match self.changed.wait_timeout(st, Duration::from_millis(10)) {
+                Ok((g, _)) => g,
+                Err(_) => return,
+            };
+        }
+        st.0 = false;
+    }
 }
 
 /// Runs `f` on a worker thread with the GIL released; the caller's thread waits and checks for
@@ -466,6 +509,14 @@ struct PyEvaluator {
 }
 
 impl PyEvaluator {
+    /// The tests' gate, if this evaluator was made with one.
+    fn gate(&self) -> PyResult<Arc<Gate>> {
+        self.inner()?
+            .gate
+            .clone()
+            .ok_or_else(|| invalid("this evaluator has no test gate (_test_gate=True)"))
+    }
+
     fn inner(&self) -> PyResult<Arc<Inner>> {
         self.inner
             .clone()
@@ -533,15 +584,11 @@ impl PyEvaluator {
         };
         let r = request(model, params, sweep, roughness_only.grid(d, false)?)?;
         let rough = r.grid.tables().rough;
-        let cs = |deg: &[f64]| -> Vec<(f64, f64)> {
-            deg.iter().map(|&x| vkbrdf::grid::cos_sin_deg(x)).collect()
-        };
-        let (ci, co, cp) = (cs(&ti), cs(&to), cs(&ph));
-        let mut records = Vec::with_capacity(n * 6);
-        for a in &ci {
-            for b in &co {
-                for c in &cp {
-                    records.extend([a.0, a.1, b.0, b.1, c.0, c.1].map(|x| x as f32));
+        let mut records = Vec::with_capacity(n * vkbrdf::grid::RECORD_WORDS);
+        for &a in &ti {
+            for &b in &to {
+                for &c in &ph {
+                    records.extend(vkbrdf::grid::record_f32(&vkbrdf::grid::record_deg(a, b, c)));
                 }
             }
         }
@@ -609,7 +656,7 @@ impl PyEvaluator {
     /// "gpu-f64", "cpu" or "cpu-f64". `chunk_bytes` caps one dispatch's output (smaller chunks
     /// stop sooner on Ctrl-C); `cache_dir` keeps compiled shaders between sessions.
     #[new]
-    #[pyo3(signature = (device=None, backend="gpu", chunk_bytes=None, cache_dir=None, validation=false))]
+    #[pyo3(signature = (device=None, backend="gpu", chunk_bytes=None, cache_dir=None, validation=false, _test_gate=false))]
     fn new(
         py: Python<'_>,
         device: Option<&Bound<'_, PyAny>>,
@@ -617,6 +664,7 @@ impl PyEvaluator {
         chunk_bytes: Option<usize>,
         cache_dir: Option<std::path::PathBuf>,
         validation: bool,
+        _test_gate: bool,
     ) -> PyResult<Self> {
         let selector = match device {
             None => DeviceSelector::Auto,
@@ -632,19 +680,25 @@ impl PyEvaluator {
         };
         let backend = backend.parse::<Backend>().map_err(py_err)?;
         let cancel = Arc::new(AtomicBool::new(false));
+        let gate = _test_gate.then(|| Arc::new(Gate::default()));
+        let on_progress: Option<vkbrdf::engine::ProgressFn> = gate.as_ref().map(|g| {
+            let (g, c) = (g.clone(), cancel.clone());
+            Arc::new(move |_: u64, _: u64| g.at_progress(&c)) as vkbrdf::engine::ProgressFn
+        });
         let opts = EvalOptions {
             device: selector,
             validation,
             chunk_bytes,
             cache_dir,
             cancel: Some(cancel.clone()),
+            on_progress,
             ..EvalOptions::default()
         };
         let ev = py
             .detach(|| vkbrdf::Evaluator::new(&opts))
             .map_err(py_err)?;
         Ok(PyEvaluator {
-            inner: Some(Arc::new(Inner { ev, cancel })),
+            inner: Some(Arc::new(Inner { ev, cancel, gate })),
             backend,
             kept: std::sync::Mutex::new(Kept::default()),
         })
@@ -652,6 +706,38 @@ impl PyEvaluator {
 
     fn __enter__(slf: PyRef<'_, Self>) -> PyRef<'_, Self> {
         slf
+    }
+
+    /// Tests only (`_test_gate=True`): the next run stops after its first dispatch until
+    /// `_test_open_gate()` or an interrupt.
+    fn _test_arm_gate(&self) -> PyResult<()> {
+        let g = self.gate()?;
+        let mut st = g.state.lock().map_err(|_| invalid("gate poisoned"))?;
+        *st = (true, false, false);
+        Ok(())
+    }
+
+    /// Tests only: waits (the GIL released) until an armed run reaches its gate; False after
+    /// `timeout` seconds.
+    fn _test_wait_started(&self, py: Python<'_>, timeout: f64) -> PyResult<bool> {
+        let g = self.gate()?;
+        py.detach(|| {
+            let st = g.state.lock().map_err(|_| invalid("gate poisoned"))?;
+            let (st, _) = g
+                .changed
+                .wait_timeout_while(st, Duration::from_secs_f64(timeout.max(0.0)), |s| !s.1)
+                .map_err(|_| invalid("gate poisoned"))?;
+            Ok(st.1)
+        })
+    }
+
+    /// Tests only: lets a run waiting at its gate go on.
+    fn _test_open_gate(&self) -> PyResult<()> {
+        let g = self.gate()?;
+        let mut st = g.state.lock().map_err(|_| invalid("gate poisoned"))?;
+        st.2 = true;
+        g.changed.notify_all();
+        Ok(())
     }
 
     #[pyo3(signature = (*_args))]

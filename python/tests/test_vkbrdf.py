@@ -9,7 +9,6 @@ import signal
 import subprocess
 import sys
 import threading
-import time
 from pathlib import Path
 
 import numpy as np
@@ -230,49 +229,46 @@ def test_close_releases_the_device_once_no_array_views_it():
 # --- interrupt and the GIL ---
 
 
-def _interrupt_after(seconds):
-    main = threading.main_thread().ident
-    t = threading.Timer(seconds, lambda: signal.pthread_kill(main, signal.SIGINT))
-    t.start()
-    return t
-
-
 def test_ctrl_c_stops_a_long_evaluation_and_the_evaluator_stays_usable():
-    with vkbrdf.Evaluator(chunk_bytes=1 << 16) as e:  # ~4400 dispatches for the default grid
+    main = threading.main_thread().ident
+    with vkbrdf.Evaluator(chunk_bytes=1 << 16, _test_gate=True) as e:  # ~4400 dispatches
         small = e.eval("ue4", roughness=0.5, **SMALL)
-        t0 = time.monotonic()
-        _interrupt_after(0.3)
-        with pytest.raises(KeyboardInterrupt):
-            e.eval("ue4")
-        assert time.monotonic() - t0 < 3.0
+        e._test_arm_gate()
+
+        def interrupt():
+            # The run is provably in flight: it waits at its gate after its first dispatch.
+            assert e._test_wait_started(60.0)
+            signal.pthread_kill(main, signal.SIGINT)
+
+        t = threading.Thread(target=interrupt)
+        t.start()
+        try:
+            with pytest.raises(KeyboardInterrupt):
+                e.eval("ue4")
+        finally:
+            t.join()
         assert np.array_equal(e.eval("ue4", roughness=0.5, **SMALL), small)
 
 
 def test_the_gil_is_released_while_the_device_works():
-    with vkbrdf.Evaluator(chunk_bytes=1 << 16) as e:
-        e.eval("ue4", roughness=0.5, **SMALL)
-        ticks = 0
-        stop = threading.Event()
+    with vkbrdf.Evaluator(chunk_bytes=1 << 16, _test_gate=True) as e:
+        e._test_arm_gate()
+        ran = []
 
-        def count():
-            nonlocal ticks
-            while not stop.is_set():
-                ticks += 1
-                time.sleep(0.001)
+        def other():
+            # The run waits at its gate until this thread opens it, which it can only do while
+            # the run has released the GIL (a closed gate cancels the run after 60 s instead).
+            ran.append(e._test_wait_started(60.0))
+            e._test_open_gate()
 
-        t = threading.Thread(target=count)
+        t = threading.Thread(target=other)
         t.start()
-        time.sleep(0.05)
-        before = ticks
-        t0 = time.monotonic()
-        e.eval("ue4", roughness="0.05:1:4")
-        took = time.monotonic() - t0
-        during = ticks - before
-        stop.set()
-        t.join()
-        assert took > 0.1, took
-        # A thread that held the GIL for the whole call would let the counter move ~never.
-        assert during > 0.3 * took / 0.002, (during, took)
+        try:
+            v = e.eval("ue4", roughness="0.05:1:4")
+        finally:
+            t.join()
+        assert ran == [True]
+        assert v.shape[0] == 4 and np.isfinite(v).all()
 
 
 # --- the checks ---

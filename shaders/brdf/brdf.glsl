@@ -141,9 +141,10 @@ vec2 aniso_half(Geom g) {
     float u = ht.x / ax, w = ht.y / ay;
     float sum = u * u + w * w + g.n_dot_h * g.n_dot_h;
     // The f32 error of each component: a few ulp of the magnitudes its sums cancel, |A| before
-    // A = sin θi + sin θo cos φ cancels and |B|; D's relative error is 4 (|u|/α_x + |w|/α_y) e / S.
+    // A = (sin θi − sin θo) + sin θo (1 + cos φ) cancels and |B|; D's relative error is
+    // 4 (|u|/α_x + |w|/α_y) e / S.
     float inv_len = g.l_dot_h > 0.0 ? 0.5 / g.l_dot_h : 0.0;
-    float a_mag = (g.sin_l + g.sin_v * abs(g.cos_phi)) * inv_len;
+    float a_mag = (abs(g.ds) + g.sin_v * g.opc) * inv_len;
     float e = 1.2e-7 * ((abs(c) + abs(s)) * (a_mag + abs(g.h_y)));
     // The 1e-30 floors keep the estimate finite for a half vector on the horizon (n·h = 0,
     // where D is 0 and the estimate only decides a branch).
@@ -159,13 +160,14 @@ vec2 aniso_half(Geom g) {
     ht.x += 0.0 * est; // the cost counter's build: the estimate, without the rare branch
 #else
     if (est > 3.8e-6 && inv_len > 0.0) {
-        float sti = g.sin_l, sto = g.sin_v;
-        vec2 pa = two_prod(sto, g.cos_phi);
-        vec2 a = two_sum(sti, pa.x);
+        float sto = g.sin_v;
+        vec2 pa = two_prod(sto, g.opc);
+        vec2 a = two_sum(g.ds, pa.x);
         precise float a_lo = a.y + pa.y;
         vec2 b = two_prod(sto, g.sin_phi);
         vec2 cl = aniso_frame_lo;
-        // x = c·A − s·B, y = s·A + c·B, with A = sin θi + sin θo cos φ, B = sin θo sin φ.
+        // x = c·A − s·B, y = s·A + c·B, with A = (sin θi − sin θo) + sin θo (1 + cos φ),
+        // B = sin θo sin φ.
         vec2 tx = two_dot(c, a.x, -s, b.x);
         vec2 ty = two_dot(s, a.x, c, b.x);
         precise float x_lo = tx.y + ((c * a_lo - s * b.y) + (cl.x * a.x - cl.y * b.x));

@@ -25,10 +25,16 @@ struct Geom {
     float h_x;
     float h_y;
     float sin_phi;
+    float opc;            // 1 + cos φ
+    float ds;             // sin θi − sin θo
 #endif
 };
 
-Geom make_geom(float cti, float sti, float cto, float sto, float cphi, float sphi) {
+// The geometry from the cosines and sines and the well-conditioned differences the half vector
+// needs: opc = 1 + cos φ, ds = sin θi − sin θo, dz = cos θi − cos θo (grid::RECORD_WORDS), each
+// made where it keeps its digits (in f64 on the host, or from hi + lo tables).
+Geom make_geom_wc(float cti, float sti, float cto, float sto, float cphi, float sphi, float opc,
+                  float ds, float dz) {
     Geom g;
     g.n_dot_l = cti;
     g.n_dot_v = cto;
@@ -38,8 +44,7 @@ Geom make_geom(float cti, float sti, float cto, float sto, float cphi, float sph
     // |(l+v)_xy|² = sin²θi + sin²θo + 2 sin θi sin θo cos φ, written as
     // (sin θi - sin θo)² + 2 sin θi sin θo (1 + cos φ): no cancellation at the mirror (cos φ → -1),
     // and bit-for-bit symmetric in (l, v), so reciprocity holds exactly in f32.
-    float ds = sti - sto;
-    float t2 = ds * ds + 2.0 * sti * sto * (1.0 + cphi);
+    float t2 = ds * ds + 2.0 * sti * sto * opc;
     float hz = cti + cto;
     float len2 = t2 + hz * hz;
     // l = -v (only possible with both on the horizon): no half vector; the BRDF is 0 there anyway.
@@ -50,16 +55,25 @@ Geom make_geom(float cti, float sti, float cto, float sto, float cphi, float sph
     g.l_dot_h = 0.5 * len;
     g.one_minus_n_dot_h = g.n_cross_h2 / (1.0 + g.n_dot_h);
     // |r - v|² with r = reflect(l) = |(l+v)_xy|² + (cos θi - cos θo)².
-    float dz = cti - cto;
     g.one_minus_r_dot_v = 0.5 * (t2 + dz * dz);
     g.r_dot_v = cti * cto - sti * sto * cphi;
     g.s_on = sti * sto * cphi;
 #if ANISO
-    g.h_x = (sti + sto * cphi) * inv;
+    // sin θi + sin θo cos φ = (sin θi − sin θo) + sin θo (1 + cos φ): its digits survive the
+    // mirror, where it cancels.
+    g.h_x = (ds + sto * opc) * inv;
     g.h_y = sto * sphi * inv;
     g.sin_phi = sphi;
+    g.opc = opc;
+    g.ds = ds;
 #endif
     return g;
+}
+
+// The geometry from the cosines and sines alone, where no better-conditioned differences are at
+// hand (a sampled direction, a quadrature node).
+Geom make_geom(float cti, float sti, float cto, float sto, float cphi, float sphi) {
+    return make_geom_wc(cti, sti, cto, sto, cphi, sphi, 1.0 + cphi, sti - sto, cti - cto);
 }
 
 #endif

@@ -139,6 +139,61 @@ pub fn file_rows(ev: &Evaluator, m: &Material, grid: &Grid, reps: usize) -> Resu
     ])
 }
 
+/// The direction representation axis: the grid's f32 cosines and sines alone (1 + cos φ and the
+/// sine and cosine gaps made in f32 from them) against the well-conditioned tables (hi + lo θ
+/// tables, 1 + cos φ as 2 cos²(φ/2) in f64), each against the CPU f64 twin at the exact angles, on
+/// the report's grid and on a grazing grid around the mirror, with the table bytes per pair.
+fn direction_rows(ev: &Evaluator, grid: &Grid, reps: usize) -> Result<Vec<CostRow>> {
+    let grazing = Grid::new(
+        crate::grid::Axis::parse("theta-i", "80:89.9:24", false, (0.0, 90.0))?,
+        crate::grid::Axis::parse("theta-o", "80:89.9:24", false, (0.0, 90.0))?,
+        crate::grid::Axis::parse("phi", "175:185:64", false, (0.0, 360.0))?,
+        &[1e-3, 0.01, 0.1],
+        true,
+    )?;
+    let m = Material::new(&Model::parse(
+        "diffuse=none,d=ggx,g=smith-correlated,f=none",
+    )?)?;
+    let plain = Kernel {
+        extra: Preamble::new().flag("VKB_PLAIN_DIRECTIONS", true),
+        ..Kernel::default()
+    };
+    let wc = Kernel::default();
+    let mut rows = Vec::new();
+    for (label, g) in [
+        ("the report's grid", grid),
+        ("grazing mirror grid", &grazing),
+    ] {
+        let reference: Vec<f64> = try_eval_cpu(&m, g, &g.dirs_f64())?;
+        let (ni, no, np) = (g.theta_i.count, g.theta_o.count, g.phi.count);
+        let timed = timed_set(ev, &[(&plain, &m), (&wc, &m)], g, reps)?;
+        for ((name, k, words), (t, v)) in [
+            ("f32 cos/sin tables", &plain, 2 * (ni + no + np)),
+            ("hi+lo theta, 1+cos phi", &wc, 4 * (ni + no) + 3 * np),
+        ]
+        .into_iter()
+        .zip(timed)
+        {
+            rows.push(CostRow {
+                axis: format!("direction representation ({label})"),
+                config: format!("GGX D*V, {name}"),
+                max_rel_err: errors(&v, &reference, g).0,
+                rms_rel_err: errors(&v, &reference, g).1,
+                time_s: t,
+                per_s: g.points() as f64 / t,
+                flops: counted(k, &m, g)?.0,
+                special: None,
+                note: format!(
+                    "GPU kernel; error vs CPU f64 at the exact angles; tables {:.3} B per pair (point lists: {} B per pair either way)",
+                    (4 * words) as f64 / g.dirs() as f64,
+                    4 * crate::grid::RECORD_WORDS
+                ),
+            });
+        }
+    }
+    Ok(rows)
+}
+
 /// Runs every axis over `grid`; `quick` trims the table and sample-count axes for tests.
 pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> {
     let n = grid.points() as f64;
@@ -164,11 +219,11 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
             note: note.into(),
         });
     };
-    // Precision: GPU f32 against the CPU f64 reference, for every preset.
+    // Precision: GPU f32 against the CPU f64 reference at the exact angles, for every preset.
     for p in crate::model::PRESETS {
         let m = Material::new(&Model::preset(p.name)?)?;
         let t0 = Instant::now();
-        let reference: Vec<f64> = try_eval_cpu(&m, grid, &rounded_dirs(grid))?;
+        let reference: Vec<f64> = try_eval_cpu(&m, grid, &grid.dirs_f64())?;
         let t64 = t0.elapsed().as_secs_f64();
         let (t, v) = timed_set(ev, &[(&Kernel::default(), &m)], grid, reps)?.remove(0);
         row(
@@ -178,7 +233,7 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
             t,
             n / t,
             counted(&Kernel::default(), &m, grid)?,
-            "GPU kernel; error vs CPU f64",
+            "GPU kernel; error vs CPU f64 at the exact angles",
         );
         if let Some((t, v)) = eval_gpu_f64(ev, &m, grid)? {
             let (dirs, roughs) = (grid.dirs(), grid.roughness.len());
@@ -432,6 +487,7 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
             "median wall time of the furnace dispatch; absolute error vs f64 quadrature",
         );
     }
+    rows.extend(direction_rows(ev, grid, reps)?);
     rows.extend(sampling_rows(ev, quick)?);
     rows.extend(model_sampling_rows(ev, quick)?);
     rows.extend(dfg_rows(ev, quick)?);

@@ -50,8 +50,12 @@ pub struct ParityReport {
     pub points: usize,
     /// Largest |gpu - ref|.
     pub max_abs_err: f64,
-    /// Largest floored relative error.
+    /// Largest floored relative error, end to end: the device against f64 at the exact angles
+    /// the grid names (what a user gets).
     pub max_rel_err: f64,
+    /// Largest floored relative error against the f64 reference at the f32 inputs the kernel
+    /// reads (what proves the kernel; not part of the verdict).
+    pub rounded_input_rel_err: f64,
     /// The floor used, relative to each roughness slice's max |ref|.
     pub rel_floor: f64,
     /// ULP distance percentiles against the f64 reference rounded to f32.
@@ -249,6 +253,7 @@ pub fn compare(
         cpu_inf: cc[1],
         cpu_negative: cc[2],
         input_rounding_rel_err,
+        rounded_input_rel_err: f64::NAN,
         tolerance,
         pass: clean && max_rel <= tolerance,
         worst,
@@ -258,8 +263,10 @@ pub fn compare(
     }
 }
 
-/// Evaluates a material over `grid` on the device and on the CPU f64 twin (at the f32-rounded and
-/// at the exact direction tables) and compares them: what `vkbrdf parity` reports.
+/// Evaluates a material over `grid` on the device and on the CPU f64 twin (at the exact and at the
+/// f32-rounded direction tables) and compares them: what `vkbrdf parity` reports. The headline
+/// and the verdict are end to end (against the exact angles); the comparison at the rounded inputs
+/// is the second number. A user file's reference is its own f64 build, at the same two tables.
 pub fn run(
     ev: &crate::Evaluator,
     model: &crate::Material,
@@ -267,35 +274,31 @@ pub fn run(
 ) -> crate::Result<ParityReport> {
     use crate::engine::{rounded_dirs, try_eval_cpu};
     let gpu = ev.eval(model, grid)?;
-    if model.is_user() {
-        // No twin: the reference is the same source built at f64, at the same f32 tables.
-        let r = ev.eval_f64(model, grid)?;
-        return Ok(compare(
-            model,
-            &ev.device().name,
-            grid,
-            &gpu.values,
-            &r.values,
-            f64::NAN,
-            gpu.kernel_s,
-            r.kernel_s,
-        ));
-    }
     let t = std::time::Instant::now();
-    let reference: Vec<f64> = try_eval_cpu(model, grid, &rounded_dirs(grid))?;
-    let cpu_s = t.elapsed().as_secs_f64();
-    let exact: Vec<f64> = try_eval_cpu(model, grid, &grid.dirs_f64())?;
-    let input = max_rel(&reference, &exact, grid.dirs(), grid.rows());
-    Ok(compare(
+    let (rounded, exact, ref_s) = if model.is_user() {
+        let r = ev.eval_f64(model, grid)?;
+        let e = ev.eval_f64_exact(model, grid)?;
+        let s = r.kernel_s;
+        (r.values, e.values, s)
+    } else {
+        let r: Vec<f64> = try_eval_cpu(model, grid, &rounded_dirs(grid))?;
+        let s = t.elapsed().as_secs_f64();
+        (r, try_eval_cpu(model, grid, &grid.dirs_f64())?, s)
+    };
+    let input = max_rel(&rounded, &exact, grid.dirs(), grid.rows());
+    let mut rep = compare(
         model,
         &ev.device().name,
         grid,
         &gpu.values,
-        &reference,
+        &exact,
         input,
         gpu.kernel_s,
-        cpu_s,
-    ))
+        ref_s,
+    );
+    let g64: Vec<f64> = gpu.values.iter().map(|&x| f64::from(x)).collect();
+    rep.rounded_input_rel_err = max_rel(&g64, &rounded, grid.dirs(), grid.rows());
+    Ok(rep)
 }
 
 #[cfg(test)]

@@ -9,7 +9,7 @@ use serde::Serialize;
 
 use crate::engine::{Evaluator, Layout, try_eval_cpu_at};
 use crate::error::Result;
-use crate::grid::{rough_table, rough_values};
+use crate::grid::{Record, record_cs, rough_table, rough_values};
 use crate::model::{
     Diffuse, Fresnel, Geometry, IOR_MIN, Model, Ndf, Output, PRESETS, Specular, TermEnum, Weighting,
 };
@@ -37,17 +37,26 @@ pub(crate) const DPHI: &[f64] = &[0.0, 1e-4, PI / 2.0, PI - 1e-4, PI];
 pub struct Case {
     /// Short name.
     pub name: String,
-    /// cos θi, sin θi, cos θo, sin θo, cos φ, sin φ per point (f64; rounded to f32 for both sides).
-    pub points: Vec<[f64; 6]>,
+    /// Direction records ([`crate::grid::record`]; f64, rounded to f32 for both sides).
+    pub points: Vec<Record>,
     /// α values.
     pub alphas: Vec<f64>,
     /// `--set` overrides.
     pub sets: Vec<(Cow<'static, str>, Vec<f64>)>,
+    /// Judged end to end: the reference at the exact f64 records, the device at their f32
+    /// rounding (a catalogue model; otherwise both at the rounded records).
+    pub end_to_end: bool,
 }
 
-fn rec(ci: f64, co: f64, phi: f64) -> [f64; 6] {
+fn rec(ci: f64, co: f64, phi: f64) -> Record {
     let s = |c: f64| (1.0 - c * c).max(0.0).sqrt();
-    [ci, s(ci), co, s(co), phi.cos(), phi.sin()]
+    let h = (0.5 * phi).cos();
+    record_cs(ci, s(ci), co, s(co), phi.cos(), phi.sin(), 2.0 * h * h)
+}
+
+/// The record of given cosines and sines (1 + cos φ from cos φ as given).
+fn raw(c: [f64; 6]) -> Record {
+    record_cs(c[0], c[1], c[2], c[3], c[4], c[5], 1.0 + c[4])
 }
 
 fn next_up(x: f32) -> f32 {
@@ -61,7 +70,7 @@ fn next_up(x: f32) -> f32 {
 const ALPHAS: &[f64] = &[1e-4, 0.01, 0.5, 1.0];
 
 /// Every (cos θi, cos θo, Δφ) of [`COS`] × [`COS`] × [`DPHI`].
-fn cos_grid() -> Vec<[f64; 6]> {
+fn cos_grid() -> Vec<Record> {
     let mut grid = Vec::new();
     for &ci in COS {
         for &co in COS {
@@ -96,8 +105,8 @@ pub(crate) fn direction_cases() -> Vec<Case> {
     v.push((
         "wi = -wo at the horizon",
         vec![
-            [0.0, 1.0, 0.0, 1.0, -1.0, 0.0],
-            [-0.0, 1.0, 0.0, 1.0, -1.0, 0.0],
+            raw([0.0, 1.0, 0.0, 1.0, -1.0, 0.0]),
+            raw([-0.0, 1.0, 0.0, 1.0, -1.0, 0.0]),
         ],
     ));
     let mut normal = Vec::new();
@@ -113,24 +122,57 @@ pub(crate) fn direction_cases() -> Vec<Case> {
     for deg in [0.0f64, 10.0, 45.0, 80.0, 89.9] {
         let (c, s) = crate::grid::cos_sin_deg(deg);
         let (cu, su) = (next_up(c as f32) as f64, next_up(s as f32) as f64);
-        ulp.push([cu, su, cu, su, -1.0, 0.0]);
-        ulp.push([cu, su, 0.5, 0.75f64.sqrt(), 1.0, 0.0]);
-        ulp.push([cu, su, cu, su, next_up(-1.0) as f64, next_up(0.0) as f64]);
+        ulp.push(raw([cu, su, cu, su, -1.0, 0.0]));
+        ulp.push(raw([cu, su, 0.5, 0.75f64.sqrt(), 1.0, 0.0]));
+        ulp.push(raw([
+            cu,
+            su,
+            cu,
+            su,
+            next_up(-1.0) as f64,
+            next_up(0.0) as f64,
+        ]));
     }
     v.push(("unit vectors 1 ulp long (dot > 1)", ulp));
-    v.into_iter()
+    let mut cases: Vec<Case> = v
+        .into_iter()
         .map(|(n, points)| Case {
             name: n.to_string(),
             points,
             alphas: ALPHAS.to_vec(),
             sets: vec![],
+            end_to_end: false,
         })
-        .collect()
+        .collect();
+    cases.push(Case {
+        name: "grazing forward scattering, end to end".into(),
+        points: grazing_forward(),
+        alphas: vec![1e-3, 0.01, 0.05, 0.5],
+        sets: vec![],
+        end_to_end: true,
+    });
+    cases
+}
+
+/// Both directions near the horizon (cos θ from 1e-3 to 0.2) with ω_o within 3° of the forward
+/// azimuth: the half vector tilts by the small differences that f32 cosines of φ would lose.
+fn grazing_forward() -> Vec<Record> {
+    let cs: [f64; 4] = [1e-3, 1e-2, 0.05, 0.2];
+    let mut p = Vec::new();
+    for &ci in &cs {
+        for &co in &cs {
+            for d in [0.0, 1e-2, -1e-1, 1.0, -3.0] {
+                let deg = |c: f64| c.acos().to_degrees();
+                p.push(crate::grid::record_deg(deg(ci), deg(co), 180.0 + d));
+            }
+        }
+    }
+    p
 }
 
 /// Directions for parameter cases: a mirror sweep and a few generic pairs.
-fn probe_dirs() -> Vec<[f64; 6]> {
-    let mut p: Vec<[f64; 6]> = [1.0, 0.9, 0.5, 1e-2, 1e-4, 1e-7]
+fn probe_dirs() -> Vec<Record> {
+    let mut p: Vec<Record> = [1.0, 0.9, 0.5, 1e-2, 1e-4, 1e-7]
         .iter()
         .map(|&c| rec(c, c, PI))
         .collect();
@@ -157,6 +199,7 @@ pub(crate) fn parameter_cases(m: &Model) -> Vec<Case> {
                     points: probe_dirs(),
                     alphas: vec![0.0],
                     sets: vec![(p.name.clone().into(), vec![e])],
+                    end_to_end: false,
                 });
             }
         }
@@ -168,6 +211,7 @@ pub(crate) fn parameter_cases(m: &Model) -> Vec<Case> {
         points: probe_dirs(),
         alphas: vec![0.0, 1e-12, 1e-7, 1e-4, 1e-3, 0.01, 0.5, 1.0],
         sets: vec![],
+        end_to_end: false,
     }];
     let micro = k.specular == Specular::Microfacet;
     if k.aniso {
@@ -237,6 +281,7 @@ pub(crate) fn parameter_cases(m: &Model) -> Vec<Case> {
                     points: dirs.clone(),
                     alphas: vec![1e-4, 0.5, 1.0],
                     sets: s,
+                    end_to_end: false,
                 });
             }
         }
@@ -248,6 +293,7 @@ pub(crate) fn parameter_cases(m: &Model) -> Vec<Case> {
                 points: probe_dirs(),
                 alphas: vec![1e-4, 0.5, 0.9999, 1.0],
                 sets: vec![("gamma".into(), vec![g])],
+                end_to_end: false,
             });
         }
     }
@@ -259,6 +305,7 @@ pub(crate) fn parameter_cases(m: &Model) -> Vec<Case> {
                 points: probe_dirs(),
                 alphas: vec![0.5],
                 sets: vec![("exponent".into(), vec![e])],
+                end_to_end: false,
             });
         }
     }
@@ -319,6 +366,7 @@ pub(crate) fn parameter_cases(m: &Model) -> Vec<Case> {
                 points: probe_dirs(),
                 alphas: vec![1e-4, 0.5],
                 sets: s,
+                end_to_end: false,
             });
         }
     }
@@ -414,8 +462,8 @@ pub struct Row {
     pub reciprocity_max_rel: Option<f64>,
     /// Values below the horizon that are not 0.
     pub below_horizon_nonzero: usize,
-    /// The worst point: (cos θi, sin θi, cos θo, sin θo, cos φ, sin φ), α, gpu value, reference.
-    pub worst: Option<([f32; 6], f64, f64, f64)>,
+    /// The worst point: its record ([`crate::grid::record`]), α, gpu value, reference.
+    pub worst: Option<([f32; crate::grid::RECORD_WORDS], f64, f64, f64)>,
     /// Each property checked and whether it held.
     pub properties: Vec<(String, bool)>,
     /// All properties held.
@@ -444,14 +492,14 @@ fn with_sets(m: &Model, sets: &[(Cow<'static, str>, Vec<f64>)]) -> Model {
     m
 }
 
-fn to32(points: &[[f64; 6]]) -> Vec<f32> {
+fn to32(points: &[Record]) -> Vec<f32> {
     points.iter().flat_map(|r| r.map(|x| x as f32)).collect()
 }
 
-fn swapped(points: &[[f64; 6]]) -> Vec<[f64; 6]> {
+fn swapped(points: &[Record]) -> Vec<Record> {
     points
         .iter()
-        .map(|r| [r[2], r[3], r[0], r[1], r[4], -r[5]])
+        .map(|r| record_cs(r[2], r[3], r[0], r[1], r[4], -r[5], r[6]))
         .collect()
 }
 
@@ -464,7 +512,7 @@ fn eval_both(
     ev: &Evaluator,
     m: &Model,
     out: Output,
-    points: &[[f64; 6]],
+    points: &[Record],
     alphas: &[f64],
 ) -> Result<Eval> {
     // Tables are cached on the evaluator: preparing per case costs the Fresnel averages only.
@@ -487,6 +535,16 @@ fn eval_both(
     Ok(Eval { gpu, cpu })
 }
 
+/// The device at the f32-rounded records, the CPU f64 twin at the exact ones.
+fn eval_end_to_end(ev: &Evaluator, m: &Model, points: &[Record], alphas: &[f64]) -> Result<Eval> {
+    let mat = ev.prepare(m)?;
+    let rt = rough_table(&rough_values(alphas, true));
+    let gpu = ev.eval_points(&mat, &to32(points), &rt)?.values;
+    let p64: Vec<f64> = points.iter().flatten().copied().collect();
+    let cpu = try_eval_cpu_at(&mat, &p64, Layout::Points(points.len()), &rt)?;
+    Ok(Eval { gpu, cpu })
+}
+
 fn floored_rel(a: f64, b: f64, floor: f64) -> f64 {
     if a == b {
         0.0
@@ -497,7 +555,11 @@ fn floored_rel(a: f64, b: f64, floor: f64) -> f64 {
 
 fn row(ev: &Evaluator, m: &Model, case: &Case) -> Result<Row> {
     let mm = with_sets(m, &case.sets);
-    let e = eval_both(ev, &mm, Output::Brdf, &case.points, &case.alphas)?;
+    let e = if case.end_to_end && mm.user.is_none() {
+        eval_end_to_end(ev, &mm, &case.points, &case.alphas)?
+    } else {
+        eval_both(ev, &mm, Output::Brdf, &case.points, &case.alphas)?
+    };
     let bad = |x: f64| !x.is_finite() || x < 0.0;
     let gpu_bad = e.gpu.iter().filter(|&&x| bad(f64::from(x))).count();
     let cpu_bad = e.cpu.iter().filter(|&&x| bad(x)).count();

@@ -135,14 +135,15 @@ fn points(
     let t0 = Instant::now();
     let values: Vec<f32> = match (a.backend, &ev) {
         (Backend::Gpu, Some(ev)) => ev.eval_vectors(&m, &pts.vectors, &rough)?.values,
+        // The f64 backends at the exact records of the given vectors (the end-to-end reference).
         (Backend::GpuF64, Some(ev)) => ev
-            .eval_f64_vectors(&m, &pts.vectors, &rough)?
+            .eval_f64_vectors_exact(&m, &wide(&pts.vectors), &rough)?
             .values
             .into_iter()
             .map(|x| x as f32)
             .collect(),
         (Backend::Cpu, _) => vkbrdf::engine::try_eval_cpu_vectors::<f32>(&m, &pts.vectors, &rough)?,
-        _ => vkbrdf::engine::try_eval_cpu_vectors::<f64>(&m, &pts.vectors, &rough)?
+        _ => vkbrdf::engine::try_eval_cpu_vectors_exact::<f64>(&m, &wide(&pts.vectors), &rough)?
             .into_iter()
             .map(|x| x as f32)
             .collect(),
@@ -187,6 +188,11 @@ fn points(
         sidecar_note(side.as_deref())
     );
     non_finite(bad)
+}
+
+/// f32 values widened to f64.
+fn wide(v: &[f32]) -> Vec<f64> {
+    v.iter().map(|&x| f64::from(x)).collect()
 }
 
 /// The device when the backend or the model needs one (a multiple-scattering model's albedo

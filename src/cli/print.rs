@@ -13,7 +13,7 @@ pub fn print_parity(r: &ParityReport) -> Result<()> {
         r.points
     );
     say!(
-        "  max abs err {:.3e}, max rel err {:.3e} (floor {:.0e} of each roughness slice's max), tolerance {:.1e}",
+        "  end to end (vs f64 at the exact angles): max abs err {:.3e}, max rel err {:.3e} (floor {:.0e} of each roughness slice's max), tolerance {:.1e}",
         r.max_abs_err,
         r.max_rel_err,
         r.rel_floor,
@@ -35,7 +35,8 @@ pub fn print_parity(r: &ParityReport) -> Result<()> {
         r.cpu_negative
     );
     say!(
-        "  input rounding alone (f32 direction tables vs exact f64): {:.3e} relative",
+        "  at the kernel's rounded inputs (vs f64 at the same f32 tables): {:.3e}; the rounding alone moves the f64 reference by {:.3e}",
+        r.rounded_input_rel_err,
         r.input_rounding_rel_err
     );
     say!("  worst points (r, theta_i, theta_o, phi, channel: gpu vs ref, rel, ulp):");

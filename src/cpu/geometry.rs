@@ -35,20 +35,34 @@ pub struct Geom<T> {
     pub h_y: T,
     /// sin φ.
     pub sin_phi: T,
+    /// 1 + cos φ.
+    pub opc: T,
+    /// sin θi − sin θo.
+    pub ds: T,
 }
 
-/// Twin of `make_geom`.
-pub fn make_geom<T: Real>(cti: T, sti: T, cto: T, sto: T, cphi: T, sphi: T) -> Geom<T> {
+/// Twin of `make_geom_wc`: the geometry from the cosines and sines and the well-conditioned
+/// 1 + cos φ, sin θi − sin θo and cos θi − cos θo.
+#[allow(clippy::too_many_arguments)]
+pub fn make_geom_wc<T: Real>(
+    cti: T,
+    sti: T,
+    cto: T,
+    sto: T,
+    cphi: T,
+    sphi: T,
+    opc: T,
+    ds: T,
+    dz: T,
+) -> Geom<T> {
     let zero = T::zero();
-    let ds = sti - sto;
-    let t2 = ds * ds + T::lit(2.0) * sti * sto * (T::one() + cphi);
+    let t2 = ds * ds + T::lit(2.0) * sti * sto * opc;
     let hz = cti + cto;
     let len2 = t2 + hz * hz;
     let len = len2.sqrt();
     let inv = if len2 > zero { T::one() / len } else { zero };
     let n_dot_h = hz * inv;
     let n_cross_h2 = if len2 > zero { t2 / len2 } else { T::one() };
-    let dz = cti - cto;
     Geom {
         n_dot_l: cti,
         n_dot_v: cto,
@@ -62,8 +76,30 @@ pub fn make_geom<T: Real>(cti: T, sti: T, cto: T, sto: T, cphi: T, sphi: T) -> G
         one_minus_r_dot_v: T::lit(0.5) * (t2 + dz * dz),
         r_dot_v: cti * cto - sti * sto * cphi,
         s_on: sti * sto * cphi,
-        h_x: (sti + sto * cphi) * inv,
+        h_x: (ds + sto * opc) * inv,
         h_y: sto * sphi * inv,
         sin_phi: sphi,
+        opc,
+        ds,
     }
+}
+
+/// Twin of `make_geom`: from the cosines and sines alone.
+pub fn make_geom<T: Real>(cti: T, sti: T, cto: T, sto: T, cphi: T, sphi: T) -> Geom<T> {
+    make_geom_wc(
+        cti,
+        sti,
+        cto,
+        sto,
+        cphi,
+        sphi,
+        T::one() + cphi,
+        sti - sto,
+        cti - cto,
+    )
+}
+
+/// Twin of GLSL `make_geom_wc` at a direction record ([`crate::grid::RECORD_WORDS`] words).
+pub fn geom_of_record<T: Real>(r: &[T]) -> Geom<T> {
+    make_geom_wc(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8])
 }

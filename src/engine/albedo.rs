@@ -397,6 +397,8 @@ pub fn albedo_quad_cpu(material: &Material, mu: [f64; 2], rough: RoughValue, pan
             h_x: sh * cph,
             h_y: sh * sph,
             sin_phi: if sl > 0.0 { ly / sl } else { 0.0 },
+            opc: 1.0 + cos_phi,
+            ds: sl - sv,
         };
         let f = eval_brdf(&key, &g, &re, &p, None).0[0];
         let density = crate::cpu::ndf::d_ggx(ch, s2, alpha) * ch / (4.0 * vh);

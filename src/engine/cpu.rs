@@ -5,10 +5,11 @@ use rayon::prelude::*;
 
 use super::{Layout, Material};
 use crate::cpu::brdf::{Params, Rough, eval_brdf};
-use crate::cpu::geometry::make_geom;
+use crate::cpu::geometry::{geom_of_record, make_geom_wc};
 use crate::cpu::real::Real;
 use crate::error::{Error, Result};
 use crate::grid::Grid;
+use crate::grid::RECORD_WORDS;
 
 /// Evaluates on the CPU twin in T at the given direction table (f32-rounded for parity, or exact
 /// f64 to measure input rounding). Output layout `[roughness][dirs][3]`.
@@ -47,26 +48,34 @@ pub fn try_eval_cpu_at<T: Real>(
 }
 
 /// The CPU twin at direction pairs given as unit vectors (ω_i then ω_o, 6 floats a pair), at the
-/// same (θi, θo, φ) records the GPU's catalogue kernels read ([`super::vectors_to_records`]).
+/// records the GPU's catalogue kernels read ([`super::vectors_to_records`]).
 pub fn try_eval_cpu_vectors<T: Real>(
     m: &Material,
     vectors: &[f32],
     rough_table: &[[f32; 4]],
 ) -> Result<Vec<T>> {
-    let grouped =
-        super::double::by_azimuth(m, vectors, rough_table.len(), T::zero(), |mm, sub| {
-            let recs: Vec<f64> = super::vectors_to_records(sub)
-                .into_iter()
-                .map(f64::from)
-                .collect();
-            try_eval_cpu_at(mm, &recs, Layout::Points(sub.len() / 6), rough_table)
-        })?;
-    if let Some(v) = grouped {
-        return Ok(v);
-    }
     let recs: Vec<f64> = super::vectors_to_records(vectors)
         .into_iter()
         .map(f64::from)
+        .collect();
+    try_eval_cpu_at(m, &recs, Layout::Points(vectors.len() / 6), rough_table)
+}
+
+/// The CPU twin at direction pairs given as unit vectors in f64 (ω_i then ω_o), at their exact
+/// records: the end-to-end reference of a pair evaluation.
+pub fn try_eval_cpu_vectors_exact<T: Real>(
+    m: &Material,
+    vectors: &[f64],
+    rough_table: &[[f32; 4]],
+) -> Result<Vec<T>> {
+    let recs: Vec<f64> = vectors
+        .chunks_exact(6)
+        .flat_map(|p| {
+            crate::grid::record(
+                glam::DVec3::new(p[0], p[1], p[2]),
+                glam::DVec3::new(p[3], p[4], p[5]),
+            )
+        })
         .collect();
     try_eval_cpu_at(m, &recs, Layout::Points(vectors.len() / 6), rough_table)
 }
@@ -99,9 +108,10 @@ fn eval_cpu_fill<T: Real>(
     }
     let key = &m.key();
     let params: Params<T> = Params::from_gpu(&m.params());
-    // φ_i's (cos, sin) pairs follow φ's table on a grid (row .w = 1 + the index); points: φ_i = 0.
+    // φ_i's (cos, sin) pairs follow the tables on a grid (row .w = 1 + the index); points carry
+    // their own.
     let o_phi_i = match layout {
-        Layout::Grid { ni, no, np } => Some(2 * (ni + no + np)),
+        Layout::Grid { ni, no, np } => Some(crate::grid::table_phi_i_offset(ni, no, np)),
         Layout::Points(_) => None,
     };
     let rough: Vec<Rough<T>> = rough_table
@@ -141,23 +151,40 @@ fn eval_cpu_fill<T: Real>(
             .for_each(|(b, blk)| {
                 for (k, px) in blk.chunks_mut(3).enumerate() {
                     let d = b * BLOCK + k;
+                    let mut re = re;
                     let g = match layout {
                         Layout::Grid { ni, no, np } => {
                             let (iti, ito, iphi) = (d / (np * no), (d / np) % no, d % np);
                             let o_to = 2 * ni;
                             let o_phi = o_to + 2 * no;
-                            make_geom(
-                                t(iti),
-                                t(ni + iti),
-                                t(o_to + ito),
-                                t(o_to + no + ito),
+                            let e0 = crate::grid::table_ext_offset(ni, no, np);
+                            let e_to = e0 + 2 * ni;
+                            let (cti, sti) = (t(iti), t(ni + iti));
+                            let (cto, sto) = (t(o_to + ito), t(o_to + no + ito));
+                            // The kernel's hi + lo differences (eval.comp, theta_diff).
+                            let ds = (sti - sto) + (t(e0 + ni + iti) - t(e_to + no + ito));
+                            let dz = (cti - cto) + (t(e0 + iti) - t(e_to + ito));
+                            make_geom_wc(
+                                cti,
+                                sti,
+                                cto,
+                                sto,
                                 t(o_phi + iphi),
                                 t(o_phi + np + iphi),
+                                t(e_to + 2 * no + iphi),
+                                ds,
+                                dz,
                             )
                         }
                         Layout::Points(_) => {
-                            let b = 6 * d;
-                            make_geom(t(b), t(b + 1), t(b + 2), t(b + 3), t(b + 4), t(b + 5))
+                            let b = RECORD_WORDS * d;
+                            let r: [T; RECORD_WORDS] = std::array::from_fn(|i| t(b + i));
+                            if key.aniso {
+                                // The pair's own tangent frame (eval.comp, PAIR_FRAME).
+                                (re.frame, re.alphas) =
+                                    crate::cpu::brdf::aniso_row(r[9], r[10], re.alpha, &params);
+                            }
+                            geom_of_record(&r)
                         }
                     };
                     let f = eval_brdf(key, &g, &re, &params, m.table());

@@ -55,23 +55,25 @@ impl Evaluator {
         vectors: &[f32],
         rough: &[[f32; 4]],
     ) -> Result<F64Run> {
-        let (mut kernel_s, mut chunks) = (0.0, 0);
-        let grouped = by_azimuth(m, vectors, rough.len(), 0.0f64, |mm, sub| {
-            let r = self.run_f64(mm, Table::F32(sub), Layout::Points(sub.len() / 6), rough)?;
-            kernel_s += r.kernel_s;
-            chunks += r.chunks;
-            Ok(r.values)
-        })?;
-        if let Some(values) = grouped {
-            return Ok(F64Run {
-                values,
-                kernel_s,
-                chunks,
-            });
-        }
         self.run_f64(
             m,
             Table::F32(vectors),
+            Layout::Points(vectors.len() / 6),
+            rough,
+        )
+    }
+
+    /// [`Evaluator::eval_f64_vectors`] at vectors given in f64: the catalogue's records made from
+    /// them exactly, a user file's f64 build reading them as they are (the end-to-end reference).
+    pub fn eval_f64_vectors_exact(
+        &self,
+        m: &Material,
+        vectors: &[f64],
+        rough: &[[f32; 4]],
+    ) -> Result<F64Run> {
+        self.run_f64(
+            m,
+            Table::F64(vectors),
             Layout::Points(vectors.len() / 6),
             rough,
         )
@@ -98,14 +100,19 @@ impl Evaluator {
         }
         let points = matches!(layout, Layout::Points(_));
         // The catalogue kernel reads records (cos, sin) where the user kernel reads vectors.
-        let records;
+        let (records, exact);
         let table = match (user, points, table) {
             (false, true, Table::F32(v)) => {
                 records = vectors_to_records(v);
                 Table::F32(&records)
             }
+            (false, true, Table::F64(v)) => {
+                exact = vectors_to_records_f64(v);
+                Table::F64(&exact)
+            }
             (_, _, t) => t,
         };
+        let words = if user { 6 } else { crate::grid::RECORD_WORDS };
         let (spec, preamble, per_invocation) = if user {
             let p = m
                 .preamble(Precision::F64)
@@ -187,7 +194,7 @@ impl Evaluator {
             let tbuf = match &tables {
                 Some(t) => t,
                 None => {
-                    let part = table.bytes(6 * c.dir0, 6 * (c.dir0 + c.dirs));
+                    let part = table.bytes(words * c.dir0, words * (c.dir0 + c.dirs));
                     chunk_table = g.upload(part, "point table")?;
                     &chunk_table
                 }
@@ -222,33 +229,15 @@ impl Evaluator {
 
     /// Evaluates a material at direction pairs given as vectors in the local frame (ω_i then ω_o,
     /// 6 floats a pair, unit length), for each row of `rough`: a user file sees them as given; a
-    /// catalogue model (isotropic) at the same (θi, θo, φ_o − φ_i).
+    /// catalogue model at their records ([`vectors_to_records`]: θi, θo, φ_o − φ_i, the
+    /// well-conditioned differences, and ω_i's azimuth, which turns an anisotropic lobe's tangent
+    /// frame pair by pair).
     pub fn eval_vectors(
         &self,
         m: &Material,
         vectors: &[f32],
         rough: &[[f32; 4]],
     ) -> Result<super::GpuRun> {
-        let mut timing = (0.0, 0.0, 0, 0);
-        let grouped = by_azimuth(m, vectors, rough.len(), 0.0f32, |mm, sub| {
-            let r = self.eval_points(mm, &vectors_to_records(sub), rough)?;
-            timing = (
-                timing.0 + r.kernel_s,
-                timing.1 + r.wall_s,
-                timing.2 + r.chunks,
-                timing.3 + r.alloc_retries,
-            );
-            Ok(r.values)
-        })?;
-        if let Some(values) = grouped {
-            return Ok(super::GpuRun {
-                values,
-                kernel_s: timing.0,
-                wall_s: timing.1,
-                chunks: timing.2,
-                alloc_retries: timing.3,
-            });
-        }
         if m.is_user() {
             self.run(
                 &super::Kernel::default(),
@@ -288,107 +277,43 @@ impl Table<'_> {
     }
 }
 
-/// Most distinct ω_i azimuths [`by_azimuth`] evaluates (one dispatch each): a 256² sphere's pixels.
-pub const MAX_AZIMUTHS: usize = 1 << 16;
-
-/// An anisotropic catalogue material at vector pairs: its kernels read records (ω_i at azimuth 0
-/// from the tangent, ω_o relative to it), so the pairs are evaluated in groups of one ω_i azimuth
-/// φ_i, each with the tangent turned by −φ_i (f(ω_i at φ_i, ω_o at φ_i + φ; ρ) = f(ω_i at 0, ω_o
-/// at φ; ρ − φ_i)). `eval` takes a group's material and vectors and returns `[rows][group][3]`;
-/// the result is `[rows][pairs][3]`. None for other materials (their records lose nothing).
-pub(crate) fn by_azimuth<T: Copy>(
-    m: &Material,
-    vectors: &[f32],
-    rows: usize,
-    zero: T,
-    mut eval: impl FnMut(&Material, &[f32]) -> Result<Vec<T>>,
-) -> Result<Option<Vec<T>>> {
-    if m.is_user() || !m.key().aniso {
-        return Ok(None);
-    }
-    // ω_i's azimuth, to f32 (pairs on the normal: 0, as the records take it).
-    let mut groups: std::collections::BTreeMap<u32, Vec<usize>> = Default::default();
-    for (k, p) in vectors.chunks_exact(6).enumerate() {
-        let (x, y) = (f64::from(p[0]), f64::from(p[1]));
-        let az = if x.hypot(y) > 0.0 {
-            y.atan2(x) as f32
-        } else {
-            0.0
-        };
-        groups.entry(az.to_bits()).or_default().push(k);
-    }
-    if groups.len() > MAX_AZIMUTHS {
-        return Err(Error::invalid(format!(
-            "an anisotropic catalogue model evaluates direction pairs one azimuth of ω_i at a time: {} distinct azimuths exceed {MAX_AZIMUTHS} (a grid with --phi-i evaluates any number)",
-            groups.len()
-        )));
-    }
-    let n = vectors.len() / 6;
-    let mut out = vec![zero; rows * n * 3];
-    for (bits, idx) in groups {
-        let az = f64::from(f32::from_bits(bits));
-        let mut model = m.model().clone();
-        model.params.tangent_rotation -= az.to_degrees();
-        let mm = Material::new(&model)?;
-        let (s, c) = az.sin_cos();
-        // Each pair turned by −φ_i about the normal: ω_i then at azimuth 0.
-        let sub: Vec<f32> = idx
-            .iter()
-            .flat_map(|&k| {
-                let p = &vectors[6 * k..6 * k + 6];
-                let turn = |x: f32, y: f32| {
-                    let (x, y) = (f64::from(x), f64::from(y));
-                    [(c * x + s * y) as f32, (c * y - s * x) as f32]
-                };
-                let [ix, iy] = turn(p[0], p[1]);
-                let [ox, oy] = turn(p[3], p[4]);
-                [ix, iy, p[2], ox, oy, p[5]]
-            })
-            .collect();
-        let v = eval(&mm, &sub)?;
-        let g = idx.len();
-        for r in 0..rows {
-            for (j, &k) in idx.iter().enumerate() {
-                out[(r * n + k) * 3..(r * n + k) * 3 + 3]
-                    .copy_from_slice(&v[(r * g + j) * 3..(r * g + j) * 3 + 3]);
-            }
-        }
-    }
-    Ok(Some(out))
-}
-
-/// Point records (cos θi, sin θi, cos θo, sin θo, cos φ, sin φ) from vector pairs (ω_i, ω_o, unit),
-/// φ the azimuth of ω_o relative to ω_i's, computed in f64 from the f32 inputs.
+/// Point records ([`crate::grid::record`]) from vector pairs (ω_i, ω_o), computed in f64 from the
+/// f32 inputs and rounded once.
 pub fn vectors_to_records(v: &[f32]) -> Vec<f32> {
     v.chunks_exact(6)
         .flat_map(|p| {
             let [lx, ly, lz, vx, vy, vz] = [p[0], p[1], p[2], p[3], p[4], p[5]].map(f64::from);
-            let sl = lx.hypot(ly);
-            let sv = vx.hypot(vy);
-            // cos and sin of φ_o − φ_i from the two azimuth directions (1, 0) when on the pole.
-            let (cl, sn) = if sl > 0.0 {
-                (lx / sl, ly / sl)
-            } else {
-                (1.0, 0.0)
-            };
-            let (cv, snv) = if sv > 0.0 {
-                (vx / sv, vy / sv)
-            } else {
-                (1.0, 0.0)
-            };
-            let cphi = cv * cl + snv * sn;
-            let sphi = snv * cl - cv * sn;
-            [lz, sl, vz, sv, cphi, sphi].map(|x| x as f32)
+            crate::grid::record_f32(&crate::grid::record(
+                glam::DVec3::new(lx, ly, lz),
+                glam::DVec3::new(vx, vy, vz),
+            ))
         })
         .collect()
 }
 
-/// Vector pairs (ω_i at φ_i = 0, ω_o) from point records: what a user file sees at a record.
-pub fn records_to_vectors(r: &[f32]) -> Vec<f32> {
-    r.chunks_exact(6)
+/// Point records in f64 from f64 vector pairs.
+pub fn vectors_to_records_f64(v: &[f64]) -> Vec<f64> {
+    v.chunks_exact(6)
         .flat_map(|p| {
-            let [ci, si, co, so, cp, sp] = [p[0], p[1], p[2], p[3], p[4], p[5]].map(f64::from);
-            [si, 0.0, ci, so * cp, so * sp, co].map(|x| x as f32)
+            crate::grid::record(
+                glam::DVec3::new(p[0], p[1], p[2]),
+                glam::DVec3::new(p[3], p[4], p[5]),
+            )
+        })
+        .collect()
+}
+
+/// Vector pairs (ω_i at azimuth φ_i, ω_o at φ_i + φ) from point records: what a user file sees at
+/// a record.
+pub fn records_to_vectors(r: &[f32]) -> Vec<f32> {
+    r.chunks_exact(crate::grid::RECORD_WORDS)
+        .flat_map(|p| {
+            let q: Vec<f64> = p.iter().map(|&x| f64::from(x)).collect();
+            let (ci, si, co, so, cp, sp, cpi, spi) =
+                (q[0], q[1], q[2], q[3], q[4], q[5], q[9], q[10]);
+            // ω_o's azimuth φ_i + φ.
+            let (cx, cy) = (cpi * cp - spi * sp, spi * cp + cpi * sp);
+            [si * cpi, si * spi, ci, so * cx, so * cy, co].map(|x| x as f32)
         })
         .collect()
 }
@@ -399,8 +324,14 @@ mod tests {
 
     #[test]
     fn records_and_vectors_round_trip() {
-        let (ti, to, phi) = (0.3f64, 1.1f64, 2.0f64);
-        let rec = [ti.cos(), ti.sin(), to.cos(), to.sin(), phi.cos(), phi.sin()].map(|x| x as f32);
+        let (ti, to, phi, phi_i) = (0.3f64, 1.1f64, 2.0f64, 0.7f64);
+        let wi = glam::DVec3::new(ti.sin() * phi_i.cos(), ti.sin() * phi_i.sin(), ti.cos());
+        let a = phi_i + phi;
+        let wo = glam::DVec3::new(to.sin() * a.cos(), to.sin() * a.sin(), to.cos());
+        let rec = crate::grid::record_f32(&crate::grid::record(wi, wo));
+        assert!(
+            (rec[4] as f64 - phi.cos()).abs() < 1e-7 && (rec[9] as f64 - phi_i.cos()).abs() < 1e-7
+        );
         let back = vectors_to_records(&records_to_vectors(&rec));
         for (a, b) in rec.iter().zip(&back) {
             assert!((a - b).abs() < 1e-6, "{rec:?} {back:?}");

@@ -31,8 +31,9 @@ use crate::vk::{Buffer, BufferUse, DeviceInfo, Gpu, GpuOptions, Pipeline};
 
 pub use cpu::{
     eval_cpu, eval_cpu_at, rounded_dirs, try_eval_cpu, try_eval_cpu_at, try_eval_cpu_vectors,
+    try_eval_cpu_vectors_exact,
 };
-pub use double::{F64Run, records_to_vectors, vectors_to_records};
+pub use double::{F64Run, records_to_vectors, vectors_to_records, vectors_to_records_f64};
 pub use material::Material;
 pub use options::{EvalOptions, ProgressFn};
 pub(crate) use plan::CHUNK_BUDGET;
@@ -215,8 +216,19 @@ pub enum Layout {
         /// φ count.
         np: usize,
     },
-    /// One 6-float record per direction pair.
+    /// One record per direction pair ([`crate::grid::RECORD_WORDS`] floats; a user file's
+    /// kernel reads the two vectors, 6 floats).
     Points(usize),
+}
+
+/// Words per pair of a point table for material `m`: a user file's kernel reads the two vectors
+/// (6), the catalogue's kernels a record ([`crate::grid::RECORD_WORDS`]).
+pub(crate) fn point_words(m: &Material) -> usize {
+    if m.is_user() {
+        6
+    } else {
+        crate::grid::RECORD_WORDS
+    }
 }
 
 impl Layout {
@@ -492,9 +504,9 @@ impl Evaluator {
         self.run_grid(kernel, m, grid, run::Target::Own)
     }
 
-    /// Evaluates a material at a list of direction pairs (6 floats each: cos/sin θi, θo, φ) for
-    /// each entry of a roughness table.
-    /// A user file's material sees each record at φ_i = 0.
+    /// Evaluates a material at a list of direction records ([`crate::grid::RECORD_WORDS`] floats
+    /// each, [`crate::grid::record`]) for each entry of a roughness table. A user file's material
+    /// sees each record as its two vectors ([`records_to_vectors`]).
     pub fn eval_points(&self, m: &Material, points: &[f32], rough: &[[f32; 4]]) -> Result<GpuRun> {
         let vectors;
         let table = if m.is_user() {
@@ -507,7 +519,7 @@ impl Evaluator {
             &Kernel::default(),
             m,
             table,
-            Layout::Points(points.len() / 6),
+            Layout::Points(points.len() / crate::grid::RECORD_WORDS),
             rough,
             run::Target::Own,
         )

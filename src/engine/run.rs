@@ -41,6 +41,11 @@ impl Request<'_> {
     fn points(&self) -> bool {
         matches!(self.layout, Layout::Points(_))
     }
+
+    /// Words per pair of a point table: a user file reads the vectors (6), the catalogue records.
+    fn point_words(&self) -> usize {
+        super::point_words(self.m)
+    }
 }
 
 /// The pipeline and the tuning it was compiled with.
@@ -411,7 +416,8 @@ impl Evaluator {
             let tbuf = match &inputs.tables {
                 Some(t) => t,
                 None => {
-                    let part = &req.table[6 * c.dir0..6 * (c.dir0 + c.dirs)];
+                    let w = req.point_words();
+                    let part = &req.table[w * c.dir0..w * (c.dir0 + c.dirs)];
                     chunk_tables = self.gpu.upload(bytemuck::cast_slice(part), "point table")?;
                     &chunk_tables
                 }

@@ -70,12 +70,34 @@ pub fn load_model(spec: &str, set: &[String], sweep: Option<&str>) -> Result<Mod
         Model::parse(spec)?
     };
     for s in set {
-        m.set_str(s)?;
+        m.set_str(&sampler_by_name(s)?)?;
     }
     if let Some(name) = sweep {
         m.sweep(name)?;
     }
     Ok(m)
+}
+
+/// `sampler=NAME` with a sampler's name as `chi2 --sampler` spells it (`ggx-vndf`) turned into its
+/// number; any other setting as given.
+///
+/// ```
+/// assert_eq!(vkbrdf::io::brdf::sampler_by_name("sampler=ggx-vndf").unwrap(), "sampler=2");
+/// assert_eq!(vkbrdf::io::brdf::sampler_by_name("sampler=2").unwrap(), "sampler=2");
+/// assert!(vkbrdf::io::brdf::sampler_by_name("sampler=ggx-vnfd").is_err());
+/// ```
+pub fn sampler_by_name(s: &str) -> Result<String> {
+    match s.split_once('=') {
+        Some((k, v)) if k.trim() == "sampler" && v.trim().parse::<f64>().is_err() => {
+            let id = v
+                .trim()
+                .parse::<crate::analysis::chi2::Sampler>()
+                .map_err(|e| Error::invalid(format!("--set sampler: {e}")))?
+                .id();
+            Ok(format!("sampler={id}"))
+        }
+        _ => Ok(s.to_string()),
+    }
 }
 
 /// `grid` fitted to `model`: a user file's roughness axis becomes its swept parameter's values

@@ -74,7 +74,7 @@ pub struct Merl {
 }
 
 /// The (ωi, ωo) record of every sample, in file order (θh slowest, φd fastest).
-pub fn sample_records() -> Vec<[f64; 6]> {
+pub fn sample_records() -> Vec<crate::grid::Record> {
     let mut out = Vec::with_capacity(N);
     for i in 0..N_TH {
         for j in 0..N_TD {

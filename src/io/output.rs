@@ -481,8 +481,12 @@ pub fn direction_pairs(raw: &[f64]) -> Result<DirectionPairs> {
                     "pair {k} has a zero or non-finite vector {v:?}"
                 )));
             }
-            off |= (len - 1.0).abs() > 1e-6;
-            vectors.extend(v.iter().map(|x| (x / len) as f32));
+            // Unit vectors are kept as given (their records are made in f64 from them); others
+            // are normalised.
+            let unit = (len - 1.0).abs() <= 1e-6;
+            off |= !unit;
+            let s = if unit { 1.0 } else { len };
+            vectors.extend(v.iter().map(|x| (x / s) as f32));
         }
         normalised += usize::from(off);
     }

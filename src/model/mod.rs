@@ -223,7 +223,7 @@ pub const PARAMS: &[ParamSpec] = &[
         max: 14.0,
         min_exclusive: false,
         choice: true,
-        help: "sampler of --term pdf: 0 cosine, 1 ggx-ndf, 2 ggx-vndf (default), 3 beckmann-ndf, 4 ggx-caps, 5 ggx-bounded, 6 beckmann-vndf, 9 phong, 10 blinn-phong, 11 berry, 12 gtr (with gamma), 14 gaussian; 7 and 8, the anisotropic ones, and 13, the mixture, are tested by chi2",
+        help: "sampler of --term pdf, by number or by its chi2 name (--set sampler=ggx-vndf): 0 cosine, 1 ggx-ndf, 2 ggx-vndf (default), 3 beckmann-ndf, 4 ggx-caps, 5 ggx-bounded, 6 beckmann-vndf, 9 phong, 10 blinn-phong, 11 berry, 12 gtr (with gamma), 14 gaussian; 7 and 8, the anisotropic ones, and 13, the mixture, are tested by chi2",
     },
     ParamSpec {
         name: "anisotropy",

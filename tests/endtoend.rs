@@ -1,0 +1,242 @@
+//! Accuracy end to end: the device's values against f64 at the exact angles and the exact vectors
+//! the user gave, not at the kernel's rounded inputs (grazing forward scattering, mirror pairs,
+//! anisotropic direction pairs in their own tangent frames).
+
+mod common;
+
+use vkbrdf::Model;
+use vkbrdf::analysis::parity;
+use vkbrdf::grid::{rough_table, rough_values};
+
+/// A small deterministic generator (splitmix64) for the pair sets.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// The worst floored relative error of `a` against `reference` (values below 1e-6 of the
+/// reference's peak judged absolutely, as `parity` does).
+fn worst(a: &[f32], reference: &[f64]) -> f64 {
+    let peak = reference.iter().fold(0.0f64, |m, &x| m.max(x.abs()));
+    a.iter()
+        .zip(reference)
+        .map(|(&g, &r)| (f64::from(g) - r).abs() / r.abs().max(1e-6 * peak))
+        .fold(0.0, f64::max)
+}
+
+/// `n` f32 pairs near grazing (cos θ in [1e-3, 0.2]) with ω_o within `spread_deg` of the forward
+/// azimuth (opposite ω_i's): a road or water at sunset.
+fn grazing_forward(n: usize, spread_deg: f64) -> Vec<f32> {
+    let mut r = Rng(29);
+    let mut v = Vec::with_capacity(6 * n);
+    for _ in 0..n {
+        let ci = 1e-3 + 0.199 * r.next();
+        let co = 1e-3 + 0.199 * r.next();
+        let ai = std::f64::consts::TAU * r.next();
+        let ao = ai + std::f64::consts::PI + (2.0 * r.next() - 1.0) * spread_deg.to_radians();
+        let (si, so) = ((1.0 - ci * ci).sqrt(), (1.0 - co * co).sqrt());
+        v.extend(
+            [
+                si * ai.cos(),
+                si * ai.sin(),
+                ci,
+                so * ao.cos(),
+                so * ao.sin(),
+                co,
+            ]
+            .map(|x| x as f32),
+        );
+    }
+    v
+}
+
+/// The device at the f32 vectors against the CPU f64 twin at the same vectors' exact records.
+fn pairs_error(spec: &str, sets: &[(&str, f64)], term: Option<&str>, alpha: f64, v: &[f32]) -> f64 {
+    let ev = common::evaluator().unwrap();
+    let mut m = Model::parse(spec).unwrap();
+    for (k, x) in sets {
+        m.set(k, &[*x]).unwrap();
+    }
+    let mut mat = ev.prepare(&m).unwrap();
+    if let Some(t) = term {
+        mat = mat
+            .with_output(vkbrdf::model::terms::parse_term(t).unwrap())
+            .unwrap();
+    }
+    let rt = rough_table(&rough_values(&[alpha], true));
+    let gpu = ev.eval_vectors(&mat, v, &rt).unwrap().values;
+    let wide: Vec<f64> = v.iter().map(|&x| f64::from(x)).collect();
+    let exact: Vec<f64> = vkbrdf::engine::try_eval_cpu_vectors_exact(&mat, &wide, &rt).unwrap();
+    worst(&gpu, &exact)
+}
+
+#[test]
+fn grazing_forward_pairs_keep_their_digits() {
+    if common::evaluator().is_none() {
+        return;
+    }
+    let v = grazing_forward(20_000, 3.0);
+    for alpha in [0.05, 0.5] {
+        let e = pairs_error(
+            "diffuse=none,d=ggx,g=smith-correlated,f=none",
+            &[],
+            None,
+            alpha,
+            &v,
+        );
+        // Was 7.3e-2 at α 0.05 with cos φ carried in f32.
+        assert!(e <= 1e-5, "GGX D·V at α {alpha}: {e:e}");
+    }
+}
+
+#[test]
+fn sampler_densities_at_grazing_pairs_keep_their_digits() {
+    if common::evaluator().is_none() {
+        return;
+    }
+    let v = grazing_forward(20_000, 3.0);
+    for sampler in [1.0, 2.0, 3.0, 6.0] {
+        let e = pairs_error(
+            "diffuse=none,d=ggx,g=smith-correlated,f=none",
+            &[("sampler", sampler)],
+            Some("pdf"),
+            0.5,
+            &v,
+        );
+        // Was 3.5e-3 to 5.2e-3. Beckmann's VNDF runs through erf and exp: the exp/log budget.
+        assert!(e <= 3e-5, "sampler {sampler}: {e:e}");
+    }
+}
+
+/// Pairs whose half vectors sit at θh = 20° and azimuths 0°…180° about ω_i at θi = 40°.
+fn half_vector_pairs() -> Vec<f32> {
+    let ti = 40f64.to_radians();
+    let wi = [ti.sin(), 0.0, ti.cos()];
+    let mut v = Vec::new();
+    for az in [0.0f64, 45.0, 90.0, 135.0, 180.0] {
+        let (th, a) = (20f64.to_radians(), az.to_radians());
+        let h = [th.sin() * a.cos(), th.sin() * a.sin(), th.cos()];
+        let d = 2.0 * (wi[0] * h[0] + wi[2] * h[2]);
+        let wo = [d * h[0] - wi[0], d * h[1], d * h[2] - wi[2]];
+        v.extend([wi[0], wi[1], wi[2], wo[0], wo[1], wo[2]].map(|x| x as f32));
+    }
+    v
+}
+
+#[test]
+fn equal_alphas_at_direction_pairs_are_isotropic() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let v = half_vector_pairs();
+    let at = |sets: &[(&str, f64)], alpha: f64| {
+        let mut m = Model::parse("diffuse=none,d=ggx,g=smith-separable,f=none").unwrap();
+        for (k, x) in sets {
+            m.set(k, &[*x]).unwrap();
+        }
+        let mat = ev
+            .prepare(&m)
+            .unwrap()
+            .with_output(vkbrdf::model::terms::parse_term("d").unwrap())
+            .unwrap();
+        let rt = rough_table(&rough_values(&[alpha], true));
+        ev.eval_vectors(&mat, &v, &rt).unwrap().values
+    };
+    let iso = at(&[], 0.1);
+    // The grid's α (0.5) is not the lobe's: α_x = α_y = 0.1 is the isotropic α 0.1.
+    let aniso = at(&[("alpha_x", 0.1), ("alpha_y", 0.1)], 0.5);
+    for (k, (a, b)) in aniso.iter().zip(&iso).enumerate().step_by(3) {
+        assert!(
+            (a - b).abs() <= 1e-5 * b,
+            "azimuth {}: {a} vs {b}",
+            45 * k / 3
+        );
+        assert!((a - 0.201_11).abs() < 1e-4, "{a}");
+    }
+}
+
+#[test]
+fn anisotropic_pairs_agree_with_the_grid_over_phi_i() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let phi_i = vkbrdf::grid::Axis::parse("phi-i", "0:315:8", false, (0.0, 360.0)).unwrap();
+    let grid = common::grid("5:85:5", "5:85:5", "0:360:9", &[0.1, 0.4])
+        .with_phi_i(phi_i)
+        .unwrap();
+    let mut v = Vec::new();
+    let cs = vkbrdf::grid::cos_sin_deg;
+    for fi in grid.phi_i_values() {
+        for a in grid.theta_i.values() {
+            for b in grid.theta_o.values() {
+                for p in grid.phi.values() {
+                    let ((ca, sa), (cb, sb)) = (cs(a), cs(b));
+                    let ((cfi, sfi), (cfo, sfo)) = (cs(fi), cs(fi + p));
+                    v.extend([sa * cfi, sa * sfi, ca, sb * cfo, sb * sfo, cb]);
+                }
+            }
+        }
+    }
+    let v32: Vec<f32> = v.iter().map(|&x| x as f32).collect();
+    let rt = rough_table(&grid.roughness);
+    let mut cases: Vec<(&str, Vec<(&str, f64)>)> = Vec::new();
+    for spec in [
+        "d=ggx,g=smith-correlated,f=schlick",
+        "d=beckmann,g=smith-separable,f=schlick",
+        "specular=ward",
+        "specular=ward-bounded",
+        "specular=ashikhmin-shirley",
+    ] {
+        for map in [0.0, 1.0, 2.0] {
+            cases.push((spec, vec![("anisotropy", 0.5), ("aniso_map", map)]));
+        }
+        cases.push((spec, vec![("alpha_x", 0.05), ("alpha_y", 0.2)]));
+        cases.push((spec, vec![("anisotropy", -0.7), ("tangent_rotation", 30.0)]));
+    }
+    for (spec, sets) in cases {
+        let mut m = Model::parse(spec).unwrap();
+        for (k, x) in &sets {
+            m.set(k, &[*x]).unwrap();
+        }
+        let mat = ev.prepare(&m).unwrap();
+        let g = ev.eval(&mat, &grid).unwrap().values;
+        let p = ev.eval_vectors(&mat, &v32, &rt).unwrap().values;
+        // The grid at its exact angles, the pairs at their exact vectors.
+        let exact: Vec<f64> = vkbrdf::try_eval_cpu(&mat, &grid, &grid.dirs_f64()).unwrap();
+        let exact_pairs: Vec<f64> =
+            vkbrdf::engine::try_eval_cpu_vectors_exact(&mat, &v, &rt).unwrap();
+        let (eg, ep) = (worst(&g, &exact), worst(&p, &exact_pairs));
+        let tol = Model::parse(spec).unwrap().tolerance();
+        assert!(eg <= tol, "{spec} {sets:?}: grid {eg:e}");
+        assert!(ep <= tol, "{spec} {sets:?}: pairs {ep:e}");
+        // And the two are the same BRDF: they differ by the f32 rounding of the vectors alone.
+        let gp = worst(&p, &g.iter().map(|&x| f64::from(x)).collect::<Vec<_>>());
+        assert!(gp <= 1e-3, "{spec} {sets:?}: pairs vs grid {gp:e}");
+    }
+}
+
+#[test]
+fn grazing_mirror_grids_meet_the_tolerance_end_to_end() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let grid = common::grid("80:89.9:12", "80:89.9:12", "175:185:21", &[1e-3, 0.01, 0.1]);
+    for spec in ["diffuse=none,d=ggx,g=smith-correlated,f=none", "ue4"] {
+        let m = ev.prepare(&Model::parse(spec).unwrap()).unwrap();
+        let rep = parity::run(ev, &m, &grid).unwrap();
+        // Was 5.3e-4 for GGX at α 0.01 with the f32 tables alone.
+        assert!(
+            rep.pass && rep.max_rel_err <= rep.tolerance,
+            "{spec}: end to end {:e} (at the rounded inputs {:e})",
+            rep.max_rel_err,
+            rep.rounded_input_rel_err
+        );
+    }
+}
