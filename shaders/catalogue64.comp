@@ -89,9 +89,10 @@ void main() {
         aniso_row(tables[b + 9u], tables[b + 10u], re.alpha, p);
 #else
         // φ_i's (cos, sin) pair follows the tables; .w is 1 + its index.
-        uint at = 4u * (pc.n_ti + pc.n_to) + 3u * pc.n_phi + 2u * (uint(max(r.w, 1.0LF)) - 1u);
+        uint at = 4u * (pc.n_ti + pc.n_to) + 3u * pc.n_phi + 4u * (uint(max(r.w, 1.0LF)) - 1u);
         bool has = r.w >= 0.5LF;
-        aniso_row(has ? tables[at] : 1.0LF, has ? tables[at + 1u] : 0.0LF, re.alpha, p);
+        aniso_row_lo(has ? tables[at] : 1.0LF, has ? tables[at + 1u] : 0.0LF,
+                     has ? tables[at + 2u] : 0.0LF, has ? tables[at + 3u] : 0.0LF, re.alpha, p);
 #endif
 #endif
         dvec3 f = eval_brdf(g, re, p);

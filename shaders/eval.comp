@@ -76,23 +76,35 @@ vec4 theta_at(uint iti, uint ito) {
     return vec4(TABLE(iti), TABLE(pc.n_ti + iti), TABLE(o_to + ito), TABLE(o_to + pc.n_to + ito));
 }
 
-// (sin θi − sin θo, cos θi − cos θo) of a pair from the tables' hi + lo parts: the difference of
-// the hi parts of two close angles is exact (Sterbenz), so the result keeps f32's relative
-// precision however close the angles are. `precise`: the order of the sums is what makes it so.
-vec2 theta_diff(uint iti, uint ito, vec4 th) {
+// (sin θi − sin θo, cos θi − cos θo, what f32 dropped of the first) of a pair from the tables' hi +
+// lo parts: sin θi − sin θo is kept to ~2⁻⁴⁸ as hi + lo (error-free sums), so it keeps its digits
+// however close the angles are, and the anisotropic half vector's sin θi + sin θo cos φ =
+// (sin θi − sin θo) + sin θo (1 + cos φ) keeps them where it cancels. `precise`: the order of the
+// sums is what makes it so.
+// a + b = hi + lo exactly (Knuth's TwoSum; brdf.glsl's two_sum is compiled in with ANISO only).
+vec2 sum_exact(float a, float b) {
+    precise float s = a + b;
+    precise float bb = s - a;
+    precise float e = (a - (s - bb)) + (b - bb);
+    return vec2(s, e);
+}
+
+vec3 theta_diff(uint iti, uint ito, vec4 th) {
 #ifdef VKB_PLAIN_DIRECTIONS
     // The cost report's baseline: the f32 cosines and sines alone (no hi + lo parts read).
-    return vec2(th.y - th.w, th.x - th.z);
+    return vec3(th.y - th.w, th.x - th.z, 0.0);
 #endif
     uint e0 = 2u * (pc.n_ti + pc.n_to + pc.n_phi);
     uint e_to = e0 + 2u * pc.n_ti;
-    precise float ds = (th.y - th.w) + (TABLE(e0 + pc.n_ti + iti) - TABLE(e_to + pc.n_to + ito));
+    vec2 hi = sum_exact(th.y, -th.w);
+    precise float lo = hi.y + (TABLE(e0 + pc.n_ti + iti) - TABLE(e_to + pc.n_to + ito));
+    vec2 ds = sum_exact(hi.x, lo);
     precise float dz = (th.x - th.z) + (TABLE(e0 + iti) - TABLE(e_to + ito));
-    return vec2(ds, dz);
+    return vec3(ds.x, dz, ds.y);
 }
 
 // The geometry at θ = theta_at(…), its differences dd = theta_diff(…) and φ index iphi.
-Geom geom_phi(vec4 th, vec2 dd, uint iphi) {
+Geom geom_phi(vec4 th, vec3 dd, uint iphi) {
     uint o_phi = 2u * (pc.n_ti + pc.n_to);
     uint o_opc = 4u * (pc.n_ti + pc.n_to) + 2u * pc.n_phi;
     float cphi = TABLE(o_phi + iphi);
@@ -101,8 +113,12 @@ Geom geom_phi(vec4 th, vec2 dd, uint iphi) {
 #else
     float opc = TABLE(o_opc + iphi);
 #endif
-    return make_geom_wc(th.x, th.y, th.z, th.w, cphi, TABLE(o_phi + pc.n_phi + iphi), opc, dd.x,
-                        dd.y);
+    Geom g = make_geom_wc(th.x, th.y, th.z, th.w, cphi, TABLE(o_phi + pc.n_phi + iphi), opc, dd.x,
+                          dd.y);
+#if ANISO
+    g.ds_lo = dd.z;
+#endif
+    return g;
 }
 
 Geom geom_grid(uint iti, uint ito, uint iphi) {
@@ -151,41 +167,59 @@ void main() {
     uint iphi = d % pc.n_phi;
     uint ito = (d / pc.n_phi) % pc.n_to;
     uint iti = d / (pc.n_phi * pc.n_to);
+    // The quad (Q) and the pair (K) steps are written out with ANISO: spirv-opt's unroller drops
+    // the NoContraction decorations of the copies it makes, and theta_diff's error-free sums need
+    // them (what sin θi − sin θo keeps below f32's last digit is what the anisotropic half vector
+    // reads where it cancels).
+#define GRID_QUAD(Q)                                                                               \
+    {                                                                                              \
+        if ((Q) > 0u && local0 + 4u * (Q) <= last) {                                               \
+            step_dir(iti, ito, iphi, 4u); /* the next quad: same row, or the next one's start */   \
+        }                                                                                          \
+        vec4 th = theta_at(iti, ito);                                                              \
+        vec3 dd = theta_diff(iti, ito, th);                                                        \
+        [[unroll]] for (uint k = 0u; k < 4u; ++k) {                                                \
+            g[4u * (Q) + k] = geom_phi(th, dd, iphi + k);                                          \
+        }                                                                                          \
+    }
+#define GRID_PAIR(K)                                                                               \
+    {                                                                                              \
+        if ((K) > 0u && local0 + (K) <= last) {                                                    \
+            step_dir(iti, ito, iphi, 1u);                                                          \
+        }                                                                                          \
+        g[K] = geom_grid(iti, ito, iphi);                                                          \
+    }
     if (pc.n_phi % 4u == 0u) {
         // φ is fastest and a row of φ holds whole quads of pairs (chunks start on multiples of
         // EVAL_DIRS): each quad shares θi and θo, so its tables are read once (and the θ-only
         // parts of make_geom are common subexpressions). A quad past the chunk repeats the one
         // before it into the padding.
-        [[unroll]] for (uint q = 0u; q < EVAL_DIRS / 4u; ++q) {
-            if (q > 0u && local0 + 4u * q <= last) {
-                step_dir(iti, ito, iphi, 4u); // the next quad: same row, or the next one's start
-            }
-            vec4 th = theta_at(iti, ito);
-            vec2 dd = theta_diff(iti, ito, th);
-            [[unroll]] for (uint k = 0u; k < 4u; ++k) {
-                g[4u * q + k] = geom_phi(th, dd, iphi + k);
-            }
-        }
+#if ANISO
+        GRID_QUAD(0u) GRID_QUAD(1u)
+#else
+        [[unroll]] for (uint q = 0u; q < EVAL_DIRS / 4u; ++q) GRID_QUAD(q)
+#endif
     } else {
         // Pairs past the chunk repeat its last direction into the padding.
-        [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {
-            if (k > 0u && local0 + k <= last) {
-                step_dir(iti, ito, iphi, 1u);
-            }
-            g[k] = geom_grid(iti, ito, iphi);
-        }
+#if ANISO
+        GRID_PAIR(0u) GRID_PAIR(1u) GRID_PAIR(2u) GRID_PAIR(3u) GRID_PAIR(4u) GRID_PAIR(5u)
+        GRID_PAIR(6u) GRID_PAIR(7u)
+#else
+        [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) GRID_PAIR(k)
+#endif
     }
 #endif
     uint plane = plane_words(pc.dir_count);
 #if ANISO && !defined(POINT_LIST)
-    // The row's tangent frame: φ_i's (cos, sin) pair follows φ's table (grid::Grid::tables);
+    // The row's tangent frame: φ_i's (cos, sin, cos_lo, sin_lo) follow the tables (grid::Tables);
     // .pad0 is 1 + its index, 0 for φ_i = 0.
     uint o_phi_i = 4u * (pc.n_ti + pc.n_to) + 3u * pc.n_phi;
 #define ANISO_ROW(RE)                                                                              \
     {                                                                                              \
         bool has = RE.pad0 >= 0.5;                                                                 \
-        uint at = has ? o_phi_i + 2u * (uint(RE.pad0) - 1u) : 0u; /* index 0: always in range */  \
-        aniso_row(has ? TABLE(at) : 1.0, has ? TABLE(at + 1u) : 0.0, RE.alpha, p);               \
+        uint at = has ? o_phi_i + 4u * (uint(RE.pad0) - 1u) : 0u; /* index 0: always in range */  \
+        aniso_row_lo(has ? TABLE(at) : 1.0, has ? TABLE(at + 1u) : 0.0,                            \
+                     has ? TABLE(at + 2u) : 0.0, has ? TABLE(at + 3u) : 0.0, RE.alpha, p);         \
     }
 #else
 #define ANISO_ROW(RE)

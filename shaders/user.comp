@@ -121,8 +121,8 @@ void main() {
         REAL cpi = 1.0, spi = 0.0;
         if (row.w >= 0.5) {
             uint ip = uint(row.w) - 1u;
-            cpi = T(o_phi_i + 2u * ip);
-            spi = T(o_phi_i + 2u * ip + 1u);
+            cpi = T(o_phi_i + 4u * ip);
+            spi = T(o_phi_i + 4u * ip + 1u);
         }
 #ifndef USER_F64
         float f[3u * EVAL_DIRS];

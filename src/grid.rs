@@ -435,8 +435,8 @@ pub struct Tables {
     /// cos θi, sin θi, cos θo, sin θo, cos φ, sin φ; then what f32 dropped of each θ table (cos θi
     /// − its f32, sin θi − its f32, the same for θo: hi + lo is the value to ~2⁻⁴⁸, so sin θi −
     /// sin θo and cos θi − cos θo keep their digits at any two close angles) and 1 + cos φ
-    /// (2 cos²(φ/2), exact near the mirror); then the φ_i (cos, sin) pairs, concatenated
-    /// ([`table_ext_offset`], [`table_phi_i_offset`]).
+    /// (2 cos²(φ/2), exact near the mirror); then per φ_i (cos, sin) and what their f32 dropped,
+    /// four floats each, concatenated ([`table_ext_offset`], [`table_phi_i_offset`]).
     pub dirs: Vec<f32>,
     /// (r, α, gaussian norm, pad) per roughness.
     pub rough: Vec<[f32; 4]>,
@@ -665,8 +665,13 @@ impl Grid {
         let mut dirs: Vec<f32> = exact.iter().map(|&x| x as f32).collect();
         // What rounding dropped of each θ table: hi + lo carries the f64 value.
         let e0 = table_ext_offset(self.theta_i.count, self.theta_o.count, self.phi.count);
+        let lo = |x: f64| (x - f64::from(x as f32)) as f32;
         for k in 0..2 * (self.theta_i.count + self.theta_o.count) {
-            dirs[e0 + k] = (exact[k] - f64::from(exact[k] as f32)) as f32;
+            dirs[e0 + k] = lo(exact[k]);
+        }
+        let o = table_phi_i_offset(self.theta_i.count, self.theta_o.count, self.phi.count);
+        for q in (o..exact.len()).step_by(4) {
+            (dirs[q + 2], dirs[q + 3]) = (lo(exact[q]), lo(exact[q + 1]));
         }
         let mut rough = if self.roughness_kind == RoughnessKind::Sweep {
             // Values as given: no α, no Gaussian normalisation (user.comp reads .x only).
@@ -678,7 +683,7 @@ impl Grid {
             rough_table(&self.roughness)
         };
         if let Some(ax) = &self.phi_i {
-            // Rows [roughness][φ_i]; .w = 1 + the φ_i index into (cos, sin) pairs after the tables.
+            // Rows [roughness][φ_i]; .w = 1 + the φ_i index into the quadruples after the tables.
             rough = rough
                 .iter()
                 .flat_map(|r| (0..ax.count).map(move |k| [r[0], r[1], r[2], (k + 1) as f32]))
@@ -717,7 +722,7 @@ impl Grid {
         if let Some(ax) = &self.phi_i {
             for v in ax.values() {
                 let (c, s) = cos_sin_deg(v);
-                dirs.extend([c, s]);
+                dirs.extend([c, s, 0.0, 0.0]);
             }
         }
         dirs

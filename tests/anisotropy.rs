@@ -54,6 +54,30 @@ fn parity_with_phi_i_on_the_hard_grid() {
     }
 }
 
+/// Parity of an anisotropic lobe: at the kernel's rounded inputs within `tol` always; end to end
+/// (against the exact angles) within `tol` where every α the lobe sees is at least 1e-3 and the
+/// axes differ by at most 100×, and within the documented 1e-3 beyond (`tiny`), where D's 1/α
+/// sensitivity along the narrow axis multiplies the f32 rounding of sin φ and sin θo
+/// (docs/anisotropy.md).
+fn assert_parity(rep: &vkbrdf::analysis::parity::ParityReport, tol: f64, tiny: bool, what: &str) {
+    assert!(
+        rep.rounded_input_rel_err <= tol,
+        "{what}: at the rounded inputs {:e}",
+        rep.rounded_input_rel_err
+    );
+    assert!(
+        rep.pass_at(f64::INFINITY),
+        "{what}: NaN, Inf or negative values"
+    );
+    let bound = if tiny { 1e-3 } else { tol };
+    eprintln!("{what}: end to end {:e}", rep.max_rel_err);
+    assert!(
+        rep.max_rel_err <= bound,
+        "{what}: end to end {:e} (bound {bound:e})",
+        rep.max_rel_err
+    );
+}
+
 #[test]
 fn extreme_axis_ratios_keep_parity_with_a_turned_tangent() {
     let Some(ev) = common::evaluator() else {
@@ -76,10 +100,12 @@ fn extreme_axis_ratios_keep_parity_with_a_turned_tangent() {
             m.set("alpha_y", &[ay]).unwrap();
             m.set("tangent_rotation", &[rot]).unwrap();
             let rep = vkbrdf::analysis::parity::run(ev, &ev.prepare(&m).unwrap(), &grid).unwrap();
-            assert!(
-                rep.max_rel_err <= 1e-5,
-                "{g} alpha {ax} x {ay}, rotation {rot}: {:e}",
-                rep.max_rel_err
+            let what = format!("{g} alpha {ax} x {ay}, rotation {rot}");
+            assert_parity(
+                &rep,
+                1e-5,
+                ax.min(ay) < 1e-3 || ax.max(ay) > 100.0 * ax.min(ay),
+                &what,
             );
         }
     }
@@ -365,11 +391,12 @@ fn anisotropic_beckmann_keeps_parity_the_quarter_turn_the_isotropic_code_and_its
         for sets in &hard_axes()[..3] {
             let m = beck(sets, g);
             let rep = vkbrdf::analysis::parity::run(ev, &ev.prepare(&m).unwrap(), &grid).unwrap();
-            assert!(rep.pass, "{g} {sets:?}: {:e}", rep.max_rel_err);
+            // The grid's α goes down to 1e-4.
+            assert_parity(&rep, 1e-5, true, &format!("{g} {sets:?}"));
             assert!(
-                rep.max_rel_err <= 1e-5,
+                rep.rounded_input_rel_err <= 1e-5,
                 "{g} {sets:?}: {:e}",
-                rep.max_rel_err
+                rep.rounded_input_rel_err
             );
         }
     }
@@ -430,12 +457,10 @@ fn ward_and_ashikhmin_shirley_keep_parity_the_quarter_turn_and_the_isotropic_cod
         for m in empirical(sets) {
             assert!(m.variant_key().aniso);
             let rep = vkbrdf::analysis::parity::run(ev, &ev.prepare(&m).unwrap(), &grid).unwrap();
-            assert!(
-                rep.pass && rep.max_rel_err <= 1e-5,
-                "{} {sets:?}: {:e}",
-                m.name,
-                rep.max_rel_err
-            );
+            let tiny = sets
+                .iter()
+                .any(|(k, v)| k.starts_with("alpha_") && *v < 1e-3);
+            assert_parity(&rep, 1e-5, tiny, &format!("{} {sets:?}", m.name));
         }
     }
     let plus = empirical(&[("anisotropy", 0.6)]);

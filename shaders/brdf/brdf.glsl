@@ -114,17 +114,26 @@ vec2 two_dot(float x, float y, float z, float w) {
 vec2 aniso_frame_lo = vec2(0.0);
 #endif
 
-// Sets the row's tangent frame from φ_i's (cos, sin) and its α.
-void aniso_row(float cos_phi_i, float sin_phi_i, float alpha, Params p) {
+// Sets the row's tangent frame from φ_i's (cos, sin) + what their f32 dropped (c_lo, s_lo; a grid's
+// φ_i table carries it) and its α.
+void aniso_row_lo(float cos_phi_i, float sin_phi_i, float c_lo, float s_lo, float alpha, Params p) {
     float cr = p.aniso.z, sr = p.aniso.w;
 #ifdef VKB_F64_TERMS
-    aniso_frame = vec2(cos_phi_i * cr + sin_phi_i * sr, sin_phi_i * cr - cos_phi_i * sr);
+    float c = cos_phi_i + c_lo, s = sin_phi_i + s_lo;
+    aniso_frame = vec2(c * cr + s * sr, s * cr - c * sr);
 #else
     vec2 c = two_dot(cos_phi_i, cr, sin_phi_i, sr), s = two_dot(sin_phi_i, cr, -cos_phi_i, sr);
     aniso_frame = vec2(c.x, s.x);
-    aniso_frame_lo = vec2(c.y, s.y);
+    precise float cl = c.y + (c_lo * cr + s_lo * sr);
+    precise float sl = s.y + (s_lo * cr - c_lo * sr);
+    aniso_frame_lo = vec2(cl, sl);
 #endif
     aniso_a = aniso_alphas(alpha, p);
+}
+
+// Sets the row's tangent frame from φ_i's (cos, sin) and its α.
+void aniso_row(float cos_phi_i, float sin_phi_i, float alpha, Params p) {
+    aniso_row_lo(cos_phi_i, sin_phi_i, 0.0, 0.0, alpha, p);
 }
 
 // The half vector in the tangent frame: the pair-frame (h_x, h_y) turned by the row's frame.
@@ -163,7 +172,7 @@ vec2 aniso_half(Geom g) {
         float sto = g.sin_v;
         vec2 pa = two_prod(sto, g.opc);
         vec2 a = two_sum(g.ds, pa.x);
-        precise float a_lo = a.y + pa.y;
+        precise float a_lo = a.y + (pa.y + g.ds_lo);
         vec2 b = two_prod(sto, g.sin_phi);
         vec2 cl = aniso_frame_lo;
         // x = c·A − s·B, y = s·A + c·B, with A = (sin θi − sin θo) + sin θo (1 + cos φ),

@@ -27,6 +27,7 @@ struct Geom {
     float sin_phi;
     float opc;            // 1 + cos φ
     float ds;             // sin θi − sin θo
+    float ds_lo;          // what f32 dropped of ds, where the grid's tables carry it (else 0)
 #endif
 };
 
@@ -66,6 +67,7 @@ Geom make_geom_wc(float cti, float sti, float cto, float sto, float cphi, float 
     g.sin_phi = sphi;
     g.opc = opc;
     g.ds = ds;
+    g.ds_lo = 0.0;
 #endif
     return g;
 }

@@ -56,6 +56,8 @@ pub struct ParityReport {
     /// Largest floored relative error against the f64 reference at the f32 inputs the kernel
     /// reads (what proves the kernel; not part of the verdict).
     pub rounded_input_rel_err: f64,
+    /// The worst point of that comparison.
+    pub rounded_input_worst: Option<Worst>,
     /// The floor used, relative to each roughness slice's max |ref|.
     pub rel_floor: f64,
     /// ULP distance percentiles against the f64 reference rounded to f32.
@@ -254,6 +256,7 @@ pub fn compare(
         cpu_negative: cc[2],
         input_rounding_rel_err,
         rounded_input_rel_err: f64::NAN,
+        rounded_input_worst: None,
         tolerance,
         pass: clean && max_rel <= tolerance,
         worst,
@@ -296,8 +299,18 @@ pub fn run(
         gpu.kernel_s,
         ref_s,
     );
-    let g64: Vec<f64> = gpu.values.iter().map(|&x| f64::from(x)).collect();
-    rep.rounded_input_rel_err = max_rel(&g64, &rounded, grid.dirs(), grid.rows());
+    let at_rounded = compare(
+        model,
+        &ev.device().name,
+        grid,
+        &gpu.values,
+        &rounded,
+        input,
+        gpu.kernel_s,
+        ref_s,
+    );
+    rep.rounded_input_rel_err = at_rounded.max_rel_err;
+    rep.rounded_input_worst = at_rounded.worst.into_iter().next();
     Ok(rep)
 }
 

@@ -137,16 +137,24 @@ pub fn aniso_alphas<T: Real>(alpha: T, p: &Params<T>) -> [T; 2] {
     xy
 }
 
+/// Twin of `aniso_row_lo`: the row's tangent frame from φ_i's (cos, sin) plus what their f32
+/// rounding dropped, and (α_x, α_y).
+pub fn aniso_row_lo<T: Real>(
+    cos_phi_i: T,
+    sin_phi_i: T,
+    c_lo: T,
+    s_lo: T,
+    alpha: T,
+    p: &Params<T>,
+) -> ([T; 2], [T; 2]) {
+    let (cr, sr) = (p.aniso[2], p.aniso[3]);
+    let (c, s) = (cos_phi_i + c_lo, sin_phi_i + s_lo);
+    ([c * cr + s * sr, s * cr - c * sr], aniso_alphas(alpha, p))
+}
+
 /// Twin of `aniso_row`: the row's tangent frame (cos, sin of ψ = φ_i − rotation) and (α_x, α_y).
 pub fn aniso_row<T: Real>(cos_phi_i: T, sin_phi_i: T, alpha: T, p: &Params<T>) -> ([T; 2], [T; 2]) {
-    let (cr, sr) = (p.aniso[2], p.aniso[3]);
-    (
-        [
-            cos_phi_i * cr + sin_phi_i * sr,
-            sin_phi_i * cr - cos_phi_i * sr,
-        ],
-        aniso_alphas(alpha, p),
-    )
+    aniso_row_lo(cos_phi_i, sin_phi_i, T::zero(), T::zero(), alpha, p)
 }
 
 /// Twin of `distribution`.

@@ -128,14 +128,15 @@ fn eval_cpu_fill<T: Real>(
                 },
             );
             if key.aniso {
-                let (c, s) = match o_phi_i {
+                let f = match o_phi_i {
                     Some(o) if r[3] >= 0.5 => {
-                        let at = o + 2 * (r[3] as usize - 1);
-                        (T::lit(table[at]), T::lit(table[at + 1]))
+                        let at = o + 4 * (r[3] as usize - 1);
+                        [0, 1, 2, 3].map(|k| T::lit(table[at + k]))
                     }
-                    _ => (T::one(), T::zero()),
+                    _ => [T::one(), T::zero(), T::zero(), T::zero()],
                 };
-                (re.frame, re.alphas) = crate::cpu::brdf::aniso_row(c, s, alpha, &params);
+                (re.frame, re.alphas) =
+                    crate::cpu::brdf::aniso_row_lo(f[0], f[1], f[2], f[3], alpha, &params);
             }
             re
         })
