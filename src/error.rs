@@ -63,6 +63,9 @@ pub enum Error {
     /// A model, parameter or grid was rejected.
     #[error("{0}")]
     Invalid(String),
+    /// A size over the memory budget ([`crate::grid::memory_budget`]); nothing was allocated.
+    #[error("{0}")]
+    OverBudget(String),
     /// File I/O failed.
     #[error("{path}: {msg}")]
     Io {

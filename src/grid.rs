@@ -13,6 +13,58 @@ use crate::error::{Error, Result};
 /// The conventions string every output carries.
 pub const CONVENTIONS: &str = "local frame z = normal; wi = (sin ti, 0, cos ti); wo = (sin to cos phi, sin to sin phi, cos to); phi = 180 deg is the mirror plane; value = f_r (no cosine), RGB f32; layout [roughness, theta_i, theta_o, phi, rgb] C order; alpha = r^2 unless given directly";
 
+/// The memory budget every size a user controls is checked against before anything is allocated
+/// (grids' tables, point lists, result arrays on the host): a fixed number of bytes when set
+/// ([`set_memory_budget`]; the CLI's `--memory-budget`, Python's `vkbrdf.set_memory_budget`), else
+/// half the machine's physical memory. A size over it is [`Error::OverBudget`].
+static MEMORY_BUDGET: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// Sets the memory budget in bytes; `None` returns to the default (half of physical memory).
+pub fn set_memory_budget(bytes: Option<u64>) {
+    MEMORY_BUDGET.store(bytes.unwrap_or(0), std::sync::atomic::Ordering::Relaxed);
+}
+
+/// The memory budget in bytes ([`set_memory_budget`]).
+///
+/// ```
+/// assert!(vkbrdf::grid::memory_budget() > 0);
+/// ```
+pub fn memory_budget() -> u64 {
+    match MEMORY_BUDGET.load(std::sync::atomic::Ordering::Relaxed) {
+        0 => physical_memory() / 2,
+        b => b,
+    }
+}
+
+/// The machine's physical memory (`/proc/meminfo`), 8 GiB where it cannot be read.
+fn physical_memory() -> u64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|s| {
+            let l = s.lines().find(|l| l.starts_with("MemTotal:"))?;
+            l.split_whitespace().nth(1)?.parse::<u64>().ok()
+        })
+        .map_or(8 << 30, |kib| kib * 1024)
+}
+
+/// `what` needs `bytes`: an error when that is over the memory budget.
+///
+/// ```
+/// assert!(vkbrdf::grid::within_budget("a test", 1 << 20).is_ok());
+/// assert!(vkbrdf::grid::within_budget("a test", u128::MAX).is_err());
+/// ```
+pub fn within_budget(what: &str, bytes: u128) -> Result<()> {
+    let budget = memory_budget();
+    if bytes > u128::from(budget) {
+        return Err(Error::OverBudget(format!(
+            "{what} needs {:.3} GB, over the memory budget of {:.3} GB (half of physical memory unless --memory-budget sets it; `eval --stream` writes a grid of any size)",
+            bytes as f64 / 1e9,
+            budget as f64 / 1e9
+        )));
+    }
+    Ok(())
+}
+
 /// Smallest α evaluated: below it D's peak 1/(πα²) passes 3e23 and α² leaves f32's normal range; a
 /// delta lobe has no pointwise value, so smaller α (including 0) is evaluated at this one.
 pub const ALPHA_MIN: f64 = 1e-12;
@@ -646,7 +698,15 @@ impl Grid {
                 "grid of {points} points ({bytes} bytes) overflows memory"
             )));
         }
-        Ok(())
+        // The direction and roughness tables are made whatever the run (streamed or not).
+        let (ni, no, np) = (
+            self.theta_i.count as u128,
+            self.theta_o.count as u128,
+            self.phi.count as u128,
+        );
+        let npi = self.phi_i.as_ref().map_or(0, |a| a.count) as u128;
+        let tables = 4 * (4 * (ni + no) + 3 * np + 4 * npi) + 16 * self.rows() as u128;
+        within_budget("the grid's direction and roughness tables", tables)
     }
 
     /// Direction pairs per roughness value.

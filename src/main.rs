@@ -18,6 +18,10 @@ use cli::{
     about = "Headless Vulkan compute BRDF evaluator with a CPU f64 reference"
 )]
 struct Cli {
+    /// The memory budget in bytes (suffixes K, M, G) every size is checked against before it is
+    /// allocated [default: half of physical memory].
+    #[arg(long, global = true, value_parser = cli::parse_bytes)]
+    memory_budget: Option<u64>,
     #[command(subcommand)]
     cmd: Cmd,
 }
@@ -84,6 +88,7 @@ fn dispatch(cmd: &Cmd) -> anyhow::Result<ExitCode> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    vkbrdf::grid::set_memory_budget(cli.memory_budget);
     let result = dispatch(&cli.cmd);
     // Under VKBRDF_VALIDATION=1 any validation message fails the run (the CLI tests rely on it).
     let n = vkbrdf::vk::validation_message_count();

@@ -466,7 +466,11 @@ fn chunked_point_lists_equal_one_dispatch() {
             let ti = (i % 89) as f64 * 1.01f64.to_radians();
             let to = (i * 7 % 83) as f64 * 1.07f64.to_radians();
             let ph = (i * 13 % 359) as f64 * 1.0f64.to_radians();
-            [ti.cos(), ti.sin(), to.cos(), to.sin(), ph.cos(), ph.sin()].map(|x| x as f32)
+            vkbrdf::grid::record_f32(&vkbrdf::grid::record_deg(
+                ti.to_degrees(),
+                to.to_degrees(),
+                ph.to_degrees(),
+            ))
         })
         .collect();
     let rt = vkbrdf::grid::rough_table(&vkbrdf::grid::rough_values(&[0.05, 0.3, 0.9], true));

@@ -56,9 +56,10 @@ fn corner_phi() -> impl Strategy<Value = f64> {
     prop_oneof![(0.0f64..1e-3), (pi - 1e-3..=pi), (0.0..2.0 * pi), Just(pi)]
 }
 
-fn record(ci: f64, co: f64, phi: f64) -> [f64; 6] {
+fn record(ci: f64, co: f64, phi: f64) -> vkbrdf::grid::Record {
     let s = |c: f64| (1.0 - c * c).max(0.0).sqrt();
-    [ci, s(ci), co, s(co), phi.cos(), phi.sin()]
+    let h = (0.5 * phi).cos();
+    vkbrdf::grid::record_cs(ci, s(ci), co, s(co), phi.cos(), phi.sin(), 2.0 * h * h)
 }
 
 const MODELS: &[&str] = &[
@@ -112,7 +113,7 @@ proptest! {
         let rt = rough_table(&rough_values(&[alpha], true));
         let mat = vkbrdf::Material::new(&m).unwrap();
         let a = record(ci, co, phi);
-        let b = [a[2], a[3], a[0], a[1], a[4], -a[5]];
+        let b = vkbrdf::grid::record_cs(a[2], a[3], a[0], a[1], a[4], -a[5], a[6]);
         let fa: Vec<f64> = eval_cpu_at(&mat, &a, Layout::Points(1), &rt);
         let fb: Vec<f64> = eval_cpu_at(&mat, &b, Layout::Points(1), &rt);
         for (x, y) in fa.iter().zip(&fb) {

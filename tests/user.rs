@@ -203,8 +203,20 @@ fn parity_of_a_ggx_file_on_the_hard_grid() {
         .with_sweep(&[0.01, 0.0316, 0.1, 0.3, 0.6, 1.0])
         .unwrap();
     let rep = vkbrdf::analysis::parity::run(ev, &ev.prepare(&m).unwrap(), &g).unwrap();
-    assert!(rep.pass, "max rel {:e}", rep.max_rel_err);
-    assert!(rep.max_rel_err <= 1e-5, "{:e}", rep.max_rel_err);
+    // A file's own formulas decide its end-to-end error: its f32 build is judged against its
+    // f64 build at the same inputs.
+    assert_eq!(rep.judged, "rounded inputs");
+    assert!(
+        rep.pass,
+        "at the rounded inputs {:e}",
+        rep.rounded_input_rel_err
+    );
+    assert!(
+        rep.rounded_input_rel_err <= 1e-5,
+        "{:e}",
+        rep.rounded_input_rel_err
+    );
+    assert!(rep.max_rel_err < 1e-3, "end to end {:e}", rep.max_rel_err);
 }
 
 #[test]

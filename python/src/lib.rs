@@ -40,6 +40,7 @@ fn py_err(e: vkbrdf::Error) -> PyErr {
             PyValueError::new_err(e.to_string())
         }
         E::Cancelled => PyKeyboardInterrupt::new_err(e.to_string()),
+        E::OverBudget(_) => pyo3::exceptions::PyMemoryError::new_err(e.to_string()),
         _ => DeviceError::new_err(e.to_string()),
     }
 }
@@ -919,6 +920,12 @@ impl PyEvaluator {
                 b.shape()
             )));
         }
+        // Checked before the copy: a broadcast view of 10⁹ rows costs nothing until copied.
+        vkbrdf::grid::within_budget(
+            &format!("{} direction pairs", a.nrows()),
+            a.nrows() as u128 * 128,
+        )
+        .map_err(py_err)?;
         let mut raw = Vec::with_capacity(a.nrows() * 6);
         for (x, y) in a.rows().into_iter().zip(b.rows()) {
             raw.extend(x.iter().chain(y.iter()));
@@ -1299,8 +1306,18 @@ fn open_devices() -> usize {
     vkbrdf::vk::open_devices()
 }
 
+/// Sets the memory budget in bytes that every size is checked against before it is allocated
+/// (`None`: half of physical memory); returns the budget in force.
+#[pyfunction]
+#[pyo3(signature = (nbytes=None))]
+fn set_memory_budget(nbytes: Option<u64>) -> u64 {
+    vkbrdf::grid::set_memory_budget(nbytes.filter(|&b| b > 0));
+    vkbrdf::grid::memory_budget()
+}
+
 #[pymodule]
 fn _vkbrdf(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(set_memory_budget, m)?)?;
     m.add_class::<PyEvaluator>()?;
     m.add_class::<DeviceMemory>()?;
     m.add_function(wrap_pyfunction!(devices, m)?)?;

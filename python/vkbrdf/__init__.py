@@ -18,6 +18,7 @@ from ._vkbrdf import (
     file_params,
     models,
     open_devices,
+    set_memory_budget,
 )
 
 __all__ = [
@@ -29,4 +30,5 @@ __all__ = [
     "file_params",
     "models",
     "open_devices",
+    "set_memory_budget",
 ]

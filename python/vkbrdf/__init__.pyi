@@ -207,3 +207,7 @@ def file_params(path: Union[str, PathLike[str]]) -> dict[str, Any]:
 
 def open_devices() -> int:
     """How many Vulkan devices this process holds open."""
+
+def set_memory_budget(nbytes: Optional[int] = None) -> int:
+    """Sets the memory budget every size is checked against before it is allocated (None: half of
+    physical memory); a size over it raises MemoryError. Returns the budget in force."""

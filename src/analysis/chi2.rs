@@ -824,6 +824,13 @@ fn judged(
         Some(format!(
             "the histogram holds {acceptance:.4} of the samples"
         ))
+    } else if dof == 0 {
+        // No cell kept enough expected samples after pooling: there is nothing to judge
+        // (Mitsuba's test fails here too).
+        Some(
+            "no degrees of freedom: no cell expects enough samples after pooling (more --samples or fewer cells)"
+                .to_string(),
+        )
     } else if p_value < significance {
         Some(format!(
             "rejected: p = {p_value:.3e} < {significance:.3e} (chi2 {chi2:.1}, {dof} dof)"

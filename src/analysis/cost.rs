@@ -85,16 +85,17 @@ fn counted(k: &Kernel, m: &Material, grid: &Grid) -> Result<(Option<f64>, Option
 }
 
 /// Evaluates a model in f64 on the device (`catalogue64.comp`: every term built at f64 with
-/// `math64.glsl`) when the device has shaderFloat64 and the variant reads no albedo table:
-/// (median kernel seconds of 3 runs, values).
+/// `math64.glsl`) at the grid's exact angles when the device has shaderFloat64 and the variant
+/// reads no albedo table: (median kernel seconds of 3 runs, values).
 pub fn eval_gpu_f64(ev: &Evaluator, m: &Material, grid: &Grid) -> Result<Option<(f64, Vec<f64>)>> {
     if !ev.device().float64 || m.key().ms != crate::model::MultiScatter::None {
         return Ok(None);
     }
-    let first = ev.eval_f64(m, grid)?;
+    // At the exact angles, as every reference here.
+    let first = ev.eval_f64_exact(m, grid)?;
     let mut times = vec![first.kernel_s];
     for _ in 0..2 {
-        times.push(ev.eval_f64(m, grid)?.kernel_s);
+        times.push(ev.eval_f64_exact(m, grid)?.kernel_s);
     }
     Ok(Some((median(&times), first.values)))
 }

@@ -58,6 +58,11 @@ pub struct ParityReport {
     pub rounded_input_rel_err: f64,
     /// The worst point of that comparison.
     pub rounded_input_worst: Option<Worst>,
+    /// What the verdict judges: `end to end` (a catalogue model: its terms read well-conditioned
+    /// inputs) or `rounded inputs` (a user file: its formulas are its own, so its f32 build is
+    /// judged against its f64 build at the same inputs, and the end-to-end error is what its own
+    /// formulation costs at the exact angles).
+    pub judged: &'static str,
     /// The floor used, relative to each roughness slice's max |ref|.
     pub rel_floor: f64,
     /// ULP distance percentiles against the f64 reference rounded to f32.
@@ -83,7 +88,7 @@ pub struct ParityReport {
     pub input_rounding_rel_err: f64,
     /// The model's documented tolerance on max_rel_err.
     pub tolerance: f64,
-    /// max_rel_err ≤ tolerance and no NaN/Inf/negative on either side.
+    /// The judged error (`judged`) ≤ tolerance and no NaN/Inf/negative on either side.
     pub pass: bool,
     /// The ten worst points.
     pub worst: Vec<Worst>,
@@ -257,6 +262,7 @@ pub fn compare(
         input_rounding_rel_err,
         rounded_input_rel_err: f64::NAN,
         rounded_input_worst: None,
+        judged: "end to end",
         tolerance,
         pass: clean && max_rel <= tolerance,
         worst,
@@ -311,6 +317,10 @@ pub fn run(
     );
     rep.rounded_input_rel_err = at_rounded.max_rel_err;
     rep.rounded_input_worst = at_rounded.worst.into_iter().next();
+    if model.is_user() {
+        rep.judged = "rounded inputs";
+        rep.pass = at_rounded.pass;
+    }
     Ok(rep)
 }
 

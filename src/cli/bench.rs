@@ -71,7 +71,14 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode> {
                     .filter(|_| vkbrdf::io::brdf::is_file_spec(s)),
             };
             let m = margs.build()?;
-            let grid = margs.fit_grid(&m, g.clone())?;
+            // --roughness applies to the run when any of its models has a roughness axis.
+            let all_files = specs.iter().all(|s| vkbrdf::io::brdf::is_file_spec(s));
+            let given = if all_files {
+                a.g.clone()
+            } else {
+                super::GridArgs::default()
+            };
+            let grid = margs.fit_grid(&m, &given, g.clone())?;
             Ok((m, grid))
         })
         .collect::<Result<Vec<_>>>()?;

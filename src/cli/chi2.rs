@@ -1,7 +1,7 @@
 //! `vkbrdf chi2`: Pearson's χ² of a sampler's samples against its density, over θi and roughness,
 //! Šidák-corrected over the run; exit 1 on any failure.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -84,6 +84,25 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
         .iter()
         .map(|s| s.parse::<Sampler>())
         .collect::<vkbrdf::Result<Vec<_>>>()?;
+    // A flag that applies to none of the run's samplers is refused (one that applies to some of
+    // them, as --gamma with gtr and phong, is taken by those).
+    for (flag, given, param) in [
+        ("--alpha-y", a.alpha_y.is_some(), "alpha_y"),
+        ("--gamma", a.gamma.is_some(), "gamma"),
+        ("--weight", a.weight.is_some(), "weight"),
+    ] {
+        if given && !samplers.iter().any(|s| s.second() == Some(param)) {
+            let takers: Vec<&str> = vkbrdf::analysis::chi2::SAMPLERS
+                .iter()
+                .filter(|(s, _, _)| s.second() == Some(param))
+                .map(|(_, n, _)| *n)
+                .collect();
+            anyhow::bail!(
+                "{flag} applies to none of this run's samplers; it is taken by {}",
+                takers.join(", ")
+            );
+        }
+    }
     let thetas = theta_list(&a.theta_i)?;
     let alphas = parse_values("alpha", &a.alpha)?;
     if alphas.iter().any(|&x| x <= 0.0) {
@@ -120,8 +139,8 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
             .map(|&t| vkbrdf::analysis::chi2::incident(t))
             .collect::<vkbrdf::Result<_>>()?,
     };
-    check_outputs(a.json.iter().chain(&a.png))?;
     let tests = dirs.len() * pairs.iter().map(|(_, p)| p.len()).sum::<usize>();
+    check_outputs(&outputs(a, tests))?;
     let o = options(a, tests);
     let ev = a.d.open()?;
     let t0 = Instant::now();
@@ -198,8 +217,8 @@ fn run_model(a: &Chi2Args, spec: &str) -> Result<ExitCode> {
         anyhow::bail!("--roughness values must be in (0, 1]");
     }
     let rough = vkbrdf::grid::rough_values(&rs, false);
-    check_outputs(a.json.iter().chain(&a.png))?;
     let tests = thetas.len() * rough.len();
+    check_outputs(&outputs(a, tests))?;
     let o = options(a, tests);
     let ev = a.d.open()?;
     let t0 = Instant::now();
@@ -272,13 +291,7 @@ fn picture(
     let (Some(base), Some(cells)) = (&a.png, r.cells.take()) else {
         return Ok(());
     };
-    let path = if tests == 1 {
-        base.clone()
-    } else {
-        let stem = base.file_stem().and_then(|s| s.to_str()).unwrap_or("chi2");
-        let ext = base.extension().and_then(|s| s.to_str()).unwrap_or("png");
-        base.with_file_name(format!("{stem}-{}.{ext}", k + 1))
-    };
+    let path = png_path(base, tests, k);
     let verdict = r.failure.as_deref().unwrap_or("pass");
     let title = format!(
         "{label}: {} samples, chi2 {:.1} ({} dof), p = {:.3e}: {verdict}",
@@ -287,6 +300,27 @@ fn picture(
     vkbrdf::plot::chi2_plot(&path, &title, &cells)?;
     say!("  wrote {}", path.display());
     Ok(())
+}
+
+/// The picture of test `k` of `tests`: `--png` itself for one test, numbered `c-1.png`, `c-2.png`,
+/// … for several.
+fn png_path(base: &Path, tests: usize, k: usize) -> PathBuf {
+    if tests == 1 {
+        return base.to_path_buf();
+    }
+    let stem = base.file_stem().and_then(|s| s.to_str()).unwrap_or("chi2");
+    let ext = base.extension().and_then(|s| s.to_str()).unwrap_or("png");
+    base.with_file_name(format!("{stem}-{}.{ext}", k + 1))
+}
+
+/// Every output of a run of `tests` tests, the numbered pictures expanded: what is checked
+/// distinct and writable before any work.
+fn outputs(a: &Chi2Args, tests: usize) -> Vec<PathBuf> {
+    let pngs = a
+        .png
+        .iter()
+        .flat_map(|b| (0..tests).map(move |k| png_path(b, tests, k)));
+    a.json.iter().cloned().chain(pngs).collect()
 }
 
 /// The run's summary line, its JSON and its exit code.

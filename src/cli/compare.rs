@@ -69,12 +69,15 @@ pub fn run(a: &CompareArgs) -> Result<ExitCode> {
         "f32" => false,
         p => bail!("--precision {p}: give f64 or f32"),
     };
-    let grid = a.m.fit_grid(&model, a.g.build_with_phi_i(&COMPARE_GRID)?)?;
-    let inputs: Vec<&Path> = if against.ends_with(".binary") {
-        vec![Path::new(against)]
-    } else {
-        vec![]
-    };
+    let grid =
+        a.m.fit_grid(&model, &a.g, a.g.build_with_phi_i(&COMPARE_GRID)?)?;
+    // The other side's file (a MERL table or a user file) is an input too.
+    let inputs: Vec<&Path> =
+        if against.ends_with(".binary") || vkbrdf::io::brdf::is_file_spec(against) {
+            vec![Path::new(against)]
+        } else {
+            vec![]
+        };
     check_io(&inputs, a.json.iter().chain(&a.exr))?;
     let ev = a.d.open()?;
     let va = values(&ev, &model, &grid, f64_sides)?;

@@ -60,6 +60,9 @@ impl ModelArgs {
     /// The model with every `--set` applied (and the `--sweep` parameter bound).
     pub fn build(&self) -> Result<Model> {
         let sweep = self.sweep_values()?;
+        if vkbrdf::io::brdf::is_file_spec(&self.model) {
+            read_input(Path::new(&self.model));
+        }
         Ok(vkbrdf::io::brdf::load_model(
             &self.model,
             &self.set,
@@ -79,9 +82,17 @@ impl ModelArgs {
         Ok(Some((name.trim().to_string(), values)))
     }
 
-    /// `grid` for `model` ([`vkbrdf::io::brdf::fit_grid`] with `--sweep`).
-    pub fn fit_grid(&self, model: &Model, grid: Grid) -> Result<Grid> {
+    /// `grid` for `model` ([`vkbrdf::io::brdf::fit_grid`] with `--sweep`); `g` the grid flags as
+    /// given: a user file without `--sweep` has no roughness axis, so `--roughness` or `--alpha`
+    /// given with it applies to nothing and is refused.
+    pub fn fit_grid(&self, model: &Model, g: &GridArgs, grid: Grid) -> Result<Grid> {
         let sweep = self.sweep_values()?;
+        if model.user.is_some() && sweep.is_none() && (g.roughness.is_some() || g.alpha.is_some()) {
+            anyhow::bail!(
+                "{}: a user file has no roughness axis: --roughness/--alpha apply to nothing (sweep one of its parameters with --sweep NAME=…)",
+                self.model
+            );
+        }
         Ok(vkbrdf::io::brdf::fit_grid(
             model,
             grid,
@@ -90,9 +101,41 @@ impl ModelArgs {
     }
 }
 
-/// A model spec (a preset, terms, or a `.brdf`/`.glsl` file) with `NAME=V` settings applied.
+/// A model spec (a preset, terms, or a `.brdf`/`.glsl` file) with `NAME=V` settings applied; a
+/// file is recorded as one of the run's inputs ([`read_input`]).
 pub fn build_model(spec: &str, set: &[String]) -> Result<Model> {
+    if vkbrdf::io::brdf::is_file_spec(spec) {
+        read_input(Path::new(spec));
+    }
     Ok(vkbrdf::io::brdf::load_model(spec, set, None)?)
+}
+
+/// A byte count as `--memory-budget` takes it: a number with an optional K, M or G (powers of 1024).
+pub fn parse_bytes(s: &str) -> std::result::Result<u64, String> {
+    let t = s.trim();
+    let (num, mult) = match t.char_indices().last() {
+        Some((i, c)) if c.eq_ignore_ascii_case(&'k') => (&t[..i], 1u64 << 10),
+        Some((i, c)) if c.eq_ignore_ascii_case(&'m') => (&t[..i], 1 << 20),
+        Some((i, c)) if c.eq_ignore_ascii_case(&'g') => (&t[..i], 1 << 30),
+        _ => (t, 1),
+    };
+    num.trim()
+        .parse::<u64>()
+        .ok()
+        .and_then(|n| n.checked_mul(mult))
+        .filter(|&n| n > 0)
+        .ok_or_else(|| format!("`{s}` is not a positive byte count (e.g. 4G, 512M)"))
+}
+
+/// The files this run reads: no output may be one of them ([`check_io`]), whichever command
+/// writes it.
+static INPUTS: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// Records `path` as a file the run reads.
+pub fn read_input(path: &Path) {
+    if let Ok(mut v) = INPUTS.lock() {
+        v.push(path.to_path_buf());
+    }
 }
 
 /// The grid flags every command that takes a grid takes; each command sets its own defaults
@@ -323,7 +366,13 @@ pub fn check_io<'a>(inputs: &[&Path], paths: impl IntoIterator<Item = &'a PathBu
         check_writable(p)?;
     }
     let outs: Vec<&Path> = outs.iter().map(|p| p.as_path()).collect();
-    vkbrdf::io::check_distinct(inputs, &outs)?;
+    let read: Vec<PathBuf> = INPUTS.lock().map(|v| v.clone()).unwrap_or_default();
+    let all: Vec<&Path> = inputs
+        .iter()
+        .copied()
+        .chain(read.iter().map(PathBuf::as_path))
+        .collect();
+    vkbrdf::io::check_distinct(&all, &outs)?;
     if outs.iter().any(|p| is_stdout(p)) {
         REPORT_TO_STDERR.store(true, Ordering::Relaxed);
     }

@@ -32,7 +32,8 @@ pub struct ParityArgs {
 /// Runs the command.
 pub fn run(a: &ParityArgs) -> Result<ExitCode> {
     let model = a.m.build()?;
-    let grid = a.m.fit_grid(&model, a.g.build_with_phi_i(&EVAL_GRID)?)?;
+    let grid =
+        a.m.fit_grid(&model, &a.g, a.g.build_with_phi_i(&EVAL_GRID)?)?;
     check_outputs(&a.json)?;
     let ev = a.d.open()?;
     let mut m = ev.prepare(&model)?;

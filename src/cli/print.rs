@@ -54,7 +54,11 @@ pub fn print_parity(r: &ParityReport) -> Result<()> {
             w.ulp
         );
     }
-    say!("  {}", if r.pass { "PASS" } else { "FAIL" });
+    say!(
+        "  {} (judged {})",
+        if r.pass { "PASS" } else { "FAIL" },
+        r.judged
+    );
     Ok(())
 }
 

@@ -170,6 +170,18 @@ impl Material {
     /// other error as it is.
     pub fn explain(&self, e: Error) -> Error {
         match (&self.model.user, e) {
+            (Some(u), Error::Shader { log, .. })
+                if log.contains(crate::shader::reflect::FOREIGN) =>
+            {
+                Error::invalid(crate::shader::user::explain_foreign(&u.brdf, &log))
+            }
+            (Some(u), Error::Shader { log, .. }) if log.trim() == "internal error" => {
+                Error::invalid(format!(
+                    "{}: the compiler gave up (`internal error`): it ran out of the {} MiB it may use (a macro that expands without bound?) or met a construct it cannot handle",
+                    u.path,
+                    crate::shader::USER_COMPILE_LIMITS.memory_bytes >> 20
+                ))
+            }
             (Some(u), Error::Shader { log, .. }) => Error::invalid(format!(
                 "GLSL error: {}",
                 crate::shader::user::map_log(&u.brdf, &log)

@@ -508,6 +508,13 @@ impl Evaluator {
     /// each, [`crate::grid::record`]) for each entry of a roughness table. A user file's material
     /// sees each record as its two vectors ([`records_to_vectors`]).
     pub fn eval_points(&self, m: &Material, points: &[f32], rough: &[[f32; 4]]) -> Result<GpuRun> {
+        if !points.len().is_multiple_of(crate::grid::RECORD_WORDS) {
+            return Err(Error::invalid(format!(
+                "{} floats are not whole direction records of {} words (grid::record)",
+                points.len(),
+                crate::grid::RECORD_WORDS
+            )));
+        }
         let vectors;
         let table = if m.is_user() {
             vectors = records_to_vectors(points);

@@ -429,6 +429,12 @@ pub fn read_direction_pairs(path: &Path) -> Result<DirectionPairs> {
             shape[0]
         )));
     }
+    // Read as f64 (48 bytes a pair), kept as f32 vectors (24), made into records (44) and
+    // evaluated into at least one RGB row (12): all of it within the budget before any is read.
+    crate::grid::within_budget(
+        &format!("{name}: {} direction pairs", shape[0]),
+        u128::from(shape[0]) * 128,
+    )?;
     if npy.order() != npyz::Order::C {
         return Err(bad("Fortran order: save the array in C order".into()));
     }
@@ -474,19 +480,31 @@ pub fn direction_pairs(raw: &[f64]) -> Result<DirectionPairs> {
     let mut normalised = 0;
     for (k, p) in raw.chunks_exact(6).enumerate() {
         let mut off = false;
-        for v in [&p[..3], &p[3..]] {
-            let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-            if !len.is_finite() || len == 0.0 {
+        for (which, v) in [("ω_i", &p[..3]), ("ω_o", &p[3..])] {
+            if let Some(x) = v.iter().find(|x| !x.is_finite()) {
                 return Err(Error::invalid(format!(
-                    "pair {k} has a zero or non-finite vector {v:?}"
+                    "pair {k}: {which} {v:?} has a non-finite component {x}"
                 )));
             }
+            // Scaled by its largest component first: a finite vector of length 1e300 or 1e-200
+            // is a direction like any other (its squares would overflow or underflow).
+            let m = v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            if m == 0.0 {
+                return Err(Error::invalid(format!(
+                    "pair {k}: {which} is the zero vector, which has no direction"
+                )));
+            }
+            let u = [v[0] / m, v[1] / m, v[2] / m];
+            let s = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
             // Unit vectors are kept as given (their records are made in f64 from them); others
             // are normalised.
-            let unit = (len - 1.0).abs() <= 1e-6;
+            let unit = (m * s - 1.0).abs() <= 1e-6;
             off |= !unit;
-            let s = if unit { 1.0 } else { len };
-            vectors.extend(v.iter().map(|x| (x / s) as f32));
+            vectors.extend(u.iter().zip(v).map(
+                |(x, raw)| {
+                    if unit { *raw as f32 } else { (x / s) as f32 }
+                },
+            ));
         }
         normalised += usize::from(off);
     }

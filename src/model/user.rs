@@ -115,14 +115,279 @@ pub fn is_identifier(s: &str) -> bool {
         && c.all(|ch| ch.is_ascii_alphanumeric() || ch == '_')
 }
 
-/// Names a parameter cannot take: GLSL types and keywords the generated code relies on, and the
-/// BRDF's own arguments' frame.
-const RESERVED: &[&str] = &[
-    "float", "double", "int", "uint", "bool", "vec2", "vec3", "vec4", "dvec2", "dvec3", "dvec4",
-    "mat2", "mat3", "mat4", "if", "else", "for", "while", "do", "return", "const", "in", "out",
-    "inout", "uniform", "true", "false", "struct", "void", "break", "continue", "discard", "main",
+/// Names a parameter cannot take: GLSL's keywords and reserved words (GLSL 4.50, §3.6), its
+/// built-in functions, and the names the generated kernel declares at global scope (`user.comp`,
+/// `store.glsl`; `tests/user.rs` checks the list against them), so a name that compiles in one
+/// build (f32, f64, grid, point list) compiles in all of them. Names starting with `vkb_`, `VKB_`,
+/// `gl_` or `u_` (the renamed helpers) are reserved too.
+pub const RESERVED: &[&str] = &[
+    // Keywords and reserved words.
+    "attribute",
+    "const",
+    "uniform",
+    "varying",
+    "buffer",
+    "shared",
+    "coherent",
+    "volatile",
+    "restrict",
+    "readonly",
+    "writeonly",
+    "atomic_uint",
+    "layout",
+    "centroid",
+    "flat",
+    "smooth",
+    "noperspective",
+    "patch",
+    "sample",
+    "break",
+    "continue",
+    "do",
+    "for",
+    "while",
+    "switch",
+    "case",
+    "default",
+    "if",
+    "else",
+    "subroutine",
+    "in",
+    "out",
+    "inout",
+    "float",
+    "double",
+    "int",
+    "void",
+    "bool",
+    "true",
+    "false",
+    "invariant",
+    "precise",
+    "discard",
+    "return",
+    "mat2",
+    "mat3",
+    "mat4",
+    "dmat2",
+    "dmat3",
+    "dmat4",
+    "mat2x2",
+    "mat2x3",
+    "mat2x4",
+    "mat3x2",
+    "mat3x3",
+    "mat3x4",
+    "mat4x2",
+    "mat4x3",
+    "mat4x4",
+    "dmat2x2",
+    "dmat2x3",
+    "dmat2x4",
+    "dmat3x2",
+    "dmat3x3",
+    "dmat3x4",
+    "dmat4x2",
+    "dmat4x3",
+    "dmat4x4",
+    "vec2",
+    "vec3",
+    "vec4",
+    "ivec2",
+    "ivec3",
+    "ivec4",
+    "bvec2",
+    "bvec3",
+    "bvec4",
+    "dvec2",
+    "dvec3",
+    "dvec4",
+    "uint",
+    "uvec2",
+    "uvec3",
+    "uvec4",
+    "lowp",
+    "mediump",
+    "highp",
+    "precision",
+    "sampler1D",
+    "sampler2D",
+    "sampler3D",
+    "samplerCube",
+    "image1D",
+    "image2D",
+    "image3D",
+    "struct",
+    "common",
+    "partition",
+    "active",
+    "asm",
+    "class",
+    "union",
+    "enum",
+    "typedef",
+    "template",
+    "this",
+    "resource",
+    "goto",
+    "inline",
+    "noinline",
+    "public",
+    "static",
+    "extern",
+    "external",
+    "interface",
+    "long",
+    "short",
+    "half",
+    "fixed",
+    "unsigned",
+    "superp",
+    "input",
+    "output",
+    "hvec2",
+    "hvec3",
+    "hvec4",
+    "fvec2",
+    "fvec3",
+    "fvec4",
+    "filter",
+    "sizeof",
+    "cast",
+    "namespace",
+    "using",
+    "main",
     "BRDF",
+    // Built-in functions a compute shader sees.
+    "radians",
+    "degrees",
+    "sin",
+    "cos",
+    "tan",
+    "asin",
+    "acos",
+    "atan",
+    "sinh",
+    "cosh",
+    "tanh",
+    "asinh",
+    "acosh",
+    "atanh",
+    "pow",
+    "exp",
+    "log",
+    "exp2",
+    "log2",
+    "sqrt",
+    "inversesqrt",
+    "abs",
+    "sign",
+    "floor",
+    "trunc",
+    "round",
+    "roundEven",
+    "ceil",
+    "fract",
+    "mod",
+    "modf",
+    "min",
+    "max",
+    "clamp",
+    "mix",
+    "step",
+    "smoothstep",
+    "isnan",
+    "isinf",
+    "fma",
+    "frexp",
+    "ldexp",
+    "length",
+    "distance",
+    "dot",
+    "cross",
+    "normalize",
+    "faceforward",
+    "reflect",
+    "refract",
+    "matrixCompMult",
+    "outerProduct",
+    "transpose",
+    "determinant",
+    "inverse",
+    "lessThan",
+    "lessThanEqual",
+    "greaterThan",
+    "greaterThanEqual",
+    "equal",
+    "notEqual",
+    "any",
+    "all",
+    "not",
+    "floatBitsToInt",
+    "floatBitsToUint",
+    "intBitsToFloat",
+    "uintBitsToFloat",
+    "packHalf2x16",
+    "unpackHalf2x16",
+    "packDouble2x32",
+    "unpackDouble2x32",
+    "barrier",
+    "memoryBarrier",
+    "groupMemoryBarrier",
+    "bitCount",
+    "findLSB",
+    "findMSB",
+    "uaddCarry",
+    "usubBorrow",
+    "umulExtended",
+    "imulExtended",
+    "bitfieldExtract",
+    "bitfieldInsert",
+    "bitfieldReverse",
+    "noise1",
+    "noise2",
+    "noise3",
+    "noise4",
+    // What the generated kernel declares at global scope.
+    "pc",
+    "tables",
+    "tables4",
+    "rows",
+    "uparams",
+    "outv",
+    "out4",
+    "ParamsBuf",
+    "TablesBuf",
+    "RoughBuf",
+    "OutBuf",
+    "Push",
+    "Pair",
+    "PAIR_WORDS",
+    "plane_words",
+    "store_pairs",
+    "store_vec4x2",
+    "TABLE",
+    "T",
+    "REAL",
+    "VEC3",
+    "VKB_P",
+    "EVAL_DIRS",
+    "EVAL_LOCAL_SIZE",
+    "OUT_BINDING",
+    "OUT_DECL",
+    "STORE_GLSL",
+    "STORE_PAIRS_DECL",
+    "UBO_VEC4S",
+    "POINT_LIST",
+    "USER_F64",
+    "USER_TABLES64",
+    "TABLES_SSBO",
+    "ROUGH_SSBO",
+    "OUT_PARTS",
 ];
+
+/// Prefixes [`RESERVED`] reserves.
+pub const RESERVED_PREFIXES: &[&str] = &["vkb_", "VKB_", "gl_", "u_"];
 
 impl UserBrdf {
     /// Parses a BRDF Explorer file (`path` only names it). A `.glsl` path is a plain GLSL file
@@ -142,6 +407,14 @@ impl UserBrdf {
     /// assert!(UserBrdf::parse("m.brdf", "measured\n").is_err());
     /// ```
     pub fn parse(path: &str, text: &str) -> Result<UserBrdf> {
+        // A byte-order mark (Windows editors write one) is not part of the first line.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        if let Some(at) = text.find('\0') {
+            let line = text[..at].matches('\n').count() + 1;
+            return Err(Error::invalid(format!(
+                "{path}:{line}: a NUL byte: the file is binary or corrupt (a BRDF file is text)"
+            )));
+        }
         if path.ends_with(".glsl") {
             return UserBrdf::parse_glsl(path, text);
         }
@@ -336,8 +609,15 @@ fn parse_param(l: &str) -> std::result::Result<Option<UserParam>, String> {
         if !is_identifier(s) {
             return Err(format!("`{s}` is not a GLSL identifier"));
         }
-        if RESERVED.contains(&s) || s.starts_with("vkb_") || s.starts_with("gl_") {
-            return Err(format!("`{s}` cannot name a parameter (reserved)"));
+        if RESERVED.contains(&s) {
+            return Err(format!(
+                "`{s}` cannot name a parameter: GLSL or the generated kernel reserves it"
+            ));
+        }
+        if let Some(p) = RESERVED_PREFIXES.iter().find(|p| s.starts_with(**p)) {
+            return Err(format!(
+                "`{s}` cannot name a parameter: names starting with `{p}` are reserved"
+            ));
         }
         Ok(s.to_string())
     };
@@ -347,17 +627,32 @@ fn parse_param(l: &str) -> std::result::Result<Option<UserParam>, String> {
             if min > max {
                 return Err(format!("float {}: MIN {min} is above MAX {max}", w[1]));
             }
+            if !(min..=max).contains(&def) {
+                return Err(format!(
+                    "float {}: DEFAULT {def} is outside its range [{min}, {max}]",
+                    w[1]
+                ));
+            }
             UserParam {
                 name: name(w[1])?,
                 kind: UserKind::Float { min, max },
                 default: vec![def],
             }
         }
-        ("color", 5) => UserParam {
-            name: name(w[1])?,
-            kind: UserKind::Color,
-            default: vec![num(w[2])?, num(w[3])?, num(w[4])?],
-        },
+        ("color", 5) => {
+            let d = vec![num(w[2])?, num(w[3])?, num(w[4])?];
+            if d.iter().any(|c| !(0.0..=1.0).contains(c)) {
+                return Err(format!(
+                    "color {}: DEFAULT {} {} {} is outside [0, 1]",
+                    w[1], d[0], d[1], d[2]
+                ));
+            }
+            UserParam {
+                name: name(w[1])?,
+                kind: UserKind::Color,
+                default: d,
+            }
+        }
         ("bool", 3) => {
             let d = num(w[2])?;
             if d != 0.0 && d != 1.0 {

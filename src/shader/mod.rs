@@ -119,6 +119,9 @@ pub(crate) fn module_key(entry: &str, preamble: &Preamble, optimize: bool) -> u6
         &[u8::from(optimize)],
         tree.as_bytes(),
         preamble.identity().as_bytes(),
+        // What a user variant is checked against before it is cached: a module cached under an
+        // older check is not trusted.
+        USER_KERNEL_BLOCKS.join(",").as_bytes(),
     ])
 }
 
@@ -147,8 +150,88 @@ pub fn compile(
         return Ok(words);
     }
     let full = format!("{version}\n{}#line 2\n{body}", preamble.text());
-    let compiler = shaderc::Compiler::new().map_err(|e| err(e.to_string()))?;
-    let mut opts = shaderc::CompileOptions::new().map_err(|e| err(e.to_string()))?;
+    let words = if preamble.source_text(user::USER_INCLUDE).is_some() {
+        // A user file: compiled in a child process whose memory and time are bounded, so no
+        // input grows this process without end or overflows its stack.
+        let bytes = crate::vk::child::isolated(USER_COMPILE_LIMITS, || {
+            match user_compile(entry, &full, preamble, optimize) {
+                Ok(w) => std::iter::once(0u8)
+                    .chain(w.iter().flat_map(|x| x.to_le_bytes()))
+                    .collect(),
+                Err(log) => std::iter::once(1u8).chain(log.into_bytes()).collect(),
+            }
+        })
+        .map_err(|f| {
+            err(format!(
+                "the compiler {f} (at most {} MiB and {} s per compile)",
+                USER_COMPILE_LIMITS.memory_bytes >> 20,
+                USER_COMPILE_LIMITS.seconds
+            ))
+        })?;
+        match bytes.split_first() {
+            Some((0, w)) if w.len() % 4 == 0 => w
+                .chunks_exact(4)
+                .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect(),
+            Some((1, log)) => return Err(err(String::from_utf8_lossy(log).into_owned())),
+            _ => {
+                return Err(err(
+                    "the compiler's child process gave a malformed result".into()
+                ));
+            }
+        }
+    } else {
+        shaderc_compile(entry, &full, preamble, optimize).map_err(err)?
+    };
+    if let Some(c) = cache {
+        c.store(key, &words);
+    }
+    Ok(words)
+}
+
+/// What compiling one user file may use: 2 GiB beyond what the process holds, 30 s of processor
+/// time, and a 512 MiB stack (glslang walks an expression's tree recursively: a sum of 10⁵ terms).
+pub const USER_COMPILE_LIMITS: crate::vk::child::Limits = crate::vk::child::Limits {
+    memory_bytes: 2 << 30,
+    seconds: 30,
+    stack_bytes: 512 << 20,
+};
+
+/// The blocks the user kernel itself declares (`user.comp`, `store.glsl`): a user file declares
+/// none of its own.
+const USER_KERNEL_BLOCKS: &[&str] = &["ParamsBuf", "TablesBuf", "RoughBuf", "OutBuf*", "Push"];
+
+/// A user variant: compiled first without the optimiser, whose debug names show every resource
+/// the file declares (refused: the host binds none of them, and a driver reading through a
+/// descriptor that is not there crashes), then as asked.
+fn user_compile(
+    entry: &str,
+    full: &str,
+    preamble: &Preamble,
+    optimize: bool,
+) -> std::result::Result<Vec<u32>, String> {
+    let plain = shaderc_compile(entry, full, preamble, false)?;
+    let foreign =
+        reflect::foreign_declarations(&plain, USER_KERNEL_BLOCKS).map_err(|e| e.to_string())?;
+    if let Some((name, what)) = foreign.first() {
+        return Err(format!("{}: `{name}` ({what})", reflect::FOREIGN));
+    }
+    if optimize {
+        shaderc_compile(entry, full, preamble, true)
+    } else {
+        Ok(plain)
+    }
+}
+
+/// shaderc on the full source (`#version`, preamble, body); the compiler's log on failure.
+fn shaderc_compile(
+    entry: &str,
+    full: &str,
+    preamble: &Preamble,
+    optimize: bool,
+) -> std::result::Result<Vec<u32>, String> {
+    let compiler = shaderc::Compiler::new().map_err(|e| e.to_string())?;
+    let mut opts = shaderc::CompileOptions::new().map_err(|e| e.to_string())?;
     opts.set_target_env(
         shaderc::TargetEnv::Vulkan,
         shaderc::EnvVersion::Vulkan1_2 as u32,
@@ -159,6 +242,13 @@ pub fn compile(
         shaderc::OptimizationLevel::Zero
     });
     opts.set_include_callback(|name, _ty, requester, _depth| {
+        if requester.starts_with("user/") {
+            // A user file is compiled on its own: what it includes would be the kernel's sources
+            // (or itself, without end).
+            return Err(format!(
+                "#include \"{name}\": a user file cannot include other files (it is compiled on its own; put helpers in the file)"
+            ));
+        }
         if let Some(text) = preamble.source_text(name) {
             return Ok(shaderc::ResolvedInclude {
                 resolved_name: name.to_string(),
@@ -181,18 +271,14 @@ pub fn compile(
     });
     let art = compiler
         .compile_into_spirv(
-            &full,
+            full,
             shaderc::ShaderKind::Compute,
             entry,
             "main",
             Some(&opts),
         )
-        .map_err(|e| err(e.to_string()))?;
-    let words = art.as_binary().to_vec();
-    if let Some(c) = cache {
-        c.store(key, &words);
-    }
-    Ok(words)
+        .map_err(|e| e.to_string())?;
+    Ok(art.as_binary().to_vec())
 }
 
 #[cfg(test)]

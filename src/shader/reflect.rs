@@ -100,6 +100,81 @@ fn type_size(module: &Module, offsets: &HashMap<u32, Vec<(u32, u32)>>, id: u32) 
     }
 }
 
+/// The resources a module declares beyond the blocks named in `allowed` (their struct types'
+/// names; `NAME*` allows every name that starts with NAME): every sampler, image, shared array and other buffer or push block, as `(name, what)`.
+/// Read from a module compiled without the optimiser, whose debug names say what each is, so a
+/// declaration counts whether or not the code uses it.
+pub fn foreign_declarations(
+    spirv: &[u32],
+    allowed: &[&str],
+) -> Result<Vec<(String, &'static str)>> {
+    let module = load(spirv)?;
+    let names: HashMap<u32, String> = module
+        .debug_names
+        .iter()
+        .filter(|i| i.class.opcode == Op::Name)
+        .filter_map(|i| match i.operands.as_slice() {
+            [Operand::IdRef(id), Operand::LiteralString(n)] => Some((*id, n.clone())),
+            _ => None,
+        })
+        .collect();
+    let pointers: HashMap<u32, (StorageClass, u32)> = module
+        .types_global_values
+        .iter()
+        .filter(|i| i.class.opcode == Op::TypePointer)
+        .filter_map(|i| match (i.result_id, i.operands.as_slice()) {
+            (Some(id), [Operand::StorageClass(sc), Operand::IdRef(t)]) => Some((id, (*sc, *t))),
+            _ => None,
+        })
+        .collect();
+    let mut out = Vec::new();
+    for v in module
+        .types_global_values
+        .iter()
+        .filter(|i| i.class.opcode == Op::Variable)
+    {
+        let (Some(id), Some(ty)) = (v.result_id, v.result_type) else {
+            continue;
+        };
+        let Some(&(sc, pointee)) = pointers.get(&ty) else {
+            continue;
+        };
+        let name = || {
+            names
+                .get(&id)
+                .filter(|n| !n.is_empty())
+                .or_else(|| names.get(&pointee))
+                .cloned()
+                .unwrap_or_else(|| format!("%{id}"))
+        };
+        let what = match sc {
+            StorageClass::UniformConstant | StorageClass::Image => "a sampler or image",
+            StorageClass::Workgroup => "shared memory",
+            StorageClass::Uniform | StorageClass::StorageBuffer | StorageClass::PushConstant => {
+                let block = names.get(&pointee).map_or("", String::as_str);
+                let ok = |a: &&str| match a.strip_suffix('*') {
+                    Some(prefix) => block.starts_with(prefix),
+                    None => *a == block,
+                };
+                if allowed.iter().any(ok) {
+                    continue;
+                }
+                if sc == StorageClass::PushConstant {
+                    "a push-constant block"
+                } else {
+                    "a buffer"
+                }
+            }
+            _ => continue,
+        };
+        out.push((name(), what));
+    }
+    Ok(out)
+}
+
+/// How [`interface`] begins the message of a module that declares what the host does not bind.
+pub const FOREIGN: &str = "declares a resource the host does not bind";
+
 /// The set-0 bindings and push-constant size of a compute module. Only what the module uses is
 /// there: the optimiser removes a buffer no code reads.
 pub fn interface(spirv: &[u32]) -> Result<Interface> {
@@ -161,6 +236,22 @@ pub fn interface(spirv: &[u32]) -> Result<Interface> {
             _ => None,
         })
         .collect();
+    // Debug names, where the module kept them: what an error names a variable by.
+    let names: HashMap<u32, String> = module
+        .debug_names
+        .iter()
+        .filter(|i| i.class.opcode == Op::Name)
+        .filter_map(|i| match i.operands.as_slice() {
+            [Operand::IdRef(id), Operand::LiteralString(n)] => Some((*id, n.clone())),
+            _ => None,
+        })
+        .collect();
+    let name_of = |id: u32| {
+        names
+            .get(&id)
+            .filter(|n| !n.is_empty())
+            .map_or_else(|| format!("%{id}"), |n| format!("`{n}`"))
+    };
     let mut out = Interface::default();
     for v in module
         .types_global_values
@@ -174,7 +265,25 @@ pub fn interface(spirv: &[u32]) -> Result<Interface> {
             continue;
         };
         match sc {
+            // What the host never binds: a driver would read through a descriptor that is not
+            // there (lavapipe crashes), so such a module is refused before it reaches the driver.
+            StorageClass::UniformConstant | StorageClass::Image | StorageClass::Workgroup => {
+                return Err(bad(format!(
+                    "{FOREIGN}: {} ({})",
+                    name_of(id),
+                    match sc {
+                        StorageClass::Workgroup => "shared memory",
+                        _ => "a sampler, image or other opaque uniform",
+                    }
+                )));
+            }
             StorageClass::PushConstant => {
+                if out.push_size > 0 {
+                    return Err(bad(format!(
+                        "{FOREIGN}: {} (a second push-constant block)",
+                        name_of(id)
+                    )));
+                }
                 out.push_size = type_size(&module, &offsets, pointee)
                     .ok_or_else(|| bad("push-constant block of unknown size".into()))?;
             }
@@ -185,6 +294,12 @@ pub fn interface(spirv: &[u32]) -> Result<Interface> {
                 let b = *binding
                     .get(&id)
                     .ok_or_else(|| bad(format!("buffer variable {id} has no binding")))?;
+                if out.bindings.iter().any(|(x, _)| *x == b) {
+                    return Err(bad(format!(
+                        "{FOREIGN}: {} declares binding {b} a second time",
+                        name_of(id)
+                    )));
+                }
                 let kind = match (sc, block.get(&pointee)) {
                     (StorageClass::Uniform, Some(Decoration::Block)) => Binding::Uniform,
                     _ => Binding::Storage,

@@ -479,6 +479,29 @@ pub fn map_log(brdf: &UserBrdf, log: &str) -> String {
     }
 }
 
+/// The message of a user file whose compiled module declares a resource ([`super::reflect::FOREIGN`]):
+/// `PATH:LINE: …` at the first line of the file that names the variable, and the rule.
+pub fn explain_foreign(brdf: &UserBrdf, log: &str) -> String {
+    let what = log
+        .find(super::reflect::FOREIGN)
+        .map_or(log, |at| &log[at..])
+        .trim();
+    let name = what.split('`').nth(1).unwrap_or("");
+    let line = (!name.is_empty())
+        .then(|| {
+            brdf.shader.lines().position(|l| {
+                l.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+                    .any(|w| w == name)
+            })
+        })
+        .flatten()
+        .map_or_else(String::new, |i| format!(":{}", brdf.first_line + i));
+    format!(
+        "{}{line}: {what}: a user shader declares the BRDF and its helpers only (no bindings, buffers, images, samplers, shared memory or push constants; docs/user-brdf.md)",
+        brdf.path
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -30,6 +30,8 @@ pub fn zeroed_vec<T: Clone + num_traits::Zero>(n: usize) -> Vec<T> {
 /// assert!(vkbrdf::vk::host::try_zeroed_vec::<f64>(usize::MAX / 16).is_none());
 /// ```
 pub fn try_zeroed_vec<T: Clone + num_traits::Zero>(n: usize) -> Option<Vec<T>> {
+    // Over the memory budget is as good as not there: the caller says so without touching it.
+    crate::grid::within_budget("", (n as u128) * std::mem::size_of::<T>() as u128).ok()?;
     let mut probe: Vec<T> = Vec::new();
     probe.try_reserve_exact(n).ok()?;
     // The reservation proved the memory is there; the zeroed allocation (calloc: fresh zero

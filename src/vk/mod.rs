@@ -1,10 +1,12 @@
-//! The Vulkan runtime, and the host-memory advice of [`host`]: the only module with `unsafe`.
+//! The Vulkan runtime, the host-memory advice of [`host`] and the bounded child process of
+//! [`child`]: the only module with `unsafe`.
 //! Split by object as wgpu-hal does: the instance and device choice ([`DeviceInfo`],
 //! [`DeviceSelector`]), the open device ([`Gpu`]), buffers ([`Buffer`], [`Bind`]), pipelines
 //! ([`Pipeline`]), one dispatch (`command.rs`), the translations of Vulkan enums (`conv.rs`), the
 //! pipeline-cache file, and fault injection for tests ([`fault`]). Every handle is owned by one RAII
 //! value; the private `Shared` is dropped last, after every buffer and pipeline that holds it.
 
+pub mod child;
 mod command;
 mod conv;
 mod device;
