@@ -337,7 +337,7 @@ fn direction_lists_match_the_grid_and_bad_vectors_are_refused() {
     ]);
     assert!(!o.status.success());
     assert!(
-        stderr(&o).contains("pair 0 has a zero or non-finite vector"),
+        stderr(&o).contains("pair 0: ω_i is the zero vector"),
         "{}",
         stderr(&o)
     );

@@ -204,6 +204,51 @@ def test_device_selection_errors():
     assert r.stdout.startswith("DeviceError"), r.stdout + r.stderr
 
 
+# --- hostile inputs: the interpreter survives, the error says what is wrong ---
+
+
+HOSTILE_HEADER = "analytic\n::begin parameters\nfloat k 0 2 1\n::end parameters\n::begin shader\n"
+BRDF_SIG = "vec3 BRDF(vec3 L, vec3 V, vec3 N, vec3 X, vec3 Y)"
+
+
+@pytest.mark.parametrize(
+    "decl, body, message",
+    [
+        ("layout(binding = 3) uniform sampler2D t;", "texture(t, vec2(0.5)).rgb * k", "declares a resource"),
+        ("layout(binding = 5, rgba32f) uniform image2D im;", "imageLoad(im, ivec2(0)).rgb", "declares a resource"),
+        ('#include "user/brdf.glsl"', "vec3(k)", "cannot include other files"),
+        ("", "vec3(" + "+".join(["k"] * 3000) + ")", None),
+    ],
+)
+def test_a_hostile_user_file_raises_and_the_interpreter_survives(ev, tmp_path, decl, body, message):
+    f = tmp_path / "h.brdf"
+    f.write_text(HOSTILE_HEADER + decl + "\n" + BRDF_SIG + " { return " + body + "; }\n::end shader\n")
+    if message is None:
+        # 3000 terms overflowed a Python thread's stack before; the compiler has its own now.
+        v = ev.eval(str(f), **SMALL)
+        assert np.isfinite(v).all()
+    else:
+        with pytest.raises(ValueError, match=message):
+            ev.eval(str(f), **SMALL)
+    assert np.isfinite(ev.eval("ue4", roughness=0.5, **SMALL)).all()
+
+
+def test_sizes_over_the_memory_budget_raise_memory_error(ev):
+    wi = np.broadcast_to(np.array([0.0, 0.0, 1.0]), (10**9, 3))
+    with pytest.raises(MemoryError, match="memory budget"):
+        ev.eval_points("ue4", wi, wi, roughness=0.5)
+    pairs = np.tile(np.array([0.0, 0.0, 1.0]), (10**4, 1))
+    try:
+        assert vkbrdf.set_memory_budget(1 << 20) == 1 << 20
+        with pytest.raises(MemoryError):
+            ev.eval_points("ue4", pairs, pairs, roughness=0.5)  # 1.28 MB at 128 B a pair
+        assert ev.eval_points("ue4", pairs[:100], pairs[:100], roughness=0.5).shape == (100, 3)
+    finally:
+        assert vkbrdf.set_memory_budget(None) > 1 << 20
+    with pytest.raises(ValueError):
+        ev.eval_points("ue4", np.zeros((4, 2)), np.zeros((4, 2)))
+
+
 # --- the device is released ---
 
 

@@ -175,6 +175,7 @@ fn direction_rows(ev: &Evaluator, grid: &Grid, reps: usize) -> Result<Vec<CostRo
         .into_iter()
         .zip(timed)
         {
+            let (flops, special) = counted(k, &m, g)?;
             rows.push(CostRow {
                 axis: format!("direction representation ({label})"),
                 config: format!("GGX D*V, {name}"),
@@ -182,8 +183,8 @@ fn direction_rows(ev: &Evaluator, grid: &Grid, reps: usize) -> Result<Vec<CostRo
                 rms_rel_err: errors(&v, &reference, g).1,
                 time_s: t,
                 per_s: g.points() as f64 / t,
-                flops: counted(k, &m, g)?.0,
-                special: None,
+                flops,
+                special,
                 note: format!(
                     "GPU kernel; error vs CPU f64 at the exact angles; tables {:.3} B per pair (point lists: {} B per pair either way)",
                     (4 * words) as f64 / g.dirs() as f64,
