@@ -83,3 +83,21 @@ fn bench_reports_every_key() {
     assert!(r.fraction_of_roofline > 0.0 && r.gpu_evals_per_s > 0.0);
     common::assert_no_validation_messages(ev);
 }
+
+#[test]
+fn the_pairs_row_measures_isotropic_and_anisotropic_pairs() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let roof = roofline(ev).unwrap();
+    let mut aniso = Model::parse("d=ggx,g=smith-correlated,f=schlick").unwrap();
+    aniso.set("anisotropy", &[0.5]).unwrap();
+    for m in [Model::preset("ue4").unwrap(), aniso] {
+        let mat = ev.prepare(&m).unwrap();
+        let r = vkbrdf::analysis::bench::pairs_bench(ev, &mat, 1 << 14, 1, roof).unwrap();
+        assert_eq!(r.anisotropic, m.variant_key().aniso);
+        assert_eq!((r.pairs, r.bytes_per_eval), (1 << 14, 56));
+        assert!(r.gpu_evals_per_s > 0.0 && r.end_to_end_evals_per_s > 0.0);
+        assert!(r.flops > 10.0 && r.fraction_of_roofline > 0.0, "{r:?}");
+    }
+}

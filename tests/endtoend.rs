@@ -240,3 +240,68 @@ fn grazing_mirror_grids_meet_the_tolerance_end_to_end() {
         );
     }
 }
+
+#[test]
+fn the_anisotropic_samplers_densities_at_term_pdf_follow_their_twins() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let phi_i = vkbrdf::grid::Axis::parse("phi-i", "0:300:6", false, (0.0, 360.0)).unwrap();
+    let grid = common::grid("0:85:9", "0:85:9", "0:360:13", &[0.05, 0.3, 0.8])
+        .with_phi_i(phi_i)
+        .unwrap();
+    let pdf = |spec: &str, sets: &[(&str, f64)], sampler: &str| {
+        let mut m = Model::parse(spec).unwrap();
+        for (k, x) in sets {
+            m.set(k, &[*x]).unwrap();
+        }
+        // By name, as `chi2 --sampler` spells it.
+        m.set_str(&vkbrdf::io::brdf::sampler_by_name(&format!("sampler={sampler}")).unwrap())
+            .unwrap();
+        ev.prepare(&m)
+            .unwrap()
+            .with_output(vkbrdf::model::terms::parse_term("pdf").unwrap())
+            .unwrap()
+    };
+    for (spec, sampler) in [
+        ("d=ggx,g=smith-correlated,f=none", "ggx-vndf-aniso"),
+        ("d=beckmann,g=smith-correlated,f=none", "beckmann-ndf-aniso"),
+    ] {
+        for sets in [
+            vec![("anisotropy", 0.6)],
+            vec![
+                ("alpha_x", 0.05),
+                ("alpha_y", 0.4),
+                ("tangent_rotation", 30.0),
+            ],
+        ] {
+            let m = pdf(spec, &sets, sampler);
+            let rep = parity::run(ev, &m, &grid).unwrap();
+            assert!(
+                rep.pass && rep.rounded_input_rel_err <= 1e-5,
+                "{sampler} {sets:?}: {:e} / {:e}",
+                rep.max_rel_err,
+                rep.rounded_input_rel_err
+            );
+        }
+    }
+    // Without anisotropy they are the isotropic samplers at α.
+    let iso = common::grid("0:85:9", "0:85:9", "0:360:13", &[0.05, 0.3, 0.8]);
+    for (spec, aniso, plain) in [
+        (
+            "d=ggx,g=smith-correlated,f=none",
+            "ggx-vndf-aniso",
+            "ggx-vndf",
+        ),
+        (
+            "d=beckmann,g=smith-correlated,f=none",
+            "beckmann-ndf-aniso",
+            "beckmann-ndf",
+        ),
+    ] {
+        let a = ev.eval(&pdf(spec, &[], aniso), &iso).unwrap().values;
+        let b = ev.eval(&pdf(spec, &[], plain), &iso).unwrap().values;
+        let e = worst(&a, &b.iter().map(|&x| f64::from(x)).collect::<Vec<_>>());
+        assert!(e <= 1e-5, "{aniso} vs {plain}: {e:e}");
+    }
+}

@@ -416,3 +416,53 @@ fn huge_and_tiny_finite_vectors_are_directions() {
         .to_string();
     assert!(e.contains("ω_o") && e.contains("non-finite"), "{e}");
 }
+
+#[test]
+fn reserved_names_cover_what_the_user_kernel_declares() {
+    // Every global name of user.comp and store.glsl (macros, blocks and their instances, structs,
+    // functions, constants) is reserved, so no parameter can collide with one in any build.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let mut names = Vec::new();
+    for f in ["user.comp", "store.glsl"] {
+        // One instantiation of the token-pasted names (`outv##N` is `outv_0` … `outv_3`).
+        let text = std::fs::read_to_string(root.join(f))
+            .unwrap()
+            .replace("##N", "_0");
+        let words = |l: &str| -> Vec<String> {
+            l.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+                .filter(|w| !w.is_empty())
+                .map(str::to_string)
+                .collect()
+        };
+        for line in text.lines() {
+            let l = line.trim_start();
+            let w = words(l);
+            if l.starts_with("#define") && w.len() > 1 {
+                names.push(w[1].clone());
+            } else if (l.contains(" buffer ") || l.contains(" uniform ")) && l.contains('{') {
+                // `layout(...) buffer Block { T member[]; } [instance];`: the block and its member.
+                let head = &l[..l.find('{').unwrap()];
+                names.extend(words(head).last().cloned());
+                let body = &l[l.find('{').unwrap() + 1..l.rfind('}').unwrap_or(l.len())];
+                names.extend(words(body).get(1).cloned());
+            } else if !line.starts_with(' ')
+                && (l.starts_with("struct ") || l.starts_with("const "))
+            {
+                names.push(w[if l.starts_with("struct ") { 1 } else { 2 }].clone());
+            } else if !line.starts_with(' ') && l.contains('(') && l.ends_with('{') {
+                // A function defined at global scope: `type name(…) {`.
+                names.extend(w.get(1).cloned());
+            }
+        }
+    }
+    // Macro parameters (`OUT_DECL(N, B)`) are no names of the kernel.
+    names.retain(|n| !n.starts_with("gl_") && !["main", "N", "B"].contains(&n.as_str()));
+    assert!(names.len() > 20, "{names:?}");
+    let reserved = vkbrdf::model::user::RESERVED;
+    let prefixes = vkbrdf::model::user::RESERVED_PREFIXES;
+    let missing: Vec<&String> = names
+        .iter()
+        .filter(|n| !reserved.contains(&n.as_str()) && !prefixes.iter().any(|p| n.starts_with(p)))
+        .collect();
+    assert!(missing.is_empty(), "not reserved: {missing:?}");
+}

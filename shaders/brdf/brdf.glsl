@@ -446,6 +446,21 @@ float pdf_sampler(Geom g, Rough re, Params p) {
         return pdf_gtr_ndf(g.n_dot_v, g.n_dot_h, g.n_cross_h2, g.l_dot_h, re.alpha, p.gamma);
     } else if (which == 14u) {
         return pdf_gaussian_ndf(g.n_dot_v, g.n_dot_h, g.n_cross_h2, g.l_dot_h, re.alpha);
+    } else if (which == 7u || which == 8u) {
+        // The anisotropic samplers in the lobe's tangent frame: h turned into it, and ω_i = l at
+        // azimuth ψ from the tangent. Without anisotropy compiled in they are the isotropic ones
+        // at α_x = α_y = α (any azimuth).
+#if ANISO
+        vec3 h = vec3(aniso_half(g), g.n_dot_h);
+        vec3 v = vec3(aniso_frame * g.sin_l, g.n_dot_l);
+        vec2 a = aniso_a;
+#else
+        vec3 h = vec3(sqrt(g.n_cross_h2), 0.0, g.n_dot_h);
+        vec3 v = vec3(g.sin_l, 0.0, g.n_dot_l);
+        vec2 a = vec2(re.alpha);
+#endif
+        return which == 7u ? pdf_ggx_vndf_aniso(v, h, a)
+                           : pdf_beckmann_ndf_aniso(g.n_dot_v, h, g.l_dot_h, a);
     }
     return pdf_beckmann_vndf(g.n_dot_l, g.n_dot_h, g.n_cross_h2, re.alpha);
 }

@@ -455,6 +455,96 @@ pub fn bench(
     })
 }
 
+/// Direction pairs as a layout of their own (`bench --pairs N`): N random hemisphere pairs, one
+/// roughness value, the kernel reading each pair's record and its tangent frame.
+#[derive(Clone, Debug, Serialize)]
+pub struct PairsBench {
+    /// Model.
+    pub model: String,
+    /// Whether its lobe is anisotropic (the frame set pair by pair).
+    pub anisotropic: bool,
+    /// Pairs per run.
+    pub pairs: usize,
+    /// Median kernel time (timestamps), s.
+    pub gpu_kernel_s: f64,
+    /// pairs / gpu_kernel_s.
+    pub gpu_evals_per_s: f64,
+    /// Median host time to make the records from the f32 vectors (f64, all of them), s.
+    pub records_s: f64,
+    /// Vectors to values: records, upload, dispatch, readback.
+    pub end_to_end_evals_per_s: f64,
+    /// Bytes the kernel moves per evaluation: the record read and the RGB written.
+    pub bytes_per_eval: u32,
+    /// Float operations per evaluation counted in the point-list kernel's SPIR-V.
+    pub flops: f64,
+    /// min(FMA rate / flops, write bandwidth / bytes), both measured in this run.
+    pub roofline_evals_per_s: f64,
+    /// gpu_evals_per_s / roofline_evals_per_s.
+    pub fraction_of_roofline: f64,
+}
+
+/// [`PairsBench`] of `material` over `n` pairs, medians of `runs` after a warm-up.
+pub fn pairs_bench(
+    ev: &Evaluator,
+    material: &Material,
+    n: usize,
+    runs: usize,
+    roof: Roofline,
+) -> Result<PairsBench> {
+    crate::grid::within_budget("bench --pairs", n as u128 * 128)?;
+    // Uniform on the upper hemisphere, deterministic (splitmix64).
+    let mut state = 0x5eed_u64;
+    let mut u = || {
+        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut dir = || {
+        let (c, a) = (u(), std::f64::consts::TAU * u());
+        let s = (1.0 - c * c).sqrt();
+        [s * a.cos(), s * a.sin(), c]
+    };
+    let vectors: Vec<f32> = (0..n)
+        .flat_map(|_| {
+            let (l, v) = (dir(), dir());
+            [l[0], l[1], l[2], v[0], v[1], v[2]].map(|x| x as f32)
+        })
+        .collect();
+    let rt = crate::grid::rough_table(&crate::grid::rough_values(&[0.25], true));
+    let records = crate::engine::vectors_to_records(&vectors);
+    let _ = ev.eval_points(material, &records, &rt)?; // warm-up: compile, first touch
+    let (mut kernel, mut host, mut e2e) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..runs.max(1) {
+        let t = Instant::now();
+        let recs = crate::engine::vectors_to_records(&vectors);
+        host.push(t.elapsed().as_secs_f64());
+        let r = ev.eval_points(material, &recs, &rt)?;
+        e2e.push(t.elapsed().as_secs_f64());
+        kernel.push(r.kernel_s);
+    }
+    let cost = counted_cost_with(material.model(), &Preamble::new().flag("POINT_LIST", true))?;
+    let bytes = 4 * crate::grid::RECORD_WORDS as u32 + 12;
+    let flops = cost.flops_per_eval(1);
+    let roof_evals =
+        (roof.flops_per_s / flops.max(1.0)).min(roof.write_bytes_per_s / f64::from(bytes));
+    let kt = median(&kernel);
+    Ok(PairsBench {
+        model: material.model().name.clone(),
+        anisotropic: material.key().aniso,
+        pairs: n,
+        gpu_kernel_s: kt,
+        gpu_evals_per_s: n as f64 / kt,
+        records_s: median(&host),
+        end_to_end_evals_per_s: n as f64 / median(&e2e),
+        bytes_per_eval: bytes,
+        flops,
+        roofline_evals_per_s: roof_evals,
+        fraction_of_roofline: (n as f64 / kt) / roof_evals,
+    })
+}
+
 /// One sampler's throughput in the χ² kernel (`bench --samplers`).
 #[derive(Clone, Debug, Serialize)]
 pub struct SamplerBench {

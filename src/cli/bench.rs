@@ -39,6 +39,10 @@ pub struct BenchArgs {
     /// the fraction of the compute roofline, this many samples a run.
     #[arg(long, value_name = "SAMPLES")]
     samplers: Option<u64>,
+    /// Time direction pairs instead of a grid: this many random pairs a run, each model and (for
+    /// a GGX or Beckmann lobe) its anisotropic form (A 0.5), kernel and vectors-to-values rates.
+    #[arg(long, value_name = "PAIRS", conflicts_with = "samplers")]
+    pairs: Option<usize>,
     #[command(flatten)]
     r: ReportArgs,
     #[command(flatten)]
@@ -87,6 +91,9 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode> {
     let roof = vkbrdf::analysis::bench::roofline(&ev)?;
     if let Some(n) = a.samplers {
         return samplers(a, &ev, roof, n);
+    }
+    if let Some(n) = a.pairs {
+        return pairs(a, &ev, roof, &ms, n);
     }
     say!(
         "device {} ({}, {} stores): roofline {:.3e} FMA flop/s, {:.2} GB/s writes; grid {} points; medians of {runs} runs after a warm-up",
@@ -183,6 +190,75 @@ fn samplers(
             r.roofline_samples_per_s,
             r.fraction_of_roofline
         );
+    }
+    if let Some(p) = &a.r.json {
+        vkbrdf::io::write_json(p, &rows)?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `bench --pairs N`: each model at N random pairs, and its anisotropic form where it has one.
+fn pairs(
+    a: &BenchArgs,
+    ev: &vkbrdf::Evaluator,
+    roof: vkbrdf::analysis::bench::Roofline,
+    ms: &[(vkbrdf::Model, vkbrdf::Grid)],
+    n: usize,
+) -> Result<ExitCode> {
+    if !(1..=1 << 28).contains(&n) {
+        bail!("--pairs takes 1 to 2^28 pairs");
+    }
+    say!(
+        "device {} ({}): roofline {:.3e} FMA flop/s, {:.2} GB/s writes; {n} random pairs, medians of {} runs after a warm-up",
+        ev.device().name,
+        ev.device().driver,
+        roof.flops_per_s,
+        roof.write_bytes_per_s * 1e-9,
+        a.runs
+    );
+    say!(
+        "{:<36} {:>12} {:>12} {:>10} {:>6} {:>7} {:>12} {:>9}",
+        "model",
+        "gpu kernel/s",
+        "vectors→f/s",
+        "records s",
+        "bytes",
+        "flops",
+        "roofline/s",
+        "fraction"
+    );
+    let mut rows = Vec::new();
+    for (m, _) in ms {
+        let mut forms = vec![m.clone()];
+        let mut aniso = m.clone();
+        if m.user.is_none() && aniso.set("anisotropy", &[0.5]).is_ok() && aniso.variant_key().aniso
+        {
+            aniso.name = format!("{} (anisotropy 0.5)", m.name);
+            forms.push(aniso);
+        }
+        for f in forms {
+            let mat = match ev.prepare(&f) {
+                Ok(m) => m,
+                Err(e) if f.name != m.name => {
+                    say!("{:<36} (no anisotropic form: {e})", f.name);
+                    continue;
+                }
+                Err(e) => return Err(e.into()),
+            };
+            let r = vkbrdf::analysis::bench::pairs_bench(ev, &mat, n, a.runs, roof)?;
+            say!(
+                "{:<36} {:>12.3e} {:>12.3e} {:>10.4} {:>6} {:>7.1} {:>12.3e} {:>9.3}",
+                r.model,
+                r.gpu_evals_per_s,
+                r.end_to_end_evals_per_s,
+                r.records_s,
+                r.bytes_per_eval,
+                r.flops,
+                r.roofline_evals_per_s,
+                r.fraction_of_roofline
+            );
+            rows.push(r);
+        }
     }
     if let Some(p) = &a.r.json {
         vkbrdf::io::write_json(p, &rows)?;

@@ -443,11 +443,11 @@ pub fn eval_brdf_dir<T: Real>(
 }
 
 /// Twin of `pdf_sampler`: the density of ω_o given ω_i under `p.sampler`.
-pub fn pdf_sampler<T: Real>(g: &Geom<T>, re: &Rough<T>, p: &Params<T>) -> T {
+pub fn pdf_sampler<T: Real>(k: &VariantKey, g: &Geom<T>, re: &Rough<T>, p: &Params<T>) -> T {
     use super::sample::{
-        bounded_vndf_k, pdf_beckmann_ndf, pdf_beckmann_vndf, pdf_berry_ndf, pdf_blinn_phong,
-        pdf_cosine, pdf_gaussian_ndf, pdf_ggx_bounded, pdf_ggx_ndf, pdf_ggx_vndf, pdf_gtr_ndf,
-        pdf_phong,
+        bounded_vndf_k, pdf_beckmann_ndf, pdf_beckmann_ndf_aniso, pdf_beckmann_vndf, pdf_berry_ndf,
+        pdf_blinn_phong, pdf_cosine, pdf_gaussian_ndf, pdf_ggx_bounded, pdf_ggx_ndf, pdf_ggx_vndf,
+        pdf_ggx_vndf_aniso, pdf_gtr_ndf, pdf_phong,
     };
     let a = re.alpha;
     match (p.sampler_id + T::lit(0.5)).to_f64() as u32 {
@@ -476,6 +476,28 @@ pub fn pdf_sampler<T: Real>(g: &Geom<T>, re: &Rough<T>, p: &Params<T>) -> T {
         11 => pdf_berry_ndf(g.n_dot_v, g.n_dot_h, g.n_cross_h2, g.l_dot_h, a),
         12 => pdf_gtr_ndf(g.n_dot_v, g.n_dot_h, g.n_cross_h2, g.l_dot_h, a, p.gamma),
         14 => pdf_gaussian_ndf(g.n_dot_v, g.n_dot_h, g.n_cross_h2, g.l_dot_h, a),
+        id @ (7 | 8) => {
+            let zero = T::zero();
+            let (h, v, al) = if k.aniso {
+                let [hx, hy] = turned_half(g, re);
+                (
+                    [hx, hy, g.n_dot_h],
+                    [re.frame[0] * g.sin_l, re.frame[1] * g.sin_l, g.n_dot_l],
+                    re.alphas,
+                )
+            } else {
+                (
+                    [g.n_cross_h2.sqrt(), zero, g.n_dot_h],
+                    [g.sin_l, zero, g.n_dot_l],
+                    [a, a],
+                )
+            };
+            if id == 7 {
+                pdf_ggx_vndf_aniso(v, h, al)
+            } else {
+                pdf_beckmann_ndf_aniso(g.n_dot_v, h, g.l_dot_h, al)
+            }
+        }
         _ => pdf_beckmann_vndf(g.n_dot_l, g.n_dot_h, g.n_cross_h2, a),
     }
 }
@@ -497,7 +519,7 @@ pub fn eval_brdf_lit<T: Real>(
         Output::F => return t.f,
         Output::Diffuse => return diffuse(k, g, re, p, diffuse_lobe(k, g, re)),
         Output::Specular => return specular(k, g, re, p, t.f, lut),
-        Output::Pdf => return Rgb::splat(pdf_sampler(g, re, p)),
+        Output::Pdf => return Rgb::splat(pdf_sampler(k, g, re, p)),
         Output::Brdf => {}
     }
     let mut fs = specular(k, g, re, p, t.f, lut);

@@ -167,11 +167,18 @@ impl Evaluator {
             Some(g.upload(table.bytes(0, table.len()), "direction tables")?)
         };
         let dirs = layout.dirs();
-        // Half the f32 path's budget: twice the bytes per value.
+        // Half the f32 path's budget: twice the bytes per value. A point chunk's table (a record
+        // in f64, 88 bytes a pair) is kept within one binding as well: at most range / 96 pairs.
+        let range = self.device().max_storage_buffer_range as usize;
+        let cap = if points {
+            (self.chunk_bytes() / 2).min(range / 8)
+        } else {
+            self.chunk_bytes() / 2
+        };
         let chunks = plan_chunks(
             dirs,
             rough.len(),
-            self.chunk_bytes() / 2,
+            cap,
             self.device().max_workgroup_count_x as usize,
             ChunkOrder::AllRoughness,
         );
@@ -280,8 +287,9 @@ impl Table<'_> {
 /// Point records ([`crate::grid::record`]) from vector pairs (ω_i, ω_o), computed in f64 from the
 /// f32 inputs and rounded once.
 pub fn vectors_to_records(v: &[f32]) -> Vec<f32> {
-    v.chunks_exact(6)
-        .flat_map(|p| {
+    use rayon::prelude::*;
+    v.par_chunks_exact(6)
+        .flat_map_iter(|p| {
             let [lx, ly, lz, vx, vy, vz] = [p[0], p[1], p[2], p[3], p[4], p[5]].map(f64::from);
             crate::grid::record_f32(&crate::grid::record(
                 glam::DVec3::new(lx, ly, lz),

@@ -282,8 +282,9 @@ impl Evaluator {
     }
 
     /// The chunks and the output buffer. An allocation failure retries with smaller chunks (a
-    /// quarter each time). A point chunk's table (24 bytes per pair) is at most twice its output
-    /// with one roughness value (12 bytes): half the range for the output keeps both within it.
+    /// quarter each time). A point chunk's table (a record, 44 bytes per pair; a user file's
+    /// vectors, 24) is at most 4× its output with one roughness value (12 bytes): a quarter of the
+    /// range for the output keeps both within it.
     fn plan(
         &self,
         req: &Request<'_>,
@@ -294,7 +295,7 @@ impl Evaluator {
         let mut retries = 0;
         loop {
             let plan_cap = if req.points() {
-                cap.min(range / 2)
+                cap.min(range / 4)
             } else {
                 cap
             };

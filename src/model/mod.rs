@@ -223,7 +223,7 @@ pub const PARAMS: &[ParamSpec] = &[
         max: 14.0,
         min_exclusive: false,
         choice: true,
-        help: "sampler of --term pdf, by number or by its chi2 name (--set sampler=ggx-vndf): 0 cosine, 1 ggx-ndf, 2 ggx-vndf (default), 3 beckmann-ndf, 4 ggx-caps, 5 ggx-bounded, 6 beckmann-vndf, 9 phong, 10 blinn-phong, 11 berry, 12 gtr (with gamma), 14 gaussian; 7 and 8, the anisotropic ones, and 13, the mixture, are tested by chi2",
+        help: "sampler of --term pdf, by number or by its chi2 name (--set sampler=ggx-vndf): 0 cosine, 1 ggx-ndf, 2 ggx-vndf (default), 3 beckmann-ndf, 4 ggx-caps, 5 ggx-bounded, 6 beckmann-vndf, 9 phong, 10 blinn-phong, 11 berry, 12 gtr (with gamma), 14 gaussian, 7 ggx-vndf-aniso and 8 beckmann-ndf-aniso (at the model's alpha_x/alpha_y or anisotropy, in its tangent frame); 13, the mixture, is tested by chi2",
     },
     ParamSpec {
         name: "anisotropy",
@@ -768,14 +768,9 @@ impl Model {
                 )));
             }
         }
-        if name == "sampler" && (vals[0] == 7.0 || vals[0] == 8.0) {
-            return Err(Error::invalid(
-                "--term pdf takes the isotropic samplers (0-6, 9-12, 14); the anisotropic ones (7, 8) are tested by `vkbrdf chi2 --alpha-y`",
-            ));
-        }
         if name == "sampler" && vals[0] == 13.0 {
             return Err(Error::invalid(
-                "--term pdf takes one sampler (0-6, 9-12, 14); the mixture (13) is tested by `vkbrdf chi2 --sampler mix` and `chi2 --model`",
+                "--term pdf takes one sampler (0-12, 14); the mixture (13) is tested by `vkbrdf chi2 --sampler mix` and `chi2 --model`",
             ));
         }
         let rgb = || [vals[0], vals[vals.len().min(2) - 1], vals[vals.len() - 1]];

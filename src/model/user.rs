@@ -117,7 +117,7 @@ pub fn is_identifier(s: &str) -> bool {
 
 /// Names a parameter cannot take: GLSL's keywords and reserved words (GLSL 4.50, §3.6), its
 /// built-in functions, and the names the generated kernel declares at global scope (`user.comp`,
-/// `store.glsl`; `tests/user.rs` checks the list against them), so a name that compiles in one
+/// `store.glsl`; `tests/hostile.rs` checks the list against them), so a name that compiles in one
 /// build (f32, f64, grid, point list) compiles in all of them. Names starting with `vkb_`, `VKB_`,
 /// `gl_` or `u_` (the renamed helpers) are reserved too.
 pub const RESERVED: &[&str] = &[
@@ -384,6 +384,27 @@ pub const RESERVED: &[&str] = &[
     "TABLES_SSBO",
     "ROUGH_SSBO",
     "OUT_PARTS",
+    "outq",
+    "OutBuf_0",
+    "OutBuf_1",
+    "OutBuf_2",
+    "OutBuf_3",
+    "outv_0",
+    "outv_1",
+    "outv_2",
+    "outv_3",
+    "outq_0",
+    "outq_1",
+    "outq_2",
+    "outq_3",
+    "store_vec4x2_0",
+    "store_vec4x2_1",
+    "store_vec4x2_2",
+    "store_vec4x2_3",
+    "store_pairs_0",
+    "store_pairs_1",
+    "store_pairs_2",
+    "store_pairs_3",
 ];
 
 /// Prefixes [`RESERVED`] reserves.
