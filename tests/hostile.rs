@@ -458,11 +458,9 @@ fn reserved_names_cover_what_the_user_kernel_declares() {
     // Macro parameters (`OUT_DECL(N, B)`) are no names of the kernel.
     names.retain(|n| !n.starts_with("gl_") && !["main", "N", "B"].contains(&n.as_str()));
     assert!(names.len() > 20, "{names:?}");
-    let reserved = vkbrdf::model::user::RESERVED;
-    let prefixes = vkbrdf::model::user::RESERVED_PREFIXES;
     let missing: Vec<&String> = names
         .iter()
-        .filter(|n| !reserved.contains(&n.as_str()) && !prefixes.iter().any(|p| n.starts_with(p)))
+        .filter(|n| !vkbrdf::model::user::is_reserved(n))
         .collect();
     assert!(missing.is_empty(), "not reserved: {missing:?}");
 }

@@ -115,13 +115,12 @@ pub fn is_identifier(s: &str) -> bool {
         && c.all(|ch| ch.is_ascii_alphanumeric() || ch == '_')
 }
 
-/// Names a parameter cannot take: GLSL's keywords and reserved words (GLSL 4.50, §3.6), its
-/// built-in functions, and the names the generated kernel declares at global scope (`user.comp`,
-/// `store.glsl`; `tests/hostile.rs` checks the list against them), so a name that compiles in one
-/// build (f32, f64, grid, point list) compiles in all of them. Names starting with `vkb_`, `VKB_`,
-/// `gl_` or `u_` (the renamed helpers) are reserved too.
-pub const RESERVED: &[&str] = &[
-    // Keywords and reserved words.
+/// Names a parameter cannot take, so a name that compiles in one build (f32, f64, grid, point
+/// list) compiles in all of them: GLSL's keywords and reserved words (GLSL 4.50, §3.6), here; its
+/// built-in functions ([`BUILTIN_FUNCTIONS`]); the names the generated kernel declares at global
+/// scope ([`GENERATED`]; `tests/hostile.rs` checks the list against the kernel's sources); and
+/// names starting with `vkb_`, `VKB_`, `gl_` or `u_` (the renamed helpers).
+pub const KEYWORDS: &[&str] = &[
     "attribute",
     "const",
     "uniform",
@@ -258,7 +257,11 @@ pub const RESERVED: &[&str] = &[
     "using",
     "main",
     "BRDF",
-    // Built-in functions a compute shader sees.
+];
+
+/// GLSL 4.50's built-in functions a compute shader sees (a helper of the same name is renamed
+/// `u_NAME` by the translation; a parameter of the same name is refused).
+pub const BUILTIN_FUNCTIONS: &[&str] = &[
     "radians",
     "degrees",
     "sin",
@@ -348,7 +351,10 @@ pub const RESERVED: &[&str] = &[
     "noise2",
     "noise3",
     "noise4",
-    // What the generated kernel declares at global scope.
+];
+
+/// The names the generated kernel declares at global scope (`user.comp`, `store.glsl`).
+pub const GENERATED: &[&str] = &[
     "pc",
     "tables",
     "tables4",
@@ -407,7 +413,22 @@ pub const RESERVED: &[&str] = &[
     "store_pairs_3",
 ];
 
-/// Prefixes [`RESERVED`] reserves.
+/// Whether `name` is reserved: one of [`KEYWORDS`], [`BUILTIN_FUNCTIONS`] or [`GENERATED`], or
+/// starting with one of [`RESERVED_PREFIXES`].
+///
+/// ```
+/// use vkbrdf::model::user::is_reserved;
+/// assert!(is_reserved("exp") && is_reserved("pc") && is_reserved("vkb_k") && is_reserved("float"));
+/// assert!(!is_reserved("roughness"));
+/// ```
+pub fn is_reserved(name: &str) -> bool {
+    [KEYWORDS, BUILTIN_FUNCTIONS, GENERATED]
+        .iter()
+        .any(|l| l.contains(&name))
+        || RESERVED_PREFIXES.iter().any(|p| name.starts_with(p))
+}
+
+/// Prefixes a parameter name may not start with ([`is_reserved`]).
 pub const RESERVED_PREFIXES: &[&str] = &["vkb_", "VKB_", "gl_", "u_"];
 
 impl UserBrdf {
@@ -630,7 +651,7 @@ fn parse_param(l: &str) -> std::result::Result<Option<UserParam>, String> {
         if !is_identifier(s) {
             return Err(format!("`{s}` is not a GLSL identifier"));
         }
-        if RESERVED.contains(&s) {
+        if KEYWORDS.contains(&s) || BUILTIN_FUNCTIONS.contains(&s) || GENERATED.contains(&s) {
             return Err(format!(
                 "`{s}` cannot name a parameter: GLSL or the generated kernel reserves it"
             ));

@@ -100,6 +100,32 @@ fn type_size(module: &Module, offsets: &HashMap<u32, Vec<(u32, u32)>>, id: u32) 
     }
 }
 
+/// The module's debug names by id (empty where the optimiser stripped them).
+fn debug_names(module: &Module) -> HashMap<u32, String> {
+    module
+        .debug_names
+        .iter()
+        .filter(|i| i.class.opcode == Op::Name)
+        .filter_map(|i| match i.operands.as_slice() {
+            [Operand::IdRef(id), Operand::LiteralString(n)] => Some((*id, n.clone())),
+            _ => None,
+        })
+        .collect()
+}
+
+/// Pointer type id → (storage class, pointee).
+fn pointer_types(module: &Module) -> HashMap<u32, (StorageClass, u32)> {
+    module
+        .types_global_values
+        .iter()
+        .filter(|i| i.class.opcode == Op::TypePointer)
+        .filter_map(|i| match (i.result_id, i.operands.as_slice()) {
+            (Some(id), [Operand::StorageClass(sc), Operand::IdRef(t)]) => Some((id, (*sc, *t))),
+            _ => None,
+        })
+        .collect()
+}
+
 /// The resources a module declares beyond the blocks named in `allowed` (their struct types'
 /// names; `NAME*` allows every name that starts with NAME): every sampler, image, shared array and other buffer or push block, as `(name, what)`.
 /// Read from a module compiled without the optimiser, whose debug names say what each is, so a
@@ -109,24 +135,8 @@ pub fn foreign_declarations(
     allowed: &[&str],
 ) -> Result<Vec<(String, &'static str)>> {
     let module = load(spirv)?;
-    let names: HashMap<u32, String> = module
-        .debug_names
-        .iter()
-        .filter(|i| i.class.opcode == Op::Name)
-        .filter_map(|i| match i.operands.as_slice() {
-            [Operand::IdRef(id), Operand::LiteralString(n)] => Some((*id, n.clone())),
-            _ => None,
-        })
-        .collect();
-    let pointers: HashMap<u32, (StorageClass, u32)> = module
-        .types_global_values
-        .iter()
-        .filter(|i| i.class.opcode == Op::TypePointer)
-        .filter_map(|i| match (i.result_id, i.operands.as_slice()) {
-            (Some(id), [Operand::StorageClass(sc), Operand::IdRef(t)]) => Some((id, (*sc, *t))),
-            _ => None,
-        })
-        .collect();
+    let names = debug_names(&module);
+    let pointers = pointer_types(&module);
     let mut out = Vec::new();
     for v in module
         .types_global_values
@@ -226,26 +236,9 @@ pub fn interface(spirv: &[u32]) -> Result<Interface> {
             _ => {}
         }
     }
-    // Pointer type id → (storage class, pointee).
-    let pointers: HashMap<u32, (StorageClass, u32)> = module
-        .types_global_values
-        .iter()
-        .filter(|i| i.class.opcode == Op::TypePointer)
-        .filter_map(|i| match (i.result_id, i.operands.as_slice()) {
-            (Some(id), [Operand::StorageClass(sc), Operand::IdRef(t)]) => Some((id, (*sc, *t))),
-            _ => None,
-        })
-        .collect();
+    let pointers = pointer_types(&module);
     // Debug names, where the module kept them: what an error names a variable by.
-    let names: HashMap<u32, String> = module
-        .debug_names
-        .iter()
-        .filter(|i| i.class.opcode == Op::Name)
-        .filter_map(|i| match i.operands.as_slice() {
-            [Operand::IdRef(id), Operand::LiteralString(n)] => Some((*id, n.clone())),
-            _ => None,
-        })
-        .collect();
+    let names = debug_names(&module);
     let name_of = |id: u32| {
         names
             .get(&id)
