@@ -1178,6 +1178,15 @@ impl PyEvaluator {
         if !(significance > 0.0 && significance < 1.0) {
             return Err(invalid("significance must be in (0, 1)"));
         }
+        vkbrdf::analysis::chi2::check_second_params(
+            &samplers,
+            &[
+                ("alpha_y", "alpha_y", alpha_y.is_some()),
+                ("gamma", "gamma", gamma.is_some()),
+                ("weight", "weight", weight.is_some()),
+            ],
+        )
+        .map_err(py_err)?;
         let pairs: Vec<(Sampler, Vec<[f64; 2]>)> = samplers
             .iter()
             .map(|&s| {

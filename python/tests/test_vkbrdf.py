@@ -178,7 +178,7 @@ def test_a_sweep_writes_device_memory_and_keeps_every_result(ev):
         (lambda e: e.eval_points("ue4", [[0, 0, np.nan]], [[0, 0, 1]]), "non-finite"),
         (lambda e: e.check("ue4", replicas=1), "replicas"),
         (lambda e: e.chi2("no-such-sampler"), "sampler"),
-        (lambda e: e.chi2("ggx-vndf", alpha=[0.2], alpha_y=[0.1]), "isotropic"),
+        (lambda e: e.chi2("ggx-vndf", alpha=[0.2], alpha_y=[0.1]), "alpha_y applies to none"),
         (lambda e: e.chi2_model("ue4", roughness=[0.0]), "roughness"),
         (lambda e: e.chi2_model("ue4", params={"anisotropy": 0.5}), "isotropic"),
         (lambda e: e.bench("ue4", runs=0), "runs"),
@@ -231,6 +231,22 @@ def test_a_hostile_user_file_raises_and_the_interpreter_survives(ev, tmp_path, d
         with pytest.raises(ValueError, match=message):
             ev.eval(str(f), **SMALL)
     assert np.isfinite(ev.eval("ue4", roughness=0.5, **SMALL)).all()
+
+
+def test_flags_that_apply_to_nothing_and_bad_declarations_raise(ev, tmp_path):
+    with pytest.raises(ValueError, match="gamma applies to none of this run's samplers"):
+        ev.chi2("ggx-vndf", theta_i=[30.0], alpha=[0.3], gamma=1.5, samples=1000)
+    for decl, message in [
+        ("float exp 0 2 1", "`exp` cannot name a parameter"),
+        ("float k 0 1 5", "DEFAULT 5 is outside its range"),
+    ]:
+        f = tmp_path / "d.brdf"
+        f.write_text(
+            "analytic\n::begin parameters\n" + decl + "\n::end parameters\n::begin shader\n"
+            + BRDF_SIG + " { return vec3(1.0); }\n::end shader\n"
+        )
+        with pytest.raises(ValueError, match=message):
+            ev.eval(str(f), **SMALL)
 
 
 def test_sizes_over_the_memory_budget_raise_memory_error(ev):

@@ -670,6 +670,26 @@ pub fn incident(theta_i_deg: f64) -> Result<[f64; 3]> {
     Ok([s, 0.0, c])
 }
 
+/// Refuses a sampler parameter given to a run none of whose samplers takes it (`flags`: how the
+/// caller spells it, the parameter [`Sampler::second`] names, and whether it was given); one that
+/// applies to some of the run's samplers (γ with gtr and phong together) is taken by those.
+pub fn check_second_params(samplers: &[Sampler], flags: &[(&str, &str, bool)]) -> Result<()> {
+    for &(flag, param, given) in flags {
+        if given && !samplers.iter().any(|s| s.second() == Some(param)) {
+            let takers: Vec<&str> = SAMPLERS
+                .iter()
+                .filter(|(s, _, _)| s.second() == Some(param))
+                .map(|(_, n, _)| *n)
+                .collect();
+            return Err(Error::invalid(format!(
+                "{flag} applies to none of this run's samplers; it is taken by {}",
+                takers.join(", ")
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// The parameter pairs of a sampler's tests: (α, α_y) for each α (α_y = α unless `alpha_y` gives
 /// one per α, paired in order), (α, γ) for GTR (γ = 2 unless given), (α, w) for the mixture
 /// (w = 0.5 unless given).

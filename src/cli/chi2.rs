@@ -84,25 +84,15 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
         .iter()
         .map(|s| s.parse::<Sampler>())
         .collect::<vkbrdf::Result<Vec<_>>>()?;
-    // A flag that applies to none of the run's samplers is refused (one that applies to some of
-    // them, as --gamma with gtr and phong, is taken by those).
-    for (flag, given, param) in [
-        ("--alpha-y", a.alpha_y.is_some(), "alpha_y"),
-        ("--gamma", a.gamma.is_some(), "gamma"),
-        ("--weight", a.weight.is_some(), "weight"),
-    ] {
-        if given && !samplers.iter().any(|s| s.second() == Some(param)) {
-            let takers: Vec<&str> = vkbrdf::analysis::chi2::SAMPLERS
-                .iter()
-                .filter(|(s, _, _)| s.second() == Some(param))
-                .map(|(_, n, _)| *n)
-                .collect();
-            anyhow::bail!(
-                "{flag} applies to none of this run's samplers; it is taken by {}",
-                takers.join(", ")
-            );
-        }
-    }
+    // A flag that applies to none of the run's samplers is refused.
+    vkbrdf::analysis::chi2::check_second_params(
+        &samplers,
+        &[
+            ("--alpha-y", "alpha_y", a.alpha_y.is_some()),
+            ("--gamma", "gamma", a.gamma.is_some()),
+            ("--weight", "weight", a.weight.is_some()),
+        ],
+    )?;
     let thetas = theta_list(&a.theta_i)?;
     let alphas = parse_values("alpha", &a.alpha)?;
     if alphas.iter().any(|&x| x <= 0.0) {
