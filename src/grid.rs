@@ -462,8 +462,13 @@ pub fn record_deg(theta_i: f64, theta_o: f64, phi: f64) -> Record {
     let (ci, si) = cos_sin_deg(theta_i);
     let (co, so) = cos_sin_deg(theta_o);
     let (cp, sp) = cos_sin_deg(phi);
+    record_cs(ci, si, co, so, cp, sp, one_plus_cos_deg(phi))
+}
+
+/// 1 + cos φ of an angle in degrees as 2 cos²(φ/2): no cancellation at the mirror (φ → 180°).
+fn one_plus_cos_deg(phi: f64) -> f64 {
     let h = cos_sin_deg(0.5 * phi).0;
-    record_cs(ci, si, co, so, cp, sp, 2.0 * h * h)
+    2.0 * h * h
 }
 
 /// A record's f64 words as the f32 the kernels read.
@@ -774,11 +779,7 @@ impl Grid {
             0.0,
             2 * (self.theta_i.count + self.theta_o.count),
         ));
-        // 1 + cos φ = 2 cos²(φ/2): no cancellation at the mirror.
-        dirs.extend(self.phi.values().into_iter().map(|v| {
-            let c = cos_sin_deg(0.5 * v).0;
-            2.0 * c * c
-        }));
+        dirs.extend(self.phi.values().into_iter().map(one_plus_cos_deg));
         if let Some(ax) = &self.phi_i {
             for v in ax.values() {
                 let (c, s) = cos_sin_deg(v);

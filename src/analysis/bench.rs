@@ -492,17 +492,10 @@ pub fn pairs_bench(
     roof: Roofline,
 ) -> Result<PairsBench> {
     crate::grid::within_budget("bench --pairs", n as u128 * 128)?;
-    // Uniform on the upper hemisphere, deterministic (splitmix64).
-    let mut state = 0x5eed_u64;
-    let mut u = || {
-        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    };
+    // Uniform on the upper hemisphere, deterministic.
+    let mut rng = super::stats::SplitMix64(0x5eed);
     let mut dir = || {
-        let (c, a) = (u(), std::f64::consts::TAU * u());
+        let (c, a) = (rng.unit(), std::f64::consts::TAU * rng.unit());
         let s = (1.0 - c * c).sqrt();
         [s * a.cos(), s * a.sin(), c]
     };

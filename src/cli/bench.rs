@@ -62,7 +62,12 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode> {
         a.models.clone()
     };
     // A user file's roughness axis is its swept parameter (`--sweep`); the catalogue's stays the
-    // grid's.
+    // grid's. --roughness applies to the run when any of its models has a roughness axis.
+    let given = if specs.iter().all(|s| vkbrdf::io::brdf::is_file_spec(s)) {
+        a.g.clone()
+    } else {
+        super::GridArgs::default()
+    };
     let ms = specs
         .iter()
         .map(|s| {
@@ -75,13 +80,6 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode> {
                     .filter(|_| vkbrdf::io::brdf::is_file_spec(s)),
             };
             let m = margs.build()?;
-            // --roughness applies to the run when any of its models has a roughness axis.
-            let all_files = specs.iter().all(|s| vkbrdf::io::brdf::is_file_spec(s));
-            let given = if all_files {
-                a.g.clone()
-            } else {
-                super::GridArgs::default()
-            };
             let grid = margs.fit_grid(&m, &given, g.clone())?;
             Ok((m, grid))
         })

@@ -71,14 +71,12 @@ pub fn run(a: &CompareArgs) -> Result<ExitCode> {
     };
     let grid =
         a.m.fit_grid(&model, &a.g, a.g.build_with_phi_i(&COMPARE_GRID)?)?;
-    // The other side's file (a MERL table or a user file) is an input too.
-    let inputs: Vec<&Path> =
-        if against.ends_with(".binary") || vkbrdf::io::brdf::is_file_spec(against) {
-            vec![Path::new(against)]
-        } else {
-            vec![]
-        };
-    check_io(&inputs, a.json.iter().chain(&a.exr))?;
+    // The other side's file (a MERL table or a user file) is an input too, though it is read
+    // after the check.
+    if against.ends_with(".binary") || vkbrdf::io::brdf::is_file_spec(against) {
+        super::read_input(Path::new(against));
+    }
+    check_io(&[], a.json.iter().chain(&a.exr))?;
     let ev = a.d.open()?;
     let va = values(&ev, &model, &grid, f64_sides)?;
     let vb = if against.ends_with(".binary") {

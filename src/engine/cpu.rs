@@ -68,15 +68,7 @@ pub fn try_eval_cpu_vectors_exact<T: Real>(
     vectors: &[f64],
     rough_table: &[[f32; 4]],
 ) -> Result<Vec<T>> {
-    let recs: Vec<f64> = vectors
-        .chunks_exact(6)
-        .flat_map(|p| {
-            crate::grid::record(
-                glam::DVec3::new(p[0], p[1], p[2]),
-                glam::DVec3::new(p[3], p[4], p[5]),
-            )
-        })
-        .collect();
+    let recs = super::vectors_to_records_f64(vectors);
     try_eval_cpu_at(m, &recs, Layout::Points(vectors.len() / 6), rough_table)
 }
 

@@ -112,7 +112,7 @@ impl Evaluator {
             }
             (_, _, t) => t,
         };
-        let words = if user { 6 } else { crate::grid::RECORD_WORDS };
+        let words = super::point_words(m);
         let (spec, preamble, per_invocation) = if user {
             let p = m
                 .preamble(Precision::F64)
@@ -284,30 +284,31 @@ impl Table<'_> {
     }
 }
 
+/// The record of one vector pair, ω_i then ω_o ([`crate::grid::record`]).
+fn pair_record(p: [f64; 6]) -> crate::grid::Record {
+    crate::grid::record(
+        glam::DVec3::new(p[0], p[1], p[2]),
+        glam::DVec3::new(p[3], p[4], p[5]),
+    )
+}
+
 /// Point records ([`crate::grid::record`]) from vector pairs (ω_i, ω_o), computed in f64 from the
-/// f32 inputs and rounded once.
+/// f32 inputs and rounded once, on every core.
 pub fn vectors_to_records(v: &[f32]) -> Vec<f32> {
     use rayon::prelude::*;
     v.par_chunks_exact(6)
         .flat_map_iter(|p| {
-            let [lx, ly, lz, vx, vy, vz] = [p[0], p[1], p[2], p[3], p[4], p[5]].map(f64::from);
-            crate::grid::record_f32(&crate::grid::record(
-                glam::DVec3::new(lx, ly, lz),
-                glam::DVec3::new(vx, vy, vz),
-            ))
+            let p = [p[0], p[1], p[2], p[3], p[4], p[5]].map(f64::from);
+            crate::grid::record_f32(&pair_record(p))
         })
         .collect()
 }
 
-/// Point records in f64 from f64 vector pairs.
+/// Point records in f64 from f64 vector pairs, on every core.
 pub fn vectors_to_records_f64(v: &[f64]) -> Vec<f64> {
-    v.chunks_exact(6)
-        .flat_map(|p| {
-            crate::grid::record(
-                glam::DVec3::new(p[0], p[1], p[2]),
-                glam::DVec3::new(p[3], p[4], p[5]),
-            )
-        })
+    use rayon::prelude::*;
+    v.par_chunks_exact(6)
+        .flat_map_iter(|p| pair_record([p[0], p[1], p[2], p[3], p[4], p[5]]))
         .collect()
 }
 

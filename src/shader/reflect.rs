@@ -113,9 +113,10 @@ fn debug_names(module: &Module) -> HashMap<u32, String> {
         .collect()
 }
 
-/// Pointer type id → (storage class, pointee).
-fn pointer_types(module: &Module) -> HashMap<u32, (StorageClass, u32)> {
-    module
+/// The module's global variables as (id, storage class, pointee type id).
+fn global_variables(module: &Module) -> Vec<(u32, StorageClass, u32)> {
+    // Pointer type id → (storage class, pointee).
+    let pointers: HashMap<u32, (StorageClass, u32)> = module
         .types_global_values
         .iter()
         .filter(|i| i.class.opcode == Op::TypePointer)
@@ -123,32 +124,31 @@ fn pointer_types(module: &Module) -> HashMap<u32, (StorageClass, u32)> {
             (Some(id), [Operand::StorageClass(sc), Operand::IdRef(t)]) => Some((id, (*sc, *t))),
             _ => None,
         })
+        .collect();
+    module
+        .types_global_values
+        .iter()
+        .filter(|i| i.class.opcode == Op::Variable)
+        .filter_map(|v| {
+            let &(sc, pointee) = pointers.get(&v.result_type?)?;
+            Some((v.result_id?, sc, pointee))
+        })
         .collect()
 }
 
 /// The resources a module declares beyond the blocks named in `allowed` (their struct types'
-/// names; `NAME*` allows every name that starts with NAME): every sampler, image, shared array and other buffer or push block, as `(name, what)`.
-/// Read from a module compiled without the optimiser, whose debug names say what each is, so a
-/// declaration counts whether or not the code uses it.
+/// names; `NAME*` allows every name that starts with NAME): every sampler, image, shared array
+/// and other buffer or push block, as `(name, what)`. Read from a module compiled without the
+/// optimiser, whose debug names say what each is, so a declaration counts whether or not the code
+/// uses it.
 pub fn foreign_declarations(
     spirv: &[u32],
     allowed: &[&str],
 ) -> Result<Vec<(String, &'static str)>> {
     let module = load(spirv)?;
     let names = debug_names(&module);
-    let pointers = pointer_types(&module);
     let mut out = Vec::new();
-    for v in module
-        .types_global_values
-        .iter()
-        .filter(|i| i.class.opcode == Op::Variable)
-    {
-        let (Some(id), Some(ty)) = (v.result_id, v.result_type) else {
-            continue;
-        };
-        let Some(&(sc, pointee)) = pointers.get(&ty) else {
-            continue;
-        };
+    for (id, sc, pointee) in global_variables(&module) {
         let name = || {
             names
                 .get(&id)
@@ -236,7 +236,6 @@ pub fn interface(spirv: &[u32]) -> Result<Interface> {
             _ => {}
         }
     }
-    let pointers = pointer_types(&module);
     // Debug names, where the module kept them: what an error names a variable by.
     let names = debug_names(&module);
     let name_of = |id: u32| {
@@ -246,17 +245,7 @@ pub fn interface(spirv: &[u32]) -> Result<Interface> {
             .map_or_else(|| format!("%{id}"), |n| format!("`{n}`"))
     };
     let mut out = Interface::default();
-    for v in module
-        .types_global_values
-        .iter()
-        .filter(|i| i.class.opcode == Op::Variable)
-    {
-        let (Some(id), Some(ty)) = (v.result_id, v.result_type) else {
-            continue;
-        };
-        let Some(&(sc, pointee)) = pointers.get(&ty) else {
-            continue;
-        };
+    for (id, sc, pointee) in global_variables(&module) {
         match sc {
             // What the host never binds: a driver would read through a descriptor that is not
             // there (lavapipe crashes), so such a module is refused before it reaches the driver.
