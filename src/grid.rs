@@ -662,6 +662,19 @@ impl Grid {
         Ok(self)
     }
 
+    /// The same grid with other roughness values: perceptual r, or α when `alpha`.
+    ///
+    /// ```
+    /// let g = vkbrdf::Grid::default_grid().with_roughness(&[0.2], true).unwrap();
+    /// assert_eq!(g.roughness.len(), 1);
+    /// assert_eq!(g.roughness[0].alpha, 0.2);
+    /// ```
+    pub fn with_roughness(self, values: &[f64], alpha: bool) -> Result<Grid> {
+        let phi_i = self.phi_i.clone();
+        let g = Grid::new(self.theta_i, self.theta_o, self.phi, values, alpha)?;
+        Ok(Grid { phi_i, ..g })
+    }
+
     /// φ_i values (degrees): `[0]` without the axis.
     pub fn phi_i_values(&self) -> Vec<f64> {
         self.phi_i.as_ref().map_or(vec![0.0], Axis::values)

@@ -742,3 +742,48 @@ fn outputs_keep_links_stream_into_pipes_and_refuse_sockets() {
         eprintln!("mkfifo not available: skipped the pipe case");
     }
 }
+
+#[test]
+fn alpha_x_and_alpha_y_give_one_roughness_row_and_refuse_a_list() {
+    if !gpu() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("a.npy");
+    let o = out.to_str().unwrap();
+    let base = [
+        "eval",
+        "--model",
+        "d=ggx,g=smith-correlated,f=schlick",
+        "--set",
+        "alpha_x=0.1",
+        "--set",
+        "alpha_y=0.4",
+        "--theta-i",
+        "0:90:4",
+        "--theta-o",
+        "0:90:4",
+        "--phi",
+        "0:360:4",
+        "--out",
+        o,
+    ];
+    let r = vkbrdf(&base);
+    assert!(r.status.success(), "{}", stderr(&r));
+    // One row, the rank kept: [roughness, θi, θo, φ, rgb].
+    assert_eq!(read_npy(&out).0, vec![1, 4, 4, 4, 3]);
+    std::fs::remove_file(&out).unwrap();
+    let r = vkbrdf(&[&base[..], &["--roughness", "0.2,0.5"]].concat());
+    assert!(!r.status.success());
+    let e = stderr(&r);
+    assert!(e.contains("2 identical slices") && e.lines().count() == 1, "{e}");
+    assert!(!out.exists());
+    // One value is taken as given; a rough diffuse lobe keeps the whole axis.
+    let r = vkbrdf(&[&base[..], &["--roughness", "0.3"]].concat());
+    assert!(r.status.success(), "{}", stderr(&r));
+    let mut burley = base.to_vec();
+    burley[2] = "diffuse=burley,d=ggx,g=smith-correlated,f=schlick";
+    let r = vkbrdf(&[&burley[..], &["--roughness", "0.2,0.5"]].concat());
+    assert!(r.status.success(), "{}", stderr(&r));
+    assert_eq!(read_npy(&out).0, vec![2, 4, 4, 4, 3]);
+}

@@ -369,6 +369,11 @@ impl<'a, 'py> Axes<'a, 'py> {
         }
     }
 
+    /// Whether the call gave roughness or alpha.
+    fn rough_given(&self) -> bool {
+        self.roughness.is_some() || self.alpha.is_some()
+    }
+
     fn grid(&self, d: &Defaults, allow_phi_i: bool) -> PyResult<Grid> {
         let text = |name: &str, v: Option<&Bound<'_, PyAny>>, def: &str| -> PyResult<String> {
             v.map(|v| axis_text(name, v))
@@ -412,6 +417,8 @@ fn request(
     params: Option<&Bound<'_, PyDict>>,
     sweep: Option<(String, Bound<'_, PyAny>)>,
     grid: Grid,
+    term: Option<&str>,
+    rough_given: bool,
 ) -> PyResult<Request> {
     let set = settings(params)?;
     let sweep = sweep
@@ -423,6 +430,12 @@ fn request(
         .transpose()?;
     let m = vkbrdf::io::brdf::load_model(model, &set, sweep.as_ref().map(|(n, _)| n.as_str()))
         .map_err(py_err)?;
+    let output = term
+        .map(vkbrdf::model::terms::parse_term)
+        .transpose()
+        .map_err(py_err)?
+        .unwrap_or(vkbrdf::model::terms::Output::Brdf);
+    let grid = vkbrdf::io::brdf::fit_roughness(&m, output, grid, rough_given).map_err(py_err)?;
     let grid = vkbrdf::io::brdf::fit_grid(
         &m,
         grid,
@@ -583,7 +596,8 @@ impl PyEvaluator {
             phi: None,
             ..axes
         };
-        let r = request(model, params, sweep, roughness_only.grid(d, false)?)?;
+        let given = roughness_only.rough_given();
+        let r = request(model, params, sweep, roughness_only.grid(d, false)?, term, given)?;
         let rough = r.grid.tables().rough;
         let mut records = Vec::with_capacity(n * vkbrdf::grid::RECORD_WORDS);
         for &a in &ti {
@@ -822,7 +836,14 @@ impl PyEvaluator {
         {
             return self.eval_listed(py, &inner, backend, model, axes, params, sweep, term);
         }
-        let r = request(model, params, sweep, axes.grid(&EVAL_GRID, true)?)?;
+        let r = request(
+            model,
+            params,
+            sweep,
+            axes.grid(&EVAL_GRID, true)?,
+            term,
+            axes.rough_given(),
+        )?;
         let shape: Vec<usize> = r.grid.shape().iter().map(|&n| n as usize).collect();
         enum Out {
             Reused,
@@ -932,7 +953,14 @@ impl PyEvaluator {
         }
         let pairs = vkbrdf::io::direction_pairs(&raw).map_err(py_err)?;
         let axes = Axes::angles(None, None, None, roughness, alpha);
-        let r = request(model, params, sweep, axes.grid(&EVAL_GRID, false)?)?;
+        let r = request(
+            model,
+            params,
+            sweep,
+            axes.grid(&EVAL_GRID, false)?,
+            term,
+            axes.rough_given(),
+        )?;
         let rough = r.grid.tables().rough;
         let n = pairs.vectors.len() / 6;
         let shape: Vec<usize> = if rough.len() == 1 {
@@ -986,7 +1014,14 @@ impl PyEvaluator {
             midpoints,
             ..Axes::angles(theta_i, theta_o, phi, roughness, alpha)
         };
-        let r = request(model, params, sweep, axes.grid(&EVAL_GRID, true)?)?;
+        let r = request(
+            model,
+            params,
+            sweep,
+            axes.grid(&EVAL_GRID, true)?,
+            term,
+            axes.rough_given(),
+        )?;
         let rep = interruptible(py, &inner, |ev| {
             let m = prepared(ev, &r.model, term)?;
             let mut rep = vkbrdf::analysis::parity::run(ev, &m, &r.grid)?;
@@ -1030,7 +1065,14 @@ impl PyEvaluator {
             midpoints,
             ..Axes::angles(theta_i, theta_o, phi, roughness, alpha)
         };
-        let r = request(model, params, sweep, axes.grid(&EVAL_GRID, false)?)?;
+        let r = request(
+            model,
+            params,
+            sweep,
+            axes.grid(&EVAL_GRID, false)?,
+            None,
+            axes.rough_given(),
+        )?;
         let rep = interruptible(py, &inner, |ev| {
             vkbrdf::analysis::physics::check(ev, &ev.prepare(&r.model)?, &r.grid, s)
         })?;
@@ -1133,7 +1175,14 @@ impl PyEvaluator {
             return Err(invalid("runs must be in 1..=100"));
         }
         let axes = Axes::angles(theta_i, theta_o, phi, roughness, alpha);
-        let r = request(model, params, sweep, axes.grid(&BENCH_GRID, false)?)?;
+        let r = request(
+            model,
+            params,
+            sweep,
+            axes.grid(&BENCH_GRID, false)?,
+            None,
+            axes.rough_given(),
+        )?;
         let rep = interruptible(py, &inner, |ev| {
             let roof = vkbrdf::analysis::bench::roofline(ev)?;
             vkbrdf::analysis::bench::bench(ev, &ev.prepare(&r.model)?, &r.grid, runs, roof)

@@ -80,7 +80,7 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode> {
                     .filter(|_| vkbrdf::io::brdf::is_file_spec(s)),
             };
             let m = margs.build()?;
-            let grid = margs.fit_grid(&m, &given, g.clone())?;
+            let grid = margs.fit_grid(&m, &given, g.clone(), None)?;
             Ok((m, grid))
         })
         .collect::<Result<Vec<_>>>()?;

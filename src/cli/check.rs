@@ -35,7 +35,7 @@ pub fn run(a: &CheckArgs) -> Result<ExitCode> {
     let model = a.m.build()?;
     // φ_i: the furnace and reciprocity of an anisotropic lobe at each value.
     let grid =
-        a.m.fit_grid(&model, &a.g, a.g.build_with_phi_i(&EVAL_GRID)?)?;
+        a.m.fit_grid(&model, &a.g, a.g.build_with_phi_i(&EVAL_GRID)?, None)?;
     anyhow::ensure!(
         grid.phi_i.is_none() || (!model.is_user() && model.variant_key().aniso),
         "check takes --phi-i for an anisotropic catalogue lobe (anisotropy or alpha_x/alpha_y set); other models are checked at φ_i = 0"

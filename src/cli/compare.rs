@@ -70,7 +70,7 @@ pub fn run(a: &CompareArgs) -> Result<ExitCode> {
         p => bail!("--precision {p}: give f64 or f32"),
     };
     let grid =
-        a.m.fit_grid(&model, &a.g, a.g.build_with_phi_i(&COMPARE_GRID)?)?;
+        a.m.fit_grid(&model, &a.g, a.g.build_with_phi_i(&COMPARE_GRID)?, None)?;
     // The other side's file (a MERL table or a user file) is an input too, though it is read
     // after the check.
     if against.ends_with(".binary") || vkbrdf::io::brdf::is_file_spec(against) {

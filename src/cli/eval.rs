@@ -49,7 +49,7 @@ pub struct EvalArgs {
 pub fn run(a: &EvalArgs) -> Result<ExitCode> {
     let model = a.m.build()?;
     let grid =
-        a.m.fit_grid(&model, &a.g, a.g.build_with_phi_i(&EVAL_GRID)?)?;
+        a.m.fit_grid(&model, &a.g, a.g.build_with_phi_i(&EVAL_GRID)?, a.term.as_deref())?;
     if let Some(p) = &a.points {
         return points(a, &model, &grid, p.as_path());
     }

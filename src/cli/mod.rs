@@ -85,7 +85,15 @@ impl ModelArgs {
     /// `grid` for `model` ([`vkbrdf::io::brdf::fit_grid`] with `--sweep`); `g` the grid flags as
     /// given: a user file without `--sweep` has no roughness axis, so `--roughness` or `--alpha`
     /// given with it applies to nothing and is refused.
-    pub fn fit_grid(&self, model: &Model, g: &GridArgs, grid: Grid) -> Result<Grid> {
+    /// The roughness axis is fitted to what `term` (the whole BRDF without one) reads
+    /// ([`vkbrdf::io::brdf::fit_roughness`]).
+    pub fn fit_grid(
+        &self,
+        model: &Model,
+        g: &GridArgs,
+        grid: Grid,
+        term: Option<&str>,
+    ) -> Result<Grid> {
         let sweep = self.sweep_values()?;
         if model.user.is_some() && sweep.is_none() && (g.roughness.is_some() || g.alpha.is_some()) {
             anyhow::bail!(
@@ -93,6 +101,16 @@ impl ModelArgs {
                 self.model
             );
         }
+        let output = term
+            .map(vkbrdf::model::terms::parse_term)
+            .transpose()?
+            .unwrap_or(vkbrdf::model::terms::Output::Brdf);
+        let grid = vkbrdf::io::brdf::fit_roughness(
+            model,
+            output,
+            grid,
+            g.roughness.is_some() || g.alpha.is_some(),
+        )?;
         Ok(vkbrdf::io::brdf::fit_grid(
             model,
             grid,

@@ -8,6 +8,7 @@ use std::path::Path;
 use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::model::Model;
+use crate::model::terms::Output;
 use crate::model::user::UserBrdf;
 use crate::shader::user::{Precision, translate};
 
@@ -98,6 +99,39 @@ pub fn sampler_by_name(s: &str) -> Result<String> {
         }
         _ => Ok(s.to_string()),
     }
+}
+
+/// `grid`'s roughness axis fitted to what `output` of `model` reads: with `alpha_x`/`alpha_y`
+/// fixing the lobe ([`Model::reads_roughness`] false) the axis has one value (the lobe's α as
+/// √(α_x α_y)) and the array keeps its rank; a list given there (`given`) is refused, since it
+/// would repeat one slice.
+///
+/// ```
+/// use vkbrdf::model::terms::Output;
+/// let m = vkbrdf::io::brdf::load_model("d=ggx,g=smith-correlated,f=schlick",
+///     &["alpha_x=0.1".into(), "alpha_y=0.4".into()], None).unwrap();
+/// let g = vkbrdf::io::brdf::fit_roughness(&m, Output::Brdf, vkbrdf::Grid::default_grid(), false).unwrap();
+/// assert_eq!(g.roughness.len(), 1);
+/// assert!(vkbrdf::io::brdf::fit_roughness(&m, Output::Brdf, vkbrdf::Grid::default_grid(), true).is_err());
+/// ```
+pub fn fit_roughness(model: &Model, output: Output, grid: Grid, given: bool) -> Result<Grid> {
+    if model.reads_roughness(output) {
+        return Ok(grid);
+    }
+    if given && grid.roughness.len() > 1 {
+        return Err(Error::invalid(format!(
+            "{}: alpha_x and alpha_y fix the lobe's roughness and `{output}` reads no other: {} roughness values would give {} identical slices (give one value, or none)",
+            model.name,
+            grid.roughness.len(),
+            grid.roughness.len()
+        )));
+    }
+    if given {
+        return Ok(grid);
+    }
+    let p = &model.params;
+    let alpha = (p.alpha_x.unwrap_or(1.0) * p.alpha_y.unwrap_or(1.0)).sqrt();
+    grid.with_roughness(&[alpha], true)
 }
 
 /// `grid` fitted to `model`: a user file's roughness axis becomes its swept parameter's values

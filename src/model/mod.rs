@@ -843,6 +843,36 @@ impl Model {
         }
     }
 
+    /// Whether the roughness axis changes `output` of this model. With `alpha_x`/`alpha_y` given
+    /// the anisotropic lobe takes its roughness from them; the axis still matters where another
+    /// term reads the row's α (a rough diffuse lobe, multiple scattering's tables, the density of
+    /// an isotropic sampler).
+    ///
+    /// ```
+    /// let mut m = vkbrdf::Model::parse("d=ggx,g=smith-correlated,f=schlick").unwrap();
+    /// assert!(m.reads_roughness(vkbrdf::model::terms::Output::Brdf));
+    /// m.set("alpha_x", &[0.1]).unwrap();
+    /// m.set("alpha_y", &[0.4]).unwrap();
+    /// assert!(!m.reads_roughness(vkbrdf::model::terms::Output::Brdf));
+    /// ```
+    pub fn reads_roughness(&self, output: Output) -> bool {
+        let key = self.variant_key();
+        if self.user.is_some() || !key.aniso || self.params.alpha_x.is_none() {
+            return true;
+        }
+        match output {
+            Output::Diffuse => !matches!(key.diffuse, Diffuse::Lambert | Diffuse::None),
+            Output::D | Output::G | Output::F => false,
+            Output::Specular => key.ms != MultiScatter::None,
+            Output::Brdf => {
+                key.ms != MultiScatter::None
+                    || !matches!(key.diffuse, Diffuse::Lambert | Diffuse::None)
+            }
+            // Samplers 7 and 8 read α_x, α_y; the cosine sampler reads nothing.
+            Output::Pdf => !matches!(self.params.sampler as i64, 0 | 7 | 8),
+        }
+    }
+
     /// F0 actually used: given, or mix(0.04, albedo, metallic).
     pub fn f0(&self) -> [f64; 3] {
         let p = &self.params;
