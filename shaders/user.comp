@@ -7,7 +7,7 @@
 // fast (benches/NOTES.md). Each row of the row table is one (sweep value, φ_i) pair.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
-#ifdef USER_F64
+#if defined(USER_F64) || defined(MEASURED_F64)
 #extension GL_ARB_gpu_shader_fp64 : require
 #endif
 
@@ -71,7 +71,16 @@ layout(push_constant) uniform Push {
     uint row_invocations;
 } pc;
 
+#if defined(MEASURED_F64) && !defined(USER_F64)
+#include "math64.glsl"
+#endif
+#if defined(MEASURED_RGL)
+#include "measured/rgl.glsl"
+#elif defined(MEASURED_MERL)
+#include "measured/merl.glsl"
+#else
 #include "user/brdf.glsl"
+#endif
 
 #define T(i) REAL(TABLE(i))
 

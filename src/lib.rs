@@ -48,6 +48,7 @@ pub mod error;
 pub mod grid;
 pub mod io;
 pub mod kernels;
+pub mod measured;
 pub mod model;
 pub mod plot;
 pub mod shader;

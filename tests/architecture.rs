@@ -14,6 +14,7 @@ const LAYERS: &[&[&str]] = &[
     &["shader"],
     &["kernels"],
     &["engine"],
+    &["measured"],
     &["analysis"],
     &["io", "plot", "views"],
 ];

@@ -776,7 +776,10 @@ fn alpha_x_and_alpha_y_give_one_roughness_row_and_refuse_a_list() {
     let r = vkbrdf(&[&base[..], &["--roughness", "0.2,0.5"]].concat());
     assert!(!r.status.success());
     let e = stderr(&r);
-    assert!(e.contains("2 identical slices") && e.lines().count() == 1, "{e}");
+    assert!(
+        e.contains("2 identical slices") && e.lines().count() == 1,
+        "{e}"
+    );
     assert!(!out.exists());
     // One value is taken as given; a rough diffuse lobe keeps the whole axis.
     let r = vkbrdf(&[&base[..], &["--roughness", "0.3"]].concat());

@@ -597,7 +597,14 @@ impl PyEvaluator {
             ..axes
         };
         let given = roughness_only.rough_given();
-        let r = request(model, params, sweep, roughness_only.grid(d, false)?, term, given)?;
+        let r = request(
+            model,
+            params,
+            sweep,
+            roughness_only.grid(d, false)?,
+            term,
+            given,
+        )?;
         let rough = r.grid.tables().rough;
         let mut records = Vec::with_capacity(n * vkbrdf::grid::RECORD_WORDS);
         for &a in &ti {

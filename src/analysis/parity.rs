@@ -135,6 +135,11 @@ pub fn ulp_distance(a: f32, b: f32) -> u64 {
 
 /// Per-roughness floors: REL_FLOOR · max |ref| over each slice (at least the smallest normal f64).
 pub fn floors(reference: &[f64], dirs: usize, roughs: usize) -> Vec<f64> {
+    floors_at(reference, dirs, roughs, REL_FLOOR)
+}
+
+/// [`floors`] at `rel_floor` · max |ref| ([`crate::Model::rel_floor`]).
+pub fn floors_at(reference: &[f64], dirs: usize, roughs: usize, rel_floor: f64) -> Vec<f64> {
     (0..roughs)
         .map(|j| {
             let s = &reference[j * dirs * 3..(j + 1) * dirs * 3];
@@ -142,7 +147,7 @@ pub fn floors(reference: &[f64], dirs: usize, roughs: usize) -> Vec<f64> {
                 .iter()
                 .filter(|x| x.is_finite())
                 .fold(0.0f64, |a, &b| a.max(b.abs()));
-            (REL_FLOOR * m).max(f64::MIN_POSITIVE)
+            (rel_floor * m).max(f64::MIN_POSITIVE)
         })
         .collect()
 }
@@ -171,7 +176,7 @@ pub fn compare(
 ) -> ParityReport {
     let dirs = grid.dirs();
     let roughs = grid.rows();
-    let fl = floors(reference, dirs, roughs);
+    let fl = floors_at(reference, dirs, roughs, m.model().rel_floor());
     let count = |v: &mut [usize; 3], x: f64| {
         if x.is_nan() {
             v[0] += 1
@@ -240,7 +245,12 @@ pub fn compare(
     let clean = gc == [0; 3] && cc == [0; 3];
     ParityReport {
         model: model.name.clone(),
-        variant: if m.is_user() {
+        variant: if m.is_measured() {
+            format!(
+                "measured file ({}): GPU f32 vs its CPU twin (f64)",
+                m.measured().map_or("", |t| t.format())
+            )
+        } else if m.is_user() {
             "user file: f32 build vs f64 build on the device".into()
         } else {
             m.key().to_string()
@@ -249,7 +259,7 @@ pub fn compare(
         points: grid.points(),
         max_abs_err: max_abs,
         max_rel_err: max_rel,
-        rel_floor: REL_FLOOR,
+        rel_floor: m.model().rel_floor(),
         ulp_p50: pct(0.5),
         ulp_p99: pct(0.99),
         ulp_max: ulps.last().copied().unwrap_or(0),
@@ -275,7 +285,8 @@ pub fn compare(
 /// Evaluates a material over `grid` on the device and on the CPU f64 twin (at the exact and at the
 /// f32-rounded direction tables) and compares them: what `vkbrdf parity` reports. The headline
 /// and the verdict are end to end (against the exact angles); the comparison at the rounded inputs
-/// is the second number. A user file's reference is its own f64 build, at the same two tables.
+/// is the second number. A user file's reference is its own f64 build, at the same two tables; a
+/// measured file's is its CPU twin, judged at the rounded inputs.
 pub fn run(
     ev: &crate::Evaluator,
     model: &crate::Material,
@@ -284,7 +295,7 @@ pub fn run(
     use crate::engine::{rounded_dirs, try_eval_cpu};
     let gpu = ev.eval(model, grid)?;
     let t = std::time::Instant::now();
-    let (rounded, exact, ref_s) = if model.is_user() {
+    let (rounded, exact, ref_s) = if model.is_user() && !model.is_measured() {
         let r = ev.eval_f64(model, grid)?;
         let e = ev.eval_f64_exact(model, grid)?;
         let s = r.kernel_s;
@@ -292,7 +303,12 @@ pub fn run(
     } else {
         let r: Vec<f64> = try_eval_cpu(model, grid, &rounded_dirs(grid))?;
         let s = t.elapsed().as_secs_f64();
-        (r, try_eval_cpu(model, grid, &grid.dirs_f64())?, s)
+        let exact = if model.is_measured() {
+            crate::engine::cpu::try_eval_measured_exact(model, grid)?
+        } else {
+            try_eval_cpu(model, grid, &grid.dirs_f64())?
+        };
+        (r, exact, s)
     };
     let input = max_rel(&rounded, &exact, grid.dirs(), grid.rows());
     let mut rep = compare(
@@ -317,6 +333,8 @@ pub fn run(
     );
     rep.rounded_input_rel_err = at_rounded.max_rel_err;
     rep.rounded_input_worst = at_rounded.worst.into_iter().next();
+    // A table read at bins or cells is judged where the kernel reads it: an input rounded across
+    // a cell edge changes the value by the table's step, not by an error of the kernel.
     if model.is_user() {
         rep.judged = "rounded inputs";
         rep.pass = at_rounded.pass;

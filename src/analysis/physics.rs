@@ -334,6 +334,11 @@ fn reciprocity_vectors(ev: &Evaluator, model: &Material, grid: &Grid) -> Result<
 /// Models known to gain energy (albedo above 1 somewhere), with why.
 pub fn known_energy_gain(model: &Model) -> Option<&'static str> {
     use crate::model::{Diffuse, Weighting};
+    if model.measured.is_some() {
+        return Some(
+            "a measurement: its E(μ) is the data's, reported, not judged (past the last measured angles a table extrapolates, and grazing values over cos θo grow)",
+        );
+    }
     let k = model.variant_key();
     if k.diffuse == Diffuse::Burley && k.weighting != Weighting::OneMinusFd {
         return Some(
@@ -387,6 +392,8 @@ pub struct CheckReport {
     pub reciprocity_p99_rel: f64,
     /// Whether the model is reciprocal by construction.
     pub reciprocal_by_design: bool,
+    /// Whether the model is a measured file (its reciprocity and E are measurements of the data).
+    pub measured: bool,
     /// Directional albedo rows.
     pub albedo: Vec<AlbedoRow>,
     /// Largest E over rows and channels.
@@ -575,6 +582,7 @@ fn report(
         reciprocity_max_rel: rmax,
         reciprocity_p99_rel: rp99,
         reciprocal_by_design: recip,
+        measured: model.measured.is_some(),
         albedo,
         max_albedo: max_e,
         max_albedo_err: max_err,

@@ -48,8 +48,12 @@ pub struct EvalArgs {
 /// Runs the command.
 pub fn run(a: &EvalArgs) -> Result<ExitCode> {
     let model = a.m.build()?;
-    let grid =
-        a.m.fit_grid(&model, &a.g, a.g.build_with_phi_i(&EVAL_GRID)?, a.term.as_deref())?;
+    let grid = a.m.fit_grid(
+        &model,
+        &a.g,
+        a.g.build_with_phi_i(&EVAL_GRID)?,
+        a.term.as_deref(),
+    )?;
     if let Some(p) = &a.points {
         return points(a, &model, &grid, p.as_path());
     }

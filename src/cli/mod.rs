@@ -60,7 +60,9 @@ impl ModelArgs {
     /// The model with every `--set` applied (and the `--sweep` parameter bound).
     pub fn build(&self) -> Result<Model> {
         let sweep = self.sweep_values()?;
-        if vkbrdf::io::brdf::is_file_spec(&self.model) {
+        if vkbrdf::io::brdf::is_file_spec(&self.model)
+            || vkbrdf::measured::is_measured_spec(&self.model)
+        {
             read_input(Path::new(&self.model));
         }
         Ok(vkbrdf::io::brdf::load_model(
@@ -95,6 +97,18 @@ impl ModelArgs {
         term: Option<&str>,
     ) -> Result<Grid> {
         let sweep = self.sweep_values()?;
+        if model.measured.is_some() && (g.roughness.is_some() || g.alpha.is_some()) {
+            anyhow::bail!(
+                "{}: a measured file has no roughness axis: --roughness/--alpha apply to nothing",
+                self.model
+            );
+        }
+        if model.measured.is_some() && grid.phi_i.is_some() {
+            anyhow::bail!(
+                "{}: the measurement is isotropic: every --phi-i slice would be the same (drop --phi-i)",
+                self.model
+            );
+        }
         if model.user.is_some() && sweep.is_none() && (g.roughness.is_some() || g.alpha.is_some()) {
             anyhow::bail!(
                 "{}: a user file has no roughness axis: --roughness/--alpha apply to nothing (sweep one of its parameters with --sweep NAME=…)",
@@ -122,7 +136,7 @@ impl ModelArgs {
 /// A model spec (a preset, terms, or a `.brdf`/`.glsl` file) with `NAME=V` settings applied; a
 /// file is recorded as one of the run's inputs ([`read_input`]).
 pub fn build_model(spec: &str, set: &[String]) -> Result<Model> {
-    if vkbrdf::io::brdf::is_file_spec(spec) {
+    if vkbrdf::io::brdf::is_file_spec(spec) || vkbrdf::measured::is_measured_spec(spec) {
         read_input(Path::new(spec));
     }
     Ok(vkbrdf::io::brdf::load_model(spec, set, None)?)

@@ -32,8 +32,12 @@ pub struct ParityArgs {
 /// Runs the command.
 pub fn run(a: &ParityArgs) -> Result<ExitCode> {
     let model = a.m.build()?;
-    let grid =
-        a.m.fit_grid(&model, &a.g, a.g.build_with_phi_i(&EVAL_GRID)?, a.term.as_deref())?;
+    let grid = a.m.fit_grid(
+        &model,
+        &a.g,
+        a.g.build_with_phi_i(&EVAL_GRID)?,
+        a.term.as_deref(),
+    )?;
     check_outputs(&a.json)?;
     let ev = a.d.open()?;
     let mut m = ev.prepare(&model)?;

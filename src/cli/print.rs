@@ -94,6 +94,8 @@ pub fn print_check(r: &CheckReport) -> Result<()> {
         r.reciprocity_p99_rel,
         if r.reciprocal_by_design {
             ""
+        } else if r.measured {
+            " (a measurement of the data, not judged)"
         } else {
             " (not reciprocal by design)"
         }

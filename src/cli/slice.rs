@@ -106,7 +106,12 @@ pub fn run(a: &SliceArgs) -> Result<ExitCode> {
     } else {
         let (x, y): (SliceAxis, SliceAxis) = (a.x.parse()?, a.y.parse()?);
         SlicePlan::axes(
-            &a.m.fit_grid(&model, &grid_args, grid_args.build(&EVAL_GRID)?, a.term.as_deref())?,
+            &a.m.fit_grid(
+                &model,
+                &grid_args,
+                grid_args.build(&EVAL_GRID)?,
+                a.term.as_deref(),
+            )?,
             x,
             y,
             fixed,

@@ -30,7 +30,7 @@ pub fn try_eval_cpu_at<T: Real>(
     layout: Layout,
     rough_table: &[[f32; 4]],
 ) -> Result<Vec<T>> {
-    if m.is_user() {
+    if m.is_user() && !m.is_measured() {
         return Err(Error::invalid(format!(
             "{}: a user file has no CPU twin; its reference is the f64 build of the same source on the device",
             m.label()
@@ -54,10 +54,15 @@ pub fn try_eval_cpu_vectors<T: Real>(
     vectors: &[f32],
     rough_table: &[[f32; 4]],
 ) -> Result<Vec<T>> {
-    let recs: Vec<f64> = super::vectors_to_records(vectors)
-        .into_iter()
-        .map(f64::from)
-        .collect();
+    // A measured file's kernel reads the vectors as given.
+    let recs: Vec<f64> = if m.is_measured() {
+        vectors.iter().map(|&x| f64::from(x)).collect()
+    } else {
+        super::vectors_to_records(vectors)
+            .into_iter()
+            .map(f64::from)
+            .collect()
+    };
     try_eval_cpu_at(m, &recs, Layout::Points(vectors.len() / 6), rough_table)
 }
 
@@ -68,6 +73,9 @@ pub fn try_eval_cpu_vectors_exact<T: Real>(
     vectors: &[f64],
     rough_table: &[[f32; 4]],
 ) -> Result<Vec<T>> {
+    if m.is_measured() {
+        return try_eval_cpu_at(m, vectors, Layout::Points(vectors.len() / 6), rough_table);
+    }
     let recs = super::vectors_to_records_f64(vectors);
     try_eval_cpu_at(m, &recs, Layout::Points(vectors.len() / 6), rough_table)
 }
@@ -93,6 +101,10 @@ fn eval_cpu_fill<T: Real>(
     rough_table: &[[f32; 4]],
     out: &mut [T],
 ) {
+    if let Some(t) = m.measured() {
+        measured_fill(t, table, layout, rough_table, out, true);
+        return;
+    }
     if m.is_user() {
         // No twin: NaN, never a catalogue model's values (the try_ forms say why).
         out.fill(T::lit(f64::NAN));
@@ -184,6 +196,81 @@ fn eval_cpu_fill<T: Real>(
                     px.copy_from_slice(&f.0);
                 }
             });
+    }
+}
+
+/// A measured file's twin over `grid` at its exact angles (the end-to-end reference; the f64
+/// table read without rounding the vectors the kernel forms).
+pub fn try_eval_measured_exact(m: &Material, grid: &Grid) -> Result<Vec<f64>> {
+    let t = m
+        .measured()
+        .ok_or_else(|| Error::invalid(format!("{} is not a measured file", m.label())))?;
+    let rough = grid.tables().rough;
+    let layout = Layout::of(grid);
+    let n = layout.dirs() * rough.len() * 3;
+    let mut out = crate::vk::host::try_zeroed_vec(n)
+        .ok_or_else(|| Error::invalid("cannot allocate host memory for the CPU evaluation"))?;
+    measured_fill(t, &grid.dirs_f64(), layout, &rough, &mut out, false);
+    Ok(out)
+}
+
+/// A measured file's twin over `layout`, at the vectors `user.comp` forms: on a grid ω_i at azimuth
+/// φ_i (the row's, from the tables' φ_i quadruples) and ω_o at φ_i + φ, made in f32 from the table
+/// as the kernel makes them; a point list's vectors as given (6 words a pair).
+fn measured_fill<T: Real>(
+    t: &dyn crate::model::measured::Tabulated,
+    table: &[f64],
+    layout: Layout,
+    rows: &[[f32; 4]],
+    out: &mut [T],
+    round: bool,
+) {
+    let dirs = layout.dirs();
+    for (j, plane) in out.chunks_mut((dirs * 3).max(1)).enumerate() {
+        let (cpi, spi) = match layout {
+            Layout::Grid { ni, no, np } if rows[j][3] >= 0.5 => {
+                let at =
+                    crate::grid::table_phi_i_offset(ni, no, np) + 4 * (rows[j][3] as usize - 1);
+                (table[at], table[at + 1])
+            }
+            _ => (1.0, 0.0),
+        };
+        plane.par_chunks_mut(3).enumerate().for_each(|(d, px)| {
+            let (wi, wo) = match layout {
+                Layout::Grid { ni, no, np } => {
+                    let (iti, ito, iphi) = (d / (np * no), (d / np) % no, d % np);
+                    let (o_to, o_phi) = (2 * ni, 2 * ni + 2 * no);
+                    let (cti, sti) = (table[iti], table[ni + iti]);
+                    let (cto, sto) = (table[o_to + ito], table[o_to + no + ito]);
+                    let (cph, sph) = (table[o_phi + iphi], table[o_phi + np + iphi]);
+                    if round {
+                        // The kernel forms the two vectors in f32: they are its inputs.
+                        let f = |x: f64| x as f32;
+                        let (cpi, spi) = (f(cpi), f(spi));
+                        let (co, so) = (cpi * f(cph) - spi * f(sph), spi * f(cph) + cpi * f(sph));
+                        let w = |v: [f32; 3]| v.map(f64::from);
+                        (
+                            w([f(sti) * cpi, f(sti) * spi, f(cti)]),
+                            w([f(sto) * co, f(sto) * so, f(cto)]),
+                        )
+                    } else {
+                        let (co, so) = (cpi * cph - spi * sph, spi * cph + cpi * sph);
+                        ([sti * cpi, sti * spi, cti], [sto * co, sto * so, cto])
+                    }
+                }
+                Layout::Points(_) => {
+                    let b = 6 * d;
+                    (
+                        [table[b], table[b + 1], table[b + 2]],
+                        [table[b + 3], table[b + 4], table[b + 5]],
+                    )
+                }
+            };
+            let v = t.eval(wi, wo);
+            for c in 0..3 {
+                px[c] = T::lit(v[c]);
+            }
+        });
     }
 }
 

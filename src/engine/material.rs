@@ -139,13 +139,27 @@ impl Material {
         self.params
     }
 
-    /// Whether this is a user's file (evaluated by `user.comp`; no CPU twin).
+    /// Whether `user.comp` evaluates this material: a user's file (no CPU twin) or a measured
+    /// file ([`Material::is_measured`]).
     pub fn is_user(&self) -> bool {
-        self.user.is_some()
+        self.user.is_some() || self.model.measured.is_some()
+    }
+
+    /// Whether this is a measured file: `user.comp` with its reconstruction, and a CPU twin.
+    pub fn is_measured(&self) -> bool {
+        self.model.measured.is_some()
+    }
+
+    /// The measured file's table, for a measured material.
+    pub fn measured(&self) -> Option<&dyn crate::model::measured::Tabulated> {
+        self.model.measured.as_ref().map(|m| &*m.table)
     }
 
     /// The bytes binding 0 holds: the catalogue's parameter block, or a user file's values.
     pub fn param_bytes(&self) -> Vec<u8> {
+        if let Some(t) = self.measured() {
+            return bytemuck::cast_slice(&t.header()).to_vec();
+        }
         match &self.model.user {
             Some(u) => bytemuck::cast_slice(&u.param_block()).to_vec(),
             None => bytemuck::bytes_of(&self.params).to_vec(),
@@ -154,6 +168,10 @@ impl Material {
 
     /// The defines (and, for a user file, the translated source) that select this material's code.
     pub fn preamble(&self, precision: Precision) -> Preamble {
+        if let Some(t) = self.measured() {
+            let p = Preamble::new().flag(t.define(), true);
+            return t.flags().into_iter().fold(p, |p, f| p.flag(f, true));
+        }
         match &self.user {
             Some(src) => {
                 let p = Preamble::new().source(
@@ -196,6 +214,9 @@ impl Material {
 
     /// A name for the compiled variant in messages: the variant key, or the file.
     pub fn label(&self) -> String {
+        if let Some(m) = &self.model.measured {
+            return m.path.clone();
+        }
         match &self.model.user {
             Some(u) => u.path.clone(),
             None => self.key.to_string(),

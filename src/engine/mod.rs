@@ -455,6 +455,19 @@ impl Evaluator {
 
     /// The albedo-table buffer of a material (a 16-byte placeholder when its variant reads none).
     pub(crate) fn lut_buffer(&self, m: &Material) -> Result<Buffer> {
+        if let Some(t) = m.measured() {
+            let bytes: &[u8] = bytemuck::cast_slice(t.data());
+            let max = self.device().max_storage_buffer_range;
+            if bytes.len() as u64 > max {
+                return Err(Error::invalid(format!(
+                    "{}: its table is {} bytes, over the {max} one storage buffer holds on {}",
+                    m.label(),
+                    bytes.len(),
+                    self.device().name
+                )));
+            }
+            return self.gpu.upload(bytes, "measured table");
+        }
         match m.table() {
             None => self.gpu.buffer(16, BufferUse::Upload, "no albedo table"),
             Some(t) => {

@@ -65,6 +65,14 @@ pub fn from_text(name: &str, text: &str) -> Result<Model> {
 /// assert!(vkbrdf::io::brdf::load_model("ue4", &["metalic=1".into()], None).is_err());
 /// ```
 pub fn load_model(spec: &str, set: &[String], sweep: Option<&str>) -> Result<Model> {
+    if crate::measured::is_measured_spec(spec) {
+        if sweep.is_some() {
+            return Err(Error::invalid(format!(
+                "{spec}: a measured file has no parameter to sweep"
+            )));
+        }
+        return crate::measured::load(spec, set);
+    }
     let mut m = if is_file_spec(spec) {
         read(Path::new(spec))?
     } else {
@@ -138,6 +146,10 @@ pub fn fit_roughness(model: &Model, output: Output, grid: Grid, given: bool) -> 
 /// (`sweep`, range-checked against the file's MIN and MAX; one row without it); a catalogue model
 /// keeps the grid and refuses a sweep.
 pub fn fit_grid(model: &Model, grid: Grid, sweep: Option<(&str, &[f64])>) -> Result<Grid> {
+    if model.measured.is_some() {
+        // One row: a measured file has no roughness axis.
+        return grid.with_sweep(&[0.0]);
+    }
     let Some(u) = &model.user else {
         if sweep.is_some() {
             return Err(Error::invalid(

@@ -14,16 +14,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 
-/// θh samples.
-pub const N_TH: usize = 90;
-/// θd samples.
-pub const N_TD: usize = 90;
-/// φd samples (over [0, π)).
-pub const N_PD: usize = 180;
-/// Values per channel.
-pub const N: usize = N_TH * N_TD * N_PD;
-/// Per-channel factors: stored value × scale = BRDF value.
-pub const SCALE: [f64; 3] = [1.0 / 1500.0, 1.15 / 1500.0, 1.66 / 1500.0];
+pub use crate::measured::merl::{N, N_PD, N_TD, N_TH, SCALE};
 
 /// θh of index i: the reader maps θh to sqrt(θh/90°)·90, so sample i sits at θh = 90° (i/90)².
 pub fn theta_h(i: usize) -> f64 {
@@ -87,25 +78,6 @@ pub fn sample_records() -> Vec<crate::grid::Record> {
     out
 }
 
-/// Checks the three dimensions of a MERL header.
-fn check_dims(header: &[u8]) -> std::result::Result<(), String> {
-    let dim = |k: usize| {
-        i32::from_le_bytes([
-            header[4 * k],
-            header[4 * k + 1],
-            header[4 * k + 2],
-            header[4 * k + 3],
-        ])
-    };
-    let dims = [dim(0), dim(1), dim(2)];
-    if dims != [N_TH as i32, N_TD as i32, N_PD as i32] {
-        return Err(format!(
-            "not a MERL file: dimensions {dims:?}, expected [90, 90, 180]"
-        ));
-    }
-    Ok(())
-}
-
 impl Merl {
     /// Writes the file atomically.
     pub fn write(&self, path: &Path) -> Result<()> {
@@ -124,84 +96,18 @@ impl Merl {
         crate::io::write_bytes(path, &bytes)
     }
 
-    /// Reads and validates a file: dimensions 90 × 90 × 180, exact length, no NaN or Inf. Negative
-    /// values are kept: MERL uses them to mark samples without a measurement. The header and (for a
-    /// regular file) the size are judged before the body is read, and then exactly the expected
-    /// bytes are read: a device or a huge file is refused without reading it through.
+    /// Reads and validates a file ([`crate::measured::merl::read_values`]).
     pub fn read(path: &Path) -> Result<Merl> {
-        use std::io::Read;
-        let want = 12 + 3 * N * 8;
-        let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-        let meta = f.metadata().map_err(|e| Error::io(path, e))?;
-        if meta.is_dir() {
-            return Err(Error::io(path, "is a folder, not a MERL file"));
-        }
-        if meta.is_file() && meta.len() < 12 {
-            return Err(Error::io(
-                path,
-                format!(
-                    "not a MERL file: {} bytes, shorter than its header",
-                    meta.len()
-                ),
-            ));
-        }
-        if meta.is_file() && meta.len() != want as u64 {
-            return Err(Error::io(
-                path,
-                format!(
-                    "MERL file is {} bytes, expected {want} (truncated, padded or not a MERL file)",
-                    meta.len()
-                ),
-            ));
-        }
-        let mut header = [0u8; 12];
-        f.read_exact(&mut header).map_err(|e| {
-            Error::io(
-                path,
-                format!("not a MERL file: cannot read its header: {e}"),
-            )
-        })?;
-        check_dims(&header).map_err(|m| Error::io(path, m))?;
-        // At most one byte past the expected end: enough to tell a padded stream.
-        let mut bytes = Vec::with_capacity(want);
-        bytes.extend_from_slice(&header);
-        f.take((want - 12 + 1) as u64)
-            .read_to_end(&mut bytes)
-            .map_err(|e| Error::io(path, e))?;
-        Merl::from_bytes(&bytes).map_err(|m| Error::io(path, m))
+        Ok(Merl {
+            values: crate::measured::merl::read_values(path)?,
+        })
     }
 
-    /// Parses the bytes of a MERL file (what [`Merl::read`] reads), checking everything.
+    /// Parses the bytes of a MERL file ([`crate::measured::merl::values_from_bytes`]).
     pub fn from_bytes(bytes: &[u8]) -> std::result::Result<Merl, String> {
-        let want = 12 + 3 * N * 8;
-        let header = bytes.get(..12).ok_or_else(|| {
-            format!(
-                "not a MERL file: {} bytes, shorter than its header",
-                bytes.len()
-            )
-        })?;
-        check_dims(header)?;
-        if bytes.len() != want {
-            return Err(format!(
-                "MERL file is {}{} bytes, expected {want} (truncated or padded)",
-                bytes.len().min(want + 1),
-                if bytes.len() > want { " or more" } else { "" }
-            ));
-        }
-        let mut values = Vec::with_capacity(3 * N);
-        for c in 0..3 {
-            for k in 0..N {
-                let o = 12 + (c * N + k) * 8;
-                let mut b = [0u8; 8];
-                b.copy_from_slice(&bytes[o..o + 8]);
-                let v = f64::from_le_bytes(b);
-                if !v.is_finite() {
-                    return Err(format!("MERL value {k} of channel {c} is {v}"));
-                }
-                values.push(v * SCALE[c]);
-            }
-        }
-        Ok(Merl { values })
+        Ok(Merl {
+            values: crate::measured::merl::values_from_bytes(bytes)?,
+        })
     }
 
     /// The reference reader's nearest-bin lookup at (ωi, ωo) (unit vectors, local frame).

@@ -1,6 +1,7 @@
 //! The model as data: which term fills each role (enums), the numbers (Params), presets, validation,
 //! and the variant key that decides the compiled code.
 
+pub mod measured;
 pub mod terms;
 pub mod user;
 
@@ -296,6 +297,8 @@ pub struct Model {
     /// A user's BRDF file, with its parameter values: the model is that file's GLSL, and the
     /// term fields above are unused.
     pub user: Option<UserModel>,
+    /// A measured file (MERL, RGL-EPFL): its table is the model, and the term fields are unused.
+    pub measured: Option<measured::MeasuredModel>,
 }
 
 /// A user BRDF file as a model: the parsed file and its parameter values.
@@ -559,7 +562,33 @@ impl Model {
                 values,
                 sweep: None,
             }),
+            measured: None,
         }
+    }
+
+    /// A measured file as a model: no terms, no parameters, no roughness axis.
+    pub fn from_measured(path: &str, table: std::sync::Arc<dyn measured::Tabulated>) -> Model {
+        Model {
+            name: path.to_string(),
+            diffuse: Diffuse::None,
+            specular: Specular::None,
+            ndf: Ndf::Ggx,
+            geometry: Geometry::SmithCorrelated,
+            fresnel: Fresnel::None,
+            weighting: Weighting::Sum,
+            ms: MultiScatter::None,
+            params: Params::default(),
+            user: None,
+            measured: Some(measured::MeasuredModel {
+                path: path.to_string(),
+                table,
+            }),
+        }
+    }
+
+    /// Whether the model is a measured file.
+    pub fn is_measured(&self) -> bool {
+        self.measured.is_some()
     }
 
     /// Whether the model is a user's file (no Rust twin: its reference is the f64 build of the
@@ -686,6 +715,7 @@ impl Model {
             ms: ms.unwrap_or(MultiScatter::None),
             params: Params::default(),
             user: None,
+            measured: None,
         };
         if m.diffuse == Diffuse::None && m.specular == Specular::None {
             return Err(Error::invalid(
@@ -714,6 +744,12 @@ impl Model {
     /// assert!(m.set("roughnes", &[0.5]).unwrap_err().to_string().contains("roughness"));
     /// ```
     pub fn set(&mut self, name: &str, values: &[f64]) -> Result<()> {
+        if self.measured.is_some() {
+            return Err(Error::invalid(format!(
+                "{}: a measured file has no parameters to set (`{name}`)",
+                self.name
+            )));
+        }
         if let Some(u) = self.user.as_mut() {
             let (i, p) = u.brdf.param(name)?;
             u.values[i] = p.check(values, "--set")?;
@@ -926,7 +962,17 @@ impl Model {
 
     /// Whether f(l, v) = f(v, l) by construction.
     pub fn reciprocal(&self) -> bool {
-        self.weighting != Weighting::OneMinusFd && self.variant_key().ms != MultiScatter::Turquin
+        // A measurement's asymmetry is a property of the data, measured, not promised.
+        self.measured.is_none()
+            && self.weighting != Weighting::OneMinusFd
+            && self.variant_key().ms != MultiScatter::Turquin
+    }
+
+    /// Values below this fraction of a slice's peak are judged absolutely (against the fraction
+    /// times the peak): 1e-6, and 1e-4 for a measured file, whose reconstruction beside a peak
+    /// 10⁶ times higher turns one f32 ulp of the warped position into 3e-4 of the value.
+    pub fn rel_floor(&self) -> f64 {
+        if self.measured.is_some() { 1e-4 } else { 1e-6 }
     }
 
     /// The documented GPU-f32-vs-CPU-f64 tolerance on the relative error (see README, Parity).

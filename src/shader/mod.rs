@@ -70,6 +70,18 @@ pub(crate) const SOURCES: &[(&str, &str)] = &[
     ),
     ("user.comp", include_str!("../../shaders/user.comp")),
     (
+        "measured/common.glsl",
+        include_str!("../../shaders/measured/common.glsl"),
+    ),
+    (
+        "measured/rgl.glsl",
+        include_str!("../../shaders/measured/rgl.glsl"),
+    ),
+    (
+        "measured/merl.glsl",
+        include_str!("../../shaders/measured/merl.glsl"),
+    ),
+    (
         "catalogue64.comp",
         include_str!("../../shaders/catalogue64.comp"),
     ),

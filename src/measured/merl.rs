@@ -1,0 +1,334 @@
+//! A MERL file (Matusik et al. 2003) as a model: three int32 dimensions (90, 90, 180), then f64
+//! values, channel-planar R, G, B over (θh, θd, φd), stored divided by the per-channel scales
+//! 1/1500, 1.15/1500, 1.66/1500 (MERL's reference reader, `BRDFRead.cpp`). The table goes to the
+//! device as f32, and looked up at the (θh, θd, φd) bin of each direction pair: the nearest
+//! bin as MERL's reference reader (`BRDFRead.cpp`) does, or trilinear in the bin coordinates.
+//! Bins MERL marks unmeasured (negative) read as 0. The twin takes the bin with f32 arithmetic, as
+//! the kernel does, so a pair on a bin edge lands in the same bin.
+
+// Channel and index loops mirror the file layout.
+#![allow(clippy::needless_range_loop)]
+
+use std::f64::consts::{FRAC_PI_2, PI};
+use std::path::Path;
+
+use super::Lookup;
+use crate::error::{Error, Result};
+use crate::model::measured::Tabulated;
+
+/// θh bins.
+pub const N_TH: usize = 90;
+/// θd bins.
+pub const N_TD: usize = 90;
+/// φd bins over [0, π).
+pub const N_PD: usize = 180;
+/// Values per channel.
+pub const N: usize = N_TH * N_TD * N_PD;
+
+/// Per-channel factors: stored value × scale = BRDF value.
+pub const SCALE: [f64; 3] = [1.0 / 1500.0, 1.15 / 1500.0, 1.66 / 1500.0];
+
+/// Checks the three dimensions of a MERL header.
+pub(crate) fn check_dims(header: &[u8]) -> std::result::Result<(), String> {
+    let dim = |k: usize| {
+        i32::from_le_bytes([
+            header[4 * k],
+            header[4 * k + 1],
+            header[4 * k + 2],
+            header[4 * k + 3],
+        ])
+    };
+    let dims = [dim(0), dim(1), dim(2)];
+    if dims != [N_TH as i32, N_TD as i32, N_PD as i32] {
+        return Err(format!(
+            "not a MERL file: dimensions {dims:?}, expected [90, 90, 180]"
+        ));
+    }
+    Ok(())
+}
+
+/// Reads and validates a file: dimensions 90 × 90 × 180, exact length, no NaN or Inf. Negative
+/// values are kept: MERL uses them to mark samples without a measurement. The header and (for a
+/// regular file) the size are judged before the body is read, and then exactly the expected
+/// bytes are read: a device or a huge file is refused without reading it through.
+pub fn read_values(path: &Path) -> Result<Vec<f64>> {
+    use std::io::Read;
+    let want = 12 + 3 * N * 8;
+    let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let meta = f.metadata().map_err(|e| Error::io(path, e))?;
+    if meta.is_dir() {
+        return Err(Error::io(path, "is a folder, not a MERL file"));
+    }
+    if meta.is_file() && meta.len() < 12 {
+        return Err(Error::io(
+            path,
+            format!(
+                "not a MERL file: {} bytes, shorter than its header",
+                meta.len()
+            ),
+        ));
+    }
+    if meta.is_file() && meta.len() != want as u64 {
+        return Err(Error::io(
+            path,
+            format!(
+                "MERL file is {} bytes, expected {want} (truncated, padded or not a MERL file)",
+                meta.len()
+            ),
+        ));
+    }
+    let mut header = [0u8; 12];
+    f.read_exact(&mut header).map_err(|e| {
+        Error::io(
+            path,
+            format!("not a MERL file: cannot read its header: {e}"),
+        )
+    })?;
+    check_dims(&header).map_err(|m| Error::io(path, m))?;
+    // At most one byte past the expected end: enough to tell a padded stream.
+    let mut bytes = Vec::with_capacity(want);
+    bytes.extend_from_slice(&header);
+    f.take((want - 12 + 1) as u64)
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::io(path, e))?;
+    values_from_bytes(&bytes).map_err(|m| Error::io(path, m))
+}
+
+/// Parses the bytes of a MERL file (what [`Merl::read`] reads), checking everything.
+pub fn values_from_bytes(bytes: &[u8]) -> std::result::Result<Vec<f64>, String> {
+    let want = 12 + 3 * N * 8;
+    let header = bytes.get(..12).ok_or_else(|| {
+        format!(
+            "not a MERL file: {} bytes, shorter than its header",
+            bytes.len()
+        )
+    })?;
+    check_dims(header)?;
+    if bytes.len() != want {
+        return Err(format!(
+            "MERL file is {}{} bytes, expected {want} (truncated or padded)",
+            bytes.len().min(want + 1),
+            if bytes.len() > want { " or more" } else { "" }
+        ));
+    }
+    let mut values = Vec::with_capacity(3 * N);
+    for c in 0..3 {
+        for k in 0..N {
+            let o = 12 + (c * N + k) * 8;
+            let mut b = [0u8; 8];
+            b.copy_from_slice(&bytes[o..o + 8]);
+            let v = f64::from_le_bytes(b);
+            if !v.is_finite() {
+                return Err(format!("MERL value {k} of channel {c} is {v}"));
+            }
+            values.push(v * SCALE[c]);
+        }
+    }
+    Ok(values)
+}
+
+/// A MERL table on its way to the device.
+#[derive(Clone, Debug)]
+pub struct MerlTable {
+    /// How values between bins are read.
+    pub lookup: Lookup,
+    /// `[channel][θh][θd][φd]` BRDF values as f32 (the file's values times its scales).
+    pub data: Vec<f32>,
+    /// Bins marked unmeasured (negative in any channel).
+    pub unmeasured: usize,
+}
+
+impl MerlTable {
+    /// Reads a MERL `.binary` file (every check of [`crate::io::merl::Merl::read`]).
+    pub fn read(path: &Path, lookup: Lookup) -> Result<MerlTable> {
+        let values = read_values(path)?;
+        Ok(MerlTable::from_values(&values, lookup))
+    }
+
+    /// A table from BRDF values `[channel][θh][θd][φd]` (f64, scaled).
+    pub fn from_values(values: &[f64], lookup: Lookup) -> MerlTable {
+        let unmeasured = (0..N)
+            .filter(|&k| (0..3).any(|c| values[c * N + k] < 0.0))
+            .count();
+        MerlTable {
+            lookup,
+            data: values.iter().map(|&v| v as f32).collect(),
+            unmeasured,
+        }
+    }
+
+    fn at(&self, c: usize, i: usize, j: usize, k: usize) -> f64 {
+        f64::from(self.data[c * N + k + j * N_PD + i * N_PD * N_TD]).max(0.0)
+    }
+}
+
+/// Rusinkiewicz coordinates (θh, θd, φd) of a pair, in f32 as `merl.glsl` forms them.
+pub fn half_diff_f32(wi: [f32; 3], wo: [f32; 3]) -> (f32, f32, f32) {
+    let h = [wi[0] + wo[0], wi[1] + wo[1], wi[2] + wo[2]];
+    let l = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
+    let h = h.map(|c| c / l);
+    let sh = (h[0] * h[0] + h[1] * h[1]).sqrt();
+    let th = super::atan2_f32(sh, h[2]);
+    let (cp, sp) = if sh > 0.0 {
+        (h[0] / sh, h[1] / sh)
+    } else {
+        (1.0, 0.0)
+    };
+    let (ct, st) = (h[2], sh);
+    // ω_i turned by −φh about z, then by −θh about y.
+    let x1 = wi[0] * cp + wi[1] * sp;
+    let y1 = -wi[0] * sp + wi[1] * cp;
+    let z1 = wi[2];
+    let dx = x1 * ct - z1 * st;
+    let dz = x1 * st + z1 * ct;
+    let sd = (dx * dx + y1 * y1).sqrt();
+    let td = super::atan2_f32(sd, dz);
+    let pd = if sd > 0.0 {
+        super::atan2_f32(y1, dx)
+    } else {
+        0.0
+    };
+    (th, td, pd)
+}
+
+/// The bin coordinates of (θh, θd, φd): θh on MERL's square-root axis, θd and φd linear, φd folded
+/// into [0, π) by reciprocity.
+pub fn bin_coords(th: f32, td: f32, pd: f32) -> [f32; 3] {
+    let pi = std::f32::consts::PI;
+    let half = std::f32::consts::FRAC_PI_2;
+    let p = if pd < 0.0 { pd + pi } else { pd };
+    [
+        (th.max(0.0) / half * (N_TH * N_TH) as f32).sqrt(),
+        td.max(0.0) / half * N_TD as f32,
+        p.max(0.0) / pi * N_PD as f32,
+    ]
+}
+
+impl Tabulated for MerlTable {
+    fn format(&self) -> &'static str {
+        "merl"
+    }
+
+    fn define(&self) -> &'static str {
+        "MEASURED_MERL"
+    }
+
+    fn flags(&self) -> Vec<&'static str> {
+        match self.lookup {
+            Lookup::Nearest => Vec::new(),
+            Lookup::Trilinear => vec!["MERL_TRILINEAR"],
+        }
+    }
+
+    /// Bins per axis.
+    fn header(&self) -> Vec<f32> {
+        vec![N_TH as f32, N_TD as f32, N_PD as f32, 0.0]
+    }
+
+    fn data(&self) -> &[f32] {
+        &self.data
+    }
+
+    fn eval(&self, wi: [f64; 3], wo: [f64; 3]) -> [f64; 3] {
+        if wi[2] <= 0.0 || wo[2] <= 0.0 {
+            return [0.0; 3];
+        }
+        match self.lookup {
+            Lookup::Nearest => {
+                let f = |v: [f64; 3]| v.map(|c| c as f32);
+                let (th, td, pd) = half_diff_f32(f(wi), f(wo));
+                let b = bin_coords(th, td, pd);
+                let i = (b[0] as usize).min(N_TH - 1);
+                let j = (b[1] as usize).min(N_TD - 1);
+                let k = (b[2] as usize).min(N_PD - 1);
+                [0, 1, 2].map(|c| self.at(c, i, j, k))
+            }
+            Lookup::Trilinear => {
+                let (th, td, pd) = half_diff_f64(wi, wo);
+                let p = if pd < 0.0 { pd + PI } else { pd };
+                let x = [
+                    (th.max(0.0) / FRAC_PI_2 * (N_TH * N_TH) as f64).sqrt(),
+                    td.max(0.0) / FRAC_PI_2 * N_TD as f64,
+                    p.max(0.0) / PI * N_PD as f64,
+                ];
+                trilinear(x, |c, i, j, k| self.at(c, i, j, k))
+            }
+        }
+    }
+
+    fn describe(&self) -> Vec<(String, String)> {
+        vec![
+            (
+                "format".into(),
+                "MERL binary (Matusik et al. 2003), isotropic, RGB".into(),
+            ),
+            (
+                "bins".into(),
+                format!("{N_TH} θh (square-root) × {N_TD} θd × {N_PD} φd"),
+            ),
+            (
+                "lookup".into(),
+                match self.lookup {
+                    Lookup::Nearest => "nearest bin (MERL's reference reader)".into(),
+                    Lookup::Trilinear => "trilinear in the bin coordinates".into(),
+                },
+            ),
+            (
+                "unmeasured bins".into(),
+                format!("{} (read as 0)", self.unmeasured),
+            ),
+            ("channels".into(), "3 (R, G, B)".into()),
+            (
+                "device memory".into(),
+                format!("{} bytes (f32; the file holds f64)", self.data.len() * 4),
+            ),
+        ]
+    }
+}
+
+/// Rusinkiewicz coordinates in f64 (the same steps as [`half_diff_f32`]).
+pub fn half_diff_f64(wi: [f64; 3], wo: [f64; 3]) -> (f64, f64, f64) {
+    let h = [wi[0] + wo[0], wi[1] + wo[1], wi[2] + wo[2]];
+    let l = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
+    let h = h.map(|c| c / l);
+    let sh = h[0].hypot(h[1]);
+    let th = sh.atan2(h[2]);
+    let (cp, sp) = if sh > 0.0 {
+        (h[0] / sh, h[1] / sh)
+    } else {
+        (1.0, 0.0)
+    };
+    let (ct, st) = (h[2], sh);
+    let x1 = wi[0] * cp + wi[1] * sp;
+    let y1 = -wi[0] * sp + wi[1] * cp;
+    let z1 = wi[2];
+    let dx = x1 * ct - z1 * st;
+    let dz = x1 * st + z1 * ct;
+    let sd = dx.hypot(y1);
+    let td = sd.atan2(dz);
+    let pd = if sd > 0.0 { y1.atan2(dx) } else { 0.0 };
+    (th, td, pd)
+}
+
+/// Trilinear interpolation at bin coordinates `x` (a bin's value sits at its lower edge, where the
+/// exporter samples it): θh and θd clamped to their last bin, φd wrapping at π (its period by
+/// reciprocity).
+pub fn trilinear(x: [f64; 3], at: impl Fn(usize, usize, usize, usize) -> f64) -> [f64; 3] {
+    let lo = |v: f64, n: usize| -> (usize, usize, f64) {
+        let v = v.clamp(0.0, (n - 1) as f64);
+        let i = (v as usize).min(n - 2);
+        (i, i + 1, v - i as f64)
+    };
+    let (i0, i1, fi) = lo(x[0], N_TH);
+    let (j0, j1, fj) = lo(x[1], N_TD);
+    let kf = x[2].clamp(0.0, N_PD as f64);
+    let k0 = (kf as usize).min(N_PD - 1);
+    let k1 = (k0 + 1) % N_PD;
+    let fk = kf - k0 as f64;
+    [0, 1, 2].map(|c| {
+        let e = |i, j| at(c, i, j, k0) * (1.0 - fk) + at(c, i, j, k1) * fk;
+        let a = e(i0, j0) * (1.0 - fj) + e(i0, j1) * fj;
+        let b = e(i1, j0) * (1.0 - fj) + e(i1, j1) * fj;
+        a * (1.0 - fi) + b * fi
+    })
+}

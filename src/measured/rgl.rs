@@ -1,0 +1,421 @@
+//! RGL-EPFL measured BRDFs (Dupuy & Jakob 2018, "An Adaptive Parameterization for Efficient
+//! Material Acquisition and Rendering", SIGGRAPH Asia): the reconstruction of the authors'
+//! `powitacq` reader and Mitsuba 3's `measured` plugin. ω_o is looked up in the VNDF-warped
+//! domain: the half vector's (θm, φm − φi) maps to u = (√(2θm/π), (φm − φi + π)/2π), the VNDF's
+//! marginal-conditional warp (bilinear, interpolated in θi) is inverted at u, and the RGB table is
+//! read bilinearly at the warped point. With the `jacobian` flag the value is multiplied by
+//! D(u)/(4 σ(ω_i)). Negative RGB (out-of-gamut spectra) is clipped to 0. Both references return
+//! f_r cos θo; this returns f_r, the same value over cos θo. The twin here and
+//! `shaders/measured/rgl.glsl` read the same f32 table and do the same steps.
+
+// Loops mirror the shader.
+#![allow(clippy::needless_range_loop)]
+
+use std::f64::consts::PI;
+use std::path::Path;
+
+use super::tensor::{Dtype, TensorFile};
+use crate::error::{Error, Result};
+use crate::model::measured::Tabulated;
+
+/// Header words (binding 0) of the RGL kernel: see [`Rgl::header`].
+pub const HEADER_WORDS: usize = 17;
+
+/// A parsed and checked RGL file with the tables the kernel reads.
+#[derive(Clone, Debug)]
+pub struct Rgl {
+    /// The file's description field.
+    pub description: String,
+    /// θi nodes (radians).
+    pub theta_i: Vec<f32>,
+    /// VNDF resolution (columns = θm, rows = φm).
+    pub vndf_size: [usize; 2],
+    /// NDF table resolution.
+    pub ndf_size: [usize; 2],
+    /// σ table resolution.
+    pub sigma_size: [usize; 2],
+    /// RGB table resolution.
+    pub rgb_size: [usize; 2],
+    /// Whether D/(4σ) multiplies the RGB table.
+    pub jacobian: bool,
+    /// Entries of `valid` that are set, of its length (read and reported, not applied: neither
+    /// reference applies it).
+    pub valid: (usize, usize),
+    /// The format version field, when present.
+    pub version: Option<[u32; 2]>,
+    /// Offsets of each table in `data`: θi, VNDF data, conditional CDF, marginal CDF, NDF, σ, RGB.
+    pub offsets: [usize; 7],
+    /// Every table, one f32 array.
+    pub data: Vec<f32>,
+}
+
+fn rank2(tf: &TensorFile, name: &str) -> std::result::Result<([usize; 2], Vec<f32>), String> {
+    let f = tf.field(name, Dtype::Float32, 2)?;
+    if f.shape[0] < 2 || f.shape[1] < 2 {
+        return Err(format!(
+            "field `{name}` is {:?}: each extent at least 2",
+            f.shape
+        ));
+    }
+    Ok(([f.shape[1], f.shape[0]], finite(name, f.f32s())?))
+}
+
+fn finite(name: &str, v: Vec<f32>) -> std::result::Result<Vec<f32>, String> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(format!("field `{name}` has {} at element {i}", v[i])),
+        None => Ok(v),
+    }
+}
+
+/// The marginal-conditional warp tables of one 2-D slice (`w` columns, `h` rows), as powitacq's
+/// `Marginal2D` builds them: trapezoid sums in f64 rounded to f32, then the slice normalised by the
+/// f32 reciprocal of its total. Returns (data, conditional CDF, marginal CDF).
+fn warp_slice(d: &[f32], w: usize, h: usize) -> Option<(Vec<f32>, Vec<f32>, Vec<f32>)> {
+    let mut cond = vec![0f32; w * h];
+    for y in 0..h {
+        let mut sum = 0f64;
+        let i = y * w;
+        for x in 0..w - 1 {
+            sum += 0.5 * (f64::from(d[i + x]) + f64::from(d[i + x + 1]));
+            cond[i + x + 1] = sum as f32;
+        }
+    }
+    let mut marg = vec![0f32; h];
+    let mut sum = 0f64;
+    for y in 0..h - 1 {
+        sum += 0.5 * (f64::from(cond[(y + 1) * w - 1]) + f64::from(cond[(y + 2) * w - 1]));
+        marg[y + 1] = sum as f32;
+    }
+    let total = marg[h - 1];
+    if total.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return None;
+    }
+    let norm = 1.0f32 / total;
+    Some((
+        d.iter().map(|&v| v * norm).collect(),
+        cond.iter().map(|&v| v * norm).collect(),
+        marg.iter().map(|&v| v * norm).collect(),
+    ))
+}
+
+impl Rgl {
+    /// Reads and checks an RGL `.bsdf` file.
+    pub fn read(path: &Path) -> Result<Rgl> {
+        let tf = TensorFile::read(path)?;
+        Rgl::from_tensor(&tf).map_err(|m| Error::io(path, format!("not an RGL BRDF: {m}")))
+    }
+
+    /// The tables of a parsed tensor file, every field's dtype and shape checked.
+    pub fn from_tensor(tf: &TensorFile) -> std::result::Result<Rgl, String> {
+        let desc = tf.field("description", Dtype::UInt8, 1)?;
+        let description = String::from_utf8_lossy(&desc.bytes)
+            .trim_end_matches('\0')
+            .trim()
+            .to_string();
+        let phi_i = tf.field("phi_i", Dtype::Float32, 1)?;
+        if phi_i.shape[0] != 1 {
+            return Err(format!(
+                "phi_i has {} values: an anisotropic measurement, which is not read yet (isotropic files have 1)",
+                phi_i.shape[0]
+            ));
+        }
+        let theta_i = finite("theta_i", tf.field("theta_i", Dtype::Float32, 1)?.f32s())?;
+        let n = theta_i.len();
+        if n < 2 {
+            return Err(format!("theta_i has {n} values, at least 2"));
+        }
+        if theta_i.windows(2).any(|w| w[1] <= w[0])
+            || theta_i[0] < 0.0
+            || f64::from(theta_i[n - 1]) > std::f64::consts::FRAC_PI_2 + 1e-5
+        {
+            return Err(format!(
+                "theta_i {theta_i:?} is not increasing within [0, π/2] radians"
+            ));
+        }
+        let (ndf_size, ndf) = rank2(tf, "ndf")?;
+        let (sigma_size, sigma) = rank2(tf, "sigma")?;
+        let vndf = tf.field("vndf", Dtype::Float32, 4)?;
+        let vs = &vndf.shape;
+        if vs[0] != 1 || vs[1] != n || vs[2] < 2 || vs[3] < 2 {
+            return Err(format!(
+                "field `vndf` is {vs:?}, expected [1, {n}, rows ≥ 2, columns ≥ 2] (phi_i, theta_i, …)"
+            ));
+        }
+        let vndf_size = [vs[3], vs[2]];
+        let vndf_v = finite("vndf", vndf.f32s())?;
+        let lum = tf.field("luminance", Dtype::Float32, 4)?;
+        let ls = &lum.shape;
+        if ls[0] != 1 || ls[1] != n || ls[2] != ls[3] || ls[2] < 2 {
+            return Err(format!(
+                "field `luminance` is {ls:?}, expected [1, {n}, R, R] with R ≥ 2"
+            ));
+        }
+        let rgb = tf.field("rgb", Dtype::Float32, 5)?;
+        let rs = &rgb.shape;
+        if rs[0] != 1 || rs[1] != n || rs[2] != 3 || rs[3] != ls[2] || rs[4] != ls[3] {
+            return Err(format!(
+                "field `rgb` is {rs:?}, expected [1, {n}, 3, {}, {}] (as luminance)",
+                ls[2], ls[3]
+            ));
+        }
+        let rgb_size = [rs[4], rs[3]];
+        let rgb_v = finite("rgb", rgb.f32s())?;
+        let jac = tf.field("jacobian", Dtype::UInt8, 1)?;
+        if jac.shape[0] != 1 {
+            return Err(format!("field `jacobian` is {:?}, expected [1]", jac.shape));
+        }
+        let valid = match tf.fields.get("valid") {
+            Some(f) if f.dtype == Dtype::UInt8 => {
+                (f.bytes.iter().filter(|&&b| b != 0).count(), f.bytes.len())
+            }
+            Some(f) => return Err(format!("field `valid` is {}, expected UInt8", f.dtype)),
+            None => (0, 0),
+        };
+        let version = match tf.fields.get("version") {
+            Some(f) if f.dtype == Dtype::UInt32 && f.shape == [2] => Some([
+                u32::from_le_bytes(f.bytes[0..4].try_into().unwrap()),
+                u32::from_le_bytes(f.bytes[4..8].try_into().unwrap()),
+            ]),
+            Some(f) => {
+                return Err(format!(
+                    "field `version` is {} {:?}, expected UInt32 [2]",
+                    f.dtype, f.shape
+                ));
+            }
+            None => None,
+        };
+        let [w, h] = vndf_size;
+        let (mut vd, mut vc, mut vm) = (Vec::new(), Vec::new(), Vec::new());
+        for s in 0..n {
+            let (d, c, m) = warp_slice(&vndf_v[s * w * h..(s + 1) * w * h], w, h)
+                .ok_or_else(|| format!("the VNDF at θi node {s} has no positive mass"))?;
+            vd.extend(d);
+            vc.extend(c);
+            vm.extend(m);
+        }
+        let mut data = Vec::new();
+        let mut offsets = [0usize; 7];
+        for (k, part) in [&theta_i, &vd, &vc, &vm, &ndf, &sigma, &rgb_v]
+            .into_iter()
+            .enumerate()
+        {
+            offsets[k] = data.len();
+            data.extend_from_slice(part);
+        }
+        if data.len() >= 1 << 24 {
+            return Err(format!(
+                "{} table words are over the 2^24 the kernel's header addresses",
+                data.len()
+            ));
+        }
+        Ok(Rgl {
+            description,
+            theta_i,
+            vndf_size,
+            ndf_size,
+            sigma_size,
+            rgb_size,
+            jacobian: jac.bytes[0] != 0,
+            valid,
+            version,
+            offsets,
+            data,
+        })
+    }
+
+    fn d(&self, i: usize) -> f64 {
+        f64::from(self.data[i])
+    }
+
+    /// θi's interval and the weight of its upper node (powitacq's `find_interval`: the last node
+    /// at or below θi, within [0, n − 2]).
+    fn param(&self, theta_i: f64) -> (usize, f64) {
+        let n = self.theta_i.len();
+        let o = self.offsets[0];
+        let mut i = 0;
+        for k in 1..n - 1 {
+            if self.d(o + k) <= theta_i {
+                i = k;
+            }
+        }
+        let (p0, p1) = (self.d(o + i), self.d(o + i + 1));
+        (i, ((theta_i - p0) / (p1 - p0)).clamp(0.0, 1.0))
+    }
+
+    /// Element `j` of a table of θi slices `stride` apart, interpolated in θi.
+    fn lerp(&self, base: usize, stride: usize, p: (usize, f64), j: usize) -> f64 {
+        self.d(base + p.0 * stride + j) * (1.0 - p.1) + self.d(base + (p.0 + 1) * stride + j) * p.1
+    }
+
+    /// The bilinear interpolant at `pos` ∈ [0, 1]² (Marginal2D::eval; its normalisation cancels
+    /// for the tables built without one).
+    fn eval2(
+        &self,
+        base: usize,
+        stride: usize,
+        p: (usize, f64),
+        size: [usize; 2],
+        pos: [f64; 2],
+    ) -> f64 {
+        let [w, h] = size;
+        let x = pos[0] * (w - 1) as f64;
+        let y = pos[1] * (h - 1) as f64;
+        let ox = (x.max(0.0) as usize).min(w - 2);
+        let oy = (y.max(0.0) as usize).min(h - 2);
+        let (bx, by) = (x - ox as f64, y - oy as f64);
+        let (ax, ay) = (1.0 - bx, 1.0 - by);
+        let i = ox + oy * w;
+        let v = |j| self.lerp(base, stride, p, j);
+        ay * (ax * v(i) + bx * v(i + 1)) + by * (ax * v(i + w) + bx * v(i + w + 1))
+    }
+
+    /// The inverse of the VNDF's marginal-conditional warp at `u` (Marginal2D::invert).
+    fn invert(&self, u: [f64; 2], p: (usize, f64)) -> [f64; 2] {
+        let [w, h] = self.vndf_size;
+        let size = w * h;
+        let [od, oc, om] = [self.offsets[1], self.offsets[2], self.offsets[3]];
+        let mut s = [u[0] * (w - 1) as f64, u[1] * (h - 1) as f64];
+        let px = (s[0].max(0.0) as usize).min(w - 2);
+        let py = (s[1].max(0.0) as usize).min(h - 2);
+        s[0] -= px as f64;
+        s[1] -= py as f64;
+        let off = px + py * w;
+        let data = |j| self.lerp(od, size, p, j);
+        let cond = |j| self.lerp(oc, size, p, j);
+        let (v00, v10, v01, v11) = (data(off), data(off + 1), data(off + w), data(off + w + 1));
+        let c0 = (1.0 - s[1]) * v00 + s[1] * v01;
+        let c1 = (1.0 - s[1]) * v10 + s[1] * v11;
+        s[0] *= c0 + 0.5 * s[0] * (c1 - c0);
+        s[0] += (1.0 - s[1]) * cond(off) + s[1] * cond(off + w);
+        let row = py * w;
+        let (r0, r1) = (cond(row + w - 1), cond(row + 2 * w - 1));
+        let total = (1.0 - s[1]) * r0 + s[1] * r1;
+        // A row the VNDF never reaches has no mass to divide by (0/0).
+        s[0] = if total > 0.0 { s[0] / total } else { 0.0 };
+        s[1] *= r0 + 0.5 * s[1] * (r1 - r0);
+        s[1] += self.lerp(om, h, p, py);
+        s
+    }
+}
+
+/// √(2θ/π): θ to the warped domain's first coordinate.
+fn theta2u(t: f64) -> f64 {
+    (t * (2.0 / PI)).sqrt()
+}
+
+/// (φ + π)/2π.
+fn phi2u(p: f64) -> f64 {
+    (p + PI) * (0.5 / PI)
+}
+
+impl Tabulated for Rgl {
+    fn format(&self) -> &'static str {
+        "rgl"
+    }
+
+    fn define(&self) -> &'static str {
+        "MEASURED_RGL"
+    }
+
+    /// One f32 ulp of the warped position moves a value beside a peak 10⁶ times higher by 3e-4.
+    fn wants_f64(&self) -> bool {
+        true
+    }
+
+    /// n θi, VNDF (w, h), NDF (w, h), σ (w, h), RGB (w, h), the jacobian flag, then the seven
+    /// offsets.
+    fn header(&self) -> Vec<f32> {
+        let mut h = vec![self.theta_i.len() as f32];
+        for s in [
+            self.vndf_size,
+            self.ndf_size,
+            self.sigma_size,
+            self.rgb_size,
+        ] {
+            h.extend([s[0] as f32, s[1] as f32]);
+        }
+        h.push(if self.jacobian { 1.0 } else { 0.0 });
+        h.extend(self.offsets.iter().map(|&o| o as f32));
+        debug_assert_eq!(h.len(), HEADER_WORDS);
+        h
+    }
+
+    fn data(&self) -> &[f32] {
+        &self.data
+    }
+
+    fn eval(&self, wi: [f64; 3], wo: [f64; 3]) -> [f64; 3] {
+        if wi[2] <= 0.0 || wo[2] <= 0.0 {
+            return [0.0; 3];
+        }
+        let si = wi[0].hypot(wi[1]);
+        let theta_i = si.atan2(wi[2]);
+        let phi_i = if si > 0.0 { wi[1].atan2(wi[0]) } else { 0.0 };
+        let m = [wi[0] + wo[0], wi[1] + wo[1], wi[2] + wo[2]];
+        let len = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
+        let m = m.map(|c| c / len);
+        let sm = m[0].hypot(m[1]);
+        let theta_m = sm.atan2(m[2]);
+        let phi_m = if sm > 0.0 { m[1].atan2(m[0]) } else { 0.0 };
+        let u_wi = [theta2u(theta_i), phi2u(phi_i)];
+        let mut u_m = [theta2u(theta_m), phi2u(phi_m - phi_i)];
+        u_m[1] -= u_m[1].floor();
+        let p = self.param(theta_i);
+        let s = self.invert(u_m, p);
+        let [rw, rh] = self.rgb_size;
+        let plane = rw * rh;
+        let mut fr = [0.0; 3];
+        for c in 0..3 {
+            fr[c] = self
+                .eval2(self.offsets[6] + c * plane, 3 * plane, p, self.rgb_size, s)
+                .max(0.0);
+        }
+        let scale = if self.jacobian {
+            let d = self.eval2(self.offsets[4], 0, (0, 0.0), self.ndf_size, u_m);
+            let sg = self.eval2(self.offsets[5], 0, (0, 0.0), self.sigma_size, u_wi);
+            d / (4.0 * sg)
+        } else {
+            1.0
+        };
+        fr.map(|v| v * (scale / wo[2]))
+    }
+
+    fn describe(&self) -> Vec<(String, String)> {
+        let [w, h] = self.vndf_size;
+        let [rw, rh] = self.rgb_size;
+        vec![
+            (
+                "format".into(),
+                "RGL-EPFL tensor_file (Dupuy & Jakob 2018), isotropic, RGB".into(),
+            ),
+            ("description".into(), self.description.clone()),
+            (
+                "theta_i".into(),
+                format!(
+                    "{} nodes, {:.2}°..{:.2}°",
+                    self.theta_i.len(),
+                    f64::from(self.theta_i[0]).to_degrees(),
+                    f64::from(self.theta_i[self.theta_i.len() - 1]).to_degrees()
+                ),
+            ),
+            (
+                "vndf".into(),
+                format!("{w} × {h} per θi node (warped domain)"),
+            ),
+            ("rgb".into(), format!("3 × {rw} × {rh} per θi node")),
+            ("jacobian".into(), self.jacobian.to_string()),
+            (
+                "valid".into(),
+                format!(
+                    "{} of {} set (reported, not applied)",
+                    self.valid.0, self.valid.1
+                ),
+            ),
+            ("channels".into(), "3 (R, G, B)".into()),
+            (
+                "device memory".into(),
+                format!("{} bytes", (self.data.len() + HEADER_WORDS) * 4),
+            ),
+        ]
+    }
+}
