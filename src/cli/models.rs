@@ -15,7 +15,8 @@ pub struct ModelsArgs {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
-    /// List a user file's parameters instead (.brdf or .glsl).
+    /// Describe a file instead: a user file's parameters (.brdf or .glsl), or a measured file's
+    /// tables (.bsdf RGL-EPFL, .binary MERL).
     #[arg(long)]
     pub file: Option<std::path::PathBuf>,
 }
@@ -23,6 +24,28 @@ pub struct ModelsArgs {
 /// `models --file`: the parameters a user file declares, and what its loading changed.
 fn file(path: &std::path::Path, json_out: bool) -> Result<ExitCode> {
     use vkbrdf::model::user::UserKind;
+    let spec = path.to_string_lossy();
+    if vkbrdf::measured::is_measured_spec(&spec) {
+        let m = vkbrdf::measured::load(&spec, &[])?;
+        let t = &m.measured.as_ref().context("a measured file")?.table;
+        let lines = t.describe();
+        if json_out {
+            let fields: serde_json::Map<String, serde_json::Value> = lines
+                .iter()
+                .map(|(k, v)| (k.clone(), json!(v)))
+                .collect();
+            let v = json!({"file": spec, "format": t.format(), "fields": fields,
+                           "device_bytes": m.measured.as_ref().map(|x| x.device_bytes())});
+            say!("{}", serde_json::to_string_pretty(&v)?);
+            return Ok(ExitCode::SUCCESS);
+        }
+        say!("{spec}:");
+        for (k, v) in lines {
+            say!("  {k:<16} {v}");
+        }
+        say!("  a model in every command: --model {spec} (no parameters, no roughness axis)");
+        return Ok(ExitCode::SUCCESS);
+    }
     let m = vkbrdf::io::brdf::read(path)?;
     let u = m.user.as_ref().context("a user file")?;
     let renamed =

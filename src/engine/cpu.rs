@@ -205,12 +205,22 @@ pub fn try_eval_measured_exact(m: &Material, grid: &Grid) -> Result<Vec<f64>> {
     let t = m
         .measured()
         .ok_or_else(|| Error::invalid(format!("{} is not a measured file", m.label())))?;
-    let rough = grid.tables().rough;
-    let layout = Layout::of(grid);
-    let n = layout.dirs() * rough.len() * 3;
+    measured_values(t, &grid.dirs_f64(), Layout::of(grid), &grid.tables().rough, false)
+}
+
+/// A measured file's twin over `layout` in f64; `round`: the grid's vectors made in f32 as the
+/// kernel makes them (the rounded tables), or exactly (the exact ones).
+pub(crate) fn measured_values(
+    t: &dyn crate::model::measured::Tabulated,
+    table: &[f64],
+    layout: Layout,
+    rows: &[[f32; 4]],
+    round: bool,
+) -> Result<Vec<f64>> {
+    let n = layout.dirs() * rows.len() * 3;
     let mut out = crate::vk::host::try_zeroed_vec(n)
         .ok_or_else(|| Error::invalid("cannot allocate host memory for the CPU evaluation"))?;
-    measured_fill(t, &grid.dirs_f64(), layout, &rough, &mut out, false);
+    measured_fill(t, table, layout, rows, &mut out, round);
     Ok(out)
 }
 

@@ -86,6 +86,20 @@ impl Evaluator {
         layout: Layout,
         rough: &[[f32; 4]],
     ) -> Result<F64Run> {
+        if let Some(t) = m.measured() {
+            // A measured file's f64 reference is its CPU twin.
+            let start = std::time::Instant::now();
+            let (tab, round): (Vec<f64>, bool) = match table {
+                Table::F32(v) => (v.iter().map(|&x| f64::from(x)).collect(), true),
+                Table::F64(v) => (v.to_vec(), false),
+            };
+            let values = super::cpu::measured_values(t, &tab, layout, rough, round)?;
+            return Ok(F64Run {
+                values,
+                kernel_s: start.elapsed().as_secs_f64(),
+                chunks: 0,
+            });
+        }
         if !self.device().float64 {
             return Err(Error::invalid(
                 "this device has no shaderFloat64: the f64 build cannot run on it",
