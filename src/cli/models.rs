@@ -30,10 +30,8 @@ fn file(path: &std::path::Path, json_out: bool) -> Result<ExitCode> {
         let t = &m.measured.as_ref().context("a measured file")?.table;
         let lines = t.describe();
         if json_out {
-            let fields: serde_json::Map<String, serde_json::Value> = lines
-                .iter()
-                .map(|(k, v)| (k.clone(), json!(v)))
-                .collect();
+            let fields: serde_json::Map<String, serde_json::Value> =
+                lines.iter().map(|(k, v)| (k.clone(), json!(v))).collect();
             let v = json!({"file": spec, "format": t.format(), "fields": fields,
                            "device_bytes": m.measured.as_ref().map(|x| x.device_bytes())});
             say!("{}", serde_json::to_string_pretty(&v)?);

@@ -205,7 +205,13 @@ pub fn try_eval_measured_exact(m: &Material, grid: &Grid) -> Result<Vec<f64>> {
     let t = m
         .measured()
         .ok_or_else(|| Error::invalid(format!("{} is not a measured file", m.label())))?;
-    measured_values(t, &grid.dirs_f64(), Layout::of(grid), &grid.tables().rough, false)
+    measured_values(
+        t,
+        &grid.dirs_f64(),
+        Layout::of(grid),
+        &grid.tables().rough,
+        false,
+    )
 }
 
 /// A measured file's twin over `layout` in f64; `round`: the grid's vectors made in f32 as the
