@@ -146,7 +146,7 @@ pub fn counted_cost(model: &Model) -> Result<Cost> {
 /// [`counted_cost`] of the kernel built with extra defines (the cost report's `USE_POW`).
 pub fn counted_cost_with(model: &Model, extra: &Preamble) -> Result<Cost> {
     let key = model.variant_key();
-    let spirv = if model.is_user() {
+    let spirv = if model.is_user() || model.is_measured() {
         // A user file: user.comp with its translated source; the loop over a chunk's pairs holds
         // one evaluation's work (ω_i, ω_o and the inlined BRDF).
         let m = crate::engine::Material::new(model)?;
@@ -166,7 +166,12 @@ pub fn counted_cost_with(model: &Model, extra: &Preamble) -> Result<Cost> {
             .with(extra);
         crate::shader::compile("eval.comp", &preamble, &key.to_string(), true, None)?
     };
-    counted_spirv(&spirv, DIRS_PER_INVOCATION as f64)
+    let mut cost = counted_spirv(&spirv, DIRS_PER_INVOCATION as f64)?;
+    if let Some(m) = &model.measured {
+        // A table lookup moves the words it gathers as well as the RGB it writes.
+        cost.bytes += m.table.gathered_bytes();
+    }
+    Ok(cost)
 }
 
 /// The float instructions of a compute module, weighted by component count: those inside its
@@ -506,19 +511,38 @@ pub fn pairs_bench(
         })
         .collect();
     let rt = crate::grid::rough_table(&crate::grid::rough_values(&[0.25], true));
-    let records = crate::engine::vectors_to_records(&vectors);
-    let _ = ev.eval_points(material, &records, &rt)?; // warm-up: compile, first touch
+    // A user file's or a measured file's kernel reads the vectors as given: no records.
+    let direct = material.is_user();
     let (mut kernel, mut host, mut e2e) = (Vec::new(), Vec::new(), Vec::new());
-    for _ in 0..runs.max(1) {
+    let mut once = |warm: bool| -> Result<()> {
         let t = Instant::now();
-        let recs = crate::engine::vectors_to_records(&vectors);
-        host.push(t.elapsed().as_secs_f64());
-        let r = ev.eval_points(material, &recs, &rt)?;
+        let r = if direct {
+            host.push(0.0);
+            ev.eval_vectors(material, &vectors, &rt)?
+        } else {
+            let recs = crate::engine::vectors_to_records(&vectors);
+            host.push(t.elapsed().as_secs_f64());
+            ev.eval_points(material, &recs, &rt)?
+        };
         e2e.push(t.elapsed().as_secs_f64());
         kernel.push(r.kernel_s);
+        if warm {
+            (host.clear(), e2e.clear(), kernel.clear());
+        }
+        Ok(())
+    };
+    once(true)?; // warm-up: compile, first touch
+    for _ in 0..runs.max(1) {
+        once(false)?;
     }
     let cost = counted_cost_with(material.model(), &Preamble::new().flag("POINT_LIST", true))?;
-    let bytes = 4 * crate::grid::RECORD_WORDS as u32 + 12;
+    let words_in = if direct {
+        6
+    } else {
+        crate::grid::RECORD_WORDS as u32
+    };
+    let gathered = material.measured().map_or(0, |t| t.gathered_bytes());
+    let bytes = 4 * words_in + 12 + gathered;
     let flops = cost.flops_per_eval(1);
     let roof_evals =
         (roof.flops_per_s / flops.max(1.0)).min(roof.write_bytes_per_s / f64::from(bytes));

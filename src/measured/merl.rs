@@ -220,6 +220,14 @@ impl Tabulated for MerlTable {
         }
     }
 
+    /// One bin per channel, or 8 corners per channel (trilinear).
+    fn gathered_bytes(&self) -> u32 {
+        match self.lookup {
+            Lookup::Nearest => 3 * 4,
+            Lookup::Trilinear => 3 * 8 * 4,
+        }
+    }
+
     /// Bins per axis.
     fn header(&self) -> Vec<f32> {
         vec![N_TH as f32, N_TD as f32, N_PD as f32, 0.0]

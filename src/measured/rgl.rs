@@ -322,6 +322,12 @@ impl Tabulated for Rgl {
         true
     }
 
+    /// The θi nodes; the VNDF's 4 corners, 2 conditional and 2 row totals and 1 marginal
+    /// entry, and the RGB's 4 corners × 3 channels, each at 2 θi nodes; 4 NDF and 4 σ corners.
+    fn gathered_bytes(&self) -> u32 {
+        4 * (self.theta_i.len() as u32 + 2 * (4 + 2 + 2 + 1) + 2 * 4 * 3 + 4 + 4)
+    }
+
     /// n θi, VNDF (w, h), NDF (w, h), σ (w, h), RGB (w, h), the jacobian flag, then the seven
     /// offsets.
     fn header(&self) -> Vec<f32> {

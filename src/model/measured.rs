@@ -20,6 +20,9 @@ pub trait Tabulated: Send + Sync + std::fmt::Debug {
     fn wants_f64(&self) -> bool {
         false
     }
+    /// Bytes of the table one evaluation gathers (what the bench's roofline counts beside the
+    /// output it writes).
+    fn gathered_bytes(&self) -> u32;
     /// The header binding 0 holds: sizes and offsets into [`Tabulated::data`], as f32 (each an
     /// integer below 2²⁴, so exact).
     fn header(&self) -> Vec<f32>;
