@@ -12,21 +12,7 @@ use crate::grid::{
 /// The direction record of a pair of vectors in the local frame ([`crate::grid::record`]).
 pub use crate::grid::record;
 
-/// The (ωi, ωo) pair of Rusinkiewicz coordinates (θh, θd, φd in radians, φh = 0), as in the MERL
-/// reader: ωi is the difference vector rotated by θh about y; ωo its mirror about h.
-pub fn rusinkiewicz(theta_h: f64, theta_d: f64, phi_d: f64) -> (DVec3, DVec3) {
-    let d = DVec3::new(
-        theta_d.sin() * phi_d.cos(),
-        theta_d.sin() * phi_d.sin(),
-        theta_d.cos(),
-    );
-    let (s, c) = theta_h.sin_cos();
-    // Rotation about y by θh maps the half-frame z axis to h = (sin θh, 0, cos θh).
-    let wi = DVec3::new(c * d.x + s * d.z, d.y, -s * d.x + c * d.z);
-    let h = DVec3::new(s, 0.0, c);
-    let wo = 2.0 * wi.dot(h) * h - wi;
-    (wi, wo)
-}
+pub use crate::measured::merl::rusinkiewicz;
 
 /// The (ωi, ωo) pairs of a (θh, θd) slice at fixed φd and φh: `nh` columns of θh in [0, 90°] and
 /// `nd` rows of θd in [0, 90°], endpoints included, row-major (row = θd). θh uses MERL's

@@ -517,9 +517,23 @@ fn every_command_takes_a_measured_file() {
             "--out".into(),
             d("x.binary"),
         ],
+        vec!["stress".into(), "--model".into(), ps.into()],
+        vec!["cost".into(), "--model".into(), ps.into(), "--quick".into()],
+        vec![
+            "bench".into(),
+            "--model".into(),
+            ps.into(),
+            "--pairs".into(),
+            "4096".into(),
+            "--runs".into(),
+            "1".into(),
+        ],
     ];
     for mut r in runs {
-        if matches!(r[0].as_str(), "eval" | "parity" | "check" | "compare") {
+        if matches!(
+            r[0].as_str(),
+            "eval" | "parity" | "check" | "compare" | "cost"
+        ) {
             r.extend(grid.iter().map(|s| s.to_string()));
         }
         let args: Vec<&str> = r.iter().map(String::as_str).collect();
@@ -539,6 +553,11 @@ fn every_command_takes_a_measured_file() {
         "0:360:9",
     ]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("a measurement of the data"));
+    // The stability suite's measured cases hold on a real file too.
+    let real = rgl_files()[0].to_str().unwrap().to_string();
+    let o = vkbrdf(&["stress", "--model", &real]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && out.contains("0 failures"), "{out}");
     // The exported MERL reads back through the same path.
     let o = vkbrdf(&[
         "parity",

@@ -39,8 +39,13 @@ pub struct CostRow {
 }
 
 fn errors(v: &[f32], reference: &[f64], grid: &Grid) -> (f64, f64) {
+    errors_at(v, reference, grid, crate::analysis::parity::REL_FLOOR)
+}
+
+/// [`errors`] with values below `rel_floor` of each slice's peak judged absolutely.
+fn errors_at(v: &[f32], reference: &[f64], grid: &Grid, rel_floor: f64) -> (f64, f64) {
     let (dirs, roughs) = (grid.dirs(), grid.rows());
-    let fl = floors(reference, dirs, roughs);
+    let fl = crate::analysis::parity::floors_at(reference, dirs, roughs, rel_floor);
     let (mut max, mut s2) = (0.0f64, 0.0f64);
     for (i, (&a, &b)) in v.iter().zip(reference).enumerate() {
         let r = (f64::from(a) - b).abs() / b.abs().max(fl[i / (dirs * 3)]);
@@ -138,6 +143,107 @@ pub fn file_rows(ev: &Evaluator, m: &Material, grid: &Grid, reps: usize) -> Resu
             note: "GPU kernel of the f64 build (math64.glsl): the reference".into(),
         },
     ])
+}
+
+/// The reconstruction axis of a measured file, each configuration timed as a GPU kernel on `grid`
+/// (one row) against the twin at the exact angles, values below 1e-4 of the peak judged
+/// absolutely ([`Model::rel_floor`]). An RGL file: its full reconstruction in f64 (the default on
+/// a device with shaderFloat64) and in f32 (`MEASURED_F32`), and the file resampled to MERL's bins
+/// read at the nearest bin and trilinearly (what exporting it to MERL costs in accuracy). A MERL
+/// file: the nearest bin and the trilinear lookup, each against its own twin (the file holds no
+/// truth between its bins).
+pub fn measured_rows(
+    ev: &Evaluator,
+    m: &Material,
+    grid: &Grid,
+    reps: usize,
+) -> Result<Vec<CostRow>> {
+    use crate::measured::{Lookup, merl};
+    use std::sync::Arc;
+    let t = m
+        .measured()
+        .ok_or_else(|| crate::Error::invalid(format!("{} is not a measured file", m.label())))?;
+    let name = m.label();
+    let f32_kernel = Kernel {
+        extra: Preamble::new().flag("MEASURED_F32", true),
+        ..Kernel::default()
+    };
+    let plain = Kernel::default();
+    let as_model = |label: String, table: merl::MerlTable| -> Result<Material> {
+        Material::new(&Model::from_measured(&label, Arc::new(table)))
+    };
+    // (config, kernel, material, its reference: None = the file's twin at the exact angles).
+    let mut configs: Vec<(String, &Kernel, Material, &str)> = Vec::new();
+    if t.format() == "rgl" {
+        if ev.device().float64 {
+            configs.push((
+                "full reconstruction, f64".into(),
+                &plain,
+                m.clone(),
+                "the default where the device has shaderFloat64",
+            ));
+        }
+        configs.push((
+            "full reconstruction, f32".into(),
+            &f32_kernel,
+            m.clone(),
+            "MEASURED_F32",
+        ));
+        for (lk, label) in [
+            (Lookup::Nearest, "nearest"),
+            (Lookup::Trilinear, "trilinear"),
+        ] {
+            let table = merl::resample(ev, m, lk)?;
+            configs.push((
+                format!("resampled to MERL bins, {label}"),
+                &plain,
+                as_model(format!("{name} as MERL ({label})"), table)?,
+                "the file exported to MERL's 90 × 90 × 180 bins, then read back",
+            ));
+        }
+    } else {
+        for (lk, label) in [
+            (Lookup::Nearest, "nearest bin"),
+            (Lookup::Trilinear, "trilinear"),
+        ] {
+            let table = merl::MerlTable::read(std::path::Path::new(&name), lk)?;
+            configs.push((
+                label.into(),
+                &plain,
+                as_model(name.clone(), table)?,
+                "against its own twin",
+            ));
+        }
+    }
+    let pairs: Vec<(&Kernel, &Material)> = configs.iter().map(|(_, k, mm, _)| (*k, mm)).collect();
+    let timed = timed_set(ev, &pairs, grid, reps)?;
+    let own = t.format() != "rgl";
+    let reference = crate::engine::cpu::try_eval_measured_exact(m, grid)?;
+    let mut rows = Vec::new();
+    for ((config, k, mm, note), (time, v)) in configs.iter().zip(timed) {
+        let r = if own {
+            crate::engine::cpu::try_eval_measured_exact(mm, grid)?
+        } else {
+            reference.clone()
+        };
+        let (max, rms) = errors_at(&v, &r, grid, mm.model().rel_floor());
+        let (flops, special) = counted(k, mm, grid)?;
+        rows.push(CostRow {
+            axis: format!("measured reconstruction ({})", t.format()),
+            config: format!("{name}: {config}"),
+            max_rel_err: max,
+            rms_rel_err: rms,
+            time_s: time,
+            per_s: grid.points() as f64 / time,
+            flops,
+            special,
+            note: format!(
+                "GPU kernel; error vs the CPU f64 twin at the exact angles, below 1e-4 of the peak absolute; {} B of table gathered per evaluation; {note}",
+                mm.measured().map_or(0, |x| x.gathered_bytes())
+            ),
+        });
+    }
+    Ok(rows)
 }
 
 /// The direction representation axis: the grid's f32 cosines and sines alone (1 + cos φ and the

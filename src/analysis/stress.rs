@@ -183,7 +183,71 @@ fn probe_dirs() -> Vec<Record> {
 }
 
 /// The parameter cases that apply to a model (roughness to 0, GTR's γ, Phong exponents, Fresnel).
+/// A measured file's hard directions: ω_i at each of its nodes (θi of an RGL file) and midway
+/// between them, both directions grazing, and the warped domain's edges (the half vector on the
+/// normal, and φ at the wrap of φm − φi), each against the twin at the rounded records.
+fn measured_cases(t: &dyn crate::model::measured::Tabulated) -> Vec<Case> {
+    let case = |name: String, points: Vec<Record>| Case {
+        name,
+        points,
+        alphas: vec![0.0],
+        sets: vec![],
+        end_to_end: false,
+    };
+    let nodes = t.theta_nodes();
+    let mut at = Vec::new();
+    for w in nodes.windows(2) {
+        at.extend([w[0], 0.5 * (w[0] + w[1]), w[0] + 1e-6, w[1] - 1e-6]);
+    }
+    at.extend(nodes.last());
+    let outs = [0.0f64, 1e-4, 0.5, 1.2, 1.5];
+    let mut v = Vec::new();
+    if !at.is_empty() {
+        let mut p = Vec::new();
+        for &ti in &at {
+            for &to in &outs {
+                for &dp in DPHI {
+                    p.push(rec(ti.cos(), to.cos(), dp));
+                }
+            }
+        }
+        v.push(case(
+            "theta_i at the table's nodes and between them".into(),
+            p,
+        ));
+    }
+    let grazing: Vec<f64> = [89.0f64, 89.9, 89.99]
+        .iter()
+        .map(|d| d.to_radians().cos())
+        .collect();
+    let mut g = Vec::new();
+    for &ci in &grazing {
+        for &co in &grazing {
+            for &dp in DPHI {
+                g.push(rec(ci, co, dp));
+            }
+        }
+    }
+    v.push(case("both directions grazing".into(), g));
+    // The half vector on the normal (the warped domain's θm = 0 corner, φm undefined) and the
+    // wrap of φm − φi at ±π (ω_o just either side of the plane of incidence, forward).
+    let mut e = Vec::new();
+    for &c in &COS[..8] {
+        e.push(rec(c, c, PI));
+        for d in [1e-6, 1e-3] {
+            e.push(rec(c, c, PI - d));
+            e.push(rec(c, c, PI + d));
+            e.push(rec(c, (c.acos() + d).cos(), PI));
+        }
+    }
+    v.push(case("the warped domain's edges".into(), e));
+    v
+}
+
 pub(crate) fn parameter_cases(m: &Model) -> Vec<Case> {
+    if let Some(t) = &m.measured {
+        return measured_cases(&*t.table);
+    }
     if let Some(u) = &m.user {
         let mut v = Vec::new();
         // A user file: each parameter at its extremes, the others at their values.
@@ -555,7 +619,7 @@ fn floored_rel(a: f64, b: f64, floor: f64) -> f64 {
 
 fn row(ev: &Evaluator, m: &Model, case: &Case) -> Result<Row> {
     let mm = with_sets(m, &case.sets);
-    let e = if case.end_to_end && mm.user.is_none() {
+    let e = if case.end_to_end && !mm.is_user() && !mm.is_measured() {
         eval_end_to_end(ev, &mm, &case.points, &case.alphas)?
     } else {
         eval_both(ev, &mm, Output::Brdf, &case.points, &case.alphas)?
@@ -643,7 +707,12 @@ fn row(ev: &Evaluator, m: &Model, case: &Case) -> Result<Row> {
     }
     // (An anisotropic model, or a user file that may be one: the other direction's azimuth from
     // the tangent then matters.)
-    if case.name == "one direction on the normal" && !mm.is_user() && !mm.variant_key().aniso {
+    // (A measurement's azimuthal asymmetry at the pole is in its data, not in the kernel.)
+    if case.name == "one direction on the normal"
+        && !mm.is_user()
+        && !mm.is_measured()
+        && !mm.variant_key().aniso
+    {
         // φ is undefined there: the value must not depend on it (records come in groups of 4 φ).
         let mut spread: f64 = 0.0;
         for j in 0..case.alphas.len() {

@@ -53,16 +53,17 @@ pub fn run(a: &CostArgs) -> Result<ExitCode> {
         for spec in &a.models {
             let m = super::build_model(spec, &a.set)?;
             anyhow::ensure!(
-                m.is_user(),
-                "cost --model takes user files; the catalogue's report covers every preset and term (run cost without --model)"
+                m.is_user() || m.is_measured(),
+                "cost --model takes user and measured files; the catalogue's report covers every preset and term (run cost without --model)"
             );
             let gm = g.clone().with_sweep(&[0.0])?;
-            rows.extend(vkbrdf::analysis::cost::file_rows(
-                &ev,
-                &ev.prepare(&m)?,
-                &gm,
-                if a.quick { 3 } else { 5 },
-            )?);
+            let reps = if a.quick { 3 } else { 5 };
+            let mat = ev.prepare(&m)?;
+            rows.extend(if m.is_measured() {
+                vkbrdf::analysis::cost::measured_rows(&ev, &mat, &gm, reps)?
+            } else {
+                vkbrdf::analysis::cost::file_rows(&ev, &mat, &gm, reps)?
+            });
         }
         rows
     };

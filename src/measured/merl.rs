@@ -127,6 +127,58 @@ pub fn values_from_bytes(bytes: &[u8]) -> std::result::Result<Vec<f64>, String> 
     Ok(values)
 }
 
+/// The (ωi, ωo) pair of Rusinkiewicz coordinates (θh, θd, φd in radians, φh = 0), as in the MERL
+/// reader: ωi is the difference vector rotated by θh about y; ωo its mirror about h.
+pub fn rusinkiewicz(theta_h: f64, theta_d: f64, phi_d: f64) -> (glam::DVec3, glam::DVec3) {
+    let d = glam::DVec3::new(
+        theta_d.sin() * phi_d.cos(),
+        theta_d.sin() * phi_d.sin(),
+        theta_d.cos(),
+    );
+    let (s, c) = theta_h.sin_cos();
+    // Rotation about y by θh maps the half-frame z axis to h = (sin θh, 0, cos θh).
+    let wi = glam::DVec3::new(c * d.x + s * d.z, d.y, -s * d.x + c * d.z);
+    let h = glam::DVec3::new(s, 0.0, c);
+    let wo = 2.0 * wi.dot(h) * h - wi;
+    (wi, wo)
+}
+
+/// ω_i then ω_o of each bin's sampling point (its lower edge in θh, θd, φd), file order (θh
+/// slowest, φd fastest), 6 floats a bin: where an exporter evaluates a model.
+pub fn sample_vectors() -> Vec<f32> {
+    let mut out = Vec::with_capacity(N * 6);
+    for i in 0..N_TH {
+        let th = (i as f64 / N_TH as f64).powi(2) * FRAC_PI_2;
+        for j in 0..N_TD {
+            let td = j as f64 / N_TD as f64 * FRAC_PI_2;
+            for k in 0..N_PD {
+                let (wi, wo) = rusinkiewicz(th, td, k as f64 / N_PD as f64 * PI);
+                out.extend([wi.x, wi.y, wi.z, wo.x, wo.y, wo.z].map(|x| x as f32));
+            }
+        }
+    }
+    out
+}
+
+/// `material` resampled to MERL's bins on the device (0 where either direction is below the
+/// horizon): what `export-merl` writes, as a table in memory.
+pub fn resample(
+    ev: &crate::Evaluator,
+    material: &crate::Material,
+    lookup: Lookup,
+) -> Result<MerlTable> {
+    let v = sample_vectors();
+    let rt = [[0.0f32; 4]];
+    let rgb = ev.eval_vectors(material, &v, &rt)?.values;
+    let mut values = vec![0.0f64; 3 * N];
+    for k in 0..N {
+        for c in 0..3 {
+            values[c * N + k] = f64::from(rgb[3 * k + c]);
+        }
+    }
+    Ok(MerlTable::from_values(&values, lookup))
+}
+
 /// A MERL table on its way to the device.
 #[derive(Clone, Debug)]
 pub struct MerlTable {
@@ -218,6 +270,14 @@ impl Tabulated for MerlTable {
             Lookup::Nearest => Vec::new(),
             Lookup::Trilinear => vec!["MERL_TRILINEAR"],
         }
+    }
+
+    /// θd's bin edges every 10 bins (θd is the angle of ω_i from the half vector, not θi; these
+    /// reach the θd = 90° edge).
+    fn theta_nodes(&self) -> Vec<f64> {
+        (0..=9)
+            .map(|k| (k * 10) as f64 / N_TD as f64 * FRAC_PI_2)
+            .collect()
     }
 
     /// One bin per channel, or 8 corners per channel (trilinear).

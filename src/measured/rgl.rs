@@ -322,6 +322,10 @@ impl Tabulated for Rgl {
         true
     }
 
+    fn theta_nodes(&self) -> Vec<f64> {
+        self.theta_i.iter().map(|&t| f64::from(t)).collect()
+    }
+
     /// The θi nodes; the VNDF's 4 corners, 2 conditional and 2 row totals and 1 marginal
     /// entry, and the RGB's 4 corners × 3 channels, each at 2 θi nodes; 4 NDF and 4 σ corners.
     fn gathered_bytes(&self) -> u32 {

@@ -23,6 +23,11 @@ pub trait Tabulated: Send + Sync + std::fmt::Debug {
     /// Bytes of the table one evaluation gathers (what the bench's roofline counts beside the
     /// output it writes).
     fn gathered_bytes(&self) -> u32;
+    /// The polar angles (radians) the table is resolved at in θi, where interpolation changes
+    /// cell (an RGL file's θi nodes; empty where there are none to name).
+    fn theta_nodes(&self) -> Vec<f64> {
+        Vec::new()
+    }
     /// The header binding 0 holds: sizes and offsets into [`Tabulated::data`], as f32 (each an
     /// integer below 2²⁴, so exact).
     fn header(&self) -> Vec<f32>;
