@@ -531,7 +531,9 @@ pub fn pairs_bench(
         e2e.push(t.elapsed().as_secs_f64());
         kernel.push(r.kernel_s);
         if warm {
-            (host.clear(), e2e.clear(), kernel.clear());
+            host.clear();
+            e2e.clear();
+            kernel.clear();
         }
         Ok(())
     };
