@@ -75,11 +75,17 @@ fn f32s(v: &[f32]) -> Vec<u8> {
     v.iter().flat_map(|x| x.to_le_bytes()).collect()
 }
 
+/// A tensor file's fields as written: name, dtype code, shape, bytes.
+type Fields = Vec<(&'static str, u8, Vec<u64>, Vec<u8>)>;
+
+/// An edit of a synthetic file's fields.
+type Tweak = Box<dyn FnOnce(&mut Fields)>;
+
 /// A small synthetic isotropic RGL file: 3 θi nodes, 6 × 5 VNDF, 4 × 4 RGB, with smooth
 /// positive tables (`tweak` edits the fields before they are written).
-fn synthetic(tweak: impl FnOnce(&mut Vec<(&'static str, u8, Vec<u64>, Vec<u8>)>)) -> Vec<u8> {
+fn synthetic(tweak: impl FnOnce(&mut Fields)) -> Vec<u8> {
     let n = 3usize;
-    let theta = [0.0f32, 0.7, 1.5707963];
+    let theta = [0.0f32, 0.7, std::f32::consts::FRAC_PI_2];
     let (vw, vh) = (6usize, 5usize);
     let vndf: Vec<f32> = (0..n * vw * vh)
         .map(|i| 1.0 + 0.5 * ((i as f32) * 0.37).sin())
@@ -141,10 +147,10 @@ fn the_tensor_reader_judges_every_field_before_it_reads_it() {
         let e = rgl_of(&bytes[..cut]).unwrap_err();
         assert!(!e.is_empty() && !e.contains('\n'), "{cut}: {e}");
     }
-    let cases: Vec<(&str, Box<dyn FnOnce(&mut Vec<_>)>)> = vec![
+    let cases: Vec<(&str, Tweak)> = vec![
         (
             "field `rgb` is Float64",
-            Box::new(|f: &mut Vec<(&str, u8, Vec<u64>, Vec<u8>)>| {
+            Box::new(|f: &mut Fields| {
                 f[8].1 = 11;
                 let n = f[8].3.len();
                 f[8].3.extend(vec![0; n]);
@@ -152,14 +158,14 @@ fn the_tensor_reader_judges_every_field_before_it_reads_it() {
         ),
         (
             "field `vndf` is [1, 2,",
-            Box::new(|f: &mut Vec<(&str, u8, Vec<u64>, Vec<u8>)>| {
+            Box::new(|f: &mut Fields| {
                 f[6].2[1] = 2;
                 f[6].3.truncate(2 * 30 * 4);
             }),
         ),
         (
             "field `rgb` is [1, 3, 4,",
-            Box::new(|f: &mut Vec<(&str, u8, Vec<u64>, Vec<u8>)>| {
+            Box::new(|f: &mut Fields| {
                 f[8].2[2] = 4;
                 // 3 θi × 4 channels × 16 cells as f32, from 3 × 3 × 16.
                 f[8].3.extend(vec![0; 3 * 16 * 4]);
@@ -167,32 +173,32 @@ fn the_tensor_reader_judges_every_field_before_it_reads_it() {
         ),
         (
             "has NaN",
-            Box::new(|f: &mut Vec<(&str, u8, Vec<u64>, Vec<u8>)>| {
+            Box::new(|f: &mut Fields| {
                 f[8].3[4..8].copy_from_slice(&f32::NAN.to_le_bytes());
             }),
         ),
         (
             "phi_i has 4 values",
-            Box::new(|f: &mut Vec<(&str, u8, Vec<u64>, Vec<u8>)>| {
+            Box::new(|f: &mut Fields| {
                 f[2].2[0] = 4;
                 f[2].3 = f32s(&[0.0, 1.0, 2.0, 3.0]);
             }),
         ),
         (
             "theta_i",
-            Box::new(|f: &mut Vec<(&str, u8, Vec<u64>, Vec<u8>)>| {
+            Box::new(|f: &mut Fields| {
                 f[3].3 = f32s(&[0.0, 0.7, 0.5]);
             }),
         ),
         (
             "no `jacobian` field",
-            Box::new(|f: &mut Vec<(&str, u8, Vec<u64>, Vec<u8>)>| {
+            Box::new(|f: &mut Fields| {
                 f.remove(9);
             }),
         ),
         (
             "no positive mass",
-            Box::new(|f: &mut Vec<(&str, u8, Vec<u64>, Vec<u8>)>| {
+            Box::new(|f: &mut Fields| {
                 for b in f[6].3.iter_mut() {
                     *b = 0;
                 }
