@@ -10,6 +10,16 @@
 layout(local_size_x = 64) in;
 layout(std430, set = 0, binding = 0) buffer Hist { uint counts[]; };
 
+#ifdef MEASURED_RGL
+// A measured file's own sampler: its header at binding 1, its table at binding 4 (user.comp's).
+layout(std430, set = 0, binding = 1) readonly buffer ParamsBuf { float uparams[]; };
+#define VKB_P(i) uparams[i]
+#define REAL float
+#define VEC3 vec3
+#define RGL_SAMPLE
+#include "measured/rgl.glsl"
+#endif
+
 layout(push_constant) uniform Push {
     vec4 v_alpha;     // ω_i (unit), α
     uint count;       // invocations in this dispatch
@@ -85,6 +95,9 @@ void main() {
     vec3 v = pc.v_alpha.xyz;
     float alpha = pc.v_alpha.w;
     uint cells = pc.res_cos * pc.res_phi;
+#ifdef MEASURED_RGL
+    vkb_load_params();
+#endif
     for (uint k = 0u; k < pc.per; ++k) {
         uint s = pc.first + id * pc.per + k;
         // The host's per-test seed, hashed once more: s ^ seed alone, with seeds close in value,
@@ -94,6 +107,9 @@ void main() {
         // 24 bits: exactly representable and < 1.
         vec2 u = vec2(float(h1 >> 8), float(h2 >> 8)) * (1.0 / 16777216.0);
         vec3 l;
+#ifdef MEASURED_RGL
+        l = rgl_sample(v, u);
+#else
         if (WHICH == 13u) {
             // One-sample mixture: u.x picks the strategy and is remapped to [0, 1) within it
             // (min: the remap's rounding could reach 1, where the samplers' inversions end).
@@ -106,6 +122,7 @@ void main() {
         } else {
             l = draw(WHICH, v, alpha, pc.second, u);
         }
+#endif
         if (any(isnan(l)) || any(isinf(l))) {
             atomicAdd(counts[cells], 1u);
             continue;

@@ -578,3 +578,41 @@ fn every_command_takes_a_measured_file() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+fn the_rgl_sampler_passes_chi2_on_the_device() {
+    if common::evaluator().is_none() {
+        return;
+    }
+    let ev = common::evaluator().unwrap();
+    let o = vkbrdf::analysis::chi2::Chi2Options {
+        samples: 1_000_000,
+        res: 51,
+        tests: 2,
+        ..Default::default()
+    };
+    for f in [rgl_files()[0].clone(), rgl_files()[4].clone()] {
+        let m = vkbrdf::measured::load(f.to_str().unwrap(), &[]).unwrap();
+        let mat = ev.prepare(&m).unwrap();
+        let t = m.measured.as_ref().unwrap().table.clone();
+        let density = |v: [f64; 3], l: [f64; 3]| t.sample_pdf(v, l).unwrap();
+        for th in [20.0, 75.0] {
+            let r = vkbrdf::analysis::chi2::run_measured(ev, &mat, th, &o, &density).unwrap();
+            assert!(r.pass, "{} at {th}: {:?}", f.display(), r.failure);
+            assert!(r.pdf_integral > 0.95 && r.pdf_integral <= 1.0 + 1e-3, "{}", r.pdf_integral);
+        }
+    }
+    // The twin's sampler returns the density its pdf gives.
+    let rgl = vkbrdf::measured::rgl::Rgl::read(&rgl_files()[2]).unwrap();
+    let wi = [0.5f64.sin(), 0.0, 0.5f64.cos()];
+    let mut hits = 0;
+    for k in 0..64 {
+        let u = [(k as f64 + 0.5) / 64.0, ((k * 37) % 64) as f64 / 64.0 + 0.01];
+        if let Some((wo, pdf)) = rgl.sample(wi, u) {
+            let p = rgl.pdf(wi, wo);
+            assert!((pdf - p).abs() <= 1e-6 * p.max(1e-3), "{pdf} vs {p}");
+            hits += 1;
+        }
+    }
+    assert!(hits > 50);
+}

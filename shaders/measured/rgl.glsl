@@ -26,6 +26,7 @@ const float RGL_PI = MEASURED_PI;
 uint rgl_n, rgl_vw, rgl_vh, rgl_nw, rgl_nh, rgl_sw, rgl_sh, rgl_rw, rgl_rh;
 bool rgl_jacobian;
 uint rgl_o_theta, rgl_o_vdata, rgl_o_vcond, rgl_o_vmarg, rgl_o_ndf, rgl_o_sigma, rgl_o_rgb;
+uint rgl_lw, rgl_lh, rgl_o_ldata, rgl_o_lcond, rgl_o_lmarg;
 
 // The header (measured::rgl::Rgl::header).
 void vkb_load_params() {
@@ -46,6 +47,11 @@ void vkb_load_params() {
     rgl_o_ndf = uint(VKB_P(14));
     rgl_o_sigma = uint(VKB_P(15));
     rgl_o_rgb = uint(VKB_P(16));
+    rgl_lw = uint(VKB_P(17));
+    rgl_lh = uint(VKB_P(18));
+    rgl_o_ldata = uint(VKB_P(19));
+    rgl_o_lcond = uint(VKB_P(20));
+    rgl_o_lmarg = uint(VKB_P(21));
 }
 
 RR rgl_md(uint i) {
@@ -151,3 +157,85 @@ VEC3 BRDF(VEC3 Lr, VEC3 Vr, VEC3 N, VEC3 X, VEC3 Y) {
     }
     return VEC3(fr * (scale / wo.z));
 }
+
+#ifdef RGL_SAMPLE
+// Importance sampling by the file's own warps (powitacq's BRDF::sample): the luminance's
+// marginal-conditional warp, then the VNDF's, give the half vector. Twin: Rgl::sample.
+
+// powitacq's find_interval over a marginal CDF: the last row whose CDF is below x, in [0, h − 2].
+uint rgl_find_marginal(uint om, uint h, uint i0, RR w1, RR x) {
+    int first = 1, size = int(h) - 2;
+    while (size > 0) {
+        int half_ = size >> 1, middle = first + half_;
+        bool p = rgl_lerp(om, h, i0, w1, uint(middle)) < x;
+        first = p ? middle + 1 : first;
+        size = p ? size - (half_ + 1) : half_;
+    }
+    return uint(clamp(first - 1, 0, int(h) - 2));
+}
+
+// The same over a row's conditional CDF, blended between rows off and off + w by sy.
+uint rgl_find_conditional(uint oc, uint n, uint off, uint w, RR sy, uint i0, RR w1, RR x) {
+    int first = 1, size = int(w) - 2;
+    while (size > 0) {
+        int half_ = size >> 1, middle = first + half_;
+        uint j = off + uint(middle);
+        RR c = (RR(1.0) - sy) * rgl_lerp(oc, n, i0, w1, j) + sy * rgl_lerp(oc, n, i0, w1, j + w);
+        bool p = c < x;
+        first = p ? middle + 1 : first;
+        size = p ? size - (half_ + 1) : half_;
+    }
+    return uint(clamp(first - 1, 0, int(w) - 2));
+}
+
+// The position in a linear patch from a to b whose integral is x; within 1e-4 of flat, flat. The
+// discriminant is kept ≥ 0: rounding makes it −ε where the root is at the patch's end (a NaN).
+RR rgl_linear_patch(RR a, RR b, RR x) {
+    if (abs(a - b) < RR(1e-4) * (a + b)) {
+        return RR(2.0) * x / (a + b);
+    }
+    return (a - sqrt(max(a * a - RR(2.0) * x * (a - b), RR(0.0)))) / (a - b);
+}
+
+// A point of the unit square warped to a warp's density (Marginal2D::sample), and the density.
+RV2 rgl_warp_sample(uint od, uint oc, uint om, uint w, uint h, uint i0, RR w1, RV2 u, out RR pdf) {
+    uint n = w * h;
+    const RR ome = RR(0.999999940395355225);
+    RV2 s = clamp(u, RV2(RR(1.0) - ome), RV2(ome));
+    uint row = rgl_find_marginal(om, h, i0, w1, s.y);
+    s.y -= rgl_lerp(om, h, i0, w1, row);
+    uint off = row * w;
+    RR r0 = rgl_lerp(oc, n, i0, w1, off + w - 1u), r1 = rgl_lerp(oc, n, i0, w1, off + 2u * w - 1u);
+    s.y = rgl_linear_patch(r0, r1, s.y);
+    s.x *= (RR(1.0) - s.y) * r0 + s.y * r1;
+    uint col = rgl_find_conditional(oc, n, off, w, s.y, i0, w1, s.x);
+    s.x -= (RR(1.0) - s.y) * rgl_lerp(oc, n, i0, w1, off + col)
+         + s.y * rgl_lerp(oc, n, i0, w1, off + w + col);
+    uint o = off + col;
+    RR c0 = (RR(1.0) - s.y) * rgl_lerp(od, n, i0, w1, o) + s.y * rgl_lerp(od, n, i0, w1, o + w);
+    RR c1 = (RR(1.0) - s.y) * rgl_lerp(od, n, i0, w1, o + 1u) + s.y * rgl_lerp(od, n, i0, w1, o + w + 1u);
+    s.x = rgl_linear_patch(c0, c1, s.x);
+    pdf = ((RR(1.0) - s.x) * c0 + s.x * c1) * RR((w - 1u) * (h - 1u));
+    return RV2((RR(col) + s.x) / RR(w - 1u), (RR(row) + s.y) / RR(h - 1u));
+}
+
+// ω_o for ω_i from u (z ≤ 0: the sampler's lost mass below the horizon).
+vec3 rgl_sample(vec3 wi_, vec2 u) {
+    RV3 wi = RV3(wi_);
+    RR si = sqrt(wi.x * wi.x + wi.y * wi.y);
+    RR theta_i = RGL_ATAN2(si, wi.z);
+    RR phi_i = si > RR(0.0) ? RGL_ATAN2(wi.y, wi.x) : RR(0.0);
+    uint i0;
+    RR w1;
+    rgl_param(theta_i, i0, w1);
+    RR lum_pdf, ndf_pdf;
+    RV2 s = rgl_warp_sample(rgl_o_ldata, rgl_o_lcond, rgl_o_lmarg, rgl_lw, rgl_lh, i0, w1,
+                            RV2(u.y, u.x), lum_pdf);
+    RV2 um = rgl_warp_sample(rgl_o_vdata, rgl_o_vcond, rgl_o_vmarg, rgl_vw, rgl_vh, i0, w1, s,
+                             ndf_pdf);
+    float phi_m = float((RR(2.0) * um.y - RR(1.0)) * RGL_PI + phi_i);
+    float theta_m = float(um.x * um.x * (RR(0.5) * RGL_PI));
+    vec3 m = vec3(cos(phi_m) * sin(theta_m), sin(phi_m) * sin(theta_m), cos(theta_m));
+    return 2.0 * dot(m, wi_) * m - wi_;
+}
+#endif

@@ -55,6 +55,9 @@ pub enum Sampler {
     /// Normals of the Gaussian of the angle with the small-angle measure (θh by inversion),
     /// reflected: the Gaussian D's sampler (Cook & Torrance 1982).
     Gaussian = 14,
+    /// A measured file's own sampler (an RGL file's luminance-warped VNDF, Dupuy & Jakob 2018):
+    /// tested by [`run_measured`] with the file's table; not a `--sampler` name.
+    Measured = 15,
 }
 
 /// Every sampler, with its name and citation.
@@ -186,6 +189,9 @@ impl std::str::FromStr for Sampler {
 impl Sampler {
     /// The name `--sampler` takes.
     pub fn name(self) -> &'static str {
+        if self == Sampler::Measured {
+            return "measured";
+        }
         SAMPLERS
             .iter()
             .find(|(k, _, _)| *k == self)
@@ -288,7 +294,8 @@ impl Sampler {
             Sampler::Berry => twin::pdf_berry_ndf(l[2], n_dot_h, n_cross_h2, v_dot_h, alpha),
             Sampler::Gtr => twin::pdf_gtr_ndf(l[2], n_dot_h, n_cross_h2, v_dot_h, alpha, a[1]),
             Sampler::Gaussian => twin::pdf_gaussian_ndf(l[2], n_dot_h, n_cross_h2, v_dot_h, alpha),
-            Sampler::Phong | Sampler::Mix => 0.0,
+            // Its density needs the file's table: run_measured passes it.
+            Sampler::Phong | Sampler::Mix | Sampler::Measured => 0.0,
             Sampler::GgxVndf
             | Sampler::GgxCaps
             | Sampler::GgxBounded
@@ -454,13 +461,6 @@ fn histogram_of(
     lobe: Option<Lobe>,
     o: &Chi2Options,
 ) -> Result<(Vec<u64>, u64, u64, f64)> {
-    if o.res < 3 || o.res.is_multiple_of(2) || o.res > 1001 {
-        return Err(Error::invalid("--res must be odd and in 3..=1001"));
-    }
-    if o.samples == 0 || o.samples > u64::from(u32::MAX) {
-        return Err(Error::invalid("--samples must be in 1..=4294967295"));
-    }
-    let cells = o.res * o.res;
     let (preamble, name) = match lobe {
         Some(l) if sampler == Sampler::Mix => (
             sampler_preamble(sampler).define("MIX_LOBE", format!("{}u", l.sampler.id())),
@@ -469,6 +469,32 @@ fn histogram_of(
         _ => (sampler_preamble(sampler), sampler.name().to_string()),
     };
     let pipe = ev.kernel(&CHI2, &preamble, &name)?;
+    let seed = stream_seed(o.seed, sampler, v, a, lobe);
+    let third = lobe.map_or(0.0, |l| l.second as f32);
+    histogram_run(ev, &pipe, &[], seed, sampler.id(), v, a, third, o)
+}
+
+/// The χ² kernel `pipe` run for `o.samples` samples at ω_i = `v`, with `extra` bound after the
+/// histogram: the counts per cell, the NaN and rejected counts, and the kernel seconds.
+#[allow(clippy::too_many_arguments)]
+fn histogram_run(
+    ev: &Evaluator,
+    pipe: &crate::vk::Pipeline,
+    extra: &[&crate::vk::Buffer],
+    seed: u32,
+    which: u32,
+    v: [f64; 3],
+    a: [f64; 2],
+    third: f32,
+    o: &Chi2Options,
+) -> Result<(Vec<u64>, u64, u64, f64)> {
+    if o.res < 3 || o.res.is_multiple_of(2) || o.res > 1001 {
+        return Err(Error::invalid("--res must be odd and in 3..=1001"));
+    }
+    if o.samples == 0 || o.samples > u64::from(u32::MAX) {
+        return Err(Error::invalid("--samples must be in 1..=4294967295"));
+    }
+    let cells = o.res * o.res;
     let g = ev.gpu();
     let mut buf = g.buffer(
         ((cells + 2) * 4) as u64,
@@ -497,14 +523,15 @@ fn histogram_of(
             row_invocations: row,
             per,
             first: first as u32,
-            seed: stream_seed(o.seed, sampler, v, a, lobe),
-            which: sampler.id(),
+            seed,
+            which,
             res_cos: o.res as u32,
             res_phi: o.res as u32,
             second: a[1] as f32,
-            third: lobe.map_or(0.0, |l| l.second as f32),
+            third,
         };
-        kernel_s += g.dispatch(&pipe, &[&buf], bytemuck::bytes_of(&push), groups)?;
+        let bufs: Vec<&crate::vk::Buffer> = std::iter::once(&buf).chain(extra.iter().copied()).collect();
+        kernel_s += g.dispatch(pipe, &bufs, bytemuck::bytes_of(&push), groups)?;
         let counts: &[u32] = bytemuck::cast_slice(&buf.read()?[..(cells + 2) * 4]);
         for (t, &c) in total.iter_mut().zip(counts) {
             *t += u64::from(c);
@@ -798,7 +825,21 @@ fn judged(
     o: &Chi2Options,
     density: &(dyn Fn([f64; 3]) -> f64 + Sync),
 ) -> Result<Chi2Row> {
-    let (observed, nan, rejected, kernel_s) = histogram_of(ev, sampler, v, a, lobe, o)?;
+    let hist = histogram_of(ev, sampler, v, a, lobe, o)?;
+    judge_counts(hist, sampler, v, a, lobe, o, density)
+}
+
+/// Judges a histogram `(observed, NaN, rejected, kernel seconds)` of `sampler` for ω_i = `v`
+/// against `density`.
+fn judge_counts(
+    (observed, nan, rejected, kernel_s): (Vec<u64>, u64, u64, f64),
+    sampler: Sampler,
+    v: [f64; 3],
+    a: [f64; 2],
+    lobe: Option<Lobe>,
+    o: &Chi2Options,
+    density: &(dyn Fn([f64; 3]) -> f64 + Sync),
+) -> Result<Chi2Row> {
     let alpha = a[0];
     let integrals = cell_integrals(density, o.res);
     let pdf_integral: f64 = integrals.iter().sum();
@@ -1077,6 +1118,51 @@ pub fn run_model(
     row.roughness = Some(rough.r);
     row.theta_i = theta_i_deg;
     row.model_sampler = Some(ms);
+    Ok(row)
+}
+
+/// The χ² test of a measured file's own sampler (an RGL file's luminance-warped VNDF, drawn on the
+/// device by `chi2.comp` with the file's table) at ω_i in the x-z plane at `theta_i_deg`, against
+/// the twin's density ([`crate::measured::rgl::Rgl::pdf`]).
+pub fn run_measured(
+    ev: &Evaluator,
+    m: &Material,
+    theta_i_deg: f64,
+    o: &Chi2Options,
+    density: &(dyn Fn([f64; 3], [f64; 3]) -> f64 + Sync),
+) -> Result<Chi2Row> {
+    let t = m.measured().ok_or_else(|| {
+        Error::invalid(format!("{}: not a measured file", m.model().name))
+    })?;
+    if t.format() != "rgl" {
+        return Err(Error::invalid(format!(
+            "{}: a MERL table has no sampler of its own (an RGL file does)",
+            m.model().name
+        )));
+    }
+    let v = incident(theta_i_deg)?.map(|x| f64::from(x as f32));
+    let g = ev.gpu();
+    let header = g.upload(bytemuck::cast_slice(&t.header()), "measured header")?;
+    let table = g.upload(bytemuck::cast_slice(t.data()), "measured table")?;
+    let unused = g.buffer(16, crate::vk::BufferUse::Upload, "unused")?;
+    let preamble = Preamble::new().flag("MEASURED_RGL", true);
+    let pipe = ev.kernel(&crate::kernels::CHI2_MEASURED, &preamble, &m.label())?;
+    let seed = stream_seed(o.seed, Sampler::Measured, v, [0.0; 2], None);
+    let hist = histogram_run(
+        ev,
+        &pipe,
+        &[&header, &unused, &unused, &table],
+        seed,
+        Sampler::Measured.id(),
+        v,
+        [0.0; 2],
+        0.0,
+        o,
+    )?;
+    let d = |l: [f64; 3]| density(v, l);
+    let mut row = judge_counts(hist, Sampler::Measured, v, [0.0; 2], None, o, &d)?;
+    row.model = Some(m.model().name.clone());
+    row.theta_i = theta_i_deg;
     Ok(row)
 }
 

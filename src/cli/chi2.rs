@@ -14,6 +14,9 @@ use vkbrdf::grid::parse_values;
 
 use super::{DeviceArgs, check_outputs, verdict};
 
+/// `--roughness`'s default (`chi2 --model` of a catalogue model).
+const DEFAULT_ROUGHNESS: &str = "0.35,0.7";
+
 /// Chi-square test of importance samplers against their densities, samples drawn on the GPU.
 #[derive(Args, Debug)]
 pub struct Chi2Args {
@@ -30,7 +33,7 @@ pub struct Chi2Args {
     #[arg(long = "set", value_name = "NAME=V")]
     set: Vec<String>,
     /// The model's perceptual roughness r (α = r²), a list or START:END:COUNT (with --model).
-    #[arg(long, default_value = "0.35,0.7", allow_hyphen_values = true)]
+    #[arg(long, default_value = DEFAULT_ROUGHNESS, allow_hyphen_values = true)]
     roughness: String,
     /// θi values in degrees, a list (0 <= θi < 90).
     #[arg(long, default_value = "15,30,80", allow_hyphen_values = true)]
@@ -202,6 +205,9 @@ fn run_model(a: &Chi2Args, spec: &str) -> Result<ExitCode> {
     for &t in &thetas {
         vkbrdf::analysis::chi2::incident(t)?;
     }
+    if model.is_measured() {
+        return run_measured(a, &material, &thetas);
+    }
     let rs = parse_values("roughness", &a.roughness)?;
     if rs.iter().any(|&r| !(r > 0.0 && r <= 1.0)) {
         anyhow::bail!("--roughness values must be in (0, 1]");
@@ -265,6 +271,52 @@ fn run_model(a: &Chi2Args, spec: &str) -> Result<ExitCode> {
             picture(a, tests, rows.len(), &label, &mut r)?;
             rows.push(r);
         }
+    }
+    finish(a, &ev, t0, &rows)
+}
+
+/// `chi2 --model FILE.bsdf`: a measured file's own sampler at each θi.
+fn run_measured(a: &Chi2Args, m: &vkbrdf::Material, thetas: &[f64]) -> Result<ExitCode> {
+    anyhow::ensure!(
+        a.roughness == DEFAULT_ROUGHNESS,
+        "{}: a measured file has no roughness: drop --roughness",
+        m.label()
+    );
+    let t = m
+        .measured()
+        .ok_or_else(|| anyhow::anyhow!("not a measured file"))?;
+    let tests = thetas.len();
+    check_outputs(&outputs(a, tests))?;
+    let o = options(a, tests);
+    let ev = a.d.open()?;
+    let t0 = Instant::now();
+    say!(
+        "chi2 of {}'s own sampler on {}: {} samples per test, {r}x{r} (cos theta, phi) cells, {tests} tests at 0.01 (Sidak)",
+        m.label(),
+        ev.device().name,
+        a.samples,
+        r = a.res
+    );
+    say!(
+        "{:>7} {:>12} {:>6} {:>10} {:>9}  result",
+        "theta_i", "chi2", "dof", "p", "pdf int"
+    );
+    let density = |v: [f64; 3], l: [f64; 3]| t.sample_pdf(v, l).unwrap_or(0.0);
+    let mut rows = Vec::new();
+    for &th in thetas {
+        let mut r = vkbrdf::analysis::chi2::run_measured(&ev, m, th, &o, &density)?;
+        say!(
+            "{:>7.2} {:>12.1} {:>6} {:>10.3e} {:>9.5}  {}",
+            th,
+            r.chi2,
+            r.dof,
+            r.p_value,
+            r.pdf_integral,
+            r.failure.as_deref().unwrap_or("pass")
+        );
+        let label = format!("{} theta_i {th}", m.label());
+        picture(a, tests, rows.len(), &label, &mut r)?;
+        rows.push(r);
     }
     finish(a, &ev, t0, &rows)
 }

@@ -195,6 +195,10 @@ pub const MATH64: KernelSpec = KernelSpec::new::<ProbePush>("math64.comp", 2);
 /// The χ² sampler: the histogram (cells, then the NaN and rejected counters).
 pub const CHI2: KernelSpec = KernelSpec::new::<Chi2Push>("chi2.comp", 1);
 
+/// The χ² harness for a measured file's own sampler (`MEASURED_RGL`): the histogram, the file's
+/// header, two unused bindings, and its table at binding 4 (where `user.comp` reads it).
+pub const CHI2_MEASURED: KernelSpec = KernelSpec::new::<Chi2Push>("chi2.comp", 5);
+
 /// The split-sum DFG table by quadrature: its output (a vec2 per texel).
 pub const DFG: KernelSpec = KernelSpec::new::<DfgPush>("dfg.comp", 1);
 

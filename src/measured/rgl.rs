@@ -19,7 +19,10 @@ use crate::error::{Error, Result};
 use crate::model::measured::Tabulated;
 
 /// Header words (binding 0) of the RGL kernel: see [`Rgl::header`].
-pub const HEADER_WORDS: usize = 17;
+pub const HEADER_WORDS: usize = 22;
+
+/// powitacq's `OneMinusEpsilon`: the largest f32 below 1, where a sample's coordinates are clamped.
+const ONE_MINUS_EPSILON: f64 = 0.999_999_940_395_355_2;
 
 /// A parsed and checked RGL file with the tables the kernel reads.
 #[derive(Clone, Debug)]
@@ -43,8 +46,11 @@ pub struct Rgl {
     pub valid: (usize, usize),
     /// The format version field, when present.
     pub version: Option<[u32; 2]>,
-    /// Offsets of each table in `data`: θi, VNDF data, conditional CDF, marginal CDF, NDF, σ, RGB.
-    pub offsets: [usize; 7],
+    /// Luminance warp resolution (its sampler: columns, rows).
+    pub lum_size: [usize; 2],
+    /// Offsets of each table in `data`: θi, VNDF data, conditional CDF, marginal CDF, NDF, σ, RGB,
+    /// then the luminance warp's data, conditional and marginal CDFs.
+    pub offsets: [usize; 10],
     /// Every table, one f32 array.
     pub data: Vec<f32>,
 }
@@ -193,9 +199,20 @@ impl Rgl {
             vc.extend(c);
             vm.extend(m);
         }
+        let lum_v = finite("luminance", lum.f32s())?;
+        let lum_size = [ls[3], ls[2]];
+        let (mut ld, mut lc, mut lm) = (Vec::new(), Vec::new(), Vec::new());
+        let lsz = ls[2] * ls[3];
+        for s in 0..n {
+            let (d, c, m) = warp_slice(&lum_v[s * lsz..(s + 1) * lsz], ls[3], ls[2])
+                .ok_or_else(|| format!("the luminance at θi node {s} has no positive mass"))?;
+            ld.extend(d);
+            lc.extend(c);
+            lm.extend(m);
+        }
         let mut data = Vec::new();
-        let mut offsets = [0usize; 7];
-        for (k, part) in [&theta_i, &vd, &vc, &vm, &ndf, &sigma, &rgb_v]
+        let mut offsets = [0usize; 10];
+        for (k, part) in [&theta_i, &vd, &vc, &vm, &ndf, &sigma, &rgb_v, &ld, &lc, &lm]
             .into_iter()
             .enumerate()
         {
@@ -216,6 +233,7 @@ impl Rgl {
             sigma_size,
             rgb_size,
             jacobian: jac.bytes[0] != 0,
+            lum_size,
             valid,
             version,
             offsets,
@@ -269,11 +287,27 @@ impl Rgl {
         ay * (ax * v(i) + bx * v(i + 1)) + by * (ax * v(i + w) + bx * v(i + w + 1))
     }
 
-    /// The inverse of the VNDF's marginal-conditional warp at `u` (Marginal2D::invert).
-    fn invert(&self, u: [f64; 2], p: (usize, f64)) -> [f64; 2] {
-        let [w, h] = self.vndf_size;
+    /// The VNDF's warp tables.
+    fn vndf(&self) -> Warp {
+        Warp {
+            o: [self.offsets[1], self.offsets[2], self.offsets[3]],
+            size: self.vndf_size,
+        }
+    }
+
+    /// The luminance's warp tables.
+    fn lum(&self) -> Warp {
+        Warp {
+            o: [self.offsets[7], self.offsets[8], self.offsets[9]],
+            size: self.lum_size,
+        }
+    }
+
+    /// The inverse of a marginal-conditional warp at `u` and the density there (Marginal2D::invert).
+    fn invert(&self, wp: Warp, u: [f64; 2], p: (usize, f64)) -> ([f64; 2], f64) {
+        let [w, h] = wp.size;
         let size = w * h;
-        let [od, oc, om] = [self.offsets[1], self.offsets[2], self.offsets[3]];
+        let [od, oc, om] = wp.o;
         let mut s = [u[0] * (w - 1) as f64, u[1] * (h - 1) as f64];
         let px = (s[0].max(0.0) as usize).min(w - 2);
         let py = (s[1].max(0.0) as usize).min(h - 2);
@@ -285,6 +319,7 @@ impl Rgl {
         let (v00, v10, v01, v11) = (data(off), data(off + 1), data(off + w), data(off + w + 1));
         let c0 = (1.0 - s[1]) * v00 + s[1] * v01;
         let c1 = (1.0 - s[1]) * v10 + s[1] * v11;
+        let pdf = (1.0 - s[0]) * c0 + s[0] * c1;
         s[0] *= c0 + 0.5 * s[0] * (c1 - c0);
         s[0] += (1.0 - s[1]) * cond(off) + s[1] * cond(off + w);
         let row = py * w;
@@ -294,7 +329,137 @@ impl Rgl {
         s[0] = if total > 0.0 { s[0] / total } else { 0.0 };
         s[1] *= r0 + 0.5 * s[1] * (r1 - r0);
         s[1] += self.lerp(om, h, p, py);
-        s
+        (s, pdf * ((w - 1) * (h - 1)) as f64)
+    }
+
+    /// A warp's normalised density at `pos` (Marginal2D::eval of a normalised table).
+    fn warp_eval(&self, wp: Warp, p: (usize, f64), pos: [f64; 2]) -> f64 {
+        let [w, h] = wp.size;
+        self.eval2(wp.o[0], w * h, p, wp.size, pos) * ((w - 1) * (h - 1)) as f64
+    }
+
+    /// A uniform point `u` of the unit square warped to a warp's density, and the density there
+    /// (Marginal2D::sample: the row by the marginal CDF, then the column by the row's conditional,
+    /// each inverted within its linear patch).
+    fn warp_sample(&self, wp: Warp, p: (usize, f64), u: [f64; 2]) -> ([f64; 2], f64) {
+        let [w, h] = wp.size;
+        let size = w * h;
+        let [od, oc, om] = wp.o;
+        let mut s = u.map(|x| x.clamp(1.0 - ONE_MINUS_EPSILON, ONE_MINUS_EPSILON));
+        let marg = |j| self.lerp(om, h, p, j);
+        let cond = |j| self.lerp(oc, size, p, j);
+        let data = |j| self.lerp(od, size, p, j);
+        let row = find_interval(h, |i| marg(i) < s[1]);
+        s[1] -= marg(row);
+        let off = row * w;
+        let (r0, r1) = (cond(off + w - 1), cond(off + 2 * w - 1));
+        s[1] = linear_patch(r0, r1, s[1]);
+        s[0] *= (1.0 - s[1]) * r0 + s[1] * r1;
+        let fetch = |i| (1.0 - s[1]) * cond(off + i) + s[1] * cond(off + w + i);
+        let col = find_interval(w, |i| fetch(i) < s[0]);
+        s[0] -= fetch(col);
+        let o = off + col;
+        let c0 = (1.0 - s[1]) * data(o) + s[1] * data(o + w);
+        let c1 = (1.0 - s[1]) * data(o + 1) + s[1] * data(o + w + 1);
+        s[0] = linear_patch(c0, c1, s[0]);
+        (
+            [
+                (col as f64 + s[0]) / (w - 1) as f64,
+                (row as f64 + s[1]) / (h - 1) as f64,
+            ],
+            ((1.0 - s[0]) * c0 + s[0] * c1) * ((w - 1) * (h - 1)) as f64,
+        )
+    }
+
+    /// The polar and azimuthal angles of ω_i, its θi interval, and its u coordinates.
+    fn incident(&self, wi: [f64; 3]) -> (f64, f64, (usize, f64)) {
+        let si = wi[0].hypot(wi[1]);
+        let theta_i = si.atan2(wi[2]);
+        let phi_i = if si > 0.0 { wi[1].atan2(wi[0]) } else { 0.0 };
+        (theta_i, phi_i, self.param(theta_i))
+    }
+
+    /// The density of [`Rgl::sample`] at ω_o given ω_i (solid angle; powitacq's `BRDF::pdf`): the
+    /// VNDF's density at the inverted half vector times the luminance's at the warped point, over
+    /// the Jacobian 2π² u sin θm · 4 (ω_i·m) of the map to ω_o (at least 1e-6: the θm = 0 corner).
+    pub fn pdf(&self, wi: [f64; 3], wo: [f64; 3]) -> f64 {
+        if wi[2] <= 0.0 || wo[2] <= 0.0 {
+            return 0.0;
+        }
+        let (_, phi_i, p) = self.incident(wi);
+        let m = [wi[0] + wo[0], wi[1] + wo[1], wi[2] + wo[2]];
+        let len = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
+        let m = m.map(|c| c / len);
+        let sm = m[0].hypot(m[1]);
+        let theta_m = sm.atan2(m[2]);
+        let phi_m = if sm > 0.0 { m[1].atan2(m[0]) } else { 0.0 };
+        let mut u_m = [theta2u(theta_m), phi2u(phi_m - phi_i)];
+        u_m[1] -= u_m[1].floor();
+        let (s, vndf_pdf) = self.invert(self.vndf(), u_m, p);
+        let lum = self.warp_eval(self.lum(), p, s);
+        let dot = wi[0] * m[0] + wi[1] * m[1] + wi[2] * m[2];
+        let jac = (2.0 * PI * PI * u_m[0] * sm).max(1e-6) * 4.0 * dot;
+        vndf_pdf * lum / jac
+    }
+
+    /// ω_o drawn for ω_i from the unit square's `u` (powitacq's `BRDF::sample`): the luminance's
+    /// warp, then the VNDF's, give the half vector; ω_o is ω_i reflected about it. `None` below the
+    /// horizon (the sampler's lost mass). Returns ω_o and its density ([`Rgl::pdf`]'s value).
+    pub fn sample(&self, wi: [f64; 3], u: [f64; 2]) -> Option<([f64; 3], f64)> {
+        if wi[2] <= 0.0 {
+            return None;
+        }
+        let (_, phi_i, p) = self.incident(wi);
+        let (s, lum_pdf) = self.warp_sample(self.lum(), p, [u[1], u[0]]);
+        let (u_m, ndf_pdf) = self.warp_sample(self.vndf(), p, s);
+        let phi_m = (2.0 * u_m[1] - 1.0) * PI + phi_i;
+        let theta_m = u_m[0] * u_m[0] * std::f64::consts::FRAC_PI_2;
+        let (sp, cp) = phi_m.sin_cos();
+        let (st, ct) = theta_m.sin_cos();
+        let m = [cp * st, sp * st, ct];
+        let d = wi[0] * m[0] + wi[1] * m[1] + wi[2] * m[2];
+        let wo = [2.0 * d * m[0] - wi[0], 2.0 * d * m[1] - wi[1], 2.0 * d * m[2] - wi[2]];
+        if wo[2] <= 0.0 {
+            return None;
+        }
+        let jac = (2.0 * PI * PI * u_m[0] * st).max(1e-6) * 4.0 * d;
+        Some((wo, ndf_pdf * lum_pdf / jac))
+    }
+}
+
+/// A marginal-conditional warp's tables in [`Rgl::data`]: offsets of its data, conditional and
+/// marginal CDFs, and its size (columns, rows).
+#[derive(Clone, Copy)]
+struct Warp {
+    o: [usize; 3],
+    size: [usize; 2],
+}
+
+/// powitacq's `find_interval`: the index i in [0, n − 2] with `pred(i)` and not `pred(i + 1)`
+/// (0 if no index holds, n − 2 if all do), by bisection.
+fn find_interval(n: usize, pred: impl Fn(usize) -> bool) -> usize {
+    let (mut first, mut size) = (1isize, n as isize - 2);
+    while size > 0 {
+        let half = size >> 1;
+        let middle = first + half;
+        if pred(middle as usize) {
+            first = middle + 1;
+            size -= half + 1;
+        } else {
+            size = half;
+        }
+    }
+    (first - 1).clamp(0, n as isize - 2) as usize
+}
+
+/// The position within a linear patch from `a` to `b` whose integral from 0 is `x` (the root of
+/// a x' + (b − a) x'²/2 = x); a patch within 1e-4 of flat is taken as flat. The discriminant is
+/// kept at least 0 (rounding makes it −ε where the root is at the patch's end: a NaN otherwise).
+fn linear_patch(a: f64, b: f64, x: f64) -> f64 {
+    if (a - b).abs() < 1e-4 * (a + b) {
+        2.0 * x / (a + b)
+    } else {
+        (a - (a * a - 2.0 * x * (a - b)).max(0.0).sqrt()) / (a - b)
     }
 }
 
@@ -322,6 +487,10 @@ impl Tabulated for Rgl {
         true
     }
 
+    fn sample_pdf(&self, wi: [f64; 3], wo: [f64; 3]) -> Option<f64> {
+        Some(self.pdf(wi, wo))
+    }
+
     fn theta_nodes(&self) -> Vec<f64> {
         self.theta_i.iter().map(|&t| f64::from(t)).collect()
     }
@@ -332,8 +501,8 @@ impl Tabulated for Rgl {
         4 * (self.theta_i.len() as u32 + 2 * (4 + 2 + 2 + 1) + 2 * 4 * 3 + 4 + 4)
     }
 
-    /// n θi, VNDF (w, h), NDF (w, h), σ (w, h), RGB (w, h), the jacobian flag, then the seven
-    /// offsets.
+    /// n θi, VNDF (w, h), NDF (w, h), σ (w, h), RGB (w, h), the jacobian flag, the seven
+    /// offsets of θi … RGB, then the luminance warp's (w, h) and its three offsets.
     fn header(&self) -> Vec<f32> {
         let mut h = vec![self.theta_i.len() as f32];
         for s in [
@@ -345,7 +514,9 @@ impl Tabulated for Rgl {
             h.extend([s[0] as f32, s[1] as f32]);
         }
         h.push(if self.jacobian { 1.0 } else { 0.0 });
-        h.extend(self.offsets.iter().map(|&o| o as f32));
+        h.extend(self.offsets[..7].iter().map(|&o| o as f32));
+        h.extend([self.lum_size[0] as f32, self.lum_size[1] as f32]);
+        h.extend(self.offsets[7..].iter().map(|&o| o as f32));
         debug_assert_eq!(h.len(), HEADER_WORDS);
         h
     }
@@ -371,7 +542,7 @@ impl Tabulated for Rgl {
         let mut u_m = [theta2u(theta_m), phi2u(phi_m - phi_i)];
         u_m[1] -= u_m[1].floor();
         let p = self.param(theta_i);
-        let s = self.invert(u_m, p);
+        let (s, _) = self.invert(self.vndf(), u_m, p);
         let [rw, rh] = self.rgb_size;
         let plane = rw * rh;
         let mut fr = [0.0; 3];

@@ -28,6 +28,11 @@ pub trait Tabulated: Send + Sync + std::fmt::Debug {
     fn theta_nodes(&self) -> Vec<f64> {
         Vec::new()
     }
+    /// The density (solid angle) of the file's own importance sampler at ω_o given ω_i, where it
+    /// has one (an RGL file's luminance-warped VNDF).
+    fn sample_pdf(&self, _wi: [f64; 3], _wo: [f64; 3]) -> Option<f64> {
+        None
+    }
     /// The header binding 0 holds: sizes and offsets into [`Tabulated::data`], as f32 (each an
     /// integer below 2²⁴, so exact).
     fn header(&self) -> Vec<f32>;
