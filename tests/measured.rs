@@ -599,7 +599,11 @@ fn the_rgl_sampler_passes_chi2_on_the_device() {
         for th in [20.0, 75.0] {
             let r = vkbrdf::analysis::chi2::run_measured(ev, &mat, th, &o, &density).unwrap();
             assert!(r.pass, "{} at {th}: {:?}", f.display(), r.failure);
-            assert!(r.pdf_integral > 0.95 && r.pdf_integral <= 1.0 + 1e-3, "{}", r.pdf_integral);
+            assert!(
+                r.pdf_integral > 0.95 && r.pdf_integral <= 1.0 + 1e-3,
+                "{}",
+                r.pdf_integral
+            );
         }
     }
     // The twin's sampler returns the density its pdf gives.
@@ -607,7 +611,10 @@ fn the_rgl_sampler_passes_chi2_on_the_device() {
     let wi = [0.5f64.sin(), 0.0, 0.5f64.cos()];
     let mut hits = 0;
     for k in 0..64 {
-        let u = [(k as f64 + 0.5) / 64.0, ((k * 37) % 64) as f64 / 64.0 + 0.01];
+        let u = [
+            (k as f64 + 0.5) / 64.0,
+            ((k * 37) % 64) as f64 / 64.0 + 0.01,
+        ];
         if let Some((wo, pdf)) = rgl.sample(wi, u) {
             let p = rgl.pdf(wi, wo);
             assert!((pdf - p).abs() <= 1e-6 * p.max(1e-3), "{pdf} vs {p}");
@@ -615,4 +622,54 @@ fn the_rgl_sampler_passes_chi2_on_the_device() {
         }
     }
     assert!(hits > 50);
+}
+
+#[test]
+fn the_furnace_of_an_rgl_file_uses_its_sampler_and_agrees_with_quadrature() {
+    if common::evaluator().is_none() {
+        return;
+    }
+    let ev = common::evaluator().unwrap();
+    let f = rgl_files()[4].clone(); // paper white: smooth, so the quadrature is exact enough
+    let m = vkbrdf::measured::load(f.to_str().unwrap(), &[]).unwrap();
+    let mat = ev.prepare(&m).unwrap();
+    let s = vkbrdf::engine::albedo::Sampling {
+        samples: 1 << 16,
+        replicas: 16,
+        seed: 7,
+    };
+    let rows = vkbrdf::analysis::physics::albedo_sampled(ev, &mat, &[0.0, 40.0], s)
+        .unwrap()
+        .expect("an RGL file has a sampler");
+    let t = &m.measured.as_ref().unwrap().table;
+    for r in rows {
+        let (c, sn) = vkbrdf::grid::cos_sin_deg(r.theta_o);
+        let wi = [sn, 0.0, c];
+        // Midpoint rule in (cos θo, φ): ∫ f cos dω = ∫∫ f μ dμ dφ.
+        let (nm, np) = (400, 400);
+        let mut e = [0.0f64; 3];
+        for i in 0..nm {
+            let mu = (i as f64 + 0.5) / nm as f64;
+            let st = (1.0 - mu * mu).sqrt();
+            for j in 0..np {
+                let ph = (j as f64 + 0.5) / np as f64 * std::f64::consts::TAU;
+                let v = t.eval(wi, [st * ph.cos(), st * ph.sin(), mu]);
+                for ch in 0..3 {
+                    e[ch] += v[ch] * mu;
+                }
+            }
+        }
+        let w = std::f64::consts::TAU / (nm * np) as f64;
+        for ch in 0..3 {
+            let q = e[ch] * w;
+            let tol = 5.0 * r.albedo_err[ch] + 2e-3 * q;
+            assert!(
+                (r.albedo[ch] - q).abs() <= tol,
+                "θi {}: sampled {} ± {} vs quadrature {q}",
+                r.theta_o,
+                r.albedo[ch],
+                r.albedo_err[ch]
+            );
+        }
+    }
 }

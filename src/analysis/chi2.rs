@@ -530,7 +530,8 @@ fn histogram_run(
             second: a[1] as f32,
             third,
         };
-        let bufs: Vec<&crate::vk::Buffer> = std::iter::once(&buf).chain(extra.iter().copied()).collect();
+        let bufs: Vec<&crate::vk::Buffer> =
+            std::iter::once(&buf).chain(extra.iter().copied()).collect();
         kernel_s += g.dispatch(pipe, &bufs, bytemuck::bytes_of(&push), groups)?;
         let counts: &[u32] = bytemuck::cast_slice(&buf.read()?[..(cells + 2) * 4]);
         for (t, &c) in total.iter_mut().zip(counts) {
@@ -1131,9 +1132,9 @@ pub fn run_measured(
     o: &Chi2Options,
     density: &(dyn Fn([f64; 3], [f64; 3]) -> f64 + Sync),
 ) -> Result<Chi2Row> {
-    let t = m.measured().ok_or_else(|| {
-        Error::invalid(format!("{}: not a measured file", m.model().name))
-    })?;
+    let t = m
+        .measured()
+        .ok_or_else(|| Error::invalid(format!("{}: not a measured file", m.model().name)))?;
     if t.format() != "rgl" {
         return Err(Error::invalid(format!(
             "{}: a MERL table has no sampler of its own (an RGL file does)",

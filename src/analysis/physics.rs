@@ -449,7 +449,10 @@ pub fn check(ev: &Evaluator, m: &Material, grid: &Grid, s: Sampling) -> Result<C
         return Ok(report(m, grid, ev, c, (rmax, rp99), albedo, s));
     }
     let (rmax, rp99) = reciprocity(ev, m, grid, &run.values)?;
-    let albedo = if m.is_user() {
+    let sampled = albedo_sampled(ev, m, &grid.theta_o.values(), s)?;
+    let albedo = if let Some(rows) = sampled {
+        rows
+    } else if m.is_user() {
         albedo_cosine(
             ev,
             m,
@@ -651,15 +654,7 @@ pub fn albedo_cosine(
                     *x *= std::f64::consts::PI / per as f64;
                 }
             }
-            let mut albedo = [0.0; 3];
-            let mut err = [0.0; 3];
-            let rn = s.replicas as f64;
-            for ch in 0..3 {
-                let mean = means.iter().map(|m| m[ch]).sum::<f64>() / rn;
-                let var = means.iter().map(|m| (m[ch] - mean).powi(2)).sum::<f64>() / (rn - 1.0);
-                albedo[ch] = mean;
-                err[ch] = (var / rn).sqrt();
-            }
+            let (albedo, err) = replica_stats(&means);
             out.push(AlbedoRow {
                 roughness: rv.r,
                 alpha: rv.alpha,
@@ -672,6 +667,97 @@ pub fn albedo_cosine(
         }
     }
     Ok(out)
+}
+
+/// The mean of replica means and its standard error, per channel.
+fn replica_stats(means: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
+    let rn = means.len() as f64;
+    let mut albedo = [0.0; 3];
+    let mut err = [0.0; 3];
+    for ch in 0..3 {
+        let mean = means.iter().map(|m| m[ch]).sum::<f64>() / rn;
+        let var = means.iter().map(|m| (m[ch] - mean).powi(2)).sum::<f64>() / (rn - 1.0);
+        albedo[ch] = mean;
+        err[ch] = (var / rn).sqrt();
+    }
+    (albedo, err)
+}
+
+/// E(μi) = ∫ f(ω_i, ω_o) cos θo dω_o of a measured file with a sampler of its own (an RGL file's
+/// luminance-warped VNDF), for ω_i at each of `theta_deg` in the x-z plane: ω_o drawn by the
+/// twin's sampler from R2 points (a Cranley–Patterson shift per replica), f evaluated on the
+/// device, each sample weighted by cos θo / pdf (0 for a sample lost below the horizon). The
+/// rows' `theta_o` holds θi here. `None` when the file has no sampler.
+pub fn albedo_sampled(
+    ev: &Evaluator,
+    material: &Material,
+    theta_deg: &[f64],
+    s: Sampling,
+) -> Result<Option<Vec<AlbedoRow>>> {
+    use rayon::prelude::*;
+    let Some(t) = material.measured() else {
+        return Ok(None);
+    };
+    if t.sample_pdf([0.0, 0.0, 1.0], [0.0, 0.0, 1.0]).is_none() {
+        return Ok(None);
+    }
+    s.validate()?;
+    let per = (s.samples / s.replicas) as usize;
+    let n = per * s.replicas as usize;
+    let g = 1.324_717_957_244_746_f64;
+    let (a1, a2) = (1.0 / g, 1.0 / (g * g));
+    let us: Vec<[f64; 2]> = (0..s.replicas as usize)
+        .flat_map(|r| {
+            let h = shift(s.seed, r as u32);
+            (0..per).map(move |k| {
+                [
+                    (0.5 + h.0 + k as f64 * a1).fract(),
+                    (0.5 + h.1 + k as f64 * a2).fract(),
+                ]
+            })
+        })
+        .collect();
+    let mut out = Vec::with_capacity(theta_deg.len());
+    for &th in theta_deg {
+        let (c, sn) = crate::grid::cos_sin_deg(th);
+        let wi = [sn, 0.0, c];
+        // (ω_o, cos θo / pdf) per sample; a lost sample evaluates at ω_o = ω_i with weight 0.
+        let drawn: Vec<([f64; 3], f64)> = us
+            .par_iter()
+            .map(|&u| match t.sample(wi, u) {
+                Some((wo, pdf)) if pdf > 0.0 => (wo, wo[2] / pdf),
+                _ => (wi, 0.0),
+            })
+            .collect();
+        let vectors: Vec<f32> = drawn
+            .iter()
+            .flat_map(|(wo, _)| [wi[0], wi[1], wi[2], wo[0], wo[1], wo[2]].map(|x| x as f32))
+            .collect();
+        let vals = ev.eval_vectors(material, &vectors, &[[0.0; 4]])?.values;
+        let mut means = vec![[0.0f64; 3]; s.replicas as usize];
+        for (r, m) in means.iter_mut().enumerate() {
+            for k in r * per..(r + 1) * per {
+                for ch in 0..3 {
+                    m[ch] += f64::from(vals[3 * k + ch]) * drawn[k].1;
+                }
+            }
+            for x in m.iter_mut() {
+                *x /= per as f64;
+            }
+        }
+        debug_assert_eq!(drawn.len(), n);
+        let (albedo, err) = replica_stats(&means);
+        out.push(AlbedoRow {
+            roughness: 0.0,
+            alpha: 0.0,
+            theta_o: th,
+            mu: c,
+            albedo,
+            albedo_err: err,
+            azimuth: None,
+        });
+    }
+    Ok(Some(out))
 }
 
 /// A replica's Cranley–Patterson shift in [0, 1)², from splitmix64 of (seed, replica).

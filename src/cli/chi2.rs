@@ -299,7 +299,11 @@ fn run_measured(a: &Chi2Args, m: &vkbrdf::Material, thetas: &[f64]) -> Result<Ex
     );
     say!(
         "{:>7} {:>12} {:>6} {:>10} {:>9}  result",
-        "theta_i", "chi2", "dof", "p", "pdf int"
+        "theta_i",
+        "chi2",
+        "dof",
+        "p",
+        "pdf int"
     );
     let density = |v: [f64; 3], l: [f64; 3]| t.sample_pdf(v, l).unwrap_or(0.0);
     let mut rows = Vec::new();

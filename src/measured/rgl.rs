@@ -418,7 +418,11 @@ impl Rgl {
         let (st, ct) = theta_m.sin_cos();
         let m = [cp * st, sp * st, ct];
         let d = wi[0] * m[0] + wi[1] * m[1] + wi[2] * m[2];
-        let wo = [2.0 * d * m[0] - wi[0], 2.0 * d * m[1] - wi[1], 2.0 * d * m[2] - wi[2]];
+        let wo = [
+            2.0 * d * m[0] - wi[0],
+            2.0 * d * m[1] - wi[1],
+            2.0 * d * m[2] - wi[2],
+        ];
         if wo[2] <= 0.0 {
             return None;
         }
@@ -489,6 +493,10 @@ impl Tabulated for Rgl {
 
     fn sample_pdf(&self, wi: [f64; 3], wo: [f64; 3]) -> Option<f64> {
         Some(self.pdf(wi, wo))
+    }
+
+    fn sample(&self, wi: [f64; 3], u: [f64; 2]) -> Option<([f64; 3], f64)> {
+        Rgl::sample(self, wi, u)
     }
 
     fn theta_nodes(&self) -> Vec<f64> {

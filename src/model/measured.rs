@@ -33,6 +33,11 @@ pub trait Tabulated: Send + Sync + std::fmt::Debug {
     fn sample_pdf(&self, _wi: [f64; 3], _wo: [f64; 3]) -> Option<f64> {
         None
     }
+    /// ω_o drawn by the file's own sampler for ω_i from a point `u` of the unit square, with its
+    /// density; `None` where it has no sampler or the sample is lost below the horizon.
+    fn sample(&self, _wi: [f64; 3], _u: [f64; 2]) -> Option<([f64; 3], f64)> {
+        None
+    }
     /// The header binding 0 holds: sizes and offsets into [`Tabulated::data`], as f32 (each an
     /// integer below 2²⁴, so exact).
     fn header(&self) -> Vec<f32>;
