@@ -2,6 +2,9 @@
 //! the device against its CPU twin (the seven shared RGL-EPFL files and synthetic ones), MERL
 //! files exported from a model read back as that model, and the commands that take them.
 
+// Channel loops index several arrays at once.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use std::path::{Path, PathBuf};
