@@ -955,10 +955,23 @@ impl PyEvaluator {
         )
         .map_err(py_err)?;
         let mut raw = Vec::with_capacity(a.nrows() * 6);
-        for (x, y) in a.rows().into_iter().zip(b.rows()) {
-            raw.extend(x.iter().chain(y.iter()));
+        match (a.as_slice(), b.as_slice()) {
+            // Contiguous arrays (the usual case): one pass over both.
+            (Some(x), Some(y)) => {
+                for (p, q) in x.chunks_exact(3).zip(y.chunks_exact(3)) {
+                    raw.extend_from_slice(p);
+                    raw.extend_from_slice(q);
+                }
+            }
+            _ => {
+                for (x, y) in a.rows().into_iter().zip(b.rows()) {
+                    raw.extend(x.iter().chain(y.iter()));
+                }
+            }
         }
-        let pairs = vkbrdf::io::direction_pairs(&raw).map_err(py_err)?;
+        let pairs = py
+            .detach(|| vkbrdf::io::direction_pairs(&raw))
+            .map_err(py_err)?;
         let axes = Axes::angles(None, None, None, roughness, alpha);
         let r = request(
             model,

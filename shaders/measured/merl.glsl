@@ -5,13 +5,13 @@
 #include "common.glsl"
 
 const uint MERL_TH = 90u, MERL_TD = 90u, MERL_PD = 180u;
-const uint MERL_N = MERL_TH * MERL_TD * MERL_PD;
 
 void vkb_load_params() {
 }
 
 float merl_at(uint c, uint i, uint j, uint k) {
-    return max(md[c * MERL_N + k + j * MERL_PD + i * MERL_PD * MERL_TD], 0.0);
+    // RGB of a bin side by side (measured::merl::MerlTable::data).
+    return max(md[(k + j * MERL_PD + i * MERL_PD * MERL_TD) * 3u + c], 0.0);
 }
 
 VEC3 BRDF(VEC3 Lr, VEC3 Vr, VEC3 N, VEC3 X, VEC3 Y) {

@@ -454,6 +454,37 @@ pub fn read_direction_pairs(path: &Path) -> Result<DirectionPairs> {
     direction_pairs(&raw).map_err(|e| bad(e.to_string()))
 }
 
+/// One pair checked and made unit length: its f32 vectors and whether either was normalised.
+fn one_pair(k: usize, p: &[f64]) -> std::result::Result<([f32; 6], bool), String> {
+    let mut out = [0f32; 6];
+    let mut off = false;
+    for (i, (which, v)) in [("ω_i", &p[..3]), ("ω_o", &p[3..])].into_iter().enumerate() {
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(format!(
+                "pair {k}: {which} {v:?} has a non-finite component {x}"
+            ));
+        }
+        // Scaled by its largest component first: a finite vector of length 1e300 or 1e-200 is a
+        // direction like any other (its squares would overflow or underflow).
+        let m = v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        if m == 0.0 {
+            return Err(format!(
+                "pair {k}: {which} is the zero vector, which has no direction"
+            ));
+        }
+        let u = [v[0] / m, v[1] / m, v[2] / m];
+        let s = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+        // Unit vectors are kept as given (their records are made in f64 from them); others are
+        // normalised.
+        let unit = (m * s - 1.0).abs() <= 1e-6;
+        off |= !unit;
+        for c in 0..3 {
+            out[3 * i + c] = if unit { v[c] as f32 } else { (u[c] / s) as f32 };
+        }
+    }
+    Ok((out, off))
+}
+
 /// Direction pairs from memory: `raw` holds N × 6 values, ω_i then ω_o, checked and normalised
 /// as [`read_direction_pairs`] does.
 ///
@@ -476,36 +507,18 @@ pub fn direction_pairs(raw: &[f64]) -> Result<DirectionPairs> {
             raw.len() / 6
         )));
     }
+    use rayon::prelude::*;
+    // Each pair on its own, on every core; the first bad pair (by index) is the one reported.
+    let done: Vec<std::result::Result<([f32; 6], bool), String>> = raw
+        .par_chunks_exact(6)
+        .enumerate()
+        .map(|(k, p)| one_pair(k, p))
+        .collect();
     let mut vectors = Vec::with_capacity(raw.len());
     let mut normalised = 0;
-    for (k, p) in raw.chunks_exact(6).enumerate() {
-        let mut off = false;
-        for (which, v) in [("ω_i", &p[..3]), ("ω_o", &p[3..])] {
-            if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-                return Err(Error::invalid(format!(
-                    "pair {k}: {which} {v:?} has a non-finite component {x}"
-                )));
-            }
-            // Scaled by its largest component first: a finite vector of length 1e300 or 1e-200
-            // is a direction like any other (its squares would overflow or underflow).
-            let m = v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-            if m == 0.0 {
-                return Err(Error::invalid(format!(
-                    "pair {k}: {which} is the zero vector, which has no direction"
-                )));
-            }
-            let u = [v[0] / m, v[1] / m, v[2] / m];
-            let s = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
-            // Unit vectors are kept as given (their records are made in f64 from them); others
-            // are normalised.
-            let unit = (m * s - 1.0).abs() <= 1e-6;
-            off |= !unit;
-            vectors.extend(u.iter().zip(v).map(
-                |(x, raw)| {
-                    if unit { *raw as f32 } else { (x / s) as f32 }
-                },
-            ));
-        }
+    for d in done {
+        let (v, off) = d.map_err(Error::invalid)?;
+        vectors.extend_from_slice(&v);
         normalised += usize::from(off);
     }
     Ok(DirectionPairs {

@@ -184,7 +184,7 @@ pub fn resample(
 pub struct MerlTable {
     /// How values between bins are read.
     pub lookup: Lookup,
-    /// `[channel][θh][θd][φd]` BRDF values as f32 (the file's values times its scales).
+    /// `[θh][θd][φd][channel]` BRDF values as f32 (the file's values times its scales).
     pub data: Vec<f32>,
     /// Bins marked unmeasured (negative in any channel).
     pub unmeasured: usize,
@@ -202,15 +202,19 @@ impl MerlTable {
         let unmeasured = (0..N)
             .filter(|&k| (0..3).any(|c| values[c * N + k] < 0.0))
             .count();
+        // RGB of a bin side by side: a lookup reads one cache line, not three tables.
+        let data = (0..N)
+            .flat_map(|k| (0..3).map(move |c| values[c * N + k] as f32))
+            .collect();
         MerlTable {
             lookup,
-            data: values.iter().map(|&v| v as f32).collect(),
+            data,
             unmeasured,
         }
     }
 
     fn at(&self, c: usize, i: usize, j: usize, k: usize) -> f64 {
-        f64::from(self.data[c * N + k + j * N_PD + i * N_PD * N_TD]).max(0.0)
+        f64::from(self.data[(k + j * N_PD + i * N_PD * N_TD) * 3 + c]).max(0.0)
     }
 }
 
