@@ -45,6 +45,7 @@ pub mod analysis;
 pub mod cpu;
 pub mod engine;
 pub mod error;
+pub mod fit;
 pub mod grid;
 pub mod io;
 pub mod kernels;

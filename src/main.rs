@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use cli::{
-    bench, check, chi2, compare, cost, demo, devices, eval, export_merl, lut, models, parity,
+    bench, check, chi2, compare, cost, demo, devices, eval, export_merl, fit, lut, models, parity,
     probe, run, slice, sphere, stress,
 };
 
@@ -50,6 +50,8 @@ enum Cmd {
     Lut(lut::LutArgs),
     /// Write a model in the MERL measured-BRDF format (90x90x180, f64, channel-planar, scaled).
     ExportMerl(export_merl::ExportMerlArgs),
+    /// Fit a model's parameters to a material (a measured file or another model) on the GPU.
+    Fit(fit::FitArgs),
     /// Compare a model with a MERL file: relative-error statistics and an EXR of the (theta_h, theta_d) difference.
     Compare(compare::CompareArgs),
     /// Evaluate every material of a scene file and write its outputs and a JSON report.
@@ -77,6 +79,7 @@ fn dispatch(cmd: &Cmd) -> anyhow::Result<ExitCode> {
         Cmd::Chi2(a) => chi2::run(a),
         Cmd::Lut(a) => lut::run(a),
         Cmd::ExportMerl(a) => export_merl::run(a),
+        Cmd::Fit(a) => fit::run(a),
         Cmd::Compare(a) => compare::run(a),
         Cmd::Run(a) => run::run(a),
         Cmd::Cost(a) => cost::run(a),

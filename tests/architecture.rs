@@ -15,6 +15,7 @@ const LAYERS: &[&[&str]] = &[
     &["kernels"],
     &["engine"],
     &["measured"],
+    &["fit"],
     &["analysis"],
     &["io", "plot", "views"],
 ];

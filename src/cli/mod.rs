@@ -18,6 +18,7 @@ pub mod demo;
 pub mod devices;
 pub mod eval;
 pub mod export_merl;
+pub mod fit;
 pub mod lut;
 pub mod models;
 pub mod parity;
