@@ -13,7 +13,8 @@ use vkbrdf::fit::{FitOptions, Metric};
 /// Fit a model's parameters to a material (a measured file, or another model).
 #[derive(Args, Debug)]
 pub struct FitArgs {
-    /// The material: a measured file (.bsdf, .binary) or any model (preset, terms, .brdf/.glsl).
+    /// The material: a measured file (.bsdf, .binary), any model (preset, terms, .brdf/.glsl), or a
+    /// folder (every .bsdf and .binary in it: the materials × models table).
     #[arg(long)]
     data: Option<String>,
     /// A parameter NAME=V[,V,V] of a model --data (repeatable).
@@ -22,12 +23,12 @@ pub struct FitArgs {
     /// The perceptual roughness of a model --data.
     #[arg(long, default_value_t = 0.5)]
     data_roughness: f64,
-    /// The model fitted (preset, terms, or a .brdf/.glsl file).
+    /// The model fitted (preset, terms, or a .brdf/.glsl file); repeatable: each is fitted.
     #[arg(
-        long,
+        long = "model",
         default_value = "diffuse=lambert,d=ggx,g=smith-correlated,f=schlick"
     )]
-    model: String,
+    models: Vec<String>,
     /// A fixed parameter NAME=V[,V,V] of the model (repeatable).
     #[arg(long = "set", value_name = "NAME=V")]
     set: Vec<String>,
@@ -53,11 +54,89 @@ pub struct FitArgs {
     /// Print each metric's formula and stop.
     #[arg(long)]
     list_metrics: bool,
-    /// Write the result as JSON.
+    /// Write the result as JSON (`{"fits": [...]}` for several).
     #[arg(long)]
     json: Option<PathBuf>,
+    /// Write the materials × models table as Markdown.
+    #[arg(long)]
+    md: Option<PathBuf>,
     #[command(flatten)]
     d: DeviceArgs,
+}
+
+/// The materials of `--data`: a folder's measured files (sorted), or the one spec.
+fn data_sources(spec: &str) -> Result<Vec<String>> {
+    let p = std::path::Path::new(spec);
+    if !p.is_dir() {
+        return Ok(vec![spec.to_string()]);
+    }
+    let mut v: Vec<String> = std::fs::read_dir(p)
+        .map_err(|e| anyhow::anyhow!("--data {spec}: cannot read the folder: {e}"))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|f| f.is_file())
+        .map(|f| f.to_string_lossy().into_owned())
+        .filter(|f| vkbrdf::measured::is_measured_spec(f))
+        .collect();
+    v.sort();
+    anyhow::ensure!(
+        !v.is_empty(),
+        "--data {spec}: the folder holds no measured file (.bsdf, .binary)"
+    );
+    Ok(v)
+}
+
+/// One fit's lines.
+fn print_fit(r: &vkbrdf::fit::FitResult, metric: Metric) -> Result<()> {
+    say!(
+        "fit {} to {} on {}: {} = {:.6e} ({} starts, {} evaluations, {:.2} s)",
+        r.model,
+        r.data,
+        r.device,
+        metric.name(),
+        r.error,
+        r.starts,
+        r.evaluations,
+        r.seconds
+    );
+    for (k, v) in &r.params {
+        let text: Vec<String> = v.iter().map(|x| format!("{x:.6}")).collect();
+        say!("  {k:<12} {}", text.join(", "));
+    }
+    for (k, v) in &r.errors {
+        say!("  error {k:<8} {v:.6e}");
+    }
+    for n in &r.notes {
+        say!("  note: {n}");
+    }
+    say!("  {}", r.command);
+    Ok(())
+}
+
+/// The materials × models table of the minimised metric (the best per material in bold).
+fn table(fits: &[vkbrdf::fit::FitResult], models: &[vkbrdf::Model], metric: Metric) -> String {
+    let mut t = format!("| material ({}) |", metric.name());
+    for m in models {
+        t += &format!(" {} |", m.name);
+    }
+    t += "\n|---|";
+    t += &"---|".repeat(models.len());
+    t += "\n";
+    for row in fits.chunks(models.len().max(1)) {
+        let best = row.iter().map(|r| r.error).fold(f64::INFINITY, f64::min);
+        let name = std::path::Path::new(&row[0].data)
+            .file_name()
+            .map_or(row[0].data.clone(), |n| n.to_string_lossy().into_owned());
+        t += &format!("| {name} |");
+        for r in row {
+            if r.error == best {
+                t += &format!(" **{:.4e}** |", r.error);
+            } else {
+                t += &format!(" {:.4e} |", r.error);
+            }
+        }
+        t += "\n";
+    }
+    t
 }
 
 /// Runs the command.
@@ -88,10 +167,17 @@ pub fn run(a: &FitArgs) -> Result<ExitCode> {
         "--data-roughness must be in [0, 1]"
     );
     let metric: Metric = a.metric.parse()?;
-    check_outputs(a.json.iter())?;
-    let data = build_model(data_spec, &a.data_set)?;
-    let model = build_model(&a.model, &a.set)?;
-    let (free, notes) = vkbrdf::fit::free_set(&model, a.free.as_deref())?;
+    check_outputs(a.json.iter().chain(&a.md))?;
+    let sources = data_sources(data_spec)?;
+    let models = a
+        .models
+        .iter()
+        .map(|m| build_model(m, &a.set))
+        .collect::<Result<Vec<_>>>()?;
+    let frees = models
+        .iter()
+        .map(|m| Ok(vkbrdf::fit::free_set(m, a.free.as_deref())?))
+        .collect::<Result<Vec<_>>>()?;
     let opts = FitOptions {
         metric,
         samples: a.samples,
@@ -102,37 +188,36 @@ pub fn run(a: &FitArgs) -> Result<ExitCode> {
     };
     let ev = a.d.open()?;
     let pairs = vkbrdf::fit::sample_pairs(opts.samples, opts.theta_max, opts.seed);
-    let values = vkbrdf::fit::data_values(&ev, &data, a.data_roughness, &pairs)?;
-    let d = vkbrdf::fit::Data {
-        name: &data.name,
-        values: &values,
-        pairs: &pairs,
-    };
-    let r = vkbrdf::fit::fit(&ev, d, &model, (&free, notes), &opts)?;
-    say!(
-        "fit {} to {} on {}: {} = {:.6e} ({} starts, {} evaluations, {:.2} s)",
-        r.model,
-        r.data,
-        r.device,
-        metric.name(),
-        r.error,
-        r.starts,
-        r.evaluations,
-        r.seconds
-    );
-    for (k, v) in &r.params {
-        let text: Vec<String> = v.iter().map(|x| format!("{x:.6}")).collect();
-        say!("  {k:<12} {}", text.join(", "));
+    let mut fits = Vec::new();
+    for src in &sources {
+        let data = build_model(src, if sources.len() > 1 { &[] } else { &a.data_set })?;
+        let values = vkbrdf::fit::data_values(&ev, &data, a.data_roughness, &pairs)?;
+        for (model, (free, notes)) in models.iter().zip(&frees) {
+            let d = vkbrdf::fit::Data {
+                name: &data.name,
+                values: &values,
+                pairs: &pairs,
+            };
+            let r = vkbrdf::fit::fit(&ev, d, model, (free, notes.clone()), &opts)?;
+            print_fit(&r, metric)?;
+            fits.push(r);
+        }
     }
-    for (k, v) in &r.errors {
-        say!("  error {k:<8} {v:.6e}");
+    if fits.len() > 1 {
+        let table = table(&fits, &models, metric);
+        say!("\n{table}");
+        if let Some(p) = &a.md {
+            vkbrdf::io::write_bytes(p, table.as_bytes())?;
+        }
+    } else if let Some(p) = &a.md {
+        vkbrdf::io::write_bytes(p, table(&fits, &models, metric).as_bytes())?;
     }
-    for n in &r.notes {
-        say!("  note: {n}");
-    }
-    say!("  {}", r.command);
     if let Some(p) = &a.json {
-        vkbrdf::io::write_json(p, &r)?;
+        if fits.len() == 1 {
+            vkbrdf::io::write_json(p, &fits[0])?;
+        } else {
+            vkbrdf::io::write_json(p, &serde_json::json!({ "fits": fits }))?;
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

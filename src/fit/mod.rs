@@ -233,7 +233,14 @@ pub fn free_set(model: &Model, names: Option<&[String]>) -> Result<(Vec<Free>, V
         } else {
             p.min
         };
-        let hi = p.max;
+        // Ashikhmin-Shirley's specular is its reflectance R_s, at most 1 (the material refuses more).
+        let coupled = matches!(model.specular, crate::model::Specular::AshikhminShirley)
+            || matches!(model.diffuse, crate::model::Diffuse::AshikhminShirley);
+        let hi = if name == "specular" && coupled {
+            1.0
+        } else {
+            p.max
+        };
         out.push(Free {
             log: lo > 0.0 && hi / lo > 100.0,
             name,
@@ -369,6 +376,9 @@ struct Problem<'a> {
     data: &'a [f32],
     metric: Metric,
     evals: &'a AtomicUsize,
+    /// The first error other than a candidate the model refuses (the device's): the run stops
+    /// with it (the optimiser itself would panic on an `Err`).
+    failed: &'a std::sync::Mutex<Option<Error>>,
 }
 
 impl Problem<'_> {
@@ -428,12 +438,16 @@ fn nelder_mead(p: &Problem<'_>, x0: &[f64], step: f64, iters: u64) -> Result<(Ve
             data: p.data,
             metric: p.metric,
             evals: p.evals,
+            failed: p.failed,
         },
         solver,
     )
     .configure(|s| s.max_iters(iters))
     .run()
     .map_err(|e| Error::invalid(format!("the optimiser stopped: {e}")))?;
+    if let Some(e) = p.failed.lock().ok().and_then(|mut f| f.take()) {
+        return Err(e);
+    }
     let st = res.state();
     let best = st
         .get_best_param()
@@ -473,6 +487,7 @@ pub fn fit(
     let dims: usize = free.iter().map(|f| f.channels).sum();
     let records = crate::engine::vectors_to_records(pairs);
     let evals = AtomicUsize::new(0);
+    let failed = std::sync::Mutex::new(None);
     let p = Problem {
         ev,
         model,
@@ -482,6 +497,7 @@ pub fn fit(
         data: data_vals,
         metric: opts.metric,
         evals: &evals,
+        failed: &failed,
     };
     // Starts: an R_d sequence over the box (Roberts 2018), away from its faces.
     let phi = {
