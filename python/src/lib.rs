@@ -1054,6 +1054,62 @@ impl PyEvaluator {
         to_py(py, &rep)
     }
 
+    /// Fits `model`'s parameters to `data` (a measured file, or any model with `data_params`
+    /// and `data_roughness`) on the device, as `vkbrdf fit` does: a dict with the fitted
+    /// `params` (roughness included), `error`, `errors` under every metric, `command`, `notes`.
+    #[pyo3(signature = (data, model="diffuse=lambert,d=ggx,g=smith-correlated,f=schlick", *, params=None, data_params=None, data_roughness=0.5, free=None, metric="low-log", samples=8192, theta_max=90.0, starts=8, iterations=400))]
+    #[allow(clippy::too_many_arguments)]
+    fn fit<'py>(
+        &self,
+        py: Python<'py>,
+        data: &str,
+        model: &str,
+        params: Option<&Bound<'py, PyDict>>,
+        data_params: Option<&Bound<'py, PyDict>>,
+        data_roughness: f64,
+        free: Option<Vec<String>>,
+        metric: &str,
+        samples: usize,
+        theta_max: f64,
+        starts: usize,
+        iterations: u64,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let inner = self.inner()?;
+        if !(1..=1 << 22).contains(&samples)
+            || !(theta_max > 0.0 && theta_max <= 90.0)
+            || !(1..=256).contains(&starts)
+            || !(1..=100_000).contains(&iterations)
+            || !(0.0..=1.0).contains(&data_roughness)
+        {
+            return Err(invalid(
+                "samples in 1..=4194304, theta_max in (0, 90], starts in 1..=256, iterations in 1..=100000, data_roughness in [0, 1]",
+            ));
+        }
+        let opts = vkbrdf::fit::FitOptions {
+            metric: metric.parse().map_err(py_err)?,
+            samples,
+            theta_max,
+            starts,
+            iterations,
+            seed: 1,
+        };
+        let d =
+            vkbrdf::io::brdf::load_model(data, &settings(data_params)?, None).map_err(py_err)?;
+        let m = vkbrdf::io::brdf::load_model(model, &settings(params)?, None).map_err(py_err)?;
+        let (fr, notes) = vkbrdf::fit::free_set(&m, free.as_deref()).map_err(py_err)?;
+        let r = interruptible(py, &inner, |ev| {
+            let pairs = vkbrdf::fit::sample_pairs(opts.samples, opts.theta_max, opts.seed);
+            let values = vkbrdf::fit::data_values(ev, &d, data_roughness, &pairs)?;
+            let data = vkbrdf::fit::Data {
+                name: &d.name,
+                values: &values,
+                pairs: &pairs,
+            };
+            vkbrdf::fit::fit(ev, data, &m, (&fr, notes.clone()), &opts)
+        })?;
+        to_py(py, &r)
+    }
+
     /// The physical checks on the device: positivity census, reciprocity, and the white furnace
     /// (directional albedo E(μ) with its error bar from `replicas` scrambles of `samples`).
     #[pyo3(signature = (model="ue4", theta_i=None, theta_o=None, phi=None, roughness=None, alpha=None, *, params=None, sweep=None, samples=16384, replicas=16, seed=0x5eed, midpoints=false))]

@@ -78,3 +78,30 @@ def test_rgl_matches_mitsubas_measured_plugin(ev):
         rel = np.abs(got - ref) / np.maximum(ref, floor)
         assert np.percentile(rel, 99) <= 1e-3, (f.name, np.percentile(rel, 99))
         assert rel.max() <= 1e-2, (f.name, rel.max())
+
+
+def test_fit_from_python_and_over_an_executor(ev):
+    truth = dict(albedo=[0.2, 0.4, 0.6], f0=[0.05, 0.05, 0.05])
+    spec = "diffuse=lambert,d=ggx,g=smith-correlated,f=schlick"
+    r = ev.fit(spec, spec, data_params=truth, data_roughness=0.45, samples=2048)
+    assert abs(r["params"]["roughness"][0] - 0.45) < 1e-3
+    np.testing.assert_allclose(r["params"]["albedo"], truth["albedo"], rtol=2e-3)
+    assert set(r["errors"]) == {"low-log", "ngan-l2", "log"}
+    with pytest.raises(ValueError, match="unknown metric"):
+        ev.fit(spec, spec, metric="l3")
+    # The same fits through an executor's map: a process pool here (each worker its own
+    # Evaluator), which a Dask Client's map replaces across machines.
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    files = [str(f) for f in rgl_files()[:2]]
+    kw = dict(samples=1024, starts=2, iterations=150, theta_max=80.0)
+    here = vkbrdf.fit_many(files, [spec], **kw)
+    # Spawned, not forked: a child forked from a process holding a Vulkan device inherits its
+    # driver's threads and locks half-taken.
+    spawn = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=2, mp_context=spawn) as pool:
+        there = vkbrdf.fit_many(files, [spec], map=pool.map, **kw)
+    assert [f["data"] for f in there] == files
+    for a, b in zip(here, there):
+        assert a["params"] == b["params"] and a["error"] == b["error"]

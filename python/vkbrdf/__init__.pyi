@@ -2,7 +2,7 @@
 
 from os import PathLike
 from types import TracebackType
-from typing import Any, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -138,6 +138,24 @@ class Evaluator:
         """Positivity census, reciprocity and the white furnace: directional albedo E(mu) per
         roughness with its error bar (`albedo` rows: `roughness`, `alpha`, `theta_o`, `mu`,
         `albedo` and `albedo_err` per channel) and `pass`."""
+    def fit(
+        self,
+        data: str,
+        model: str = "diffuse=lambert,d=ggx,g=smith-correlated,f=schlick",
+        *,
+        params: Optional[Params] = None,
+        data_params: Optional[Params] = None,
+        data_roughness: float = 0.5,
+        free: Optional[Sequence[str]] = None,
+        metric: str = "low-log",
+        samples: int = 8192,
+        theta_max: float = 90.0,
+        starts: int = 8,
+        iterations: int = 400,
+    ) -> dict[str, Any]:
+        """Fits `model`'s parameters to `data` (a measured file, or a model) on the device, as
+        `vkbrdf fit`: `params` (roughness included), `error`, `errors` under every metric,
+        `command`, `notes`, `evaluations`, `seconds`."""
     def stress(
         self,
         models: Optional[Sequence[str]] = None,
@@ -204,6 +222,15 @@ def models() -> dict[str, Any]:
 
 def file_params(path: Union[str, PathLike[str]]) -> dict[str, Any]:
     """A user file's parameters (name, kind, range, default) and its parity tolerance."""
+
+def fit_many(
+    data: Sequence[str],
+    models: Sequence[str],
+    map: Callable[..., Any] = ...,
+    **kwargs: Any,
+) -> list[dict[str, Any]]:
+    """Every model fitted to every material, one task per pair through `map` (the built-in map, an
+    executor's, or a Dask ``Client``'s), each worker with its own Evaluator."""
 
 def open_devices() -> int:
     """How many Vulkan devices this process holds open."""

@@ -2,7 +2,7 @@
 //! BRDF benchmark bsdfbenchmark/bbm): the material's values at a sample set of direction pairs,
 //! the model evaluated on the device at the same pairs for each candidate, a metric between the
 //! two, and Nelder-Mead (the `argmin` crate) from a low-discrepancy set of starts in the free
-//! parameters' box, the best start polished once more.
+//! parameters' box, the best start restarted with fresh simplices while that still gains.
 //!
 //! The sample set is uniform in solid angle on both hemispheres (R2 points), so each metric is the
 //! plain mean over samples and channels; `theta_max` cuts both polar angles (Ngan's 80°).
@@ -517,8 +517,19 @@ pub fn fit(
             best = Some((x, c));
         }
     }
-    let (x, _) = best.ok_or_else(|| Error::invalid("no start ran"))?;
-    let (x, c) = nelder_mead(&p, &x, 0.02, opts.iterations)?;
+    let (mut x, mut c) = best.ok_or_else(|| Error::invalid("no start ran"))?;
+    // Restarts from the best point with a fresh simplex, while they still gain (Nelder-Mead's
+    // simplex collapses before the minimum in several dimensions: the standard remedy).
+    for step in [0.1, 0.05, 0.1, 0.02, 0.05, 0.01] {
+        let (x2, c2) = nelder_mead(&p, &x, step, opts.iterations)?;
+        let gain = c - c2;
+        if c2 < c {
+            (x, c) = (x2, c2);
+        }
+        if gain <= 1e-6 * c.abs() && step <= 0.02 {
+            break;
+        }
+    }
     let Candidate {
         roughness: r,
         values: vals,
