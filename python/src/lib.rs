@@ -1075,12 +1075,13 @@ impl PyEvaluator {
         iterations: u64,
     ) -> PyResult<Bound<'py, PyAny>> {
         let inner = self.inner()?;
-        if !(1..=1 << 22).contains(&samples)
-            || !(theta_max > 0.0 && theta_max <= 90.0)
-            || !(1..=256).contains(&starts)
-            || !(1..=100_000).contains(&iterations)
-            || !(0.0..=1.0).contains(&data_roughness)
-        {
+        let ok = (1..=1 << 22).contains(&samples)
+            && theta_max > 0.0
+            && theta_max <= 90.0
+            && (1..=256).contains(&starts)
+            && (1..=100_000).contains(&iterations)
+            && (0.0..=1.0).contains(&data_roughness);
+        if !ok {
             return Err(invalid(
                 "samples in 1..=4194304, theta_max in (0, 90], starts in 1..=256, iterations in 1..=100000, data_roughness in [0, 1]",
             ));
