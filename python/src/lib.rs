@@ -369,6 +369,26 @@ impl<'a, 'py> Axes<'a, 'py> {
         }
     }
 
+    /// The request of a grid call: `model` with `params` (and `sweep`) over these axes.
+    fn request(
+        &self,
+        model: &str,
+        params: Option<&Bound<'_, PyDict>>,
+        sweep: Option<(String, Bound<'_, PyAny>)>,
+        d: &Defaults,
+        allow_phi_i: bool,
+        term: Option<&str>,
+    ) -> PyResult<Request> {
+        request(
+            model,
+            params,
+            sweep,
+            self.grid(d, allow_phi_i)?,
+            term,
+            self.rough_given(),
+        )
+    }
+
     /// Whether the call gave roughness or alpha.
     fn rough_given(&self) -> bool {
         self.roughness.is_some() || self.alpha.is_some()
@@ -843,14 +863,7 @@ impl PyEvaluator {
         {
             return self.eval_listed(py, &inner, backend, model, axes, params, sweep, term);
         }
-        let r = request(
-            model,
-            params,
-            sweep,
-            axes.grid(&EVAL_GRID, true)?,
-            term,
-            axes.rough_given(),
-        )?;
+        let r = axes.request(model, params, sweep, &EVAL_GRID, true, term)?;
         let shape: Vec<usize> = r.grid.shape().iter().map(|&n| n as usize).collect();
         enum Out {
             Reused,
@@ -973,14 +986,7 @@ impl PyEvaluator {
             .detach(|| vkbrdf::io::direction_pairs(&raw))
             .map_err(py_err)?;
         let axes = Axes::angles(None, None, None, roughness, alpha);
-        let r = request(
-            model,
-            params,
-            sweep,
-            axes.grid(&EVAL_GRID, false)?,
-            term,
-            axes.rough_given(),
-        )?;
+        let r = axes.request(model, params, sweep, &EVAL_GRID, false, term)?;
         let rough = r.grid.tables().rough;
         let n = pairs.vectors.len() / 6;
         let shape: Vec<usize> = if rough.len() == 1 {
@@ -1034,14 +1040,7 @@ impl PyEvaluator {
             midpoints,
             ..Axes::angles(theta_i, theta_o, phi, roughness, alpha)
         };
-        let r = request(
-            model,
-            params,
-            sweep,
-            axes.grid(&EVAL_GRID, true)?,
-            term,
-            axes.rough_given(),
-        )?;
+        let r = axes.request(model, params, sweep, &EVAL_GRID, true, term)?;
         let rep = interruptible(py, &inner, |ev| {
             let m = prepared(ev, &r.model, term)?;
             let mut rep = vkbrdf::analysis::parity::run(ev, &m, &r.grid)?;
@@ -1142,14 +1141,7 @@ impl PyEvaluator {
             midpoints,
             ..Axes::angles(theta_i, theta_o, phi, roughness, alpha)
         };
-        let r = request(
-            model,
-            params,
-            sweep,
-            axes.grid(&EVAL_GRID, false)?,
-            None,
-            axes.rough_given(),
-        )?;
+        let r = axes.request(model, params, sweep, &EVAL_GRID, false, None)?;
         let rep = interruptible(py, &inner, |ev| {
             vkbrdf::analysis::physics::check(ev, &ev.prepare(&r.model)?, &r.grid, s)
         })?;
@@ -1252,14 +1244,7 @@ impl PyEvaluator {
             return Err(invalid("runs must be in 1..=100"));
         }
         let axes = Axes::angles(theta_i, theta_o, phi, roughness, alpha);
-        let r = request(
-            model,
-            params,
-            sweep,
-            axes.grid(&BENCH_GRID, false)?,
-            None,
-            axes.rough_given(),
-        )?;
+        let r = axes.request(model, params, sweep, &BENCH_GRID, false, None)?;
         let rep = interruptible(py, &inner, |ev| {
             let roof = vkbrdf::analysis::bench::roofline(ev)?;
             vkbrdf::analysis::bench::bench(ev, &ev.prepare(&r.model)?, &r.grid, runs, roof)

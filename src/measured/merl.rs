@@ -218,32 +218,39 @@ impl MerlTable {
     }
 }
 
-/// Rusinkiewicz coordinates (θh, θd, φd) of a pair, in f32 as `merl.glsl` forms them.
+/// Rusinkiewicz coordinates (θh, θd, φd) of a pair, in f32 as `merl.glsl` forms them (its atan
+/// polynomial, [`super::atan2_f32`]).
 pub fn half_diff_f32(wi: [f32; 3], wo: [f32; 3]) -> (f32, f32, f32) {
+    half_diff_with(wi, wo, super::atan2_f32)
+}
+
+/// The steps of `merl.glsl`'s Rusinkiewicz coordinates in any precision: the half vector, then
+/// ω_i turned by −φh about z and by −θh about y.
+fn half_diff_with<T: num_traits::Float>(
+    wi: [T; 3],
+    wo: [T; 3],
+    atan2: impl Fn(T, T) -> T,
+) -> (T, T, T) {
+    let (zero, one) = (T::zero(), T::one());
     let h = [wi[0] + wo[0], wi[1] + wo[1], wi[2] + wo[2]];
     let l = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
     let h = h.map(|c| c / l);
     let sh = (h[0] * h[0] + h[1] * h[1]).sqrt();
-    let th = super::atan2_f32(sh, h[2]);
-    let (cp, sp) = if sh > 0.0 {
+    let th = atan2(sh, h[2]);
+    let (cp, sp) = if sh > zero {
         (h[0] / sh, h[1] / sh)
     } else {
-        (1.0, 0.0)
+        (one, zero)
     };
     let (ct, st) = (h[2], sh);
-    // ω_i turned by −φh about z, then by −θh about y.
     let x1 = wi[0] * cp + wi[1] * sp;
     let y1 = -wi[0] * sp + wi[1] * cp;
     let z1 = wi[2];
     let dx = x1 * ct - z1 * st;
     let dz = x1 * st + z1 * ct;
     let sd = (dx * dx + y1 * y1).sqrt();
-    let td = super::atan2_f32(sd, dz);
-    let pd = if sd > 0.0 {
-        super::atan2_f32(y1, dx)
-    } else {
-        0.0
-    };
+    let td = atan2(sd, dz);
+    let pd = if sd > zero { atan2(y1, dx) } else { zero };
     (th, td, pd)
 }
 
@@ -360,26 +367,7 @@ impl Tabulated for MerlTable {
 
 /// Rusinkiewicz coordinates in f64 (the same steps as [`half_diff_f32`]).
 pub fn half_diff_f64(wi: [f64; 3], wo: [f64; 3]) -> (f64, f64, f64) {
-    let h = [wi[0] + wo[0], wi[1] + wo[1], wi[2] + wo[2]];
-    let l = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
-    let h = h.map(|c| c / l);
-    let sh = h[0].hypot(h[1]);
-    let th = sh.atan2(h[2]);
-    let (cp, sp) = if sh > 0.0 {
-        (h[0] / sh, h[1] / sh)
-    } else {
-        (1.0, 0.0)
-    };
-    let (ct, st) = (h[2], sh);
-    let x1 = wi[0] * cp + wi[1] * sp;
-    let y1 = -wi[0] * sp + wi[1] * cp;
-    let z1 = wi[2];
-    let dx = x1 * ct - z1 * st;
-    let dz = x1 * st + z1 * ct;
-    let sd = dx.hypot(y1);
-    let td = sd.atan2(dz);
-    let pd = if sd > 0.0 { y1.atan2(dx) } else { 0.0 };
-    (th, td, pd)
+    half_diff_with(wi, wo, f64::atan2)
 }
 
 /// Trilinear interpolation at bin coordinates `x` (a bin's value sits at its lower edge, where the

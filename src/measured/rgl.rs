@@ -387,14 +387,7 @@ impl Rgl {
             return 0.0;
         }
         let (_, phi_i, p) = self.incident(wi);
-        let m = [wi[0] + wo[0], wi[1] + wo[1], wi[2] + wo[2]];
-        let len = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
-        let m = m.map(|c| c / len);
-        let sm = m[0].hypot(m[1]);
-        let theta_m = sm.atan2(m[2]);
-        let phi_m = if sm > 0.0 { m[1].atan2(m[0]) } else { 0.0 };
-        let mut u_m = [theta2u(theta_m), phi2u(phi_m - phi_i)];
-        u_m[1] -= u_m[1].floor();
+        let (m, sm, u_m) = half_vector(wi, wo, phi_i);
         let (s, vndf_pdf) = self.invert(self.vndf(), u_m, p);
         let lum = self.warp_eval(self.lum(), p, s);
         let dot = wi[0] * m[0] + wi[1] * m[1] + wi[2] * m[2];
@@ -467,6 +460,20 @@ fn linear_patch(a: f64, b: f64, x: f64) -> f64 {
     }
 }
 
+/// The half vector m of (ω_i, ω_o), |m.xy|, and its warped coordinates u_m = (√(2θm/π),
+/// (φm − φi + π)/2π mod 1) for ω_i at azimuth `phi_i`.
+fn half_vector(wi: [f64; 3], wo: [f64; 3], phi_i: f64) -> ([f64; 3], f64, [f64; 2]) {
+    let m = [wi[0] + wo[0], wi[1] + wo[1], wi[2] + wo[2]];
+    let len = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
+    let m = m.map(|c| c / len);
+    let sm = m[0].hypot(m[1]);
+    let theta_m = sm.atan2(m[2]);
+    let phi_m = if sm > 0.0 { m[1].atan2(m[0]) } else { 0.0 };
+    let mut u_m = [theta2u(theta_m), phi2u(phi_m - phi_i)];
+    u_m[1] -= u_m[1].floor();
+    (m, sm, u_m)
+}
+
 /// √(2θ/π): θ to the warped domain's first coordinate.
 fn theta2u(t: f64) -> f64 {
     (t * (2.0 / PI)).sqrt()
@@ -537,19 +544,9 @@ impl Tabulated for Rgl {
         if wi[2] <= 0.0 || wo[2] <= 0.0 {
             return [0.0; 3];
         }
-        let si = wi[0].hypot(wi[1]);
-        let theta_i = si.atan2(wi[2]);
-        let phi_i = if si > 0.0 { wi[1].atan2(wi[0]) } else { 0.0 };
-        let m = [wi[0] + wo[0], wi[1] + wo[1], wi[2] + wo[2]];
-        let len = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
-        let m = m.map(|c| c / len);
-        let sm = m[0].hypot(m[1]);
-        let theta_m = sm.atan2(m[2]);
-        let phi_m = if sm > 0.0 { m[1].atan2(m[0]) } else { 0.0 };
+        let (theta_i, phi_i, p) = self.incident(wi);
+        let (_, _, u_m) = half_vector(wi, wo, phi_i);
         let u_wi = [theta2u(theta_i), phi2u(phi_i)];
-        let mut u_m = [theta2u(theta_m), phi2u(phi_m - phi_i)];
-        u_m[1] -= u_m[1].floor();
-        let p = self.param(theta_i);
         let (s, _) = self.invert(self.vndf(), u_m, p);
         let [rw, rh] = self.rgb_size;
         let plane = rw * rh;

@@ -546,30 +546,20 @@ impl Model {
     /// ```
     pub fn from_user(brdf: user::UserBrdf) -> Model {
         let values = brdf.params.iter().map(|p| p.default.clone()).collect();
-        Model {
-            name: brdf.path.clone(),
-            diffuse: Diffuse::None,
-            specular: Specular::None,
-            ndf: Ndf::Ggx,
-            geometry: Geometry::SmithCorrelated,
-            fresnel: Fresnel::None,
-            weighting: Weighting::Sum,
-            ms: MultiScatter::None,
-            params: Params::default(),
-            user: Some(UserModel {
-                path: brdf.path.clone(),
-                brdf: std::sync::Arc::new(brdf),
-                values,
-                sweep: None,
-            }),
-            measured: None,
-        }
+        let mut m = Model::termless(&brdf.path);
+        m.user = Some(UserModel {
+            path: brdf.path.clone(),
+            brdf: std::sync::Arc::new(brdf),
+            values,
+            sweep: None,
+        });
+        m
     }
 
-    /// A measured file as a model: no terms, no parameters, no roughness axis.
-    pub fn from_measured(path: &str, table: std::sync::Arc<dyn measured::Tabulated>) -> Model {
+    /// A model whose terms are unused (a file is the model): no lobes, default parameters.
+    fn termless(name: &str) -> Model {
         Model {
-            name: path.to_string(),
+            name: name.to_string(),
             diffuse: Diffuse::None,
             specular: Specular::None,
             ndf: Ndf::Ggx,
@@ -579,11 +569,18 @@ impl Model {
             ms: MultiScatter::None,
             params: Params::default(),
             user: None,
-            measured: Some(measured::MeasuredModel {
-                path: path.to_string(),
-                table,
-            }),
+            measured: None,
         }
+    }
+
+    /// A measured file as a model: no terms, no parameters, no roughness axis.
+    pub fn from_measured(path: &str, table: std::sync::Arc<dyn measured::Tabulated>) -> Model {
+        let mut m = Model::termless(path);
+        m.measured = Some(measured::MeasuredModel {
+            path: path.to_string(),
+            table,
+        });
+        m
     }
 
     /// Whether the model is a measured file.
