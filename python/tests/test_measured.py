@@ -105,3 +105,21 @@ def test_fit_from_python_and_over_an_executor(ev):
     assert [f["data"] for f in there] == files
     for a, b in zip(here, there):
         assert a["params"] == b["params"] and a["error"] == b["error"]
+
+
+def test_fit_many_over_a_dask_cluster():
+    distributed = pytest.importorskip("dask.distributed", reason="dask[distributed] is installed by `cargo xtask test`")
+    spec = "diffuse=lambert,d=ggx,g=smith-correlated,f=schlick"
+    files = [str(f) for f in rgl_files()[:2]]
+    kw = dict(samples=1024, starts=2, iterations=150, theta_max=80.0)
+    here = vkbrdf.fit_many(files, [spec], **kw)
+    # Two worker processes on this machine: what a cluster's scheduler address would spread over
+    # machines; each worker opens its own Evaluator.
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            there = vkbrdf.fit_many(
+                files, [spec], map=lambda f, xs: client.gather(client.map(f, list(xs))), **kw
+            )
+    assert [f["data"] for f in there] == files
+    for a, b in zip(here, there):
+        assert a["params"] == b["params"] and a["error"] == b["error"]

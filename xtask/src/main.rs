@@ -183,7 +183,8 @@ fn setup() -> Result<(), String> {
 
 /// The Python module's tests (python/tests) in a venv of their own: the wheel built from
 /// ./python, installed with its dependencies (and matplotlib, which the example notebook plots
-/// with), run with pytest against the release CLI. Skipped
+/// with, and dask's distributed scheduler, which `fit_many`'s test runs on), run with pytest
+/// against the release CLI. Skipped
 /// only with `VKBRDF_SKIP_PYTHON=1`.
 fn python_tests() -> bool {
     if std::env::var_os("VKBRDF_SKIP_PYTHON").is_some_and(|v| v == "1") {
@@ -211,7 +212,14 @@ fn python_tests() -> bool {
             .args(["-m", "pip", "--disable-pip-version-check", "-q"])
             .args(args))
     };
-    if !pip(&["install", "numpy>=1.22", "pytest>=7", "matplotlib>=3.5"]) {
+    // dask[distributed]: `fit_many`'s test spreads fits over a local cluster's workers.
+    if !pip(&[
+        "install",
+        "numpy>=1.22",
+        "pytest>=7",
+        "matplotlib>=3.5",
+        "dask[distributed]>=2024.1",
+    ]) {
         return false;
     }
     let wheels_s = wheels.to_string_lossy().to_string();
