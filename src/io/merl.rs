@@ -14,23 +14,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 
-pub use crate::measured::merl::{N, N_PD, N_TD, N_TH, SCALE};
-
-/// θh of index i: the reader maps θh to sqrt(θh/90°)·90, so sample i sits at θh = 90° (i/90)².
-pub fn theta_h(i: usize) -> f64 {
-    let x = i as f64 / N_TH as f64;
-    x * x * FRAC_PI_2
-}
-
-/// θd of index j.
-pub fn theta_d(j: usize) -> f64 {
-    j as f64 / N_TD as f64 * FRAC_PI_2
-}
-
-/// φd of index k.
-pub fn phi_d(k: usize) -> f64 {
-    k as f64 / N_PD as f64 * PI
-}
+pub use crate::measured::merl::{N, N_PD, N_TD, N_TH, SCALE, index, phi_d, theta_d, theta_h};
 
 /// Index of θh, as the reference reader computes it.
 pub fn theta_h_index(th: f64) -> usize {
@@ -52,11 +36,6 @@ pub fn phi_d_index(pd: f64) -> usize {
     ((p / PI * N_PD as f64).max(0.0) as usize).min(N_PD - 1)
 }
 
-/// Flat index within one channel.
-pub fn index(i: usize, j: usize, k: usize) -> usize {
-    k + j * N_PD + i * N_PD * N_TD
-}
-
 /// A MERL table: BRDF values (already multiplied by the scales), channel-planar.
 #[derive(Clone, Debug)]
 pub struct Merl {
@@ -66,16 +45,10 @@ pub struct Merl {
 
 /// The (ωi, ωo) record of every sample, in file order (θh slowest, φd fastest).
 pub fn sample_records() -> Vec<crate::grid::Record> {
-    let mut out = Vec::with_capacity(N);
-    for i in 0..N_TH {
-        for j in 0..N_TD {
-            for k in 0..N_PD {
-                let (wi, wo) = crate::views::rusinkiewicz(theta_h(i), theta_d(j), phi_d(k));
-                out.push(crate::views::record(wi, wo));
-            }
-        }
-    }
-    out
+    crate::measured::merl::sample_pairs()
+        .into_iter()
+        .map(|(wi, wo)| crate::views::record(wi, wo))
+        .collect()
 }
 
 impl Merl {
@@ -122,28 +95,10 @@ impl Merl {
     }
 }
 
-/// Rusinkiewicz coordinates (θh, θd, φd) of a pair of directions (MERL's std_coords_to_half_diff).
+/// Rusinkiewicz coordinates (θh, θd, φd) of a pair of directions (MERL's std_coords_to_half_diff;
+/// [`crate::measured::merl::half_diff_f64`]).
 pub fn half_diff(wi: glam::DVec3, wo: glam::DVec3) -> (f64, f64, f64) {
-    let h = (wi + wo).normalize();
-    let th = h.z.clamp(-1.0, 1.0).acos();
-    let ph = h.y.atan2(h.x);
-    // Rotate wi by -φh about z, then by -θh about y.
-    let rz = |v: glam::DVec3, a: f64| {
-        glam::DVec3::new(
-            v.x * a.cos() - v.y * a.sin(),
-            v.x * a.sin() + v.y * a.cos(),
-            v.z,
-        )
-    };
-    let ry = |v: glam::DVec3, a: f64| {
-        glam::DVec3::new(
-            v.x * a.cos() + v.z * a.sin(),
-            v.y,
-            -v.x * a.sin() + v.z * a.cos(),
-        )
-    };
-    let d = ry(rz(wi, -ph), -th);
-    (th, d.z.clamp(-1.0, 1.0).acos(), d.y.atan2(d.x))
+    crate::measured::merl::half_diff_f64(wi.to_array(), wo.to_array())
 }
 
 /// How far a model is from a MERL file.

@@ -1,8 +1,8 @@
 //! A MERL file (Matusik et al. 2003) as a model: three int32 dimensions (90, 90, 180), then f64
 //! values, channel-planar R, G, B over (θh, θd, φd), stored divided by the per-channel scales
 //! 1/1500, 1.15/1500, 1.66/1500 (MERL's reference reader, `BRDFRead.cpp`). The table goes to the
-//! device as f32, and looked up at the (θh, θd, φd) bin of each direction pair: the nearest
-//! bin as MERL's reference reader (`BRDFRead.cpp`) does, or trilinear in the bin coordinates.
+//! device as f32 and is looked up at the (θh, θd, φd) bin of each direction pair: the nearest bin
+//! as the reference reader does, or trilinear in the bin coordinates.
 //! Bins MERL marks unmeasured (negative) read as 0. The twin takes the bin with f32 arithmetic, as
 //! the kernel does, so a pair on a bin edge lands in the same bin.
 
@@ -27,6 +27,27 @@ pub const N: usize = N_TH * N_TD * N_PD;
 
 /// Per-channel factors: stored value × scale = BRDF value.
 pub const SCALE: [f64; 3] = [1.0 / 1500.0, 1.15 / 1500.0, 1.66 / 1500.0];
+
+/// θh of index i: the reader maps θh to sqrt(θh/90°)·90, so sample i sits at θh = 90° (i/90)².
+pub fn theta_h(i: usize) -> f64 {
+    let x = i as f64 / N_TH as f64;
+    x * x * FRAC_PI_2
+}
+
+/// θd of index j.
+pub fn theta_d(j: usize) -> f64 {
+    j as f64 / N_TD as f64 * FRAC_PI_2
+}
+
+/// φd of index k.
+pub fn phi_d(k: usize) -> f64 {
+    k as f64 / N_PD as f64 * PI
+}
+
+/// Flat index within one channel.
+pub fn index(i: usize, j: usize, k: usize) -> usize {
+    k + j * N_PD + i * N_PD * N_TD
+}
 
 /// Checks the three dimensions of a MERL header.
 pub(crate) fn check_dims(header: &[u8]) -> std::result::Result<(), String> {
@@ -94,7 +115,7 @@ pub fn read_values(path: &Path) -> Result<Vec<f64>> {
     values_from_bytes(&bytes).map_err(|m| Error::io(path, m))
 }
 
-/// Parses the bytes of a MERL file (what [`Merl::read`] reads), checking everything.
+/// Parses the bytes of a MERL file (what [`read_values`] reads), checking everything.
 pub fn values_from_bytes(bytes: &[u8]) -> std::result::Result<Vec<f64>, String> {
     let want = 12 + 3 * N * 8;
     let header = bytes.get(..12).ok_or_else(|| {
@@ -143,21 +164,26 @@ pub fn rusinkiewicz(theta_h: f64, theta_d: f64, phi_d: f64) -> (glam::DVec3, gla
     (wi, wo)
 }
 
-/// ω_i then ω_o of each bin's sampling point (its lower edge in θh, θd, φd), file order (θh
-/// slowest, φd fastest), 6 floats a bin: where an exporter evaluates a model.
-pub fn sample_vectors() -> Vec<f32> {
-    let mut out = Vec::with_capacity(N * 6);
+/// (ω_i, ω_o) of each bin's sampling point (its lower edge in θh, θd, φd), in file order (θh
+/// slowest, φd fastest): where an exporter evaluates a model.
+pub fn sample_pairs() -> Vec<(glam::DVec3, glam::DVec3)> {
+    let mut out = Vec::with_capacity(N);
     for i in 0..N_TH {
-        let th = (i as f64 / N_TH as f64).powi(2) * FRAC_PI_2;
         for j in 0..N_TD {
-            let td = j as f64 / N_TD as f64 * FRAC_PI_2;
             for k in 0..N_PD {
-                let (wi, wo) = rusinkiewicz(th, td, k as f64 / N_PD as f64 * PI);
-                out.extend([wi.x, wi.y, wi.z, wo.x, wo.y, wo.z].map(|x| x as f32));
+                out.push(rusinkiewicz(theta_h(i), theta_d(j), phi_d(k)));
             }
         }
     }
     out
+}
+
+/// [`sample_pairs`] as vectors, 6 f32 a bin.
+pub fn sample_vectors() -> Vec<f32> {
+    sample_pairs()
+        .into_iter()
+        .flat_map(|(wi, wo)| [wi.x, wi.y, wi.z, wo.x, wo.y, wo.z].map(|x| x as f32))
+        .collect()
 }
 
 /// `material` resampled to MERL's bins on the device (0 where either direction is below the
@@ -214,7 +240,7 @@ impl MerlTable {
     }
 
     fn at(&self, c: usize, i: usize, j: usize, k: usize) -> f64 {
-        f64::from(self.data[(k + j * N_PD + i * N_PD * N_TD) * 3 + c]).max(0.0)
+        f64::from(self.data[index(i, j, k) * 3 + c]).max(0.0)
     }
 }
 

@@ -104,6 +104,25 @@ fn warp_slice(d: &[f32], w: usize, h: usize) -> Option<(Vec<f32>, Vec<f32>, Vec<
     ))
 }
 
+/// The warp tables of `n` θi slices of `size` (columns, rows) each ([`warp_slice`]), concatenated.
+#[allow(clippy::type_complexity)]
+fn warp_tables(
+    name: &str,
+    v: &[f32],
+    n: usize,
+    [w, h]: [usize; 2],
+) -> std::result::Result<(Vec<f32>, Vec<f32>, Vec<f32>), String> {
+    let (mut d, mut c, mut m) = (Vec::new(), Vec::new(), Vec::new());
+    for s in 0..n {
+        let (ds, cs, ms) = warp_slice(&v[s * w * h..(s + 1) * w * h], w, h)
+            .ok_or_else(|| format!("the {name} at θi node {s} has no positive mass"))?;
+        d.extend(ds);
+        c.extend(cs);
+        m.extend(ms);
+    }
+    Ok((d, c, m))
+}
+
 impl Rgl {
     /// Reads and checks an RGL `.bsdf` file.
     pub fn read(path: &Path) -> Result<Rgl> {
@@ -190,26 +209,10 @@ impl Rgl {
             }
             None => None,
         };
-        let [w, h] = vndf_size;
-        let (mut vd, mut vc, mut vm) = (Vec::new(), Vec::new(), Vec::new());
-        for s in 0..n {
-            let (d, c, m) = warp_slice(&vndf_v[s * w * h..(s + 1) * w * h], w, h)
-                .ok_or_else(|| format!("the VNDF at θi node {s} has no positive mass"))?;
-            vd.extend(d);
-            vc.extend(c);
-            vm.extend(m);
-        }
-        let lum_v = finite("luminance", lum.f32s())?;
+        let (vd, vc, vm) = warp_tables("VNDF", &vndf_v, n, vndf_size)?;
         let lum_size = [ls[3], ls[2]];
-        let (mut ld, mut lc, mut lm) = (Vec::new(), Vec::new(), Vec::new());
-        let lsz = ls[2] * ls[3];
-        for s in 0..n {
-            let (d, c, m) = warp_slice(&lum_v[s * lsz..(s + 1) * lsz], ls[3], ls[2])
-                .ok_or_else(|| format!("the luminance at θi node {s} has no positive mass"))?;
-            ld.extend(d);
-            lc.extend(c);
-            lm.extend(m);
-        }
+        let (ld, lc, lm) =
+            warp_tables("luminance", &finite("luminance", lum.f32s())?, n, lum_size)?;
         let mut data = Vec::new();
         let mut offsets = [0usize; 10];
         for (k, part) in [&theta_i, &vd, &vc, &vm, &ndf, &sigma, &rgb_v, &ld, &lc, &lm]
