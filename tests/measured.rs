@@ -597,10 +597,8 @@ fn the_rgl_sampler_passes_chi2_on_the_device() {
     for f in [rgl_files()[0].clone(), rgl_files()[4].clone()] {
         let m = vkbrdf::measured::load(f.to_str().unwrap(), &[]).unwrap();
         let mat = ev.prepare(&m).unwrap();
-        let t = m.measured.as_ref().unwrap().table.clone();
-        let density = |v: [f64; 3], l: [f64; 3]| t.sample_pdf(v, l).unwrap();
         for th in [20.0, 75.0] {
-            let r = vkbrdf::analysis::chi2::run_measured(ev, &mat, th, &o, &density).unwrap();
+            let r = vkbrdf::analysis::chi2::run_measured(ev, &mat, th, &o).unwrap();
             assert!(r.pass, "{} at {th}: {:?}", f.display(), r.failure);
             assert!(
                 r.pdf_integral > 0.95 && r.pdf_integral <= 1.0 + 1e-3,

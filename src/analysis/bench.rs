@@ -158,9 +158,7 @@ pub fn counted_cost_with(model: &Model, extra: &Preamble) -> Result<Cost> {
             )
             .with(extra);
         // A reconstruction that runs in f64 where the device allows is counted so.
-        let f64_table =
-            m.measured().is_some_and(|t| t.wants_f64()) && !extra.defines("MEASURED_F32");
-        let preamble = preamble.flag("MEASURED_F64", f64_table);
+        let preamble = preamble.flag("MEASURED_F64", m.measured_f64(true, extra));
         crate::shader::compile("user.comp", &preamble, &m.label(), true, None)?
     } else {
         // The common path: a branch that few points take (the anisotropic D's compensated half

@@ -1124,24 +1124,23 @@ pub fn run_model(
 
 /// The χ² test of a measured file's own sampler (an RGL file's luminance-warped VNDF, drawn on the
 /// device by `chi2.comp` with the file's table) at ω_i in the x-z plane at `theta_i_deg`, against
-/// the twin's density ([`crate::measured::rgl::Rgl::pdf`]).
+/// the twin's density ([`crate::model::measured::Tabulated::sample_pdf`]).
 pub fn run_measured(
     ev: &Evaluator,
     m: &Material,
     theta_i_deg: f64,
     o: &Chi2Options,
-    density: &(dyn Fn([f64; 3], [f64; 3]) -> f64 + Sync),
 ) -> Result<Chi2Row> {
     let t = m
         .measured()
         .ok_or_else(|| Error::invalid(format!("{}: not a measured file", m.model().name)))?;
-    if t.format() != "rgl" {
+    let v = incident(theta_i_deg)?.map(|x| f64::from(x as f32));
+    if t.sample_pdf(v, v).is_none() {
         return Err(Error::invalid(format!(
             "{}: a MERL table has no sampler of its own (an RGL file does)",
             m.model().name
         )));
     }
-    let v = incident(theta_i_deg)?.map(|x| f64::from(x as f32));
     let g = ev.gpu();
     let header = g.upload(bytemuck::cast_slice(&t.header()), "measured header")?;
     let table = g.upload(bytemuck::cast_slice(t.data()), "measured table")?;
@@ -1160,7 +1159,7 @@ pub fn run_measured(
         0.0,
         o,
     )?;
-    let d = |l: [f64; 3]| density(v, l);
+    let d = |l: [f64; 3]| t.sample_pdf(v, l).unwrap_or(0.0);
     let mut row = judge_counts(hist, Sampler::Measured, v, [0.0; 2], None, o, &d)?;
     row.model = Some(m.model().name.clone());
     row.theta_i = theta_i_deg;

@@ -172,7 +172,7 @@ pub fn measured_rows(
     let as_model = |label: String, table: merl::MerlTable| -> Result<Material> {
         Material::new(&Model::from_measured(&label, Arc::new(table)))
     };
-    // (config, kernel, material, its reference: None = the file's twin at the exact angles).
+    // (configuration, kernel, material, note).
     let mut configs: Vec<(String, &Kernel, Material, &str)> = Vec::new();
     if t.format() == "rgl" {
         if ev.device().float64 {
@@ -217,16 +217,25 @@ pub fn measured_rows(
     }
     let pairs: Vec<(&Kernel, &Material)> = configs.iter().map(|(_, k, mm, _)| (*k, mm)).collect();
     let timed = timed_set(ev, &pairs, grid, reps)?;
+    // An RGL file is the truth its configurations are judged against; a MERL file's lookups each
+    // against their own twin.
     let own = t.format() != "rgl";
-    let reference = crate::engine::cpu::try_eval_measured_exact(m, grid)?;
+    let reference = if own {
+        None
+    } else {
+        Some(crate::engine::cpu::try_eval_measured_exact(m, grid)?)
+    };
     let mut rows = Vec::new();
     for ((config, k, mm, note), (time, v)) in configs.iter().zip(timed) {
-        let r = if own {
-            crate::engine::cpu::try_eval_measured_exact(mm, grid)?
-        } else {
-            reference.clone()
+        let theirs;
+        let r = match &reference {
+            Some(r) => r,
+            None => {
+                theirs = crate::engine::cpu::try_eval_measured_exact(mm, grid)?;
+                &theirs
+            }
         };
-        let (max, rms) = errors_at(&v, &r, grid, mm.model().rel_floor());
+        let (max, rms) = errors_at(&v, r, grid, mm.model().rel_floor());
         let (flops, special) = counted(k, mm, grid)?;
         rows.push(CostRow {
             axis: format!("measured reconstruction ({})", t.format()),

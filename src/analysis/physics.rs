@@ -614,22 +614,16 @@ pub fn albedo_cosine(
             "albedo needs at least 2 replicas and one sample per replica",
         ));
     }
-    let per = (s.samples / s.replicas) as usize;
-    let n = per * s.replicas as usize;
-    // R2: the generalised golden ratio's plastic number.
-    let g = 1.324_717_957_244_746_f64;
-    let (a1, a2) = (1.0 / g, 1.0 / (g * g));
-    let mut l = Vec::with_capacity(n);
-    for r in 0..s.replicas as usize {
-        let h = shift(s.seed, r as u32);
-        for k in 0..per {
-            let u = (0.5 + h.0 + k as f64 * a1).fract();
-            let v = (0.5 + h.1 + k as f64 * a2).fract();
+    let (per, us) = replica_points(s);
+    let n = us.len();
+    let l: Vec<[f64; 3]> = us
+        .iter()
+        .map(|&[u, v]| {
             let (sp, cp) = (std::f64::consts::TAU * v).sin_cos();
             let rr = u.sqrt();
-            l.push([rr * cp, rr * sp, (1.0 - u).max(0.0).sqrt()]);
-        }
-    }
+            [rr * cp, rr * sp, (1.0 - u).max(0.0).sqrt()]
+        })
+        .collect();
     let mut vectors = Vec::with_capacity(theta_o_deg.len() * n * 6);
     for &t in theta_o_deg {
         let (c, sn) = crate::grid::cos_sin_deg(t);
@@ -698,25 +692,12 @@ pub fn albedo_sampled(
     let Some(t) = material.measured() else {
         return Ok(None);
     };
+    // A file without a sampler of its own has no density anywhere.
     if t.sample_pdf([0.0, 0.0, 1.0], [0.0, 0.0, 1.0]).is_none() {
         return Ok(None);
     }
     s.validate()?;
-    let per = (s.samples / s.replicas) as usize;
-    let n = per * s.replicas as usize;
-    let g = 1.324_717_957_244_746_f64;
-    let (a1, a2) = (1.0 / g, 1.0 / (g * g));
-    let us: Vec<[f64; 2]> = (0..s.replicas as usize)
-        .flat_map(|r| {
-            let h = shift(s.seed, r as u32);
-            (0..per).map(move |k| {
-                [
-                    (0.5 + h.0 + k as f64 * a1).fract(),
-                    (0.5 + h.1 + k as f64 * a2).fract(),
-                ]
-            })
-        })
-        .collect();
+    let (per, us) = replica_points(s);
     let mut out = Vec::with_capacity(theta_deg.len());
     for &th in theta_deg {
         let (c, sn) = crate::grid::cos_sin_deg(th);
@@ -745,7 +726,6 @@ pub fn albedo_sampled(
                 *x /= per as f64;
             }
         }
-        debug_assert_eq!(drawn.len(), n);
         let (albedo, err) = replica_stats(&means);
         out.push(AlbedoRow {
             roughness: 0.0,
@@ -758,6 +738,27 @@ pub fn albedo_sampled(
         });
     }
     Ok(Some(out))
+}
+
+/// The points of `s` in the unit square, replica by replica: the R2 sequence (Roberts 2018; the
+/// generalised golden ratio's plastic number), shifted per replica (Cranley–Patterson); and the
+/// points per replica.
+fn replica_points(s: Sampling) -> (usize, Vec<[f64; 2]>) {
+    let per = (s.samples / s.replicas) as usize;
+    let g = 1.324_717_957_244_746_f64;
+    let (a1, a2) = (1.0 / g, 1.0 / (g * g));
+    let us = (0..s.replicas as usize)
+        .flat_map(|r| {
+            let h = shift(s.seed, r as u32);
+            (0..per).map(move |k| {
+                [
+                    (0.5 + h.0 + k as f64 * a1).fract(),
+                    (0.5 + h.1 + k as f64 * a2).fract(),
+                ]
+            })
+        })
+        .collect();
+    (per, us)
 }
 
 /// A replica's Cranley–Patterson shift in [0, 1)², from splitmix64 of (seed, replica).

@@ -282,9 +282,6 @@ fn run_measured(a: &Chi2Args, m: &vkbrdf::Material, thetas: &[f64]) -> Result<Ex
         "{}: a measured file has no roughness: drop --roughness",
         m.label()
     );
-    let t = m
-        .measured()
-        .ok_or_else(|| anyhow::anyhow!("not a measured file"))?;
     let tests = thetas.len();
     check_outputs(&outputs(a, tests))?;
     let o = options(a, tests);
@@ -305,10 +302,9 @@ fn run_measured(a: &Chi2Args, m: &vkbrdf::Material, thetas: &[f64]) -> Result<Ex
         "p",
         "pdf int"
     );
-    let density = |v: [f64; 3], l: [f64; 3]| t.sample_pdf(v, l).unwrap_or(0.0);
     let mut rows = Vec::new();
     for &th in thetas {
-        let mut r = vkbrdf::analysis::chi2::run_measured(&ev, m, th, &o, &density)?;
+        let mut r = vkbrdf::analysis::chi2::run_measured(&ev, m, th, &o)?;
         say!(
             "{:>7.2} {:>12.1} {:>6} {:>10.3e} {:>9.5}  {}",
             th,

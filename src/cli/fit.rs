@@ -203,14 +203,12 @@ pub fn run(a: &FitArgs) -> Result<ExitCode> {
             fits.push(r);
         }
     }
+    let table = table(&fits, &models, metric);
     if fits.len() > 1 {
-        let table = table(&fits, &models, metric);
         say!("\n{table}");
-        if let Some(p) = &a.md {
-            vkbrdf::io::write_bytes(p, table.as_bytes())?;
-        }
-    } else if let Some(p) = &a.md {
-        vkbrdf::io::write_bytes(p, table(&fits, &models, metric).as_bytes())?;
+    }
+    if let Some(p) = &a.md {
+        vkbrdf::io::write_bytes(p, table.as_bytes())?;
     }
     if let Some(p) = &a.json {
         if fits.len() == 1 {

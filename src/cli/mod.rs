@@ -61,11 +61,7 @@ impl ModelArgs {
     /// The model with every `--set` applied (and the `--sweep` parameter bound).
     pub fn build(&self) -> Result<Model> {
         let sweep = self.sweep_values()?;
-        if vkbrdf::io::brdf::is_file_spec(&self.model)
-            || vkbrdf::measured::is_measured_spec(&self.model)
-        {
-            read_input(Path::new(&self.model));
-        }
+        read_model_input(&self.model);
         Ok(vkbrdf::io::brdf::load_model(
             &self.model,
             &self.set,
@@ -137,10 +133,16 @@ impl ModelArgs {
 /// A model spec (a preset, terms, or a `.brdf`/`.glsl` file) with `NAME=V` settings applied; a
 /// file is recorded as one of the run's inputs ([`read_input`]).
 pub fn build_model(spec: &str, set: &[String]) -> Result<Model> {
+    read_model_input(spec);
+    Ok(vkbrdf::io::brdf::load_model(spec, set, None)?)
+}
+
+/// Records a model spec that names a file (a user file or a measured file) as one of the run's
+/// inputs ([`read_input`]).
+fn read_model_input(spec: &str) {
     if vkbrdf::io::brdf::is_file_spec(spec) || vkbrdf::measured::is_measured_spec(spec) {
         read_input(Path::new(spec));
     }
-    Ok(vkbrdf::io::brdf::load_model(spec, set, None)?)
 }
 
 /// A byte count as `--memory-budget` takes it: a number with an optional K, M or G (powers of 1024).

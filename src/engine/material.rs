@@ -155,6 +155,13 @@ impl Material {
         self.model.measured.as_ref().map(|m| &*m.table)
     }
 
+    /// Whether the kernel builds this material's reconstruction in f64 (`MEASURED_F64`): a
+    /// measured table that asks for it, on a device with shaderFloat64 (`float64`), unless
+    /// `extra` keeps it in f32 (`MEASURED_F32`, the cost report's other row).
+    pub fn measured_f64(&self, float64: bool, extra: &Preamble) -> bool {
+        self.measured().is_some_and(|t| t.wants_f64()) && float64 && !extra.defines("MEASURED_F32")
+    }
+
     /// The bytes binding 0 holds: the catalogue's parameter block, or a user file's values.
     pub fn param_bytes(&self) -> Vec<u8> {
         if let Some(t) = self.measured() {

@@ -176,12 +176,10 @@ impl Evaluator {
             .preamble(Precision::F32)
             .with(&tuning.preamble())
             .with(&kernel.extra);
-        // A reconstruction that asks for f64 gets it where the device has it (MEASURED_F32 in the
-        // kernel's extra defines keeps it in f32, for the cost report).
-        let f64_table = req.m.measured().is_some_and(|t| t.wants_f64())
-            && self.device().float64
-            && !kernel.extra.defines("MEASURED_F32");
-        let preamble = preamble.flag("MEASURED_F64", f64_table);
+        let preamble = preamble.flag(
+            "MEASURED_F64",
+            req.m.measured_f64(self.device().float64, &kernel.extra),
+        );
         let bindings = bound + parts.map_or(0, |p| p.0 - 1);
         let pipe = self
             .kernel_with(&spec, &preamble, &req.m.label(), bindings as u32)

@@ -157,31 +157,28 @@ pub fn free_set(model: &Model, names: Option<&[String]>) -> Result<(Vec<Free>, V
             n.to_vec()
         }
         given => {
-            let all = given.is_some();
             let mut v = reads.clone();
-            if !all || v.contains(&"f0".to_string()) {
-                let drop: &[&str] = if all {
-                    &["metallic"]
-                } else {
-                    &[
-                        "metallic",
-                        "exponent",
-                        "anisotropy",
-                        "alpha_x",
-                        "alpha_y",
-                        "f90",
-                        "oren_nayar_l2",
-                        "blinn_norm",
-                        "tangent_rotation",
-                        "gamma",
-                    ]
-                };
-                for d in drop {
-                    if v.iter().any(|x| x == d) && (*d != "metallic" || v.iter().any(|x| x == "f0"))
-                    {
-                        v.retain(|x| x != d);
-                        notes.push(format!("{d} fixed at its value"));
-                    }
+            let f0 = v.iter().any(|x| x == "f0");
+            // metallic where f0 is free (f0 replaces the metallic mix), then, unless `all`, the
+            // parameters a default fit leaves as they are.
+            let mut fixed: Vec<&str> = if f0 { vec!["metallic"] } else { vec![] };
+            if given.is_none() {
+                fixed.extend([
+                    "exponent",
+                    "anisotropy",
+                    "alpha_x",
+                    "alpha_y",
+                    "f90",
+                    "oren_nayar_l2",
+                    "blinn_norm",
+                    "tangent_rotation",
+                    "gamma",
+                ]);
+            }
+            for d in fixed {
+                if v.iter().any(|x| x == d) {
+                    v.retain(|x| x != d);
+                    notes.push(format!("{d} fixed at its value"));
                 }
             }
             v
@@ -367,6 +364,7 @@ pub fn data_values(ev: &Evaluator, data: &Model, data_r: f64, pairs: &[f32]) -> 
     Ok(ev.eval_vectors(&mat, pairs, &row)?.values)
 }
 
+#[derive(Clone, Copy)]
 struct Problem<'a> {
     ev: &'a Evaluator,
     model: &'a Model,
@@ -428,23 +426,10 @@ fn nelder_mead(p: &Problem<'_>, x0: &[f64], step: f64, iters: u64) -> Result<(Ve
     let solver = NelderMead::new(simplex)
         .with_sd_tolerance(1e-12)
         .map_err(|e| Error::invalid(e.to_string()))?;
-    let res = Executor::new(
-        Problem {
-            ev: p.ev,
-            model: p.model,
-            free: p.free,
-            pairs: p.pairs,
-            records: p.records,
-            data: p.data,
-            metric: p.metric,
-            evals: p.evals,
-            failed: p.failed,
-        },
-        solver,
-    )
-    .configure(|s| s.max_iters(iters))
-    .run()
-    .map_err(|e| Error::invalid(format!("the optimiser stopped: {e}")))?;
+    let res = Executor::new(*p, solver)
+        .configure(|s| s.max_iters(iters))
+        .run()
+        .map_err(|e| Error::invalid(format!("the optimiser stopped: {e}")))?;
     if let Some(e) = p.failed.lock().ok().and_then(|mut f| f.take()) {
         return Err(e);
     }
