@@ -8,6 +8,9 @@
 // benches/NOTES.md); on GPUs this is the usual coalesced pattern.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
+#ifdef POINT_VECTORS
+#extension GL_ARB_gpu_shader_fp64 : require
+#endif
 #include "brdf/brdf.glsl"
 
 #ifndef EVAL_LOCAL_SIZE
@@ -24,9 +27,14 @@ layout(local_size_x = EVAL_LOCAL_SIZE) in;
 layout(std140, set = 0, binding = 0) uniform ParamsBuf { Params params; };
 // grid: cos θi[n_ti], sin θi[n_ti], cos θo[n_to], sin θo[n_to], cos φ[n_phi], sin φ[n_phi], then
 // what f32 dropped of the four θ tables and 1 + cos φ[n_phi], then φ_i's (cos, sin) pairs
-// (grid::Tables::dirs); POINT_LIST: RECORD_WORDS floats per direction pair (large, so a storage
-// buffer).
-#if defined(POINT_LIST) || defined(TABLES_SSBO)
+// (grid::Tables::dirs); POINT_LIST: RECORD_WORDS floats per direction pair, or with POINT_VECTORS
+// the pair's two vectors, 6 floats (large, so a storage buffer).
+#ifdef POINT_VECTORS
+// As vec4s: an invocation's 8 pairs are 48 floats, 12 aligned vec4s, read in 12 loads instead of
+// 48 (llvmpipe compiles each storage load lane by lane). The host pads the table to whole vec4s.
+layout(std430, set = 0, binding = 1) readonly buffer TablesBuf { vec4 tables4v[]; };
+#define TABLE(i) tables4v[(i) >> 2u][(i) & 3u]
+#elif defined(POINT_LIST) || defined(TABLES_SSBO)
 layout(std430, set = 0, binding = 1) readonly buffer TablesBuf { float tables[]; };
 #define TABLE(i) tables[i]
 #else
@@ -60,14 +68,63 @@ layout(push_constant) uniform Push {
 #endif
 
 #ifdef POINT_LIST
+#ifdef POINT_VECTORS
+// The pair's two f32 vectors (ω_i then ω_o, 6 words); its record is made here, in f64, as
+// grid::record makes it on the host, and rounded once to f32: the kernel reads 24 bytes a pair
+// instead of a record's 44, and the host only checks the vectors.
+// sin a − sin b without cancellation when a ≈ b (grid::diff_sin).
+double diff_sin64(double ca, double sa, double cb, double sb) {
+    return ca + cb < sa + sb ? (cb - ca) * (cb + ca) / (sa + sb) : sa - sb;
+}
+
+// A direction's cos θ, sin θ and unit azimuth (1, 0 on the normal): the azimuth from the vector
+// as given (it does not depend on the length), θ from the length.
+void polar64(dvec3 w, out double c, out double s, out dvec2 az) {
+    double sxy2 = w.x * w.x + w.y * w.y;
+    double r = 1.0lf / sqrt(sxy2 + w.z * w.z);
+    double sxy = sqrt(sxy2);
+    az = sxy > 0.0lf ? w.xy * (1.0lf / sxy) : dvec2(1.0lf, 0.0lf);
+    c = w.z * r;
+    s = sxy * r;
+}
+
+// The record of ω_i = wi, ω_o = wo. The host passes finite, non-zero f32 vectors: their squares
+// neither overflow nor vanish in f64.
+Geom geom_vectors(vec3 wi, vec3 wo, out vec2 frame) {
+    double ci, si, co, so;
+    dvec2 ai, ao;
+    polar64(dvec3(wi), ci, si, ai);
+    polar64(dvec3(wo), co, so, ao);
+    double cp = ao.x * ai.x + ao.y * ai.y;
+    double sp = ao.y * ai.x - ao.x * ai.y;
+    // 1 + cos φ by the Lagrange identity where cos φ < 0: no cancellation near the mirror.
+    double opc = cp < 0.0lf ? sp * sp / (1.0lf - cp) : 1.0lf + cp;
+    frame = vec2(ai);
+    return make_geom_wc(float(ci), float(si), float(co), float(so), float(cp), float(sp),
+                        float(opc), float(diff_sin64(ci, si, co, so)),
+                        float(diff_sin64(si, ci, so, co)));
+}
+
+Geom geom_at(uint d, out vec2 frame) {
+    uint b = 6u * d;
+    return geom_vectors(vec3(TABLE(b), TABLE(b + 1u), TABLE(b + 2u)),
+                        vec3(TABLE(b + 3u), TABLE(b + 4u), TABLE(b + 5u)), frame);
+}
+#else
 // grid::RECORD_WORDS: cos θi, sin θi, cos θo, sin θo, cos φ, sin φ, 1 + cos φ, sin θi − sin θo,
 // cos θi − cos θo, cos φ_i, sin φ_i.
 #define RECORD_WORDS 11u
-Geom geom_at(uint d) {
+Geom geom_at(uint d, out vec2 frame) {
     uint b = RECORD_WORDS * d;
+#if ANISO
+    frame = vec2(TABLE(b + 9u), TABLE(b + 10u));
+#else
+    frame = vec2(1.0, 0.0);
+#endif
     return make_geom_wc(TABLE(b), TABLE(b + 1u), TABLE(b + 2u), TABLE(b + 3u), TABLE(b + 4u),
                         TABLE(b + 5u), TABLE(b + 6u), TABLE(b + 7u), TABLE(b + 8u));
 }
+#endif
 #else
 // Direction pair d is (θi, θo, φ) = (iti, ito, iphi) with φ fastest.
 // (cos θi, sin θi, cos θo, sin θo) of a pair.
@@ -150,18 +207,29 @@ void main() {
     uint last = pc.dir_count - 1u;
     Geom g[EVAL_DIRS];
 #ifdef POINT_LIST
-    // Pairs past the chunk repeat its last direction into the padding.
-    [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {
-        g[k] = geom_at(pc.dir_offset + min(local0 + k, last));
-    }
-#if ANISO
-    // Each pair's own tangent frame: ω_i's azimuth (cos φ_i, sin φ_i) from its record.
+    // Pairs past the chunk repeat its last direction into the padding. Each pair's own tangent
+    // frame is ω_i's azimuth (cos φ_i, sin φ_i), read by the anisotropic lobes only.
     vec2 frame[EVAL_DIRS];
-    [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {
-        uint b = RECORD_WORDS * (pc.dir_offset + min(local0 + k, last));
-        frame[k] = vec2(TABLE(b + 9u), TABLE(b + 10u));
-    }
+#ifdef POINT_VECTORS
+    if (local0 + EVAL_DIRS <= pc.dir_count) {
+        // A whole invocation's pairs (the point table starts at the chunk's first pair, and
+        // local0 is a multiple of 8, so its 6 × 8 floats start on a vec4).
+        vec4 q[6u * EVAL_DIRS / 4u];
+        uint b4 = 6u * (pc.dir_offset + local0) / 4u;
+        [[unroll]] for (uint i = 0u; i < 6u * EVAL_DIRS / 4u; ++i) {
+            q[i] = tables4v[b4 + i];
+        }
+#define QW(i) q[(i) >> 2u][(i) & 3u]
+        [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {
+            uint w = 6u * k;
+            g[k] = geom_vectors(vec3(QW(w), QW(w + 1u), QW(w + 2u)),
+                                vec3(QW(w + 3u), QW(w + 4u), QW(w + 5u)), frame[k]);
+        }
+    } else
 #endif
+    [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {
+        g[k] = geom_at(pc.dir_offset + min(local0 + k, last), frame[k]);
+    }
 #else
     uint d = pc.dir_offset + local0;
     uint iphi = d % pc.n_phi;

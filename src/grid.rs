@@ -424,32 +424,201 @@ pub fn record_cs(cti: f64, sti: f64, cto: f64, sto: f64, cphi: f64, sphi: f64, o
 /// assert_eq!(r[7], 0.0); // sin θi − sin θo
 /// ```
 pub fn record(wi: glam::DVec3, wo: glam::DVec3) -> Record {
-    let (wi, wo) = (wi.normalize(), wo.normalize());
-    let si = wi.x.hypot(wi.y);
-    let so = wo.x.hypot(wo.y);
-    let (ci_x, ci_y) = if si > 0.0 {
-        (wi.x / si, wi.y / si)
-    } else {
-        (1.0, 0.0)
-    };
-    let (co_x, co_y) = if so > 0.0 {
-        (wo.x / so, wo.y / so)
-    } else {
-        (1.0, 0.0)
-    };
-    let (mut cp, mut sp) = (co_x * ci_x + co_y * ci_y, co_y * ci_x - co_x * ci_y);
-    let n = cp.hypot(sp);
-    (cp, sp) = (cp / n, sp / n);
+    let (ci, si, ai) = polar(wi);
+    let (co, so, ao) = polar(wo);
+    // The azimuths are unit to f64's precision: cos φ and sin φ need no renormalising.
+    let (cp, sp) = (ao.0 * ai.0 + ao.1 * ai.1, ao.1 * ai.0 - ao.0 * ai.1);
     let opc = if cp < 0.0 {
         sp * sp / (1.0 - cp)
     } else {
         1.0 + cp
     };
-    let mut r = record_cs(wi.z, si, wo.z, so, cp, sp, opc);
-    r[9] = ci_x;
-    r[10] = ci_y;
+    let mut r = record_cs(ci, si, co, so, cp, sp, opc);
+    r[9] = ai.0;
+    r[10] = ai.1;
     r
 }
+
+/// A direction's cos θ, sin θ and unit azimuth ((1, 0) on the normal), as eval.comp's
+/// `POINT_VECTORS` kernel computes them: the azimuth from the vector as given (it does not depend
+/// on the length), θ from the length. A vector of huge or tiny components is scaled first so its
+/// squares neither overflow nor vanish.
+fn polar(w: glam::DVec3) -> (f64, f64, (f64, f64)) {
+    let m = w.abs().max_element();
+    let w = if (1e-100..1e100).contains(&m) {
+        w
+    } else {
+        w / m
+    };
+    let sxy2 = w.x * w.x + w.y * w.y;
+    let r = 1.0 / (sxy2 + w.z * w.z).sqrt();
+    let sxy = sxy2.sqrt();
+    let az = if sxy > 0.0 {
+        let q = 1.0 / sxy;
+        (w.x * q, w.y * q)
+    } else {
+        (1.0, 0.0)
+    };
+    (w.z * r, sxy * r, az)
+}
+
+/// One vector checked and made unit length into `out`: whether it had to be normalised.
+#[inline(always)]
+fn one_vector(
+    k: usize,
+    which: &str,
+    v: [f64; 3],
+    out: &mut [f32],
+) -> std::result::Result<bool, String> {
+    // |v| within 1e-6 of 1, as bounds on |v|² (no square root on the common path).
+    const UNIT: (f64, f64) = ((1.0 - 1e-6) * (1.0 - 1e-6), (1.0 + 1e-6) * (1.0 + 1e-6));
+    let s2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    // Unit vectors are kept as given (their records are made in f64 from them).
+    if (UNIT.0..=UNIT.1).contains(&s2) {
+        for c in 0..3 {
+            out[c] = v[c] as f32;
+        }
+        return Ok(false);
+    }
+    // Others whose squares neither overflow nor vanish are normalised as they are.
+    if s2.is_finite() && s2 > 1e-250 {
+        let s = s2.sqrt();
+        for c in 0..3 {
+            out[c] = (v[c] / s) as f32;
+        }
+        return Ok(true);
+    }
+    if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+        return Err(format!(
+            "pair {k}: {which} {v:?} has a non-finite component {x}"
+        ));
+    }
+    // Scaled by its largest component first: a finite vector of length 1e300 or 1e-200 is a
+    // direction like any other (its squares would overflow or underflow).
+    let m = v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    if m == 0.0 {
+        return Err(format!(
+            "pair {k}: {which} is the zero vector, which has no direction"
+        ));
+    }
+    let u = [v[0] / m, v[1] / m, v[2] / m];
+    let s = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+    for c in 0..3 {
+        out[c] = (u[c] / s) as f32;
+    }
+    Ok(true)
+}
+
+/// Pairs per block of the parallel check (each block reports its first bad pair).
+const PAIR_BLOCK: usize = 1 << 14;
+
+/// Direction pairs as a caller holds them, f32 or f64: ω_i and ω_o as two N×3 arrays, or one
+/// N×6 array (ω_i then ω_o per row). Nothing is trusted: [`PairArrays::check_into`] checks each
+/// pair as it copies it.
+///
+/// ```
+/// use vkbrdf::grid::PairArrays;
+/// let p = PairArrays::split(&[0.0f32, 0.0, 2.0], &[0.0f32, 0.6, 0.8]).unwrap();
+/// let mut v = [0f32; 6];
+/// assert_eq!(p.check_into(0, &mut v).unwrap(), 1); // ω_i was normalised
+/// assert_eq!(v, [0.0, 0.0, 1.0, 0.0, 0.6, 0.8]);
+/// assert!(PairArrays::interleaved(&[0.0f64; 6]).unwrap().check_into(0, &mut v).is_err());
+/// ```
+#[derive(Clone, Copy, Debug)]
+pub struct PairArrays<'a, T> {
+    wi: &'a [T],
+    wo: &'a [T],
+    /// Values from one pair's ω_i to the next's (3 for two arrays, 6 for one).
+    step: usize,
+    n: usize,
+}
+
+impl<'a, T: Copy + Into<f64> + Sync> PairArrays<'a, T> {
+    /// Two N×3 arrays of one shape, N ≥ 1.
+    pub fn split(wi: &'a [T], wo: &'a [T]) -> Result<Self> {
+        if wi.len() != wo.len() || !wi.len().is_multiple_of(3) || wi.is_empty() {
+            return Err(Error::invalid(format!(
+                "{} and {} values: ω_i and ω_o are N×3 arrays of one shape, N ≥ 1",
+                wi.len(),
+                wo.len()
+            )));
+        }
+        Self::new(wi, wo, 3, wi.len() / 3)
+    }
+
+    /// One N×6 array, ω_i then ω_o per pair, N ≥ 1.
+    pub fn interleaved(raw: &'a [T]) -> Result<Self> {
+        if raw.is_empty() || !raw.len().is_multiple_of(6) {
+            return Err(Error::invalid(format!(
+                "{} values: direction pairs are N×6 (ω_i then ω_o), N ≥ 1",
+                raw.len()
+            )));
+        }
+        Self::new(raw, &raw[3..], 6, raw.len() / 6)
+    }
+
+    fn new(wi: &'a [T], wo: &'a [T], step: usize, n: usize) -> Result<Self> {
+        if n as u64 > MAX_PAIRS {
+            return Err(Error::invalid(format!(
+                "{n} pairs are over the {MAX_PAIRS} one evaluation may hold"
+            )));
+        }
+        Ok(PairArrays { wi, wo, step, n })
+    }
+
+    /// How many pairs.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// Whether there are none (never, once made).
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Checks pairs [first, first + out.len() / 6) and writes them into `out` as unit f32 vectors
+    /// (ω_i then ω_o), on every core: unit vectors (within 1e-6) are kept as given, others
+    /// normalised in f64. Returns how many pairs had a vector normalised; a zero, NaN or infinite
+    /// component is an error naming the first such pair by index.
+    pub fn check_into(&self, first: usize, out: &mut [f32]) -> Result<usize> {
+        use rayon::prelude::*;
+        let count = out.len() / 6;
+        if first + count > self.n || !out.len().is_multiple_of(6) {
+            return Err(Error::invalid(format!(
+                "pairs [{first}, {}) of {}: out of range",
+                first + count,
+                self.n
+            )));
+        }
+        let v = |s: &[T], k: usize| {
+            let b = self.step * k;
+            [s[b].into(), s[b + 1].into(), s[b + 2].into()]
+        };
+        let blocks: Vec<std::result::Result<usize, String>> = out
+            .par_chunks_mut(6 * PAIR_BLOCK)
+            .enumerate()
+            .map(|(b, out)| {
+                let mut normalised = 0;
+                for (j, o) in out.chunks_exact_mut(6).enumerate() {
+                    let k = first + b * PAIR_BLOCK + j;
+                    let (oi, oo) = o.split_at_mut(3);
+                    let p = one_vector(k, "ω_i", v(self.wi, k), oi)?;
+                    let q = one_vector(k, "ω_o", v(self.wo, k), oo)?;
+                    normalised += usize::from(p || q);
+                }
+                Ok(normalised)
+            })
+            .collect();
+        let mut normalised = 0;
+        for b in blocks {
+            normalised += b.map_err(Error::invalid)?;
+        }
+        Ok(normalised)
+    }
+}
+
+/// Most direction pairs one evaluation holds.
+pub const MAX_PAIRS: u64 = 1 << 28;
 
 /// The record of a pair given by its angles in degrees (θi, θo, φ; ω_i at azimuth 0), exact at
 /// multiples of 90° and with 1 + cos φ as 2 cos²(φ/2).

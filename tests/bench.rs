@@ -96,7 +96,10 @@ fn the_pairs_row_measures_isotropic_and_anisotropic_pairs() {
         let mat = ev.prepare(&m).unwrap();
         let r = vkbrdf::analysis::bench::pairs_bench(ev, &mat, 1 << 14, 1, roof).unwrap();
         assert_eq!(r.anisotropic, m.variant_key().aniso);
-        assert_eq!((r.pairs, r.bytes_per_eval), (1 << 14, 56));
+        // 24 bytes of vectors where the kernel makes the records (f64 devices), else 44 of record.
+        let bytes = if ev.device().float64 { 36 } else { 56 };
+        assert_eq!((r.pairs, r.bytes_per_eval), (1 << 14, bytes));
+        assert_eq!(r.records_in_kernel, ev.device().float64);
         assert!(r.gpu_evals_per_s > 0.0 && r.end_to_end_evals_per_s > 0.0);
         assert!(r.flops > 10.0 && r.fraction_of_roofline > 0.0, "{r:?}");
     }

@@ -305,3 +305,90 @@ fn the_anisotropic_samplers_densities_at_term_pdf_follow_their_twins() {
         assert!(e <= 1e-5, "{aniso} vs {plain}: {e:e}");
     }
 }
+
+/// `n` uniform hemisphere pairs as two N×3 f32 arrays, some of them not unit length.
+fn split_pairs(n: usize) -> (Vec<f32>, Vec<f32>) {
+    let mut r = Rng(7);
+    let mut dir = |scale: f64| {
+        let (c, a) = (r.next(), std::f64::consts::TAU * r.next());
+        let s = (1.0 - c * c).sqrt();
+        [s * a.cos(), s * a.sin(), c].map(|x| (x * scale) as f32)
+    };
+    let (mut wi, mut wo) = (Vec::new(), Vec::new());
+    for k in 0..n {
+        wi.extend(dir(if k % 97 == 5 { 3.0 } else { 1.0 }));
+        wo.extend(dir(1.0));
+    }
+    (wi, wo)
+}
+
+#[test]
+fn pairs_from_the_callers_arrays_match_the_host_records_in_every_chunk() {
+    if common::evaluator().is_none() {
+        return;
+    }
+    // Small chunks: several uploads through the reused point buffer, and a last invocation of
+    // fewer than 8 pairs (the kernel's per-pair loads beside its vec4 loads).
+    let ev = common::evaluator_with_chunk(1 << 16);
+    let n = 10_003;
+    let (wi, wo) = split_pairs(n);
+    let mut aniso = Model::parse("d=ggx,g=smith-correlated,f=schlick").unwrap();
+    aniso.set("anisotropy", &[0.5]).unwrap();
+    for m in [Model::preset("ue4").unwrap(), aniso] {
+        let mat = ev.prepare(&m).unwrap();
+        let rt = rough_table(&rough_values(&[0.1, 0.6], true));
+        let pairs = vkbrdf::grid::PairArrays::split(&wi, &wo).unwrap();
+        let (run, normalised) = ev.eval_pairs(&mat, &pairs, &rt).unwrap();
+        assert!(run.chunks > 1, "{} chunks", run.chunks);
+        assert_eq!(normalised, n.div_ceil(97));
+        // The same pairs checked on the host, their records made there in f64.
+        let p = vkbrdf::io::direction_pairs_split(&wi, &wo).unwrap();
+        assert_eq!(p.normalised, normalised);
+        let recs = vkbrdf::engine::vectors_to_records(&p.vectors);
+        let host = ev.eval_points(&mat, &recs, &rt).unwrap().values;
+        assert_eq!(run.values.len(), 2 * n * 3);
+        let e = worst(
+            &run.values,
+            &host.iter().map(|&x| f64::from(x)).collect::<Vec<_>>(),
+        );
+        assert!(
+            e <= 1e-6,
+            "{}: records made in the kernel vs on the host: {e:e}",
+            m.name
+        );
+        // And end to end against f64 at the given vectors.
+        let wide: Vec<f64> = p.vectors.iter().map(|&x| f64::from(x)).collect();
+        let exact: Vec<f64> = vkbrdf::engine::try_eval_cpu_vectors_exact(&mat, &wide, &rt).unwrap();
+        let e = worst(&run.values, &exact);
+        assert!(e <= 3e-5, "{}: against f64: {e:e}", m.name);
+    }
+}
+
+#[test]
+fn a_bad_pair_in_a_later_chunk_is_named_by_its_index() {
+    if common::evaluator().is_none() {
+        return;
+    }
+    let ev = common::evaluator_with_chunk(1 << 16);
+    let (mut wi, mut wo) = split_pairs(20_000);
+    wo[3 * 17_001 + 1] = f32::NAN;
+    wi[3 * 18_500..3 * 18_501].fill(0.0);
+    let mat = ev.prepare(&Model::preset("ue4").unwrap()).unwrap();
+    let rt = rough_table(&rough_values(&[0.5], true));
+    let pairs = vkbrdf::grid::PairArrays::split(&wi, &wo).unwrap();
+    let e = ev.eval_pairs(&mat, &pairs, &rt).unwrap_err().to_string();
+    assert!(
+        e.contains("pair 17001: ω_o") && e.contains("non-finite"),
+        "{e}"
+    );
+    wo[3 * 17_001 + 1] = 0.5;
+    let e = ev
+        .eval_pairs(&mat, &pairs_of(&wi, &wo), &rt)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("pair 18500: ω_i is the zero vector"), "{e}");
+}
+
+fn pairs_of<'a>(wi: &'a [f32], wo: &'a [f32]) -> vkbrdf::grid::PairArrays<'a, f32> {
+    vkbrdf::grid::PairArrays::split(wi, wo).unwrap()
+}

@@ -263,9 +263,17 @@ fn the_cost_report_covers_every_axis() {
         "albedo table",
         "albedo samples",
         "dfg table (quadrature)",
+        "direction pairs (grazing forward scattering)",
     ] {
         assert!(rows.iter().any(|r| r.axis == axis), "missing axis {axis}");
     }
+    // Records made in the kernel keep the digits of those made on the host.
+    let pairs: Vec<_> = rows
+        .iter()
+        .filter(|r| r.axis.starts_with("direction pairs"))
+        .collect();
+    assert_eq!(pairs.len(), if ev.device().float64 { 2 } else { 1 });
+    assert!(pairs.iter().all(|r| r.max_rel_err <= 1e-5), "{pairs:?}");
     // The sampling axis: every (α, θo) cell names one best sampler, and the VNDF family beats the
     // cosine sampler per sample on the narrow lobe.
     let cells: std::collections::BTreeSet<&str> = rows

@@ -6,13 +6,14 @@
 //! thread waits, checking for signals: Ctrl-C sets the evaluator's cancel flag, the run stops
 //! before its next dispatch, and the caller gets `KeyboardInterrupt`.
 
+use std::borrow::Cow;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{RecvTimeoutError, channel};
 use std::time::{Duration, Instant};
 
 use numpy::ndarray::{ArrayViewMutD, IxDyn};
-use numpy::{AllowTypeChange, PyArray, PyArray1, PyArrayLike2, PyArrayMethods};
+use numpy::{AllowTypeChange, PyArray, PyArray1, PyArrayLike2, PyArrayMethods, PyReadonlyArray2};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -490,6 +491,100 @@ fn array_of<'py, T: numpy::Element>(
         .into_any())
 }
 
+/// An (N, 3) array of directions: float32 as it is, anything else as float64.
+enum Dirs<'py> {
+    F32(PyReadonlyArray2<'py, f32>),
+    F64(PyArrayLike2<'py, f64, AllowTypeChange>),
+}
+
+impl<'py> Dirs<'py> {
+    fn of(a: &Bound<'py, PyAny>) -> PyResult<Dirs<'py>> {
+        if let Ok(x) = a.extract::<PyReadonlyArray2<'py, f32>>() {
+            return Ok(Dirs::F32(x));
+        }
+        Ok(Dirs::F64(a.extract()?))
+    }
+
+    fn shape(&self) -> Vec<usize> {
+        match self {
+            Dirs::F32(x) => x.as_array().shape().to_vec(),
+            Dirs::F64(x) => x.as_array().shape().to_vec(),
+        }
+    }
+
+    /// The values in C order, copied only where the array is not contiguous.
+    fn f32(&self) -> Option<Cow<'_, [f32]>> {
+        match self {
+            Dirs::F32(x) => Some(match x.as_slice() {
+                Ok(v) => Cow::Borrowed(v),
+                Err(_) => Cow::Owned(x.as_array().iter().copied().collect()),
+            }),
+            Dirs::F64(_) => None,
+        }
+    }
+
+    fn f64(&self) -> Cow<'_, [f64]> {
+        match self {
+            Dirs::F32(x) => Cow::Owned(x.as_array().iter().map(|&v| v.into()).collect()),
+            Dirs::F64(x) => match x.as_slice() {
+                Ok(v) => Cow::Borrowed(v),
+                Err(_) => Cow::Owned(x.as_array().iter().copied().collect()),
+            },
+        }
+    }
+}
+
+/// The values of two direction arrays, float32 where both are (read where they lie when
+/// contiguous), float64 otherwise.
+enum Src<'s> {
+    F32(Cow<'s, [f32]>, Cow<'s, [f32]>),
+    F64(Cow<'s, [f64]>, Cow<'s, [f64]>),
+}
+
+impl Src<'_> {
+    /// The pairs, checked and made unit length into f32 vectors.
+    fn vectors(&self) -> vkbrdf::Result<vkbrdf::io::DirectionPairs> {
+        match self {
+            Src::F32(x, y) => vkbrdf::io::direction_pairs_split(x, y),
+            Src::F64(x, y) => vkbrdf::io::direction_pairs_split(x, y),
+        }
+    }
+
+    /// The values on the device: the pairs checked as they are copied there.
+    fn eval_gpu(
+        &self,
+        ev: &vkbrdf::Evaluator,
+        m: &Material,
+        rough: &[[f32; 4]],
+    ) -> vkbrdf::Result<Vec<f32>> {
+        use vkbrdf::grid::PairArrays;
+        Ok(match self {
+            Src::F32(x, y) => ev.eval_pairs(m, &PairArrays::split(x, y)?, rough)?,
+            Src::F64(x, y) => ev.eval_pairs(m, &PairArrays::split(x, y)?, rough)?,
+        }
+        .0
+        .values)
+    }
+}
+
+/// `wi`, `wo` as (N, 3) arrays of one shape, within the memory budget.
+fn direction_arrays<'py>(
+    wi: &Bound<'py, PyAny>,
+    wo: &Bound<'py, PyAny>,
+) -> PyResult<(Dirs<'py>, Dirs<'py>, usize)> {
+    let (a, b) = (Dirs::of(wi)?, Dirs::of(wo)?);
+    let (sa, sb) = (a.shape(), b.shape());
+    if sa != sb || sa[1] != 3 || sa[0] == 0 {
+        return Err(invalid(format!(
+            "wi and wo are (N, 3) arrays of one shape; got {sa:?} and {sb:?}"
+        )));
+    }
+    // Checked before any copy: a broadcast view of 10⁹ rows costs nothing until copied.
+    vkbrdf::grid::within_budget(&format!("{} direction pairs", sa[0]), sa[0] as u128 * 128)
+        .map_err(py_err)?;
+    Ok((a, b, sa[0]))
+}
+
 /// A NumPy array of `shape` over `owner`'s device memory, `owner` its base.
 fn array_over_device<'py>(
     owner: Bound<'py, DeviceMemory>,
@@ -942,8 +1037,8 @@ impl PyEvaluator {
         &self,
         py: Python<'py>,
         model: &str,
-        wi: PyArrayLike2<'py, f64, AllowTypeChange>,
-        wo: PyArrayLike2<'py, f64, AllowTypeChange>,
+        wi: &Bound<'py, PyAny>,
+        wo: &Bound<'py, PyAny>,
         roughness: Option<&Bound<'py, PyAny>>,
         alpha: Option<&Bound<'py, PyAny>>,
         params: Option<&Bound<'py, PyDict>>,
@@ -953,42 +1048,14 @@ impl PyEvaluator {
     ) -> PyResult<Bound<'py, PyAny>> {
         let inner = self.inner()?;
         let backend = self.backend(backend)?;
-        let (a, b) = (wi.as_array(), wo.as_array());
-        if a.shape() != b.shape() || a.ncols() != 3 || a.nrows() == 0 {
-            return Err(invalid(format!(
-                "wi and wo are (N, 3) arrays of one shape; got {:?} and {:?}",
-                a.shape(),
-                b.shape()
-            )));
-        }
-        // Checked before the copy: a broadcast view of 10⁹ rows costs nothing until copied.
-        vkbrdf::grid::within_budget(
-            &format!("{} direction pairs", a.nrows()),
-            a.nrows() as u128 * 128,
-        )
-        .map_err(py_err)?;
-        let mut raw = Vec::with_capacity(a.nrows() * 6);
-        match (a.as_slice(), b.as_slice()) {
-            // Contiguous arrays (the usual case): one pass over both.
-            (Some(x), Some(y)) => {
-                for (p, q) in x.chunks_exact(3).zip(y.chunks_exact(3)) {
-                    raw.extend_from_slice(p);
-                    raw.extend_from_slice(q);
-                }
-            }
-            _ => {
-                for (x, y) in a.rows().into_iter().zip(b.rows()) {
-                    raw.extend(x.iter().chain(y.iter()));
-                }
-            }
-        }
-        let pairs = py
-            .detach(|| vkbrdf::io::direction_pairs(&raw))
-            .map_err(py_err)?;
+        let (a, b, n) = direction_arrays(wi, wo)?;
+        let src = match (a.f32(), b.f32()) {
+            (Some(x), Some(y)) => Src::F32(x, y),
+            _ => Src::F64(a.f64(), b.f64()),
+        };
         let axes = Axes::angles(None, None, None, roughness, alpha);
         let r = axes.request(model, params, sweep, &EVAL_GRID, false, term)?;
         let rough = r.grid.tables().rough;
-        let n = pairs.vectors.len() / 6;
         let shape: Vec<usize> = if rough.len() == 1 {
             vec![n, 3]
         } else {
@@ -998,14 +1065,18 @@ impl PyEvaluator {
             F32(Vec<f32>),
             F64(Vec<f64>),
         }
-        let v = &pairs.vectors;
+        let src = &src;
         let out = interruptible(py, &inner, |ev| {
             let m = prepared(ev, &r.model, term)?;
+            if backend == Backend::Gpu {
+                return Ok(Out::F32(src.eval_gpu(ev, &m, &rough)?));
+            }
+            let pairs = src.vectors()?;
+            let v = &pairs.vectors;
             Ok(match backend {
-                Backend::Gpu => Out::F32(ev.eval_vectors(&m, v, &rough)?.values),
                 Backend::GpuF64 => Out::F64(ev.eval_f64_vectors(&m, v, &rough)?.values),
-                Backend::Cpu => Out::F32(vkbrdf::engine::try_eval_cpu_vectors(&m, v, &rough)?),
                 Backend::CpuF64 => Out::F64(vkbrdf::engine::try_eval_cpu_vectors(&m, v, &rough)?),
+                _ => Out::F32(vkbrdf::engine::try_eval_cpu_vectors(&m, v, &rough)?),
             })
         })?;
         match out {

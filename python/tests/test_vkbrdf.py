@@ -111,6 +111,21 @@ def test_eval_points_matches_the_cli(ev, cli, tmp_path):
     assert one.shape == (50, 3)
 
 
+def test_eval_points_reads_float32_float64_and_strided_arrays_alike(ev):
+    rng = np.random.default_rng(5)
+    both = rng.normal(size=(1001, 6)).astype(np.float32)
+    both[:, 2] = np.abs(both[:, 2]) + 0.01
+    both[:, 5] = np.abs(both[:, 5]) + 0.01
+    wi, wo = both[:, :3], both[:, 3:]  # strided views into one (N, 6) array
+    assert not wi.flags.c_contiguous
+    a = ev.eval_points("ue4", np.ascontiguousarray(wi), np.ascontiguousarray(wo), roughness=0.4)
+    b = ev.eval_points("ue4", wi, wo, roughness=0.4)
+    c = ev.eval_points("ue4", wi.astype(np.float64), wo.astype(np.float64), roughness=0.4)
+    d = ev.eval_points("ue4", wi, wo.astype(np.float64), roughness=0.4)
+    assert a.shape == (1001, 3)
+    assert np.array_equal(a, b) and np.array_equal(a, c) and np.array_equal(a, d)
+
+
 def test_linspace_axes_equal_the_range_strings(ev):
     a = ev.eval("classic", theta_i=np.linspace(0, 90, 7), theta_o=np.linspace(0, 90, 7),
                 phi=np.linspace(0, 360, 12), roughness=np.array([0.5]))

@@ -476,9 +476,13 @@ pub struct PairsBench {
     pub gpu_kernel_s: f64,
     /// pairs / gpu_kernel_s.
     pub gpu_evals_per_s: f64,
-    /// Median host time to make the records from the f32 vectors (f64, all of them), s.
+    /// Whether the kernel makes each pair's record itself (f64 on the device, `POINT_VECTORS`),
+    /// or reads the vectors as they are (a user or measured file).
+    pub records_in_kernel: bool,
+    /// Median host time to make the records from the f32 vectors (f64, all of them), s; 0 where
+    /// the kernel makes them.
     pub records_s: f64,
-    /// Vectors to values: records, upload, dispatch, readback.
+    /// Vectors to values: the check, records, upload, dispatch, readback.
     pub end_to_end_evals_per_s: f64,
     /// Bytes the kernel moves per evaluation: the record read and the RGB written.
     pub bytes_per_eval: u32,
@@ -513,14 +517,17 @@ pub fn pairs_bench(
         })
         .collect();
     let rt = crate::grid::rough_table(&crate::grid::rough_values(&[0.25], true));
-    // A user file's or a measured file's kernel reads the vectors as given: no records.
+    // A user file's or a measured file's kernel reads the vectors as given: no records; the
+    // catalogue's makes them itself where the device has f64.
     let direct = material.is_user();
+    let in_kernel = direct || ev.device().float64;
+    let pairs = crate::grid::PairArrays::interleaved(&vectors)?;
     let (mut kernel, mut host, mut e2e) = (Vec::new(), Vec::new(), Vec::new());
     let mut once = |warm: bool| -> Result<()> {
         let t = Instant::now();
-        let r = if direct {
+        let r = if in_kernel {
             host.push(0.0);
-            ev.eval_vectors(material, &vectors, &rt)?
+            ev.eval_pairs(material, &pairs, &rt)?.0
         } else {
             let recs = crate::engine::vectors_to_records(&vectors);
             host.push(t.elapsed().as_secs_f64());
@@ -539,8 +546,13 @@ pub fn pairs_bench(
     for _ in 0..runs.max(1) {
         once(false)?;
     }
-    let cost = counted_cost_with(material.model(), &Preamble::new().flag("POINT_LIST", true))?;
-    let words_in = if direct {
+    let cost = counted_cost_with(
+        material.model(),
+        &Preamble::new()
+            .flag("POINT_LIST", true)
+            .flag("POINT_VECTORS", in_kernel && !direct),
+    )?;
+    let words_in = if in_kernel {
         6
     } else {
         crate::grid::RECORD_WORDS as u32
@@ -557,6 +569,7 @@ pub fn pairs_bench(
         pairs: n,
         gpu_kernel_s: kt,
         gpu_evals_per_s: n as f64 / kt,
+        records_in_kernel: in_kernel,
         records_s: median(&host),
         end_to_end_evals_per_s: n as f64 / median(&e2e),
         bytes_per_eval: bytes,

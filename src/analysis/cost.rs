@@ -311,6 +311,94 @@ fn direction_rows(ev: &Evaluator, grid: &Grid, reps: usize) -> Result<Vec<CostRo
     Ok(rows)
 }
 
+/// The direction-pair representation: records made on the host in f64 (44 bytes a pair read by
+/// the kernel) against records the kernel makes in f64 from the pair's two f32 vectors (24 bytes),
+/// at grazing forward-scattering pairs (cos θ in [1e-3, 0.2], ω_o within 3° of the forward
+/// azimuth), GGX D·V at α 0.05, both against the CPU f64 twin at the same vectors. The time is
+/// vectors to values (check, records, upload, kernel, readback), the median of alternating rounds.
+fn pair_rows(ev: &Evaluator, n: usize, reps: usize) -> Result<Vec<CostRow>> {
+    let mut rng = super::stats::SplitMix64(29);
+    let mut v = Vec::with_capacity(6 * n);
+    for _ in 0..n {
+        let (ci, co) = (1e-3 + 0.199 * rng.unit(), 1e-3 + 0.199 * rng.unit());
+        let ai = std::f64::consts::TAU * rng.unit();
+        let ao = ai + std::f64::consts::PI + (2.0 * rng.unit() - 1.0) * 3f64.to_radians();
+        let (si, so) = ((1.0 - ci * ci).sqrt(), (1.0 - co * co).sqrt());
+        v.extend(
+            [
+                si * ai.cos(),
+                si * ai.sin(),
+                ci,
+                so * ao.cos(),
+                so * ao.sin(),
+                co,
+            ]
+            .map(|x| x as f32),
+        );
+    }
+    let m = Material::new(&Model::parse(
+        "diffuse=none,d=ggx,g=smith-correlated,f=none",
+    )?)?;
+    let rt = crate::grid::rough_table(&rough_values(&[0.05], true));
+    let wide: Vec<f64> = v.iter().map(|&x| f64::from(x)).collect();
+    let reference: Vec<f64> = crate::engine::try_eval_cpu_vectors_exact(&m, &wide, &rt)?;
+    let pairs = crate::grid::PairArrays::interleaved(&v)?;
+    let host = |ev: &Evaluator| -> Result<Vec<f32>> {
+        let mut checked = vec![0f32; 6 * n];
+        pairs.check_into(0, &mut checked)?;
+        let recs = crate::engine::vectors_to_records(&checked);
+        Ok(ev.eval_points(&m, &recs, &rt)?.values)
+    };
+    let kernel =
+        |ev: &Evaluator| -> Result<Vec<f32>> { Ok(ev.eval_pairs(&m, &pairs, &rt)?.0.values) };
+    type Way<'a> = (&'a str, u32, &'a dyn Fn(&Evaluator) -> Result<Vec<f32>>);
+    let mut ways: Vec<Way<'_>> = vec![("records made on the host, f64", 44, &host)];
+    if ev.device().float64 {
+        ways.push(("records made in the kernel, f64", 24, &kernel));
+    }
+    let mut times = vec![Vec::new(); ways.len()];
+    let mut values = Vec::new();
+    for (_, _, f) in &ways {
+        values.push(f(ev)?); // warm-up: pipeline, first touch
+    }
+    for r in 0..reps.max(1) {
+        for j in 0..ways.len() {
+            let i = (r + j) % ways.len();
+            let t = Instant::now();
+            values[i] = (ways[i].2)(ev)?;
+            times[i].push(t.elapsed().as_secs_f64());
+        }
+    }
+    let fl =
+        crate::analysis::parity::floors_at(&reference, n, 1, crate::analysis::parity::REL_FLOOR);
+    Ok(ways
+        .iter()
+        .zip(values.iter().zip(&times))
+        .map(|((name, bytes, _), (vals, t))| {
+            let (mut max, mut s2) = (0.0f64, 0.0f64);
+            for (&a, &b) in vals.iter().zip(&reference) {
+                let r = (f64::from(a) - b).abs() / b.abs().max(fl[0]);
+                max = max.max(r);
+                s2 += r * r;
+            }
+            let t = median(t);
+            CostRow {
+                axis: "direction pairs (grazing forward scattering)".into(),
+                config: format!("GGX D*V at alpha 0.05, {name}"),
+                max_rel_err: max,
+                rms_rel_err: (s2 / vals.len().max(1) as f64).sqrt(),
+                time_s: t,
+                per_s: n as f64 / t,
+                flops: None,
+                special: None,
+                note: format!(
+                    "vectors to values, {n} pairs; the kernel reads {bytes} B per pair; error vs CPU f64 at the same f32 vectors"
+                ),
+            }
+        })
+        .collect())
+}
+
 /// Runs every axis over `grid`; `quick` trims the table and sample-count axes for tests.
 pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> {
     let n = grid.points() as f64;
@@ -605,6 +693,7 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
         );
     }
     rows.extend(direction_rows(ev, grid, reps)?);
+    rows.extend(pair_rows(ev, if quick { 1 << 14 } else { 1 << 20 }, reps)?);
     rows.extend(sampling_rows(ev, quick)?);
     rows.extend(model_sampling_rows(ev, quick)?);
     rows.extend(dfg_rows(ev, quick)?);

@@ -252,25 +252,95 @@ impl Evaluator {
     /// 6 floats a pair, unit length), for each row of `rough`: a user file sees them as given; a
     /// catalogue model at their records ([`vectors_to_records`]: θi, θo, φ_o − φ_i, the
     /// well-conditioned differences, and ω_i's azimuth, which turns an anisotropic lobe's tangent
-    /// frame pair by pair).
+    /// frame pair by pair). With shaderFloat64 the kernel makes each record itself, in f64 as
+    /// [`crate::grid::record`] does, from the 24 bytes of the pair; without it the host does.
     pub fn eval_vectors(
         &self,
         m: &Material,
         vectors: &[f32],
         rough: &[[f32; 4]],
     ) -> Result<super::GpuRun> {
-        if m.is_user() {
-            self.run(
-                &super::Kernel::default(),
-                m,
-                vectors,
-                Layout::Points(vectors.len() / 6),
-                rough,
-                super::run::Target::Own,
-            )
-        } else {
-            self.eval_points(m, &vectors_to_records(vectors), rough)
+        if !vectors.len().is_multiple_of(6) {
+            return Err(Error::invalid(format!(
+                "{} floats are not whole vector pairs of 6",
+                vectors.len()
+            )));
         }
+        let user = m.is_user();
+        if !user && !self.device().float64 {
+            return self.eval_points(m, &vectors_to_records(vectors), rough);
+        }
+        let kernel = super::Kernel {
+            spec: crate::kernels::EVAL,
+            extra: crate::shader::Preamble::new().flag("POINT_VECTORS", !user),
+        };
+        self.run(
+            &kernel,
+            m,
+            vectors,
+            Layout::Points(vectors.len() / 6),
+            rough,
+            super::run::Target::Own,
+        )
+    }
+}
+
+impl Evaluator {
+    /// Evaluates a material at direction pairs as the caller holds them, checked as they are
+    /// copied: each chunk's pairs go from `pairs` straight into the device's upload buffer
+    /// ([`crate::grid::PairArrays::check_into`]), with no copy between. Returns the run and how
+    /// many pairs had a vector normalised. Values as [`Evaluator::eval_vectors`].
+    ///
+    /// ```no_run
+    /// use vkbrdf::{EvalOptions, Evaluator, Model, grid::PairArrays};
+    /// let ev = Evaluator::new(&EvalOptions::default())?;
+    /// let m = ev.prepare(&Model::preset("ue4")?)?;
+    /// let (wi, wo) = ([0.0f32, 0.6, 0.8], [0.0f32, -0.6, 0.8]);
+    /// let (run, normalised) = ev.eval_pairs(&m, &PairArrays::split(&wi, &wo)?, &[[0.5, 0.25, 0.0, 0.0]])?;
+    /// assert_eq!((run.values.len(), normalised), (3, 0));
+    /// # Ok::<(), vkbrdf::Error>(())
+    /// ```
+    pub fn eval_pairs<T: Copy + Into<f64> + Sync>(
+        &self,
+        m: &Material,
+        pairs: &crate::grid::PairArrays<'_, T>,
+        rough: &[[f32; 4]],
+    ) -> Result<(super::GpuRun, usize)> {
+        let n = pairs.len();
+        let user = m.is_user();
+        if !user && !self.device().float64 {
+            // The records are made on the host.
+            let mut v = crate::vk::host::try_zeroed_vec::<f32>(n * 6).ok_or_else(|| {
+                Error::invalid(format!(
+                    "cannot allocate host memory for {n} direction pairs"
+                ))
+            })?;
+            let normalised = pairs.check_into(0, &mut v)?;
+            return Ok((
+                self.eval_points(m, &vectors_to_records(&v), rough)?,
+                normalised,
+            ));
+        }
+        let normalised = std::sync::atomic::AtomicUsize::new(0);
+        let fill = |first: usize, out: &mut [f32]| -> Result<()> {
+            let k = pairs.check_into(first, out)?;
+            normalised.fetch_add(k, std::sync::atomic::Ordering::Relaxed);
+            Ok(())
+        };
+        let kernel = super::Kernel {
+            spec: crate::kernels::EVAL,
+            extra: crate::shader::Preamble::new().flag("POINT_VECTORS", !user),
+        };
+        let run = self.run_filled(
+            &kernel,
+            m,
+            &[],
+            Some(&fill),
+            Layout::Points(n),
+            rough,
+            super::run::Target::Own,
+        )?;
+        Ok((run, normalised.into_inner()))
     }
 }
 
@@ -310,12 +380,15 @@ fn pair_record(p: [f64; 6]) -> crate::grid::Record {
 /// f32 inputs and rounded once, on every core.
 pub fn vectors_to_records(v: &[f32]) -> Vec<f32> {
     use rayon::prelude::*;
-    v.par_chunks_exact(6)
-        .flat_map_iter(|p| {
+    let w = crate::grid::RECORD_WORDS;
+    let mut out = vec![0f32; v.len() / 6 * w];
+    out.par_chunks_mut(w)
+        .zip(v.par_chunks_exact(6))
+        .for_each(|(r, p)| {
             let p = [p[0], p[1], p[2], p[3], p[4], p[5]].map(f64::from);
-            crate::grid::record_f32(&pair_record(p))
-        })
-        .collect()
+            r.copy_from_slice(&crate::grid::record_f32(&pair_record(p)));
+        });
+    out
 }
 
 /// Point records in f64 from f64 vector pairs, on every core.

@@ -151,6 +151,8 @@ pub struct Evaluator {
     /// The last run's output buffer, reused by the next run that fits in it: a fresh buffer pays
     /// the host's first-touch page faults again (on lavapipe about a third of a 280 MB run).
     spare_output: Mutex<Option<Buffer>>,
+    /// The same for the point tables a list of direction pairs is uploaded through.
+    spare_points: Mutex<Option<Buffer>>,
     chunk_bytes: usize,
     stores: OutputStores,
     local_size: usize,
@@ -326,6 +328,7 @@ impl Evaluator {
             pipelines: Mutex::new(HashMap::new()),
             tables: Mutex::new(HashMap::new()),
             spare_output: Mutex::new(None),
+            spare_points: Mutex::new(None),
             chunk_bytes,
             stores,
             local_size,
@@ -426,13 +429,29 @@ impl Evaluator {
     /// An output buffer of at least `size` bytes: the spare one when it is large enough (a smaller
     /// spare is freed first, so two output buffers are never held at once).
     fn output_buffer(&self, size: u64) -> Result<OutputLoan<'_>> {
-        let spare = self.spare_output.lock().ok().and_then(|mut s| s.take());
+        self.loan(&self.spare_output, size, BufferUse::Readback, "output")
+    }
+
+    /// A point-table upload buffer of at least `size` bytes, reused as [`Evaluator::output_buffer`]
+    /// reuses the output's.
+    fn point_buffer(&self, size: u64) -> Result<OutputLoan<'_>> {
+        self.loan(&self.spare_points, size, BufferUse::Upload, "point table")
+    }
+
+    fn loan<'s>(
+        &'s self,
+        slot: &'s Mutex<Option<Buffer>>,
+        size: u64,
+        usage: BufferUse,
+        what: &'static str,
+    ) -> Result<OutputLoan<'s>> {
+        let spare = slot.lock().ok().and_then(|mut s| s.take());
         let buf = match spare {
             Some(b) if b.size() >= size => b,
-            _ => self.gpu.buffer(size, BufferUse::Readback, "output")?,
+            _ => self.gpu.buffer(size, usage, what)?,
         };
         Ok(OutputLoan {
-            slot: &self.spare_output,
+            slot,
             buf: Some(buf),
         })
     }

@@ -35,16 +35,30 @@ struct Request<'a> {
     table: &'a [f32],
     layout: Layout,
     rough: &'a [[f32; 4]],
+    /// A point table of vector pairs for the catalogue kernel (`POINT_VECTORS`: it makes the
+    /// records itself).
+    vectors: bool,
+    /// Writes the point table of pairs [first, first + len / words) straight into a chunk's
+    /// upload buffer (`table` is then empty): the caller's arrays are checked as they are copied.
+    fill: Option<&'a PointFill<'a>>,
 }
+
+/// Fills a chunk's point table from pair `first` on ([`Evaluator::eval_pairs`]).
+pub(super) type PointFill<'a> = dyn Fn(usize, &mut [f32]) -> Result<()> + Sync + 'a;
 
 impl Request<'_> {
     fn points(&self) -> bool {
         matches!(self.layout, Layout::Points(_))
     }
 
-    /// Words per pair of a point table: a user file reads the vectors (6), the catalogue records.
+    /// Words per pair of a point table: a user file and `POINT_VECTORS` read the vectors (6), the
+    /// catalogue otherwise records.
     fn point_words(&self) -> usize {
-        super::point_words(self.m)
+        if self.vectors {
+            6
+        } else {
+            super::point_words(self.m)
+        }
     }
 }
 
@@ -79,6 +93,21 @@ impl Evaluator {
         table: &[f32],
         layout: Layout,
         rough: &[[f32; 4]],
+        target: Target<'_, '_>,
+    ) -> Result<GpuRun> {
+        self.run_filled(kernel, m, table, None, layout, rough, target)
+    }
+
+    /// [`Evaluator::run`] with a point table written chunk by chunk by `fill` where one is given.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn run_filled(
+        &self,
+        kernel: &Kernel,
+        m: &Material,
+        table: &[f32],
+        fill: Option<&PointFill<'_>>,
+        layout: Layout,
+        rough: &[[f32; 4]],
         mut target: Target<'_, '_>,
     ) -> Result<GpuRun> {
         let t0 = Instant::now();
@@ -87,6 +116,8 @@ impl Evaluator {
             table,
             layout,
             rough,
+            vectors: kernel.extra.defines("POINT_VECTORS"),
+            fill,
         };
         let res = self.resolve(kernel, &req, &target)?;
         let inputs = self.bind(&req, &res.tuning)?;
@@ -417,14 +448,27 @@ impl Evaluator {
         let (mut done, mut kernel_s) = (0u64, 0.0);
         for c in chunks {
             let (groups, row) = self.groups_of(c);
-            let chunk_tables;
+            let mut chunk_tables;
             let tbuf = match &inputs.tables {
                 Some(t) => t,
                 None => {
                     let w = req.point_words();
-                    let part = &req.table[w * c.dir0..w * (c.dir0 + c.dirs)];
-                    chunk_tables = self.gpu.upload(bytemuck::cast_slice(part), "point table")?;
-                    &chunk_tables
+                    // Whole vec4s: POINT_VECTORS reads the table as vec4s.
+                    let bytes = w * c.dirs * 4;
+                    chunk_tables = self.point_buffer(bytes.next_multiple_of(16) as u64)?;
+                    let dst = &mut chunk_tables.read_mut()?[..bytes];
+                    match req.fill {
+                        Some(fill) => {
+                            let words = bytemuck::try_cast_slice_mut(dst).map_err(|_| {
+                                Error::invalid("point table memory is not 4-byte aligned")
+                            })?;
+                            fill(c.dir0, words)?;
+                        }
+                        None => dst.copy_from_slice(bytemuck::cast_slice(
+                            &req.table[w * c.dir0..w * (c.dir0 + c.dirs)],
+                        )),
+                    }
+                    &*chunk_tables
                 }
             };
             if self.opts.poison_output {

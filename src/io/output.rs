@@ -406,7 +406,7 @@ pub struct DirectionPairs {
 }
 
 /// Most direction pairs one `--points` file holds.
-pub const MAX_DIRECTION_PAIRS: u64 = 1 << 28;
+pub const MAX_DIRECTION_PAIRS: u64 = crate::grid::MAX_PAIRS;
 
 /// Reads an N×6 `.npy` of direction pairs (f32 or f64, C order): ω_i then ω_o in the local frame.
 /// Vectors need not be unit length (they are normalised in f64 and counted); a zero, NaN or
@@ -439,50 +439,40 @@ pub fn read_direction_pairs(path: &Path) -> Result<DirectionPairs> {
         return Err(bad("Fortran order: save the array in C order".into()));
     }
     let dtype = npy.dtype();
-    let raw: Vec<f64> = match dtype.descr().as_str() {
-        "'<f4'" => npy
-            .into_vec::<f32>()
-            .map_err(|e| bad(format!("cannot read its f32 data: {e}")))?
-            .into_iter()
-            .map(f64::from)
-            .collect(),
-        "'<f8'" => npy
-            .into_vec::<f64>()
-            .map_err(|e| bad(format!("cannot read its f64 data: {e}")))?,
+    let pairs = match dtype.descr().as_str() {
+        "'<f4'" => interleaved(
+            &npy.into_vec::<f32>()
+                .map_err(|e| bad(format!("cannot read its f32 data: {e}")))?,
+        ),
+        "'<f8'" => interleaved(
+            &npy.into_vec::<f64>()
+                .map_err(|e| bad(format!("cannot read its f64 data: {e}")))?,
+        ),
         d => return Err(bad(format!("dtype {d}: give float32 or float64"))),
     };
-    direction_pairs(&raw).map_err(|e| bad(e.to_string()))
+    pairs.map_err(|e| bad(e.to_string()))
 }
 
-/// One pair checked and made unit length: its f32 vectors and whether either was normalised.
-fn one_pair(k: usize, p: &[f64]) -> std::result::Result<([f32; 6], bool), String> {
-    let mut out = [0f32; 6];
-    let mut off = false;
-    for (i, (which, v)) in [("ω_i", &p[..3]), ("ω_o", &p[3..])].into_iter().enumerate() {
-        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-            return Err(format!(
-                "pair {k}: {which} {v:?} has a non-finite component {x}"
-            ));
-        }
-        // Scaled by its largest component first: a finite vector of length 1e300 or 1e-200 is a
-        // direction like any other (its squares would overflow or underflow).
-        let m = v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-        if m == 0.0 {
-            return Err(format!(
-                "pair {k}: {which} is the zero vector, which has no direction"
-            ));
-        }
-        let u = [v[0] / m, v[1] / m, v[2] / m];
-        let s = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
-        // Unit vectors are kept as given (their records are made in f64 from them); others are
-        // normalised.
-        let unit = (m * s - 1.0).abs() <= 1e-6;
-        off |= !unit;
-        for c in 0..3 {
-            out[3 * i + c] = if unit { v[c] as f32 } else { (u[c] / s) as f32 };
-        }
-    }
-    Ok((out, off))
+/// Pairs from N × 6 values (ω_i then ω_o), f32 or f64.
+fn interleaved<T: Copy + Into<f64> + Sync>(raw: &[T]) -> Result<DirectionPairs> {
+    pairs_of(crate::grid::PairArrays::interleaved(raw)?)
+}
+
+/// `pairs` checked and made unit length on every core straight into fresh f32 vectors.
+fn pairs_of<T: Copy + Into<f64> + Sync>(
+    pairs: crate::grid::PairArrays<'_, T>,
+) -> Result<DirectionPairs> {
+    let n = pairs.len();
+    let mut vectors = crate::vk::host::try_zeroed_vec::<f32>(n * 6).ok_or_else(|| {
+        Error::invalid(format!(
+            "cannot allocate host memory for {n} direction pairs"
+        ))
+    })?;
+    let normalised = pairs.check_into(0, &mut vectors)?;
+    Ok(DirectionPairs {
+        vectors,
+        normalised,
+    })
 }
 
 /// Direction pairs from memory: `raw` holds N × 6 values, ω_i then ω_o, checked and normalised
@@ -495,34 +485,20 @@ fn one_pair(k: usize, p: &[f64]) -> std::result::Result<([f32; 6], bool), String
 /// assert!(vkbrdf::io::direction_pairs(&[0.0; 6]).is_err());
 /// ```
 pub fn direction_pairs(raw: &[f64]) -> Result<DirectionPairs> {
-    if raw.is_empty() || !raw.len().is_multiple_of(6) {
-        return Err(Error::invalid(format!(
-            "{} values: direction pairs are N×6 (ω_i then ω_o), N ≥ 1",
-            raw.len()
-        )));
-    }
-    if raw.len() as u64 / 6 > MAX_DIRECTION_PAIRS {
-        return Err(Error::invalid(format!(
-            "{} pairs are over the {MAX_DIRECTION_PAIRS} one evaluation may hold",
-            raw.len() / 6
-        )));
-    }
-    use rayon::prelude::*;
-    // Each pair on its own, on every core; the first bad pair (by index) is the one reported.
-    let done: Vec<std::result::Result<([f32; 6], bool), String>> = raw
-        .par_chunks_exact(6)
-        .enumerate()
-        .map(|(k, p)| one_pair(k, p))
-        .collect();
-    let mut vectors = Vec::with_capacity(raw.len());
-    let mut normalised = 0;
-    for d in done {
-        let (v, off) = d.map_err(Error::invalid)?;
-        vectors.extend_from_slice(&v);
-        normalised += usize::from(off);
-    }
-    Ok(DirectionPairs {
-        vectors,
-        normalised,
-    })
+    interleaved(raw)
+}
+
+/// Direction pairs from two arrays of N × 3 values each (ω_i and ω_o, as a renderer holds them),
+/// f32 or f64, checked and normalised as [`direction_pairs`] does, in one pass.
+///
+/// ```
+/// let p = vkbrdf::io::direction_pairs_split(&[0.0f32, 0.0, 1.0], &[0.0f32, 0.6, 0.8]).unwrap();
+/// assert_eq!(p.vectors, vec![0.0, 0.0, 1.0, 0.0, 0.6, 0.8]);
+/// assert!(vkbrdf::io::direction_pairs_split(&[0.0f32; 3], &[0.0f32; 6]).is_err());
+/// ```
+pub fn direction_pairs_split<T: Copy + Into<f64> + Sync>(
+    wi: &[T],
+    wo: &[T],
+) -> Result<DirectionPairs> {
+    pairs_of(crate::grid::PairArrays::split(wi, wo)?)
 }
