@@ -1,0 +1,93 @@
+#!/usr/bin/env python3
+"""Direction pairs numpy to numpy: vkbrdf's `ev.eval_points` against Mitsuba 3's `bsdf.eval`.
+
+The same N random f32 hemisphere pairs, GGX conductor (Mitsuba's `roughconductor`, vkbrdf's
+`diffuse=none,d=ggx,g=smith-separable,f=conductor` with gold's eta and k), α 0.3, warm, in
+alternating rounds; prints the medians and the largest relative difference of the values
+(Mitsuba's include cos θo). The anisotropic row is vkbrdf's anisotropy 0.5 on the same pairs.
+Mitsuba is not a vkbrdf dependency: install it beside the wheel; Dr.Jit's LLVM backend needs a
+libLLVM newer than Debian 12's (DRJIT_LIBLLVM_PATH=/usr/lib/x86_64-linux-gnu/libLLVM-19.so with
+Debian's libllvm19).
+    python3 benches/pairs_compare.py [--pairs 4000000] [--rounds 5]
+"""
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+import vkbrdf
+
+MODEL = "diffuse=none,d=ggx,g=smith-separable,f=conductor"
+PARAMS = {"eta": [0.183, 0.421, 1.373], "k": [3.424, 2.346, 1.770]}
+
+
+def hemisphere(rng, n):
+    u = rng.random((n, 2))
+    z = u[:, 0]
+    r = np.sqrt(1 - z * z)
+    p = 2 * np.pi * u[:, 1]
+    return np.stack([r * np.cos(p), r * np.sin(p), z], 1).astype(np.float32)
+
+
+def timed(f):
+    t = time.perf_counter()
+    v = f()
+    return time.perf_counter() - t, v
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--pairs", type=int, default=4_000_000)
+    ap.add_argument("--rounds", type=int, default=5)
+    a = ap.parse_args()
+    rng = np.random.default_rng(1)
+    wi, wo = hemisphere(rng, a.pairs), hemisphere(rng, a.pairs)
+    ev = vkbrdf.Evaluator()
+    runs = {
+        "vkbrdf eval_points": lambda: ev.eval_points(MODEL, wi, wo, alpha=[0.3], params=PARAMS),
+        "vkbrdf eval_points, anisotropy 0.5": lambda: ev.eval_points(
+            MODEL, wi, wo, alpha=[0.3], params={**PARAMS, "anisotropy": 0.5}
+        ),
+    }
+    try:
+        import drjit as dr
+        import mitsuba as mi
+
+        mi.set_variant("llvm_ad_rgb")
+        bsdf = mi.load_dict({
+            "type": "roughconductor", "distribution": "ggx", "alpha": 0.3,
+            "eta": {"type": "rgb", "value": PARAMS["eta"]},
+            "k": {"type": "rgb", "value": PARAMS["k"]},
+        })
+
+        def mitsuba():
+            si = dr.zeros(mi.SurfaceInteraction3f)
+            si.wi = mi.Vector3f(wi.T)
+            return np.array(bsdf.eval(mi.BSDFContext(), si, mi.Vector3f(wo.T)))
+
+        runs["Mitsuba 3 bsdf.eval (llvm_ad_rgb)"] = mitsuba
+    except Exception as e:  # Mitsuba is optional
+        print(f"(no Mitsuba: {e})")
+    values = {k: f() for k, f in runs.items()}  # warm-up: compile, first touch
+    times = {k: [] for k in runs}
+    names = list(runs)
+    for r in range(a.rounds):
+        for j in range(len(names)):
+            k = names[(r + j) % len(names)]
+            t, values[k] = timed(runs[k])
+            times[k].append(t)
+    print(f"{a.pairs} pairs, {a.rounds} alternating rounds, device {ev.device['name']}")
+    for k, t in times.items():
+        m = statistics.median(t)
+        print(f"{k:40s} median {m:.4f} s  best {min(t):.4f} s  {a.pairs / m:.3e} pairs/s")
+    mk = "Mitsuba 3 bsdf.eval (llvm_ad_rgb)"
+    if mk in values:
+        ours = values["vkbrdf eval_points"] * wo[:, 2:3]
+        theirs = values[mk].T if values[mk].shape[0] == 3 else values[mk]
+        ok = theirs > 1e-6
+        print("largest relative difference", np.max(np.abs(ours[ok] - theirs[ok]) / theirs[ok]))
+
+
+if __name__ == "__main__":
+    main()
