@@ -617,6 +617,21 @@ impl<'a, T: Copy + Into<f64> + Sync> PairArrays<'a, T> {
     }
 }
 
+impl<T: Copy + Into<f64> + Sync> PairArrays<'_, T> {
+    /// All the pairs checked into fresh f32 vectors ([`PairArrays::check_into`]), and how many
+    /// had a vector normalised.
+    pub fn to_vectors(&self) -> Result<(Vec<f32>, usize)> {
+        let n = self.n;
+        let mut v = crate::vk::host::try_zeroed_vec::<f32>(n * 6).ok_or_else(|| {
+            Error::invalid(format!(
+                "cannot allocate host memory for {n} direction pairs"
+            ))
+        })?;
+        let normalised = self.check_into(0, &mut v)?;
+        Ok((v, normalised))
+    }
+}
+
 /// Most direction pairs one evaluation holds.
 pub const MAX_PAIRS: u64 = 1 << 28;
 

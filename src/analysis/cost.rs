@@ -344,9 +344,7 @@ fn pair_rows(ev: &Evaluator, n: usize, reps: usize) -> Result<Vec<CostRow>> {
     let reference: Vec<f64> = crate::engine::try_eval_cpu_vectors_exact(&m, &wide, &rt)?;
     let pairs = crate::grid::PairArrays::interleaved(&v)?;
     let host = |ev: &Evaluator| -> Result<Vec<f32>> {
-        let mut checked = vec![0f32; 6 * n];
-        pairs.check_into(0, &mut checked)?;
-        let recs = crate::engine::vectors_to_records(&checked);
+        let recs = crate::engine::vectors_to_records(&pairs.to_vectors()?.0);
         Ok(ev.eval_points(&m, &recs, &rt)?.values)
     };
     let kernel =

@@ -270,10 +270,7 @@ impl Evaluator {
         if !user && !self.device().float64 {
             return self.eval_points(m, &vectors_to_records(vectors), rough);
         }
-        let kernel = super::Kernel {
-            spec: crate::kernels::EVAL,
-            extra: crate::shader::Preamble::new().flag("POINT_VECTORS", !user),
-        };
+        let kernel = super::Kernel::pairs(user);
         self.run(
             &kernel,
             m,
@@ -309,17 +306,9 @@ impl Evaluator {
         let n = pairs.len();
         let user = m.is_user();
         if !user && !self.device().float64 {
-            // The records are made on the host.
-            let mut v = crate::vk::host::try_zeroed_vec::<f32>(n * 6).ok_or_else(|| {
-                Error::invalid(format!(
-                    "cannot allocate host memory for {n} direction pairs"
-                ))
-            })?;
-            let normalised = pairs.check_into(0, &mut v)?;
-            return Ok((
-                self.eval_points(m, &vectors_to_records(&v), rough)?,
-                normalised,
-            ));
+            // The records are made on the host (eval_vectors).
+            let (v, normalised) = pairs.to_vectors()?;
+            return Ok((self.eval_vectors(m, &v, rough)?, normalised));
         }
         let normalised = std::sync::atomic::AtomicUsize::new(0);
         let fill = |first: usize, out: &mut [f32]| -> Result<()> {
@@ -327,10 +316,7 @@ impl Evaluator {
             normalised.fetch_add(k, std::sync::atomic::Ordering::Relaxed);
             Ok(())
         };
-        let kernel = super::Kernel {
-            spec: crate::kernels::EVAL,
-            extra: crate::shader::Preamble::new().flag("POINT_VECTORS", !user),
-        };
+        let kernel = super::Kernel::pairs(user);
         let run = self.run_filled(
             &kernel,
             m,

@@ -206,6 +206,17 @@ impl Default for Kernel {
     }
 }
 
+impl Kernel {
+    /// `eval.comp` at a table of vector pairs: the catalogue's build makes each record itself
+    /// (`POINT_VECTORS`); a user file's kernel reads the vectors as they are.
+    pub(crate) fn pairs(user: bool) -> Kernel {
+        Kernel {
+            spec: crate::kernels::EVAL,
+            extra: Preamble::new().flag("POINT_VECTORS", !user),
+        }
+    }
+}
+
 /// How the direction table is laid out.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Layout {

@@ -440,11 +440,11 @@ pub fn read_direction_pairs(path: &Path) -> Result<DirectionPairs> {
     }
     let dtype = npy.dtype();
     let pairs = match dtype.descr().as_str() {
-        "'<f4'" => interleaved(
+        "'<f4'" => direction_pairs(
             &npy.into_vec::<f32>()
                 .map_err(|e| bad(format!("cannot read its f32 data: {e}")))?,
         ),
-        "'<f8'" => interleaved(
+        "'<f8'" => direction_pairs(
             &npy.into_vec::<f64>()
                 .map_err(|e| bad(format!("cannot read its f64 data: {e}")))?,
         ),
@@ -453,30 +453,19 @@ pub fn read_direction_pairs(path: &Path) -> Result<DirectionPairs> {
     pairs.map_err(|e| bad(e.to_string()))
 }
 
-/// Pairs from N × 6 values (ω_i then ω_o), f32 or f64.
-fn interleaved<T: Copy + Into<f64> + Sync>(raw: &[T]) -> Result<DirectionPairs> {
-    pairs_of(crate::grid::PairArrays::interleaved(raw)?)
-}
-
 /// `pairs` checked and made unit length on every core straight into fresh f32 vectors.
 fn pairs_of<T: Copy + Into<f64> + Sync>(
     pairs: crate::grid::PairArrays<'_, T>,
 ) -> Result<DirectionPairs> {
-    let n = pairs.len();
-    let mut vectors = crate::vk::host::try_zeroed_vec::<f32>(n * 6).ok_or_else(|| {
-        Error::invalid(format!(
-            "cannot allocate host memory for {n} direction pairs"
-        ))
-    })?;
-    let normalised = pairs.check_into(0, &mut vectors)?;
+    let (vectors, normalised) = pairs.to_vectors()?;
     Ok(DirectionPairs {
         vectors,
         normalised,
     })
 }
 
-/// Direction pairs from memory: `raw` holds N × 6 values, ω_i then ω_o, checked and normalised
-/// as [`read_direction_pairs`] does.
+/// Direction pairs from memory: `raw` holds N × 6 values (f32 or f64), ω_i then ω_o, checked and
+/// normalised as [`read_direction_pairs`] does.
 ///
 /// ```
 /// let p = vkbrdf::io::direction_pairs(&[0.0, 0.0, 2.0, 0.0, 0.6, 0.8]).unwrap();
@@ -484,8 +473,8 @@ fn pairs_of<T: Copy + Into<f64> + Sync>(
 /// assert_eq!(p.normalised, 1);
 /// assert!(vkbrdf::io::direction_pairs(&[0.0; 6]).is_err());
 /// ```
-pub fn direction_pairs(raw: &[f64]) -> Result<DirectionPairs> {
-    interleaved(raw)
+pub fn direction_pairs<T: Copy + Into<f64> + Sync>(raw: &[T]) -> Result<DirectionPairs> {
+    pairs_of(crate::grid::PairArrays::interleaved(raw)?)
 }
 
 /// Direction pairs from two arrays of N × 3 values each (ω_i and ω_o, as a renderer holds them),
