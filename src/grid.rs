@@ -622,11 +622,13 @@ impl<T: Copy + Into<f64> + Sync> PairArrays<'_, T> {
     /// had a vector normalised.
     pub fn to_vectors(&self) -> Result<(Vec<f32>, usize)> {
         let n = self.n;
-        let mut v = crate::vk::host::try_zeroed_vec::<f32>(n * 6).ok_or_else(|| {
-            Error::invalid(format!(
-                "cannot allocate host memory for {n} direction pairs"
-            ))
-        })?;
+        let what = format!("{n} direction pairs");
+        within_budget(&what, (n as u128) * 24)?;
+        // Reserved fallibly: a plain `vec!` of a size the host cannot give aborts the process.
+        let mut v = Vec::new();
+        v.try_reserve_exact(n * 6)
+            .map_err(|_| Error::invalid(format!("cannot allocate host memory for {what}")))?;
+        v.resize(n * 6, 0.0f32);
         let normalised = self.check_into(0, &mut v)?;
         Ok((v, normalised))
     }
