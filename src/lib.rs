@@ -36,7 +36,8 @@
 //!
 //! Layers, each importing only those before it (`docs/architecture.md`, checked by
 //! `tests/architecture.rs`): [`model`], [`grid`], [`cpu`] (data and the twin); [`vk`], [`shader`],
-//! [`kernels`] (the device); [`engine`]; [`analysis`]; [`io`], [`plot`], [`views`].
+//! [`kernels`] (the device); [`engine`]; [`measured`]; [`fit`]; [`analysis`]; [`io`], [`plot`],
+//! [`views`]; [`serve`] (the explorer's server and the report page).
 
 #![warn(missing_docs)]
 #![deny(unsafe_code)]
@@ -52,6 +53,7 @@ pub mod kernels;
 pub mod measured;
 pub mod model;
 pub mod plot;
+pub mod serve;
 pub mod shader;
 pub mod views;
 #[allow(unsafe_code)]

@@ -4,11 +4,11 @@ mod cli;
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 use cli::{
-    bench, check, chi2, compare, cost, demo, devices, eval, export_merl, fit, lut, models, parity,
-    probe, run, slice, sphere, stress,
+    bench, check, chi2, compare, cost, demo, devices, eval, explore, export_merl, fit, lut, models,
+    parity, probe, report, run, slice, sphere, stress,
 };
 
 #[derive(Parser)]
@@ -64,9 +64,26 @@ enum Cmd {
     Stress(stress::StressArgs),
     /// The main job on an embedded default: ue4 and frostbite parity, throughput, EXR/.npy outputs.
     Demo(demo::DemoArgs),
+    /// BRDF Explorer's views in the browser (polar plot, (theta_h, theta_d), lit sphere, albedo), evaluated on the device.
+    Explore(explore::ExploreArgs),
+    /// One self-contained HTML page of the checks: parity, physics, stability, chi-square, cost, bench, fits.
+    Report(report::ReportArgs),
 }
 
-fn dispatch(cmd: &Cmd) -> anyhow::Result<ExitCode> {
+/// For each `explore --set`, the index of the `--model` it follows.
+fn set_owners(m: &clap::ArgMatches) -> Vec<Option<usize>> {
+    let Some(("explore", e)) = m.subcommand() else {
+        return Vec::new();
+    };
+    let models: Vec<usize> = e.indices_of("model").into_iter().flatten().collect();
+    e.indices_of("set")
+        .into_iter()
+        .flatten()
+        .map(|i| models.iter().filter(|&&k| k < i).count().checked_sub(1))
+        .collect()
+}
+
+fn dispatch(cmd: &Cmd, owners: &[Option<usize>]) -> anyhow::Result<ExitCode> {
     match cmd {
         Cmd::Devices(a) => devices::run(a),
         Cmd::Models(a) => models::run(a),
@@ -86,13 +103,16 @@ fn dispatch(cmd: &Cmd) -> anyhow::Result<ExitCode> {
         Cmd::Bench(a) => bench::run(a),
         Cmd::Stress(a) => stress::run(a),
         Cmd::Demo(a) => demo::run(a),
+        Cmd::Explore(a) => explore::run(a, owners),
+        Cmd::Report(a) => report::run(a),
     }
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let matches = Cli::command().get_matches();
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     vkbrdf::grid::set_memory_budget(cli.memory_budget);
-    let result = dispatch(&cli.cmd);
+    let result = dispatch(&cli.cmd, &set_owners(&matches));
     // Under VKBRDF_VALIDATION=1 any validation message fails the run (the CLI tests rely on it).
     let n = vkbrdf::vk::validation_message_count();
     if n > 0 {

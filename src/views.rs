@@ -4,9 +4,12 @@
 
 use glam::DVec3;
 
+use crate::{Evaluator, GpuRun, Material};
+
+use crate::engine::albedo::{AlbedoRow, Sampling};
 use crate::error::{Error, Result};
 use crate::grid::{
-    Grid, RECORD_WORDS, Record, RoughValue, RoughnessKind, record_deg, record_f32, rough_values,
+    Grid, RECORD_WORDS, Record, RoughValue, RoughnessKind, record_deg, record_f32, rough_table, rough_values,
 };
 
 /// The direction record of a pair of vectors in the local frame ([`crate::grid::record`]).
@@ -400,6 +403,211 @@ pub fn shade_sphere(px: &[Option<(Record, f64)>], values: &[f32]) -> Vec<f32> {
         }
     }
     img
+}
+
+/// Evaluates a slice's pairs on the device at φ_i = `phi_i_deg` (`m` already at the output
+/// wanted): a user file and an anisotropic lobe see ω_i's azimuth, so their pairs go as vectors,
+/// turned about the normal; the others at the plan's records. Returns the run and the vectors it
+/// used, if any (the f64 reference is taken at the same ones).
+pub fn slice_run(
+    ev: &Evaluator,
+    m: &Material,
+    plan: &SlicePlan,
+    phi_i_deg: f64,
+) -> Result<(GpuRun, Option<Vec<f32>>)> {
+    let rt = rough_table(&plan.rough);
+    let vectors = (m.is_user() || m.key().aniso).then(|| {
+        let v = match &plan.vectors {
+            Some(v) => v.clone(),
+            None => crate::engine::records_to_vectors(&plan.points),
+        };
+        turned(&v, phi_i_deg)
+    });
+    let run = match &vectors {
+        Some(v) => ev.eval_vectors(m, v, &rt)?,
+        None => ev.eval_points(m, &plan.points, &rt)?,
+    };
+    Ok((run, vectors))
+}
+
+/// Vector pairs turned about the normal by `deg` degrees (both directions: φ_i and φ_i + φ).
+fn turned(v: &[f32], deg: f64) -> Vec<f32> {
+    if deg == 0.0 {
+        return v.to_vec();
+    }
+    let (s, c) = deg.to_radians().sin_cos();
+    v.chunks_exact(3)
+        .flat_map(|w| {
+            let (x, y) = (f64::from(w[0]), f64::from(w[1]));
+            [(c * x - s * y) as f32, (s * x + c * y) as f32, w[2]]
+        })
+        .collect()
+}
+
+/// A lit sphere's view: light direction and roughness.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SphereView {
+    /// Light polar angle from the view axis, degrees.
+    pub light_theta: f64,
+    /// Light azimuth, degrees.
+    pub light_phi: f64,
+    /// Perceptual roughness.
+    pub roughness: f64,
+    /// Pixels per side, 8..=4096.
+    pub size: usize,
+}
+
+impl SphereView {
+    /// Checks the ranges: roughness in [0, 1], finite angles, 8..=4096 pixels.
+    ///
+    /// ```
+    /// let v = vkbrdf::views::SphereView { light_theta: 45.0, light_phi: 0.0, roughness: 0.5, size: 64 };
+    /// assert!(v.check().is_ok());
+    /// assert!(vkbrdf::views::SphereView { size: 4, ..v }.check().is_err());
+    /// ```
+    pub fn check(&self) -> Result<()> {
+        if !(0.0..=1.0).contains(&self.roughness)
+            || !self.light_theta.is_finite()
+            || !self.light_phi.is_finite()
+        {
+            return Err(Error::invalid(
+                "--roughness must be in [0, 1] and light angles finite",
+            ));
+        }
+        if !(8..=4096).contains(&self.size) {
+            return Err(Error::invalid("--size must be in 8..=4096"));
+        }
+        Ok(())
+    }
+}
+
+/// The lit sphere's radiance image (`size² × 3`, row 0 on top), as `vkbrdf sphere` writes it:
+/// L_o = f_r π n·l ([`shade_sphere`]). A user file or an anisotropic lobe sees each pixel's
+/// tangent frame ([`sphere_vectors`]).
+pub fn sphere_image(ev: &Evaluator, m: &Material, v: &SphereView) -> Result<Vec<f32>> {
+    v.check()?;
+    let px = sphere_points(v.size, v.light_theta, v.light_phi);
+    let rt = rough_table(&rough_values(&[v.roughness], false));
+    let run = if m.is_user() || m.key().aniso {
+        ev.eval_vectors(
+            m,
+            &sphere_vectors(v.size, v.light_theta, v.light_phi),
+            &rt,
+        )?
+    } else {
+        ev.eval_points(m, &sphere_records(&px), &rt)?
+    };
+    Ok(shade_sphere(&px, &run.values))
+}
+
+/// BRDF Explorer's polar plot: f_r in the plane of incidence at θi, φ_i.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Polar {
+    /// Signed θo in degrees, −90..=90: positive on the mirror side (ω_o at φ_i + 180°), negative
+    /// on the side of ω_i.
+    pub theta_o: Vec<f64>,
+    /// f_r per θo, RGB (`[θo][3]`).
+    pub values: Vec<f32>,
+}
+
+/// Most samples of a polar plot.
+pub const MAX_POLAR: usize = 1 << 16;
+
+/// The direction pairs of a polar plot (ω_i then ω_o, 6 floats each), at `n` signed θo from −90°
+/// to 90°, endpoints included.
+///
+/// ```
+/// let (t, v) = vkbrdf::views::polar_pairs(30.0, 0.0, 181).unwrap();
+/// assert_eq!((t.len(), v.len(), t[90]), (181, 181 * 6, 0.0));
+/// assert!(v[6 * 120 + 3] < 0.0); // θo = 30° lies opposite ω_i: the mirror direction
+/// assert!(vkbrdf::views::polar_pairs(95.0, 0.0, 181).is_err());
+/// ```
+pub fn polar_pairs(theta_i_deg: f64, phi_i_deg: f64, n: usize) -> Result<(Vec<f64>, Vec<f32>)> {
+    if !(0.0..=90.0).contains(&theta_i_deg) || !phi_i_deg.is_finite() {
+        return Err(Error::invalid(format!(
+            "θi {theta_i_deg} must be in [0, 90] degrees and φ_i finite"
+        )));
+    }
+    if !(3..=MAX_POLAR).contains(&n) {
+        return Err(Error::invalid(format!(
+            "a polar plot takes 3..={MAX_POLAR} samples, not {n}"
+        )));
+    }
+    let (ci, si) = crate::grid::cos_sin_deg(theta_i_deg);
+    let (cp, sp) = crate::grid::cos_sin_deg(phi_i_deg);
+    let wi = [si * cp, si * sp, ci];
+    let mut thetas = Vec::with_capacity(n);
+    let mut v = Vec::with_capacity(n * 6);
+    for k in 0..n {
+        // Symmetric about 0 and exact at both ends: the middle sample is θo = 0.
+        let t = 180.0 * k as f64 / (n - 1) as f64 - 90.0;
+        let (co, so) = crate::grid::cos_sin_deg(t.abs());
+        let s = if t > 0.0 { -so } else { so };
+        thetas.push(t);
+        v.extend(wi.iter().map(|&x| x as f32));
+        v.extend([s * cp, s * sp, co].map(|x| x as f32));
+    }
+    Ok((thetas, v))
+}
+
+/// Evaluates the polar plot at roughness `r` ([`polar_pairs`]).
+pub fn polar(
+    ev: &Evaluator,
+    m: &Material,
+    theta_i_deg: f64,
+    phi_i_deg: f64,
+    r: f64,
+    n: usize,
+) -> Result<Polar> {
+    check_roughness(r)?;
+    let (theta_o, v) = polar_pairs(theta_i_deg, phi_i_deg, n)?;
+    let rt = rough_table(&rough_values(&[r], false));
+    let values = ev.eval_vectors(m, &v, &rt)?.values;
+    Ok(Polar { theta_o, values })
+}
+
+fn check_roughness(r: f64) -> Result<()> {
+    if (0.0..=1.0).contains(&r) {
+        Ok(())
+    } else {
+        Err(Error::invalid(format!("roughness {r} is outside [0, 1]")))
+    }
+}
+
+/// The directional albedo E(μ) at `n` θ from 0 to 89° (μ = cos θ), roughness `r`: a measured file
+/// with a sampler of its own by it, a user file by cosine sampling, a catalogue model by its
+/// furnace with the lobe's default share; as `check` computes it, with the error bars of
+/// `s.replicas` scrambles. Deterministic: the same call gives the same numbers.
+pub fn albedo_curve(
+    ev: &Evaluator,
+    m: &Material,
+    r: f64,
+    n: usize,
+    s: Sampling,
+) -> Result<Vec<AlbedoRow>> {
+    check_roughness(r)?;
+    if !(2..=1024).contains(&n) {
+        return Err(Error::invalid(format!(
+            "an albedo curve takes 2..=1024 angles, not {n}"
+        )));
+    }
+    s.validate()?;
+    let thetas: Vec<f64> = (0..n).map(|k| 89.0 * k as f64 / (n - 1) as f64).collect();
+    let rough = rough_values(&[r], false);
+    if let Some(rows) = crate::analysis::physics::albedo_sampled(ev, m, &thetas, s)? {
+        return Ok(rows);
+    }
+    if m.is_user() || m.is_measured() {
+        return crate::analysis::physics::albedo_cosine(
+            ev,
+            m,
+            &thetas,
+            &rough,
+            &rough_table(&rough),
+            s,
+        );
+    }
+    crate::engine::albedo::albedo_gpu(ev, m, &thetas, &rough, s)
 }
 
 #[cfg(test)]

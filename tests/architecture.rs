@@ -18,6 +18,7 @@ const LAYERS: &[&[&str]] = &[
     &["fit"],
     &["analysis"],
     &["io", "plot", "views"],
+    &["serve"],
 ];
 
 fn layer_of(module: &str) -> Option<usize> {

@@ -14,7 +14,7 @@ use crate::model::Model;
 use crate::shader::Preamble;
 
 /// One measured configuration.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, serde::Deserialize)]
 pub struct CostRow {
     /// The approximation axis.
     pub axis: String,

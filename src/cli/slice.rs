@@ -132,20 +132,6 @@ pub fn run(a: &SliceArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Vector pairs turned about the normal by `deg` degrees (both directions: φ_i and φ_i + φ).
-fn turned(v: &[f32], deg: f64) -> Vec<f32> {
-    if deg == 0.0 {
-        return v.to_vec();
-    }
-    let (s, c) = deg.to_radians().sin_cos();
-    v.chunks_exact(3)
-        .flat_map(|w| {
-            let (x, y) = (f64::from(w[0]), f64::from(w[1]));
-            [(c * x - s * y) as f32, (s * x + c * y) as f32, w[2]]
-        })
-        .collect()
-}
-
 /// Evaluates a slice on the device (and the f64 reference for the layers) and writes its EXR and
 /// PNG preview.
 #[allow(clippy::too_many_arguments)]
@@ -161,18 +147,7 @@ pub fn write_slice(
 ) -> Result<()> {
     let m = m.with_output(output)?;
     let rt = rough_table(&plan.rough);
-    // A user file and an anisotropic lobe see ω_i's azimuth: their pairs go as vectors, turned.
-    let vectors = (m.is_user() || m.key().aniso).then(|| {
-        let v = match &plan.vectors {
-            Some(v) => v.clone(),
-            None => vkbrdf::engine::records_to_vectors(&plan.points),
-        };
-        turned(&v, phi_i_deg)
-    });
-    let run = match &vectors {
-        Some(v) => ev.eval_vectors(&m, v, &rt)?,
-        None => ev.eval_points(&m, &plan.points, &rt)?,
-    };
+    let (run, vectors) = vkbrdf::views::slice_run(ev, &m, plan, phi_i_deg)?;
     let reference: Vec<f64> = match &vectors {
         // No twin: the file's own f64 build at the same pairs.
         Some(v) if m.is_user() => ev.eval_f64_vectors(&m, v, &rt)?.values,

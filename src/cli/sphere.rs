@@ -3,13 +3,11 @@
 use std::path::Path;
 use std::process::ExitCode;
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 use clap::Args;
 
-use vkbrdf::grid::{rough_table, rough_values};
 use vkbrdf::io::exr::Slice;
 use vkbrdf::io::png;
-use vkbrdf::views::{shade_sphere, sphere_points, sphere_records};
 use vkbrdf::{Evaluator, Material};
 
 use super::{DeviceArgs, ImageArgs, ModelArgs};
@@ -37,32 +35,7 @@ pub struct SphereArgs {
     d: DeviceArgs,
 }
 
-/// A sphere view: light direction, roughness, size.
-pub struct View {
-    /// Light polar angle, degrees.
-    pub light_theta: f64,
-    /// Light azimuth, degrees.
-    pub light_phi: f64,
-    /// Perceptual roughness.
-    pub roughness: f64,
-    /// Pixels per side.
-    pub size: usize,
-}
-
-impl View {
-    fn check(&self) -> Result<()> {
-        if !(0.0..=1.0).contains(&self.roughness)
-            || !self.light_theta.is_finite()
-            || !self.light_phi.is_finite()
-        {
-            bail!("--roughness must be in [0, 1] and light angles finite");
-        }
-        if !(8..=4096).contains(&self.size) {
-            bail!("--size must be in 8..=4096");
-        }
-        Ok(())
-    }
-}
+pub use vkbrdf::views::SphereView as View;
 
 /// Runs the command.
 pub fn run(a: &SphereArgs) -> Result<ExitCode> {
@@ -90,22 +63,8 @@ pub fn render(
     out: &Path,
     png_out: Option<&Path>,
 ) -> Result<()> {
-    v.check()?;
     let size = v.size;
-    let px = sphere_points(size, v.light_theta, v.light_phi);
-    let rt = rough_table(&rough_values(&[v.roughness], false));
-    let run = if m.is_user() || m.key().aniso {
-        // A user file may be anisotropic, and an anisotropic lobe is: it sees each pixel's
-        // tangent frame.
-        ev.eval_vectors(
-            m,
-            &vkbrdf::views::sphere_vectors(size, v.light_theta, v.light_phi),
-            &rt,
-        )?
-    } else {
-        ev.eval_points(m, &sphere_records(&px), &rt)?
-    };
-    let img = shade_sphere(&px, &run.values);
+    let img = vkbrdf::views::sphere_image(ev, m, v)?;
     let model = m.model();
     let is_png = out
         .extension()

@@ -20,7 +20,7 @@ pub const ALBEDO_ALPHA_MIN: f64 = 1e-5;
 pub const SAMPLES_PER_INVOCATION: u32 = 1024;
 
 /// One directional-albedo value.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, serde::Deserialize)]
 pub struct AlbedoRow {
     /// Perceptual roughness.
     pub roughness: f64,

@@ -6,6 +6,7 @@ use std::sync::OnceLock;
 use plotters::prelude::*;
 
 use crate::analysis::physics::CheckReport;
+use crate::engine::albedo::AlbedoRow;
 use crate::error::{Error, Result};
 
 /// Font files tried for labels (Debian's fonts-dejavu-core).
@@ -35,6 +36,10 @@ fn register_font() -> Result<()> {
 trait Figure {
     /// Width and height in pixels.
     const SIZE: (u32, u32);
+    /// This figure's size: [`Figure::SIZE`] unless its content sets it.
+    fn size(&self) -> (u32, u32) {
+        Self::SIZE
+    }
     fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, plotters::coord::Shift>) -> Result<()>
     where
         DB::ErrorType: 'static;
@@ -59,7 +64,7 @@ fn render<F: Figure>(path: &Path, fig: &F) -> Result<()> {
         fig.draw(root)
     }
     register_font()?;
-    let (w, h) = F::SIZE;
+    let (w, h) = fig.size();
     if path
         .extension()
         .is_some_and(|x| x.eq_ignore_ascii_case("svg"))
@@ -80,7 +85,7 @@ fn render<F: Figure>(path: &Path, fig: &F) -> Result<()> {
     }
 }
 
-struct Albedo<'a>(&'a CheckReport);
+struct Albedo<'a>(&'a str, &'a [AlbedoRow]);
 
 impl Figure for Albedo<'_> {
     const SIZE: (u32, u32) = (900, 600);
@@ -88,27 +93,27 @@ impl Figure for Albedo<'_> {
     where
         DB::ErrorType: 'static,
     {
-        draw_albedo(root, self.0)
+        draw_albedo(root, self.0, self.1)
     }
 }
 
 fn draw_albedo<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
-    r: &CheckReport,
+    model: &str,
+    albedo: &[AlbedoRow],
 ) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
     let e = plot_err::<DB::ErrorType>;
-    let ymax = r
-        .albedo
+    let ymax = albedo
         .iter()
         .map(|a| a.albedo.iter().fold(0.0f64, |m, &x| m.max(x)))
         .fold(1.0f64, f64::max)
         * 1.05;
     let mut chart = ChartBuilder::on(&root)
         .caption(
-            format!("directional albedo E(mu): {}", r.model),
+            format!("directional albedo E(mu): {model}"),
             ("sans-serif", 22),
         )
         .margin(12)
@@ -122,12 +127,11 @@ where
         .y_desc("E (max over RGB), error bars +-2 sigma")
         .draw()
         .map_err(e)?;
-    let mut roughs: Vec<f64> = r.albedo.iter().map(|a| a.roughness).collect();
+    let mut roughs: Vec<f64> = albedo.iter().map(|a| a.roughness).collect();
     roughs.dedup();
     for (k, rr) in roughs.iter().enumerate() {
         let color = Palette99::pick(k).to_rgba();
-        let pts: Vec<(f64, f64, f64)> = r
-            .albedo
+        let pts: Vec<(f64, f64, f64)> = albedo
             .iter()
             .filter(|a| a.roughness == *rr && a.mu > 0.0)
             .map(|a| {
@@ -176,49 +180,77 @@ where
 
 /// Draws E(μ) per roughness to `path` (.png or .svg), written atomically.
 pub fn albedo_plot(path: &Path, r: &CheckReport) -> Result<()> {
-    render(path, &Albedo(r))
+    render(path, &Albedo(&r.model, &r.albedo))
 }
 
-/// Draws error against time for the cost report (log-log; one colour per axis; filled points are on
-/// their axis' Pareto front), to .png or .svg.
+/// Draws E(μ) rows (a check report's, or read back from its JSON) under `model`'s name.
+pub fn albedo_rows_plot(path: &Path, model: &str, rows: &[AlbedoRow]) -> Result<()> {
+    render(path, &Albedo(model, rows))
+}
+
+/// Draws the cost report as small multiples, one log-log panel per approximation axis: max error
+/// against time, filled points and the staircase on the axis' Pareto front; to .png or .svg.
 pub fn cost_plot(path: &Path, rows: &[crate::analysis::cost::CostRow]) -> Result<()> {
     render(path, &Cost(rows))
 }
 
 struct Cost<'a>(&'a [crate::analysis::cost::CostRow]);
 
+/// Panels per row of the cost plot's small multiples.
+const COST_COLUMNS: usize = 4;
+
+/// The axes of the cost plot's rows that have a time on the device's scale, in order of first
+/// appearance: a sampling row's time is one sample's and its error one sample's σ/E, another
+/// scale, so it stays in the table (its own figure is σ/E after one second).
+fn cost_axes(rows: &[crate::analysis::cost::CostRow]) -> Vec<&str> {
+    let mut axes: Vec<&str> = Vec::new();
+    for r in rows {
+        if !r.axis.starts_with("sampling") && !axes.contains(&r.axis.as_str()) {
+            axes.push(&r.axis);
+        }
+    }
+    axes
+}
+
 impl Figure for Cost<'_> {
-    const SIZE: (u32, u32) = (1500, 650);
+    const SIZE: (u32, u32) = (1600, 360);
+    fn size(&self) -> (u32, u32) {
+        (Self::SIZE.0, cost_height(self.0))
+    }
     fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, plotters::coord::Shift>) -> Result<()>
     where
         DB::ErrorType: 'static,
     {
         let rows = self.0;
         let e = plot_err::<DB::ErrorType>;
-        let (left, right) = root.split_horizontally(880);
-        // A sampling row's time is one sample's, and its error one sample's σ/E: another scale,
-        // so it stays in the table (its own figure is σ/E after one second).
+        let axes = cost_axes(rows);
+        let n_rows = axes.len().div_ceil(COST_COLUMNS).max(1);
+        let panels = root.split_evenly((n_rows, COST_COLUMNS));
         let ms = |r: &crate::analysis::cost::CostRow| {
             (!r.axis.starts_with("sampling")).then_some(r.time_s * 1e3)
         };
-        cost_panel(
-            &left,
-            rows,
-            &ms,
-            "time (ms)",
-            "what accuracy costs in time (filled: Pareto front of its axis)",
-        )?;
-        // The device-independent view: kernel rows against their counted float operations.
-        let flops = |r: &crate::analysis::cost::CostRow| r.flops;
-        cost_panel(
-            &right,
-            rows,
-            &flops,
-            "counted flops per evaluation (SPIR-V)",
-            "... and in arithmetic (GPU kernel rows)",
-        )?;
+        for (k, axis) in axes.iter().enumerate() {
+            let mine: Vec<crate::analysis::cost::CostRow> =
+                rows.iter().filter(|r| r.axis == *axis).cloned().collect();
+            cost_panel(&panels[k], &mine, &ms, "time (ms)", axis)?;
+        }
         root.present().map_err(e)?;
         Ok(())
+    }
+}
+
+/// Pixel height of the cost plot for `rows`.
+fn cost_height(rows: &[crate::analysis::cost::CostRow]) -> u32 {
+    360 * cost_axes(rows).len().div_ceil(COST_COLUMNS).max(1) as u32
+}
+
+/// A tick label with three significant digits and no trailing zeros.
+fn short_number(v: f64) -> String {
+    let s = format!("{:.*}", (2 - v.abs().log10().floor() as i32).clamp(0, 9) as usize, v);
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
     }
 }
 
@@ -255,8 +287,8 @@ where
         fold(f64::max, 0.0, |p| p.1) * 3.0,
     );
     let mut chart = ChartBuilder::on(area)
-        .caption(caption, ("sans-serif", 20))
-        .margin(12)
+        .caption(caption, ("sans-serif", 16))
+        .margin(10)
         .x_label_area_size(40)
         .y_label_area_size(64)
         .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
@@ -266,7 +298,8 @@ where
         .x_desc(x_desc)
         .y_desc("max relative error (floored at 1e-9)")
         .y_label_formatter(&|v| format!("{v:.0e}"))
-        .x_label_formatter(&|v| format!("{v}"))
+        .x_labels(5)
+        .x_label_formatter(&|v| short_number(*v))
         .draw()
         .map_err(e)?;
     // Colours follow an axis' place among all rows, so both panels agree.
@@ -308,13 +341,33 @@ where
             }))
             .map_err(e)?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(e)?;
+    // The front as a staircase: the least error reached at each cost.
+    let mut front: Vec<(f64, f64)> = pts
+        .iter()
+        .filter(|&&(i, _)| crate::analysis::cost::pareto_by(rows, i, cost))
+        .map(|&(_, p)| p)
+        .collect();
+    front.sort_by(|a, b| a.0.total_cmp(&b.0));
+    if front.len() > 1 {
+        let mut stairs = Vec::with_capacity(2 * front.len());
+        for w in front.windows(2) {
+            stairs.push(w[0]);
+            stairs.push((w[1].0, w[0].1));
+        }
+        stairs.extend(front.last().copied());
+        chart
+            .draw_series(LineSeries::new(stairs, BLACK.mix(0.35).stroke_width(1)))
+            .map_err(e)?;
+    }
+    if axes.len() > 1 {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(e)?;
+    }
     Ok(())
 }
 
