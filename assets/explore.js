@@ -17,6 +17,7 @@ const state = {
   stale: {},
   responses: {},
   draws: {},
+  timing: {},
   errors: [],
   nextId: 1,
 };
@@ -44,6 +45,29 @@ function decode(b64) {
   const u8 = new Uint8Array(bin.length);
   for (let i = 0; i < bin.length; i++) u8[i] = bin.charCodeAt(i);
   return new Float32Array(u8.buffer);
+}
+
+// A binary answer (`"binary": true`): u32 header length, the JSON header, then each series'
+// values and errors as f32, read in place.
+async function viewAnswer(body) {
+  const r = await fetch("/api/view", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
+  if (!r.ok) {
+    const j = await r.json().catch(() => ({ error: r.statusText }));
+    const e = new Error(j.error || r.statusText);
+    e.status = r.status;
+    throw e;
+  }
+  const buf = await r.arrayBuffer();
+  const n = new DataView(buf).getUint32(0, true);
+  const resp = JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 4, n)));
+  let off = 4 + n;
+  for (const s of resp.series) {
+    s.data = new Float32Array(buf, off, s.floats[0]);
+    off += 4 * s.floats[0];
+    s.errData = new Float32Array(buf, off, s.floats[1]);
+    off += 4 * s.floats[1];
+  }
+  return resp;
 }
 
 const lum = (v, i) => 0.2126 * v[3 * i] + 0.7152 * v[3 * i + 1] + 0.0722 * v[3 * i + 2];
@@ -283,10 +307,13 @@ async function send(view) {
   const started = performance.now();
   const slow = setTimeout(() => setStatus(`evaluating the ${view} view… (a new variant compiles on first use)`), 300);
   try {
-    const resp = await api("/api/view", request(view));
+    const resp = await viewAnswer({ ...request(view), binary: true });
+    const answered = performance.now();
+    const decoded = answered;
     state.responses[view] = resp;
     draw(resp);
     state.draws[view] = (state.draws[view] || 0) + 1;
+    state.timing[view] = { server_ms: resp.eval_ms, answer_ms: answered - started, draw_ms: performance.now() - decoded };
     const ms = (performance.now() - started).toFixed(0);
     setStatus(resp.compiled.length ? `compiled ${resp.compiled.join(", ")} (${ms} ms)` : `${view}: ${resp.eval_ms.toFixed(1)} ms on the device, ${ms} ms in all`);
   } catch (e) {
@@ -366,7 +393,7 @@ function drawPolar(resp) {
   const w = cv.width, h = cv.height;
   axes(ctx, w, h);
   const log = $("polar_log").checked;
-  const series = resp.series.map((s) => decode(s.values));
+  const series = resp.series.map((s) => s.data || decode(s.values));
   let max = 0;
   series.forEach((v) => { for (let i = 0; i < resp.width; i++) { const y = lum(v, i); if (Number.isFinite(y)) max = Math.max(max, y); } });
   const decades = 4;
@@ -401,10 +428,12 @@ function viridis(t) {
   const f = x - i;
   return VIRIDIS[i].map((a, c) => Math.round(a + (VIRIDIS[i + 1][c] - a) * f));
 }
-const srgb = (v) => {
-  const x = Math.min(1, Math.max(0, Number.isFinite(v) ? v : 0));
+// sRGB encoding by table: 4096 steps of the clamped linear value.
+const SRGB = new Uint8Array(4097).map((_, i) => {
+  const x = i / 4096;
   return Math.round(255 * (x <= 0.0031308 ? 12.92 * x : 1.055 * Math.pow(x, 1 / 2.4) - 0.055));
-};
+});
+const srgb = (v) => SRGB[Math.round(4096 * Math.min(1, Math.max(0, Number.isFinite(v) ? v : 0)))];
 
 function imageCanvas(w, h, label, pixel) {
   const fig = document.createElement("figure");
@@ -431,7 +460,7 @@ function drawImages(resp) {
   const row = $(resp.view);
   row.textContent = "";
   const n = resp.width * resp.height;
-  const series = resp.series.map((s) => decode(s.values));
+  const series = resp.series.map((s) => s.data || decode(s.values));
   const radiance = resp.view === "sphere";
   const logPixel = (l, max) => {
     const lo = Math.log10(Math.max(max, 1e-30)) - 4;
@@ -457,7 +486,7 @@ function drawAlbedo(resp) {
   const w = cv.width, h = cv.height;
   axes(ctx, w, h);
   const x0 = 40, x1 = w - 10, y0 = h - 25, y1 = 10;
-  const series = resp.series.map((s) => [decode(s.values), decode(s.err)]);
+  const series = resp.series.map((s) => [s.data || decode(s.values), s.errData || decode(s.err)]);
   let top = 1;
   series.forEach(([v]) => { for (let i = 0; i < resp.width; i++) top = Math.max(top, lum(v, i)); });
   const X = (t) => x0 + ((x1 - x0) * t) / 90, Y = (e) => y0 - ((y0 - y1) * e) / top;
@@ -498,7 +527,7 @@ function drawMetrics(resp) {
   resp.series.forEach((s) => {
     const r = body.insertRow();
     r.insertCell().textContent = s.label;
-    decode(s.values).forEach((x) => { r.insertCell().textContent = x.toExponential(3); });
+    (s.data || decode(s.values)).forEach((x) => { r.insertCell().textContent = x.toExponential(3); });
   });
 }
 

@@ -9,7 +9,8 @@ use crate::{Evaluator, GpuRun, Material};
 use crate::engine::albedo::{AlbedoRow, Sampling};
 use crate::error::{Error, Result};
 use crate::grid::{
-    Grid, RECORD_WORDS, Record, RoughValue, RoughnessKind, record_deg, record_f32, rough_table, rough_values,
+    Grid, RECORD_WORDS, Record, RoughValue, RoughnessKind, record_deg, record_f32, rough_table,
+    rough_values,
 };
 
 /// The direction record of a pair of vectors in the local frame ([`crate::grid::record`]).
@@ -489,11 +490,7 @@ pub fn sphere_image(ev: &Evaluator, m: &Material, v: &SphereView) -> Result<Vec<
     let px = sphere_points(v.size, v.light_theta, v.light_phi);
     let rt = rough_table(&rough_values(&[v.roughness], false));
     let run = if m.is_user() || m.key().aniso {
-        ev.eval_vectors(
-            m,
-            &sphere_vectors(v.size, v.light_theta, v.light_phi),
-            &rt,
-        )?
+        ev.eval_vectors(m, &sphere_vectors(v.size, v.light_theta, v.light_phi), &rt)?
     } else {
         ev.eval_points(m, &sphere_records(&px), &rt)?
     };

@@ -143,7 +143,10 @@ fn a_newer_request_of_the_same_page_and_view_supersedes_an_older_one() {
         r.seq = seq;
         Work::View(r)
     };
-    let save = Work::Save(ViewReq::new(ViewKind::Polar, vec![model("ue4", &[])]), "npy".into());
+    let save = Work::Save(
+        ViewReq::new(ViewKind::Polar, vec![model("ue4", &[])]),
+        "npy".into(),
+    );
     let work = vec![
         at("a", ViewKind::Polar, 1),
         at("a", ViewKind::Sphere, 2),
@@ -230,8 +233,8 @@ impl Server {
 }
 
 fn one_line_error(code: u16, body: &str) -> String {
-    let v: serde_json::Value = serde_json::from_str(body)
-        .unwrap_or_else(|e| panic!("{code}: `{body}` is not JSON: {e}"));
+    let v: serde_json::Value =
+        serde_json::from_str(body).unwrap_or_else(|e| panic!("{code}: `{body}` is not JSON: {e}"));
     let e = v["error"].as_str().unwrap_or_default().to_string();
     assert!(!e.is_empty() && !e.contains('\n'), "{code}: {body}");
     e
@@ -250,7 +253,10 @@ fn the_server_answers_bad_requests_with_a_one_line_4xx_and_goes_on() {
     let (code, page) = s.get("/");
     assert_eq!(code, 200);
     assert!(page.contains("<script src=\"/explore.js\">"));
-    assert!(!page.contains("http://") && !page.contains("https://"), "the page loads nothing from the network");
+    assert!(
+        !page.contains("http://") && !page.contains("https://"),
+        "the page loads nothing from the network"
+    );
     let (code, index) = s.get("/api/index");
     assert_eq!(code, 200);
     let index: serde_json::Value = serde_json::from_str(&index).unwrap();
@@ -258,12 +264,30 @@ fn the_server_answers_bad_requests_with_a_one_line_4xx_and_goes_on() {
     let good = r#"{"view":"polar","models":[{"spec":"ue4"}]}"#;
     for (body, want) in [
         (r#"{"view":"polar","#, "malformed request"),
-        (r#"{"view":"polar","models":[{"spec":"ue5"}]}"#, "unknown preset"),
-        (r#"{"view":"polar","models":[{"spec":"ue4","set":["metallic=3"]}]}"#, "outside its range"),
-        (r#"{"view":"polar","models":[{"spec":"/etc/x.brdf"}]}"#, "not a file this explorer"),
-        (r#"{"view":"polar","models":[{"spec":"ue4"}],"theta_i":100}"#, "outside [0, 90]"),
-        (r#"{"view":"polar","models":[{"spec":"ue4"}],"bogus":1}"#, "unknown field"),
-        (r#"{"view":"metrics","models":[{"spec":"ue4"}]}"#, "two or more"),
+        (
+            r#"{"view":"polar","models":[{"spec":"ue5"}]}"#,
+            "unknown preset",
+        ),
+        (
+            r#"{"view":"polar","models":[{"spec":"ue4","set":["metallic=3"]}]}"#,
+            "outside its range",
+        ),
+        (
+            r#"{"view":"polar","models":[{"spec":"/etc/x.brdf"}]}"#,
+            "not a file this explorer",
+        ),
+        (
+            r#"{"view":"polar","models":[{"spec":"ue4"}],"theta_i":100}"#,
+            "outside [0, 90]",
+        ),
+        (
+            r#"{"view":"polar","models":[{"spec":"ue4"}],"bogus":1}"#,
+            "unknown field",
+        ),
+        (
+            r#"{"view":"metrics","models":[{"spec":"ue4"}]}"#,
+            "two or more",
+        ),
     ] {
         let (code, b) = s.post("/api/view", body);
         assert_eq!(code, 400, "{body}: {b}");

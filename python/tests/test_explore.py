@@ -7,7 +7,6 @@ the page while the server goes on, and the report renders with every image prese
 Every wait is for an event the page records (a view drawn, an answer received), never a sleep.
 """
 
-import base64
 import json
 import os
 import shutil
@@ -93,8 +92,11 @@ def wait_for(driver, script, what):
     )
 
 
-def decode(b64):
-    return np.frombuffer(base64.b64decode(b64), dtype="<f4")
+def floats(driver, view, k=0):
+    """Series k's values as the page holds them (f32, read from the binary answer)."""
+    v = driver.execute_script(
+        f"return Array.from(window.vkbrdf.responses['{view}'].series[{k}].data)")
+    return np.array(v, dtype=np.float32)
 
 
 def severe_logs(driver):
@@ -115,7 +117,7 @@ def test_the_page_draws_moves_and_matches_the_cli(browser, server, tmp_path):
     assert severe_logs(browser) == []
     polar = browser.execute_script("return window.vkbrdf.responses.polar")
     ref = dump(tmp_path, "polar", "--model", "ue4", "--theta-i", "45", "--roughness", "0.5")
-    np.testing.assert_array_equal(decode(polar["series"][0]["values"]), ref.reshape(-1))
+    np.testing.assert_array_equal(floats(browser, "polar"), ref.reshape(-1))
     assert polar["series"][0]["command"].startswith("vkbrdf explore --dump polar --model ue4")
     before = browser.execute_script("return document.getElementById('polar').toDataURL()")
     draws = browser.execute_script("return window.vkbrdf.draws.polar")
@@ -134,7 +136,7 @@ def test_the_page_draws_moves_and_matches_the_cli(browser, server, tmp_path):
     assert after != before, "moving θi redraws the polar plot"
     polar = browser.execute_script("return window.vkbrdf.responses.polar")
     ref70 = dump(tmp_path, "polar", "--model", "ue4", "--theta-i", "70", "--roughness", "0.5")
-    np.testing.assert_array_equal(decode(polar["series"][0]["values"]), ref70.reshape(-1))
+    np.testing.assert_array_equal(floats(browser, "polar"), ref70.reshape(-1))
     assert not np.array_equal(ref70, ref)
     # The sphere's numbers are `vkbrdf sphere`'s: its command line names the same view.
     wait_for(browser, "return !window.vkbrdf.inflight.sphere && !window.vkbrdf.stale.sphere",
@@ -142,7 +144,7 @@ def test_the_page_draws_moves_and_matches_the_cli(browser, server, tmp_path):
     sphere = browser.execute_script("return window.vkbrdf.responses.sphere")
     assert "--light-theta 70" in sphere["series"][0]["command"]
     ref_s = dump(tmp_path, "sphere", "--model", "ue4", "--theta-i", "70", "--roughness", "0.5")
-    np.testing.assert_array_equal(decode(sphere["series"][0]["values"]), ref_s.reshape(-1))
+    np.testing.assert_array_equal(floats(browser, "sphere"), ref_s.reshape(-1))
     assert severe_logs(browser) == []
 
 
@@ -156,7 +158,7 @@ def test_a_second_model_overlays_and_a_broken_file_is_reported(browser, server, 
     assert m["metrics"] == ["low-log", "ngan-l2", "log"] and len(m["series"]) == 1
     spec = browser.execute_script("return window.vkbrdf.models[1].spec")
     ref = dump(tmp_path, "metrics", "--model", "ue4", "--model", spec)
-    np.testing.assert_array_equal(decode(m["series"][0]["values"]), ref.reshape(-1))
+    np.testing.assert_array_equal(floats(browser, "metrics"), ref.reshape(-1))
     wait_for(browser, "return window.vkbrdf.responses.polar.series.length == 2", "two polar curves")
     # The broken file: choosing it shows its error on the page; the server keeps serving.
     broken = server["broken"]

@@ -43,6 +43,11 @@ pub struct BenchArgs {
     /// a GGX or Beckmann lobe) its anisotropic form (A 0.5), kernel and vectors-to-values rates.
     #[arg(long, value_name = "PAIRS", conflicts_with = "samplers")]
     pairs: Option<usize>,
+    /// Time the explorer instead: this many slider positions through its default views (polar
+    /// plot, 256² sphere, 128² (θh, θd) image; ms per view and per move), then a change of terms
+    /// that builds a new variant.
+    #[arg(long, value_name = "MOVES", conflicts_with_all = ["samplers", "pairs"])]
+    explore: Option<usize>,
     #[command(flatten)]
     r: ReportArgs,
     #[command(flatten)]
@@ -86,6 +91,9 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode> {
         .collect::<Result<Vec<_>>>()?;
     let runs = a.runs;
     let ev = a.d.open()?;
+    if let Some(n) = a.explore {
+        return explore(a, &ev, n);
+    }
     let roof = vkbrdf::analysis::bench::roofline(&ev)?;
     if let Some(n) = a.samplers {
         return samplers(a, &ev, roof, n);
@@ -196,6 +204,55 @@ fn samplers(
 }
 
 /// `bench --pairs N`: each model at N random pairs, and its anisotropic form where it has one.
+/// `bench --explore`: the explorer's latency on the server side.
+fn explore(a: &BenchArgs, ev: &vkbrdf::Evaluator, moves: usize) -> Result<ExitCode> {
+    let terms = [
+        "diffuse=burley,d=beckmann,g=smith-separable,f=schlick",
+        "diffuse=lambert,d=gtr,g=smith-correlated,f=dielectric",
+    ];
+    let l = vkbrdf::serve::api::latency(ev, moves, &terms)?;
+    say!(
+        "explore on {}: {moves} slider positions (ue4's albedo, one variant), medians after a warm-up",
+        l.device
+    );
+    say!(
+        "{:<14} {:>6} {:>9} {:>10} {:>9} {:>9} {:>10} {:>12}",
+        "view",
+        "size",
+        "evals",
+        "median ms",
+        "p90 ms",
+        "json ms",
+        "json bytes",
+        "evals/s"
+    );
+    for v in &l.views {
+        say!(
+            "{:<14} {:>6} {:>9} {:>10.2} {:>9.2} {:>9.2} {:>10} {:>12.3e}",
+            v.view.name(),
+            v.size,
+            v.evaluations,
+            v.median_ms,
+            v.p90_ms,
+            v.json_ms,
+            v.json_bytes,
+            v.evals_per_s
+        );
+    }
+    say!(
+        "a slider move (the three views): median {:.1} ms, p90 {:.1} ms",
+        l.move_median_ms,
+        l.move_p90_ms
+    );
+    for (t, ms) in &l.new_variant_ms {
+        say!("a change of terms to {t}: {ms:.0} ms to its first polar plot");
+    }
+    if let Some(p) = &a.r.json {
+        vkbrdf::io::write_json(p, &l)?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn pairs(
     a: &BenchArgs,
     ev: &vkbrdf::Evaluator,

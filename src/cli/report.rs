@@ -64,7 +64,8 @@ fn run_quick(ev: &Evaluator, specs: &[String], data: &Path) -> Result<()> {
         let s = stem(spec);
         let parity = vkbrdf::analysis::parity::run(ev, &mat, &grid(PARITY_GRID)?)?;
         vkbrdf::io::write_json(&data.join(format!("parity-{s}.json")), &parity)?;
-        let check = vkbrdf::analysis::physics::check(ev, &mat, &grid(CHECK_GRID)?, Sampling::default())?;
+        let check =
+            vkbrdf::analysis::physics::check(ev, &mat, &grid(CHECK_GRID)?, Sampling::default())?;
         vkbrdf::io::write_json(&data.join(format!("check-{s}.json")), &check)?;
         models.push((m, mat, s));
     }
@@ -116,7 +117,13 @@ fn run_quick(ev: &Evaluator, specs: &[String], data: &Path) -> Result<()> {
     let roof = vkbrdf::analysis::bench::roofline(ev)?;
     let mut bench = Vec::new();
     for (_, mat, _) in &models {
-        bench.push(vkbrdf::analysis::bench::bench(ev, mat, &grid(BENCH_GRID)?, 3, roof)?);
+        bench.push(vkbrdf::analysis::bench::bench(
+            ev,
+            mat,
+            &grid(BENCH_GRID)?,
+            3,
+            roof,
+        )?);
     }
     vkbrdf::io::write_json(&data.join("bench.json"), &bench)?;
     Ok(())

@@ -246,7 +246,11 @@ fn cost_height(rows: &[crate::analysis::cost::CostRow]) -> u32 {
 
 /// A tick label with three significant digits and no trailing zeros.
 fn short_number(v: f64) -> String {
-    let s = format!("{:.*}", (2 - v.abs().log10().floor() as i32).clamp(0, 9) as usize, v);
+    let s = format!(
+        "{:.*}",
+        (2 - v.abs().log10().floor() as i32).clamp(0, 9) as usize,
+        v
+    );
     if s.contains('.') {
         s.trim_end_matches('0').trim_end_matches('.').to_string()
     } else {

@@ -125,6 +125,9 @@ pub struct ViewReq {
     /// The page's sequence number: the larger is the newer.
     #[serde(default)]
     pub seq: u64,
+    /// Answer in the binary form ([`binary_answer`]) rather than JSON with base64 values.
+    #[serde(default)]
+    pub binary: bool,
 }
 
 impl ViewReq {
@@ -140,6 +143,7 @@ impl ViewReq {
             phi_d: default_phi_d(),
             client: String::new(),
             seq: 0,
+            binary: false,
         }
     }
 
@@ -204,11 +208,13 @@ pub struct Series {
     pub label: String,
     /// The compiled variant.
     pub variant: String,
-    /// The values, f32 little-endian in base64: `[height][width][3]` for an image, `[size][3]`
-    /// for a curve, `[metric]` for the metrics.
-    pub values: String,
+    /// The values (in JSON: f32 little-endian in base64): `[height][width][3]` for an image,
+    /// `[size][3]` for a curve, `[metric]` for the metrics.
+    #[serde(serialize_with = "as_base64")]
+    pub values: Vec<f32>,
     /// The albedo's standard errors, the same layout; empty elsewhere.
-    pub err: String,
+    #[serde(serialize_with = "as_base64")]
+    pub err: Vec<f32>,
     /// The `vkbrdf` command line whose output holds these numbers.
     pub command: String,
 }
@@ -237,10 +243,14 @@ pub struct ViewResp {
 }
 
 impl ViewResp {
-    /// Series `k`'s values decoded.
+    /// Series `k`'s values.
     pub fn values(&self, k: usize) -> Vec<f32> {
-        decode(&self.series[k].values)
+        self.series[k].values.clone()
     }
+}
+
+fn as_base64<S: serde::Serializer>(v: &[f32], s: S) -> std::result::Result<S::Ok, S::Error> {
+    s.serialize_str(&encode(v))
 }
 
 /// f32 values as little-endian bytes in base64.
@@ -378,8 +388,10 @@ impl<'a> Explorer<'a> {
                     UserKind::Color => ("color", 0.0, 1.0),
                     UserKind::Bool => ("bool", 0.0, 1.0),
                 };
-                params.push(json!({"name": p.name, "kind": kind, "channels": p.channels(),
-                                   "min": min, "max": max, "value": v}));
+                params.push(
+                    json!({"name": p.name, "kind": kind, "channels": p.channels(),
+                                   "min": min, "max": max, "value": v}),
+                );
             }
         } else if !m.is_measured() {
             let values = serde_json::to_value(&m.params).unwrap_or(Value::Null);
@@ -514,8 +526,8 @@ impl<'a> Explorer<'a> {
                 resp.series.push(Series {
                     label,
                     variant: m.label(),
-                    values: encode(&values),
-                    err: encode(&err),
+                    values,
+                    err,
                     command: Self::command(req, &[r], aniso),
                 });
             }
@@ -543,8 +555,7 @@ impl<'a> Explorer<'a> {
                 (p.values, Vec::new())
             }
             ViewKind::Albedo => {
-                let rows =
-                    crate::views::albedo_curve(ev, m, req.roughness, n, ALBEDO_SAMPLING)?;
+                let rows = crate::views::albedo_curve(ev, m, req.roughness, n, ALBEDO_SAMPLING)?;
                 resp.axis = rows.iter().map(|r| r.theta_o).collect();
                 let v = rows
                     .iter()
@@ -591,7 +602,11 @@ impl<'a> Explorer<'a> {
         let mut vals = Vec::new();
         for r in &req.models {
             let (m, label) = self.prepare(r, compiled)?;
-            vals.push((self.ev.eval_vectors(&m, &pairs, &rt)?.values, label, m.label()));
+            vals.push((
+                self.ev.eval_vectors(&m, &pairs, &rt)?.values,
+                label,
+                m.label(),
+            ));
         }
         let metrics = crate::fit::Metric::ALL;
         resp.metrics = metrics.iter().map(|m| m.name()).collect();
@@ -603,8 +618,8 @@ impl<'a> Explorer<'a> {
             resp.series.push(Series {
                 label: label.clone(),
                 variant: variant.clone(),
-                values: encode(&v),
-                err: String::new(),
+                values: v,
+                err: Vec::new(),
                 command: Self::command(req, &[&req.models[0], &req.models[k]], false),
             });
         }
@@ -641,6 +656,46 @@ fn slice_plan(req: &ViewReq) -> Result<SlicePlan> {
     )
 }
 
+/// A view's answer in binary: a little-endian u32 N, N bytes of the JSON answer (padded with
+/// spaces to a multiple of 4; each series' `values` and `err` empty and `floats` giving their
+/// lengths), then each series' values and errors as little-endian f32, in order. The page reads
+/// the floats in place, with no text decoding.
+///
+/// ```
+/// use vkbrdf::serve::api::{binary_answer, Series, ViewKind, ViewResp};
+/// let resp = ViewResp { view: ViewKind::Polar, seq: 1, width: 2, height: 1, axis: vec![0.0, 1.0],
+///     metrics: vec![], series: vec![Series { label: "x".into(), variant: "v".into(),
+///     values: vec![1.0, 2.0], err: vec![], command: "c".into() }], eval_ms: 0.0,
+///     compiled: vec![] };
+/// let b = binary_answer(&resp);
+/// let n = u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize;
+/// assert_eq!(n % 4, 0);
+/// assert_eq!(&b[4 + n..], bytemuck::cast_slice::<f32, u8>(&[1.0, 2.0]));
+/// ```
+pub fn binary_answer(resp: &ViewResp) -> Vec<u8> {
+    let mut data: Vec<f32> = Vec::new();
+    let mut header = serde_json::to_value(resp).unwrap_or(Value::Null);
+    if let Some(series) = header.get_mut("series").and_then(Value::as_array_mut) {
+        for (k, s) in series.iter_mut().enumerate() {
+            let (v, e) = (&resp.series[k].values, &resp.series[k].err);
+            s["floats"] = json!([v.len(), e.len()]);
+            s["values"] = json!("");
+            s["err"] = json!("");
+            data.extend_from_slice(v);
+            data.extend_from_slice(e);
+        }
+    }
+    let mut text = serde_json::to_vec(&header).unwrap_or_default();
+    while !text.len().is_multiple_of(4) {
+        text.push(b' ');
+    }
+    let mut out = Vec::with_capacity(4 + text.len() + data.len() * 4);
+    out.extend((text.len() as u32).to_le_bytes());
+    out.extend(text);
+    out.extend(bytemuck::cast_slice::<f32, u8>(&data));
+    out
+}
+
 /// A `.npy` file's bytes (float32, C order) for a view's numbers: `[models][…]` with the
 /// view's own shape after it.
 pub fn view_shape(resp: &ViewResp) -> Vec<u64> {
@@ -657,6 +712,143 @@ pub fn view_values(resp: &ViewResp) -> Vec<f32> {
     (0..resp.series.len())
         .flat_map(|k| resp.values(k))
         .collect()
+}
+
+/// One view's latency in [`latency`].
+#[derive(Clone, Debug, Serialize)]
+pub struct ViewLatency {
+    /// Which view.
+    pub view: ViewKind,
+    /// Its size (image side or samples).
+    pub size: usize,
+    /// Evaluations per redraw (pairs × RGB counted once).
+    pub evaluations: usize,
+    /// Median milliseconds of the redraw on the server: evaluation and the answer's JSON.
+    pub median_ms: f64,
+    /// 90th percentile of the same.
+    pub p90_ms: f64,
+    /// Median milliseconds of the JSON alone.
+    pub json_ms: f64,
+    /// Bytes of the answer.
+    pub json_bytes: usize,
+    /// Evaluations per second over the median redraw.
+    pub evals_per_s: f64,
+}
+
+/// What a slider move and a change of terms cost on the server (`vkbrdf bench --explore`).
+#[derive(Clone, Debug, Serialize)]
+pub struct Latency {
+    /// Device.
+    pub device: String,
+    /// Slider positions timed.
+    pub moves: usize,
+    /// The default views, each redrawn at every position.
+    pub views: Vec<ViewLatency>,
+    /// Median milliseconds of one slider move: the three default views one after another, as
+    /// the one worker answers them.
+    pub move_median_ms: f64,
+    /// Its 90th percentile.
+    pub move_p90_ms: f64,
+    /// A change of terms: (terms, milliseconds of the first polar plot, which builds the variant).
+    pub new_variant_ms: Vec<(String, f64)>,
+}
+
+/// The views a page draws first, at their default sizes: the polar plot, a 256² sphere and a
+/// 128² (θh, θd) image.
+pub const DEFAULT_VIEWS: [ViewKind; 3] =
+    [ViewKind::Polar, ViewKind::Sphere, ViewKind::Rusinkiewicz];
+
+fn percentile(v: &mut [f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * q).round() as usize]
+}
+
+/// Times `moves` slider positions of ue4's albedo (one compiled variant) through the default
+/// views, answers included, after one warm-up position; then the first polar plot of each of
+/// `new_terms` (a variant this process has not built: compiled, or read from the SPIR-V cache
+/// where the evaluator keeps one).
+pub fn latency(ev: &Evaluator, moves: usize, new_terms: &[&str]) -> Result<Latency> {
+    if !(1..=10_000).contains(&moves) {
+        return Err(Error::invalid(
+            "--explore takes 1 to 10000 slider positions",
+        ));
+    }
+    let mut ex = Explorer::new(ev, &[]);
+    let mut per: Vec<Vec<f64>> = vec![Vec::new(); DEFAULT_VIEWS.len()];
+    let mut json_ms: Vec<Vec<f64>> = vec![Vec::new(); DEFAULT_VIEWS.len()];
+    let mut bytes = vec![0usize; DEFAULT_VIEWS.len()];
+    let mut whole = Vec::new();
+    for k in 0..=moves {
+        let a = 0.1 + 0.8 * k as f64 / moves as f64;
+        let m = ModelReq {
+            spec: "ue4".into(),
+            set: vec![format!("albedo={a},{a},{a}")],
+        };
+        let mut sum = 0.0;
+        for (j, &view) in DEFAULT_VIEWS.iter().enumerate() {
+            let t = std::time::Instant::now();
+            let resp = ex.view(&ViewReq::new(view, vec![m.clone()]))?;
+            let tj = std::time::Instant::now();
+            let body = serde_json::to_vec(&resp)
+                .map_err(|e| Error::invalid(format!("an answer's JSON: {e}")))?;
+            let ms = t.elapsed().as_secs_f64() * 1e3;
+            // Position 0 warms the variant and the buffers.
+            if k > 0 {
+                per[j].push(ms);
+                json_ms[j].push(tj.elapsed().as_secs_f64() * 1e3);
+                bytes[j] = body.len();
+                sum += ms;
+            }
+        }
+        if k > 0 {
+            whole.push(sum);
+        }
+    }
+    let views = DEFAULT_VIEWS
+        .iter()
+        .enumerate()
+        .map(|(j, &view)| {
+            let size = ViewReq::new(view, Vec::new()).size();
+            let evaluations = match view {
+                ViewKind::Polar => size,
+                _ => size * size,
+            };
+            let median_ms = percentile(&mut per[j], 0.5);
+            ViewLatency {
+                view,
+                size,
+                evaluations,
+                median_ms,
+                p90_ms: percentile(&mut per[j], 0.9),
+                json_ms: percentile(&mut json_ms[j], 0.5),
+                json_bytes: bytes[j],
+                evals_per_s: evaluations as f64 / (median_ms * 1e-3),
+            }
+        })
+        .collect();
+    let mut new_variant_ms = Vec::new();
+    for &t in new_terms {
+        let t0 = std::time::Instant::now();
+        ex.view(&ViewReq::new(
+            ViewKind::Polar,
+            vec![ModelReq {
+                spec: t.into(),
+                set: Vec::new(),
+            }],
+        ))?;
+        new_variant_ms.push((t.to_string(), t0.elapsed().as_secs_f64() * 1e3));
+    }
+    Ok(Latency {
+        device: ev.device().name.clone(),
+        moves,
+        views,
+        move_median_ms: percentile(&mut whole.clone(), 0.5),
+        move_p90_ms: percentile(&mut whole, 0.9),
+        new_variant_ms,
+    })
 }
 
 #[cfg(test)]
@@ -676,8 +868,7 @@ mod tests {
             serde_json::from_str(r#"{"view":"polar","models":[{"spec":"ue4"}]}"#).unwrap();
         assert_eq!((r.theta_i, r.roughness, r.size()), (45.0, 0.5, 181));
         assert!(
-            serde_json::from_str::<ViewReq>(r#"{"view":"polar","models":[],"thetai":3}"#)
-                .is_err()
+            serde_json::from_str::<ViewReq>(r#"{"view":"polar","models":[],"thetai":3}"#).is_err()
         );
         assert!(serde_json::from_str::<ViewReq>(r#"{"view":"nope","models":[]}"#).is_err());
         let mut bad = r.clone();
@@ -696,6 +887,11 @@ mod tests {
         };
         let req = ViewReq::new(ViewKind::Sphere, vec![r.clone()]);
         let c = Explorer::command(&req, &[&r], false);
-        assert!(c.starts_with("vkbrdf sphere --model d=ggx,f=schlick --set albedo=0.5,0.5,0.5 --set 'x=a b'"), "{c}");
+        assert!(
+            c.starts_with(
+                "vkbrdf sphere --model d=ggx,f=schlick --set albedo=0.5,0.5,0.5 --set 'x=a b'"
+            ),
+            "{c}"
+        );
     }
 }

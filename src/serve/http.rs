@@ -230,8 +230,8 @@ impl Explore {
             std::thread::spawn(move || -> std::result::Result<(), String> {
                 let (app, quit) = (router(shared.clone()), shared.quit.clone());
                 let result = rt.block_on(async move {
-                    let listener = tokio::net::TcpListener::from_std(listener)
-                        .map_err(|e| e.to_string())?;
+                    let listener =
+                        tokio::net::TcpListener::from_std(listener).map_err(|e| e.to_string())?;
                     axum::serve(listener, app)
                         .with_graceful_shutdown(async move { quit.notified().await })
                         .await
@@ -267,9 +267,18 @@ fn router(shared: Shared) -> Router {
     };
     Router::new()
         .route("/", get(asset("text/html; charset=utf-8", INDEX_HTML)))
-        .route("/index.html", get(asset("text/html; charset=utf-8", INDEX_HTML)))
-        .route("/explore.js", get(asset("text/javascript; charset=utf-8", APP_JS)))
-        .route("/style.css", get(asset("text/css; charset=utf-8", STYLE_CSS)))
+        .route(
+            "/index.html",
+            get(asset("text/html; charset=utf-8", INDEX_HTML)),
+        )
+        .route(
+            "/explore.js",
+            get(asset("text/javascript; charset=utf-8", APP_JS)),
+        )
+        .route(
+            "/style.css",
+            get(asset("text/css; charset=utf-8", STYLE_CSS)),
+        )
         .route(
             "/api/index",
             get(|State(s): State<Shared>| async move {
@@ -435,6 +444,12 @@ fn answer(explorer: &mut Explorer<'_>, w: &Work) -> Reply {
             Err(e) => fail(e),
         },
         Work::View(v) => match explorer.view(v) {
+            Ok(r) if v.binary => Reply {
+                code: 200,
+                ctype: "application/octet-stream",
+                attachment: None,
+                body: super::api::binary_answer(&r),
+            },
             Ok(r) => Reply::json(200, &r),
             Err(e) => fail(e),
         },
@@ -493,7 +508,11 @@ pub fn save_bytes(resp: &ViewResp, format: &str) -> Result<Vec<u8>> {
                 .write(&path)?;
             }
         }
-        _ => return Err(Error::invalid(format!("format `{format}`: npy, exr or png"))),
+        _ => {
+            return Err(Error::invalid(format!(
+                "format `{format}`: npy, exr or png"
+            )));
+        }
     }
     std::fs::read(&path).map_err(|e| Error::io(&path, e.to_string()))
 }

@@ -197,7 +197,9 @@ pub fn read_dir(dir: &Path) -> Result<Inputs> {
             images,
         });
     }
-    inputs.items.sort_by(|a, b| (a.kind, &a.name).cmp(&(b.kind, &b.name)));
+    inputs
+        .items
+        .sort_by(|a, b| (a.kind, &a.name).cmp(&(b.kind, &b.name)));
     Ok(inputs)
 }
 

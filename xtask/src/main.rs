@@ -23,7 +23,11 @@ const PACKAGES: &[&str] = &[
     "fonts-dejavu-core",
 ];
 
-fn missing() -> Option<Vec<&'static str>> {
+/// What only the tests need: headless Chromium and its WebDriver, which the explorer's and the
+/// report's browser tests drive (python/tests/test_explore.py, with selenium from pip).
+const TEST_PACKAGES: &[&str] = &["chromium", "chromium-driver"];
+
+fn missing(packages: &[&'static str]) -> Option<Vec<&'static str>> {
     if Command::new("dpkg-query")
         .arg("--version")
         .output()
@@ -32,7 +36,7 @@ fn missing() -> Option<Vec<&'static str>> {
         return None; // not Debian-like: nothing we can check
     }
     Some(
-        PACKAGES
+        packages
             .iter()
             .copied()
             .filter(|p| {
@@ -108,11 +112,15 @@ fn run(cmd: &mut Command) -> bool {
     cmd.status().map(|s| s.success()).unwrap_or(false)
 }
 
-fn setup() -> Result<(), String> {
-    let Some(miss) = missing() else {
+fn setup(test: bool) -> Result<(), String> {
+    let mut packages = PACKAGES.to_vec();
+    if test {
+        packages.extend(TEST_PACKAGES);
+    }
+    let Some(miss) = missing(&packages) else {
         eprintln!(
             "xtask: no dpkg here; make sure these are installed: {}",
-            PACKAGES.join(" ")
+            packages.join(" ")
         );
         return Ok(());
     };
@@ -212,13 +220,15 @@ fn python_tests() -> bool {
             .args(["-m", "pip", "--disable-pip-version-check", "-q"])
             .args(args))
     };
-    // dask[distributed]: `fit_many`'s test spreads fits over a local cluster's workers.
+    // dask[distributed]: `fit_many`'s test spreads fits over a local cluster's workers; selenium
+    // drives headless Chromium through the explorer's page and the report.
     if !pip(&[
         "install",
         "numpy>=1.22",
         "pytest>=7",
         "matplotlib>=3.5",
         "dask[distributed]>=2024.1",
+        "selenium>=4.10",
     ]) {
         return false;
     }
@@ -285,7 +295,7 @@ fn main() -> ExitCode {
     let rest: Vec<String> = std::env::args().skip(2).collect();
     let ok = match task.as_str() {
         "demo" | "test" | "setup" => {
-            if let Err(e) = setup() {
+            if let Err(e) = setup(task == "test") {
                 eprintln!("xtask: {e}");
                 return ExitCode::FAILURE;
             }
