@@ -21,5 +21,7 @@ $B slice --model ue4 --x theta-o --y phi --theta-o 0:90:181 --phi 0:360:361 --fi
 # The throughput table as bars, and the cost report's table and plot (both time the device).
 $B bench --runs 5 --json "$tmp/bench.json" --plot "$out/bench.png" >/dev/null
 $B cost --json docs/cost.json --md docs/cost.md --plot "$out/cost.png" >/dev/null
+# The explorer and the report, in headless Chromium (chromium, chromium-driver, selenium).
+python3 docs/screenshots.py >/dev/null
 rm -rf "$tmp"
 echo "pictures in $out/"
