@@ -323,3 +323,127 @@ fn the_server_answers_bad_requests_with_a_one_line_4xx_and_goes_on() {
     assert!(status.contains("\"answered\""), "{status}");
     assert!(s.quit().success());
 }
+
+fn vkbrdf(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_vkbrdf"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn explore_and_report_refuse_bad_input_in_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.npy");
+    let out = out.to_str().unwrap();
+    for (args, want) in [
+        (
+            vec![
+                "explore",
+                "--set",
+                "albedo=0.5",
+                "--dump",
+                "polar",
+                "--out",
+                out,
+            ],
+            "before any --model",
+        ),
+        (
+            vec!["explore", "--dump", "nope", "--out", out],
+            "unknown view",
+        ),
+        (vec!["explore", "--dump", "polar"], "--dump needs --out"),
+        (
+            vec![
+                "explore",
+                "--dump",
+                "polar",
+                "--theta-i",
+                "95",
+                "--out",
+                out,
+            ],
+            "outside [0, 90]",
+        ),
+        (
+            vec!["explore", "--dump", "metrics", "--out", out],
+            "two or more",
+        ),
+        (vec!["report", "--out", out], "--from DIR or --run"),
+    ] {
+        let o = vkbrdf(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{args:?}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn a_report_assembles_the_commands_json_and_lists_what_it_left_out() {
+    if common::evaluator().is_none() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    std::fs::create_dir(&data).unwrap();
+    let j = |name: &str| data.join(name).to_string_lossy().to_string();
+    let small = [
+        "--theta-i",
+        "0:90:7",
+        "--theta-o",
+        "0:90:7",
+        "--phi",
+        "0:360:12",
+    ];
+    let mut parity = vec!["parity", "--model", "ue4", "--json"];
+    let pj = j("parity.json");
+    parity.push(&pj);
+    parity.extend(small);
+    assert!(vkbrdf(&parity).status.success());
+    let cj = j("chi2.json");
+    let cp = j("chi2.png");
+    let c = vkbrdf(&[
+        "chi2",
+        "--sampler",
+        "ggx-vndf",
+        "--theta-i",
+        "30",
+        "--alpha",
+        "0.5",
+        "--samples",
+        "20000",
+        "--res",
+        "11",
+        "--json",
+        &cj,
+        "--png",
+        &cp,
+    ]);
+    assert!(c.status.success(), "{}", String::from_utf8_lossy(&c.stderr));
+    std::fs::write(data.join("garbage.json"), "{not json").unwrap();
+    std::fs::write(data.join("other.json"), r#"{"hello": 1}"#).unwrap();
+    let out = dir.path().join("page");
+    let o = vkbrdf(&[
+        "report",
+        "--from",
+        data.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    for want in [
+        "Parity (GPU f32",
+        "Chi-square tests",
+        "garbage.json: not JSON",
+        "other.json: not a report vkbrdf writes",
+        "img/001.png",
+    ] {
+        assert!(html.contains(want), "{want}");
+    }
+    // The χ² picture beside chi2.json went with it, as a file of the page.
+    assert!(out.join("img").join("001.png").is_file());
+    assert!(!html.contains("<script"), "the report runs no script");
+}
