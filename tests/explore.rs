@@ -53,12 +53,17 @@ fn every_view_is_the_output_of_its_command_line_bit_for_bit() {
         return;
     };
     let ward = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/brdf/ward.brdf");
-    let mut ex = Explorer::new(ev, &[ward.to_string()]);
+    // A measured file (the shared RGL-EPFL data, or VKBRDF_RGL_DIR) is a model here too.
+    let rgl = std::env::var("VKBRDF_RGL_DIR")
+        .unwrap_or_else(|_| format!("{}/../shared/data/rgl", env!("CARGO_MANIFEST_DIR")))
+        + "/paper_white_rgb.bsdf";
+    let mut ex = Explorer::new(ev, &[ward.to_string(), rgl.clone()]);
     let dir = tempfile::tempdir().unwrap();
     let models = [
         model("ue4", &["metallic=0.25"]),
         model("d=ggx,g=smith-correlated,f=schlick", &["anisotropy=0.6"]),
         model(ward, &["alpha_x=0.2"]),
+        model(&rgl, &[]),
     ];
     for m in &models {
         for view in [

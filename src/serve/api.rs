@@ -465,27 +465,23 @@ impl<'a> Explorer<'a> {
         let m: Vec<String> = models.iter().map(|r| Self::model_words(r)).collect();
         let m = m.join(" ");
         let (t, p, r, n) = (req.theta_i, req.phi_i, req.roughness, req.size());
+        // A slice turns the frame only of a model that sees it (an isotropic one refuses --phi-i).
+        let phi = if aniso {
+            format!(" --phi-i {p}")
+        } else {
+            String::new()
+        };
         match req.view {
             ViewKind::Sphere => format!(
                 "vkbrdf sphere {m} --light-theta {t} --light-phi {p} --roughness {r} --size {n} --out sphere.exr"
             ),
             ViewKind::Rusinkiewicz => {
-                let phi = if aniso {
-                    format!(" --phi-i {p}")
-                } else {
-                    String::new()
-                };
                 format!(
                     "vkbrdf slice {m} --rusinkiewicz --size {n} --phi-d {} --fix roughness={r}{phi} --out rusinkiewicz.exr",
                     req.phi_d
                 )
             }
             ViewKind::Slice => {
-                let phi = if aniso {
-                    format!(" --phi-i {p}")
-                } else {
-                    String::new()
-                };
                 format!(
                     "vkbrdf slice {m} --x theta-o --y phi --theta-o 0:90:{n} --phi 0:360:{} --fix theta-i={t} --fix roughness={r}{phi} --out slice.exr",
                     2 * n - 1

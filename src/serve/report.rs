@@ -444,6 +444,14 @@ fn summary(inputs: &Inputs) -> String {
     h
 }
 
+/// The elements of the array at `key`, none where there is none.
+fn list<'a>(v: &'a Value, key: &str) -> Vec<&'a Value> {
+    v.get(key)
+        .and_then(Value::as_array)
+        .map(|a| a.iter().collect())
+        .unwrap_or_default()
+}
+
 fn parity(body: &mut String, v: &Value) {
     body.push_str(&table(
         &[v],
@@ -460,13 +468,7 @@ fn parity(body: &mut String, v: &Value) {
             ("verdict", "pass"),
         ],
     ));
-    let worst: Vec<&Value> = v
-        .get("worst")
-        .and_then(Value::as_array)
-        .into_iter()
-        .flatten()
-        .take(5)
-        .collect();
+    let worst: Vec<&Value> = list(v, "worst").into_iter().take(5).collect();
     if !worst.is_empty() {
         body.push_str("<p>Worst points:</p>");
         body.push_str(&table(
@@ -506,12 +508,7 @@ fn check(body: &mut String, v: &Value) {
 }
 
 fn stress(body: &mut String, v: &Value) {
-    let rows: Vec<&Value> = v
-        .get("rows")
-        .and_then(Value::as_array)
-        .into_iter()
-        .flatten()
-        .collect();
+    let rows = list(v, "rows");
     let failed: Vec<&Value> = rows
         .iter()
         .copied()
@@ -547,12 +544,7 @@ fn stress(body: &mut String, v: &Value) {
 }
 
 fn chi2(body: &mut String, v: &Value) {
-    let rows: Vec<&Value> = v
-        .get("rows")
-        .and_then(Value::as_array)
-        .into_iter()
-        .flatten()
-        .collect();
+    let rows = list(v, "rows");
     body.push_str(&table(
         &rows,
         &[
@@ -574,12 +566,7 @@ fn chi2(body: &mut String, v: &Value) {
 }
 
 fn fit(body: &mut String, v: &Value) {
-    let fits: Vec<&Value> = v
-        .get("fits")
-        .and_then(Value::as_array)
-        .into_iter()
-        .flatten()
-        .collect();
+    let fits = list(v, "fits");
     body.push_str(&table(
         &fits,
         &[
