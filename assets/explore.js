@@ -269,10 +269,15 @@ function paramControl(m, p) {
 async function loadModel(m) {
   m.info = null;
   m.error = null;
+  // The server builds the model's variant here (compiled, or read from its cache).
+  setStatus(`compiling ${m.spec}…`);
+  const t0 = performance.now();
   try {
     m.info = await api("/api/model", { spec: m.spec, set: setList(m) });
+    setStatus(`${m.spec}: ready in ${(performance.now() - t0).toFixed(0)} ms`);
   } catch (e) {
     m.error = e.message;
+    setStatus(`${m.spec}: ${e.message}`, true);
   }
   renderModels();
   schedule();

@@ -634,6 +634,49 @@ impl<T: Copy + Into<f64> + Sync> PairArrays<'_, T> {
     }
 }
 
+/// Most samples of a polar plot.
+pub const MAX_POLAR: usize = 1 << 16;
+
+/// A polar plot's signed θo (degrees) and its (ω_i, ω_o) pairs.
+pub type PolarPlane = (Vec<f64>, Vec<(glam::DVec3, glam::DVec3)>);
+
+/// The plane of incidence as BRDF Explorer's polar plot samples it: ω_i at (θi, φ_i) and ω_o at
+/// `n` signed θo from −90° to 90° (endpoints included, the middle sample at 0), positive on the
+/// mirror side (azimuth φ_i + 180°), in f64. Returns the signed θo and the pairs.
+///
+/// ```
+/// let (t, p) = vkbrdf::grid::polar_plane(60.0, 0.0, 5).unwrap();
+/// assert_eq!(t, [-90.0, -45.0, 0.0, 45.0, 90.0]);
+/// assert!(p[3].1.x < 0.0 && p[1].1.x > 0.0); // +45° opposite ω_i, −45° on its side
+/// assert_eq!(p[4].1.z, 0.0); // exactly on the horizon
+/// ```
+pub fn polar_plane(theta_i_deg: f64, phi_i_deg: f64, n: usize) -> Result<PolarPlane> {
+    if !(0.0..=90.0).contains(&theta_i_deg) || !phi_i_deg.is_finite() {
+        return Err(Error::invalid(format!(
+            "θi {theta_i_deg} must be in [0, 90] degrees and φ_i finite"
+        )));
+    }
+    if !(3..=MAX_POLAR).contains(&n) {
+        return Err(Error::invalid(format!(
+            "a polar plot takes 3..={MAX_POLAR} samples, not {n}"
+        )));
+    }
+    let (ci, si) = cos_sin_deg(theta_i_deg);
+    let (cp, sp) = cos_sin_deg(phi_i_deg);
+    let wi = glam::DVec3::new(si * cp, si * sp, ci);
+    let mut thetas = Vec::with_capacity(n);
+    let mut pairs = Vec::with_capacity(n);
+    for k in 0..n {
+        // Symmetric about 0 and exact at both ends.
+        let t = 180.0 * k as f64 / (n - 1) as f64 - 90.0;
+        let (co, so) = cos_sin_deg(t.abs());
+        let s = if t > 0.0 { -so } else { so };
+        thetas.push(t);
+        pairs.push((wi, glam::DVec3::new(s * cp, s * sp, co)));
+    }
+    Ok((thetas, pairs))
+}
+
 /// Most direction pairs one evaluation holds.
 pub const MAX_PAIRS: u64 = 1 << 28;
 

@@ -507,11 +507,10 @@ pub struct Polar {
     pub values: Vec<f32>,
 }
 
-/// Most samples of a polar plot.
-pub const MAX_POLAR: usize = 1 << 16;
+pub use crate::grid::MAX_POLAR;
 
 /// The direction pairs of a polar plot (ω_i then ω_o, 6 floats each), at `n` signed θo from −90°
-/// to 90°, endpoints included.
+/// to 90°, endpoints included ([`crate::grid::polar_plane`] rounded to f32).
 ///
 /// ```
 /// let (t, v) = vkbrdf::views::polar_pairs(30.0, 0.0, 181).unwrap();
@@ -520,30 +519,11 @@ pub const MAX_POLAR: usize = 1 << 16;
 /// assert!(vkbrdf::views::polar_pairs(95.0, 0.0, 181).is_err());
 /// ```
 pub fn polar_pairs(theta_i_deg: f64, phi_i_deg: f64, n: usize) -> Result<(Vec<f64>, Vec<f32>)> {
-    if !(0.0..=90.0).contains(&theta_i_deg) || !phi_i_deg.is_finite() {
-        return Err(Error::invalid(format!(
-            "θi {theta_i_deg} must be in [0, 90] degrees and φ_i finite"
-        )));
-    }
-    if !(3..=MAX_POLAR).contains(&n) {
-        return Err(Error::invalid(format!(
-            "a polar plot takes 3..={MAX_POLAR} samples, not {n}"
-        )));
-    }
-    let (ci, si) = crate::grid::cos_sin_deg(theta_i_deg);
-    let (cp, sp) = crate::grid::cos_sin_deg(phi_i_deg);
-    let wi = [si * cp, si * sp, ci];
-    let mut thetas = Vec::with_capacity(n);
-    let mut v = Vec::with_capacity(n * 6);
-    for k in 0..n {
-        // Symmetric about 0 and exact at both ends: the middle sample is θo = 0.
-        let t = 180.0 * k as f64 / (n - 1) as f64 - 90.0;
-        let (co, so) = crate::grid::cos_sin_deg(t.abs());
-        let s = if t > 0.0 { -so } else { so };
-        thetas.push(t);
-        v.extend(wi.iter().map(|&x| x as f32));
-        v.extend([s * cp, s * sp, co].map(|x| x as f32));
-    }
+    let (thetas, pairs) = crate::grid::polar_plane(theta_i_deg, phi_i_deg, n)?;
+    let v = pairs
+        .iter()
+        .flat_map(|(wi, wo)| [wi.x, wi.y, wi.z, wo.x, wo.y, wo.z].map(|x| x as f32))
+        .collect();
     Ok((thetas, v))
 }
 

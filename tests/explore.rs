@@ -452,3 +452,28 @@ fn a_report_assembles_the_commands_json_and_lists_what_it_left_out() {
     assert!(out.join("img").join("001.png").is_file());
     assert!(!html.contains("<script"), "the report runs no script");
 }
+
+#[test]
+fn the_latency_bench_row_times_every_default_view() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let roof = vkbrdf::analysis::bench::roofline(ev).unwrap();
+    let l = vkbrdf::serve::api::latency(ev, 2, &["d=beckmann,f=schlick"], roof).unwrap();
+    let views: Vec<ViewKind> = l.views.iter().map(|v| v.view).collect();
+    assert_eq!(views, vkbrdf::serve::api::DEFAULT_VIEWS);
+    for v in &l.views {
+        assert!(v.median_ms > 0.0 && v.p90_ms >= v.median_ms, "{v:?}");
+        assert!(
+            v.json_bytes > 4 * v.evaluations * 3,
+            "{v:?}: base64 of the RGB floats"
+        );
+        assert!(
+            v.fraction_of_roofline > 0.0 && v.fraction_of_roofline.is_finite(),
+            "{v:?}"
+        );
+    }
+    assert!(l.move_median_ms >= l.views[0].median_ms);
+    assert_eq!(l.new_variant_ms.len(), 1);
+    assert!(vkbrdf::serve::api::latency(ev, 0, &[], roof).is_err());
+}

@@ -151,7 +151,28 @@ pub(crate) fn direction_cases() -> Vec<Case> {
         sets: vec![],
         end_to_end: true,
     });
+    cases.push(Case {
+        name: "explore's polar plot at grazing incidence, end to end".into(),
+        points: polar_grazing(),
+        alphas: vec![1e-3, 0.01, 0.25, 1.0],
+        sets: vec![],
+        end_to_end: true,
+    });
     cases
+}
+
+/// The plane of incidence as `explore`'s polar plot samples it (181 signed θo, both horizons
+/// included) at θi 80°, 89° and 89.9°: the mirror lobe runs into the horizon there.
+fn polar_grazing() -> Vec<Record> {
+    [80.0, 89.0, 89.9]
+        .iter()
+        .flat_map(|&t| {
+            let (_, pairs) = crate::grid::polar_plane(t, 0.0, 181).unwrap_or_default();
+            pairs
+                .into_iter()
+                .map(|(wi, wo)| crate::grid::record(wi, wo))
+        })
+        .collect()
 }
 
 /// Both directions near the horizon (cos θ from 1e-3 to 0.2) with ω_o within 3° of the forward

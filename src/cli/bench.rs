@@ -210,13 +210,15 @@ fn explore(a: &BenchArgs, ev: &vkbrdf::Evaluator, moves: usize) -> Result<ExitCo
         "diffuse=burley,d=beckmann,g=smith-separable,f=schlick",
         "diffuse=lambert,d=gtr,g=smith-correlated,f=dielectric",
     ];
-    let l = vkbrdf::serve::api::latency(ev, moves, &terms)?;
+    let roof = vkbrdf::analysis::bench::roofline(ev)?;
+    let l = vkbrdf::serve::api::latency(ev, moves, &terms, roof)?;
     say!(
-        "explore on {}: {moves} slider positions (ue4's albedo, one variant), medians after a warm-up",
-        l.device
+        "explore on {}: {moves} slider positions (ue4's albedo, one variant), medians after a warm-up; write roofline {:.2} GB/s",
+        l.device,
+        roof.write_bytes_per_s * 1e-9
     );
     say!(
-        "{:<14} {:>6} {:>9} {:>10} {:>9} {:>9} {:>10} {:>12}",
+        "{:<14} {:>6} {:>9} {:>10} {:>9} {:>9} {:>10} {:>12} {:>9}",
         "view",
         "size",
         "evals",
@@ -224,11 +226,12 @@ fn explore(a: &BenchArgs, ev: &vkbrdf::Evaluator, moves: usize) -> Result<ExitCo
         "p90 ms",
         "json ms",
         "json bytes",
-        "evals/s"
+        "evals/s",
+        "fraction"
     );
     for v in &l.views {
         say!(
-            "{:<14} {:>6} {:>9} {:>10.2} {:>9.2} {:>9.2} {:>10} {:>12.3e}",
+            "{:<14} {:>6} {:>9} {:>10.2} {:>9.2} {:>9.2} {:>10} {:>12.3e} {:>9.4}",
             v.view.name(),
             v.size,
             v.evaluations,
@@ -236,7 +239,8 @@ fn explore(a: &BenchArgs, ev: &vkbrdf::Evaluator, moves: usize) -> Result<ExitCo
             v.p90_ms,
             v.json_ms,
             v.json_bytes,
-            v.evals_per_s
+            v.evals_per_s,
+            v.fraction_of_roofline
         );
     }
     say!(

@@ -517,7 +517,9 @@ impl<'a> Explorer<'a> {
         } else {
             for r in &req.models {
                 let (m, label) = self.prepare(r, &mut compiled)?;
-                let aniso = m.is_user() || m.key().aniso;
+                // What sees φ_i: a user file or an anisotropic lobe (a measured file here is
+                // isotropic, and `slice` refuses --phi-i for it).
+                let aniso = m.model().is_user() || m.key().aniso;
                 let (values, err) = self.one(req, &m, aniso, &mut resp)?;
                 resp.series.push(Series {
                     label,
@@ -729,6 +731,12 @@ pub struct ViewLatency {
     pub json_bytes: usize,
     /// Evaluations per second over the median redraw.
     pub evals_per_s: f64,
+    /// Bytes the kernel reads and writes per evaluation: 24 B of vectors (the polar plot) or a
+    /// 44 B record (the images of an isotropic model), and 12 B of RGB.
+    pub bytes_per_eval: usize,
+    /// `evals_per_s` over the write roofline's rate at those bytes: how far from
+    /// bandwidth-bound a redraw this small is.
+    pub fraction_of_roofline: f64,
 }
 
 /// What a slider move and a change of terms cost on the server (`vkbrdf bench --explore`).
@@ -766,7 +774,12 @@ fn percentile(v: &mut [f64], q: f64) -> f64 {
 /// views, answers included, after one warm-up position; then the first polar plot of each of
 /// `new_terms` (a variant this process has not built: compiled, or read from the SPIR-V cache
 /// where the evaluator keeps one).
-pub fn latency(ev: &Evaluator, moves: usize, new_terms: &[&str]) -> Result<Latency> {
+pub fn latency(
+    ev: &Evaluator,
+    moves: usize,
+    new_terms: &[&str],
+    roof: crate::analysis::bench::Roofline,
+) -> Result<Latency> {
     if !(1..=10_000).contains(&moves) {
         return Err(Error::invalid(
             "--explore takes 1 to 10000 slider positions",
@@ -813,6 +826,8 @@ pub fn latency(ev: &Evaluator, moves: usize, new_terms: &[&str]) -> Result<Laten
                 _ => size * size,
             };
             let median_ms = percentile(&mut per[j], 0.5);
+            let evals_per_s = evaluations as f64 / (median_ms * 1e-3);
+            let bytes_per_eval = if view == ViewKind::Polar { 36 } else { 56 };
             ViewLatency {
                 view,
                 size,
@@ -821,7 +836,9 @@ pub fn latency(ev: &Evaluator, moves: usize, new_terms: &[&str]) -> Result<Laten
                 p90_ms: percentile(&mut per[j], 0.9),
                 json_ms: percentile(&mut json_ms[j], 0.5),
                 json_bytes: bytes[j],
-                evals_per_s: evaluations as f64 / (median_ms * 1e-3),
+                evals_per_s,
+                bytes_per_eval,
+                fraction_of_roofline: evals_per_s * bytes_per_eval as f64 / roof.write_bytes_per_s,
             }
         })
         .collect();
