@@ -26,7 +26,7 @@ fn half(v: [f64; 3], l: [f64; 3]) -> [f64; 3] {
 fn assert_integral_is_acceptance(r: &vkbrdf::analysis::chi2::Chi2Row) {
     let sigma = (r.acceptance * (1.0 - r.acceptance) / r.samples as f64).sqrt();
     assert!(
-        (r.pdf_integral - r.acceptance).abs() < 5.0 * sigma + 1e-6,
+        (r.pdf_integral - r.acceptance).abs() < 5.0 * sigma + 1e-6 + r.pdf_integral_err,
         "{} θi {} α {} / {}: ∫pdf {} vs accepted {}",
         r.sampler.name(),
         r.theta_i,
@@ -649,4 +649,44 @@ fn whole_model_samplers_pass_with_weights_from_their_lobes_albedos() {
     // A user file has no sampler, an anisotropic model's lobe is tested by --sampler.
     let aniso = material(ggx, &["anisotropy=0.5"]);
     assert!(model_sampler(&aniso, rv, 30.0).is_err());
+}
+
+/// The integrals to what the verdict needs ([`Integrals::Noise`]) against the certified 1e-7 path:
+/// every cell's expected count within κ = 1/100 of its Poisson σ (and of one sample in a cell
+/// expecting fewer), and Pearson's statistic moved by at most κ² per cell, on the hard cases:
+/// grazing, narrow and wide lobes, at 10⁶ and 10⁸ samples.
+#[test]
+fn integrals_to_the_sampling_noise_stay_within_their_bound() {
+    use vkbrdf::analysis::chi2::{Integrals, NOISE_FRACTION, cell_integrals_to, incident};
+    let res = 101;
+    for (s, theta, alpha) in [
+        (Sampler::GgxVndf, 30.0, 0.5),
+        (Sampler::GgxVndf, 80.0, 0.125),
+        (Sampler::GgxVndf, 89.0, 0.01),
+        (Sampler::BeckmannVndf, 89.0, 0.05),
+        (Sampler::GgxNdf, 60.0, 0.002),
+        (Sampler::Cosine, 0.0, 1.0),
+    ] {
+        let v = incident(theta).unwrap();
+        let pdf = |l: [f64; 3]| s.pdf(v, l, alpha);
+        let exact = cell_integrals_to(&pdf, res, Integrals::Exact);
+        for n in [1_000_000u64, 100_000_000] {
+            let loose = cell_integrals_to(&pdf, res, Integrals::Noise { samples: n });
+            let nf = n as f64;
+            let (mut shift, mut worst) = (0.0f64, 0.0f64);
+            for (e, l) in exact.iter().zip(&loose) {
+                let d = nf * (e - l).abs();
+                worst = worst.max(d / (nf * e).max(1.0).sqrt());
+                if *e > 0.0 {
+                    shift += d * d / (nf * e);
+                }
+            }
+            let what = format!("{} θi {theta} α {alpha} at {n}", s.name());
+            assert!(worst <= NOISE_FRACTION, "{what}: {worst:.2e} σ");
+            assert!(
+                shift <= NOISE_FRACTION.powi(2) * (res * res) as f64,
+                "{what}: shift {shift:.2e}"
+            );
+        }
+    }
 }

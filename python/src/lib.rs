@@ -1328,7 +1328,7 @@ impl PyEvaluator {
     /// (x, y, z in the tangent frame); `alpha_y` pairs with `alpha` for "ggx-vndf-aniso" and
     /// "beckmann-ndf-aniso", `gamma` is "gtr"'s γ (default 2), `weight` "mix"'s (default 0.5).
     /// Returns `{"device", "seconds", "pass", "rows"}`.
-    #[pyo3(signature = (sampler, theta_i=vec![15.0, 30.0, 80.0], alpha=vec![0.125, 0.5], *, alpha_y=None, gamma=None, weight=None, wi=None, samples=1_000_000, res=101, seed=7, significance=0.01))]
+    #[pyo3(signature = (sampler, theta_i=vec![15.0, 30.0, 80.0], alpha=vec![0.125, 0.5], *, alpha_y=None, gamma=None, weight=None, wi=None, samples=1_000_000, res=101, seed=7, significance=0.01, exact_integrals=false))]
     #[allow(clippy::too_many_arguments)]
     fn chi2<'py>(
         &self,
@@ -1344,6 +1344,7 @@ impl PyEvaluator {
         res: usize,
         seed: u32,
         significance: f64,
+        exact_integrals: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         let inner = self.inner()?;
         let names: Vec<String> = match sampler.extract::<String>() {
@@ -1394,6 +1395,7 @@ impl PyEvaluator {
             significance,
             tests: dirs.len() * pairs.iter().map(|(_, p)| p.len()).sum::<usize>(),
             keep_cells: false,
+            exact_integrals,
         };
         let t0 = Instant::now();
         let rows = interruptible(py, &inner, |ev| {
@@ -1415,7 +1417,7 @@ impl PyEvaluator {
     /// probability E_s/(E_s + E_rest), the lobes' albedos at ω_i, the cosine otherwise) for every
     /// roughness × θi, Šidák-corrected over the run. Each row's `model_sampler` holds the lobe,
     /// the weight and both albedos. Returns `{"device", "seconds", "pass", "rows"}`.
-    #[pyo3(signature = (model="ue4", theta_i=vec![15.0, 30.0, 80.0], roughness=vec![0.35, 0.7], *, params=None, samples=1_000_000, res=101, seed=7, significance=0.01))]
+    #[pyo3(signature = (model="ue4", theta_i=vec![15.0, 30.0, 80.0], roughness=vec![0.35, 0.7], *, params=None, samples=1_000_000, res=101, seed=7, significance=0.01, exact_integrals=false))]
     #[allow(clippy::too_many_arguments)]
     fn chi2_model<'py>(
         &self,
@@ -1428,6 +1430,7 @@ impl PyEvaluator {
         res: usize,
         seed: u32,
         significance: f64,
+        exact_integrals: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         let inner = self.inner()?;
         if !(significance > 0.0 && significance < 1.0) {
@@ -1446,6 +1449,7 @@ impl PyEvaluator {
             significance,
             tests: theta_i.len() * rough.len(),
             keep_cells: false,
+            exact_integrals,
         };
         let t0 = Instant::now();
         let rows = interruptible(py, &inner, |ev| {

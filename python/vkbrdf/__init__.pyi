@@ -207,11 +207,14 @@ class Evaluator:
         res: int = 101,
         seed: int = 7,
         significance: float = 0.01,
+        exact_integrals: bool = False,
     ) -> dict[str, Any]:
         """Pearson's chi-square of a sampler's GPU samples against its density for every
         omega_i x alpha, Sidak-corrected: `{"device", "seconds", "pass", "rows"}`. omega_i is each
         theta_i in the x-z plane, or `wi`; `alpha_y` pairs with `alpha` for "ggx-vndf-aniso" and
-        "beckmann-ndf-aniso"; `gamma` is "gtr"'s (default 2), `weight` "mix"'s (default 0.5)."""
+        "beckmann-ndf-aniso"; `gamma` is "gtr"'s (default 2), `weight` "mix"'s (default 0.5).
+        Each cell's integral is computed to a hundredth of its sampling noise at `samples`, or to
+        1e-7 with `exact_integrals`."""
 
 def devices() -> list[dict[str, Any]]:
     """Every Vulkan 1.2 device of this machine: index, name, kind, driver, limits."""

@@ -320,6 +320,22 @@ pub struct Chi2Options {
     pub tests: usize,
     /// Keep each test's observed and expected counts per cell in its row (for `--png`).
     pub keep_cells: bool,
+    /// Each cell's integral to 1e-7 ([`Integrals::Exact`]) instead of to what the verdict needs
+    /// at `samples` ([`Integrals::Noise`]).
+    pub exact_integrals: bool,
+}
+
+impl Chi2Options {
+    /// How closely the cell integrals are computed.
+    pub fn integrals(&self) -> Integrals {
+        if self.exact_integrals {
+            Integrals::Exact
+        } else {
+            Integrals::Noise {
+                samples: self.samples,
+            }
+        }
+    }
 }
 
 impl Default for Chi2Options {
@@ -331,6 +347,7 @@ impl Default for Chi2Options {
             significance: 0.01,
             tests: 1,
             keep_cells: false,
+            exact_integrals: false,
         }
     }
 }
@@ -374,6 +391,10 @@ pub struct Chi2Row {
     pub significance: f64,
     /// ∫ pdf over the sphere: the sampler's acceptance (1 but for lost reflections).
     pub pdf_integral: f64,
+    /// An upper estimate of the error of `pdf_integral` (each cell's last refinement step, summed).
+    pub pdf_integral_err: f64,
+    /// How closely the cells were integrated: "noise" or "exact" ([`Integrals::name`]).
+    pub integrals: &'static str,
     /// Samples kept (in a cell) over samples drawn.
     pub acceptance: f64,
     /// Samples the sampler rejected (below the horizon).
@@ -579,18 +600,79 @@ fn gauss(
     s * dc * dp
 }
 
+/// How closely each cell's integral is computed.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub enum Integrals {
+    /// Two successive estimates agree to 1e-7 relative (the certified path, `--exact-integrals`).
+    Exact,
+    /// To what the verdict needs at `samples` samples: two successive estimates of a cell's
+    /// probability P agree to κ √(max(P, 1/N) / N) with κ = [`NOISE_FRACTION`], a hundredth of
+    /// the Poisson σ of the cell's expected count N P (see [`cell_tolerance`]).
+    Noise {
+        /// Samples the test draws.
+        samples: u64,
+    },
+}
+
+impl Integrals {
+    /// "exact" or "noise", as rows and the JSON name it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrals::Exact => "exact",
+            Integrals::Noise { .. } => "noise",
+        }
+    }
+}
+
+/// κ of [`Integrals::Noise`]: the integration error allowed in a cell, as a fraction of the
+/// sampling noise of its expected count.
+pub const NOISE_FRACTION: f64 = 0.01;
+
+/// The absolute tolerance of a cell whose probability is estimated at `p`: 1e-7 relative for
+/// [`Integrals::Exact`]; κ √(max(p, 1/N) / N) for [`Integrals::Noise`]. With every cell within
+/// it, an expected count N P is off by at most κ √(N P) (κ/√… of a sample for a cell expecting
+/// fewer than one), so the systematic part of Pearson's statistic, Σ (N ΔP)² / (N P), is at most
+/// κ² per cell: 1.0 over 101² cells, against the statistic's own spread √(2 dof) ≈ 140 there.
+///
+/// ```
+/// use vkbrdf::analysis::chi2::{Integrals, cell_tolerance};
+/// let t = cell_tolerance(Integrals::Noise { samples: 1_000_000 }, 1e-4);
+/// assert!((t - 0.01 * (1e-4f64 / 1e6).sqrt()).abs() < 1e-18); // 1e-3 of P: σ/100 of 100 counts
+/// assert!(cell_tolerance(Integrals::Exact, 1e-4) < 1e-10);
+/// ```
+pub fn cell_tolerance(mode: Integrals, p: f64) -> f64 {
+    match mode {
+        Integrals::Exact => 1e-7 * p.abs() + 1e-12,
+        Integrals::Noise { samples } => {
+            let n = samples.max(1) as f64;
+            NOISE_FRACTION * (p.abs().max(1.0 / n) / n).sqrt()
+        }
+    }
+}
+
 /// One cell's integral, refined until it stops moving: first along φ (a reflection lobe near
 /// grazing is squeezed in azimuth by 2 cos θd, to a needle far narrower than a cell), then along
-/// cos θ, each by doubling the sub-cells until two estimates agree to 1e-7 (or a limit).
-fn cell_integral(pdf: &(dyn Fn([f64; 3]) -> f64 + Sync), c: (f64, f64), p: (f64, f64)) -> f64 {
-    let close = |a: f64, b: f64| (a - b).abs() <= 1e-7 * b.abs() + 1e-12;
-    let (mut sc, mut sp) = (4, 4);
+/// cos θ, each by doubling the sub-cells until two estimates agree within [`cell_tolerance`] (or
+/// a limit).
+fn cell_integral(
+    pdf: &(dyn Fn([f64; 3]) -> f64 + Sync),
+    c: (f64, f64),
+    p: (f64, f64),
+    mode: Integrals,
+) -> (f64, f64) {
+    let close = |a: f64, b: f64| (a - b).abs() <= cell_tolerance(mode, b);
+    let start = match mode {
+        Integrals::Exact => 4,
+        Integrals::Noise { .. } => 1,
+    };
+    let (mut sc, mut sp) = (start, start);
     let mut i = gauss(pdf, c, p, sc, sp);
+    let mut diff = f64::INFINITY;
     while sp < 1024 {
         let j = gauss(pdf, c, p, sc, 2 * sp);
         sp *= 2;
         let done = close(i, j);
-        i = j;
+        (diff, i) = ((j - i).abs(), j);
         if done {
             break;
         }
@@ -599,16 +681,45 @@ fn cell_integral(pdf: &(dyn Fn([f64; 3]) -> f64 + Sync), c: (f64, f64), p: (f64,
         let j = gauss(pdf, c, p, 2 * sc, sp);
         sc *= 2;
         let done = close(i, j);
-        i = j;
+        (diff, i) = ((j - i).abs(), j);
         if done {
             break;
         }
     }
-    i
+    (i, diff)
 }
 
-/// ∫ pdf over each (cos θ, φ) cell of a `res` × `res` sphere grid, in f64 (`[cos][phi]`).
+/// ∫ pdf over each (cos θ, φ) cell of a `res` × `res` sphere grid, in f64 (`[cos][phi]`), each
+/// to 1e-7 ([`Integrals::Exact`]).
 pub fn cell_integrals(pdf: &(dyn Fn([f64; 3]) -> f64 + Sync), res: usize) -> Vec<f64> {
+    cell_integrals_to(pdf, res, Integrals::Exact)
+}
+
+/// [`cell_integrals`] to the tolerance `mode` asks.
+pub fn cell_integrals_to(
+    pdf: &(dyn Fn([f64; 3]) -> f64 + Sync),
+    res: usize,
+    mode: Integrals,
+) -> Vec<f64> {
+    cell_integrals_err(pdf, res, mode).0
+}
+
+/// [`cell_integrals_to`] and the sum over the cells of each one's last refinement step, an upper
+/// estimate of the error of the cells' total ∫ pdf (the finer of two agreeing estimates is kept).
+pub fn cell_integrals_err(
+    pdf: &(dyn Fn([f64; 3]) -> f64 + Sync),
+    res: usize,
+    mode: Integrals,
+) -> (Vec<f64>, f64) {
+    let (v, d): (Vec<f64>, Vec<f64>) = cells_with_err(pdf, res, mode).into_iter().unzip();
+    (v, d.iter().filter(|x| x.is_finite()).sum())
+}
+
+fn cells_with_err(
+    pdf: &(dyn Fn([f64; 3]) -> f64 + Sync),
+    res: usize,
+    mode: Integrals,
+) -> Vec<(f64, f64)> {
     let dc = 2.0 / res as f64;
     let dp = 2.0 * std::f64::consts::PI / res as f64;
     (0..res * res)
@@ -617,7 +728,7 @@ pub fn cell_integrals(pdf: &(dyn Fn([f64; 3]) -> f64 + Sync), res: usize) -> Vec
             let (ic, ip) = (cell / res, cell % res);
             let c = (-1.0 + dc * ic as f64, -1.0 + dc * (ic + 1) as f64);
             let p = (dp * ip as f64, dp * (ip + 1) as f64);
-            cell_integral(pdf, c, p)
+            cell_integral(pdf, c, p, mode)
         })
         .collect()
 }
@@ -830,6 +941,32 @@ fn judged(
     judge_counts(hist, sampler, v, a, lobe, o, density)
 }
 
+/// The cell integrals a test is judged with, the error bound of their total and how they were
+/// made. [`Integrals::Noise`] holds each cell's expected count to κ of its σ (a shift of Pearson's
+/// statistic of at most κ² a cell); the rejected samples' cell, expected N (1 − Σ P), carries the
+/// cells' summed error δ = N Σ |ΔP| instead, a shift of at most δ² / max(E, 5). When the two
+/// together could move the statistic by more than a tenth of its spread √(2 cells), the test is
+/// judged with [`Integrals::Exact`] after all.
+fn integrals_for(
+    density: &(dyn Fn([f64; 3]) -> f64 + Sync),
+    o: &Chi2Options,
+) -> (Vec<f64>, f64, Integrals) {
+    let mode = o.integrals();
+    let (v, err) = cell_integrals_err(density, o.res, mode);
+    if mode == Integrals::Exact {
+        return (v, err, mode);
+    }
+    let n = o.samples as f64;
+    let cells = v.iter().filter(|&&p| p > 0.0).count() as f64;
+    let e_rej = (1.0 - v.iter().sum::<f64>()) * n;
+    let shift = NOISE_FRACTION.powi(2) * cells + (n * err).powi(2) / e_rej.max(5.0);
+    if shift <= 0.1 * (2.0 * cells).sqrt() {
+        return (v, err, mode);
+    }
+    let (v, err) = cell_integrals_err(density, o.res, Integrals::Exact);
+    (v, err, Integrals::Exact)
+}
+
 /// Judges a histogram `(observed, NaN, rejected, kernel seconds)` of `sampler` for ω_i = `v`
 /// against `density`.
 fn judge_counts(
@@ -842,9 +979,9 @@ fn judge_counts(
     density: &(dyn Fn([f64; 3]) -> f64 + Sync),
 ) -> Result<Chi2Row> {
     let alpha = a[0];
-    let integrals = cell_integrals(density, o.res);
-    let pdf_integral: f64 = integrals.iter().sum();
     let n = o.samples as f64;
+    let (integrals, pdf_integral_err, integrals_used) = integrals_for(density, o);
+    let pdf_integral: f64 = integrals.iter().sum();
     let expected: Vec<f64> = integrals.iter().map(|x| x * n).collect();
     let kept: u64 = observed.iter().sum();
     let stray: u64 = observed
@@ -925,6 +1062,8 @@ fn judge_counts(
         p_value,
         significance,
         pdf_integral,
+        pdf_integral_err,
+        integrals: integrals_used.name(),
         acceptance,
         rejected,
         nan,

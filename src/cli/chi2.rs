@@ -63,6 +63,10 @@ pub struct Chi2Args {
     /// Seed of the sample hash.
     #[arg(long, default_value_t = 7)]
     seed: u32,
+    /// Each cell's integral of the density to 1e-7 (the certified path) instead of to a hundredth
+    /// of the cell's sampling noise at --samples (docs/sampling.md).
+    #[arg(long)]
+    exact_integrals: bool,
     /// Write the rows as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -397,5 +401,6 @@ fn options(a: &Chi2Args, tests: usize) -> Chi2Options {
         significance: 0.01,
         tests,
         keep_cells: a.png.is_some(),
+        exact_integrals: a.exact_integrals,
     }
 }

@@ -91,6 +91,7 @@ fn run_quick(ev: &Evaluator, specs: &[String], data: &Path) -> Result<()> {
         significance: 0.01,
         tests: tests.len(),
         keep_cells: true,
+        exact_integrals: false,
     };
     let mut rows = Vec::new();
     for (k, &(s, t, a)) in tests.iter().enumerate() {
