@@ -50,7 +50,7 @@ def main():
             ok = c.run(quiet=True)
             times[("mitsuba", n)].append(time.perf_counter() - t0)
             verdicts[("mitsuba", n)] = bool(ok)
-    print(f"device: {ev.device()['name']}; "
+    print(f"device: {ev.device['name']}; "
           f"{rounds} alternating rounds, medians; vkbrdf integrals: "
           f"{'exact (1e-7)' if exact else 'to the sampling noise'}")
     print("| samples | Mitsuba 3 | vkbrdf | vkbrdf / Mitsuba speed |")
