@@ -329,12 +329,7 @@ fn the_server_answers_bad_requests_with_a_one_line_4xx_and_goes_on() {
     assert!(s.quit().success());
 }
 
-fn vkbrdf(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_vkbrdf"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use common::vkbrdf;
 
 #[test]
 fn explore_and_report_refuse_bad_input_in_one_line() {

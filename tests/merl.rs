@@ -8,12 +8,7 @@ use std::process::Command;
 use glam::DVec3;
 use vkbrdf::io::merl::{Merl, N, half_diff, sample_records};
 
-fn vkbrdf(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_vkbrdf"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use common::vkbrdf;
 
 #[test]
 fn round_trip_at_the_samples_and_between_them() {

@@ -76,3 +76,11 @@ pub fn hard_grid() -> Grid {
         &[1e-4, 1e-3, 1e-2, 0.1, 0.3, 0.6, 1.0],
     )
 }
+
+/// Runs the `vkbrdf` binary with `args` and returns its output.
+pub fn vkbrdf(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_vkbrdf"))
+        .args(args)
+        .output()
+        .unwrap()
+}
