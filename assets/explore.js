@@ -39,14 +39,6 @@ async function api(path, body) {
   return ct.includes("json") ? r.json() : r.blob();
 }
 
-function decode(b64) {
-  if (!b64) return new Float32Array(0);
-  const bin = atob(b64);
-  const u8 = new Uint8Array(bin.length);
-  for (let i = 0; i < bin.length; i++) u8[i] = bin.charCodeAt(i);
-  return new Float32Array(u8.buffer);
-}
-
 // A binary answer (`"binary": true`): u32 header length, the JSON header, then each series'
 // values and errors as f32, read in place.
 async function viewAnswer(body) {
@@ -116,8 +108,15 @@ function setList(m) {
   return Object.entries(m.set).map(([k, v]) => `${k}=${v.join(",")}`);
 }
 
-function addModel(spec) {
-  const m = { id: state.nextId++, choice: spec, spec, set: {}, info: null, error: null, terms: { ...TERM_DEFAULTS } };
+// `sets` as `--set` gives them: "NAME=V[,V,V]".
+function addModel(spec, sets = []) {
+  const set = {};
+  sets.forEach((kv) => {
+    const [k, v] = kv.split("=");
+    // Numbers as numbers for the sliders; a name (sampler=ggx-vndf) as the server reads it.
+    if (k && v !== undefined) set[k.trim()] = v.split(",").map((x) => (Number.isFinite(Number(x)) ? Number(x) : x));
+  });
+  const m = { id: state.nextId++, choice: spec, spec, set, info: null, error: null, terms: { ...TERM_DEFAULTS } };
   if (spec === "terms") m.spec = termsSpec(m);
   state.models.push(m);
   renderModels();
@@ -154,6 +153,8 @@ function modelCard(m, k) {
     state.index.files.forEach((f) => option(g2, f.spec, f.error ? `${f.spec} (failed)` : f.spec));
     sel.appendChild(g2);
   }
+  // A spec given on the command line that is neither a preset nor a file: its own entry.
+  if (![...sel.options].some((o) => o.value === m.choice)) option(sel, m.choice, m.choice);
   sel.value = m.choice;
   sel.addEventListener("change", () => {
     m.choice = sel.value;
@@ -314,11 +315,10 @@ async function send(view) {
   try {
     const resp = await viewAnswer({ ...request(view), binary: true });
     const answered = performance.now();
-    const decoded = answered;
     state.responses[view] = resp;
     draw(resp);
     state.draws[view] = (state.draws[view] || 0) + 1;
-    state.timing[view] = { server_ms: resp.eval_ms, answer_ms: answered - started, draw_ms: performance.now() - decoded };
+    state.timing[view] = { server_ms: resp.eval_ms, answer_ms: answered - started, draw_ms: performance.now() - answered };
     const ms = (performance.now() - started).toFixed(0);
     setStatus(resp.compiled.length ? `compiled ${resp.compiled.join(", ")} (${ms} ms)` : `${view}: ${resp.eval_ms.toFixed(1)} ms on the device, ${ms} ms in all`);
   } catch (e) {
@@ -398,7 +398,7 @@ function drawPolar(resp) {
   const w = cv.width, h = cv.height;
   axes(ctx, w, h);
   const log = $("polar_log").checked;
-  const series = resp.series.map((s) => s.data || decode(s.values));
+  const series = resp.series.map((s) => s.data);
   let max = 0;
   series.forEach((v) => { for (let i = 0; i < resp.width; i++) { const y = lum(v, i); if (Number.isFinite(y)) max = Math.max(max, y); } });
   const decades = 4;
@@ -465,7 +465,7 @@ function drawImages(resp) {
   const row = $(resp.view);
   row.textContent = "";
   const n = resp.width * resp.height;
-  const series = resp.series.map((s) => s.data || decode(s.values));
+  const series = resp.series.map((s) => s.data);
   const radiance = resp.view === "sphere";
   const logPixel = (l, max) => {
     const lo = Math.log10(Math.max(max, 1e-30)) - 4;
@@ -491,7 +491,7 @@ function drawAlbedo(resp) {
   const w = cv.width, h = cv.height;
   axes(ctx, w, h);
   const x0 = 40, x1 = w - 10, y0 = h - 25, y1 = 10;
-  const series = resp.series.map((s) => [s.data || decode(s.values), s.errData || decode(s.err)]);
+  const series = resp.series.map((s) => [s.data, s.errData]);
   let top = 1;
   series.forEach(([v]) => { for (let i = 0; i < resp.width; i++) top = Math.max(top, lum(v, i)); });
   const X = (t) => x0 + ((x1 - x0) * t) / 90, Y = (e) => y0 - ((y0 - y1) * e) / top;
@@ -532,7 +532,7 @@ function drawMetrics(resp) {
   resp.series.forEach((s) => {
     const r = body.insertRow();
     r.insertCell().textContent = s.label;
-    (s.data || decode(s.values)).forEach((x) => { r.insertCell().textContent = x.toExponential(3); });
+    s.data.forEach((x) => { r.insertCell().textContent = x.toExponential(3); });
   });
 }
 
@@ -553,8 +553,13 @@ async function start() {
     return;
   }
   $("device").textContent = state.index.device;
-  const first = new URLSearchParams(location.search).getAll("model");
-  (first.length ? first : ["ue4"]).forEach(addModel);
+  // `?model=A&set=K=V&model=B`: each set goes with the model before it.
+  const given = [];
+  for (const [k, v] of new URLSearchParams(location.search)) {
+    if (k === "model") given.push({ spec: v, sets: [] });
+    else if (k === "set" && given.length) given[given.length - 1].sets.push(v);
+  }
+  (given.length ? given : [{ spec: "ue4", sets: [] }]).forEach((g) => addModel(g.spec, g.sets));
 }
 
 start();

@@ -31,32 +31,6 @@ fn worst(a: &[f32], reference: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// `n` f32 pairs near grazing (cos θ in [1e-3, 0.2]) with ω_o within `spread_deg` of the forward
-/// azimuth (opposite ω_i's): a road or water at sunset.
-fn grazing_forward(n: usize, spread_deg: f64) -> Vec<f32> {
-    let mut r = Rng(29);
-    let mut v = Vec::with_capacity(6 * n);
-    for _ in 0..n {
-        let ci = 1e-3 + 0.199 * r.next();
-        let co = 1e-3 + 0.199 * r.next();
-        let ai = std::f64::consts::TAU * r.next();
-        let ao = ai + std::f64::consts::PI + (2.0 * r.next() - 1.0) * spread_deg.to_radians();
-        let (si, so) = ((1.0 - ci * ci).sqrt(), (1.0 - co * co).sqrt());
-        v.extend(
-            [
-                si * ai.cos(),
-                si * ai.sin(),
-                ci,
-                so * ao.cos(),
-                so * ao.sin(),
-                co,
-            ]
-            .map(|x| x as f32),
-        );
-    }
-    v
-}
-
 /// The device at the f32 vectors against the CPU f64 twin at the same vectors' exact records.
 fn pairs_error(spec: &str, sets: &[(&str, f64)], term: Option<&str>, alpha: f64, v: &[f32]) -> f64 {
     let ev = common::evaluator().unwrap();
@@ -82,7 +56,7 @@ fn grazing_forward_pairs_keep_their_digits() {
     if common::evaluator().is_none() {
         return;
     }
-    let v = grazing_forward(20_000, 3.0);
+    let v = vkbrdf::analysis::cost::grazing_forward_pairs(20_000, 3.0);
     for alpha in [0.05, 0.5] {
         let e = pairs_error(
             "diffuse=none,d=ggx,g=smith-correlated,f=none",
@@ -101,7 +75,7 @@ fn sampler_densities_at_grazing_pairs_keep_their_digits() {
     if common::evaluator().is_none() {
         return;
     }
-    let v = grazing_forward(20_000, 3.0);
+    let v = vkbrdf::analysis::cost::grazing_forward_pairs(20_000, 3.0);
     for sampler in [1.0, 2.0, 3.0, 6.0] {
         let e = pairs_error(
             "diffuse=none,d=ggx,g=smith-correlated,f=none",

@@ -265,7 +265,9 @@ fn the_server_answers_bad_requests_with_a_one_line_4xx_and_goes_on() {
     let (code, index) = s.get("/api/index");
     assert_eq!(code, 200);
     let index: serde_json::Value = serde_json::from_str(&index).unwrap();
-    assert_eq!(index["files"][1]["spec"], broken);
+    // The files are the command line's files; a catalogue spec there (ue4) is not one.
+    assert_eq!(index["files"].as_array().map(Vec::len), Some(1));
+    assert_eq!(index["files"][0]["spec"], broken);
     let good = r#"{"view":"polar","models":[{"spec":"ue4"}]}"#;
     for (body, want) in [
         (r#"{"view":"polar","#, "malformed request"),

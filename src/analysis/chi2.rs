@@ -711,18 +711,9 @@ pub fn cell_integrals_err(
     res: usize,
     mode: Integrals,
 ) -> (Vec<f64>, f64) {
-    let (v, d): (Vec<f64>, Vec<f64>) = cells_with_err(pdf, res, mode).into_iter().unzip();
-    (v, d.iter().filter(|x| x.is_finite()).sum())
-}
-
-fn cells_with_err(
-    pdf: &(dyn Fn([f64; 3]) -> f64 + Sync),
-    res: usize,
-    mode: Integrals,
-) -> Vec<(f64, f64)> {
     let dc = 2.0 / res as f64;
     let dp = 2.0 * std::f64::consts::PI / res as f64;
-    (0..res * res)
+    let (v, d): (Vec<f64>, Vec<f64>) = (0..res * res)
         .into_par_iter()
         .map(|cell| {
             let (ic, ip) = (cell / res, cell % res);
@@ -730,7 +721,8 @@ fn cells_with_err(
             let p = (dp * ip as f64, dp * (ip + 1) as f64);
             cell_integral(pdf, c, p, mode)
         })
-        .collect()
+        .unzip();
+    (v, d.iter().filter(|x| x.is_finite()).sum())
 }
 
 /// Pearson's χ² of observed counts against expected ones, cells of fewer than 5 expected samples

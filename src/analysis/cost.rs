@@ -311,18 +311,23 @@ fn direction_rows(ev: &Evaluator, grid: &Grid, reps: usize) -> Result<Vec<CostRo
     Ok(rows)
 }
 
-/// The direction-pair representation: records made on the host in f64 (44 bytes a pair read by
-/// the kernel) against records the kernel makes in f64 from the pair's two f32 vectors (24 bytes),
-/// at grazing forward-scattering pairs (cos θ in [1e-3, 0.2], ω_o within 3° of the forward
-/// azimuth), GGX D·V at α 0.05, both against the CPU f64 twin at the same vectors. The time is
-/// vectors to values (check, records, upload, kernel, readback), the median of alternating rounds.
-fn pair_rows(ev: &Evaluator, n: usize, reps: usize) -> Result<Vec<CostRow>> {
+/// `n` f32 pairs (ω_i then ω_o) near grazing, cos θ in [1e-3, 0.2], with ω_o within `spread_deg`
+/// of the forward azimuth (opposite ω_i's): a road or water at sunset, where 1 + cos φ carried in
+/// f32 loses the half vector. The same pairs for a given `n` every time (splitmix64, seed 29).
+///
+/// ```
+/// let v = vkbrdf::analysis::cost::grazing_forward_pairs(100, 3.0);
+/// assert_eq!(v.len(), 600);
+/// assert!(v.chunks(3).all(|w| (1e-3..=0.2001).contains(&w[2])));
+/// assert_eq!(v, vkbrdf::analysis::cost::grazing_forward_pairs(100, 3.0));
+/// ```
+pub fn grazing_forward_pairs(n: usize, spread_deg: f64) -> Vec<f32> {
     let mut rng = super::stats::SplitMix64(29);
     let mut v = Vec::with_capacity(6 * n);
     for _ in 0..n {
         let (ci, co) = (1e-3 + 0.199 * rng.unit(), 1e-3 + 0.199 * rng.unit());
         let ai = std::f64::consts::TAU * rng.unit();
-        let ao = ai + std::f64::consts::PI + (2.0 * rng.unit() - 1.0) * 3f64.to_radians();
+        let ao = ai + std::f64::consts::PI + (2.0 * rng.unit() - 1.0) * spread_deg.to_radians();
         let (si, so) = ((1.0 - ci * ci).sqrt(), (1.0 - co * co).sqrt());
         v.extend(
             [
@@ -336,6 +341,16 @@ fn pair_rows(ev: &Evaluator, n: usize, reps: usize) -> Result<Vec<CostRow>> {
             .map(|x| x as f32),
         );
     }
+    v
+}
+
+/// The direction-pair representation: records made on the host in f64 (44 bytes a pair read by
+/// the kernel) against records the kernel makes in f64 from the pair's two f32 vectors (24 bytes),
+/// at grazing forward-scattering pairs (cos θ in [1e-3, 0.2], ω_o within 3° of the forward
+/// azimuth), GGX D·V at α 0.05, both against the CPU f64 twin at the same vectors. The time is
+/// vectors to values (check, records, upload, kernel, readback), the median of alternating rounds.
+fn pair_rows(ev: &Evaluator, n: usize, reps: usize) -> Result<Vec<CostRow>> {
+    let v = grazing_forward_pairs(n, 3.0);
     let m = Material::new(&Model::parse(
         "diffuse=none,d=ggx,g=smith-correlated,f=none",
     )?)?;

@@ -54,10 +54,9 @@ pub struct ExploreArgs {
     d: DeviceArgs,
 }
 
-/// The models with the `--set`s after each (a `--set` before any `--model` is refused). clap
-/// keeps each flag's values apart, so the indices tell which model a setting follows.
-fn models(a: &ExploreArgs, matches: &[(usize, usize)]) -> Result<Vec<ModelReq>> {
-    let mut out: Vec<ModelReq> = a
+/// Runs the command; `set_owner[k]` is the index of the `--model` the k-th `--set` follows.
+pub fn run(a: &ExploreArgs, set_owner: &[Option<usize>]) -> Result<ExitCode> {
+    let mut reqs: Vec<ModelReq> = a
         .model
         .iter()
         .map(|s| ModelReq {
@@ -65,27 +64,26 @@ fn models(a: &ExploreArgs, matches: &[(usize, usize)]) -> Result<Vec<ModelReq>> 
             set: Vec::new(),
         })
         .collect();
+    // clap keeps each flag's values apart: `set_owner` says which model each --set follows.
     for (k, s) in a.set.iter().enumerate() {
-        let owner = matches.get(k).map(|&(_, m)| m);
-        match owner.and_then(|m| out.get_mut(m)) {
+        match set_owner
+            .get(k)
+            .copied()
+            .flatten()
+            .and_then(|m| reqs.get_mut(m))
+        {
             Some(m) => m.set.push(s.clone()),
-            None => bail!("--set {s} comes before any --model"),
+            None => bail!(
+                "--set {s} comes before any --model: say which model it sets by giving --model first"
+            ),
         }
     }
-    Ok(out)
-}
-
-/// Runs the command; `set_owner[k]` is the index of the `--model` the k-th `--set` follows.
-pub fn run(a: &ExploreArgs, set_owner: &[Option<usize>]) -> Result<ExitCode> {
-    let owners: Vec<(usize, usize)> = set_owner
-        .iter()
-        .enumerate()
-        .filter_map(|(k, o)| o.map(|m| (k, m)))
-        .collect();
-    if owners.len() != a.set.len() {
-        bail!("--set comes before any --model: say which model it sets by giving --model first");
+    // The files the run reads: no output may be one of them.
+    for r in &reqs {
+        if vkbrdf::io::brdf::is_file_spec(&r.spec) || vkbrdf::measured::is_measured_spec(&r.spec) {
+            super::read_input(std::path::Path::new(&r.spec));
+        }
     }
-    let mut reqs = models(a, &owners)?;
     if let Some(view) = &a.dump {
         let view: ViewKind = view.parse()?;
         let out = a.out.as_ref().context("--dump needs --out FILE.npy")?;
@@ -94,9 +92,6 @@ pub fn run(a: &ExploreArgs, set_owner: &[Option<usize>]) -> Result<ExitCode> {
                 spec: "ue4".into(),
                 set: Vec::new(),
             });
-        }
-        for r in &reqs {
-            super::build_model(&r.spec, &r.set)?;
         }
         let side = out.with_extension("json");
         super::check_io(&[], [out, &side])?;
@@ -129,11 +124,6 @@ pub fn run(a: &ExploreArgs, set_owner: &[Option<usize>]) -> Result<ExitCode> {
         );
         return Ok(ExitCode::SUCCESS);
     }
-    for r in &reqs {
-        if vkbrdf::io::brdf::is_file_spec(&r.spec) || vkbrdf::measured::is_measured_spec(&r.spec) {
-            super::read_input(std::path::Path::new(&r.spec));
-        }
-    }
     let ip = match a.bind {
         Some(ip) => {
             if !ip.is_loopback() {
@@ -153,6 +143,7 @@ pub fn run(a: &ExploreArgs, set_owner: &[Option<usize>]) -> Result<ExitCode> {
     let mut query: Vec<String> = Vec::new();
     for r in &reqs {
         query.push(format!("model={}", url_word(&r.spec)));
+        query.extend(r.set.iter().map(|s| format!("set={}", url_word(s))));
     }
     let q = if query.is_empty() {
         String::new()

@@ -10,7 +10,7 @@ use serde_json::{Value, json};
 
 use crate::engine::albedo::Sampling;
 use crate::error::{Error, Result};
-use crate::model::{Model, PARAMS, TermEnum, user::UserKind};
+use crate::model::{Model, PARAMS, user::UserKind};
 use crate::views::{SlicePlan, SphereView};
 use crate::{Evaluator, Grid, Material};
 
@@ -258,24 +258,19 @@ pub fn encode(v: &[f32]) -> String {
     base64::engine::general_purpose::STANDARD.encode(bytemuck::cast_slice::<f32, u8>(v))
 }
 
-/// The inverse of [`encode`]; malformed text gives no values.
-pub fn decode(s: &str) -> Vec<f32> {
-    base64::engine::general_purpose::STANDARD
-        .decode(s)
-        .map(|b| {
-            b.chunks_exact(4)
-                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-                .collect()
-        })
-        .unwrap_or_default()
-}
-
 /// The explorer's state: the device, the files the command line gave, and the variants compiled.
 pub struct Explorer<'a> {
     ev: &'a Evaluator,
     files: Vec<(String, std::result::Result<Model, String>)>,
+    /// A measured file read again with settings (`lookup=trilinear`), once per settings.
+    measured: HashMap<(String, Vec<String>), Model>,
     seen: HashSet<String>,
     described: HashMap<String, Value>,
+}
+
+/// Whether a spec names a file (a user file or a measured one) rather than the catalogue.
+fn is_file(spec: &str) -> bool {
+    crate::io::brdf::is_file_spec(spec) || crate::measured::is_measured_spec(spec)
 }
 
 /// Quotes a command-line word for a POSIX shell where it needs it.
@@ -291,11 +286,13 @@ fn shell_word(s: &str) -> String {
 }
 
 impl<'a> Explorer<'a> {
-    /// The explorer over `ev`, offering the catalogue and `files` (user and measured files, read
-    /// now: one that fails stays listed with its error, and the server goes on).
-    pub fn new(ev: &'a Evaluator, files: &[String]) -> Explorer<'a> {
-        let files = files
+    /// The explorer over `ev`, offering the catalogue and the files among `specs` (user and
+    /// measured files, read now: one that fails stays listed with its error, and the server goes
+    /// on; catalogue specs need no reading).
+    pub fn new(ev: &'a Evaluator, specs: &[String]) -> Explorer<'a> {
+        let files = specs
             .iter()
+            .filter(|f| is_file(f))
             .map(|f| {
                 (
                     f.clone(),
@@ -306,6 +303,7 @@ impl<'a> Explorer<'a> {
         Explorer {
             ev,
             files,
+            measured: HashMap::new(),
             seen: HashSet::new(),
             described: HashMap::new(),
         }
@@ -336,29 +334,37 @@ impl<'a> Explorer<'a> {
         })
     }
 
-    /// The model a request names, with its settings: a catalogue spec, or a file the command line
-    /// gave (no other file is read).
-    pub fn model(&self, r: &ModelReq) -> Result<Model> {
+    /// The model a request names, with its settings, by the rules of `--model` and `--set`
+    /// ([`crate::io::brdf::load_model`]): a catalogue spec, or a file the command line gave (no
+    /// other file is read; each is read once, a measured file once more per settings).
+    pub fn model(&mut self, r: &ModelReq) -> Result<Model> {
         let spec = r.spec.trim();
-        let file = crate::io::brdf::is_file_spec(spec) || crate::measured::is_measured_spec(spec);
-        let mut m = if file {
-            match self.files.iter().find(|(f, _)| f == spec) {
-                Some((_, Ok(m))) => m.clone(),
-                Some((_, Err(e))) => return Err(Error::invalid(e.clone())),
-                None => {
-                    return Err(Error::invalid(format!(
-                        "{spec}: not a file this explorer was started with (`vkbrdf explore --model FILE`)"
-                    )));
-                }
-            }
-        } else {
-            Model::parse(spec)?
-        };
-        if m.is_measured() && !r.set.is_empty() {
-            return Err(Error::invalid(format!(
-                "{spec}: a measured file has no parameters to set"
-            )));
+        if !is_file(spec) {
+            return crate::io::brdf::load_model(spec, &r.set, None);
         }
+        let base = match self.files.iter().find(|(f, _)| f == spec) {
+            Some((_, Ok(m))) => m,
+            Some((_, Err(e))) => return Err(Error::invalid(e.clone())),
+            None => {
+                return Err(Error::invalid(format!(
+                    "{spec}: not a file this explorer was started with (`vkbrdf explore --model FILE`)"
+                )));
+            }
+        };
+        if r.set.is_empty() {
+            return Ok(base.clone());
+        }
+        if base.is_measured() {
+            // A measured file's settings choose how its table is read.
+            let key = (spec.to_string(), r.set.clone());
+            if let Some(m) = self.measured.get(&key) {
+                return Ok(m.clone());
+            }
+            let m = crate::measured::load(spec, &r.set)?;
+            self.measured.insert(key, m.clone());
+            return Ok(m);
+        }
+        let mut m = base.clone();
         for s in &r.set {
             m.set_str(&crate::io::brdf::sampler_by_name(s)?)?;
         }
@@ -395,15 +401,7 @@ impl<'a> Explorer<'a> {
             }
         } else if !m.is_measured() {
             let values = serde_json::to_value(&m.params).unwrap_or(Value::Null);
-            let mut names = crate::fit::model_params(&m);
-            if m.variant_key().specular == crate::model::Specular::Microfacet {
-                for n in m.variant_key().geometry.params() {
-                    if !names.contains(n) {
-                        names.push(n);
-                    }
-                }
-            }
-            for n in names {
+            for n in crate::fit::model_params(&m) {
                 let Some(spec) = PARAMS.iter().find(|p| p.name == n) else {
                     continue;
                 };
@@ -665,22 +663,24 @@ fn slice_plan(req: &ViewReq) -> Result<SlicePlan> {
 ///     metrics: vec![], series: vec![Series { label: "x".into(), variant: "v".into(),
 ///     values: vec![1.0, 2.0], err: vec![], command: "c".into() }], eval_ms: 0.0,
 ///     compiled: vec![] };
-/// let b = binary_answer(&resp);
+/// let b = binary_answer(resp);
 /// let n = u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize;
 /// assert_eq!(n % 4, 0);
 /// assert_eq!(&b[4 + n..], bytemuck::cast_slice::<f32, u8>(&[1.0, 2.0]));
 /// ```
-pub fn binary_answer(resp: &ViewResp) -> Vec<u8> {
+pub fn binary_answer(mut resp: ViewResp) -> Vec<u8> {
+    // The floats leave the answer before it is written as JSON: none of them goes through base64.
     let mut data: Vec<f32> = Vec::new();
-    let mut header = serde_json::to_value(resp).unwrap_or(Value::Null);
+    let mut floats = Vec::new();
+    for s in &mut resp.series {
+        floats.push([s.values.len(), s.err.len()]);
+        data.append(&mut s.values);
+        data.append(&mut s.err);
+    }
+    let mut header = serde_json::to_value(&resp).unwrap_or(Value::Null);
     if let Some(series) = header.get_mut("series").and_then(Value::as_array_mut) {
-        for (k, s) in series.iter_mut().enumerate() {
-            let (v, e) = (&resp.series[k].values, &resp.series[k].err);
-            s["floats"] = json!([v.len(), e.len()]);
-            s["values"] = json!("");
-            s["err"] = json!("");
-            data.extend_from_slice(v);
-            data.extend_from_slice(e);
+        for (s, f) in series.iter_mut().zip(&floats) {
+            s["floats"] = json!(f);
         }
     }
     let mut text = serde_json::to_vec(&header).unwrap_or_default();
@@ -871,8 +871,10 @@ mod tests {
     #[test]
     fn values_survive_base64() {
         let v = [0.0f32, 1.5, -2.25, f32::MIN_POSITIVE, 3.0e38];
-        assert_eq!(decode(&encode(&v)), v);
-        assert!(decode("not base64!").is_empty());
+        let bytes = base64::engine::general_purpose::STANDARD
+            .decode(encode(&v))
+            .unwrap();
+        assert_eq!(bytes, bytemuck::cast_slice::<f32, u8>(&v));
     }
 
     #[test]

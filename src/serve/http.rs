@@ -448,7 +448,7 @@ fn answer(explorer: &mut Explorer<'_>, w: &Work) -> Reply {
                 code: 200,
                 ctype: "application/octet-stream",
                 attachment: None,
-                body: super::api::binary_answer(&r),
+                body: super::api::binary_answer(r),
             },
             Ok(r) => Reply::json(200, &r),
             Err(e) => fail(e),

@@ -275,19 +275,19 @@ pub fn write(out: &Path, inputs: &Inputs, source: &str) -> Result<PathBuf> {
     std::fs::create_dir_all(&img_dir).map_err(|e| Error::io(&img_dir, e.to_string()))?;
     let mut body = String::new();
     let mut n_img = 0usize;
-    let mut image = |body: &mut String, src: &Path, caption: &str| -> Result<()> {
-        n_img += 1;
-        let name = format!("{n_img:03}.png");
-        std::fs::copy(src, img_dir.join(&name)).map_err(|e| Error::io(src, e.to_string()))?;
-        let _ = write!(
-            body,
-            "<figure><img src=\"img/{name}\" alt=\"{c}\"><figcaption>{c}</figcaption></figure>",
-            c = esc(caption)
-        );
-        Ok(())
-    };
-    let scratch = tempfile::tempdir()
-        .map_err(|e| Error::invalid(format!("cannot make a temporary folder: {e}")))?;
+    // The page's next image: `make` writes it where the page looks for it.
+    let mut image =
+        |body: &mut String, caption: &str, make: &dyn Fn(&Path) -> Result<()>| -> Result<()> {
+            n_img += 1;
+            let name = format!("{n_img:03}.png");
+            make(&img_dir.join(&name))?;
+            let _ = write!(
+                body,
+                "<figure><img src=\"img/{name}\" alt=\"{c}\"><figcaption>{c}</figcaption></figure>",
+                c = esc(caption)
+            );
+            Ok(())
+        };
     body.push_str(&summary(inputs));
     let _ = write!(
         body,
@@ -322,9 +322,9 @@ pub fn write(out: &Path, inputs: &Inputs, source: &str) -> Result<PathBuf> {
                     }) && !rows.is_empty()
                     {
                         let model = v.get("model").and_then(Value::as_str).unwrap_or("");
-                        let p = scratch.path().join("albedo.png");
-                        crate::plot::albedo_rows_plot(&p, model, &rows)?;
-                        image(&mut body, &p, &format!("E(μ) of {model}"))?;
+                        image(&mut body, &format!("E(μ) of {model}"), &|d| {
+                            crate::plot::albedo_rows_plot(d, model, &rows)
+                        })?;
                     }
                 }
                 Kind::Stress => stress(&mut body, v),
@@ -334,12 +334,10 @@ pub fn write(out: &Path, inputs: &Inputs, source: &str) -> Result<PathBuf> {
                         serde_json::from_value::<Vec<crate::analysis::cost::CostRow>>(v.clone())
                         && !rows.is_empty()
                     {
-                        let p = scratch.path().join("cost.png");
-                        crate::plot::cost_plot(&p, &rows)?;
                         image(
                             &mut body,
-                            &p,
                             "one panel per axis: max error against time; filled points and the staircase are the axis' Pareto front",
+                            &|d| crate::plot::cost_plot(d, &rows),
                         )?;
                     }
                     let rows: Vec<&Value> = v.as_array().into_iter().flatten().collect();
@@ -385,7 +383,11 @@ pub fn write(out: &Path, inputs: &Inputs, source: &str) -> Result<PathBuf> {
                     .file_name()
                     .map(|n| n.to_string_lossy().to_string())
                     .unwrap_or_default();
-                image(&mut body, p, &name)?;
+                image(&mut body, &name, &|d| {
+                    std::fs::copy(p, d)
+                        .map(|_| ())
+                        .map_err(|e| Error::io(p, e.to_string()))
+                })?;
             }
         }
         body.push_str("</section>");
