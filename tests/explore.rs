@@ -295,6 +295,14 @@ fn the_server_answers_bad_requests_with_a_one_line_4xx_and_goes_on() {
             r#"{"view":"metrics","models":[{"spec":"ue4"}]}"#,
             "two or more",
         ),
+        (
+            r#"{"view":"metrics","models":[{"spec":"ue4"},{"spec":"ue4"}],"size":100000000000}"#,
+            "pairs, not",
+        ),
+        (
+            r#"{"view":"sphere","models":[{"spec":"ue4"}],"size":100000}"#,
+            "--size",
+        ),
     ] {
         let (code, b) = s.post("/api/view", body);
         assert_eq!(code, 400, "{body}: {b}");

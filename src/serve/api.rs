@@ -174,6 +174,14 @@ impl ViewReq {
                 self.roughness
             )));
         }
+        // The other views' sizes are checked where their pairs are made; the metrics' pairs are
+        // made here, so their count is checked before they are allocated (`fit --samples`'s bound).
+        if self.view == ViewKind::Metrics && !(1..=MAX_METRIC_PAIRS).contains(&self.size()) {
+            return Err(Error::invalid(format!(
+                "the metrics view takes 1..={MAX_METRIC_PAIRS} pairs, not {}",
+                self.size()
+            )));
+        }
         Ok(())
     }
 
@@ -192,6 +200,9 @@ impl ViewReq {
 
 /// Sample pairs of the metrics view: [`crate::fit::sample_pairs`] below 90°, seed 1.
 pub const METRIC_PAIRS: usize = 8192;
+
+/// Most pairs a metrics view takes (as `fit --samples`).
+pub const MAX_METRIC_PAIRS: usize = 1 << 22;
 
 /// The furnace's sampling in the albedo view: fewer samples than `check` (the view redraws as a
 /// slider moves), the same R2 points every time.
@@ -892,6 +903,13 @@ mod tests {
         bad = r.clone();
         bad.view = ViewKind::Metrics;
         assert!(bad.check().is_err(), "metrics need two models");
+        bad.models.push(bad.models[0].clone());
+        assert!(bad.check().is_ok());
+        bad.size = Some(usize::MAX);
+        assert!(
+            bad.check().is_err(),
+            "the pairs' count is checked before they are made"
+        );
     }
 
     #[test]
