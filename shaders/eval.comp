@@ -24,7 +24,13 @@ layout(local_size_x = EVAL_LOCAL_SIZE) in;
 #endif
 
 // std140 here equals the std430 layout of the Rust twin (tests/layout.rs).
+#ifdef PARAMS_ROWS
+// A batch of candidates of one variant (Evaluator::eval_batch, fit's batches): roughness row j
+// evaluates with parameter block j, so one dispatch serves a whole set of parameter points.
+layout(std430, set = 0, binding = 0) readonly buffer ParamsBuf { Params params_rows[]; };
+#else
 layout(std140, set = 0, binding = 0) uniform ParamsBuf { Params params; };
+#endif
 // grid: cos θi[n_ti], sin θi[n_ti], cos θo[n_to], sin θo[n_to], cos φ[n_phi], sin φ[n_phi], then
 // what f32 dropped of the four θ tables and 1 + cos φ[n_phi], then φ_i's (cos, sin) pairs
 // (grid::Tables::dirs); POINT_LIST: RECORD_WORDS floats per direction pair, or with POINT_VECTORS
@@ -297,11 +303,27 @@ void main() {
 #else
 #define PAIR_FRAME(K)
 #endif
+#ifdef PARAMS_ROWS
+    Params p = params_rows[pc.rough_offset];
+#else
     Params p = params;
+#endif
     DirTerms t[EVAL_DIRS];
     [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {
         t[k] = dir_terms(g[k], p);
     }
+#ifdef PARAMS_ROWS
+    // Row J's own parameters and the direction terms they give (row 0's are the ones above).
+#define ROW_PARAMS(J)                                                                              \
+    if ((J) > 0u) {                                                                                \
+        p = params_rows[pc.rough_offset + (J)];                                                    \
+        [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {                                         \
+            t[k] = dir_terms(g[k], p);                                                             \
+        }                                                                                          \
+    }
+#else
+#define ROW_PARAMS(J)
+#endif
     // Pair K of row `re`: its RGB into f.
 #define ROW_PAIR(K)                                                                                \
     {                                                                                              \
@@ -326,6 +348,7 @@ void main() {
 #define ROUGH_ROWS(J0, J1, STORE)                                                                  \
     for (uint j = (J0); j < (J1); ++j) {                                                           \
         Rough re = rough[pc.rough_offset + j];                                                     \
+        ROW_PARAMS(j)                                                                              \
         ANISO_ROW(re)                                                                              \
         float f[3u * EVAL_DIRS];                                                                   \
         ROW_PAIRS                                                                                  \

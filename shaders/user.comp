@@ -24,6 +24,13 @@ layout(local_size_x = EVAL_LOCAL_SIZE) in;
 
 // The file's parameters in file order (a colour is 3 floats), read once by vkb_load_params().
 layout(std430, set = 0, binding = 0) readonly buffer ParamsBuf { float uparams[]; };
+#ifdef PARAMS_ROWS
+// A batch of candidates (Evaluator::eval_batch): row j reads block j, PARAMS_STRIDE floats each.
+uint vkb_row_base = 0u;
+#define VKB_UP(i) uparams[vkb_row_base + (i)]
+#else
+#define VKB_UP(i) uparams[i]
+#endif
 // Grid: cos θi[n_ti], sin θi[n_ti], cos θo[n_to], sin θo[n_to], cos φ[n_phi], sin φ[n_phi],
 // then the parts the catalogue's well-conditioned differences read, then (cos φi, sin φi) pairs
 // (grid::Tables::dirs). POINT_LIST: ω_i then ω_o, 6 floats per pair.
@@ -49,14 +56,14 @@ layout(std140, set = 0, binding = 2) uniform RoughBuf { vec4 rows[UBO_VEC4S]; };
 #define VEC3 dvec3
 // [rows][dir_count][3] doubles.
 layout(std430, set = 0, binding = 3) writeonly buffer OutBuf { double outv[]; };
-#define VKB_P(i) double(uparams[i])
+#define VKB_P(i) double(VKB_UP(i))
 #include "math64.glsl"
 #else
 #define REAL float
 #define VEC3 vec3
 // [rows][dir_stride][3] floats as eval.comp writes them.
 #include "store.glsl"
-#define VKB_P(i) uparams[i]
+#define VKB_P(i) VKB_UP(i)
 #endif
 
 // Rust twin: kernels::EvalPush.
@@ -126,6 +133,10 @@ void main() {
 #endif
     for (uint j = 0u; j < pc.rough_count; ++j) {
         vec4 row = rows[pc.rough_offset + j];
+#ifdef PARAMS_ROWS
+        vkb_row_base = (pc.rough_offset + j) * PARAMS_STRIDE;
+        vkb_load_params();
+#endif
         vkb_set_sweep(REAL(row.x));
         REAL cpi = 1.0, spi = 0.0;
         if (row.w >= 0.5) {

@@ -13,7 +13,9 @@ use std::sync::mpsc::{RecvTimeoutError, channel};
 use std::time::{Duration, Instant};
 
 use numpy::ndarray::{ArrayViewMutD, IxDyn};
-use numpy::{AllowTypeChange, PyArray, PyArray1, PyArrayLike2, PyArrayMethods, PyReadonlyArray2};
+use numpy::{
+    AllowTypeChange, PyArray, PyArray1, PyArray2, PyArrayLike2, PyArrayMethods, PyReadonlyArray2,
+};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -1127,7 +1129,7 @@ impl PyEvaluator {
     /// Fits `model`'s parameters to `data` (a measured file, or any model with `data_params`
     /// and `data_roughness`) on the device, as `vkbrdf fit` does: a dict with the fitted
     /// `params` (roughness included), `error`, `errors` under every metric, `command`, `notes`.
-    #[pyo3(signature = (data, model="diffuse=lambert,d=ggx,g=smith-correlated,f=schlick", *, params=None, data_params=None, data_roughness=0.5, free=None, metric="low-log", samples=8192, theta_max=90.0, starts=8, iterations=400))]
+    #[pyo3(signature = (data, model="diffuse=lambert,d=ggx,g=smith-correlated,f=schlick", *, params=None, data_params=None, data_roughness=0.5, free=None, metric="low-log", samples=8192, theta_max=90.0, starts=32, iterations=400, optimiser="lm"))]
     #[allow(clippy::too_many_arguments)]
     fn fit<'py>(
         &self,
@@ -1143,6 +1145,7 @@ impl PyEvaluator {
         theta_max: f64,
         starts: usize,
         iterations: u64,
+        optimiser: &str,
     ) -> PyResult<Bound<'py, PyAny>> {
         let inner = self.inner()?;
         let ok = (1..=1 << 22).contains(&samples)
@@ -1163,6 +1166,7 @@ impl PyEvaluator {
             starts,
             iterations,
             seed: 1,
+            optimiser: optimiser.parse().map_err(py_err)?,
         };
         let d =
             vkbrdf::io::brdf::load_model(data, &settings(data_params)?, None).map_err(py_err)?;
@@ -1467,6 +1471,31 @@ impl PyEvaluator {
     }
 }
 
+/// An (n, 3) float32 array of directions.
+type Vectors<'py> = Bound<'py, PyArray2<f32>>;
+
+/// The sample set `fit` uses: `samples` direction pairs uniform in solid angle below
+/// `theta_max` degrees (4-D R2 points shifted by `seed`), as two float32 arrays of shape
+/// (samples, 3), ω_i and ω_o: what another optimiser needs to fit on the same samples.
+#[pyfunction]
+#[pyo3(signature = (samples=8192, theta_max=90.0, seed=1))]
+fn fit_samples<'py>(
+    py: Python<'py>,
+    samples: usize,
+    theta_max: f64,
+    seed: u32,
+) -> PyResult<(Vectors<'py>, Vectors<'py>)> {
+    if !((1..=1 << 22).contains(&samples) && theta_max > 0.0 && theta_max <= 90.0) {
+        return Err(invalid("samples in 1..=4194304, theta_max in (0, 90]"));
+    }
+    let p = vkbrdf::fit::sample_pairs(samples, theta_max, seed);
+    let half =
+        |o: usize| -> Vec<Vec<f32>> { p.chunks_exact(6).map(|c| c[o..o + 3].to_vec()).collect() };
+    let wi = PyArray2::from_vec2(py, &half(0)).map_err(|e| invalid(e.to_string()))?;
+    let wo = PyArray2::from_vec2(py, &half(3)).map_err(|e| invalid(e.to_string()))?;
+    Ok((wi, wo))
+}
+
 /// Every Vulkan 1.2 device of this machine: index, name, kind, driver, limits.
 #[pyfunction]
 fn devices(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
@@ -1518,6 +1547,7 @@ fn _vkbrdf(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(devices, m)?)?;
     m.add_function(wrap_pyfunction!(models, m)?)?;
     m.add_function(wrap_pyfunction!(file_params, m)?)?;
+    m.add_function(wrap_pyfunction!(fit_samples, m)?)?;
     m.add_function(wrap_pyfunction!(open_devices, m)?)?;
     m.add("DeviceError", m.py().get_type::<DeviceError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -150,12 +150,14 @@ class Evaluator:
         metric: str = "low-log",
         samples: int = 8192,
         theta_max: float = 90.0,
-        starts: int = 8,
+        starts: int = 32,
         iterations: int = 400,
+        optimiser: str = "lm",
     ) -> dict[str, Any]:
         """Fits `model`'s parameters to `data` (a measured file, or a model) on the device, as
         `vkbrdf fit`: `params` (roughness included), `error`, `errors` under every metric,
-        `command`, `notes`, `evaluations`, `seconds`."""
+        `command`, `notes`, `evaluations`, `dispatches`, `seconds`. `optimiser`: "lm"
+        (Levenberg-Marquardt, batched) or "nelder-mead"."""
     def stress(
         self,
         models: Optional[Sequence[str]] = None,
@@ -225,6 +227,12 @@ def models() -> dict[str, Any]:
 
 def file_params(path: Union[str, PathLike[str]]) -> dict[str, Any]:
     """A user file's parameters (name, kind, range, default) and its parity tolerance."""
+
+def fit_samples(
+    samples: int = 8192, theta_max: float = 90.0, seed: int = 1
+) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]:
+    """The sample set `fit` uses: ω_i and ω_o, each (samples, 3) float32, uniform in solid angle
+    below `theta_max` degrees."""
 
 def fit_many(
     data: Sequence[str],

@@ -642,3 +642,121 @@ pub fn sampler_bench(
     }
     Ok(out)
 }
+
+/// One material × one model fitted again and again (`bench --fit RUNS`): the case, seven
+/// free parameters (albedo RGB, f0 RGB, roughness) of Lambert + GGX fitted to data made from it,
+/// at the default sample set and starts.
+#[derive(Clone, Debug, Serialize)]
+pub struct FitBench {
+    /// The model fitted.
+    pub model: String,
+    /// The data (the model with known parameters).
+    pub data: String,
+    /// Free coordinates.
+    pub free: usize,
+    /// Sample pairs.
+    pub samples: usize,
+    /// Starts.
+    pub starts: usize,
+    /// Timed fits (after a warm-up fit that compiles the variant).
+    pub runs: usize,
+    /// Median wall time of a fit, s.
+    pub median_s: f64,
+    /// Fastest and slowest fit, s.
+    pub min_s: f64,
+    /// Slowest fit, s.
+    pub max_s: f64,
+    /// Model evaluations per fit (each over the sample set).
+    pub evaluations: usize,
+    /// Dispatches per fit.
+    pub dispatches: usize,
+    /// BRDF values per second over the whole fit (values computed / median_s).
+    pub evals_per_s: f64,
+    /// Float operations per value counted in the batch kernel's SPIR-V.
+    pub flops: f64,
+    /// Bytes per value: the pair's 24 read, the RGB's 12 written (one parameter block per row
+    /// is shared by the row's pairs).
+    pub bytes_per_eval: u32,
+    /// min(FMA rate / flops, write bandwidth / bytes), measured in this run.
+    pub roofline_evals_per_s: f64,
+    /// evals_per_s / roofline_evals_per_s: the whole fit's rate, host work included.
+    pub fraction_of_roofline: f64,
+    /// Largest relative error of a recovered parameter.
+    pub max_param_rel_err: f64,
+    /// The metric at the fit.
+    pub error: f64,
+}
+
+/// [`FitBench`]: `runs` fits after a warm-up.
+pub fn fit_bench(ev: &Evaluator, runs: usize, roof: Roofline) -> Result<FitBench> {
+    use crate::fit::{Data, FitOptions, data_values, fit, free_set, sample_pairs};
+    let spec = "diffuse=lambert,d=ggx,g=smith-correlated,f=schlick";
+    let (albedo, f0, r) = ([0.3, 0.5, 0.7], [0.04, 0.08, 0.12], 0.4);
+    let mut truth = Model::parse(spec)?;
+    truth.set("albedo", &albedo)?;
+    truth.set("f0", &f0)?;
+    let model = Model::parse(spec)?;
+    let (free, notes) = free_set(&model, None)?;
+    let opts = FitOptions::default();
+    let pairs = sample_pairs(opts.samples, opts.theta_max, opts.seed);
+    let values = data_values(ev, &truth, r, &pairs)?;
+    let data = Data {
+        name: "lambert+ggx (albedo 0.3, 0.5, 0.7, f0 0.04, 0.08, 0.12, r 0.4)",
+        values: &values,
+        pairs: &pairs,
+    };
+    let mut times = Vec::new();
+    let mut last = None;
+    for k in 0..=runs.max(1) {
+        let t = Instant::now();
+        let res = fit(ev, data, &model, (&free, notes.clone()), &opts)?;
+        if k > 0 {
+            times.push(t.elapsed().as_secs_f64());
+        }
+        last = Some(res);
+    }
+    let res = last.ok_or_else(|| crate::Error::invalid("no fit ran"))?;
+    let want: Vec<f64> = albedo.iter().chain(&f0).copied().chain([r]).collect();
+    let got: Vec<f64> = ["albedo", "f0", "roughness"]
+        .iter()
+        .flat_map(|n| res.params[*n].clone())
+        .collect();
+    let max_param_rel_err = got
+        .iter()
+        .zip(&want)
+        .map(|(g, w)| (g - w).abs() / w)
+        .fold(0.0, f64::max);
+    let cost = counted_cost_with(
+        &model,
+        &Preamble::new()
+            .flag("POINT_LIST", true)
+            .flag("POINT_VECTORS", ev.device().float64)
+            .flag("PARAMS_ROWS", true),
+    )?;
+    let flops = cost.flops_per_eval(1);
+    let bytes = 24 + 12;
+    let roof_evals =
+        (roof.flops_per_s / flops.max(1.0)).min(roof.write_bytes_per_s / f64::from(bytes));
+    let med = median(&times);
+    let per_s = res.values as f64 / med;
+    Ok(FitBench {
+        model: spec.into(),
+        data: data.name.into(),
+        free: got.len(),
+        samples: opts.samples,
+        starts: opts.starts,
+        runs: times.len(),
+        median_s: med,
+        min_s: times.iter().copied().fold(f64::INFINITY, f64::min),
+        max_s: times.iter().copied().fold(0.0, f64::max),
+        evaluations: res.evaluations,
+        dispatches: res.dispatches,
+        evals_per_s: per_s,
+        flops,
+        bytes_per_eval: bytes,
+        roofline_evals_per_s: roof_evals,
+        fraction_of_roofline: per_s / roof_evals,
+        max_param_rel_err,
+        error: res.error,
+    })
+}

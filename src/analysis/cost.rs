@@ -710,6 +710,83 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
     rows.extend(sampling_rows(ev, quick)?);
     rows.extend(model_sampling_rows(ev, quick)?);
     rows.extend(dfg_rows(ev, quick)?);
+    rows.extend(fit_rows(ev, quick)?);
+    Ok(rows)
+}
+
+/// The fitting axis: a Beckmann material (Lambert + Beckmann, albedo 0.5, 0.4, 0.3, f0 0.04,
+/// r 0.35) converted to Lambert + GGX over the sample count × the start count. Each fit's
+/// parameters are judged on held-out pairs (65,536, another seed) by the metric it minimised,
+/// against a reference fit (32,768 samples, 32 starts; 16 in the quick report): the error is the
+/// held-out metric's relative excess over the reference's, the RMS column the largest relative
+/// difference of a parameter from the reference's; the time is the fit's wall time.
+pub fn fit_rows(ev: &Evaluator, quick: bool) -> Result<Vec<CostRow>> {
+    use crate::fit::{Data, FitOptions, data_values, fit, fitted, free_set, sample_pairs};
+    let mut data = Model::parse("diffuse=lambert,d=beckmann,g=smith-correlated,f=schlick")?;
+    data.set("albedo", &[0.5, 0.4, 0.3])?;
+    data.set("f0", &[0.04])?;
+    let data_r = 0.35;
+    let model = Model::parse("diffuse=lambert,d=ggx,g=smith-correlated,f=schlick")?;
+    let (free, notes) = free_set(&model, None)?;
+    let held = sample_pairs(1 << 16, 90.0, 7);
+    let held_data = data_values(ev, &data, data_r, &held)?;
+    let run = |samples: usize, starts: usize| -> Result<(crate::fit::FitResult, f64, f64)> {
+        let opts = FitOptions {
+            samples,
+            starts,
+            ..FitOptions::default()
+        };
+        let pairs = sample_pairs(samples, opts.theta_max, opts.seed);
+        let values = data_values(ev, &data, data_r, &pairs)?;
+        let d = Data {
+            name: "lambert+beckmann r 0.35",
+            values: &values,
+            pairs: &pairs,
+        };
+        let t = Instant::now();
+        let r = fit(ev, d, &model, (&free, notes.clone()), &opts)?;
+        let secs = t.elapsed().as_secs_f64();
+        let (m, rough) = fitted(&model, &r)?;
+        let on_held = data_values(ev, &m, rough, &held)?;
+        Ok((r, secs, opts.metric.of(&on_held, &held_data, &held)))
+    };
+    let (reference, _, e_ref) = run(1 << 15, if quick { 16 } else { 32 })?;
+    let flat = |r: &crate::fit::FitResult| -> Vec<f64> {
+        r.params.values().flat_map(|v| v.iter().copied()).collect()
+    };
+    let want = flat(&reference);
+    let (samples, starts): (&[usize], &[usize]) = if quick {
+        (&[1024, 8192], &[1, 8])
+    } else {
+        (&[1024, 2048, 4096, 8192, 16384], &[1, 2, 4, 8])
+    };
+    let mut rows = Vec::new();
+    for &n in samples {
+        for &k in starts {
+            let (r, secs, e) = run(n, k)?;
+            let dp = flat(&r)
+                .iter()
+                .zip(&want)
+                .map(|(g, w)| (g - w).abs() / w.abs().max(1e-3))
+                .fold(0.0, f64::max);
+            rows.push(CostRow {
+                axis: "fitting (samples x starts)".into(),
+                config: format!("{n} samples, {k} starts"),
+                max_rel_err: ((e - e_ref) / e_ref).abs(),
+                rms_rel_err: dp,
+                time_s: secs,
+                per_s: r.values as f64 / secs,
+                flops: None,
+                special: None,
+                note: format!(
+                    "wall time of the fit ({} evaluations, {} dispatches); error: held-out {} excess over the reference fit's ({e_ref:.4e}), RMS column: largest parameter difference from it",
+                    r.evaluations,
+                    r.dispatches,
+                    r.metric.name()
+                ),
+            });
+        }
+    }
     Ok(rows)
 }
 

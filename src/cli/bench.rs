@@ -48,6 +48,11 @@ pub struct BenchArgs {
     /// that builds a new variant.
     #[arg(long, value_name = "MOVES", conflicts_with_all = ["samplers", "pairs"])]
     explore: Option<usize>,
+    /// Time `fit` instead: this many fits (after a warm-up) of Lambert + GGX's seven parameters
+    /// to data made from it, at the default sample set and starts: seconds per fit, values per
+    /// second, the fraction of the roofline.
+    #[arg(long, value_name = "RUNS", conflicts_with_all = ["samplers", "pairs", "explore"])]
+    fit: Option<usize>,
     #[command(flatten)]
     r: ReportArgs,
     #[command(flatten)]
@@ -95,6 +100,9 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode> {
         return explore(a, &ev, n);
     }
     let roof = vkbrdf::analysis::bench::roofline(&ev)?;
+    if let Some(n) = a.fit {
+        return fit(a, &ev, roof, n);
+    }
     if let Some(n) = a.samplers {
         return samplers(a, &ev, roof, n);
     }
@@ -204,6 +212,50 @@ fn samplers(
 }
 
 /// `bench --pairs N`: each model at N random pairs, and its anisotropic form where it has one.
+/// `bench --fit RUNS`: one material × one model, fitted `runs` times.
+fn fit(
+    a: &BenchArgs,
+    ev: &vkbrdf::Evaluator,
+    roof: vkbrdf::analysis::bench::Roofline,
+    runs: usize,
+) -> Result<ExitCode> {
+    if !(1..=100).contains(&runs) {
+        bail!("--fit must be in 1..=100");
+    }
+    let b = vkbrdf::analysis::bench::fit_bench(ev, runs, roof)?;
+    say!(
+        "fit on {}: {} to {}; {} free, {} samples, {} starts; {} fits after a warm-up",
+        ev.device().name,
+        b.model,
+        b.data,
+        b.free,
+        b.samples,
+        b.starts,
+        b.runs
+    );
+    say!(
+        "  median {:.1} ms (min {:.1}, max {:.1}); {} evaluations in {} dispatches; {:.3e} values/s; {:.0} flops, {} B per value; fraction of the roofline {:.3}",
+        b.median_s * 1e3,
+        b.min_s * 1e3,
+        b.max_s * 1e3,
+        b.evaluations,
+        b.dispatches,
+        b.evals_per_s,
+        b.flops,
+        b.bytes_per_eval,
+        b.fraction_of_roofline
+    );
+    say!(
+        "  recovered every parameter within {:.1e} relative; error {:.3e}",
+        b.max_param_rel_err,
+        b.error
+    );
+    if let Some(p) = &a.r.json {
+        vkbrdf::io::write_json(p, &b)?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 /// `bench --explore`: the explorer's latency on the server side.
 fn explore(a: &BenchArgs, ev: &vkbrdf::Evaluator, moves: usize) -> Result<ExitCode> {
     let terms = [

@@ -45,12 +45,15 @@ pub struct FitArgs {
     /// Polar cut-off of both directions in degrees (Ngan et al. 2005 fit below 80).
     #[arg(long, default_value_t = 90.0)]
     theta_max: f64,
-    /// Starts of the multistart.
-    #[arg(long, default_value_t = 8)]
+    /// Starts of the local optimiser (the best of 16 × as many points, screened in one batch).
+    #[arg(long, default_value_t = FitOptions::default().starts)]
     starts: usize,
-    /// Nelder-Mead iterations per start.
+    /// Evaluations per start (Levenberg-Marquardt), iterations per start (Nelder-Mead).
     #[arg(long, default_value_t = 400)]
     iterations: u64,
+    /// The local optimiser: lm (Levenberg-Marquardt, the default) or nelder-mead.
+    #[arg(long, default_value = "lm")]
+    optimiser: String,
     /// Print each metric's formula and stop.
     #[arg(long)]
     list_metrics: bool,
@@ -60,6 +63,21 @@ pub struct FitArgs {
     /// Write the materials × models table as Markdown.
     #[arg(long)]
     md: Option<PathBuf>,
+    /// Write the materials × models table as a heatmap (.png or .svg).
+    #[arg(long)]
+    heatmap: Option<PathBuf>,
+    /// Write the residual as a Rusinkiewicz (θh, θd) EXR at φd 90° (128², θh with MERL's
+    /// square-root spacing): RGB fit − data, layers data.* and fit.* (one fit only).
+    #[arg(long)]
+    exr: Option<PathBuf>,
+    /// Write lit spheres side by side, data | fit | |fit − data| (light at 45°, 256² each;
+    /// one fit only).
+    #[arg(long)]
+    png: Option<PathBuf>,
+    /// Plot θh slices of data (solid) and fit (dashed) at θd 5°, 30°, 60°, φd 90°: f_r's
+    /// luminance, log scale, .png or .svg (one fit only).
+    #[arg(long)]
+    plot: Option<PathBuf>,
     #[command(flatten)]
     d: DeviceArgs,
 }
@@ -88,14 +106,16 @@ fn data_sources(spec: &str) -> Result<Vec<String>> {
 /// One fit's lines.
 fn print_fit(r: &vkbrdf::fit::FitResult, metric: Metric) -> Result<()> {
     say!(
-        "fit {} to {} on {}: {} = {:.6e} ({} starts, {} evaluations, {:.2} s)",
+        "fit {} to {} on {}: {} = {:.6e} ({} {} starts, {} evaluations in {} dispatches, {:.2} s)",
         r.model,
         r.data,
         r.device,
         metric.name(),
         r.error,
         r.starts,
+        r.optimiser.name(),
         r.evaluations,
+        r.dispatches,
         r.seconds
     );
     for (k, v) in &r.params {
@@ -139,6 +159,152 @@ fn table(fits: &[vkbrdf::fit::FitResult], models: &[vkbrdf::Model], metric: Metr
     t
 }
 
+/// The pairs of a (θh, θd) image at φd 90° (`n`², θh with square-root spacing) as vectors.
+fn rusinkiewicz_vectors(n: usize) -> Result<Vec<f32>> {
+    Ok(vkbrdf::views::rusinkiewicz_pairs(n, n, 90.0, 0.0, true)?
+        .into_iter()
+        .flat_map(|(i, o)| [i.x, i.y, i.z, o.x, o.y, o.z].map(|x| x as f32))
+        .collect())
+}
+
+/// `--exr`, `--png` and `--plot` of one fit.
+fn show(
+    a: &FitArgs,
+    ev: &vkbrdf::Evaluator,
+    (data, data_r): (&vkbrdf::Model, f64),
+    model: &vkbrdf::Model,
+    r: &vkbrdf::fit::FitResult,
+) -> Result<()> {
+    let (fm, fr) = vkbrdf::fit::fitted(model, r)?;
+    let values = |v: &[f32]| -> Result<(Vec<f32>, Vec<f32>)> {
+        Ok((
+            vkbrdf::fit::data_values(ev, data, data_r, v)?,
+            vkbrdf::fit::data_values(ev, &fm, fr, v)?,
+        ))
+    };
+    if let Some(p) = &a.exr {
+        let n = 128;
+        let (d, f) = values(&rusinkiewicz_vectors(n)?)?;
+        let residual: Vec<f32> = f.iter().zip(&d).map(|(f, d)| f - d).collect();
+        vkbrdf::io::exr::Slice {
+            width: n,
+            height: n,
+            layers: vec![("".into(), residual), ("data".into(), d), ("fit".into(), f)],
+            attributes: vec![
+                ("data".into(), r.data.clone()),
+                ("model".into(), r.model.clone()),
+                ("command".into(), r.command.clone()),
+                (
+                    "axes".into(),
+                    "x: theta_h 0..90 deg, square-root spacing; y: theta_d 0..90 deg (top 0); phi_d 90 deg; RGB fit - data".into(),
+                ),
+            ],
+        }
+        .write(p)?;
+    }
+    if let Some(p) = &a.png {
+        let view = vkbrdf::views::SphereView {
+            light_theta: 45.0,
+            light_phi: 0.0,
+            roughness: fr,
+            size: 256,
+        };
+        let ds = vkbrdf::views::sphere_image(
+            ev,
+            &ev.prepare(data)?,
+            &vkbrdf::views::SphereView {
+                roughness: data_r,
+                ..view
+            },
+        )?;
+        let fs = vkbrdf::views::sphere_image(ev, &ev.prepare(&fm)?, &view)?;
+        let n = view.size;
+        let mut img = vec![0f32; 3 * n * n * 3];
+        for y in 0..n {
+            for x in 0..n {
+                let s = 3 * (y * n + x);
+                for c in 0..3 {
+                    let row = 3 * (y * 3 * n);
+                    img[row + 3 * x + c] = ds[s + c];
+                    img[row + 3 * (n + x) + c] = fs[s + c];
+                    img[row + 3 * (2 * n + x) + c] = (fs[s + c] - ds[s + c]).abs();
+                }
+            }
+        }
+        vkbrdf::io::png::write_png(p, 3 * n, n, &img, 1.0)?;
+    }
+    if let Some(p) = &a.plot {
+        let n = 181;
+        let th: Vec<f64> = (0..n).map(|k| 90.0 * k as f64 / (n - 1) as f64).collect();
+        let mut curves = Vec::new();
+        for td in [5.0f64, 30.0, 60.0] {
+            // θh where both directions are above the horizon at this θd.
+            let th: Vec<f64> = th
+                .iter()
+                .copied()
+                .filter(|&h| {
+                    let (i, o) = vkbrdf::measured::merl::rusinkiewicz(
+                        h.to_radians(),
+                        td.to_radians(),
+                        std::f64::consts::FRAC_PI_2,
+                    );
+                    i.z > 1e-6 && o.z > 1e-6
+                })
+                .collect();
+            let v: Vec<f32> = th
+                .iter()
+                .flat_map(|&h| {
+                    let (i, o) = vkbrdf::measured::merl::rusinkiewicz(
+                        h.to_radians(),
+                        td.to_radians(),
+                        std::f64::consts::FRAC_PI_2,
+                    );
+                    [i.x, i.y, i.z, o.x, o.y, o.z].map(|x| x as f32)
+                })
+                .collect();
+            let (d, f) = values(&v)?;
+            // Luminance (Rec. 709) of each value: one curve per θd for data and for fit.
+            let lum = |v: &[f32]| -> Vec<(f64, f64)> {
+                v.chunks_exact(3)
+                    .zip(&th)
+                    .map(|(c, &h)| {
+                        (
+                            h,
+                            0.2126 * f64::from(c[0])
+                                + 0.7152 * f64::from(c[1])
+                                + 0.0722 * f64::from(c[2]),
+                        )
+                    })
+                    .collect()
+            };
+            curves.push(vkbrdf::plot::Curve {
+                label: format!("data, theta_d {td} deg"),
+                points: lum(&d),
+                dashed: false,
+            });
+            curves.push(vkbrdf::plot::Curve {
+                label: format!("fit, theta_d {td} deg"),
+                points: lum(&f),
+                dashed: true,
+            });
+        }
+        vkbrdf::plot::lines_plot(
+            p,
+            &format!(
+                "{} fitted to {} (phi_d 90 deg)",
+                r.model,
+                std::path::Path::new(&r.data)
+                    .file_name()
+                    .map_or(r.data.clone(), |n| n.to_string_lossy().into_owned())
+            ),
+            ("theta_h (degrees)", "f_r, luminance (log)"),
+            true,
+            &curves,
+        )?;
+    }
+    Ok(())
+}
+
 /// Runs the command.
 pub fn run(a: &FitArgs) -> Result<ExitCode> {
     if a.list_metrics {
@@ -167,8 +333,21 @@ pub fn run(a: &FitArgs) -> Result<ExitCode> {
         "--data-roughness must be in [0, 1]"
     );
     let metric: Metric = a.metric.parse()?;
-    check_outputs(a.json.iter().chain(&a.md))?;
+    check_outputs(
+        a.json
+            .iter()
+            .chain(&a.md)
+            .chain(&a.heatmap)
+            .chain(&a.exr)
+            .chain(&a.png)
+            .chain(&a.plot),
+    )?;
     let sources = data_sources(data_spec)?;
+    let views = a.exr.is_some() || a.png.is_some() || a.plot.is_some();
+    anyhow::ensure!(
+        !views || sources.len() * a.models.len() == 1,
+        "--exr, --png and --plot show one fit: give one --data file and one --model"
+    );
     let models = a
         .models
         .iter()
@@ -185,10 +364,25 @@ pub fn run(a: &FitArgs) -> Result<ExitCode> {
         starts: a.starts,
         iterations: a.iterations,
         seed: 1,
+        optimiser: a.optimiser.parse()?,
     };
     let ev = a.d.open()?;
     let pairs = vkbrdf::fit::sample_pairs(opts.samples, opts.theta_max, opts.seed);
     let mut fits = Vec::new();
+    let total = (sources.len() * models.len()) as u64;
+    // A bar over the fits of a table, drawn only where stderr is a terminal.
+    let bar = (total > 1).then(|| {
+        let b = indicatif::ProgressBar::with_draw_target(
+            Some(total),
+            indicatif::ProgressDrawTarget::stderr(),
+        );
+        if let Ok(style) =
+            indicatif::ProgressStyle::with_template("fits [{bar:30}] {pos}/{len} eta {eta} {msg}")
+        {
+            b.set_style(style);
+        }
+        b
+    });
     for src in &sources {
         let data = build_model(src, if sources.len() > 1 { &[] } else { &a.data_set })?;
         let values = vkbrdf::fit::data_values(&ev, &data, a.data_roughness, &pairs)?;
@@ -198,10 +392,24 @@ pub fn run(a: &FitArgs) -> Result<ExitCode> {
                 values: &values,
                 pairs: &pairs,
             };
+            if let Some(b) = &bar {
+                b.set_message(format!("{} × {}", data.name, model.name));
+            }
             let r = vkbrdf::fit::fit(&ev, d, model, (free, notes.clone()), &opts)?;
-            print_fit(&r, metric)?;
+            if let Some(b) = &bar {
+                b.suspend(|| print_fit(&r, metric))?;
+                b.inc(1);
+            } else {
+                print_fit(&r, metric)?;
+            }
+            if views {
+                show(a, &ev, (&data, a.data_roughness), model, &r)?;
+            }
             fits.push(r);
         }
+    }
+    if let Some(b) = &bar {
+        b.finish_and_clear();
     }
     let table = table(&fits, &models, metric);
     if fits.len() > 1 {
@@ -209,6 +417,26 @@ pub fn run(a: &FitArgs) -> Result<ExitCode> {
     }
     if let Some(p) = &a.md {
         vkbrdf::io::write_bytes(p, table.as_bytes())?;
+    }
+    if let Some(p) = &a.heatmap {
+        let names = |s: &str| {
+            std::path::Path::new(s)
+                .file_name()
+                .map_or(s.to_string(), |n| n.to_string_lossy().into_owned())
+        };
+        let rows: Vec<String> = fits
+            .chunks(models.len().max(1))
+            .map(|row| names(&row[0].data))
+            .collect();
+        let cols: Vec<String> = models.iter().map(|m| m.name.clone()).collect();
+        let values: Vec<f64> = fits.iter().map(|r| r.error).collect();
+        vkbrdf::plot::heatmap(
+            p,
+            &format!("fitted {} (materials x models)", metric.name()),
+            &rows,
+            &cols,
+            &values,
+        )?;
     }
     if let Some(p) = &a.json {
         if fits.len() == 1 {

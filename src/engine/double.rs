@@ -283,6 +283,143 @@ impl Evaluator {
 }
 
 impl Evaluator {
+    /// Evaluates several materials of one variant (one model with different parameter values) at
+    /// the same vector pairs in one dispatch: row j of `rough` with `mats[j]`'s parameters, values
+    /// `[j][pair][rgb]` as [`Evaluator::eval_vectors`] gives them for one material and one row.
+    /// What a fit's candidates need: a step's every finite-difference neighbour, or a start set,
+    /// costs one launch instead of one each. Materials must share their variant, their albedo
+    /// table and, for user files, their source to share a dispatch: a batch of several is one
+    /// dispatch per group. A measured file has no parameters to vary.
+    ///
+    /// ```no_run
+    /// use vkbrdf::{EvalOptions, Evaluator, Model};
+    /// let ev = Evaluator::new(&EvalOptions::default())?;
+    /// let mats: Vec<_> = [0.0, 0.5, 1.0]
+    ///     .iter()
+    ///     .map(|&m| {
+    ///         let mut ue4 = Model::preset("ue4")?;
+    ///         ue4.set("metallic", &[m])?;
+    ///         ev.prepare(&ue4)
+    ///     })
+    ///     .collect::<vkbrdf::Result<_>>()?;
+    /// let pair = [0.0f32, 0.6, 0.8, 0.0, -0.6, 0.8];
+    /// let run = ev.eval_batch(&mats, &pair, &[[0.5, 0.25, 0.0, 0.0]; 3])?;
+    /// assert_eq!(run.values.len(), 9);
+    /// # Ok::<(), vkbrdf::Error>(())
+    /// ```
+    pub fn eval_batch(
+        &self,
+        mats: &[Material],
+        vectors: &[f32],
+        rough: &[[f32; 4]],
+    ) -> Result<super::GpuRun> {
+        if mats.is_empty() {
+            return Err(Error::invalid("a batch of no materials"));
+        }
+        if mats.len() != rough.len() {
+            return Err(Error::invalid(format!(
+                "a batch of {} materials has {} roughness rows (one each)",
+                mats.len(),
+                rough.len()
+            )));
+        }
+        if !vectors.len().is_multiple_of(6) {
+            return Err(Error::invalid(format!(
+                "{} floats are not whole vector pairs of 6",
+                vectors.len()
+            )));
+        }
+        if let Some(m) = mats.iter().find(|m| m.is_measured()) {
+            return Err(Error::invalid(format!(
+                "{}: a measured file has no parameters to batch",
+                m.label()
+            )));
+        }
+        // Groups of one variant and one albedo table, each one dispatch.
+        let key = |m: &Material| {
+            (
+                m.preamble(Precision::F32).identity(),
+                m.table().map(|t| t as *const _ as usize),
+            )
+        };
+        // (variant, albedo table's address) and the materials of that group.
+        type Group = ((String, Option<usize>), Vec<usize>);
+        let mut groups: Vec<Group> = Vec::new();
+        for (j, m) in mats.iter().enumerate() {
+            let k = key(m);
+            match groups.iter_mut().find(|g| g.0 == k) {
+                Some(g) => g.1.push(j),
+                None => groups.push((k, vec![j])),
+            }
+        }
+        if groups.len() == 1 {
+            return self.eval_rows(mats, vectors, rough);
+        }
+        let per = vectors.len() / 2;
+        let mut out = super::GpuRun {
+            values: vec![0f32; mats.len() * per],
+            kernel_s: 0.0,
+            wall_s: 0.0,
+            chunks: 0,
+            alloc_retries: 0,
+        };
+        for (_, idx) in groups {
+            let ms: Vec<Material> = idx.iter().map(|&j| mats[j].clone()).collect();
+            let rs: Vec<[f32; 4]> = idx.iter().map(|&j| rough[j]).collect();
+            let run = self.eval_rows(&ms, vectors, &rs)?;
+            for (k, &j) in idx.iter().enumerate() {
+                out.values[j * per..(j + 1) * per]
+                    .copy_from_slice(&run.values[k * per..(k + 1) * per]);
+            }
+            out.kernel_s += run.kernel_s;
+            out.wall_s += run.wall_s;
+            out.chunks += run.chunks;
+            out.alloc_retries += run.alloc_retries;
+        }
+        Ok(out)
+    }
+
+    /// One dispatch of [`Evaluator::eval_batch`]: materials of one variant and albedo table.
+    fn eval_rows(
+        &self,
+        mats: &[Material],
+        vectors: &[f32],
+        rough: &[[f32; 4]],
+    ) -> Result<super::GpuRun> {
+        let first = &mats[0];
+        let mut bytes = Vec::with_capacity(mats.len() * first.param_bytes().len());
+        for m in mats {
+            bytes.extend(m.param_bytes());
+        }
+        let user = first.is_user();
+        let stride = first.param_bytes().len() / 4;
+        // The catalogue's kernel makes each record from the vectors where it has f64; without
+        // it the host makes them, as eval_vectors does.
+        let in_kernel = user || self.device().float64;
+        let kernel = super::Kernel {
+            spec: crate::kernels::EVAL,
+            extra: crate::shader::Preamble::new()
+                .flag("POINT_VECTORS", !user && in_kernel)
+                .flag("PARAMS_ROWS", true)
+                .define("PARAMS_STRIDE", format!("{stride}u")),
+        };
+        let records;
+        let (table, words) = if in_kernel {
+            (vectors, 6)
+        } else {
+            records = vectors_to_records(vectors);
+            (&records[..], crate::grid::RECORD_WORDS)
+        };
+        self.run_rows(
+            &kernel,
+            first,
+            table,
+            Layout::Points(table.len() / words),
+            rough,
+            &bytes,
+        )
+    }
+
     /// Evaluates a material at direction pairs as the caller holds them, checked as they are
     /// copied: each chunk's pairs go from `pairs` straight into the device's upload buffer
     /// ([`crate::grid::PairArrays::check_into`]), with no copy between. Returns the run and how

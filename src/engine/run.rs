@@ -41,12 +41,34 @@ struct Request<'a> {
     /// Writes the point table of pairs [first, first + len / words) straight into a chunk's
     /// upload buffer (`table` is then empty): the caller's arrays are checked as they are copied.
     fill: Option<&'a PointFill<'a>>,
+    /// Parameter blocks, one per roughness row, in place of the material's own
+    /// ([`Evaluator::eval_batch`]; the kernel is built with `PARAMS_ROWS`).
+    params: Option<&'a [u8]>,
 }
 
 /// Fills a chunk's point table from pair `first` on ([`Evaluator::eval_pairs`]).
 pub(super) type PointFill<'a> = dyn Fn(usize, &mut [f32]) -> Result<()> + Sync + 'a;
 
-impl Request<'_> {
+impl<'a> Request<'a> {
+    /// A request of `kernel` with the material's own parameters and its table as given.
+    fn new(
+        kernel: &Kernel,
+        m: &'a Material,
+        table: &'a [f32],
+        layout: Layout,
+        rough: &'a [[f32; 4]],
+    ) -> Request<'a> {
+        Request {
+            m,
+            table,
+            layout,
+            rough,
+            vectors: kernel.extra.defines("POINT_VECTORS"),
+            fill: None,
+            params: None,
+        }
+    }
+
     fn points(&self) -> bool {
         matches!(self.layout, Layout::Points(_))
     }
@@ -108,17 +130,41 @@ impl Evaluator {
         fill: Option<&PointFill<'_>>,
         layout: Layout,
         rough: &[[f32; 4]],
+        target: Target<'_, '_>,
+    ) -> Result<GpuRun> {
+        let req = Request {
+            fill,
+            ..Request::new(kernel, m, table, layout, rough)
+        };
+        self.run_request(kernel, req, target)
+    }
+
+    /// [`Evaluator::run`] with one parameter block per roughness row (`params`, the blocks of
+    /// materials of `m`'s variant, back to back).
+    pub(super) fn run_rows(
+        &self,
+        kernel: &Kernel,
+        m: &Material,
+        table: &[f32],
+        layout: Layout,
+        rough: &[[f32; 4]],
+        params: &[u8],
+    ) -> Result<GpuRun> {
+        let req = Request {
+            params: Some(params),
+            ..Request::new(kernel, m, table, layout, rough)
+        };
+        self.run_request(kernel, req, Target::Own)
+    }
+
+    fn run_request(
+        &self,
+        kernel: &Kernel,
+        req: Request<'_>,
         mut target: Target<'_, '_>,
     ) -> Result<GpuRun> {
+        let m = req.m;
         let t0 = Instant::now();
-        let req = Request {
-            m,
-            table,
-            layout,
-            rough,
-            vectors: kernel.extra.defines("POINT_VECTORS"),
-            fill,
-        };
         let res = self.resolve(kernel, &req, &target)?;
         let inputs = self.bind(&req, &res.tuning)?;
         if let Target::InPlace(arr) = &mut target
@@ -247,7 +293,10 @@ impl Evaluator {
             }
         };
         let lut = self.lut_buffer(req.m)?;
-        let params = g.upload(&req.m.param_bytes(), "params")?;
+        let params = match req.params {
+            Some(b) => g.upload(b, "parameter rows")?,
+            None => g.upload(&req.m.param_bytes(), "params")?,
+        };
         let tables = if req.points() {
             None
         } else {

@@ -55,6 +55,54 @@ impl Metric {
     /// ```
     pub fn of(self, a: &[f32], b: &[f32], pairs: &[f32]) -> f64 {
         let (mut s, mut n) = (0.0f64, 0usize);
+        self.each(a, b, pairs, |_, d| {
+            s += d * d;
+            n += 1;
+        });
+        if n == 0 { f64::NAN } else { s / n as f64 }
+    }
+
+    /// The data's side of the metric, computed once for a fit's many evaluations
+    /// ([`Prepared::residuals`]).
+    pub fn prepare(self, data: &[f32], pairs: &[f32]) -> Prepared {
+        let mut mu = Vec::with_capacity(data.len() / 3);
+        let t = data
+            .chunks_exact(3)
+            .enumerate()
+            .flat_map(|(k, y)| {
+                let m = f64::from(pairs[6 * k + 2]).max(0.0);
+                mu.push(m);
+                y.iter().map(move |&y| {
+                    let y = f64::from(y);
+                    if !y.is_finite() || y < 0.0 {
+                        f64::NAN
+                    } else {
+                        self.transform(y, m)
+                    }
+                })
+            })
+            .collect();
+        Prepared {
+            metric: self,
+            mu,
+            t,
+        }
+    }
+
+    /// The value each metric compares: ln(1 + v μ), v μ or ln(1 + v). ln(1 + x) is taken as
+    /// ln(fl(1 + x)): its absolute error stays at an ulp of the sum, which is all a difference of
+    /// two needs, at a third of ln_1p's cost.
+    fn transform(self, v: f64, mu: f64) -> f64 {
+        match self {
+            Metric::LowLog => (1.0 + v * mu).ln(),
+            Metric::NganL2 => v * mu,
+            Metric::Log => (1.0 + v.max(0.0)).ln(),
+        }
+    }
+
+    /// Each kept (value index, difference): a pair where either value is not finite or the data is
+    /// negative (unmeasured) is left out.
+    fn each(self, a: &[f32], b: &[f32], pairs: &[f32], mut f: impl FnMut(usize, f64)) {
         for (k, (x, y)) in a.chunks_exact(3).zip(b.chunks_exact(3)).enumerate() {
             let mu = f64::from(pairs[6 * k + 2]).max(0.0);
             for c in 0..3 {
@@ -62,15 +110,51 @@ impl Metric {
                 if !x.is_finite() || !y.is_finite() || y < 0.0 {
                     continue;
                 }
-                let d = match self {
-                    Metric::LowLog => (x * mu).ln_1p() - (y * mu).ln_1p(),
-                    Metric::NganL2 => (x - y) * mu,
-                    Metric::Log => x.max(0.0).ln_1p() - y.ln_1p(),
-                };
-                s += d * d;
-                n += 1;
+                f(3 * k + c, self.transform(x, mu) - self.transform(y, mu));
             }
         }
+    }
+}
+
+/// A metric with the data's side computed ([`Metric::prepare`]).
+#[derive(Clone, Debug)]
+pub struct Prepared {
+    metric: Metric,
+    /// cos θi per pair.
+    mu: Vec<f64>,
+    /// The data's transformed value per pair and channel, NaN where it is left out.
+    t: Vec<f64>,
+}
+
+impl Prepared {
+    /// The residuals whose sum of squares is [`Metric::of`] of `a` against the data: one per pair
+    /// and channel, each divided by √n, 0 where a value is left out; returns the sum of squares.
+    ///
+    /// ```
+    /// use vkbrdf::fit::Metric;
+    /// let pairs = [0.0f32, 0.6, 0.8, 0.0, 0.0, 1.0];
+    /// let (a, b) = ([0.3f32, 0.5, 0.7], [0.2f32, 0.5, 0.9]);
+    /// let mut r = [0.0; 3];
+    /// let s = Metric::LowLog.prepare(&b, &pairs).residuals(&a, &mut r);
+    /// assert!((s - Metric::LowLog.of(&a, &b, &pairs)).abs() < 1e-15);
+    /// assert!((r.iter().map(|x| x * x).sum::<f64>() - s).abs() < 1e-15);
+    /// ```
+    pub fn residuals(&self, a: &[f32], out: &mut [f64]) -> f64 {
+        let mut n = 0usize;
+        let mut s = 0.0;
+        for (i, ((o, &x), &t)) in out.iter_mut().zip(a).zip(&self.t).enumerate() {
+            let x = f64::from(x);
+            *o = if t.is_nan() || !x.is_finite() {
+                0.0
+            } else {
+                n += 1;
+                let d = self.metric.transform(x, self.mu[i / 3]) - t;
+                s += d * d;
+                d
+            };
+        }
+        let k = 1.0 / (n.max(1) as f64).sqrt();
+        out.iter_mut().for_each(|x| *x *= k);
         if n == 0 { f64::NAN } else { s / n as f64 }
     }
 }

@@ -607,3 +607,261 @@ fn diverging(t: f64) -> RGBColor {
         RGBColor(mix(255, 178, t), mix(255, 24, t), mix(255, 43, t))
     }
 }
+
+/// One curve of [`lines_plot`]: its label, its points and whether it is dashed.
+pub struct Curve {
+    /// Legend label.
+    pub label: String,
+    /// (x, y) points; y ≤ 0 is left out of a log axis.
+    pub points: Vec<(f64, f64)>,
+    /// Drawn dashed (a fit beside its data, say); curves share a colour by pairs when dashed
+    /// follows solid.
+    pub dashed: bool,
+}
+
+/// Curves against one x axis, y linear or log, to .png or .svg: `fit --plot`'s θh slices (the
+/// data solid, the fit dashed in the same colour).
+pub fn lines_plot(
+    path: &Path,
+    title: &str,
+    axes: (&str, &str),
+    log_y: bool,
+    curves: &[Curve],
+) -> Result<()> {
+    if curves.iter().all(|c| c.points.is_empty()) {
+        return Err(Error::invalid("plot: no points"));
+    }
+    render(
+        path,
+        &Lines {
+            title,
+            axes,
+            log_y,
+            curves,
+        },
+    )
+}
+
+struct Lines<'a> {
+    title: &'a str,
+    axes: (&'a str, &'a str),
+    log_y: bool,
+    curves: &'a [Curve],
+}
+
+impl Figure for Lines<'_> {
+    const SIZE: (u32, u32) = (900, 600);
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, plotters::coord::Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let e = plot_err::<DB::ErrorType>;
+        let pts = || self.curves.iter().flat_map(|c| c.points.iter());
+        let x0 = pts().map(|p| p.0).fold(f64::INFINITY, f64::min);
+        let x1 = pts()
+            .map(|p| p.0)
+            .fold(f64::NEG_INFINITY, f64::max)
+            .max(x0 + 1e-9);
+        let ys: Vec<f64> = pts()
+            .map(|p| p.1)
+            .filter(|y| y.is_finite() && (!self.log_y || *y > 0.0))
+            .collect();
+        let y1 = ys.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let y0 = ys.iter().copied().fold(f64::INFINITY, f64::min);
+        let mut colour = 0usize;
+        let mut style = |c: &Curve| {
+            if !c.dashed {
+                colour += 1;
+            }
+            Palette99::pick(colour.saturating_sub(1)).to_rgba()
+        };
+        macro_rules! draw {
+            ($chart:expr) => {{
+                let mut chart = $chart;
+                chart
+                    .configure_mesh()
+                    .x_desc(self.axes.0)
+                    .y_desc(self.axes.1)
+                    .y_label_formatter(&|v: &f64| short_number(*v))
+                    .draw()
+                    .map_err(e)?;
+                for c in self.curves {
+                    let col = style(c);
+                    let keep: Vec<(f64, f64)> = c
+                        .points
+                        .iter()
+                        .copied()
+                        .filter(|p| p.1.is_finite() && (!self.log_y || p.1 > 0.0))
+                        .collect();
+                    if c.dashed {
+                        chart
+                            .draw_series(DashedLineSeries::new(keep, 6, 4, col.stroke_width(2)))
+                            .map_err(e)?
+                            .label(c.label.clone())
+                            .legend(move |(x, y)| {
+                                PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(1))
+                            });
+                    } else {
+                        chart
+                            .draw_series(LineSeries::new(keep, col.stroke_width(2)))
+                            .map_err(e)?
+                            .label(c.label.clone())
+                            .legend(move |(x, y)| {
+                                PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(3))
+                            });
+                    }
+                }
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .position(SeriesLabelPosition::UpperRight)
+                    .draw()
+                    .map_err(e)?;
+            }};
+        }
+        if self.log_y {
+            let (lo, hi) = (y0.max(1e-12) / 1.5, y1.max(1e-12) * 1.5);
+            draw!(
+                ChartBuilder::on(&root)
+                    .caption(self.title, ("sans-serif", 16))
+                    .margin(12)
+                    .x_label_area_size(40)
+                    .y_label_area_size(64)
+                    .build_cartesian_2d(x0..x1, (lo..hi).log_scale())
+                    .map_err(e)?
+            );
+        } else {
+            let pad = 0.05 * (y1 - y0).abs().max(1e-12);
+            draw!(
+                ChartBuilder::on(&root)
+                    .caption(self.title, ("sans-serif", 16))
+                    .margin(12)
+                    .x_label_area_size(40)
+                    .y_label_area_size(64)
+                    .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
+                    .map_err(e)?
+            );
+        }
+        root.present().map_err(e)?;
+        Ok(())
+    }
+}
+
+/// A table of values as a heatmap (log colour scale, each cell labelled), to .png or .svg:
+/// `fit --heatmap`'s materials × models errors.
+pub fn heatmap(
+    path: &Path,
+    title: &str,
+    rows: &[String],
+    cols: &[String],
+    values: &[f64],
+) -> Result<()> {
+    if rows.is_empty() || cols.is_empty() || values.len() != rows.len() * cols.len() {
+        return Err(Error::invalid("heatmap: the table is empty or ragged"));
+    }
+    render(
+        path,
+        &Heat {
+            title,
+            rows,
+            cols,
+            values,
+        },
+    )
+}
+
+struct Heat<'a> {
+    title: &'a str,
+    rows: &'a [String],
+    cols: &'a [String],
+    values: &'a [f64],
+}
+
+/// Heatmap cell size and margins, pixels.
+const HEAT_CELL: (u32, u32) = (150, 44);
+const HEAT_LEFT: u32 = 260;
+
+/// The first row's top: under the title and the list of column names.
+fn heat_top(cols: usize) -> u32 {
+    70 + 18 * cols as u32
+}
+
+impl Figure for Heat<'_> {
+    const SIZE: (u32, u32) = (900, 600);
+    fn size(&self) -> (u32, u32) {
+        (
+            (HEAT_LEFT + HEAT_CELL.0 * self.cols.len() as u32 + 20).max(640),
+            heat_top(self.cols.len()) + HEAT_CELL.1 * self.rows.len() as u32 + 20,
+        )
+    }
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, plotters::coord::Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let e = plot_err::<DB::ErrorType>;
+        let logs: Vec<f64> = self
+            .values
+            .iter()
+            .map(|v| if *v > 0.0 { v.log10() } else { f64::NAN })
+            .collect();
+        let fin = || logs.iter().copied().filter(|v| v.is_finite());
+        let lo = fin().fold(f64::INFINITY, f64::min);
+        let hi = fin().fold(f64::NEG_INFINITY, f64::max).max(lo + 1e-9);
+        let font = ("sans-serif", 14).into_font();
+        root.draw(&Text::new(
+            self.title.to_string(),
+            (12, 12),
+            ("sans-serif", 20).into_font(),
+        ))
+        .map_err(e)?;
+        // Columns are numbered over the cells and named in full in a list under the title.
+        let top = heat_top(self.cols.len());
+        for (j, c) in self.cols.iter().enumerate() {
+            root.draw(&Text::new(
+                format!("{}: {c}", j + 1),
+                (12, 44 + 18 * j as i32),
+                font.clone(),
+            ))
+            .map_err(e)?;
+            let x = (HEAT_LEFT + HEAT_CELL.0 * j as u32) as i32 + 60;
+            root.draw(&Text::new(
+                format!("{}", j + 1),
+                (x, top as i32 - 22),
+                font.clone(),
+            ))
+            .map_err(e)?;
+        }
+        for (i, r) in self.rows.iter().enumerate() {
+            let y = (top + HEAT_CELL.1 * i as u32) as i32;
+            root.draw(&Text::new(r.clone(), (8, y + 14), font.clone()))
+                .map_err(e)?;
+            for j in 0..self.cols.len() {
+                let k = i * self.cols.len() + j;
+                let x = (HEAT_LEFT + HEAT_CELL.0 * j as u32) as i32;
+                let t = if logs[k].is_finite() {
+                    (logs[k] - lo) / (hi - lo)
+                } else {
+                    0.5
+                };
+                let fill = diverging(2.0 * t - 1.0);
+                root.draw(&Rectangle::new(
+                    [
+                        (x, y),
+                        (x + HEAT_CELL.0 as i32 - 2, y + HEAT_CELL.1 as i32 - 2),
+                    ],
+                    fill.filled(),
+                ))
+                .map_err(e)?;
+                root.draw(&Text::new(
+                    format!("{:.3e}", self.values[k]),
+                    (x + 30, y + 14),
+                    font.clone(),
+                ))
+                .map_err(e)?;
+            }
+        }
+        root.present().map_err(e)?;
+        Ok(())
+    }
+}

@@ -221,7 +221,8 @@ fn python_tests() -> bool {
             .args(args))
     };
     // dask[distributed]: `fit_many`'s test spreads fits over a local cluster's workers; selenium
-    // drives headless Chromium through the explorer's page and the report.
+    // drives headless Chromium through the explorer's page and the report; scipy is the other
+    // optimiser `fit` is checked against (python/tests/test_fit_oracle.py).
     if !pip(&[
         "install",
         "numpy>=1.22",
@@ -229,6 +230,7 @@ fn python_tests() -> bool {
         "matplotlib>=3.5",
         "dask[distributed]>=2024.1",
         "selenium>=4.10",
+        "scipy>=1.10",
     ]) {
         return false;
     }
