@@ -460,3 +460,58 @@ fn the_bench_has_a_fit_row() {
     assert!(v["fraction_of_roofline"].as_f64().unwrap() > 0.0);
     assert!(v["max_param_rel_err"].as_f64().unwrap() < 1e-3, "{v}");
 }
+
+/// A MERL file exported from a model fits back to that model's parameters, on the uniform sample
+/// set and on MERL's own bins (`--samples bins`), within the nearest-bin lookup's small error.
+#[test]
+fn an_exported_merl_file_fits_back_to_its_model() {
+    if common::evaluator().is_none() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let merl = dir.path().join("m.binary");
+    let spec = "diffuse=lambert,d=ggx,g=smith-correlated,f=schlick";
+    let o = Command::new(env!("CARGO_BIN_EXE_vkbrdf"))
+        .args(["export-merl", "--model", spec, "--roughness", "0.5"])
+        .args(["--set", "albedo=0.3,0.5,0.7", "--set", "f0=0.04", "--out"])
+        .arg(&merl)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for samples in ["2048", "bins"] {
+        let json = dir.path().join(format!("{samples}.json"));
+        let o = Command::new(env!("CARGO_BIN_EXE_vkbrdf"))
+            .arg("fit")
+            .arg("--data")
+            .arg(&merl)
+            .args(["--model", spec, "--samples", samples, "--theta-max", "60"])
+            .args(["--starts", "4", "--json"])
+            .arg(&json)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+        let got = |k: &str| -> Vec<f64> {
+            v["params"][k]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect()
+        };
+        let r = got("roughness")[0];
+        assert!((r - 0.5).abs() < 0.01, "{samples}: roughness {r}");
+        for (a, want) in got("albedo").iter().zip([0.3, 0.5, 0.7]) {
+            assert!(
+                (a - want).abs() < 0.01 * want,
+                "{samples}: albedo {a} vs {want}"
+            );
+        }
+        let measure = v["samples"].as_str().unwrap();
+        assert_eq!(
+            samples == "bins",
+            measure.contains("MERL's bins"),
+            "{measure}"
+        );
+    }
+}

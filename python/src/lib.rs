@@ -1167,6 +1167,7 @@ impl PyEvaluator {
             iterations,
             seed: 1,
             optimiser: optimiser.parse().map_err(py_err)?,
+            sample_set: vkbrdf::fit::SampleSet::Uniform,
         };
         let d =
             vkbrdf::io::brdf::load_model(data, &settings(data_params)?, None).map_err(py_err)?;

@@ -33,28 +33,40 @@ float lut_t(float mu, float alpha) {
     return m / max(m + alpha * sqrt(max(1.0 - m * m, 0.0)), 1e-30);
 }
 
-// The μ-axis coordinate of the table.
-float lut_x(float mu, float alpha) {
+// The μ-axis coordinate's distance from the axis' end, 1 - x. On the masking axis C ∝ 1 - t as
+// t → 1 (μ ≫ α), and 1 - x formed from an f32 x near 1 keeps only x's absolute precision: C lost
+// 2e-3 of itself at α 1e-4, μ 0.9. So 1 - t = α sin θ / (μ + α sin θ) is formed directly and
+// 1 - √t = (1 - t) / (1 + √t).
+float lut_x_end(float mu, float alpha) {
     if (lut_mu_axis == 2u) {
-        return sqrt(lut_t(mu, alpha)); // √t: also resolves the steep grazing end at large α
+        float m = max(mu, 0.0);
+        float a = alpha * sqrt(max(1.0 - m * m, 0.0));
+        float omt = a / max(m + a, 1e-30);
+        return omt / (1.0 + sqrt(lut_t(mu, alpha)));
     }
-    return lut_mu_axis == 1u ? sqrt(max(mu, 0.0)) : mu;
+    return 1.0 - (lut_mu_axis == 1u ? sqrt(max(mu, 0.0)) : mu);
 }
-
-// Bilinear C(μ, α) = 1 - E(μ, α).
+// lut_coord counted from the axis' end (x_end = 1 - x): the cell's lower node and that node's
+// weight 1 - w, which keeps its digits as x → 1 where lut_coord's w would round to 1.
+void lut_coord_end(float x_end, uint n, out uint i0, out float wc) {
+    float pe = clamp(x_end, 0.0, 1.0) * float(n - 1u);
+    float f = min(floor(pe), float(n - 2u));
+    i0 = n - 2u - uint(f);
+    wc = pe - f;
+}
+// Bilinear C(μ, α) = 1 - E(μ, α), each μ pair as its upper node plus the lower node's share.
 float lut_c(float mu, float alpha) {
     uint i, j;
-    float wi, wj;
-    lut_coord(lut_x(mu, alpha), lut_n_mu, i, wi);
+    float wc, wj;
+    lut_coord_end(lut_x_end(mu, alpha), lut_n_mu, i, wc);
     lut_coord(lut_alpha_r == 1u ? sqrt(alpha) : alpha, lut_n_alpha, j, wj);
     uint n = lut_n_mu;
     float e00 = lut_data[j * n + i];
     float e01 = lut_data[j * n + i + 1u];
     float e10 = lut_data[(j + 1u) * n + i];
     float e11 = lut_data[(j + 1u) * n + i + 1u];
-    return mix(mix(e00, e01, wi), mix(e10, e11, wi), wj);
+    return mix(e01 + wc * (e00 - e01), e11 + wc * (e10 - e11), wj);
 }
-
 // The α of table row j, as its nodes were integrated (at least 1e-5, the albedo integrators'
 // smallest α: engine::albedo::ALBEDO_ALPHA_MIN).
 float lut_row_alpha(uint j) {

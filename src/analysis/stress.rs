@@ -772,6 +772,93 @@ fn row(ev: &Evaluator, m: &Model, case: &Case) -> Result<Row> {
     })
 }
 
+/// `fit`'s batch kernel (`Evaluator::eval_batch`: one dispatch, each row its own parameters) at
+/// the corners and the middle of the model's free box (what a fit probes), at grazing forward
+/// pairs and spread pairs, end to end: each row against the f64 twin at the exact vectors.
+fn batch_row(ev: &Evaluator, m: &Model) -> Result<Row> {
+    let (free, _) = crate::fit::free_set(m, None)?;
+    let dims: usize = free.iter().map(|f| f.channels).sum();
+    // 0 / 1 corners by the bits of k (all low, all high, alternating…), then the middle.
+    let corners: Vec<Vec<f64>> = (0..9)
+        .map(|k| {
+            (0..dims)
+                .map(|d| match k {
+                    8 => 0.5,
+                    _ => f64::from(((k * 37 + d * 11) >> (d % 3)) as u8 & 1),
+                })
+                .collect()
+        })
+        .chain([vec![0.0; dims], vec![1.0; dims]])
+        .collect();
+    let mut vectors = crate::analysis::cost::grazing_forward_pairs(200, 3.0);
+    vectors.extend(crate::fit::sample_pairs(200, 90.0, 9));
+    let exact: Vec<f64> = vectors.iter().map(|&x| f64::from(x)).collect();
+    let (mut mats, mut rows) = (Vec::new(), Vec::new());
+    for x in &corners {
+        let mut mm = m.clone();
+        let mut r = 0.5;
+        let mut k = 0;
+        for f in &free {
+            let v: Vec<f64> = (0..f.channels).map(|c| f.value(x[k + c])).collect();
+            k += f.channels;
+            if f.name == "roughness" {
+                r = v[0];
+            } else {
+                mm.set(&f.name, &v)?;
+            }
+        }
+        mats.push(ev.prepare(&mm)?);
+        rows.push(rough_table(&rough_values(&[r], false))[0]);
+    }
+    let gpu = ev.eval_batch(&mats, &vectors, &rows)?.values;
+    let per = vectors.len() / 2;
+    let tol = m.tolerance();
+    let (mut max_rel, mut bad, mut worst) = (0.0f64, 0usize, None);
+    for (j, (mat, row)) in mats.iter().zip(&rows).enumerate() {
+        let cpu: Vec<f64> = crate::engine::try_eval_cpu_vectors_exact(mat, &exact, &[*row])?;
+        let peak = cpu.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
+        let floor = (1e-6 * peak).max(F32_FLOOR);
+        for (i, (&g, &c)) in gpu[j * per..(j + 1) * per].iter().zip(&cpu).enumerate() {
+            let g = f64::from(g);
+            if !g.is_finite() || g < 0.0 {
+                bad += 1;
+            }
+            let r = floored_rel(g, c, floor);
+            if r > max_rel {
+                max_rel = r;
+                let p = &vectors[6 * (i / 3)..6 * (i / 3) + 6];
+                let rec = crate::grid::record_f32(&crate::grid::record(
+                    glam::DVec3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])),
+                    glam::DVec3::new(f64::from(p[3]), f64::from(p[4]), f64::from(p[5])),
+                ));
+                worst = Some((rec, f64::from(row[1]), g, c));
+            }
+        }
+    }
+    let props = vec![
+        (
+            format!("batch of {} parameter points within tolerance", mats.len()),
+            max_rel <= tol,
+        ),
+        ("finite and non-negative".to_string(), bad == 0),
+    ];
+    let pass = props.iter().all(|p| p.1);
+    Ok(Row {
+        model: m.name.clone(),
+        case: "fit's batch kernel at the free box's corners, end to end".into(),
+        points: per / 3 * mats.len(),
+        max_rel_err: max_rel,
+        tolerance: tol,
+        gpu_bad: bad,
+        cpu_bad: 0,
+        reciprocity_max_rel: None,
+        below_horizon_nonzero: 0,
+        worst,
+        properties: props,
+        pass,
+    })
+}
+
 /// The floor of the relative error of f32 values: f32's smallest normal number. Below it the device
 /// flushes to 0 (a Gaussian D deep in its tail at 1.8e-98 reads 0), where a relative error says
 /// nothing.
@@ -957,6 +1044,9 @@ pub fn run(ev: &Evaluator, models: &[Model], with_limits: bool) -> Result<Report
     for m in models {
         for case in direction_cases().iter().chain(parameter_cases(m).iter()) {
             rows.push(row(ev, m, case)?);
+        }
+        if !m.is_user() && !m.is_measured() {
+            rows.push(batch_row(ev, m)?);
         }
         let (ok, detail) = grazing_bound(ev, m)?;
         let why = unbounded_at_grazing(m);

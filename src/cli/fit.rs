@@ -39,9 +39,10 @@ pub struct FitArgs {
     /// The metric minimised: low-log (default), ngan-l2, log.
     #[arg(long, default_value = "low-log")]
     metric: String,
-    /// Direction pairs in the sample set (uniform in solid angle).
-    #[arg(long, default_value_t = 8192)]
-    samples: usize,
+    /// Direction pairs in the sample set (uniform in solid angle), or `bins`: MERL's own bins at
+    /// their centres, each counted once.
+    #[arg(long, default_value = "8192")]
+    samples: String,
     /// Polar cut-off of both directions in degrees (Ngan et al. 2005 fit below 80).
     #[arg(long, default_value_t = 90.0)]
     theta_max: f64,
@@ -316,10 +317,13 @@ pub fn run(a: &FitArgs) -> Result<ExitCode> {
     let Some(data_spec) = &a.data else {
         anyhow::bail!("give --data FILE|MODEL (a measured file or a model to fit to)");
     };
-    anyhow::ensure!(
-        (1..=1 << 22).contains(&a.samples),
-        "--samples must be in 1..=4194304"
-    );
+    let (set, samples) = match a.samples.as_str() {
+        "bins" => (vkbrdf::fit::SampleSet::MerlBins, 0),
+        n => match n.parse::<usize>() {
+            Ok(n) if (1..=1 << 22).contains(&n) => (vkbrdf::fit::SampleSet::Uniform, n),
+            _ => anyhow::bail!("--samples must be in 1..=4194304, or `bins`"),
+        },
+    };
     anyhow::ensure!(
         a.theta_max > 0.0 && a.theta_max <= 90.0,
         "--theta-max must be in (0, 90] degrees"
@@ -359,15 +363,16 @@ pub fn run(a: &FitArgs) -> Result<ExitCode> {
         .collect::<Result<Vec<_>>>()?;
     let opts = FitOptions {
         metric,
-        samples: a.samples,
+        samples,
         theta_max: a.theta_max,
         starts: a.starts,
         iterations: a.iterations,
         seed: 1,
         optimiser: a.optimiser.parse()?,
+        sample_set: set,
     };
     let ev = a.d.open()?;
-    let pairs = vkbrdf::fit::sample_pairs(opts.samples, opts.theta_max, opts.seed);
+    let pairs = set.pairs(opts.samples, opts.theta_max, opts.seed);
     let mut fits = Vec::new();
     let total = (sources.len() * models.len()) as u64;
     // A bar over the fits of a table, drawn only where stderr is a terminal.

@@ -34,29 +34,42 @@ pub fn lut_t<T: Real>(mu: T, alpha: T) -> T {
     m / (m + alpha * (T::one() - m * m).max(T::zero()).sqrt()).max(T::lit(1e-30))
 }
 
-/// Twin of `lut_x`.
-pub fn lut_x<T: Real>(t: &LutView, mu: T, alpha: T) -> T {
+/// Twin of `lut_x_end`: 1 - x, with 1 - t = α sin θ / (μ + α sin θ) formed directly on the
+/// masking axis.
+pub fn lut_x_end<T: Real>(t: &LutView, mu: T, alpha: T) -> T {
     match t.mu_axis {
-        2 => lut_t(mu, alpha).sqrt(),
-        1 => mu.max(T::zero()).sqrt(),
-        _ => mu,
+        2 => {
+            let m = mu.max(T::zero());
+            let a = alpha * (T::one() - m * m).max(T::zero()).sqrt();
+            let omt = a / (m + a).max(T::lit(1e-30));
+            omt / (T::one() + lut_t(mu, alpha).sqrt())
+        }
+        1 => T::one() - mu.max(T::zero()).sqrt(),
+        _ => T::one() - mu,
     }
+}
+
+/// Twin of `lut_coord_end`: the cell's lower node and its weight 1 - w, from x_end = 1 - x.
+pub fn lut_coord_end<T: Real>(x_end: T, n: usize) -> (usize, T) {
+    let pe = x_end.max(T::zero()).min(T::one()) * T::lit((n - 1) as f64);
+    let f = pe.floor().min(T::lit((n - 2) as f64));
+    (n - 2 - f.to_f64() as usize, pe - f)
 }
 
 fn mix<T: Real>(a: T, b: T, w: T) -> T {
     a + (b - a) * w
 }
 
-/// Twin of `lut_c`: bilinear 1 - E(μ, α).
+/// Twin of `lut_c`: bilinear 1 - E(μ, α), each μ pair as its upper node plus the lower node's
+/// share.
 pub fn lut_c<T: Real>(t: &LutView, mu: T, alpha: T) -> T {
-    let x = lut_x(t, mu, alpha);
     let y = if t.alpha_r { alpha.sqrt() } else { alpha };
-    let (i, wi) = lut_coord(x, t.n_mu);
+    let (i, wc) = lut_coord_end(lut_x_end(t, mu, alpha), t.n_mu);
     let (j, wj) = lut_coord(y, t.n_alpha);
     let n = t.n_mu;
     let d = |k: usize| T::from_f32(t.data[k]);
-    let e0 = mix(d(j * n + i), d(j * n + i + 1), wi);
-    let e1 = mix(d((j + 1) * n + i), d((j + 1) * n + i + 1), wi);
+    let e0 = d(j * n + i + 1) + wc * (d(j * n + i) - d(j * n + i + 1));
+    let e1 = d((j + 1) * n + i + 1) + wc * (d((j + 1) * n + i) - d((j + 1) * n + i + 1));
     mix(e0, e1, wj)
 }
 

@@ -59,6 +59,77 @@ pub fn sample_pairs(n: usize, theta_max_deg: f64, seed: u32) -> Vec<f32> {
     out
 }
 
+/// Which pairs a fit compares the model and the data at.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SampleSet {
+    /// [`sample_pairs`]: uniform in solid angle, so each metric is the plain mean.
+    Uniform,
+    /// [`merl_bin_pairs`]: MERL's own bins, each counted once (MERL's measure, as bbm's metrics
+    /// on MERL files), not solid angle.
+    MerlBins,
+}
+
+impl SampleSet {
+    /// The set's pairs (`n` and `seed` apply to the uniform set only).
+    pub fn pairs(self, n: usize, theta_max_deg: f64, seed: u32) -> Vec<f32> {
+        match self {
+            SampleSet::Uniform => sample_pairs(n, theta_max_deg, seed),
+            SampleSet::MerlBins => merl_bin_pairs(theta_max_deg),
+        }
+    }
+}
+
+/// How far inside its bin ([`merl_bin_pairs`]) a bin's sample point is taken, in bins.
+pub const BIN_INSIDE: f64 = 0.02;
+
+/// MERL's bins as a sample set (`fit --samples bins`): each bin at its sampling point (its index
+/// coordinates in θh, θd and φd, the lower edge, where an exporter evaluates a model and MERL's
+/// reader places the value) moved [`BIN_INSIDE`] of a bin inwards, so a nearest-bin lookup in f32
+/// returns that bin and not its neighbour; the bins with both
+/// directions within `theta_max_deg` of the normal, in an order whose every prefix is spread over
+/// the table (a stride of about the golden ratio through them), so the probes' share of it stays
+/// representative.
+///
+/// ```
+/// let p = vkbrdf::fit::merl_bin_pairs(80.0);
+/// let n = p.len() / 6;
+/// assert!(n > 500_000 && n < vkbrdf::measured::merl::N);
+/// ```
+pub fn merl_bin_pairs(theta_max_deg: f64) -> Vec<f32> {
+    use crate::measured::merl::{N_PD, N_TD, N_TH, rusinkiewicz};
+    use std::f64::consts::{FRAC_PI_2, PI};
+    let zmin = theta_max_deg.to_radians().cos().max(1e-6);
+    let mut bins = Vec::new();
+    for i in 0..N_TH {
+        let th = ((i as f64 + BIN_INSIDE) / N_TH as f64).powi(2) * FRAC_PI_2;
+        for j in 0..N_TD {
+            let td = (j as f64 + BIN_INSIDE) / N_TD as f64 * FRAC_PI_2;
+            for k in 0..N_PD {
+                let pd = (k as f64 + BIN_INSIDE) / N_PD as f64 * PI;
+                let (wi, wo) = rusinkiewicz(th, td, pd);
+                if wi.z >= zmin && wo.z >= zmin {
+                    bins.push([wi.x, wi.y, wi.z, wo.x, wo.y, wo.z].map(|x| x as f32));
+                }
+            }
+        }
+    }
+    let n = bins.len().max(1);
+    let gcd = |mut a: usize, mut b: usize| {
+        while b != 0 {
+            (a, b) = (b, a % b);
+        }
+        a
+    };
+    let mut stride = ((n as f64 * 0.618_033_988_749_894_9) as usize).max(1);
+    while gcd(stride, n) != 1 {
+        stride += 1;
+    }
+    (0..bins.len())
+        .flat_map(|t| bins[(t * stride) % n])
+        .collect()
+}
+
 /// One free parameter: a model's `--set` name (or `roughness`, the grid's perceptual r), its
 /// channels (one value for all three in an RGB parameter's grey fit is not done: each channel is
 /// its own coordinate), its box and whether it is searched in log scale.
@@ -74,6 +145,26 @@ pub struct Free {
     pub hi: f64,
     /// Searched in log scale (a range over decades).
     pub log: bool,
+}
+
+impl Free {
+    /// The parameter's value at `t` of its unit interval (clamped to it): linear, or geometric
+    /// where [`Free::log`], kept inside [lo, hi] (exp(ln hi) can round past hi).
+    ///
+    /// ```
+    /// let f = vkbrdf::fit::Free { name: "specular".into(), channels: 1, lo: 1e-4, hi: 100.0, log: true };
+    /// assert_eq!(f.value(1.0), 100.0);
+    /// assert!((f.value(0.5) - 0.1).abs() < 1e-12);
+    /// ```
+    pub fn value(&self, t: f64) -> f64 {
+        let t = t.clamp(0.0, 1.0);
+        let v = if self.log {
+            (self.lo.ln() + t * (self.hi.ln() - self.lo.ln())).exp()
+        } else {
+            self.lo + t * (self.hi - self.lo)
+        };
+        v.clamp(self.lo, self.hi)
+    }
 }
 
 /// The parameters `model` reads, term by term, in catalogue order.
@@ -288,6 +379,8 @@ pub struct FitOptions {
     pub seed: u32,
     /// The local optimiser.
     pub optimiser: Optimiser,
+    /// The sample set (its pairs are [`Data::pairs`]; this names its measure in the result).
+    pub sample_set: SampleSet,
 }
 
 /// Points screened per start: the start set is the best `starts` of `starts` × this many R_d
@@ -340,6 +433,7 @@ impl Default for FitOptions {
             iterations: 400,
             seed: 1,
             optimiser: Optimiser::Lm,
+            sample_set: SampleSet::Uniform,
         }
     }
 }
@@ -398,16 +492,7 @@ fn at(model: &Model, free: &[Free], x: &[f64]) -> Result<Candidate> {
     let mut k = 0;
     let mut vals = Vec::new();
     for f in free {
-        let v: Vec<f64> = (0..f.channels)
-            .map(|c| {
-                let t = x[k + c].clamp(0.0, 1.0);
-                if f.log {
-                    (f.lo.ln() + t * (f.hi.ln() - f.lo.ln())).exp()
-                } else {
-                    f.lo + t * (f.hi - f.lo)
-                }
-            })
-            .collect();
+        let v: Vec<f64> = (0..f.channels).map(|c| f.value(x[k + c])).collect();
         k += f.channels;
         if f.name == "roughness" {
             r = v[0];
@@ -1111,11 +1196,18 @@ pub fn fit(
         device: ev.device().name.clone(),
         command: format!("vkbrdf eval --model {}{command}", model.name),
         notes,
-        samples: format!(
-            "{} pairs uniform in solid angle on both hemispheres (R2 points) within {}° of the normal; each metric is the mean over samples and channels",
-            pairs.len() / 6,
-            opts.theta_max
-        ),
+        samples: match opts.sample_set {
+            SampleSet::Uniform => format!(
+                "{} pairs uniform in solid angle on both hemispheres (R2 points) within {}° of the normal; each metric is the mean over samples and channels",
+                pairs.len() / 6,
+                opts.theta_max
+            ),
+            SampleSet::MerlBins => format!(
+                "MERL's bins at their sampling points (0.02 of a bin inside), {} with both directions within {}° of the normal; each metric is the mean over bins and channels (each bin counted once)",
+                pairs.len() / 6,
+                opts.theta_max
+            ),
+        },
     })
 }
 
