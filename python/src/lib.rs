@@ -1129,7 +1129,8 @@ impl PyEvaluator {
     /// Fits `model`'s parameters to `data` (a measured file, or any model with `data_params`
     /// and `data_roughness`) on the device, as `vkbrdf fit` does: a dict with the fitted
     /// `params` (roughness included), `error`, `errors` under every metric, `command`, `notes`.
-    #[pyo3(signature = (data, model="diffuse=lambert,d=ggx,g=smith-correlated,f=schlick", *, params=None, data_params=None, data_roughness=0.5, free=None, metric="low-log", samples=8192, theta_max=90.0, starts=32, iterations=400, optimiser="lm"))]
+    /// `samples`: a count of pairs uniform in solid angle, or "bins" (MERL's own bins).
+    #[pyo3(signature = (data, model="diffuse=lambert,d=ggx,g=smith-correlated,f=schlick", *, params=None, data_params=None, data_roughness=0.5, free=None, metric="low-log", samples=None, theta_max=90.0, starts=32, iterations=400, optimiser="lm"))]
     #[allow(clippy::too_many_arguments)]
     fn fit<'py>(
         &self,
@@ -1141,13 +1142,21 @@ impl PyEvaluator {
         data_roughness: f64,
         free: Option<Vec<String>>,
         metric: &str,
-        samples: usize,
+        samples: Option<&Bound<'py, PyAny>>,
         theta_max: f64,
         starts: usize,
         iterations: u64,
         optimiser: &str,
     ) -> PyResult<Bound<'py, PyAny>> {
         let inner = self.inner()?;
+        let (set, samples) = match samples {
+            None => (vkbrdf::fit::SampleSet::Uniform, 8192),
+            Some(v) => match (v.extract::<usize>(), v.extract::<String>()) {
+                (Ok(n), _) => (vkbrdf::fit::SampleSet::Uniform, n),
+                (_, Ok(s)) if s == "bins" => (vkbrdf::fit::SampleSet::MerlBins, 1),
+                _ => return Err(invalid("samples is a count of pairs or \"bins\"")),
+            },
+        };
         let ok = (1..=1 << 22).contains(&samples)
             && theta_max > 0.0
             && theta_max <= 90.0
@@ -1167,14 +1176,14 @@ impl PyEvaluator {
             iterations,
             seed: 1,
             optimiser: optimiser.parse().map_err(py_err)?,
-            sample_set: vkbrdf::fit::SampleSet::Uniform,
+            sample_set: set,
         };
         let d =
             vkbrdf::io::brdf::load_model(data, &settings(data_params)?, None).map_err(py_err)?;
         let m = vkbrdf::io::brdf::load_model(model, &settings(params)?, None).map_err(py_err)?;
         let (fr, notes) = vkbrdf::fit::free_set(&m, free.as_deref()).map_err(py_err)?;
         let r = interruptible(py, &inner, |ev| {
-            let pairs = vkbrdf::fit::sample_pairs(opts.samples, opts.theta_max, opts.seed);
+            let pairs = set.pairs(opts.samples, opts.theta_max, opts.seed);
             let values = vkbrdf::fit::data_values(ev, &d, data_roughness, &pairs)?;
             let data = vkbrdf::fit::Data {
                 name: &d.name,

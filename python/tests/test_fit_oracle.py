@@ -52,3 +52,13 @@ def test_the_sample_set_is_fits():
     assert np.allclose(np.linalg.norm(wo, axis=1), 1.0, atol=1e-6)
     with pytest.raises(ValueError):
         vkbrdf.fit_samples(0)
+
+
+def test_fit_on_merls_bins_from_python():
+    spec = "diffuse=lambert,d=ggx,g=smith-correlated,f=schlick"
+    with vkbrdf.Evaluator() as ev:
+        r = ev.fit(spec, spec, data_roughness=0.45, samples="bins", theta_max=40.0, starts=4)
+        assert "MERL's bins" in r["samples"]
+        assert abs(r["params"]["roughness"][0] - 0.45) < 1e-3
+        with pytest.raises(ValueError, match="bins"):
+            ev.fit(spec, spec, samples="all")

@@ -148,7 +148,7 @@ class Evaluator:
         data_roughness: float = 0.5,
         free: Optional[Sequence[str]] = None,
         metric: str = "low-log",
-        samples: int = 8192,
+        samples: Union[int, str] = 8192,
         theta_max: float = 90.0,
         starts: int = 32,
         iterations: int = 400,
@@ -157,7 +157,8 @@ class Evaluator:
         """Fits `model`'s parameters to `data` (a measured file, or a model) on the device, as
         `vkbrdf fit`: `params` (roughness included), `error`, `errors` under every metric,
         `command`, `notes`, `evaluations`, `dispatches`, `seconds`. `optimiser`: "lm"
-        (Levenberg-Marquardt, batched) or "nelder-mead"."""
+        (Levenberg-Marquardt, batched) or "nelder-mead"; `samples`: a count, or "bins" (MERL's
+        own bins, each counted once)."""
     def stress(
         self,
         models: Optional[Sequence[str]] = None,
