@@ -795,18 +795,7 @@ fn batch_row(ev: &Evaluator, m: &Model) -> Result<Row> {
     let exact: Vec<f64> = vectors.iter().map(|&x| f64::from(x)).collect();
     let (mut mats, mut rows) = (Vec::new(), Vec::new());
     for x in &corners {
-        let mut mm = m.clone();
-        let mut r = 0.5;
-        let mut k = 0;
-        for f in &free {
-            let v: Vec<f64> = (0..f.channels).map(|c| f.value(x[k + c])).collect();
-            k += f.channels;
-            if f.name == "roughness" {
-                r = v[0];
-            } else {
-                mm.set(&f.name, &v)?;
-            }
-        }
+        let (mm, r) = crate::fit::model_at(m, &free, x)?;
         mats.push(ev.prepare(&mm)?);
         rows.push(rough_table(&rough_values(&[r], false))[0]);
     }

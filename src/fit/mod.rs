@@ -178,6 +178,23 @@ fn at(model: &Model, free: &[Free], x: &[f64]) -> Result<Candidate> {
     })
 }
 
+/// The model at point `x` of the unit box of `free` (each coordinate in [0, 1], one per channel,
+/// in `free`'s order) and its perceptual roughness (0.5 where roughness is not free): what a fit
+/// evaluates at a point of its box.
+///
+/// ```
+/// use vkbrdf::{Model, fit::{free_set, model_at}};
+/// let m = Model::parse("diffuse=lambert,d=ggx,g=smith-correlated,f=schlick")?;
+/// let (free, _) = free_set(&m, None)?;
+/// let (lo, r) = model_at(&m, &free, &[0.0; 7])?;
+/// assert_eq!((lo.params.albedo, r), ([0.0; 3], 0.01));
+/// # Ok::<(), vkbrdf::Error>(())
+/// ```
+pub fn model_at(model: &Model, free: &[Free], x: &[f64]) -> Result<(Model, f64)> {
+    let c = at(model, free, x)?;
+    Ok((c.model, c.roughness))
+}
+
 /// The data's values at `pairs` (a measured file, or any model at roughness `data_r`).
 pub fn data_values(ev: &Evaluator, data: &Model, data_r: f64, pairs: &[f32]) -> Result<Vec<f32>> {
     let mat = ev.prepare(data)?;
