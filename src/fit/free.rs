@@ -25,7 +25,7 @@ pub struct Free {
 
 impl Free {
     /// The parameter's value at `t` of its unit interval (clamped to it): linear, or geometric
-    /// where [`Free::log`], kept inside [lo, hi] (exp(ln hi) can round past hi).
+    /// where [`Free::log`], kept inside [lo, hi] (exp(ln hi) can round past hi), its ends exact.
     ///
     /// ```
     /// let f = vkbrdf::fit::Free { name: "specular".into(), channels: 1, lo: 1e-4, hi: 100.0, log: true };
@@ -33,7 +33,13 @@ impl Free {
     /// assert!((f.value(0.5) - 0.1).abs() < 1e-12);
     /// ```
     pub fn value(&self, t: f64) -> f64 {
-        let t = t.clamp(0.0, 1.0);
+        // The box's faces exactly (exp(ln lo) is not lo).
+        if t <= 0.0 {
+            return self.lo;
+        }
+        if t >= 1.0 {
+            return self.hi;
+        }
         let v = if self.log {
             (self.lo.ln() + t * (self.hi.ln() - self.lo.ln())).exp()
         } else {
