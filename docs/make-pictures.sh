@@ -21,6 +21,12 @@ $B slice --model ue4 --x theta-o --y phi --theta-o 0:90:181 --phi 0:360:361 --fi
 # The throughput table as bars, and the cost report's table and plot (both time the device).
 $B bench --runs 5 --json "$tmp/bench.json" --plot "$out/bench.png" >/dev/null
 $B cost --json docs/cost.json --md docs/cost.md --plot "$out/cost.png" >/dev/null
+# Fits (docs/fitting.md): a measured file's spheres and θh slices, the seven files × four models.
+rgl=${VKBRDF_RGL_DIR:-../shared/data/rgl}
+$B fit --data "$rgl/cc_iris_purple_gem_rgb.bsdf" --theta-max 80 --png "$out/fit_spheres.png" --plot "$out/fit_slices.png" >/dev/null
+$B fit --data "$rgl" --model diffuse=lambert,d=ggx,g=smith-correlated,f=schlick \
+  --model diffuse=lambert,d=beckmann,g=smith-correlated,f=schlick --model ue4 \
+  --model diffuse=ashikhmin-shirley,specular=ashikhmin-shirley --theta-max 80 --heatmap "$out/fit_heatmap.png" >/dev/null
 # The explorer and the report, in headless Chromium (chromium, chromium-driver, selenium).
 python3 docs/screenshots.py >/dev/null
 rm -rf "$tmp"
