@@ -127,8 +127,41 @@ fn run_quick(ev: &Evaluator, specs: &[String], data: &Path) -> Result<()> {
         )?);
     }
     vkbrdf::io::write_json(&data.join("bench.json"), &bench)?;
+    // Each catalogue model converted to Lambert + GGX by `fit` at its defaults.
+    let target = vkbrdf::Model::parse(QUICK_FIT_MODEL)?;
+    let (free, notes) = vkbrdf::fit::free_set(&target, None)?;
+    let opts = vkbrdf::fit::FitOptions::default();
+    let pairs = vkbrdf::fit::sample_pairs(opts.samples, opts.theta_max, opts.seed);
+    let mut fits = Vec::new();
+    for (m, _, _) in models
+        .iter()
+        .filter(|(m, _, _)| !m.is_user() && !m.is_measured())
+    {
+        let values = vkbrdf::fit::data_values(ev, m, 0.5, &pairs)?;
+        let d = vkbrdf::fit::Data {
+            name: &m.name,
+            values: &values,
+            pairs: &pairs,
+        };
+        fits.push(vkbrdf::fit::fit(
+            ev,
+            d,
+            &target,
+            (&free, notes.clone()),
+            &opts,
+        )?);
+    }
+    if !fits.is_empty() {
+        vkbrdf::io::write_json(
+            &data.join("fits.json"),
+            &serde_json::json!({ "fits": fits }),
+        )?;
+    }
     Ok(())
 }
+
+/// The model the quick report fits each catalogue model to (at r 0.5).
+const QUICK_FIT_MODEL: &str = "diffuse=lambert,d=ggx,g=smith-correlated,f=schlick";
 
 /// Runs the command.
 pub fn run(a: &ReportArgs) -> Result<ExitCode> {
