@@ -10,7 +10,7 @@
 layout(std430, set = 0, binding = 4) readonly buffer LutBuf {
     uint lut_n_mu;
     uint lut_n_alpha;
-    uint lut_mu_axis;   // 0: uniform in μ, 1: in √μ, 2: in √t, t = μ / (μ + α sin θ) (see lut_t)
+    uint lut_mu_axis;   // 0: uniform in μ, 1: in √μ, 2: in √t, t = μ / (μ + α sin θ) (see lut_x_end)
     uint lut_alpha_r;   // 1: the α axis is uniform in r = √α
     vec4 lut_f_avg;     // hemispherical average of the model's Fresnel, per channel
     vec4 lut_f0;        // its normal-incidence value (Turquin's F0)
@@ -25,24 +25,18 @@ void lut_coord(float x, uint n, out uint i0, out float w) {
     w = t - f;
 }
 
-// The masking coordinate t = a / (1 + a), a = μ / (α sin θ) = cot θ / α: Smith's Λ for GGX is a
-// function of a alone, so C varies smoothly in (t, α) where it is steep in (μ, α) near μ ~ α.
-// Written as μ / (μ + α sqrt(1 - μ²)) (no 1/0 at α → 0: t → 1).
-float lut_t(float mu, float alpha) {
-    float m = max(mu, 0.0);
-    return m / max(m + alpha * sqrt(max(1.0 - m * m, 0.0)), 1e-30);
-}
-
-// The μ-axis coordinate's distance from the axis' end, 1 - x. On the masking axis C ∝ 1 - t as
-// t → 1 (μ ≫ α), and 1 - x formed from an f32 x near 1 keeps only x's absolute precision: C lost
-// 2e-3 of itself at α 1e-4, μ 0.9. So 1 - t = α sin θ / (μ + α sin θ) is formed directly and
-// 1 - √t = (1 - t) / (1 + √t).
+// The μ-axis coordinate's distance from the axis' end, 1 - x. The masking axis is x = √t with
+// t = a / (1 + a), a = μ / (α sin θ) = cot θ / α: Smith's Λ for GGX is a function of a alone, so C
+// varies smoothly in (t, α) where it is steep in (μ, α) near μ ~ α; t = μ / (μ + α sin θ) (no 1/0
+// at α → 0: t → 1). There C ∝ 1 - t as t → 1 (μ ≫ α), and 1 - x formed from an f32 x near 1 keeps
+// only x's absolute precision: C lost 2e-3 of itself at α 1e-4, μ 0.9. So 1 - t = α sin θ /
+// (μ + α sin θ) is formed directly and 1 - √t = (1 - t) / (1 + √t).
 float lut_x_end(float mu, float alpha) {
     if (lut_mu_axis == 2u) {
         float m = max(mu, 0.0);
         float a = alpha * sqrt(max(1.0 - m * m, 0.0));
-        float omt = a / max(m + a, 1e-30);
-        return omt / (1.0 + sqrt(lut_t(mu, alpha)));
+        float den = max(m + a, 1e-30);
+        return (a / den) / (1.0 + sqrt(m / den));
     }
     return 1.0 - (lut_mu_axis == 1u ? sqrt(max(mu, 0.0)) : mu);
 }

@@ -9,7 +9,7 @@ pub struct LutView {
     pub n_mu: usize,
     /// Nodes on the α axis.
     pub n_alpha: usize,
-    /// μ axis: 0 uniform in μ, 1 in √μ, 2 in √t with the masking coordinate t (`lut_t`).
+    /// μ axis: 0 uniform in μ, 1 in √μ, 2 in √t with the masking coordinate t (`lut_x_end`).
     pub mu_axis: u32,
     /// α axis uniform in r = √α.
     pub alpha_r: bool,
@@ -28,21 +28,15 @@ pub fn lut_coord<T: Real>(x: T, n: usize) -> (usize, T) {
     (f.to_f64() as usize, t - f)
 }
 
-/// Twin of `lut_t`: μ / (μ + α sqrt(1 - μ²)).
-pub fn lut_t<T: Real>(mu: T, alpha: T) -> T {
-    let m = mu.max(T::zero());
-    m / (m + alpha * (T::one() - m * m).max(T::zero()).sqrt()).max(T::lit(1e-30))
-}
-
 /// Twin of `lut_x_end`: 1 - x, with 1 - t = α sin θ / (μ + α sin θ) formed directly on the
-/// masking axis.
+/// masking axis x = √t, t = μ / (μ + α sin θ).
 pub fn lut_x_end<T: Real>(t: &LutView, mu: T, alpha: T) -> T {
     match t.mu_axis {
         2 => {
             let m = mu.max(T::zero());
             let a = alpha * (T::one() - m * m).max(T::zero()).sqrt();
-            let omt = a / (m + a).max(T::lit(1e-30));
-            omt / (T::one() + lut_t(mu, alpha).sqrt())
+            let den = (m + a).max(T::lit(1e-30));
+            (a / den) / (T::one() + (m / den).sqrt())
         }
         1 => T::one() - mu.max(T::zero()).sqrt(),
         _ => T::one() - mu,
