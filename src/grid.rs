@@ -700,6 +700,16 @@ fn one_plus_cos_deg(phi: f64) -> f64 {
     2.0 * h * h
 }
 
+/// A direction pair (ω_i, ω_o) as the 6 f32 of a vector-pair table, ω_i first.
+///
+/// ```
+/// let p = vkbrdf::grid::pair_f32(glam::DVec3::Z, glam::DVec3::X);
+/// assert_eq!(p, [0.0, 0.0, 1.0, 1.0, 0.0, 0.0]);
+/// ```
+pub fn pair_f32(wi: glam::DVec3, wo: glam::DVec3) -> [f32; 6] {
+    [wi.x, wi.y, wi.z, wo.x, wo.y, wo.z].map(|x| x as f32)
+}
+
 /// A record's f64 words as the f32 the kernels read.
 pub fn record_f32(r: &Record) -> [f32; RECORD_WORDS] {
     r.map(|x| x as f32)

@@ -225,7 +225,7 @@ impl SlicePlan {
             vectors: Some(
                 pairs
                     .iter()
-                    .flat_map(|&(wi, wo)| [wi.x, wi.y, wi.z, wo.x, wo.y, wo.z].map(|x| x as f32))
+                    .flat_map(|&(wi, wo)| crate::grid::pair_f32(wi, wo))
                     .collect(),
             ),
             rough: rough_values(&[r], false),
@@ -522,7 +522,7 @@ pub fn polar_pairs(theta_i_deg: f64, phi_i_deg: f64, n: usize) -> Result<(Vec<f6
     let (thetas, pairs) = crate::grid::polar_plane(theta_i_deg, phi_i_deg, n)?;
     let v = pairs
         .iter()
-        .flat_map(|(wi, wo)| [wi.x, wi.y, wi.z, wo.x, wo.y, wo.z].map(|x| x as f32))
+        .flat_map(|&(wi, wo)| crate::grid::pair_f32(wi, wo))
         .collect();
     Ok((thetas, v))
 }

@@ -92,7 +92,7 @@ pub fn merl_bin_pairs(theta_max_deg: f64) -> Vec<f32> {
                 let pd = (k as f64 + BIN_INSIDE) / N_PD as f64 * PI;
                 let (wi, wo) = rusinkiewicz(th, td, pd);
                 if wi.z >= zmin && wo.z >= zmin {
-                    bins.push([wi.x, wi.y, wi.z, wo.x, wo.y, wo.z].map(|x| x as f32));
+                    bins.push(crate::grid::pair_f32(wi, wo));
                 }
             }
         }

@@ -182,7 +182,7 @@ pub fn sample_pairs() -> Vec<(glam::DVec3, glam::DVec3)> {
 pub fn sample_vectors() -> Vec<f32> {
     sample_pairs()
         .into_iter()
-        .flat_map(|(wi, wo)| [wi.x, wi.y, wi.z, wo.x, wo.y, wo.z].map(|x| x as f32))
+        .flat_map(|(wi, wo)| crate::grid::pair_f32(wi, wo))
         .collect()
 }
 
