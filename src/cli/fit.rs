@@ -133,6 +133,13 @@ fn print_fit(r: &vkbrdf::fit::FitResult, metric: Metric) -> Result<()> {
     Ok(())
 }
 
+/// A data spec's file name (a model spec as it is): what a table or a title shows.
+fn file_name(spec: &str) -> String {
+    std::path::Path::new(spec)
+        .file_name()
+        .map_or(spec.to_string(), |n| n.to_string_lossy().into_owned())
+}
+
 /// The materials × models table of the minimised metric (the best per material in bold).
 fn table(fits: &[vkbrdf::fit::FitResult], models: &[vkbrdf::Model], metric: Metric) -> String {
     let mut t = format!("| material ({}) |", metric.name());
@@ -144,10 +151,7 @@ fn table(fits: &[vkbrdf::fit::FitResult], models: &[vkbrdf::Model], metric: Metr
     t += "\n";
     for row in fits.chunks(models.len().max(1)) {
         let best = row.iter().map(|r| r.error).fold(f64::INFINITY, f64::min);
-        let name = std::path::Path::new(&row[0].data)
-            .file_name()
-            .map_or(row[0].data.clone(), |n| n.to_string_lossy().into_owned());
-        t += &format!("| {name} |");
+        t += &format!("| {} |", file_name(&row[0].data));
         for r in row {
             if r.error == best {
                 t += &format!(" **{:.4e}** |", r.error);
@@ -164,7 +168,7 @@ fn table(fits: &[vkbrdf::fit::FitResult], models: &[vkbrdf::Model], metric: Metr
 fn rusinkiewicz_vectors(n: usize) -> Result<Vec<f32>> {
     Ok(vkbrdf::views::rusinkiewicz_pairs(n, n, 90.0, 0.0, true)?
         .into_iter()
-        .flat_map(|(i, o)| [i.x, i.y, i.z, o.x, o.y, o.z].map(|x| x as f32))
+        .flat_map(|(i, o)| vkbrdf::grid::pair_f32(i, o))
         .collect())
 }
 
@@ -239,42 +243,26 @@ fn show(
         let th: Vec<f64> = (0..n).map(|k| 90.0 * k as f64 / (n - 1) as f64).collect();
         let mut curves = Vec::new();
         for td in [5.0f64, 30.0, 60.0] {
-            // θh where both directions are above the horizon at this θd.
-            let th: Vec<f64> = th
+            // The θh where both directions are above the horizon at this θd, and their pairs.
+            let (th, v): (Vec<f64>, Vec<[f32; 6]>) = th
                 .iter()
-                .copied()
-                .filter(|&h| {
+                .filter_map(|&h| {
                     let (i, o) = vkbrdf::measured::merl::rusinkiewicz(
                         h.to_radians(),
                         td.to_radians(),
                         std::f64::consts::FRAC_PI_2,
                     );
-                    i.z > 1e-6 && o.z > 1e-6
+                    (i.z > 1e-6 && o.z > 1e-6).then(|| (h, vkbrdf::grid::pair_f32(i, o)))
                 })
-                .collect();
-            let v: Vec<f32> = th
-                .iter()
-                .flat_map(|&h| {
-                    let (i, o) = vkbrdf::measured::merl::rusinkiewicz(
-                        h.to_radians(),
-                        td.to_radians(),
-                        std::f64::consts::FRAC_PI_2,
-                    );
-                    [i.x, i.y, i.z, o.x, o.y, o.z].map(|x| x as f32)
-                })
-                .collect();
-            let (d, f) = values(&v)?;
-            // Luminance (Rec. 709) of each value: one curve per θd for data and for fit.
+                .unzip();
+            let (d, f) = values(v.as_flattened())?;
+            // Each value's luminance: one curve per θd for data and for fit.
             let lum = |v: &[f32]| -> Vec<(f64, f64)> {
                 v.chunks_exact(3)
                     .zip(&th)
                     .map(|(c, &h)| {
-                        (
-                            h,
-                            0.2126 * f64::from(c[0])
-                                + 0.7152 * f64::from(c[1])
-                                + 0.0722 * f64::from(c[2]),
-                        )
+                        let c = [c[0], c[1], c[2]].map(f64::from);
+                        (h, vkbrdf::analysis::chi2::luminance(c))
                     })
                     .collect()
             };
@@ -294,9 +282,7 @@ fn show(
             &format!(
                 "{} fitted to {} (phi_d 90 deg)",
                 r.model,
-                std::path::Path::new(&r.data)
-                    .file_name()
-                    .map_or(r.data.clone(), |n| n.to_string_lossy().into_owned())
+                file_name(&r.data)
             ),
             ("theta_h (degrees)", "f_r, luminance (log)"),
             true,
@@ -424,14 +410,9 @@ pub fn run(a: &FitArgs) -> Result<ExitCode> {
         vkbrdf::io::write_bytes(p, table.as_bytes())?;
     }
     if let Some(p) = &a.heatmap {
-        let names = |s: &str| {
-            std::path::Path::new(s)
-                .file_name()
-                .map_or(s.to_string(), |n| n.to_string_lossy().into_owned())
-        };
         let rows: Vec<String> = fits
             .chunks(models.len().max(1))
-            .map(|row| names(&row[0].data))
+            .map(|row| file_name(&row[0].data))
             .collect();
         let cols: Vec<String> = models.iter().map(|m| m.name.clone()).collect();
         let values: Vec<f64> = fits.iter().map(|r| r.error).collect();

@@ -54,12 +54,7 @@ impl Metric {
     /// assert!((Metric::NganL2.of(&[2.0; 3], &[1.0; 3], &pairs) - 1.0).abs() < 1e-12);
     /// ```
     pub fn of(self, a: &[f32], b: &[f32], pairs: &[f32]) -> f64 {
-        let (mut s, mut n) = (0.0f64, 0usize);
-        self.each(a, b, pairs, |_, d| {
-            s += d * d;
-            n += 1;
-        });
-        if n == 0 { f64::NAN } else { s / n as f64 }
+        self.prepare(b, pairs).of(a)
     }
 
     /// The data's side of the metric, computed once for a fit's many evaluations
@@ -99,21 +94,6 @@ impl Metric {
             Metric::Log => (1.0 + v.max(0.0)).ln(),
         }
     }
-
-    /// Each kept (value index, difference): a pair where either value is not finite or the data is
-    /// negative (unmeasured) is left out.
-    fn each(self, a: &[f32], b: &[f32], pairs: &[f32], mut f: impl FnMut(usize, f64)) {
-        for (k, (x, y)) in a.chunks_exact(3).zip(b.chunks_exact(3)).enumerate() {
-            let mu = f64::from(pairs[6 * k + 2]).max(0.0);
-            for c in 0..3 {
-                let (x, y) = (f64::from(x[c]), f64::from(y[c]));
-                if !x.is_finite() || !y.is_finite() || y < 0.0 {
-                    continue;
-                }
-                f(3 * k + c, self.transform(x, mu) - self.transform(y, mu));
-            }
-        }
-    }
 }
 
 /// A metric with the data's side computed ([`Metric::prepare`]).
@@ -140,22 +120,36 @@ impl Prepared {
     /// assert!((r.iter().map(|x| x * x).sum::<f64>() - s).abs() < 1e-15);
     /// ```
     pub fn residuals(&self, a: &[f32], out: &mut [f64]) -> f64 {
-        let mut n = 0usize;
-        let mut s = 0.0;
-        for (i, ((o, &x), &t)) in out.iter_mut().zip(a).zip(&self.t).enumerate() {
-            let x = f64::from(x);
-            *o = if t.is_nan() || !x.is_finite() {
-                0.0
-            } else {
-                n += 1;
-                let d = self.metric.transform(x, self.mu[i / 3]) - t;
+        let (mut s, mut n) = (0.0f64, 0usize);
+        for (o, d) in out.iter_mut().zip(self.diffs(a)) {
+            *o = d.unwrap_or(0.0);
+            if let Some(d) = d {
                 s += d * d;
-                d
-            };
+                n += 1;
+            }
         }
         let k = 1.0 / (n.max(1) as f64).sqrt();
         out.iter_mut().for_each(|x| *x *= k);
         if n == 0 { f64::NAN } else { s / n as f64 }
+    }
+
+    /// [`Metric::of`] of `a` against the data.
+    pub fn of(&self, a: &[f32]) -> f64 {
+        let (mut s, mut n) = (0.0f64, 0usize);
+        for d in self.diffs(a).flatten() {
+            s += d * d;
+            n += 1;
+        }
+        if n == 0 { f64::NAN } else { s / n as f64 }
+    }
+
+    /// Each value's difference from the data's, `None` where it is left out: the data not
+    /// finite or negative (unmeasured), or the model's value not finite.
+    fn diffs<'a>(&'a self, a: &'a [f32]) -> impl Iterator<Item = Option<f64>> + 'a {
+        a.iter().zip(&self.t).enumerate().map(|(i, (&x, &t))| {
+            let x = f64::from(x);
+            (!t.is_nan() && x.is_finite()).then(|| self.metric.transform(x, self.mu[i / 3]) - t)
+        })
     }
 }
 

@@ -246,9 +246,9 @@ pub fn fit(
         prep: &prep,
         evals: &evals,
         dispatches: &dispatches,
-        values: &computed,
+        computed: &computed,
         failed: &failed,
-        best: &best,
+        best: Some(&best),
         batch: None,
     };
     // The start set: the best `starts` of an R_d sequence over the box (Roberts 2018), away from
@@ -278,11 +278,10 @@ pub fn fit(
     // The screen and the probes run on the sample set's first PROBE_SHARE (R2 points: any prefix
     // is spread evenly), the polish on all of it.
     let prep_probe = opts.metric.prepare(&data_vals[..3 * m], &pairs[..6 * m]);
-    let probe_best = std::sync::Mutex::new(None);
     let probe = Problem {
         pairs: &pairs[..6 * m],
         prep: &prep_probe,
-        best: &probe_best,
+        best: None,
         ..p
     };
     let screener = if opts.optimiser == Optimiser::Lm {

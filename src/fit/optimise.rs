@@ -21,12 +21,13 @@ pub(super) struct Problem<'a> {
     pub(super) evals: &'a AtomicUsize,
     pub(super) dispatches: &'a AtomicUsize,
     /// BRDF values computed (points × their pairs).
-    pub(super) values: &'a AtomicUsize,
+    pub(super) computed: &'a AtomicUsize,
     /// The first error other than a candidate the model refuses (the device's): the run stops
     /// with it (the optimisers themselves would panic on an `Err` or go on without it).
     pub(super) failed: &'a std::sync::Mutex<Option<Error>>,
-    /// The best point seen by any evaluation and its metric.
-    pub(super) best: &'a std::sync::Mutex<Option<(Vec<f64>, f64)>>,
+    /// Where the best point seen by any evaluation and its metric are kept (none for the probes,
+    /// whose metric is on a share of the samples: each run's own best ranks them).
+    pub(super) best: Option<&'a std::sync::Mutex<Option<Best>>>,
     /// Where the points go when several optimisers run at once: one dispatch for all of them.
     pub(super) batch: Option<&'a Batcher<'a>>,
 }
@@ -40,6 +41,9 @@ pub(super) struct Batcher<'a> {
     state: std::sync::Mutex<BatchState>,
     ready: std::sync::Condvar,
 }
+
+/// A point of the unit box and its metric.
+pub(super) type Best = (Vec<f64>, f64);
 
 /// Each point's values (RGB per pair), `None` where the model refuses the point.
 type PointValues = Vec<Option<Vec<f32>>>;
@@ -137,12 +141,12 @@ impl Problem<'_> {
             match at(self.model, self.free, x) {
                 Ok(c) => {
                     at_row.push(Some(mats.len()));
-                    rows.push(if c.model.is_user() {
-                        [c.roughness as f32, 0.0, 0.0, 0.0]
-                    } else {
+                    // A user file's kernel reads the row's r (its sweep) and φ_i index (0), which
+                    // the catalogue's row carries too.
+                    rows.push(
                         crate::grid::rough_table(&crate::grid::rough_values(&[c.roughness], false))
-                            [0]
-                    });
+                            [0],
+                    );
                     mats.push(self.ev.prepare(&c.model)?);
                 }
                 Err(_) => at_row.push(None),
@@ -153,7 +157,7 @@ impl Problem<'_> {
             None
         } else {
             self.evals.fetch_add(mats.len(), Ordering::Relaxed);
-            self.values
+            self.computed
                 .fetch_add(mats.len() * self.pairs.len() / 6, Ordering::Relaxed);
             let run = self.ev.eval_batch(&mats, self.pairs, &rows)?;
             self.dispatches
@@ -200,7 +204,7 @@ impl Problem<'_> {
     }
 
     fn keep(&self, x: &[f64], c: f64) {
-        if let Ok(mut b) = self.best.lock()
+        if let Some(Ok(mut b)) = self.best.map(|b| b.lock())
             && c.is_finite()
             && b.as_ref().is_none_or(|b| c < b.1)
         {
@@ -299,7 +303,7 @@ struct Lm<'a> {
     /// Compressed residuals and Jacobian at y (None: the model refused y, or the device failed).
     at: Option<(nalgebra::DVector<f64>, nalgebra::DMatrix<f64>)>,
     /// The best point this run has seen, and its metric.
-    best: Option<(Vec<f64>, f64)>,
+    best: Option<Best>,
 }
 
 impl Lm<'_> {
