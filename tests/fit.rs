@@ -57,6 +57,55 @@ fn a_model_fitted_to_itself_gives_back_its_parameters() {
     );
 }
 
+/// A user file's parameters are all free by default, whatever their names: Ward's `alpha_x` and
+/// `alpha_y` are not the catalogue's anisotropic pair, so a fit of the file to itself recovers them.
+#[test]
+fn a_user_file_fitted_to_itself_frees_every_parameter() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let ward = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/brdf/ward.brdf");
+    let truth = vkbrdf::io::brdf::load_model(
+        ward,
+        &[
+            "alpha_x=0.2".into(),
+            "alpha_y=0.35".into(),
+            "rho_s=0.3".into(),
+            "rho_d=0.15".into(),
+        ],
+        None,
+    )
+    .unwrap();
+    let model = vkbrdf::io::brdf::load_model(ward, &[], None).unwrap();
+    let (free, notes) = free_set(&model, None).unwrap();
+    let names: Vec<&str> = free.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(names, ["alpha_x", "alpha_y", "rho_s", "rho_d"]);
+    assert!(notes.is_empty(), "{notes:?}");
+    let opts = FitOptions {
+        samples: 4096,
+        starts: 8,
+        ..FitOptions::default()
+    };
+    let pairs = sample_pairs(opts.samples, opts.theta_max, opts.seed);
+    let data = data_values(ev, &truth, 0.5, &pairs).unwrap();
+    let d = Data {
+        name: "ward",
+        values: &data,
+        pairs: &pairs,
+    };
+    let r = fit(ev, d, &model, (&free, notes), &opts).unwrap();
+    for (name, want) in [
+        ("alpha_x", 0.2),
+        ("alpha_y", 0.35),
+        ("rho_s", 0.3),
+        ("rho_d", 0.15),
+    ] {
+        let got = r.params[name][0];
+        assert!((got - want).abs() <= 1e-3 * want, "{name}: {got} vs {want}");
+    }
+    assert!(r.error < 1e-9, "{}", r.error);
+}
+
 #[test]
 fn a_measured_file_fits_better_than_the_models_defaults() {
     let Some(ev) = common::evaluator() else {

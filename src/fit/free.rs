@@ -79,7 +79,8 @@ pub fn model_params(model: &Model) -> Vec<&'static str> {
 /// was fixed: `metallic` at its value where `f0` is free (f0 replaces the metallic mix, so the two
 /// cannot be identified together) or the model has no f0 (metallic then only scales the diffuse,
 /// as albedo does), `exponent` unless named (it overrides the roughness map), the
-/// anisotropic parameters unless named (an isotropic fit).
+/// anisotropic parameters unless named (an isotropic fit). These rules are the catalogue's: a user
+/// file's parameters are all free unless `names` picks some.
 pub fn free_set(model: &Model, names: Option<&[String]>) -> Result<(Vec<Free>, Vec<String>)> {
     if model.is_measured() {
         return Err(Error::invalid(format!(
@@ -130,6 +131,8 @@ pub fn free_set(model: &Model, names: Option<&[String]>) -> Result<(Vec<Free>, V
             }
             n.to_vec()
         }
+        // A user file's parameters mean what its author wrote: every one is free.
+        _ if model.user.is_some() => reads.clone(),
         given => {
             let mut v = reads.clone();
             let f0 = v.iter().any(|x| x == "f0");
@@ -164,12 +167,14 @@ pub fn free_set(model: &Model, names: Option<&[String]>) -> Result<(Vec<Free>, V
             v
         }
     };
-    if wanted.iter().any(|x| x == "f0") && wanted.iter().any(|x| x == "metallic") {
+    let catalogue = model.user.is_none();
+    if catalogue && wanted.iter().any(|x| x == "f0") && wanted.iter().any(|x| x == "metallic") {
         return Err(Error::invalid(
             "--free f0 and metallic together: f0 replaces the metallic mix, so they cannot be told apart (free one)",
         ));
     }
-    if !reads.iter().any(|x| x == "f0")
+    if catalogue
+        && !reads.iter().any(|x| x == "f0")
         && wanted.iter().any(|x| x == "albedo")
         && wanted.iter().any(|x| x == "metallic")
     {
@@ -178,7 +183,10 @@ pub fn free_set(model: &Model, names: Option<&[String]>) -> Result<(Vec<Free>, V
             model.name
         )));
     }
-    if wanted.iter().any(|x| x == "exponent") && wanted.iter().any(|x| x == "roughness") {
+    if catalogue
+        && wanted.iter().any(|x| x == "exponent")
+        && wanted.iter().any(|x| x == "roughness")
+    {
         return Err(Error::invalid(
             "--free exponent and roughness together: the exponent overrides the roughness map (free one)",
         ));
