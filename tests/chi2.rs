@@ -690,3 +690,125 @@ fn integrals_to_the_sampling_noise_stay_within_their_bound() {
         }
     }
 }
+
+/// Where the first pass leaves the rejected samples' cell too uncertain (a narrow lobe near the
+/// normal, where almost nothing is rejected), the cells with the largest errors are integrated
+/// again, not the whole sphere to 1e-7: the row says how many, its integrals stay "noise", and
+/// against the certified integrals the rejected cell's expectation and every cell stay within the
+/// bound the rule states (a tenth of the statistic's spread in all).
+#[test]
+fn the_rejected_cells_share_refines_only_the_cells_that_need_it() {
+    use vkbrdf::analysis::chi2::{Integrals, cell_integrals_to, incident, run_at};
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let (s, theta, alpha) = (Sampler::BeckmannNdf, 10.0, 0.05);
+    let n = 1_000_000u64;
+    let o = Chi2Options {
+        keep_cells: true,
+        ..opts(n, 1)
+    };
+    let r = run_at(ev, s, incident(theta).unwrap(), [alpha; 2], &o, None).unwrap();
+    assert!(r.pass, "{r:?}");
+    assert_eq!(r.integrals, "noise");
+    let cells = r.res * r.res;
+    assert!(
+        r.refined_cells > 0 && r.refined_cells < cells / 20,
+        "{}",
+        r.refined_cells
+    );
+    let v = r.wi;
+    let exact = cell_integrals_to(&|l| s.pdf(v, l, alpha), r.res, Integrals::Exact);
+    let got = r.cells.as_ref().unwrap();
+    let nf = n as f64;
+    let mut shift = 0.0;
+    for (e, g) in exact.iter().zip(&got.expected) {
+        if *e > 0.0 {
+            let d = nf * e - g;
+            shift += d * d / (nf * e);
+        }
+    }
+    let e_rej = (1.0 - exact.iter().sum::<f64>()) * nf;
+    let d_rej = e_rej - (nf - got.expected.iter().sum::<f64>());
+    shift += d_rej * d_rej / e_rej.max(5.0);
+    let live = exact.iter().filter(|&&p| p > 0.0).count() as f64;
+    assert!(
+        shift <= 0.1 * (2.0 * live).sqrt(),
+        "shift {shift:.3e} (rejected cell {d_rej:.3e} of {e_rej:.3e})"
+    );
+}
+
+/// A batch of tests in one call gives each test's row as a call of its own does.
+#[test]
+fn a_batch_of_tests_equals_each_test_alone() {
+    use vkbrdf::analysis::chi2::{Chi2Test, incident, run_at, run_batch, test_params};
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let mut tests = Vec::new();
+    for s in [Sampler::GgxVndf, Sampler::BeckmannNdf, Sampler::Gtr] {
+        for theta in [20.0, 85.0] {
+            for params in test_params(s, &[0.1, 0.6], None, None, None).unwrap() {
+                tests.push(Chi2Test {
+                    sampler: s,
+                    wi: incident(theta).unwrap(),
+                    params,
+                });
+            }
+        }
+    }
+    let o = opts(200_000, tests.len());
+    let rows = run_batch(ev, &tests, &o).unwrap();
+    assert_eq!(rows.len(), tests.len());
+    for (t, b) in tests.iter().zip(&rows) {
+        let one = run_at(ev, t.sampler, t.wi, t.params, &o, None).unwrap();
+        assert_eq!(
+            (b.chi2, b.dof, b.p_value, b.pdf_integral, b.rejected, b.pass),
+            (
+                one.chi2,
+                one.dof,
+                one.p_value,
+                one.pdf_integral,
+                one.rejected,
+                one.pass
+            ),
+            "{t:?}"
+        );
+    }
+    // A bad test anywhere in the batch is refused before any work, in one line.
+    let mut bad = tests.clone();
+    bad[3].params = [0.0, 0.0];
+    let e = run_batch(ev, &bad, &o).unwrap_err().to_string();
+    assert!(e.contains("alpha") && !e.contains('\n'), "{e}");
+}
+
+/// `cost` has a χ² axis: samples × integration tolerance against the time of a test and the
+/// smallest planted bug (α off by ε in the density) it rejects, at the grazing case.
+#[test]
+fn the_cost_report_has_a_chi2_axis() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let rows = vkbrdf::analysis::cost::chi2_rows(ev, true).unwrap();
+    assert_eq!(rows.len(), 4);
+    for r in &rows {
+        assert!(r.axis.starts_with("chi2"), "{}", r.axis);
+        assert!(
+            r.note.contains("passes"),
+            "the right density is rejected: {r:?}"
+        );
+        assert!(r.time_s > 0.0 && r.per_s > 0.0);
+    }
+    // More samples catch a smaller bug; the tolerance of the integrals does not change what is
+    // caught, and the certified integrals cost more.
+    assert!(rows[2].max_rel_err <= rows[0].max_rel_err);
+    assert!(rows[2].max_rel_err <= 0.05, "{:?}", rows[2]);
+    for k in [0, 2] {
+        assert_eq!(
+            rows[k].max_rel_err,
+            rows[k + 1].max_rel_err,
+            "{:?}",
+            rows[k]
+        );
+    }
+}

@@ -1412,17 +1412,21 @@ impl PyEvaluator {
             exact_integrals,
         };
         let t0 = Instant::now();
+        let batch: Vec<vkbrdf::analysis::chi2::Chi2Test> = pairs
+            .iter()
+            .flat_map(|(s, ps)| {
+                dirs.iter().flat_map(move |&wi| {
+                    ps.iter()
+                        .map(move |&params| vkbrdf::analysis::chi2::Chi2Test {
+                            sampler: *s,
+                            wi,
+                            params,
+                        })
+                })
+            })
+            .collect();
         let rows = interruptible(py, &inner, |ev| {
-            let mut rows = Vec::new();
-            for (s, ps) in &pairs {
-                let s = *s;
-                for &w in &dirs {
-                    for &a in ps {
-                        rows.push(vkbrdf::analysis::chi2::run_at(ev, s, w, a, &o, None)?);
-                    }
-                }
-            }
-            Ok(rows)
+            vkbrdf::analysis::chi2::run_batch(ev, &batch, &o)
         })?;
         chi2_result(py, &inner, t0, &rows)
     }

@@ -395,6 +395,11 @@ pub struct Chi2Row {
     pub pdf_integral_err: f64,
     /// How closely the cells were integrated: "noise" or "exact" ([`Integrals::name`]).
     pub integrals: &'static str,
+    /// Cells integrated a second time, more closely, so that their summed error fits the
+    /// rejected samples' cell (0 when the first pass fits; see `docs/sampling.md`).
+    pub refined_cells: usize,
+    /// Host seconds spent on this test's cell integrals.
+    pub integrals_s: f64,
     /// Samples kept (in a cell) over samples drawn.
     pub acceptance: f64,
     /// Samples the sampler rejected (below the horizon).
@@ -575,7 +580,59 @@ const GL5: [(f64, f64); 5] = [
     (0.953_089_922_969_332, 0.118_463_442_528_095),
 ];
 
-/// ∫ pdf over [c0, c1] × [p0, p1] (cos θ, φ) by 5 × 5 Gauss-Legendre on `sc` × `sp` sub-cells.
+/// The variable a rectangle's cos θ range [c0, c1] is integrated in: z itself, or, where the
+/// rectangle reaches a pole, u with z = ±(1 − u²). sin θ = √(1 − z²) has an infinite derivative
+/// in z at a pole, which slows a Gauss rule to an error of h^1.5 (and fools an error estimate
+/// made of two rules), while in u it is u √(2 − u²), smooth.
+struct ZMap {
+    pole: Option<f64>,
+    u0: f64,
+    du: f64,
+}
+
+impl ZMap {
+    fn new(c: (f64, f64)) -> Self {
+        let pole = if c.1 >= 1.0 {
+            Some(1.0)
+        } else if c.0 <= -1.0 {
+            Some(-1.0)
+        } else {
+            None
+        };
+        match pole {
+            Some(sgn) => {
+                let far = if sgn > 0.0 { c.0 } else { c.1 };
+                let u1 = (1.0 - sgn * far).max(0.0).sqrt();
+                ZMap {
+                    pole,
+                    u0: 0.0,
+                    du: u1,
+                }
+            }
+            None => ZMap {
+                pole,
+                u0: c.0,
+                du: c.1 - c.0,
+            },
+        }
+    }
+
+    /// (z, sin θ, dz/dt) at the fraction t ∈ [0, 1] of the range.
+    fn at(&self, t: f64) -> (f64, f64, f64) {
+        let u = self.u0 + self.du * t;
+        match self.pole {
+            Some(sgn) => (
+                sgn * (1.0 - u * u),
+                u * (2.0 - u * u).max(0.0).sqrt(),
+                2.0 * u * self.du,
+            ),
+            None => (u, (1.0 - u * u).max(0.0).sqrt(), self.du),
+        }
+    }
+}
+
+/// ∫ pdf over [c0, c1] × [p0, p1] (cos θ, φ) by 5 × 5 Gauss-Legendre on `sc` × `sp` sub-cells
+/// (in the [`ZMap`] variable; each φ node's cosine and sine made once, not once per cos θ node).
 fn gauss(
     pdf: &(dyn Fn([f64; 3]) -> f64 + Sync),
     c: (f64, f64),
@@ -583,21 +640,77 @@ fn gauss(
     sc: usize,
     sp: usize,
 ) -> f64 {
-    let (dc, dp) = ((c.1 - c.0) / sc as f64, (p.1 - p.0) / sp as f64);
+    let zmap = ZMap::new(c);
+    let dp = (p.1 - p.0) / sp as f64;
     let mut s = 0.0;
-    for a in 0..sc {
-        for &(x, wx) in &GL5 {
-            let z = c.0 + dc * (a as f64 + x);
-            let sn = (1.0 - z * z).max(0.0).sqrt();
-            for b in 0..sp {
-                for &(y, wy) in &GL5 {
-                    let phi = p.0 + dp * (b as f64 + y);
-                    s += wx * wy * pdf([sn * phi.cos(), sn * phi.sin(), z]);
+    for b in 0..sp {
+        let phis = GL5.map(|(y, wy)| {
+            let (s, c) = (p.0 + dp * (b as f64 + y)).sin_cos();
+            (c, s, wy)
+        });
+        for a in 0..sc {
+            for &(x, wx) in &GL5 {
+                let (z, sn, jac) = zmap.at((a as f64 + x) / sc as f64);
+                let mut row = 0.0;
+                for &(cp, spn, wy) in &phis {
+                    row += wy * pdf([sn * cp, sn * spn, z]);
                 }
+                s += wx * jac * row;
             }
         }
     }
-    s * dc * dp
+    s * dp / sc as f64
+}
+
+/// The 7-point Gauss-Kronrod rule on [0, 1] (node, Kronrod weight, weight of the 3-point Gauss
+/// rule it extends, 0 at the nodes that rule lacks).
+const GK7: [(f64, f64, f64); 7] = [
+    (0.019_754_365_645_989_86, 0.052_328_113_013_233_63, 0.0),
+    (
+        0.112_701_665_379_258_3,
+        0.134_244_044_934_166_7,
+        0.277_777_777_777_777_8,
+    ),
+    (0.282_878_125_326_598_7, 0.200_698_707_387_981_1, 0.0),
+    (0.5, 0.225_458_269_329_237_1, 0.444_444_444_444_444_4),
+    (0.717_121_874_673_401_3, 0.200_698_707_387_981_1, 0.0),
+    (
+        0.887_298_334_620_741_7,
+        0.134_244_044_934_166_7,
+        0.277_777_777_777_777_8,
+    ),
+    (0.980_245_634_354_010_1, 0.052_328_113_013_233_63, 0.0),
+];
+
+/// ∫ pdf over a rectangle by the 7 × 7 Gauss-Kronrod product rule (49 densities, in the [`ZMap`]
+/// variable), with the error along each axis: the difference from the rule with the 3-point
+/// Gauss rule along that axis, on the same densities. Returns (integral, error along cos θ, error
+/// along φ).
+fn kronrod(
+    pdf: &(dyn Fn([f64; 3]) -> f64 + Sync),
+    c: (f64, f64),
+    p: (f64, f64),
+) -> (f64, f64, f64) {
+    let zmap = ZMap::new(c);
+    let dp = p.1 - p.0;
+    let phis = GK7.map(|(y, _, _)| {
+        let (s, c) = (p.0 + dp * y).sin_cos();
+        (c, s)
+    });
+    let (mut k, mut gc, mut gp) = (0.0, 0.0, 0.0);
+    for &(x, kx, gx) in &GK7 {
+        let (z, sn, jac) = zmap.at(x);
+        let (mut rk, mut rg) = (0.0, 0.0);
+        for (&(cp, spn), &(_, ky, gy)) in phis.iter().zip(&GK7) {
+            let f = pdf([sn * cp, sn * spn, z]);
+            rk += ky * f;
+            rg += gy * f;
+        }
+        k += kx * jac * rk;
+        gc += gx * jac * rk;
+        gp += kx * jac * rg;
+    }
+    (k * dp, ((k - gc) * dp).abs(), ((k - gp) * dp).abs())
 }
 
 /// How closely each cell's integral is computed.
@@ -653,19 +766,15 @@ pub fn cell_tolerance(mode: Integrals, p: f64) -> f64 {
 /// One cell's integral, refined until it stops moving: first along φ (a reflection lobe near
 /// grazing is squeezed in azimuth by 2 cos θd, to a needle far narrower than a cell), then along
 /// cos θ, each by doubling the sub-cells until two estimates agree within [`cell_tolerance`] (or
-/// a limit).
-fn cell_integral(
+/// a limit). The certified path ([`Integrals::Exact`]) starts from 4 × 4 sub-cells.
+fn cell_integral_doubling(
     pdf: &(dyn Fn([f64; 3]) -> f64 + Sync),
     c: (f64, f64),
     p: (f64, f64),
     mode: Integrals,
 ) -> (f64, f64) {
     let close = |a: f64, b: f64| (a - b).abs() <= cell_tolerance(mode, b);
-    let start = match mode {
-        Integrals::Exact => 4,
-        Integrals::Noise { .. } => 1,
-    };
-    let (mut sc, mut sp) = (start, start);
+    let (mut sc, mut sp) = (4, 4);
     let mut i = gauss(pdf, c, p, sc, sp);
     let mut diff = f64::INFINITY;
     while sp < 1024 {
@@ -687,6 +796,101 @@ fn cell_integral(
         }
     }
     (i, diff)
+}
+
+/// The most rectangles an adaptive cell integral splits into (a bound on its work: about
+/// 100 density evaluations each).
+const MAX_REGIONS: usize = 4096;
+
+/// A rectangle of an adaptive cell integral: its [`kronrod`] estimate, the error estimate (the
+/// two axes' errors summed) and the halves it splits into (along the axis with the larger error).
+struct Region {
+    value: f64,
+    err: f64,
+    halves: [((f64, f64), (f64, f64)); 2],
+}
+
+impl Region {
+    fn new(pdf: &(dyn Fn([f64; 3]) -> f64 + Sync), c: (f64, f64), p: (f64, f64)) -> Self {
+        let (value, ec, ep) = kronrod(pdf, c, p);
+        let (cm, pm) = (0.5 * (c.0 + c.1), 0.5 * (p.0 + p.1));
+        Region {
+            value,
+            err: ec + ep,
+            halves: if ep >= ec {
+                [(c, (p.0, pm)), (c, (pm, p.1))]
+            } else {
+                [((c.0, cm), p), ((cm, c.1), p)]
+            },
+        }
+    }
+}
+
+/// ∫ pdf over the rectangle `c` × `p` to the absolute tolerance `tol(integral)` by globally
+/// adaptive bisection (as QUADPACK's QAG, in two dimensions): the rectangle with the largest error
+/// estimate is split in two until the estimates sum to at most the tolerance of the running
+/// integral (or [`MAX_REGIONS`]), so
+/// the work goes where the density varies (a lobe's peak, a needle in φ at grazing, the
+/// horizon's step) and a step, whose error only halves with each split, still converges.
+/// Returns the integral and the summed error estimate.
+fn adaptive(
+    pdf: &(dyn Fn([f64; 3]) -> f64 + Sync),
+    c: (f64, f64),
+    p: (f64, f64),
+    tol: &dyn Fn(f64) -> f64,
+) -> (f64, f64) {
+    struct ByErr(Region);
+    impl PartialEq for ByErr {
+        fn eq(&self, o: &Self) -> bool {
+            self.0.err.total_cmp(&o.0.err).is_eq()
+        }
+    }
+    impl Eq for ByErr {}
+    impl PartialOrd for ByErr {
+        fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+            Some(self.cmp(o))
+        }
+    }
+    impl Ord for ByErr {
+        fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+            self.0.err.total_cmp(&o.0.err)
+        }
+    }
+    let first = Region::new(pdf, c, p);
+    let (mut value, mut err) = (first.value, first.err);
+    let mut heap = std::collections::BinaryHeap::from([ByErr(first)]);
+    while err > tol(value) && heap.len() < MAX_REGIONS {
+        let Some(ByErr(worst)) = heap.pop() else {
+            break;
+        };
+        value -= worst.value;
+        err -= worst.err;
+        for (c, p) in worst.halves {
+            let r = Region::new(pdf, c, p);
+            value += r.value;
+            err += r.err;
+            heap.push(ByErr(r));
+        }
+    }
+    // The running sums drift by rounding: the leaves' own sums are returned.
+    heap.iter()
+        .fold((0.0, 0.0), |(v, e), r| (v + r.0.value, e + r.0.err))
+}
+
+/// One cell's integral to `mode`'s tolerance: the certified doubling for [`Integrals::Exact`];
+/// for [`Integrals::Noise`], [`adaptive`] bisection to the tolerance of the cell's probability,
+/// or to `abs` where that is smaller (the rejected-samples cell's share, see [`integrals_for`]).
+fn cell_integral(
+    pdf: &(dyn Fn([f64; 3]) -> f64 + Sync),
+    c: (f64, f64),
+    p: (f64, f64),
+    mode: Integrals,
+    abs: f64,
+) -> (f64, f64) {
+    if mode == Integrals::Exact {
+        return cell_integral_doubling(pdf, c, p, mode);
+    }
+    adaptive(pdf, c, p, &|v| cell_tolerance(mode, v).min(abs))
 }
 
 /// ∫ pdf over each (cos θ, φ) cell of a `res` × `res` sphere grid, in f64 (`[cos][phi]`), each
@@ -711,18 +915,41 @@ pub fn cell_integrals_err(
     res: usize,
     mode: Integrals,
 ) -> (Vec<f64>, f64) {
+    let density = TestDensity {
+        pdf,
+        zero_below: false,
+    };
+    let (v, d) = cells_to(density, res, mode, None);
+    (v, d.iter().filter(|x| x.is_finite()).sum())
+}
+
+/// The cells' integrals and each one's error estimate, every cell to `mode` (`only`: just those
+/// cells, in that order, to the absolute tolerance given with each); a cell below the horizon of
+/// a density that is 0 there is 0.
+fn cells_to(
+    density: TestDensity<'_>,
+    res: usize,
+    mode: Integrals,
+    only: Option<&[(usize, f64)]>,
+) -> (Vec<f64>, Vec<f64>) {
     let dc = 2.0 / res as f64;
     let dp = 2.0 * std::f64::consts::PI / res as f64;
-    let (v, d): (Vec<f64>, Vec<f64>) = (0..res * res)
-        .into_par_iter()
-        .map(|cell| {
-            let (ic, ip) = (cell / res, cell % res);
-            let c = (-1.0 + dc * ic as f64, -1.0 + dc * (ic + 1) as f64);
-            let p = (dp * ip as f64, dp * (ip + 1) as f64);
-            cell_integral(pdf, c, p, mode)
-        })
-        .unzip();
-    (v, d.iter().filter(|x| x.is_finite()).sum())
+    let one = |cell: usize, abs: f64| {
+        let (ic, ip) = (cell / res, cell % res);
+        let c = (-1.0 + dc * ic as f64, -1.0 + dc * (ic + 1) as f64);
+        let p = (dp * ip as f64, dp * (ip + 1) as f64);
+        if density.zero_below && c.1 <= 0.0 {
+            return (0.0, 0.0);
+        }
+        cell_integral(density.pdf, c, p, mode, abs)
+    };
+    match only {
+        None => (0..res * res)
+            .into_par_iter()
+            .map(|cell| one(cell, f64::INFINITY))
+            .unzip(),
+        Some(cells) => cells.par_iter().map(|&(cell, abs)| one(cell, abs)).unzip(),
+    }
 }
 
 /// Pearson's χ² of observed counts against expected ones, cells of fewer than 5 expected samples
@@ -876,6 +1103,131 @@ pub fn run_at(
     o: &Chi2Options,
     pdf: Option<&AnisoDensity<'_>>,
 ) -> Result<Chi2Row> {
+    let v = test_direction(sampler, wi, a)?;
+    let density = |l: [f64; 3]| match pdf {
+        Some(p) => p(v, l, a),
+        None => sampler.pdf_aniso(v, l, a),
+    };
+    let density = TestDensity {
+        pdf: &density,
+        zero_below: pdf.is_none(),
+    };
+    judged(ev, sampler, v, a, None, o, density)
+}
+
+/// One test of a batch ([`run_batch`]): a sampler at ω_i (normalised; tangent frame) with its
+/// parameters (as [`test_params`] gives them), judged against its twin density.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Chi2Test {
+    /// The sampler.
+    pub sampler: Sampler,
+    /// ω_i.
+    pub wi: [f64; 3],
+    /// (α, α_y), (α, γ) or (α, weight).
+    pub params: [f64; 2],
+}
+
+/// Runs many tests in one call, each as [`run_at`] with the twin density would, with the same
+/// rows: the device draws each test's samples while a second thread integrates the densities
+/// of the tests (which do not depend on the samples), so the host's integrals and the device's
+/// sampling overlap instead of taking turns. Each row's `integrals_s` is its own integrals' time.
+///
+/// ```no_run
+/// use vkbrdf::analysis::chi2::{Chi2Options, Chi2Test, Sampler, incident, run_batch};
+/// let ev = vkbrdf::Evaluator::new(&Default::default()).unwrap();
+/// let tests: Vec<Chi2Test> = [10.0, 40.0, 70.0]
+///     .iter()
+///     .map(|&t| Chi2Test { sampler: Sampler::GgxVndf, wi: incident(t).unwrap(), params: [0.2, 0.2] })
+///     .collect();
+/// let o = Chi2Options { tests: tests.len(), ..Default::default() };
+/// let rows = run_batch(&ev, &tests, &o).unwrap();
+/// assert!(rows.iter().all(|r| r.pass));
+/// ```
+pub fn run_batch(ev: &Evaluator, tests: &[Chi2Test], o: &Chi2Options) -> Result<Vec<Chi2Row>> {
+    let vs: Vec<[f64; 3]> = tests
+        .iter()
+        .map(|t| test_direction(t.sampler, t.wi, t.params))
+        .collect::<Result<_>>()?;
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let (hists, ints) = std::thread::scope(|s| {
+        let ints = s.spawn(|| {
+            let mut out = Vec::with_capacity(tests.len());
+            for (t, v) in tests.iter().zip(&vs) {
+                if stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    break;
+                }
+                let d = |l: [f64; 3]| t.sampler.pdf_aniso(*v, l, t.params);
+                let d = TestDensity {
+                    pdf: &d,
+                    zero_below: true,
+                };
+                out.push(timed_integrals(d, o));
+            }
+            out
+        });
+        let hists: Result<Vec<_>> = tests
+            .iter()
+            .zip(&vs)
+            .map(|(t, v)| {
+                let h = histogram_of(ev, t.sampler, *v, t.params, None, o);
+                if h.is_err() {
+                    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+                }
+                h
+            })
+            .collect();
+        (hists, ints.join())
+    });
+    let hists = hists?;
+    let ints = ints.map_err(|_| Error::invalid("the integrals' thread panicked"))?;
+    hists
+        .into_iter()
+        .zip(ints)
+        .zip(tests.iter().zip(&vs))
+        .map(|((h, i), (t, v))| judge_counts(h, t.sampler, *v, t.params, None, o, i))
+        .collect()
+}
+
+/// One histogram of `sampler` at ω_i `wi` with `a`, judged against each of `densities` (its twin
+/// where one is `None`): what a planted-bug ladder needs, since the samples do not depend on
+/// the density they are judged by. The rows share the histogram's `gpu_s`.
+pub fn run_against(
+    ev: &Evaluator,
+    sampler: Sampler,
+    wi: [f64; 3],
+    a: [f64; 2],
+    o: &Chi2Options,
+    densities: &[Option<&AnisoDensity<'_>>],
+) -> Result<Vec<Chi2Row>> {
+    let v = test_direction(sampler, wi, a)?;
+    let hist = histogram_of(ev, sampler, v, a, None, o)?;
+    densities
+        .iter()
+        .map(|pdf| {
+            let density = |l: [f64; 3]| match pdf {
+                Some(p) => p(v, l, a),
+                None => sampler.pdf_aniso(v, l, a),
+            };
+            let density = TestDensity {
+                pdf: &density,
+                zero_below: pdf.is_none(),
+            };
+            judge_counts(
+                hist.clone(),
+                sampler,
+                v,
+                a,
+                None,
+                o,
+                timed_integrals(density, o),
+            )
+        })
+        .collect()
+}
+
+/// ω_i of a test as the device sees it (normalised, rounded to f32, so both sides test the same
+/// direction), after the test's parameters are checked.
+fn test_direction(sampler: Sampler, wi: [f64; 3], a: [f64; 2]) -> Result<[f64; 3]> {
     let len = (wi[0] * wi[0] + wi[1] * wi[1] + wi[2] * wi[2]).sqrt();
     if !(len.is_finite() && len > 0.0 && wi[2] / len > 0.0) {
         return Err(Error::invalid(
@@ -909,13 +1261,16 @@ pub fn run_at(
             }
         }
     }
-    // The direction the device sees, rounded to f32, so both sides test the same ω_i.
-    let v = wi.map(|x| f64::from((x / len) as f32));
-    let density = |l: [f64; 3]| match pdf {
-        Some(p) => p(v, l, a),
-        None => sampler.pdf_aniso(v, l, a),
-    };
-    judged(ev, sampler, v, a, None, o, &density)
+    Ok(wi.map(|x| f64::from((x / len) as f32)))
+}
+
+/// A test's density of ω_o, and whether it is 0 below the horizon by construction (the twins'
+/// densities are: their cells below the horizon are then 0 without being integrated; a planted
+/// density is integrated everywhere, so mass it puts below the horizon is seen).
+#[derive(Clone, Copy)]
+struct TestDensity<'a> {
+    pdf: &'a (dyn Fn([f64; 3]) -> f64 + Sync),
+    zero_below: bool,
 }
 
 /// Draws the samples of `sampler` (with the mixture's `lobe`) for ω_i = `v` and judges them against
@@ -927,36 +1282,95 @@ fn judged(
     a: [f64; 2],
     lobe: Option<Lobe>,
     o: &Chi2Options,
-    density: &(dyn Fn([f64; 3]) -> f64 + Sync),
+    density: TestDensity<'_>,
 ) -> Result<Chi2Row> {
     let hist = histogram_of(ev, sampler, v, a, lobe, o)?;
-    judge_counts(hist, sampler, v, a, lobe, o, density)
+    judge_counts(hist, sampler, v, a, lobe, o, timed_integrals(density, o))
 }
 
 /// The cell integrals a test is judged with, the error bound of their total and how they were
 /// made. [`Integrals::Noise`] holds each cell's expected count to κ of its σ (a shift of Pearson's
 /// statistic of at most κ² a cell); the rejected samples' cell, expected N (1 − Σ P), carries the
-/// cells' summed error δ = N Σ |ΔP| instead, a shift of at most δ² / max(E, 5). When the two
-/// together could move the statistic by more than a tenth of its spread √(2 cells), the test is
-/// judged with [`Integrals::Exact`] after all.
-fn integrals_for(
-    density: &(dyn Fn([f64; 3]) -> f64 + Sync),
-    o: &Chi2Options,
-) -> (Vec<f64>, f64, Integrals) {
+/// cells' summed error δ = N Σ |ΔP| instead, a shift of at most δ² / max(E, 5). The two together
+/// are held to a tenth of the statistic's spread √(2 cells): where the first pass leaves δ too
+/// large, the cells whose error exceeds an equal share of what δ may be are integrated again to
+/// that share (the peak's cells, mostly); only if that is not enough is the test judged with
+/// [`Integrals::Exact`] after all.
+fn integrals_for(density: TestDensity<'_>, o: &Chi2Options) -> CellIntegrals {
     let mode = o.integrals();
-    let (v, err) = cell_integrals_err(density, o.res, mode);
+    let sum = |e: &[f64]| e.iter().filter(|x| x.is_finite()).sum::<f64>();
+    let (mut v, mut e) = cells_to(density, o.res, mode, None);
+    let done = |values: Vec<f64>, e: &[f64], mode, refined| CellIntegrals {
+        values,
+        err: sum(e),
+        mode,
+        refined,
+        seconds: 0.0,
+    };
     if mode == Integrals::Exact {
-        return (v, err, mode);
+        return done(v, &e, mode, 0);
     }
     let n = o.samples as f64;
-    let cells = v.iter().filter(|&&p| p > 0.0).count() as f64;
-    let e_rej = (1.0 - v.iter().sum::<f64>()) * n;
-    let shift = NOISE_FRACTION.powi(2) * cells + (n * err).powi(2) / e_rej.max(5.0);
-    if shift <= 0.1 * (2.0 * cells).sqrt() {
-        return (v, err, mode);
+    let cells = v.iter().filter(|&&p| p > 0.0).count().max(1) as f64;
+    let budget = 0.1 * (2.0 * cells).sqrt() - NOISE_FRACTION.powi(2) * cells;
+    let e_rej = |v: &[f64]| ((1.0 - v.iter().sum::<f64>()) * n).max(5.0);
+    let fits = |v: &[f64], e: &[f64]| (n * sum(e)).powi(2) / e_rej(v) <= budget;
+    if fits(&v, &e) {
+        return done(v, &e, mode, 0);
     }
-    let (v, err) = cell_integrals_err(density, o.res, Integrals::Exact);
-    (v, err, Integrals::Exact)
+    // What δ may be, over N; the cells with the largest errors are integrated again, each to an
+    // equal share of what the others leave, the fewest cells for which the others all fit.
+    let allowed = (budget.max(0.0) * e_rej(&v)).sqrt() / n;
+    let mut order: Vec<usize> = (0..e.len()).filter(|&i| e[i].is_finite()).collect();
+    order.sort_by(|&a, &b| e[b].total_cmp(&e[a]));
+    let mut rest: f64 = order.iter().map(|&i| e[i]).sum();
+    let mut redo = Vec::new();
+    for (k, &i) in order.iter().enumerate() {
+        rest -= e[i];
+        redo.push(i);
+        let share = (allowed - rest) / (k + 1) as f64;
+        if share > 0.0 && order.get(k + 1).is_none_or(|&j| e[j] <= share) {
+            break;
+        }
+    }
+    let share = (allowed - rest.max(0.0)) / redo.len().max(1) as f64;
+    let redo: Vec<(usize, f64)> = e
+        .iter()
+        .enumerate()
+        .filter(|(_, x)| !x.is_finite())
+        .map(|(i, _)| i)
+        .chain(redo)
+        .map(|i| (i, share.max(0.0)))
+        .collect();
+    let (rv, re) = cells_to(density, o.res, mode, Some(&redo));
+    for (k, &(i, _)) in redo.iter().enumerate() {
+        (v[i], e[i]) = (rv[k], re[k]);
+    }
+    if fits(&v, &e) {
+        return done(v, &e, mode, redo.len());
+    }
+    let (v, e) = cells_to(density, o.res, Integrals::Exact, None);
+    done(v, &e, Integrals::Exact, 0)
+}
+
+/// A test's cell integrals ([`integrals_for`]) and how they were made.
+struct CellIntegrals {
+    values: Vec<f64>,
+    /// An upper estimate of the error of their sum.
+    err: f64,
+    mode: Integrals,
+    /// Cells integrated again for the rejected cell's share.
+    refined: usize,
+    /// Host seconds they took.
+    seconds: f64,
+}
+
+/// [`integrals_for`], timed.
+fn timed_integrals(density: TestDensity<'_>, o: &Chi2Options) -> CellIntegrals {
+    let t0 = std::time::Instant::now();
+    let mut r = integrals_for(density, o);
+    r.seconds = t0.elapsed().as_secs_f64();
+    r
 }
 
 /// Judges a histogram `(observed, NaN, rejected, kernel seconds)` of `sampler` for ω_i = `v`
@@ -968,11 +1382,17 @@ fn judge_counts(
     a: [f64; 2],
     lobe: Option<Lobe>,
     o: &Chi2Options,
-    density: &(dyn Fn([f64; 3]) -> f64 + Sync),
+    ints: CellIntegrals,
 ) -> Result<Chi2Row> {
     let alpha = a[0];
     let n = o.samples as f64;
-    let (integrals, pdf_integral_err, integrals_used) = integrals_for(density, o);
+    let CellIntegrals {
+        values: integrals,
+        err: pdf_integral_err,
+        mode: integrals_used,
+        refined: refined_cells,
+        seconds: integrals_s,
+    } = ints;
     let pdf_integral: f64 = integrals.iter().sum();
     let expected: Vec<f64> = integrals.iter().map(|x| x * n).collect();
     let kept: u64 = observed.iter().sum();
@@ -1056,6 +1476,8 @@ fn judge_counts(
         pdf_integral,
         pdf_integral_err,
         integrals: integrals_used.name(),
+        refined_cells,
+        integrals_s,
         acceptance,
         rejected,
         nan,
@@ -1244,7 +1666,10 @@ pub fn run_model(
         [ms.alpha, ms.weight],
         Some(ms.lobe),
         o,
-        &density,
+        TestDensity {
+            pdf: &density,
+            zero_below: pdf.is_none(),
+        },
     )?;
     row.model = Some(m.model().name.clone());
     row.roughness = Some(rough.r);
@@ -1291,7 +1716,12 @@ pub fn run_measured(
         o,
     )?;
     let d = |l: [f64; 3]| t.sample_pdf(v, l).unwrap_or(0.0);
-    let mut row = judge_counts(hist, Sampler::Measured, v, [0.0; 2], None, o, &d)?;
+    let d = TestDensity {
+        pdf: &d,
+        zero_below: false,
+    };
+    let ints = timed_integrals(d, o);
+    let mut row = judge_counts(hist, Sampler::Measured, v, [0.0; 2], None, o, ints)?;
     row.model = Some(m.model().name.clone());
     row.theta_i = theta_i_deg;
     Ok(row)

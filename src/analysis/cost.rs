@@ -711,6 +711,7 @@ pub fn report(ev: &Evaluator, grid: &Grid, quick: bool) -> Result<Vec<CostRow>> 
     rows.extend(model_sampling_rows(ev, quick)?);
     rows.extend(dfg_rows(ev, quick)?);
     rows.extend(fit_rows(ev, quick)?);
+    rows.extend(chi2_rows(ev, quick)?);
     Ok(rows)
 }
 
@@ -1156,6 +1157,74 @@ fn sampled_row(
         special: None,
         note,
     }
+}
+
+/// What a χ² test's accuracy costs: the sample count × how closely the cells are integrated
+/// (to a hundredth of each cell's noise, or the certified 1e-7), against the time of one test
+/// and against the smallest planted bug it rejects. The case is the grazing one (GGX VNDF at θi
+/// 80°, α 0.125); each bug is the density at α (1 + ε), judged on the same samples as the right
+/// density, over a ladder of ε.
+pub fn chi2_rows(ev: &Evaluator, quick: bool) -> Result<Vec<CostRow>> {
+    use crate::analysis::chi2::{AnisoDensity, Chi2Options, Sampler, incident, run_against};
+    let s = Sampler::GgxVndf;
+    let (theta, alpha) = (80.0, 0.125);
+    let (counts, ladder): (&[u64], &[f64]) = if quick {
+        (&[100_000, 1_000_000], &[0.01, 0.05, 0.2])
+    } else {
+        (
+            &[100_000, 1_000_000, 10_000_000],
+            &[0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2],
+        )
+    };
+    let bugs: Vec<Box<AnisoDensity<'_>>> = ladder
+        .iter()
+        .map(|&eps| {
+            Box::new(move |v: [f64; 3], l: [f64; 3], a: [f64; 2]| {
+                s.pdf_aniso(v, l, [a[0] * (1.0 + eps), a[1] * (1.0 + eps)])
+            }) as Box<AnisoDensity<'_>>
+        })
+        .collect();
+    let mut densities: Vec<Option<&AnisoDensity<'_>>> = vec![None];
+    densities.extend(bugs.iter().map(|b| Some(b.as_ref())));
+    let mut rows = Vec::new();
+    for &n in counts {
+        for exact in [false, true] {
+            let o = Chi2Options {
+                samples: n,
+                exact_integrals: exact,
+                ..Chi2Options::default()
+            };
+            let r = run_against(ev, s, incident(theta)?, [alpha; 2], &o, &densities)?;
+            let right = &r[0];
+            let caught = ladder
+                .iter()
+                .zip(&r[1..])
+                .find(|(_, b)| !b.pass)
+                .map(|(e, _)| *e);
+            let secs = right.gpu_s + right.integrals_s;
+            rows.push(CostRow {
+                axis: "chi2 (samples x integrals)".into(),
+                config: format!(
+                    "{n:.0e} samples, {} integrals",
+                    if exact { "exact 1e-7" } else { "noise/100" }
+                ),
+                max_rel_err: caught.unwrap_or(1.0),
+                rms_rel_err: right.p_value,
+                time_s: secs,
+                per_s: n as f64 / secs,
+                flops: None,
+                special: None,
+                note: format!(
+                    "one test ({} theta_i {theta} alpha {alpha}, res {}): device sampling + host integrals; error: the smallest eps of alpha (1 + eps) in the density that is rejected{}, RMS column: the right density's p-value ({})",
+                    s.name(),
+                    o.res,
+                    if caught.is_none() { " (none of the ladder: 1)" } else { "" },
+                    if right.pass { "passes" } else { "REJECTED" }
+                ),
+            });
+        }
+    }
+    Ok(rows)
 }
 
 /// What the DFG table's quadrature costs: panels per axis against the largest change to the rule

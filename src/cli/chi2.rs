@@ -9,7 +9,7 @@ use anyhow::Result;
 use clap::Args;
 use serde_json::json;
 
-use vkbrdf::analysis::chi2::{Chi2Options, Sampler, run_at as chi2, test_params};
+use vkbrdf::analysis::chi2::{Chi2Options, Chi2Test, Sampler, run_batch, test_params};
 use vkbrdf::grid::parse_values;
 
 use super::{DeviceArgs, check_outputs, verdict};
@@ -160,31 +160,41 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
         "accepted",
         "samples/s"
     );
-    let mut rows = Vec::new();
-    for (s, ps) in &pairs {
-        let s = *s;
-        for &wi in &dirs {
-            for &al in ps {
-                let mut r = chi2(&ev, s, wi, al, &o, None)?;
-                say!(
-                    "{:<14} {:>7.2} {:>7.4} {:>7.4} {:>12.1} {:>6} {:>10.3e} {:>9.5} {:>9.5} {:>10.3e}  {}",
-                    s.name(),
-                    r.theta_i,
-                    al[0],
-                    al[1],
-                    r.chi2,
-                    r.dof,
-                    r.p_value,
-                    r.pdf_integral,
-                    r.acceptance,
-                    r.samples_per_s,
-                    r.failure.as_deref().unwrap_or("pass")
-                );
-                let label = format!("{} theta_i {:.2} alpha {}", s.name(), r.theta_i, al[0]);
-                picture(a, tests, rows.len(), &label, &mut r)?;
-                rows.push(r);
-            }
-        }
+    let batch: Vec<Chi2Test> = pairs
+        .iter()
+        .flat_map(|(s, ps)| {
+            dirs.iter().flat_map(move |&wi| {
+                ps.iter().map(move |&params| Chi2Test {
+                    sampler: *s,
+                    wi,
+                    params,
+                })
+            })
+        })
+        .collect();
+    let mut rows = run_batch(&ev, &batch, &o)?;
+    for (k, (r, t)) in rows.iter_mut().zip(&batch).enumerate() {
+        say!(
+            "{:<14} {:>7.2} {:>7.4} {:>7.4} {:>12.1} {:>6} {:>10.3e} {:>9.5} {:>9.5} {:>10.3e}  {}",
+            t.sampler.name(),
+            r.theta_i,
+            t.params[0],
+            t.params[1],
+            r.chi2,
+            r.dof,
+            r.p_value,
+            r.pdf_integral,
+            r.acceptance,
+            r.samples_per_s,
+            r.failure.as_deref().unwrap_or("pass")
+        );
+        let label = format!(
+            "{} theta_i {:.2} alpha {}",
+            t.sampler.name(),
+            r.theta_i,
+            t.params[0]
+        );
+        picture(a, tests, k, &label, r)?;
     }
     finish(a, &ev, t0, &rows)
 }
@@ -379,9 +389,12 @@ fn finish(
     let secs = t0.elapsed().as_secs_f64();
     let pass = rows.iter().all(|r| r.pass);
     say!(
-        "{} of {} pass in {secs:.1} s",
+        "{} of {} pass in {secs:.1} s ({:.1} ms per test; {:.1} ms sampling on the device, {:.1} ms integrals on the host)",
         rows.iter().filter(|r| r.pass).count(),
-        rows.len()
+        rows.len(),
+        1e3 * secs / rows.len().max(1) as f64,
+        1e3 * mean(rows.iter().map(|r| r.gpu_s)),
+        1e3 * mean(rows.iter().map(|r| r.integrals_s)),
     );
     if let Some(j) = &a.json {
         vkbrdf::io::write_json(
@@ -390,6 +403,12 @@ fn finish(
         )?;
     }
     Ok(verdict(pass))
+}
+
+/// The mean of some seconds (0 for none).
+fn mean(xs: impl ExactSizeIterator<Item = f64>) -> f64 {
+    let n = xs.len().max(1) as f64;
+    xs.sum::<f64>() / n
 }
 
 /// The run's options for `tests` tests at 0.01.
