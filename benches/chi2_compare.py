@@ -1,8 +1,9 @@
 """χ² side by side: vkbrdf's `ev.chi2` (GGX VNDF, θi 30°, α 0.5, res 101: 101² cells) against
 Mitsuba 3's `mitsuba.chi2.ChiSquareTest` (`roughconductor` GGX α 0.5 sampled by its visible
 normals, θi 30°, res 101 on its `SphericalDomain`: 50 × 101 cells, each integrated by a fixed
-4 × 4 rule), warm, in alternating rounds, medians per sample count. vkbrdf's integrals go to a
-hundredth of each cell's sampling noise unless `--exact` keeps the certified 1e-7 path.
+4 × 4 rule), warm, in alternating rounds (each run after a 0.1 s pause), medians per sample
+count. vkbrdf's integrals go to a hundredth of each cell's sampling noise unless `--exact` keeps
+the certified 1e-7 path.
 
     python3 benches/chi2_compare.py [ROUNDS] [--exact] [--res N] [--batch]
 
@@ -26,6 +27,10 @@ mi.set_variant("llvm_ad_rgb")
 from mitsuba.chi2 import BSDFAdapter, ChiSquareTest, SphericalDomain  # noqa: E402
 
 COUNTS = [1_000_000, 10_000_000, 100_000_000]
+# Dr.Jit's worker threads spin for a while after a job: a run started at once after Mitsuba's
+# shares the cores with them (vkbrdf's 10⁶-sample test took 1.8x its time so), so every timed
+# run, either tool's, starts after this pause.
+SETTLE_S = 0.1
 
 
 BATCH_THETA = [10.0, 40.0, 70.0, 85.0]
@@ -36,6 +41,7 @@ BATCH_SAMPLERS = [("ggx-vndf", "ggx", True), ("ggx-ndf", "ggx", False),
 
 def mitsuba_batch():
     """The 64 tests in a loop, as a Mitsuba user runs them: (seconds, passed)."""
+    time.sleep(SETTLE_S)
     t0 = time.perf_counter()
     passed = 0
     for _, dist, visible in BATCH_SAMPLERS:
@@ -57,6 +63,7 @@ def batch(rounds, res, exact):
     names = [s for s, _, _ in BATCH_SAMPLERS]
 
     def ours():
+        time.sleep(SETTLE_S)
         t0 = time.perf_counter()
         r = ev.chi2(names, theta_i=BATCH_THETA, alpha=BATCH_ALPHA, samples=1_000_000, res=res,
                     exact_integrals=exact)
@@ -105,11 +112,13 @@ def main():
                   res=101).run(quiet=True)
     for _ in range(rounds):
         for n in COUNTS:
+            time.sleep(SETTLE_S)
             t0 = time.perf_counter()
             r = ev.chi2("ggx-vndf", theta_i=[30.0], alpha=[0.5], samples=n, res=res,
                         exact_integrals=exact)
             times[("vkbrdf", n)].append(time.perf_counter() - t0)
             verdicts[("vkbrdf", n)] = r["pass"]
+            time.sleep(SETTLE_S)
             t0 = time.perf_counter()
             c = ChiSquareTest(SphericalDomain(), sample, pdf, sample_dim=3, sample_count=n,
                               res=101)

@@ -3,7 +3,7 @@
 
 The same N random f32 hemisphere pairs, GGX conductor (Mitsuba's `roughconductor`, vkbrdf's
 `diffuse=none,d=ggx,g=smith-separable,f=conductor` with gold's eta and k), α 0.3, warm, in
-alternating rounds; prints the medians and the largest relative difference of the values
+alternating rounds, each run after a 0.1 s pause; prints the medians and the largest relative difference of the values
 (Mitsuba's include cos θo). The anisotropic row is vkbrdf's anisotropy 0.5 on the same pairs.
 Mitsuba is not a vkbrdf dependency: install it beside the wheel; Dr.Jit's LLVM backend needs a
 libLLVM newer than Debian 12's (DRJIT_LIBLLVM_PATH=/usr/lib/x86_64-linux-gnu/libLLVM-19.so with
@@ -30,7 +30,14 @@ def hemisphere(rng, n):
     return np.stack([r * np.cos(p), r * np.sin(p), z], 1).astype(np.float32)
 
 
+# Dr.Jit's worker threads spin for a while after a job: a run started at once after Mitsuba's
+# shares the cores with them (vkbrdf's χ² test took 1.8x its time so), so every timed run, either
+# tool's, starts after this pause.
+SETTLE_S = 0.1
+
+
 def timed(f):
+    time.sleep(SETTLE_S)
     t = time.perf_counter()
     v = f()
     return time.perf_counter() - t, v

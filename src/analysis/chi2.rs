@@ -798,6 +798,12 @@ fn cell_integral_doubling(
     (i, diff)
 }
 
+/// The share of its tolerance an adaptive cell integral's error estimate is held to: the
+/// estimate (a 3-point rule's difference from the 7-point one) can fall short of the error of a
+/// lobe narrower than the rule's nodes (held to the whole tolerance, GGX's NDF at α 0.002 came
+/// to 0.98 of it; at a quarter, to 0.24).
+const SAFETY: f64 = 0.25;
+
 /// The most rectangles an adaptive cell integral splits into (a bound on its work: about
 /// 100 density evaluations each).
 const MAX_REGIONS: usize = 4096;
@@ -859,7 +865,7 @@ fn adaptive(
     let first = Region::new(pdf, c, p);
     let (mut value, mut err) = (first.value, first.err);
     let mut heap = std::collections::BinaryHeap::from([ByErr(first)]);
-    while err > tol(value) && heap.len() < MAX_REGIONS {
+    while err > SAFETY * tol(value) && heap.len() < MAX_REGIONS {
         let Some(ByErr(worst)) = heap.pop() else {
             break;
         };
