@@ -1341,7 +1341,8 @@ impl PyEvaluator {
     /// corrected over the run at `significance`. ω_i is each `theta_i` in the x-z plane, or `wi`
     /// (x, y, z in the tangent frame); `alpha_y` pairs with `alpha` for "ggx-vndf-aniso" and
     /// "beckmann-ndf-aniso", `gamma` is "gtr"'s γ (default 2), `weight` "mix"'s (default 0.5).
-    /// Returns `{"device", "seconds", "pass", "rows"}`.
+    /// The tests run as one batch (`run_batch`: the host integrates while the device samples).
+    /// Returns `{"device", "seconds", "pass", "rows"}`; each row has `gpu_s` and `integrals_s`.
     #[pyo3(signature = (sampler, theta_i=vec![15.0, 30.0, 80.0], alpha=vec![0.125, 0.5], *, alpha_y=None, gamma=None, weight=None, wi=None, samples=1_000_000, res=101, seed=7, significance=0.01, exact_integrals=false))]
     #[allow(clippy::too_many_arguments)]
     fn chi2<'py>(

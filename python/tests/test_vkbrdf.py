@@ -370,6 +370,9 @@ def test_parity_check_stress_cost_bench_chi2(ev):
     g = ev.chi2(["gtr", "phong", "mix"], theta_i=[30.0], alpha=[0.3], gamma=1.5, weight=0.3, samples=200_000)
     assert g["pass"] and g["rows"][0]["gamma"] == 1.5 and g["rows"][1]["gamma"] is None
     assert g["rows"][2]["weight"] == 0.3
+    # The three ran as one batch: each row keeps its own sampler and times.
+    assert [r["sampler"] for r in g["rows"]] == ["gtr", "phong", "mix"]
+    assert all(r["integrals_s"] > 0 and r["gpu_s"] > 0 for r in g["rows"])
     m = ev.chi2_model("ue4", theta_i=[40.0], roughness=[0.5], params={"metallic": 0.5}, samples=200_000)
     ms = m["rows"][0]["model_sampler"]
     assert m["pass"] and ms["lobe"]["sampler"] == "ggx-bounded" and 0.05 < ms["weight"] < 0.95

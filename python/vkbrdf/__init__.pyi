@@ -217,7 +217,8 @@ class Evaluator:
         theta_i in the x-z plane, or `wi`; `alpha_y` pairs with `alpha` for "ggx-vndf-aniso" and
         "beckmann-ndf-aniso"; `gamma` is "gtr"'s (default 2), `weight` "mix"'s (default 0.5).
         Each cell's integral is computed to a hundredth of its sampling noise at `samples`, or to
-        1e-7 with `exact_integrals`."""
+        1e-7 with `exact_integrals`. Several samplers, theta_i and alpha run as one batch (the
+        host integrates while the device samples); each row has its `gpu_s` and `integrals_s`."""
 
 def devices() -> list[dict[str, Any]]:
     """Every Vulkan 1.2 device of this machine: index, name, kind, driver, limits."""
