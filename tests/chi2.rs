@@ -250,6 +250,8 @@ fn every_sampler_has_its_bench_row_counted_cost_and_roofline_fraction() {
     for r in &rows {
         assert!(r.samples_per_s > 0.0 && r.cost.flops > 10.0, "{r:?}");
         assert!((r.fraction_of_roofline - r.samples_per_s / (1e11 / r.cost.flops)).abs() < 1e-9);
+        // A whole test holds its sampling and its integrals.
+        assert!(r.test_s >= r.kernel_s && r.test_s >= r.integrals_s && r.integrals_s > 0.0);
     }
     // Specialised per sampler: the VNDF's loop holds more than the cosine sampler's.
     let flops = |n: &str| rows.iter().find(|r| r.sampler == n).unwrap().cost.flops;

@@ -598,17 +598,23 @@ pub struct SamplerBench {
     pub roofline_samples_per_s: f64,
     /// samples_per_s / roofline_samples_per_s.
     pub fraction_of_roofline: f64,
+    /// Median wall time of one whole test at these samples (101² cells, the twin's density):
+    /// sampling, readback, the cell integrals and the verdict, s.
+    pub test_s: f64,
+    /// Median host time of that test's cell integrals, s.
+    pub integrals_s: f64,
 }
 
 /// Every sampler of the χ² harness timed at ω_i 45° from the normal, α = 0.3, `samples` samples a
-/// run, median of `runs` runs (after a warm-up), against the roofline `roof` of the same session.
+/// run, median of `runs` whole tests (after a warm-up), against the roofline `roof` of the same
+/// session.
 pub fn sampler_bench(
     ev: &Evaluator,
     roof: Roofline,
     samples: u64,
     runs: usize,
 ) -> Result<Vec<SamplerBench>> {
-    use crate::analysis::chi2::{Chi2Options, SAMPLERS, histogram, sampler_preamble};
+    use crate::analysis::chi2::{Chi2Options, SAMPLERS, run_at, sampler_preamble};
     let v = [
         std::f64::consts::FRAC_1_SQRT_2,
         0.0,
@@ -620,12 +626,20 @@ pub fn sampler_bench(
     };
     let mut out = Vec::new();
     for (s, name, _) in SAMPLERS {
-        let _ = histogram(ev, s, v, s.params(0.3), &o)?;
-        let mut t = Vec::with_capacity(runs);
+        let test = || {
+            let t0 = std::time::Instant::now();
+            let r = run_at(ev, s, v, s.params(0.3), &o, None)?;
+            Ok::<_, crate::Error>((r.gpu_s, t0.elapsed().as_secs_f64(), r.integrals_s))
+        };
+        test()?;
+        let (mut kernel, mut wall, mut host) = (Vec::new(), Vec::new(), Vec::new());
         for _ in 0..runs.max(1) {
-            t.push(histogram(ev, s, v, s.params(0.3), &o)?.3);
+            let (k, w, i) = test()?;
+            kernel.push(k);
+            wall.push(w);
+            host.push(i);
         }
-        let kt = median(&t);
+        let kt = median(&kernel);
         let spirv = ev.compile(crate::kernels::CHI2.entry, &sampler_preamble(s), name)?;
         let cost = counted_spirv(&spirv, 1.0)?;
         let roof_s = roof.flops_per_s / cost.flops.max(1.0);
@@ -638,6 +652,8 @@ pub fn sampler_bench(
             cost,
             roofline_samples_per_s: roof_s,
             fraction_of_roofline: rate / roof_s,
+            test_s: median(&wall),
+            integrals_s: median(&host),
         });
     }
     Ok(out)

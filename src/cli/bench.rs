@@ -186,23 +186,27 @@ fn samplers(
         a.runs
     );
     say!(
-        "{:<16} {:>12} {:>10} {:>8} {:>12} {:>9}",
+        "{:<16} {:>12} {:>10} {:>8} {:>12} {:>9} {:>10} {:>11}",
         "sampler",
         "samples/s",
         "flops",
         "special",
         "roofline/s",
-        "fraction"
+        "fraction",
+        "test ms",
+        "integr. ms"
     );
     for r in &rows {
         say!(
-            "{:<16} {:>12.3e} {:>10.1} {:>8.1} {:>12.3e} {:>9.3}",
+            "{:<16} {:>12.3e} {:>10.1} {:>8.1} {:>12.3e} {:>9.3} {:>10.2} {:>11.2}",
             r.sampler,
             r.samples_per_s,
             r.cost.flops,
             r.cost.special,
             r.roofline_samples_per_s,
-            r.fraction_of_roofline
+            r.fraction_of_roofline,
+            1e3 * r.test_s,
+            1e3 * r.integrals_s
         );
     }
     if let Some(p) = &a.r.json {
