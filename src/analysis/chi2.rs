@@ -1109,16 +1109,9 @@ pub fn run_at(
     o: &Chi2Options,
     pdf: Option<&AnisoDensity<'_>>,
 ) -> Result<Chi2Row> {
-    let v = test_direction(sampler, wi, a)?;
-    let density = |l: [f64; 3]| match pdf {
-        Some(p) => p(v, l, a),
-        None => sampler.pdf_aniso(v, l, a),
-    };
-    let density = TestDensity {
-        pdf: &density,
-        zero_below: pdf.is_none(),
-    };
-    judged(ev, sampler, v, a, None, o, density)
+    run_against(ev, sampler, wi, a, o, &[pdf])?
+        .pop()
+        .ok_or_else(|| Error::invalid("a test without its row"))
 }
 
 /// One test of a batch ([`run_batch`]): a sampler at ω_i (normalised; tangent frame) with its
