@@ -743,7 +743,9 @@ fn the_rejected_cells_share_refines_only_the_cells_that_need_it() {
 /// A batch of tests in one call gives each test's row as a call of its own does.
 #[test]
 fn a_batch_of_tests_equals_each_test_alone() {
-    use vkbrdf::analysis::chi2::{Chi2Test, incident, run_at, run_batch, test_params};
+    use vkbrdf::analysis::chi2::{
+        Chi2Test, incident, run_at, run_batch, run_batch_with, test_params,
+    };
     let Some(ev) = common::evaluator() else {
         return;
     };
@@ -760,8 +762,11 @@ fn a_batch_of_tests_equals_each_test_alone() {
         }
     }
     let o = opts(200_000, tests.len());
-    let rows = run_batch(ev, &tests, &o).unwrap();
+    let seen = std::sync::Mutex::new(Vec::new());
+    let rows = run_batch_with(ev, &tests, &o, &|k| seen.lock().unwrap().push(k)).unwrap();
     assert_eq!(rows.len(), tests.len());
+    // Progress is reported once per test, in order.
+    assert_eq!(*seen.lock().unwrap(), (1..=tests.len()).collect::<Vec<_>>());
     for (t, b) in tests.iter().zip(&rows) {
         let one = run_at(ev, t.sampler, t.wi, t.params, &o, None).unwrap();
         assert_eq!(

@@ -1143,6 +1143,17 @@ pub struct Chi2Test {
 /// assert!(rows.iter().all(|r| r.pass));
 /// ```
 pub fn run_batch(ev: &Evaluator, tests: &[Chi2Test], o: &Chi2Options) -> Result<Vec<Chi2Row>> {
+    run_batch_with(ev, tests, o, &|_| {})
+}
+
+/// [`run_batch`], calling `progress(k)` once the device has drawn the samples of k tests (for a
+/// caller's progress bar; the library prints nothing).
+pub fn run_batch_with(
+    ev: &Evaluator,
+    tests: &[Chi2Test],
+    o: &Chi2Options,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<Vec<Chi2Row>> {
     let vs: Vec<[f64; 3]> = tests
         .iter()
         .map(|t| test_direction(t.sampler, t.wi, t.params))
@@ -1167,10 +1178,13 @@ pub fn run_batch(ev: &Evaluator, tests: &[Chi2Test], o: &Chi2Options) -> Result<
         let hists: Result<Vec<_>> = tests
             .iter()
             .zip(&vs)
-            .map(|(t, v)| {
+            .enumerate()
+            .map(|(k, (t, v))| {
                 let h = histogram_of(ev, t.sampler, *v, t.params, None, o);
                 if h.is_err() {
                     stop.store(true, std::sync::atomic::Ordering::Relaxed);
+                } else {
+                    progress(k + 1);
                 }
                 h
             })

@@ -9,7 +9,7 @@ use anyhow::Result;
 use clap::Args;
 use serde_json::json;
 
-use vkbrdf::analysis::chi2::{Chi2Options, Chi2Test, Sampler, run_batch, test_params};
+use vkbrdf::analysis::chi2::{Chi2Options, Chi2Test, Sampler, run_batch_with, test_params};
 use vkbrdf::grid::parse_values;
 
 use super::{DeviceArgs, check_outputs, verdict};
@@ -172,7 +172,28 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
             })
         })
         .collect();
-    let mut rows = run_batch(&ev, &batch, &o)?;
+    // A bar over the tests' sampling, drawn only where stderr is a terminal.
+    let bar = (batch.len() > 1).then(|| {
+        let b = indicatif::ProgressBar::with_draw_target(
+            Some(batch.len() as u64),
+            indicatif::ProgressDrawTarget::stderr(),
+        );
+        if let Ok(style) =
+            indicatif::ProgressStyle::with_template("tests [{bar:30}] {pos}/{len} eta {eta}")
+        {
+            b.set_style(style);
+        }
+        b
+    });
+    let rows = run_batch_with(&ev, &batch, &o, &|k| {
+        if let Some(b) = &bar {
+            b.set_position(k as u64);
+        }
+    });
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let mut rows = rows?;
     for (k, (r, t)) in rows.iter_mut().zip(&batch).enumerate() {
         say!(
             "{:<14} {:>7.2} {:>7.4} {:>7.4} {:>12.1} {:>6} {:>10.3e} {:>9.5} {:>9.5} {:>10.3e}  {}",
