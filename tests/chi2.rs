@@ -819,3 +819,46 @@ fn the_cost_report_has_a_chi2_axis() {
         );
     }
 }
+
+/// At 10⁸ samples the integrals to the sampling noise still see bugs the size of the noise: on
+/// the same samples, the right density passes and the density at α (1 + 0.002) is rejected, at
+/// a moderate angle, at grazing and near the horizon, and so are the planted bugs of
+/// `planted_bugs_are_rejected_at_1e6`.
+#[test]
+fn small_and_planted_bugs_are_rejected_at_1e8() {
+    use vkbrdf::analysis::chi2::{incident, run_against};
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    let s = Sampler::GgxVndf;
+    let off: &AnisoDensity = &|v, l, a| s.pdf_aniso(v, l, [a[0] * 1.002, a[1] * 1.002]);
+    let scaled: &AnisoDensity = &|v, l, a| 0.93 * s.pdf_aniso(v, l, a);
+    let no_g1: &AnisoDensity = &|v, l, a| {
+        if l[2] <= 0.0 {
+            return 0.0;
+        }
+        let h = half(v, l);
+        vkbrdf::cpu::ndf::d_ggx(h[2], h[0] * h[0] + h[1] * h[1], a[0]) / (4.0 * v[2])
+    };
+    let cases = [(30.0, 0.5), (80.0, 0.125), (89.0, 0.05)];
+    let o = opts(100_000_000, cases.len());
+    for (theta, alpha) in cases {
+        let rows = run_against(
+            ev,
+            s,
+            incident(theta).unwrap(),
+            [alpha; 2],
+            &o,
+            &[None, Some(off), Some(scaled), Some(no_g1)],
+        )
+        .unwrap();
+        assert!(rows[0].pass, "θi {theta} α {alpha}: {:?}", rows[0]);
+        assert_eq!(rows[0].integrals, "noise");
+        for (what, r) in ["alpha 0.2 % off", "scaled by 0.93", "G1 dropped"]
+            .iter()
+            .zip(&rows[1..])
+        {
+            assert!(!r.pass, "{what} at θi {theta} α {alpha} passed: {r:?}");
+        }
+    }
+}
