@@ -766,14 +766,13 @@ pub fn cell_tolerance(mode: Integrals, p: f64) -> f64 {
 /// One cell's integral, refined until it stops moving: first along φ (a reflection lobe near
 /// grazing is squeezed in azimuth by 2 cos θd, to a needle far narrower than a cell), then along
 /// cos θ, each by doubling the sub-cells until two estimates agree within [`cell_tolerance`] (or
-/// a limit). The certified path ([`Integrals::Exact`]) starts from 4 × 4 sub-cells.
+/// a limit), from 4 × 4 sub-cells: the certified path ([`Integrals::Exact`]).
 fn cell_integral_doubling(
     pdf: &(dyn Fn([f64; 3]) -> f64 + Sync),
     c: (f64, f64),
     p: (f64, f64),
-    mode: Integrals,
 ) -> (f64, f64) {
-    let close = |a: f64, b: f64| (a - b).abs() <= cell_tolerance(mode, b);
+    let close = |a: f64, b: f64| (a - b).abs() <= cell_tolerance(Integrals::Exact, b);
     let (mut sc, mut sp) = (4, 4);
     let mut i = gauss(pdf, c, p, sc, sp);
     let mut diff = f64::INFINITY;
@@ -894,7 +893,7 @@ fn cell_integral(
     abs: f64,
 ) -> (f64, f64) {
     if mode == Integrals::Exact {
-        return cell_integral_doubling(pdf, c, p, mode);
+        return cell_integral_doubling(pdf, c, p);
     }
     adaptive(pdf, c, p, &|v| cell_tolerance(mode, v).min(abs))
 }
@@ -1166,12 +1165,9 @@ pub fn run_batch_with(
                 if stop.load(std::sync::atomic::Ordering::Relaxed) {
                     break;
                 }
-                let d = |l: [f64; 3]| t.sampler.pdf_aniso(*v, l, t.params);
-                let d = TestDensity {
-                    pdf: &d,
-                    zero_below: true,
-                };
-                out.push(timed_integrals(d, o));
+                out.push(with_density(t.sampler, *v, t.params, None, |d| {
+                    timed_integrals(d, o)
+                }));
             }
             out
         });
@@ -1216,24 +1212,9 @@ pub fn run_against(
     let hist = histogram_of(ev, sampler, v, a, None, o)?;
     densities
         .iter()
-        .map(|pdf| {
-            let density = |l: [f64; 3]| match pdf {
-                Some(p) => p(v, l, a),
-                None => sampler.pdf_aniso(v, l, a),
-            };
-            let density = TestDensity {
-                pdf: &density,
-                zero_below: pdf.is_none(),
-            };
-            judge_counts(
-                hist.clone(),
-                sampler,
-                v,
-                a,
-                None,
-                o,
-                timed_integrals(density, o),
-            )
+        .map(|&pdf| {
+            let ints = with_density(sampler, v, a, pdf, |d| timed_integrals(d, o));
+            judge_counts(hist.clone(), sampler, v, a, None, o, ints)
         })
         .collect()
 }
@@ -1284,6 +1265,25 @@ fn test_direction(sampler: Sampler, wi: [f64; 3], a: [f64; 2]) -> Result<[f64; 3
 struct TestDensity<'a> {
     pdf: &'a (dyn Fn([f64; 3]) -> f64 + Sync),
     zero_below: bool,
+}
+
+/// Calls `f` with the density a test of `sampler` at ω_i `v` with `a` is judged against: `pdf`
+/// where a test plants one, else the sampler's twin (0 below the horizon by construction).
+fn with_density<R>(
+    sampler: Sampler,
+    v: [f64; 3],
+    a: [f64; 2],
+    pdf: Option<&AnisoDensity<'_>>,
+    f: impl FnOnce(TestDensity<'_>) -> R,
+) -> R {
+    let d = |l: [f64; 3]| match pdf {
+        Some(p) => p(v, l, a),
+        None => sampler.pdf_aniso(v, l, a),
+    };
+    f(TestDensity {
+        pdf: &d,
+        zero_below: pdf.is_none(),
+    })
 }
 
 /// Draws the samples of `sampler` (with the mixture's `lobe`) for ω_i = `v` and judges them against
@@ -1337,16 +1337,15 @@ fn integrals_for(density: TestDensity<'_>, o: &Chi2Options) -> CellIntegrals {
     let mut order: Vec<usize> = (0..e.len()).filter(|&i| e[i].is_finite()).collect();
     order.sort_by(|&a, &b| e[b].total_cmp(&e[a]));
     let mut rest: f64 = order.iter().map(|&i| e[i]).sum();
-    let mut redo = Vec::new();
+    let (mut redo, mut share) = (Vec::new(), allowed);
     for (k, &i) in order.iter().enumerate() {
         rest -= e[i];
         redo.push(i);
-        let share = (allowed - rest) / (k + 1) as f64;
+        share = (allowed - rest.max(0.0)) / (k + 1) as f64;
         if share > 0.0 && order.get(k + 1).is_none_or(|&j| e[j] <= share) {
             break;
         }
     }
-    let share = (allowed - rest.max(0.0)) / redo.len().max(1) as f64;
     let redo: Vec<(usize, f64)> = e
         .iter()
         .enumerate()

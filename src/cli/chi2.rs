@@ -173,18 +173,8 @@ pub fn run(a: &Chi2Args) -> Result<ExitCode> {
         })
         .collect();
     // A bar over the tests' sampling, drawn only where stderr is a terminal.
-    let bar = (batch.len() > 1).then(|| {
-        let b = indicatif::ProgressBar::with_draw_target(
-            Some(batch.len() as u64),
-            indicatif::ProgressDrawTarget::stderr(),
-        );
-        if let Ok(style) =
-            indicatif::ProgressStyle::with_template("tests [{bar:30}] {pos}/{len} eta {eta}")
-        {
-            b.set_style(style);
-        }
-        b
-    });
+    let bar = (batch.len() > 1)
+        .then(|| super::stderr_bar(batch.len() as u64, "tests [{bar:30}] {pos}/{len} eta {eta}"));
     let rows = run_batch_with(&ev, &batch, &o, &|k| {
         if let Some(b) = &bar {
             b.set_position(k as u64);

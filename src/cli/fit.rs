@@ -362,18 +362,8 @@ pub fn run(a: &FitArgs) -> Result<ExitCode> {
     let mut fits = Vec::new();
     let total = (sources.len() * models.len()) as u64;
     // A bar over the fits of a table, drawn only where stderr is a terminal.
-    let bar = (total > 1).then(|| {
-        let b = indicatif::ProgressBar::with_draw_target(
-            Some(total),
-            indicatif::ProgressDrawTarget::stderr(),
-        );
-        if let Ok(style) =
-            indicatif::ProgressStyle::with_template("fits [{bar:30}] {pos}/{len} eta {eta} {msg}")
-        {
-            b.set_style(style);
-        }
-        b
-    });
+    let bar = (total > 1)
+        .then(|| super::stderr_bar(total, "fits [{bar:30}] {pos}/{len} eta {eta} {msg}"));
     for src in &sources {
         let data = build_model(src, if sources.len() > 1 { &[] } else { &a.data_set })?;
         let values = vkbrdf::fit::data_values(&ev, &data, a.data_roughness, &pairs)?;

@@ -371,16 +371,10 @@ fn progress_bar() -> vkbrdf::engine::ProgressFn {
     Arc::new(move |done: u64, total: u64| {
         let Ok(mut slot) = bar.lock() else { return };
         let b = slot.get_or_insert_with(|| {
-            let b = indicatif::ProgressBar::with_draw_target(
-                Some(total),
-                indicatif::ProgressDrawTarget::stderr(),
-            );
-            if let Ok(style) = indicatif::ProgressStyle::with_template(
+            stderr_bar(
+                total,
                 "gpu points [{bar:30}] {pos}/{len} {per_sec} eta {eta}",
-            ) {
-                b.set_style(style);
-            }
-            b
+            )
         });
         b.set_length(total);
         b.set_position(done);
@@ -389,6 +383,18 @@ fn progress_bar() -> vkbrdf::engine::ProgressFn {
             *slot = None;
         }
     })
+}
+
+/// A bar of `len` steps on stderr in the style `template`, drawn only when stderr is a terminal.
+pub fn stderr_bar(len: u64, template: &str) -> indicatif::ProgressBar {
+    let b = indicatif::ProgressBar::with_draw_target(
+        Some(len),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
+    if let Ok(style) = indicatif::ProgressStyle::with_template(template) {
+        b.set_style(style);
+    }
+    b
 }
 
 /// Checks every output path before any work: each writable, none the same file as another.
