@@ -391,7 +391,7 @@ pub struct Chi2Row {
     pub significance: f64,
     /// ∫ pdf over the sphere: the sampler's acceptance (1 but for lost reflections).
     pub pdf_integral: f64,
-    /// An upper estimate of the error of `pdf_integral` (each cell's last refinement step, summed).
+    /// An upper estimate of the error of `pdf_integral` (each cell's error estimate, summed).
     pub pdf_integral_err: f64,
     /// How closely the cells were integrated: "noise" or "exact" ([`Integrals::name`]).
     pub integrals: &'static str,
@@ -718,9 +718,10 @@ fn kronrod(
 pub enum Integrals {
     /// Two successive estimates agree to 1e-7 relative (the certified path, `--exact-integrals`).
     Exact,
-    /// To what the verdict needs at `samples` samples: two successive estimates of a cell's
-    /// probability P agree to κ √(max(P, 1/N) / N) with κ = [`NOISE_FRACTION`], a hundredth of
-    /// the Poisson σ of the cell's expected count N P (see [`cell_tolerance`]).
+    /// To what the verdict needs at `samples` samples: the error estimate of a cell's
+    /// probability P within κ √(max(P, 1/N) / N) with κ = [`NOISE_FRACTION`], a hundredth of
+    /// the Poisson σ of the cell's expected count N P (see [`cell_tolerance`]), by adaptive
+    /// Gauss-Kronrod bisection.
     Noise {
         /// Samples the test draws.
         samples: u64,
@@ -913,8 +914,9 @@ pub fn cell_integrals_to(
     cell_integrals_err(pdf, res, mode).0
 }
 
-/// [`cell_integrals_to`] and the sum over the cells of each one's last refinement step, an upper
-/// estimate of the error of the cells' total ∫ pdf (the finer of two agreeing estimates is kept).
+/// [`cell_integrals_to`] and the sum over the cells of each one's error estimate (the last
+/// doubling's step for [`Integrals::Exact`], the Kronrod rules' differences for
+/// [`Integrals::Noise`]), an upper estimate of the error of the cells' total ∫ pdf.
 pub fn cell_integrals_err(
     pdf: &(dyn Fn([f64; 3]) -> f64 + Sync),
     res: usize,
