@@ -598,6 +598,10 @@ impl<'a, T: Copy + Into<f64> + Sync> PairArrays<'a, T> {
             .par_chunks_mut(6 * PAIR_BLOCK)
             .enumerate()
             .map(|(b, out)| {
+                let k0 = first + b * PAIR_BLOCK;
+                if self.all_unit_into(k0, out) {
+                    return Ok(0);
+                }
                 let mut normalised = 0;
                 for (j, o) in out.chunks_exact_mut(6).enumerate() {
                     let k = first + b * PAIR_BLOCK + j;
@@ -618,6 +622,34 @@ impl<'a, T: Copy + Into<f64> + Sync> PairArrays<'a, T> {
 }
 
 impl<T: Copy + Into<f64> + Sync> PairArrays<'_, T> {
+    /// The common case of [`PairArrays::check_into`] in one branch-free pass: pairs k0.. copied
+    /// into `out` as f32, and whether every vector was finite and unit (within 1e-6), so that
+    /// nothing needs the checked path's normalisation or error.
+    fn all_unit_into(&self, k0: usize, out: &mut [f32]) -> bool {
+        const LO: f64 = (1.0 - 1e-6) * (1.0 - 1e-6);
+        const HI: f64 = (1.0 + 1e-6) * (1.0 + 1e-6);
+        let m = out.len() / 6;
+        let (a, b) = (self.step * k0, self.step * (k0 + m - 1) + 3);
+        let mut ok = true;
+        for ((o, i), w) in out
+            .chunks_exact_mut(6)
+            .zip(self.wi[a..b].chunks(self.step))
+            .zip(self.wo[a..b].chunks(self.step))
+        {
+            let p: [f64; 3] = [i[0].into(), i[1].into(), i[2].into()];
+            let q: [f64; 3] = [w[0].into(), w[1].into(), w[2].into()];
+            let sp = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
+            let sq = q[0] * q[0] + q[1] * q[1] + q[2] * q[2];
+            // NaN fails both bounds, ∞ the upper one.
+            ok &= (LO..=HI).contains(&sp) & (LO..=HI).contains(&sq);
+            for c in 0..3 {
+                o[c] = p[c] as f32;
+                o[3 + c] = q[c] as f32;
+            }
+        }
+        ok
+    }
+
     /// All the pairs checked into fresh f32 vectors ([`PairArrays::check_into`]), and how many
     /// had a vector normalised.
     pub fn to_vectors(&self) -> Result<(Vec<f32>, usize)> {
@@ -1044,6 +1076,40 @@ impl Grid {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn checked_pairs_take_the_fast_path_only_where_every_vector_is_unit() {
+        // One all-unit block (the branch-free copy) and one with a long vector and a
+        // nearly-unit one (the checked path): each vector as one_vector makes it.
+        let n = 2 * PAIR_BLOCK;
+        let mut wi = Vec::new();
+        let mut wo = Vec::new();
+        for k in 0..n {
+            let a = k as f64 * 0.37;
+            let u = [a.sin() * 0.6, a.cos() * 0.6, 0.8];
+            wi.extend(u.map(|x| x as f32));
+            let s = match k {
+                k if k == PAIR_BLOCK + 5 => 3.0,
+                k if k == PAIR_BLOCK + 9 => 1.0 + 3e-6,
+                _ => 1.0,
+            };
+            wo.extend(u.map(|x| (x * s) as f32));
+        }
+        let pairs = PairArrays::split(&wi, &wo).unwrap();
+        let mut out = vec![0f32; 6 * n];
+        assert_eq!(pairs.check_into(0, &mut out).unwrap(), 2);
+        for k in 0..n {
+            let mut want = [0f32; 6];
+            let v = |s: &[f32]| [s[3 * k], s[3 * k + 1], s[3 * k + 2]].map(f64::from);
+            one_vector(k, "ω_i", v(&wi), &mut want[..3]).unwrap();
+            one_vector(k, "ω_o", v(&wo), &mut want[3..]).unwrap();
+            assert_eq!(out[6 * k..6 * k + 6], want, "pair {k}");
+        }
+        // An infinite component in an otherwise unit block is still an error naming its pair.
+        wi[3 * 7] = f32::INFINITY;
+        let e = PairArrays::split(&wi, &wo).unwrap().check_into(0, &mut out);
+        assert!(e.unwrap_err().to_string().contains("pair 7: ω_i"));
+    }
     use super::*;
     #[test]
     fn exact_quadrants() {

@@ -339,6 +339,57 @@ fn pairs_from_the_callers_arrays_match_the_host_records_in_every_chunk() {
 }
 
 #[test]
+fn pairs_written_in_place_equal_the_copied_values() {
+    let Some(whole) = common::evaluator() else {
+        return;
+    };
+    let small = common::evaluator_with_chunk(1 << 16);
+    let mut aniso = Model::parse("d=ggx,g=smith-correlated,f=schlick").unwrap();
+    aniso.set("anisotropy", &[0.5]).unwrap();
+    // 10,003 pairs: one roughness row is written in place, its last invocation's padding in the
+    // array's room; two rows of a count that is not a multiple of 8 go through the copy; 10,000
+    // pairs of two rows are in place again. Small chunks: several dispatches into one array.
+    for (n, rows) in [
+        (10_003, &[0.3][..]),
+        (10_003, &[0.1, 0.6]),
+        (10_000, &[0.1, 0.6]),
+    ] {
+        let (wi, wo) = split_pairs(n);
+        let pairs = pairs_of(&wi, &wo);
+        let rt = rough_table(&rough_values(rows, true));
+        for ev in [whole, &small] {
+            for m in [Model::preset("ue4").unwrap(), aniso.clone()] {
+                let mat = ev.prepare(&m).unwrap();
+                let (copied, k) = ev.eval_pairs(&mat, &pairs, &rt).unwrap();
+                let mut arr = ev.pairs_array(n, rows.len()).unwrap();
+                // Over another model's values: every value is overwritten with the same bits.
+                let other = ev.prepare(&Model::preset("frostbite").unwrap()).unwrap();
+                ev.eval_pairs_in_place(&other, &pairs, &rt, &mut arr)
+                    .unwrap();
+                let (run, k2) = ev.eval_pairs_in_place(&mat, &pairs, &rt, &mut arr).unwrap();
+                assert!(run.values.is_empty() && k == k2);
+                assert_eq!(
+                    arr.values(),
+                    &copied.values[..],
+                    "{} at {n} pairs × {} rows, chunk cap {}",
+                    m.name,
+                    rows.len(),
+                    ev.chunk_bytes()
+                );
+            }
+        }
+        // An array of another size is refused, naming both sizes.
+        let mut wrong = whole.pairs_array(n + 1, rows.len()).unwrap();
+        let mat = whole.prepare(&Model::preset("ue4").unwrap()).unwrap();
+        let e = whole
+            .eval_pairs_in_place(&mat, &pairs, &rt, &mut wrong)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(&format!("{}", (n + 1) * rows.len() * 3)), "{e}");
+    }
+}
+
+#[test]
 fn a_bad_pair_in_a_later_chunk_is_named_by_its_index() {
     if common::evaluator().is_none() {
         return;

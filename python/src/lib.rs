@@ -567,6 +567,30 @@ impl Src<'_> {
         .0
         .values)
     }
+
+    /// The values on the device, written in place into `out` ([`vkbrdf::Evaluator::pairs_array`]).
+    fn eval_gpu_in_place(
+        &self,
+        ev: &vkbrdf::Evaluator,
+        m: &Material,
+        rough: &[[f32; 4]],
+        out: &mut DeviceArray,
+    ) -> vkbrdf::Result<()> {
+        use vkbrdf::grid::PairArrays;
+        match self {
+            Src::F32(x, y) => ev.eval_pairs_in_place(m, &PairArrays::split(x, y)?, rough, out)?,
+            Src::F64(x, y) => ev.eval_pairs_in_place(m, &PairArrays::split(x, y)?, rough, out)?,
+        };
+        Ok(())
+    }
+}
+
+/// A GPU evaluation's values: in a reused device array, a new one, or a host array.
+enum Out {
+    Reused,
+    Device(DeviceArray),
+    F32(Vec<f32>),
+    F64(Vec<f64>),
 }
 
 /// `wi`, `wo` as (N, 3) arrays of one shape, within the memory budget.
@@ -732,10 +756,6 @@ impl PyEvaluator {
             }
         }
         let shape = vec![rough.len(), ti.len(), to.len(), ph.len(), 3];
-        enum Out {
-            F32(Vec<f32>),
-            F64(Vec<f64>),
-        }
         let recs = &records;
         let out = interruptible(py, inner, |ev| {
             let m = prepared(ev, &r.model, term)?;
@@ -758,10 +778,7 @@ impl PyEvaluator {
                 }
             })
         })?;
-        match out {
-            Out::F32(v) => array_of(py, v, &shape),
-            Out::F64(v) => array_of(py, v, &shape),
-        }
+        self.finish(py, out, None, &shape)
     }
 
     /// Keeps a new device array for the next evaluations of its size.
@@ -769,6 +786,51 @@ impl PyEvaluator {
         if let Ok(mut k) = self.kept.lock() {
             k.arrays.push(mem);
         }
+    }
+
+    /// A GPU evaluation's values as a NumPy array of `shape`: over the reused or new device
+    /// array (kept for the next evaluation of this size), or moved from the host array.
+    fn finish<'py>(
+        &self,
+        py: Python<'py>,
+        out: Out,
+        reuse: Option<Py<DeviceMemory>>,
+        shape: &[usize],
+    ) -> PyResult<Bound<'py, PyAny>> {
+        match out {
+            Out::Reused => {
+                let mem = reuse.ok_or_else(|| PyRuntimeError::new_err("reused memory missing"))?;
+                array_over_device(mem.into_bound(py), shape)
+            }
+            Out::Device(arr) => {
+                let mem = Bound::new(
+                    py,
+                    DeviceMemory {
+                        arr: std::sync::Mutex::new(arr),
+                    },
+                )?;
+                self.keep(mem.clone().unbind());
+                array_over_device(mem, shape)
+            }
+            Out::F32(v) => array_of(py, v, shape),
+            Out::F64(v) => array_of(py, v, shape),
+        }
+    }
+
+    /// The device array a plan names, locked for the evaluation to write.
+    fn with_reused<R>(
+        reuse: &Option<Py<DeviceMemory>>,
+        f: impl FnOnce(&mut DeviceArray) -> vkbrdf::Result<R>,
+    ) -> vkbrdf::Result<R> {
+        let mem = reuse
+            .as_ref()
+            .map(|m| m.get())
+            .ok_or_else(|| vkbrdf::Error::invalid("device memory to reuse is missing"))?;
+        let mut arr = mem
+            .arr
+            .lock()
+            .map_err(|_| vkbrdf::Error::invalid("device memory lock poisoned"))?;
+        f(&mut arr)
     }
 
     fn backend(&self, b: Option<&str>) -> PyResult<Backend> {
@@ -962,12 +1024,6 @@ impl PyEvaluator {
         }
         let r = axes.request(model, params, sweep, &EVAL_GRID, true, term)?;
         let shape: Vec<usize> = r.grid.shape().iter().map(|&n| n as usize).collect();
-        enum Out {
-            Reused,
-            Device(DeviceArray),
-            F32(Vec<f32>),
-            F64(Vec<f64>),
-        }
         let plan = match backend {
             Backend::Gpu => self.plan(py, r.grid.points() * 3),
             _ => Plan::Copy,
@@ -981,14 +1037,7 @@ impl PyEvaluator {
             let g = &r.grid;
             Ok(match (backend, &plan) {
                 (Backend::Gpu, Plan::Reuse(_)) => {
-                    let mem = reuse.as_ref().map(|m| m.get()).ok_or_else(|| {
-                        vkbrdf::Error::invalid("device memory to reuse is missing")
-                    })?;
-                    let mut arr = mem
-                        .arr
-                        .lock()
-                        .map_err(|_| vkbrdf::Error::invalid("device memory lock poisoned"))?;
-                    ev.eval_in_place(&m, g, &mut arr)?;
+                    Self::with_reused(&reuse, |arr| ev.eval_in_place(&m, g, arr))?;
                     Out::Reused
                 }
                 (Backend::Gpu, Plan::Fresh) => match ev.device_array(g) {
@@ -1010,24 +1059,7 @@ impl PyEvaluator {
                 }
             })
         })?;
-        match out {
-            Out::Reused => {
-                let mem = reuse.ok_or_else(|| PyRuntimeError::new_err("reused memory missing"))?;
-                array_over_device(mem.into_bound(py), &shape)
-            }
-            Out::Device(arr) => {
-                let mem = Bound::new(
-                    py,
-                    DeviceMemory {
-                        arr: std::sync::Mutex::new(arr),
-                    },
-                )?;
-                self.keep(mem.clone().unbind());
-                array_over_device(mem, &shape)
-            }
-            Out::F32(v) => array_of(py, v, &shape),
-            Out::F64(v) => array_of(py, v, &shape),
-        }
+        self.finish(py, out, reuse, &shape)
     }
 
     /// A model at direction pairs: `wi`, `wo` are (N, 3) arrays in the local frame (z the normal,
@@ -1063,15 +1095,39 @@ impl PyEvaluator {
         } else {
             vec![rough.len(), n, 3]
         };
-        enum Out {
-            F32(Vec<f32>),
-            F64(Vec<f64>),
-        }
+        // On the device the values are written in place into a device array when this size
+        // repeats (a loop over pairs of one count), as `eval` does for grids.
+        let plan = match backend {
+            Backend::Gpu => self.plan(py, n * rough.len() * 3),
+            _ => Plan::Copy,
+        };
+        let reuse = match &plan {
+            Plan::Reuse(mem) => Some(mem.clone_ref(py)),
+            _ => None,
+        };
         let src = &src;
         let out = interruptible(py, &inner, |ev| {
             let m = prepared(ev, &r.model, term)?;
-            if backend == Backend::Gpu {
-                return Ok(Out::F32(src.eval_gpu(ev, &m, &rough)?));
+            match (backend, &plan) {
+                (Backend::Gpu, Plan::Reuse(_)) => {
+                    Self::with_reused(&reuse, |arr| src.eval_gpu_in_place(ev, &m, &rough, arr))?;
+                    return Ok(Out::Reused);
+                }
+                (Backend::Gpu, Plan::Fresh) => {
+                    return match ev.pairs_array(n, rough.len()) {
+                        Ok(mut arr) => {
+                            src.eval_gpu_in_place(ev, &m, &rough, &mut arr)?;
+                            Ok(Out::Device(arr))
+                        }
+                        // Memory the device cannot map for all the values: the chunked copy.
+                        Err(vkbrdf::Error::Alloc { .. }) => {
+                            Ok(Out::F32(src.eval_gpu(ev, &m, &rough)?))
+                        }
+                        Err(e) => Err(e),
+                    };
+                }
+                (Backend::Gpu, Plan::Copy) => return Ok(Out::F32(src.eval_gpu(ev, &m, &rough)?)),
+                _ => {}
             }
             let pairs = src.vectors()?;
             let v = &pairs.vectors;
@@ -1081,10 +1137,7 @@ impl PyEvaluator {
                 _ => Out::F32(vkbrdf::engine::try_eval_cpu_vectors(&m, v, &rough)?),
             })
         })?;
-        match out {
-            Out::F32(v) => array_of(py, v, &shape),
-            Out::F64(v) => array_of(py, v, &shape),
-        }
+        self.finish(py, out, reuse, &shape)
     }
 
     /// GPU f32 against the f64 reference (the CPU twin, or a user file's f64 build) over a grid:

@@ -169,6 +169,32 @@ def test_a_sweep_writes_device_memory_and_keeps_every_result(ev):
     np.testing.assert_allclose(f, want, rtol=1e-5, atol=1e-7)
 
 
+def test_pairs_in_a_loop_are_written_in_place_and_every_kept_result_stays(ev):
+    rng = np.random.default_rng(3)
+    def hemi(n):
+        v = rng.normal(size=(n, 3))
+        v[:, 2] = np.abs(v[:, 2])
+        return (v / np.linalg.norm(v, axis=1, keepdims=True)).astype(np.float32)
+    n = 1003  # not a multiple of 8: the last invocation's padding goes into the array's room
+    wi, wo = hemi(n), hemi(n)
+    alphas = (0.1, 0.2, 0.3, 0.4, 0.5)
+    kept = [ev.eval_points("ue4", wi, wo, alpha=[a]) for a in alphas]
+    assert any(isinstance(k.base, vkbrdf.DeviceMemory) for k in kept)
+    for a, k in zip(alphas, kept):
+        assert k.shape == (n, 3)
+        want = ev.eval_points("ue4", wi, wo, alpha=[a], backend="cpu-f64")
+        np.testing.assert_allclose(k, want, rtol=3e-5, atol=1e-7)
+    # Distinct values: no kept result was overwritten by a later evaluation.
+    assert len({float(k[7, 0]) for k in kept}) == len(alphas)
+    del kept
+    f = None
+    for a in (0.15, 0.25, 0.35):  # rebinding one name: the kept arrays alternate
+        f = ev.eval_points("ue4", wi, wo, alpha=[a])
+    assert isinstance(f.base, vkbrdf.DeviceMemory)
+    np.testing.assert_allclose(f, ev.eval_points("ue4", wi, wo, alpha=[0.35], backend="cpu-f64"),
+                               rtol=3e-5, atol=1e-7)
+
+
 # --- bad input raises ---
 
 

@@ -484,6 +484,11 @@ pub struct PairsBench {
     pub records_s: f64,
     /// Vectors to values: the check, records, upload, dispatch, readback.
     pub end_to_end_evals_per_s: f64,
+    /// Vectors to values written in place into a kept device array
+    /// ([`crate::Evaluator::eval_pairs_in_place`], what Python's `eval_points` does in a loop
+    /// over pairs of one count): the check, upload and dispatch, no readback. 0 where the kernel
+    /// does not make the records.
+    pub in_place_evals_per_s: f64,
     /// Bytes the kernel moves per evaluation: the record read and the RGB written.
     pub bytes_per_eval: u32,
     /// Float operations per evaluation counted in the point-list kernel's SPIR-V.
@@ -522,8 +527,19 @@ pub fn pairs_bench(
     let direct = material.is_user();
     let in_kernel = direct || ev.device().float64;
     let pairs = crate::grid::PairArrays::interleaved(&vectors)?;
-    let (mut kernel, mut host, mut e2e) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut kernel, mut host, mut e2e, mut placed) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut arr = if in_kernel {
+        Some(ev.pairs_array(n, 1)?)
+    } else {
+        None
+    };
     let mut once = |warm: bool| -> Result<()> {
+        if let Some(arr) = arr.as_mut() {
+            let t = Instant::now();
+            ev.eval_pairs_in_place(material, &pairs, &rt, arr)?;
+            placed.push(t.elapsed().as_secs_f64());
+        }
         let t = Instant::now();
         let r = if in_kernel {
             host.push(0.0);
@@ -539,6 +555,7 @@ pub fn pairs_bench(
             host.clear();
             e2e.clear();
             kernel.clear();
+            placed.clear();
         }
         Ok(())
     };
@@ -572,6 +589,11 @@ pub fn pairs_bench(
         records_in_kernel: in_kernel,
         records_s: median(&host),
         end_to_end_evals_per_s: n as f64 / median(&e2e),
+        in_place_evals_per_s: if placed.is_empty() {
+            0.0
+        } else {
+            n as f64 / median(&placed)
+        },
         bytes_per_eval: bytes,
         flops,
         roofline_evals_per_s: roof_evals,

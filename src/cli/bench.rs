@@ -332,10 +332,11 @@ fn pairs(
         a.runs
     );
     say!(
-        "{:<36} {:>12} {:>12} {:>10} {:>6} {:>7} {:>12} {:>9}",
+        "{:<36} {:>12} {:>12} {:>12} {:>10} {:>6} {:>7} {:>12} {:>9}",
         "model",
         "gpu kernel/s",
         "vectors→f/s",
+        "in place/s",
         "records s",
         "bytes",
         "flops",
@@ -362,10 +363,11 @@ fn pairs(
             };
             let r = vkbrdf::analysis::bench::pairs_bench(ev, &mat, n, a.runs, roof)?;
             say!(
-                "{:<36} {:>12.3e} {:>12.3e} {:>10.4} {:>6} {:>7.1} {:>12.3e} {:>9.3}",
+                "{:<36} {:>12.3e} {:>12.3e} {:>12.3e} {:>10.4} {:>6} {:>7.1} {:>12.3e} {:>9.3}",
                 r.model,
                 r.gpu_evals_per_s,
                 r.end_to_end_evals_per_s,
+                r.in_place_evals_per_s,
                 r.records_s,
                 r.bytes_per_eval,
                 r.flops,

@@ -465,6 +465,76 @@ impl Evaluator {
         )?;
         Ok((run, normalised.into_inner()))
     }
+
+    /// [`Evaluator::eval_pairs`] into `out`, an array of this evaluator made by
+    /// [`Evaluator::pairs_array`] for these pairs and rows: the kernel writes each chunk's values
+    /// in place, so nothing is copied back and no fresh page is touched (other layouts, such as
+    /// several roughness rows of a pair count that is not a multiple of
+    /// [`super::DIRS_PER_INVOCATION`], are copied into it). The values are
+    /// [`super::DeviceArray::values`]; the returned run has none.
+    ///
+    /// ```no_run
+    /// use vkbrdf::{EvalOptions, Evaluator, Model, grid::PairArrays};
+    /// let ev = Evaluator::new(&EvalOptions::default())?;
+    /// let m = ev.prepare(&Model::preset("ue4")?)?;
+    /// let (wi, wo) = ([0.0f32, 0.6, 0.8], [0.0f32, -0.6, 0.8]);
+    /// let pairs = PairArrays::split(&wi, &wo)?;
+    /// let mut out = ev.pairs_array(1, 1)?;
+    /// ev.eval_pairs_in_place(&m, &pairs, &[[0.5, 0.25, 0.0, 0.0]], &mut out)?;
+    /// assert!(out.values()[0] > 0.0);
+    /// # Ok::<(), vkbrdf::Error>(())
+    /// ```
+    pub fn eval_pairs_in_place<T: Copy + Into<f64> + Sync>(
+        &self,
+        m: &Material,
+        pairs: &crate::grid::PairArrays<'_, T>,
+        rough: &[[f32; 4]],
+        out: &mut super::DeviceArray,
+    ) -> Result<(super::GpuRun, usize)> {
+        let n = pairs.len();
+        let want = n * rough.len() * 3;
+        if out.len() != want {
+            return Err(Error::invalid(format!(
+                "eval_pairs_in_place: the device array holds {} values, the pairs need {want} ({n} pairs × {} roughness values × RGB)",
+                out.len(),
+                rough.len()
+            )));
+        }
+        if !self.gpu.owns(&out.buf) {
+            return Err(Error::invalid(
+                "eval_pairs_in_place: the device array belongs to another evaluator's device",
+            ));
+        }
+        let user = m.is_user();
+        if !user && !self.device().float64 {
+            // The records are made on the host (eval_vectors), then copied in.
+            let (run, normalised) = self.eval_pairs(m, pairs, rough)?;
+            out.values_mut().copy_from_slice(&run.values);
+            return Ok((
+                super::GpuRun {
+                    values: Vec::new(),
+                    ..run
+                },
+                normalised,
+            ));
+        }
+        let normalised = std::sync::atomic::AtomicUsize::new(0);
+        let fill = |first: usize, buf: &mut [f32]| -> Result<()> {
+            let k = pairs.check_into(first, buf)?;
+            normalised.fetch_add(k, std::sync::atomic::Ordering::Relaxed);
+            Ok(())
+        };
+        let run = self.run_filled(
+            &super::Kernel::pairs(user),
+            m,
+            &[],
+            Some(&fill),
+            Layout::Points(n),
+            rough,
+            super::run::Target::InPlace(out),
+        )?;
+        Ok((run, normalised.into_inner()))
+    }
 }
 
 /// A direction table in f32 (as the f32 kernels read it) or exact f64.

@@ -616,10 +616,30 @@ impl Evaluator {
     /// A [`DeviceArray`] for grids of `grid`'s size, zeroed (so its pages are mapped before the
     /// first evaluation).
     pub fn device_array(&self, grid: &Grid) -> Result<DeviceArray> {
-        let len = grid.points() * 3;
+        self.device_array_with_room(grid.points() * 3, grid.points() * 3)
+    }
+
+    /// A [`DeviceArray`] for `pairs` direction pairs at `roughs` roughness values, which
+    /// [`Evaluator::eval_pairs_in_place`] writes: `roughs · pairs · 3` values, with room past the
+    /// end for the last invocation's padding (up to 7 pairs the kernel writes and nothing reads).
+    ///
+    /// ```no_run
+    /// use vkbrdf::{EvalOptions, Evaluator};
+    /// let ev = Evaluator::new(&EvalOptions::default())?;
+    /// assert_eq!(ev.pairs_array(1001, 2)?.len(), 6006);
+    /// # Ok::<(), vkbrdf::Error>(())
+    /// ```
+    pub fn pairs_array(&self, pairs: usize, roughs: usize) -> Result<DeviceArray> {
+        let len = pairs * roughs * 3;
+        crate::grid::within_budget(&format!("{pairs} × {roughs} values"), len as u128 * 4)?;
+        self.device_array_with_room(len, len + DIRS_PER_INVOCATION * 3)
+    }
+
+    /// A zeroed, mapped array of `len` values in a buffer of `room ≥ len` values.
+    fn device_array_with_room(&self, len: usize, room: usize) -> Result<DeviceArray> {
         let mut buf = self
             .gpu
-            .buffer((len * 4) as u64, BufferUse::Readback, "device array")?;
+            .buffer((room * 4) as u64, BufferUse::Readback, "device array")?;
         let bytes = buf.read_mut()?;
         crate::vk::host::advise_huge_pages(bytes);
         bytes.fill(0);

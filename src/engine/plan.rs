@@ -114,9 +114,12 @@ pub fn plan_chunks(
 /// The chunks of an in-place evaluation into a device array ([`crate::Evaluator::eval_in_place`]):
 /// [`ChunkOrder::File`] chunks of at most `cap_bytes`, each a contiguous part of the result
 /// (whole roughness rows, as evenly split as the cap allows, or whole invocations of one row),
-/// bound at byte `(rough0 · dirs + dir0) · 12`. `None` unless the grid is separable (`!points`), its pair count
-/// is a multiple of [`DIRS_PER_INVOCATION`] (a row then has no padding past its last invocation)
-/// and every chunk starts at a multiple of the device's storage offset alignment `align`.
+/// bound at byte `(rough0 · dirs + dir0) · 12`. `None` unless the pair count is a multiple of
+/// [`DIRS_PER_INVOCATION`] (a row then has no padding past its last invocation) or, for a point
+/// list (`points`), there is one roughness row (its last invocation's padding goes past the end,
+/// where [`crate::Evaluator::pairs_array`] leaves room for it); a point list of several rows
+/// takes one chunk (each chunk uploads its pairs); and every chunk starts at a multiple of the
+/// device's storage offset alignment `align`.
 ///
 /// ```
 /// use vkbrdf::engine::in_place_chunks;
@@ -127,6 +130,12 @@ pub fn plan_chunks(
 /// assert!(in_place_chunks(false, 1_458_001, 16, 128 << 20, 65535, 16).is_none());
 /// // Row 7 starts at byte 122 472 000, not a multiple of 256.
 /// assert!(in_place_chunks(false, 1_458_000, 16, 128 << 20, 65535, 256).is_none());
+/// // 10⁶ + 3 pairs of one roughness value: two chunks, the first of whole invocations.
+/// let c = in_place_chunks(true, 1_000_003, 1, 8 << 20, 65535, 16).unwrap();
+/// assert_eq!((c.len(), c[0].dirs % 8, c[1].dir0 + c[1].dirs), (2, 0, 1_000_003));
+/// assert!(in_place_chunks(true, 1_000_003, 2, 8 << 20, 65535, 16).is_none());
+/// assert!(in_place_chunks(true, 1_000_000, 2, 8 << 20, 65535, 16).is_none());
+/// assert_eq!(in_place_chunks(true, 1_000_000, 2, 32 << 20, 65535, 16).unwrap().len(), 1);
 /// ```
 pub fn in_place_chunks(
     points: bool,
@@ -136,12 +145,13 @@ pub fn in_place_chunks(
     max_groups: usize,
     align: u64,
 ) -> Option<Vec<Chunk>> {
-    if points || dirs == 0 || !dirs.is_multiple_of(DIRS_PER_INVOCATION) {
+    let padded_tail = points && roughs == 1;
+    if dirs == 0 || !(padded_tail || dirs.is_multiple_of(DIRS_PER_INVOCATION)) {
         return None;
     }
     // Whole rows split evenly (16 rows at 7 per binding: 6 + 6 + 4, not 7 + 7 + 2), since each
     // invocation's geometry serves only its chunk's roughness values.
-    let row = dirs * 12;
+    let row = dir_stride(dirs) * 12;
     let max_rows = (cap_bytes / row).clamp(1, roughs.clamp(1, MAX_ROUGH_PER_INVOCATION));
     let rows = roughs.div_ceil(roughs.div_ceil(max_rows)).max(1);
     let cap = if cap_bytes >= row {
@@ -151,10 +161,14 @@ pub fn in_place_chunks(
     };
     let chunks = plan_chunks(dirs, roughs, cap, max_groups, ChunkOrder::File);
     let align = align.max(1) as usize;
-    chunks
-        .iter()
-        .all(|c| ((c.rough0 * dirs + c.dir0) * 12).is_multiple_of(align))
-        .then_some(chunks)
+    // A point list's table is uploaded per chunk: several rows in it share one upload only when
+    // one chunk holds them all.
+    let one_upload = !points || roughs == 1 || chunks.len() == 1;
+    (one_upload
+        && chunks
+            .iter()
+            .all(|c| ((c.rough0 * dirs + c.dir0) * 12).is_multiple_of(align)))
+    .then_some(chunks)
 }
 
 /// Most output bindings of one in-place dispatch (`OUT_PARTS` in eval.comp: bindings 3, 5, 6, 7).

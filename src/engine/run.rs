@@ -168,7 +168,7 @@ impl Evaluator {
         let res = self.resolve(kernel, &req, &target)?;
         let inputs = self.bind(&req, &res.tuning)?;
         if let Target::InPlace(arr) = &mut target
-            && let Some(plan) = self.plan_in_place(&req, res.parts)
+            && let Some(plan) = self.plan_in_place(&req, res.parts, arr.buf.size())
         {
             let (kernel_s, chunks) = self
                 .execute_in_place(&req, &res, &inputs, arr, &plan)
@@ -320,11 +320,13 @@ impl Evaluator {
     }
 
     /// The dispatches of an in-place evaluation: one over the whole grid with `parts` output
-    /// bindings, or one chunk of whole rows per dispatch; `None` when the layout needs the copy.
+    /// bindings, or one chunk of whole rows per dispatch; `None` when the layout needs the copy,
+    /// or a chunk's output (its padding included) would reach past the array's `room` bytes.
     fn plan_in_place(
         &self,
         req: &Request<'_>,
         parts: Option<(usize, usize)>,
+        room: u64,
     ) -> Option<Vec<InPlaceDispatch>> {
         let (dirs, roughs) = (req.layout.dirs(), req.rough.len());
         // Whole rows from pair dir0 (whole invocations, no padding).
@@ -345,24 +347,56 @@ impl Evaluator {
                     .collect();
                 Some(vec![(all, outs)])
             }
-            None => in_place_chunks(
-                req.points(),
-                dirs,
-                roughs,
-                self.chunk_bytes,
-                self.device().max_workgroup_count_x as usize,
-                self.device().min_storage_buffer_offset_alignment,
-            )
-            .map(|chunks| {
-                chunks
+            None => {
+                // A point chunk's table (24 bytes a pair) is twice its output: a quarter of the
+                // range for the output keeps both within it, as in `plan`.
+                let cap = if req.points() {
+                    self.chunk_bytes
+                        .min(self.device().max_storage_buffer_range as usize / 4)
+                } else {
+                    self.chunk_bytes
+                };
+                let chunks = in_place_chunks(
+                    req.points(),
+                    dirs,
+                    roughs,
+                    cap,
+                    self.device().max_workgroup_count_x as usize,
+                    self.device().min_storage_buffer_offset_alignment,
+                )?;
+                let plan: Vec<InPlaceDispatch> = chunks
                     .into_iter()
                     .map(|c| {
                         let at = ((c.rough0 * dirs + c.dir0) * 12) as u64;
                         (c, vec![(at, chunk_bytes(&c) as u64)])
                     })
-                    .collect()
-            }),
+                    .collect();
+                plan.iter()
+                    .all(|(_, o)| o[0].0 + o[0].1 <= room)
+                    .then_some(plan)
+            }
         }
+    }
+
+    /// A point chunk's table in its upload buffer: written by the request's fill (the caller's
+    /// arrays checked as they are copied) or copied from its table.
+    fn chunk_points(&self, req: &Request<'_>, c: &Chunk) -> Result<OutputLoan<'_>> {
+        let w = req.point_words();
+        // Whole vec4s: POINT_VECTORS reads the table as vec4s.
+        let bytes = w * c.dirs * 4;
+        let mut buf = self.point_buffer(bytes.next_multiple_of(16) as u64)?;
+        let dst = &mut buf.read_mut()?[..bytes];
+        match req.fill {
+            Some(fill) => {
+                let words = bytemuck::try_cast_slice_mut(dst)
+                    .map_err(|_| Error::invalid("point table memory is not 4-byte aligned"))?;
+                fill(c.dir0, words)?;
+            }
+            None => dst.copy_from_slice(bytemuck::cast_slice(
+                &req.table[w * c.dir0..w * (c.dir0 + c.dirs)],
+            )),
+        }
+        Ok(buf)
     }
 
     /// The chunks and the output buffer. An allocation failure retries with smaller chunks (a
@@ -435,10 +469,6 @@ impl Evaluator {
         arr: &mut DeviceArray,
         plan: &[InPlaceDispatch],
     ) -> Result<(f64, usize)> {
-        let tables = inputs
-            .tables
-            .as_ref()
-            .ok_or_else(|| Error::invalid("an in-place evaluation needs separable tables"))?;
         if self.opts.poison_output {
             arr.buf.fill(0xff)?;
         }
@@ -450,6 +480,14 @@ impl Evaluator {
                 buffer: &arr.buf,
                 offset,
                 range,
+            };
+            let chunk_tables;
+            let tables = match &inputs.tables {
+                Some(t) => t,
+                None => {
+                    chunk_tables = self.chunk_points(req, c)?;
+                    &*chunk_tables
+                }
             };
             let mut binds = vec![
                 (&inputs.params).into(),
@@ -497,26 +535,11 @@ impl Evaluator {
         let (mut done, mut kernel_s) = (0u64, 0.0);
         for c in chunks {
             let (groups, row) = self.groups_of(c);
-            let mut chunk_tables;
+            let chunk_tables;
             let tbuf = match &inputs.tables {
                 Some(t) => t,
                 None => {
-                    let w = req.point_words();
-                    // Whole vec4s: POINT_VECTORS reads the table as vec4s.
-                    let bytes = w * c.dirs * 4;
-                    chunk_tables = self.point_buffer(bytes.next_multiple_of(16) as u64)?;
-                    let dst = &mut chunk_tables.read_mut()?[..bytes];
-                    match req.fill {
-                        Some(fill) => {
-                            let words = bytemuck::try_cast_slice_mut(dst).map_err(|_| {
-                                Error::invalid("point table memory is not 4-byte aligned")
-                            })?;
-                            fill(c.dir0, words)?;
-                        }
-                        None => dst.copy_from_slice(bytemuck::cast_slice(
-                            &req.table[w * c.dir0..w * (c.dir0 + c.dirs)],
-                        )),
-                    }
+                    chunk_tables = self.chunk_points(req, c)?;
                     &*chunk_tables
                 }
             };
