@@ -378,6 +378,20 @@ impl Evaluator {
         }
     }
 
+    /// The direction tables chunk `c` binds: the grid's, or its point table uploaded into `loan`.
+    fn chunk_tables<'s: 'b, 'b>(
+        &'s self,
+        req: &Request<'_>,
+        inputs: &'b Inputs,
+        c: &Chunk,
+        loan: &'b mut Option<OutputLoan<'s>>,
+    ) -> Result<&'b Buffer> {
+        match &inputs.tables {
+            Some(t) => Ok(t),
+            None => Ok(&**loan.insert(self.chunk_points(req, c)?)),
+        }
+    }
+
     /// A point chunk's table in its upload buffer: written by the request's fill (the caller's
     /// arrays checked as they are copied) or copied from its table.
     fn chunk_points(&self, req: &Request<'_>, c: &Chunk) -> Result<OutputLoan<'_>> {
@@ -481,14 +495,8 @@ impl Evaluator {
                 offset,
                 range,
             };
-            let chunk_tables;
-            let tables = match &inputs.tables {
-                Some(t) => t,
-                None => {
-                    chunk_tables = self.chunk_points(req, c)?;
-                    &*chunk_tables
-                }
-            };
+            let mut loan = None;
+            let tables = self.chunk_tables(req, inputs, c, &mut loan)?;
             let mut binds = vec![
                 (&inputs.params).into(),
                 tables.into(),
@@ -535,14 +543,8 @@ impl Evaluator {
         let (mut done, mut kernel_s) = (0u64, 0.0);
         for c in chunks {
             let (groups, row) = self.groups_of(c);
-            let chunk_tables;
-            let tbuf = match &inputs.tables {
-                Some(t) => t,
-                None => {
-                    chunk_tables = self.chunk_points(req, c)?;
-                    &*chunk_tables
-                }
-            };
+            let mut loan = None;
+            let tbuf = self.chunk_tables(req, inputs, c, &mut loan)?;
             if self.opts.poison_output {
                 obuf.fill(0xff)?;
             }
