@@ -35,7 +35,14 @@ layout(std140, set = 0, binding = 0) uniform ParamsBuf { Params params; };
 // what f32 dropped of the four θ tables and 1 + cos φ[n_phi], then φ_i's (cos, sin) pairs
 // (grid::Tables::dirs); POINT_LIST: RECORD_WORDS floats per direction pair, or with POINT_VECTORS
 // the pair's two vectors, 6 floats (large, so a storage buffer).
-#ifdef POINT_VECTORS
+#if defined(POINT_VECTORS) && defined(POINT_SPLIT)
+// The caller's two N × 3 arrays where they lie (host memory the device imports): ω_i at binding
+// 1, ω_o at binding 5; an invocation's 8 pairs are 6 aligned vec4s of each.
+layout(std430, set = 0, binding = 1) readonly buffer WiBuf { vec4 wi4[]; };
+layout(std430, set = 0, binding = 5) readonly buffer WoBuf { vec4 wo4[]; };
+#define WI(i) wi4[(i) >> 2u][(i) & 3u]
+#define WO(i) wo4[(i) >> 2u][(i) & 3u]
+#elif defined(POINT_VECTORS)
 // As vec4s: an invocation's 8 pairs are 48 floats, 12 aligned vec4s, read in 12 loads instead of
 // 48 (llvmpipe compiles each storage load lane by lane). The host pads the table to whole vec4s.
 layout(std430, set = 0, binding = 1) readonly buffer TablesBuf { vec4 tables4v[]; };
@@ -112,9 +119,15 @@ Geom geom_vectors(vec3 wi, vec3 wo, out vec2 frame) {
 }
 
 Geom geom_at(uint d, out vec2 frame) {
+#ifdef POINT_SPLIT
+    uint b = 3u * d;
+    return geom_vectors(vec3(WI(b), WI(b + 1u), WI(b + 2u)), vec3(WO(b), WO(b + 1u), WO(b + 2u)),
+                        frame);
+#else
     uint b = 6u * d;
     return geom_vectors(vec3(TABLE(b), TABLE(b + 1u), TABLE(b + 2u)),
                         vec3(TABLE(b + 3u), TABLE(b + 4u), TABLE(b + 5u)), frame);
+#endif
 }
 #else
 // grid::RECORD_WORDS: cos θi, sin θi, cos θo, sin θo, cos φ, sin φ, 1 + cos φ, sin θi − sin θo,
@@ -220,6 +233,22 @@ void main() {
     if (local0 + EVAL_DIRS <= pc.dir_count) {
         // A whole invocation's pairs (the point table starts at the chunk's first pair, and
         // local0 is a multiple of 8, so its 6 × 8 floats start on a vec4).
+#ifdef POINT_SPLIT
+        vec4 qi[3u * EVAL_DIRS / 4u];
+        vec4 qo[3u * EVAL_DIRS / 4u];
+        uint b4 = 3u * (pc.dir_offset + local0) / 4u;
+        [[unroll]] for (uint i = 0u; i < 3u * EVAL_DIRS / 4u; ++i) {
+            qi[i] = wi4[b4 + i];
+            qo[i] = wo4[b4 + i];
+        }
+#define QI(i) qi[(i) >> 2u][(i) & 3u]
+#define QO(i) qo[(i) >> 2u][(i) & 3u]
+        [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {
+            uint w = 3u * k;
+            g[k] = geom_vectors(vec3(QI(w), QI(w + 1u), QI(w + 2u)),
+                                vec3(QO(w), QO(w + 1u), QO(w + 2u)), frame[k]);
+        }
+#else
         vec4 q[6u * EVAL_DIRS / 4u];
         uint b4 = 6u * (pc.dir_offset + local0) / 4u;
         [[unroll]] for (uint i = 0u; i < 6u * EVAL_DIRS / 4u; ++i) {
@@ -231,6 +260,7 @@ void main() {
             g[k] = geom_vectors(vec3(QW(w), QW(w + 1u), QW(w + 2u)),
                                 vec3(QW(w + 3u), QW(w + 4u), QW(w + 5u)), frame[k]);
         }
+#endif
     } else
 #endif
     [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {

@@ -390,6 +390,93 @@ fn pairs_written_in_place_equal_the_copied_values() {
 }
 
 #[test]
+fn pairs_read_where_they_lie_equal_the_copied_pairs() {
+    let Some(ev) = common::evaluator() else {
+        return;
+    };
+    if ev.device().host_import_alignment.is_none() {
+        eprintln!("no VK_EXT_external_memory_host: the copy is the only path");
+        return;
+    }
+    let opts = |chunk: usize, copy: bool| vkbrdf::EvalOptions {
+        chunk_bytes: Some(chunk),
+        copy_pairs: copy,
+        ..common::options()
+    };
+    let mut aniso = Model::parse("d=ggx,g=smith-correlated,f=schlick").unwrap();
+    aniso.set("anisotropy", &[0.5]).unwrap();
+    let n = 10_003;
+    // Unit vectors only (a non-unit one sends the pairs through the check's copy).
+    let mut r = Rng(11);
+    let mut dir = || {
+        let (c, a) = (r.next(), std::f64::consts::TAU * r.next());
+        let s = (1.0 - c * c).sqrt();
+        [s * a.cos(), s * a.sin(), c].map(|x| x as f32)
+    };
+    let (mut wi, mut wo, mut both) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..n {
+        let (a, b) = (dir(), dir());
+        wi.extend(a);
+        wo.extend(b);
+        both.extend(a.iter().chain(&b));
+    }
+    let rt = rough_table(&rough_values(&[0.05, 0.6], true));
+    // Whole and small chunks (several bindings at offsets into the arrays), two (N, 3) arrays
+    // and one (N, 6), a last invocation of 3 pairs.
+    for chunk in [256 << 20, 1 << 16] {
+        let (read, copied) = (
+            vkbrdf::Evaluator::new(&opts(chunk, false)).unwrap(),
+            vkbrdf::Evaluator::new(&opts(chunk, true)).unwrap(),
+        );
+        for m in [Model::preset("ue4").unwrap(), aniso.clone()] {
+            let (a, b) = (read.prepare(&m).unwrap(), copied.prepare(&m).unwrap());
+            for pairs in [
+                pairs_of(&wi, &wo),
+                vkbrdf::grid::PairArrays::interleaved(&both).unwrap(),
+            ] {
+                let want = copied.eval_pairs(&b, &pairs, &rt).unwrap().0;
+                let got = read.eval_pairs(&a, &pairs, &rt).unwrap().0;
+                assert!(got.read_in_place && !want.read_in_place);
+                assert!(
+                    got.values == want.values,
+                    "{} read where they lie, chunk cap {chunk}",
+                    m.name
+                );
+                let mut arr = read.pairs_array(n, 2).unwrap();
+                let run = read
+                    .eval_pairs_in_place(&a, &pairs, &rt, &mut arr)
+                    .unwrap()
+                    .0;
+                assert!(
+                    run.read_in_place && arr.values() == &want.values[..],
+                    "{} in place, chunk cap {chunk}",
+                    m.name
+                );
+            }
+            // Arrays starting 4 bytes past a 16-byte boundary cannot feed the vec4 loads: copied.
+            let (wi4, wo4) = (&wi[1..3 * (n - 1) + 1], &wo[1..3 * (n - 1) + 1]);
+            let want = copied
+                .eval_pairs(&b, &pairs_of(wi4, wo4), &rt)
+                .unwrap()
+                .0
+                .values;
+            let got = read.eval_pairs(&a, &pairs_of(wi4, wo4), &rt).unwrap().0;
+            assert!(
+                !got.read_in_place && got.values == want,
+                "{} at an unaligned start",
+                m.name
+            );
+            // A vector that is not unit goes through the check's copy, which normalises it.
+            let mut long = wo.clone();
+            long[3 * 500..3 * 501].iter_mut().for_each(|x| *x *= 2.0);
+            let (run, normalised) = read.eval_pairs(&a, &pairs_of(&wi, &long), &rt).unwrap();
+            assert!(!run.read_in_place && normalised == 1);
+        }
+        assert!(read.gpu().take_validation_messages().is_empty());
+    }
+}
+
+#[test]
 fn a_bad_pair_in_a_later_chunk_is_named_by_its_index() {
     if common::evaluator().is_none() {
         return;

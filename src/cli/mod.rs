@@ -332,7 +332,7 @@ pub fn cache_dir() -> Option<PathBuf> {
 
 /// The evaluator options the documented `VKBRDF_*` variables set (README, docs/faults.md):
 /// `VKBRDF_VALIDATION=1`, `VKBRDF_CHUNK_BYTES=N`, `VKBRDF_STORES=vec4|pairs64`,
-/// `VKBRDF_LOCAL_SIZE=N`, `VKBRDF_FAULT=KIND:N,…`, and the cache folder ([`cache_dir`]). Warnings go
+/// `VKBRDF_LOCAL_SIZE=N`, `VKBRDF_FAULT=KIND:N,…`, `VKBRDF_COPY_PAIRS=1`, and the cache folder ([`cache_dir`]). Warnings go
 /// to stderr; a progress bar is drawn when stderr is a terminal.
 pub fn options_from_env() -> Result<EvalOptions> {
     let parse_usize = |name: &str| -> Result<Option<usize>> {
@@ -354,6 +354,7 @@ pub fn options_from_env() -> Result<EvalOptions> {
         local_size: parse_usize("VKBRDF_LOCAL_SIZE")?,
         cache_dir: cache_dir(),
         poison_output: false,
+        copy_pairs: var("VKBRDF_COPY_PAIRS").is_some_and(|v| v != "0"),
         faults: var("VKBRDF_FAULT")
             .map(|v| v.parse())
             .transpose()?

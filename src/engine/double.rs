@@ -362,6 +362,7 @@ impl Evaluator {
             wall_s: 0.0,
             chunks: 0,
             alloc_retries: 0,
+            read_in_place: false,
         };
         for (_, idx) in groups {
             let ms: Vec<Material> = idx.iter().map(|&j| mats[j].clone()).collect();
@@ -434,7 +435,7 @@ impl Evaluator {
     /// assert_eq!((run.values.len(), normalised), (3, 0));
     /// # Ok::<(), vkbrdf::Error>(())
     /// ```
-    pub fn eval_pairs<T: Copy + Into<f64> + Sync>(
+    pub fn eval_pairs<T: crate::grid::PairScalar>(
         &self,
         m: &Material,
         pairs: &crate::grid::PairArrays<'_, T>,
@@ -446,6 +447,17 @@ impl Evaluator {
             // The records are made on the host (eval_vectors).
             let (v, normalised) = pairs.to_vectors()?;
             return Ok((self.eval_vectors(m, &v, rough)?, normalised));
+        }
+        if let Some(imp) = self.pairs_in_place(m, pairs) {
+            let run = self.run_imported(
+                &super::Kernel::pairs(false),
+                m,
+                &imp,
+                Layout::Points(n),
+                rough,
+                super::run::Target::Own,
+            )?;
+            return Ok((run, 0));
         }
         let normalised = std::sync::atomic::AtomicUsize::new(0);
         let fill = |first: usize, out: &mut [f32]| -> Result<()> {
@@ -484,7 +496,7 @@ impl Evaluator {
     /// assert!(out.values()[0] > 0.0);
     /// # Ok::<(), vkbrdf::Error>(())
     /// ```
-    pub fn eval_pairs_in_place<T: Copy + Into<f64> + Sync>(
+    pub fn eval_pairs_in_place<T: crate::grid::PairScalar>(
         &self,
         m: &Material,
         pairs: &crate::grid::PairArrays<'_, T>,
@@ -518,6 +530,17 @@ impl Evaluator {
                 normalised,
             ));
         }
+        if let Some(imp) = self.pairs_in_place(m, pairs) {
+            let run = self.run_imported(
+                &super::Kernel::pairs(false),
+                m,
+                &imp,
+                Layout::Points(n),
+                rough,
+                super::run::Target::InPlace(out),
+            )?;
+            return Ok((run, 0));
+        }
         let normalised = std::sync::atomic::AtomicUsize::new(0);
         let fill = |first: usize, buf: &mut [f32]| -> Result<()> {
             let k = pairs.check_into(first, buf)?;
@@ -534,6 +557,24 @@ impl Evaluator {
             super::run::Target::InPlace(out),
         )?;
         Ok((run, normalised.into_inner()))
+    }
+}
+
+impl Evaluator {
+    /// The caller's arrays imported for the catalogue's pair kernel where the device can read
+    /// them where they lie: f32, every vector finite and unit (the check would copy them as they
+    /// are), and an import the device takes ([`Evaluator::import_pairs`]). The kernel then reads
+    /// the same floats the copy would hold, so the values are the same bits.
+    fn pairs_in_place<'a, T: crate::grid::PairScalar>(
+        &self,
+        m: &Material,
+        pairs: &crate::grid::PairArrays<'a, T>,
+    ) -> Option<super::run::PairImports<'a>> {
+        if m.is_user() || !self.device().float64 || self.opts.copy_pairs {
+            return None;
+        }
+        let (wi, wo, step) = pairs.unit_f32()?;
+        self.import_pairs(wi, wo, step)
     }
 }
 

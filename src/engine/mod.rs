@@ -139,6 +139,9 @@ pub struct GpuRun {
     pub chunks: usize,
     /// Times the output allocation failed and was retried with smaller chunks.
     pub alloc_retries: usize,
+    /// Whether the kernel read the caller's direction arrays where they lie (imported host
+    /// memory, [`Evaluator::eval_pairs`]) rather than a copy.
+    pub read_in_place: bool,
 }
 
 /// The GPU evaluator: an open device, its options, and its caches of pipelines and tables.

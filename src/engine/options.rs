@@ -40,6 +40,9 @@ pub struct EvalOptions {
     /// Fill every output buffer with NaN bits before each dispatch, so a kernel that leaves part of
     /// its output unwritten reads back NaN instead of a previous run's values (tests).
     pub poison_output: bool,
+    /// Copy a caller's direction arrays to the device even where it could read them where they
+    /// lie (VK_EXT_external_memory_host; `Evaluator::eval_pairs`): the copy's side of an A/B.
+    pub copy_pairs: bool,
     /// Faults to inject (tests).
     pub faults: FaultPlan,
     /// Where warnings go (a corrupt cache file, say); `None` drops them.
@@ -64,6 +67,7 @@ impl std::fmt::Debug for EvalOptions {
             .field("local_size", &self.local_size)
             .field("cache_dir", &self.cache_dir)
             .field("poison_output", &self.poison_output)
+            .field("copy_pairs", &self.copy_pairs)
             .field("faults", &!self.faults.is_empty())
             .field("fence_timeout_s", &self.fence_timeout_s)
             .field("cancel", &self.cancel.is_some())

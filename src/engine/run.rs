@@ -41,9 +41,22 @@ struct Request<'a> {
     /// Writes the point table of pairs [first, first + len / words) straight into a chunk's
     /// upload buffer (`table` is then empty): the caller's arrays are checked as they are copied.
     fill: Option<&'a PointFill<'a>>,
+    /// The caller's vector arrays, imported where they lie, in place of a point table.
+    imports: Option<&'a PairImports<'a>>,
     /// Parameter blocks, one per roughness row, in place of the material's own
     /// ([`Evaluator::eval_batch`]; the kernel is built with `PARAMS_ROWS`).
     params: Option<&'a [u8]>,
+}
+
+/// The caller's f32 vector arrays imported where they lie ([`crate::vk::Gpu::import_host`]): the
+/// kernel reads them with no copy between.
+pub(super) struct PairImports<'a> {
+    /// ω_i's (N, 3) array, or the one (N, 6) array of pairs.
+    first: crate::vk::HostImport<'a>,
+    /// ω_o's (N, 3) array where the two are apart (the kernel's `POINT_SPLIT`, binding 5).
+    second: Option<crate::vk::HostImport<'a>>,
+    /// Bytes from one pair to the next in each.
+    stride: u64,
 }
 
 /// Fills a chunk's point table from pair `first` on ([`Evaluator::eval_pairs`]).
@@ -65,6 +78,7 @@ impl<'a> Request<'a> {
             rough,
             vectors: kernel.extra.defines("POINT_VECTORS"),
             fill: None,
+            imports: None,
             params: None,
         }
     }
@@ -139,6 +153,50 @@ impl Evaluator {
         self.run_request(kernel, req, target)
     }
 
+    /// [`Evaluator::run`] over the caller's vector arrays imported where they lie.
+    pub(super) fn run_imported(
+        &self,
+        kernel: &Kernel,
+        m: &Material,
+        imports: &PairImports<'_>,
+        layout: Layout,
+        rough: &[[f32; 4]],
+        target: Target<'_, '_>,
+    ) -> Result<GpuRun> {
+        let req = Request {
+            imports: Some(imports),
+            ..Request::new(kernel, m, &[], layout, rough)
+        };
+        self.run_request(kernel, req, target)
+    }
+
+    /// ω_i's and ω_o's f32 arrays (one array from its first and its fourth value where `step` is
+    /// 6) imported for the catalogue's pair kernel, or `None` where the device cannot read them
+    /// where they lie: no import, or a start the kernel's vec4 loads and the device's binding
+    /// offsets cannot take (every chunk starts at a multiple of 8 pairs).
+    pub(super) fn import_pairs<'a>(
+        &self,
+        wi: &'a [f32],
+        wo: &'a [f32],
+        step: usize,
+    ) -> Option<PairImports<'a>> {
+        let align = self.device().min_storage_buffer_offset_alignment.max(16);
+        let (first, second, stride) = if step == 6 {
+            (self.gpu.import_host(bytemuck::cast_slice(wi))?, None, 24)
+        } else {
+            let a = self.gpu.import_host(bytemuck::cast_slice(wi))?;
+            (a, Some(self.gpu.import_host(bytemuck::cast_slice(wo))?), 12)
+        };
+        let starts = std::iter::once(&first).chain(second.as_ref());
+        let aligned = (stride * DIRS_PER_INVOCATION as u64).is_multiple_of(align)
+            && starts.into_iter().all(|i| i.offset().is_multiple_of(align));
+        aligned.then_some(PairImports {
+            first,
+            second,
+            stride,
+        })
+    }
+
     /// [`Evaluator::run`] with one parameter block per roughness row (`params`, the blocks of
     /// materials of `m`'s variant, back to back).
     pub(super) fn run_rows(
@@ -179,6 +237,7 @@ impl Evaluator {
                 wall_s: t0.elapsed().as_secs_f64(),
                 chunks,
                 alloc_retries: 0,
+                read_in_place: req.imports.is_some(),
             });
         }
         // Any other layout reaches a device array through the chunk buffer, as for eval_into.
@@ -197,6 +256,7 @@ impl Evaluator {
             wall_s: t0.elapsed().as_secs_f64(),
             chunks: chunks.len(),
             alloc_retries,
+            read_in_place: req.imports.is_some(),
         })
     }
 
@@ -253,11 +313,15 @@ impl Evaluator {
             .preamble(Precision::F32)
             .with(&tuning.preamble())
             .with(&kernel.extra);
-        let preamble = preamble.flag(
-            "MEASURED_F64",
-            req.m.measured_f64(self.device().float64, &kernel.extra),
-        );
-        let bindings = bound + parts.map_or(0, |p| p.0 - 1);
+        let split = req.imports.is_some_and(|i| i.second.is_some());
+        let preamble = preamble
+            .flag(
+                "MEASURED_F64",
+                req.m.measured_f64(self.device().float64, &kernel.extra),
+            )
+            .flag("POINT_SPLIT", split);
+        // ω_o's array at binding 5 with POINT_SPLIT (a point list never has output parts).
+        let bindings = bound + parts.map_or(0, |p| p.0 - 1) + usize::from(split);
         let pipe = self
             .kernel_with(&spec, &preamble, &req.m.label(), bindings as u32)
             .map_err(|e| req.m.explain(e))?;
@@ -378,18 +442,25 @@ impl Evaluator {
         }
     }
 
-    /// The direction tables chunk `c` binds: the grid's, or its point table uploaded into `loan`.
-    fn chunk_tables<'s: 'b, 'b>(
+    /// The direction tables chunk `c` binds at binding 1: the grid's, the chunk's part of the
+    /// caller's imported arrays (with ω_o's for binding 5 where they are apart), or its point
+    /// table uploaded into `loan`.
+    fn chunk_binds<'s: 'b, 'b>(
         &'s self,
-        req: &Request<'_>,
+        req: &'b Request<'_>,
         inputs: &'b Inputs,
         c: &Chunk,
         loan: &'b mut Option<OutputLoan<'s>>,
-    ) -> Result<&'b Buffer> {
-        match &inputs.tables {
-            Some(t) => Ok(t),
-            None => Ok(&**loan.insert(self.chunk_points(req, c)?)),
+    ) -> Result<(Bind<'b>, Option<Bind<'b>>)> {
+        if let Some(t) = &inputs.tables {
+            return Ok((t.into(), None));
         }
+        if let Some(imp) = req.imports {
+            let (at, range) = (imp.stride * c.dir0 as u64, imp.stride * c.dirs as u64);
+            let second = imp.second.as_ref().map(|s| s.bind(at, range)).transpose()?;
+            return Ok((imp.first.bind(at, range)?, second));
+        }
+        Ok(((&**loan.insert(self.chunk_points(req, c)?)).into(), None))
     }
 
     /// A point chunk's table in its upload buffer: written by the request's fill (the caller's
@@ -496,15 +567,16 @@ impl Evaluator {
                 range,
             };
             let mut loan = None;
-            let tables = self.chunk_tables(req, inputs, c, &mut loan)?;
+            let (tables, wo) = self.chunk_binds(req, inputs, c, &mut loan)?;
             let mut binds = vec![
                 (&inputs.params).into(),
-                tables.into(),
+                tables,
                 (&inputs.rough).into(),
                 part(&outs[0]),
                 (&inputs.lut).into(),
             ];
             binds.extend(outs[1..].iter().map(part));
+            binds.extend(wo);
             kernel_s += self.gpu.dispatch_bound(
                 &res.pipe,
                 &binds,
@@ -544,13 +616,21 @@ impl Evaluator {
         for c in chunks {
             let (groups, row) = self.groups_of(c);
             let mut loan = None;
-            let tbuf = self.chunk_tables(req, inputs, c, &mut loan)?;
+            let (tables, wo) = self.chunk_binds(req, inputs, c, &mut loan)?;
             if self.opts.poison_output {
                 obuf.fill(0xff)?;
             }
-            kernel_s += self.gpu.dispatch(
+            let mut binds = vec![
+                (&inputs.params).into(),
+                tables,
+                (&inputs.rough).into(),
+                (&*obuf).into(),
+                (&inputs.lut).into(),
+            ];
+            binds.extend(wo);
+            kernel_s += self.gpu.dispatch_bound(
                 &res.pipe,
-                &[&inputs.params, tbuf, &inputs.rough, &obuf, &inputs.lut],
+                &binds,
                 bytemuck::bytes_of(&Self::push_for(req, c, row)),
                 groups,
             )?;

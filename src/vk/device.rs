@@ -25,6 +25,8 @@ pub(super) struct Shared {
     debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
     pub(super) device: ash::Device,
     pub(super) allocator: ManuallyDrop<Mutex<Allocator>>,
+    /// VK_EXT_external_memory_host's functions, where the device has it enabled.
+    pub(super) host_memory: Option<ash::ext::external_memory_host::Device>,
     messages: Box<Mutex<Vec<String>>>,
     /// Set when a submission ran past the fence timeout: the device may still be executing it
     /// (a shader loop that never ends), so nothing is waited on or destroyed any more; the
@@ -218,9 +220,12 @@ impl Gpu {
             shader_int64: feats.shader_int64,
             ..Default::default()
         };
+        let exts = [ash::ext::external_memory_host::NAME.as_ptr()];
+        let n_exts = usize::from(info.host_import_alignment.is_some());
         let dinfo = vk::DeviceCreateInfo::default()
             .queue_create_infos(&qinfo)
-            .enabled_features(&enabled);
+            .enabled_features(&enabled)
+            .enabled_extension_names(&exts[..n_exts]);
         // SAFETY: all pointers in dinfo refer to locals alive for the call.
         let device =
             unsafe { instance.create_device(pd, &dinfo, None) }.map_err(vkerr("vkCreateDevice"))?;
@@ -243,12 +248,16 @@ impl Gpu {
                 });
             }
         };
+        let host_memory = info
+            .host_import_alignment
+            .map(|_| ash::ext::external_memory_host::Device::new(&instance, &device));
         let shared = Arc::new(Shared {
             _entry: entry,
             instance,
             debug: partial.debug.take(),
             device,
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            host_memory,
             messages,
             abandoned: std::sync::atomic::AtomicBool::new(false),
         });

@@ -68,6 +68,9 @@ pub struct DeviceInfo {
     pub int64: bool,
     /// Subgroup size.
     pub subgroup_size: u32,
+    /// With VK_EXT_external_memory_host: the alignment of host memory the device can read where
+    /// it lies (`minImportedHostPointerAlignment`), enabled on the device when it is listed.
+    pub host_import_alignment: Option<u64>,
 }
 
 static VALIDATION_MESSAGES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
@@ -181,9 +184,18 @@ pub(super) fn describe(
 ) -> DeviceInfo {
     let mut driver = vk::PhysicalDeviceDriverProperties::default();
     let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
+    let mut host = vk::PhysicalDeviceExternalMemoryHostPropertiesEXT::default();
+    // SAFETY: `pd` came from this instance.
+    let host_import = unsafe { instance.enumerate_device_extension_properties(pd) }
+        .unwrap_or_default()
+        .iter()
+        .any(|e| e.extension_name_as_c_str() == Ok(ash::ext::external_memory_host::NAME));
     let mut props2 = vk::PhysicalDeviceProperties2::default()
         .push_next(&mut driver)
         .push_next(&mut subgroup);
+    if host_import {
+        props2 = props2.push_next(&mut host);
+    }
     // SAFETY: `pd` came from this instance; the chained structs outlive the call.
     unsafe { instance.get_physical_device_properties2(pd, &mut props2) };
     let p = props2.properties;
@@ -224,6 +236,8 @@ pub(super) fn describe(
         float64: feats.shader_float64 == vk::TRUE,
         int64: feats.shader_int64 == vk::TRUE,
         subgroup_size: subgroup.subgroup_size,
+        host_import_alignment: (host_import && host.min_imported_host_pointer_alignment > 0)
+            .then_some(host.min_imported_host_pointer_alignment),
     }
 }
 

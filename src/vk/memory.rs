@@ -1,6 +1,5 @@
 //! Buffers and their memory (gpu-allocator), and the parts of them a dispatch binds.
 
-use std::mem::ManuallyDrop;
 use std::sync::Arc;
 
 use ash::vk;
@@ -25,8 +24,43 @@ pub enum BufferUse {
 pub struct Buffer {
     pub(super) shared: Arc<Shared>,
     pub(super) buffer: vk::Buffer,
-    pub(super) alloc: ManuallyDrop<Allocation>,
+    pub(super) alloc: Option<Allocation>,
+    /// Host memory the buffer reads where it lies ([`Gpu::import_host`]), in place of `alloc`.
+    imported: Option<vk::DeviceMemory>,
     pub(super) size: u64,
+}
+
+/// Host memory a device reads where it lies ([`Gpu::import_host`]): a read-only storage buffer
+/// over the caller's slice, which it borrows, so it cannot outlive it.
+pub struct HostImport<'a> {
+    buf: Buffer,
+    /// Where the slice starts in the buffer (the buffer starts at the aligned address below it).
+    offset: u64,
+    len: u64,
+    _slice: std::marker::PhantomData<&'a [u8]>,
+}
+
+impl HostImport<'_> {
+    /// Bytes [at, at + range) of the slice as a binding.
+    pub fn bind(&self, at: u64, range: u64) -> Result<Bind<'_>> {
+        if at + range > self.len {
+            return Err(Error::invalid(format!(
+                "bytes [{at}, {}) of an imported slice of {}",
+                at + range,
+                self.len
+            )));
+        }
+        Ok(Bind {
+            buffer: &self.buf,
+            offset: self.offset + at,
+            range,
+        })
+    }
+
+    /// Where the slice starts in its buffer, in bytes.
+    pub fn offset(&self) -> u64 {
+        self.offset
+    }
 }
 
 impl Buffer {
@@ -38,7 +72,8 @@ impl Buffer {
     pub fn write(&mut self, data: &[u8]) -> Result<()> {
         let dst = self
             .alloc
-            .mapped_slice_mut()
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
             .ok_or_else(|| Error::invalid("buffer memory is not host-visible"))?;
         if data.len() > dst.len() {
             return Err(Error::invalid("upload larger than its buffer"));
@@ -49,7 +84,8 @@ impl Buffer {
     /// Sets every byte of the buffer to `byte`.
     pub fn fill(&mut self, byte: u8) -> Result<()> {
         self.alloc
-            .mapped_slice_mut()
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
             .ok_or_else(|| Error::invalid("buffer memory is not host-visible"))?
             .fill(byte);
         Ok(())
@@ -58,7 +94,8 @@ impl Buffer {
     pub fn read(&self) -> Result<&[u8]> {
         let s = self
             .alloc
-            .mapped_slice()
+            .as_ref()
+            .and_then(|a| a.mapped_slice())
             .ok_or_else(|| Error::invalid("buffer memory is not host-visible"))?;
         Ok(&s[..self.size as usize])
     }
@@ -67,7 +104,8 @@ impl Buffer {
         let size = self.size as usize;
         let s = self
             .alloc
-            .mapped_slice_mut()
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
             .ok_or_else(|| Error::invalid("buffer memory is not host-visible"))?;
         Ok(&mut s[..size])
     }
@@ -101,14 +139,16 @@ impl Drop for Buffer {
         if self.shared.is_abandoned() {
             return;
         }
-        // SAFETY: the buffer is idle (every dispatch waits on its fence before returning), and the
-        // allocation is taken exactly once here.
+        // SAFETY: the buffer is idle (every dispatch waits on its fence before returning), it is
+        // destroyed before its memory is freed, and each is released exactly once here.
         unsafe {
-            let alloc = ManuallyDrop::take(&mut self.alloc);
-            if let Ok(mut a) = self.shared.allocator.lock() {
-                let _ = a.free(alloc);
-            }
             self.shared.device.destroy_buffer(self.buffer, None);
+            if let Some(m) = self.imported.take() {
+                self.shared.device.free_memory(m, None);
+            }
+        }
+        if let (Some(alloc), Ok(mut a)) = (self.alloc.take(), self.shared.allocator.lock()) {
+            let _ = a.free(alloc);
         }
     }
 }
@@ -179,8 +219,98 @@ impl Gpu {
         Ok(Buffer {
             shared: self.shared.clone(),
             buffer,
-            alloc: ManuallyDrop::new(alloc),
+            alloc: Some(alloc),
+            imported: None,
             size,
+        })
+    }
+
+    /// `bytes` as a read-only storage buffer the device reads where they lie
+    /// (VK_EXT_external_memory_host), or `None` where that cannot be done: no extension, an
+    /// import alignment above the page size (the aligned range would reach pages that hold none
+    /// of the slice and may not be mapped), or a driver that refuses this memory. The import
+    /// covers the aligned range around the slice; bindings stay within the slice.
+    pub fn import_host<'a>(&self, bytes: &'a [u8]) -> Option<HostImport<'a>> {
+        const PAGE: u64 = 4096;
+        let align = self.info.host_import_alignment?;
+        let ext = self.shared.host_memory.as_ref()?;
+        if bytes.is_empty() || align > PAGE || !align.is_power_of_two() {
+            return None;
+        }
+        let start = bytes.as_ptr() as u64;
+        let base = start & !(align - 1);
+        let size = (start + bytes.len() as u64).next_multiple_of(align) - base;
+        let handle = vk::ExternalMemoryHandleTypeFlags::HOST_ALLOCATION_EXT;
+        let d = &self.shared.device;
+        let host = base as *mut std::ffi::c_void;
+        let mut props = vk::MemoryHostPointerPropertiesEXT::default();
+        // SAFETY: `host` is aligned to the device's import alignment, and the pages from it to
+        // the end of the aligned range each hold bytes of `bytes`, so they are mapped.
+        let r = unsafe {
+            (ext.fp().get_memory_host_pointer_properties_ext)(
+                ext.device(),
+                handle,
+                host,
+                &mut props,
+            )
+        };
+        if r != vk::Result::SUCCESS {
+            return None;
+        }
+        let mut external = vk::ExternalMemoryBufferCreateInfo::default().handle_types(handle);
+        let info = vk::BufferCreateInfo::default()
+            .size(size)
+            .usage(vk::BufferUsageFlags::STORAGE_BUFFER)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE)
+            .push_next(&mut external);
+        // SAFETY: valid device and create info; the chained struct outlives the call.
+        let buffer = unsafe { d.create_buffer(&info, None) }.ok()?;
+        // SAFETY: the buffer was just created on this device.
+        let req = unsafe { d.get_buffer_memory_requirements(buffer) };
+        let types = req.memory_type_bits & props.memory_type_bits;
+        if types == 0 || req.size > size || !base.is_multiple_of(req.alignment.max(1)) {
+            // SAFETY: the buffer has no memory bound and is unused.
+            unsafe { d.destroy_buffer(buffer, None) };
+            return None;
+        }
+        let mut import = vk::ImportMemoryHostPointerInfoEXT::default()
+            .handle_type(handle)
+            .host_pointer(host);
+        let ainfo = vk::MemoryAllocateInfo::default()
+            .allocation_size(size)
+            .memory_type_index(types.trailing_zeros())
+            .push_next(&mut import);
+        // SAFETY: `host` and `size` are multiples of the import alignment, the range is mapped
+        // (above) and outlives the import: the returned HostImport borrows `bytes` and frees the
+        // memory when dropped. The device only reads it (the kernels declare it readonly).
+        let memory = match unsafe { d.allocate_memory(&ainfo, None) } {
+            Ok(m) => m,
+            Err(_) => {
+                // SAFETY: unused buffer without memory.
+                unsafe { d.destroy_buffer(buffer, None) };
+                return None;
+            }
+        };
+        // SAFETY: the memory satisfies the buffer's requirements (checked above) and is bound once.
+        if unsafe { d.bind_buffer_memory(buffer, memory, 0) }.is_err() {
+            // SAFETY: both are unused; the buffer is destroyed before its memory is freed.
+            unsafe {
+                d.destroy_buffer(buffer, None);
+                d.free_memory(memory, None);
+            }
+            return None;
+        }
+        Some(HostImport {
+            buf: Buffer {
+                shared: self.shared.clone(),
+                buffer,
+                alloc: None,
+                imported: Some(memory),
+                size,
+            },
+            offset: start - base,
+            len: bytes.len() as u64,
+            _slice: std::marker::PhantomData,
         })
     }
 

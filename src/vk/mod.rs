@@ -26,7 +26,7 @@ pub use fault::FaultPlan;
 pub use instance::{
     DeviceInfo, DeviceSelector, list_devices, validation_layer_installed, validation_message_count,
 };
-pub use memory::{Bind, Buffer, BufferUse};
+pub use memory::{Bind, Buffer, BufferUse, HostImport};
 pub use pipeline::{Binding, Pipeline};
 pub(crate) use pipeline_cache::write_atomic;
 pub use pipeline_cache::{DeviceIdentity, blob_matches};
