@@ -54,6 +54,14 @@ layout(std430, set = 0, binding = 1) readonly buffer TablesBuf { float tables[];
 layout(std140, set = 0, binding = 1) uniform TablesBuf { vec4 tables4[UBO_VEC4S]; };
 #define TABLE(i) tables4[(i) >> 2u][(i) & 3u]
 #endif
+#ifdef POINT_CHECK
+// Vectors read where the caller holds them are checked here, not copied on the host: a pair that
+// is not two finite unit vectors (|w|² within (1 ± 1e-6)², in f64 as the host's check computes it)
+// sets this, and the host evaluates the pairs again through its checked copy, which normalises
+// them or names the bad one. POINT_CHECK is the flag's binding.
+layout(std430, set = 0, binding = POINT_CHECK) buffer CheckBuf { uint not_unit; };
+bool g_not_unit = false;
+#endif
 #ifdef ROUGH_SSBO
 layout(std430, set = 0, binding = 2) readonly buffer RoughBuf { Rough rough[]; };
 #else
@@ -94,7 +102,13 @@ double diff_sin64(double ca, double sa, double cb, double sb) {
 // as given (it does not depend on the length), θ from the length.
 void polar64(dvec3 w, out double c, out double s, out dvec2 az) {
     double sxy2 = w.x * w.x + w.y * w.y;
-    double r = 1.0lf / sqrt(sxy2 + w.z * w.z);
+    double s2 = sxy2 + w.z * w.z;
+#ifdef POINT_CHECK
+    // The products of f32 values are exact in f64, so a fused add gives the same sum.
+    g_not_unit = g_not_unit || !(s2 >= (1.0lf - 1e-6lf) * (1.0lf - 1e-6lf) &&
+                                 s2 <= (1.0lf + 1e-6lf) * (1.0lf + 1e-6lf));
+#endif
+    double r = 1.0lf / sqrt(s2);
     double sxy = sqrt(sxy2);
     az = sxy > 0.0lf ? w.xy * (1.0lf / sxy) : dvec2(1.0lf, 0.0lf);
     c = w.z * r;
@@ -266,6 +280,11 @@ void main() {
     [[unroll]] for (uint k = 0u; k < EVAL_DIRS; ++k) {
         g[k] = geom_at(pc.dir_offset + min(local0 + k, last), frame[k]);
     }
+#ifdef POINT_CHECK
+    if (g_not_unit) {
+        atomicOr(not_unit, 1u);
+    }
+#endif
 #else
     uint d = pc.dir_offset + local0;
     uint iphi = d % pc.n_phi;

@@ -553,32 +553,11 @@ impl PairScalar for f64 {
 
 impl<'a, T: PairScalar> PairArrays<'a, T> {
     /// The f32 arrays as they lie, ω_i's and ω_o's (for one interleaved array, the same slice
-    /// from its first and its fourth value), and the step from one pair to the next, where every
-    /// vector is finite and unit within 1e-6, so that the check and the copy have nothing to
-    /// change ([`PairArrays::check_into`] keeps such vectors as given): the device may read them
-    /// where they lie.
-    pub fn unit_f32(&self) -> Option<(&'a [f32], &'a [f32], usize)> {
-        use rayon::prelude::*;
-        const LO: f64 = (1.0 - 1e-6) * (1.0 - 1e-6);
-        const HI: f64 = (1.0 + 1e-6) * (1.0 + 1e-6);
-        let (wi, wo) = (T::as_f32(self.wi)?, T::as_f32(self.wo)?);
-        let step = self.step;
-        let unit = |v: &[f32]| {
-            let s = v[..3]
-                .iter()
-                .map(|&x| f64::from(x) * f64::from(x))
-                .sum::<f64>();
-            (LO..=HI).contains(&s)
-        };
-        let ok = (0..self.n.div_ceil(PAIR_BLOCK)).into_par_iter().all(|b| {
-            let (k0, k1) = (b * PAIR_BLOCK, ((b + 1) * PAIR_BLOCK).min(self.n));
-            let (a, e) = (step * k0, step * (k1 - 1) + 3);
-            wi[a..e]
-                .chunks(step)
-                .zip(wo[a..e].chunks(step))
-                .fold(true, |ok, (p, q)| ok & unit(p) & unit(q))
-        });
-        ok.then_some((wi, wo, step))
+    /// from its first and its fourth value), and the step from one pair to the next: what a
+    /// device may read where it lies, checking each vector itself as [`PairArrays::check_into`]
+    /// would (`None` for f64 arrays).
+    pub fn f32_arrays(&self) -> Option<(&'a [f32], &'a [f32], usize)> {
+        Some((T::as_f32(self.wi)?, T::as_f32(self.wo)?, self.step))
     }
 }
 

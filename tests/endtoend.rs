@@ -471,6 +471,17 @@ fn pairs_read_where_they_lie_equal_the_copied_pairs() {
             long[3 * 500..3 * 501].iter_mut().for_each(|x| *x *= 2.0);
             let (run, normalised) = read.eval_pairs(&a, &pairs_of(&wi, &long), &rt).unwrap();
             assert!(!run.read_in_place && normalised == 1);
+            // The kernel's check finds a NaN among unit vectors; the copy then names its pair.
+            long[3 * 500..3 * 501].copy_from_slice(&wo[3 * 500..3 * 501]);
+            long[3 * 9_000 + 1] = f32::NAN;
+            let e = read
+                .eval_pairs(&a, &pairs_of(&wi, &long), &rt)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains("pair 9000: ω_o") && e.contains("non-finite"),
+                "{e}"
+            );
         }
         assert!(read.gpu().take_validation_messages().is_empty());
     }

@@ -448,15 +448,16 @@ impl Evaluator {
             let (v, normalised) = pairs.to_vectors()?;
             return Ok((self.eval_vectors(m, &v, rough)?, normalised));
         }
-        if let Some(imp) = self.pairs_in_place(m, pairs) {
-            let run = self.run_imported(
+        if let Some(imp) = self.pairs_in_place(m, pairs)
+            && let Some(run) = self.run_imported(
                 &super::Kernel::pairs(false),
                 m,
                 &imp,
                 Layout::Points(n),
                 rough,
                 super::run::Target::Own,
-            )?;
+            )?
+        {
             return Ok((run, 0));
         }
         let normalised = std::sync::atomic::AtomicUsize::new(0);
@@ -530,15 +531,16 @@ impl Evaluator {
                 normalised,
             ));
         }
-        if let Some(imp) = self.pairs_in_place(m, pairs) {
-            let run = self.run_imported(
+        if let Some(imp) = self.pairs_in_place(m, pairs)
+            && let Some(run) = self.run_imported(
                 &super::Kernel::pairs(false),
                 m,
                 &imp,
                 Layout::Points(n),
                 rough,
-                super::run::Target::InPlace(out),
-            )?;
+                super::run::Target::InPlace(&mut *out),
+            )?
+        {
             return Ok((run, 0));
         }
         let normalised = std::sync::atomic::AtomicUsize::new(0);
@@ -562,9 +564,10 @@ impl Evaluator {
 
 impl Evaluator {
     /// The caller's arrays imported for the catalogue's pair kernel where the device can read
-    /// them where they lie: f32, every vector finite and unit (the check would copy them as they
-    /// are), and an import the device takes ([`Evaluator::import_pairs`]). The kernel then reads
-    /// the same floats the copy would hold, so the values are the same bits.
+    /// them where they lie: f32, and an import the device takes ([`Evaluator::import_pairs`]).
+    /// The kernel checks every vector as the host's check would; where all are finite and unit
+    /// the check's copy would hold the same floats, so the values are the same bits, and
+    /// otherwise the run is done again through the copy.
     fn pairs_in_place<'a, T: crate::grid::PairScalar>(
         &self,
         m: &Material,
@@ -573,7 +576,7 @@ impl Evaluator {
         if m.is_user() || !self.device().float64 || self.opts.copy_pairs {
             return None;
         }
-        let (wi, wo, step) = pairs.unit_f32()?;
+        let (wi, wo, step) = pairs.f32_arrays()?;
         self.import_pairs(wi, wo, step)
     }
 }

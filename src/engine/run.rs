@@ -15,7 +15,7 @@ use super::{ChunkSink, DeviceArray, Evaluator, GpuRun, Kernel, Layout, Material,
 use crate::error::{Error, Result};
 use crate::kernels::EvalPush;
 use crate::shader::user::Precision;
-use crate::vk::{Bind, Buffer, Pipeline};
+use crate::vk::{Bind, Buffer, BufferUse, Pipeline};
 
 /// Where a run's values go.
 pub(super) enum Target<'s, 'f> {
@@ -57,6 +57,15 @@ pub(super) struct PairImports<'a> {
     second: Option<crate::vk::HostImport<'a>>,
     /// Bytes from one pair to the next in each.
     stride: u64,
+    /// The kernel's flag (`POINT_CHECK`): set where a vector is not finite and unit.
+    check: Buffer,
+}
+
+impl PairImports<'_> {
+    /// The flag's binding: after ω_o's array where there is one.
+    fn check_binding(&self) -> usize {
+        5 + usize::from(self.second.is_some())
+    }
 }
 
 /// Fills a chunk's point table from pair `first` on ([`Evaluator::eval_pairs`]).
@@ -153,7 +162,9 @@ impl Evaluator {
         self.run_request(kernel, req, target)
     }
 
-    /// [`Evaluator::run`] over the caller's vector arrays imported where they lie.
+    /// [`Evaluator::run`] over the caller's vector arrays imported where they lie; `None` where
+    /// the kernel found a vector that is not finite and unit (the caller then takes the checked
+    /// copy, which normalises it or names it).
     pub(super) fn run_imported(
         &self,
         kernel: &Kernel,
@@ -162,12 +173,14 @@ impl Evaluator {
         layout: Layout,
         rough: &[[f32; 4]],
         target: Target<'_, '_>,
-    ) -> Result<GpuRun> {
+    ) -> Result<Option<GpuRun>> {
         let req = Request {
             imports: Some(imports),
             ..Request::new(kernel, m, &[], layout, rough)
         };
-        self.run_request(kernel, req, target)
+        let run = self.run_request(kernel, req, target)?;
+        let flag = imports.check.read()?;
+        Ok((flag[..4] == [0; 4]).then_some(run))
     }
 
     /// ω_i's and ω_o's f32 arrays (one array from its first and its fourth value where `step` is
@@ -190,10 +203,19 @@ impl Evaluator {
         let starts = std::iter::once(&first).chain(second.as_ref());
         let aligned = (stride * DIRS_PER_INVOCATION as u64).is_multiple_of(align)
             && starts.into_iter().all(|i| i.offset().is_multiple_of(align));
-        aligned.then_some(PairImports {
+        if !aligned {
+            return None;
+        }
+        let mut check = self
+            .gpu
+            .buffer(16, BufferUse::Readback, "pair check")
+            .ok()?;
+        check.fill(0).ok()?;
+        Some(PairImports {
             first,
             second,
             stride,
+            check,
         })
     }
 
@@ -314,14 +336,19 @@ impl Evaluator {
             .with(&tuning.preamble())
             .with(&kernel.extra);
         let split = req.imports.is_some_and(|i| i.second.is_some());
-        let preamble = preamble
+        let mut preamble = preamble
             .flag(
                 "MEASURED_F64",
                 req.m.measured_f64(self.device().float64, &kernel.extra),
             )
             .flag("POINT_SPLIT", split);
-        // ω_o's array at binding 5 with POINT_SPLIT (a point list never has output parts).
-        let bindings = bound + parts.map_or(0, |p| p.0 - 1) + usize::from(split);
+        // Imported arrays: ω_o's at binding 5 where they are apart, then the check's flag (a
+        // point list never has output parts).
+        let mut bindings = bound + parts.map_or(0, |p| p.0 - 1);
+        if let Some(i) = req.imports {
+            preamble = preamble.define("POINT_CHECK", i.check_binding());
+            bindings = i.check_binding() + 1;
+        }
         let pipe = self
             .kernel_with(&spec, &preamble, &req.m.label(), bindings as u32)
             .map_err(|e| req.m.explain(e))?;
@@ -442,25 +469,32 @@ impl Evaluator {
         }
     }
 
-    /// The direction tables chunk `c` binds at binding 1: the grid's, the chunk's part of the
-    /// caller's imported arrays (with ω_o's for binding 5 where they are apart), or its point
-    /// table uploaded into `loan`.
+    /// The direction tables chunk `c` binds at binding 1, and the bindings after the others: the
+    /// grid's tables; the chunk's part of the caller's imported arrays (then ω_o's where they are
+    /// apart and the check's flag); or its point table uploaded into `loan`.
     fn chunk_binds<'s: 'b, 'b>(
         &'s self,
         req: &'b Request<'_>,
         inputs: &'b Inputs,
         c: &Chunk,
         loan: &'b mut Option<OutputLoan<'s>>,
-    ) -> Result<(Bind<'b>, Option<Bind<'b>>)> {
+    ) -> Result<(Bind<'b>, Vec<Bind<'b>>)> {
         if let Some(t) = &inputs.tables {
-            return Ok((t.into(), None));
+            return Ok((t.into(), Vec::new()));
         }
         if let Some(imp) = req.imports {
             let (at, range) = (imp.stride * c.dir0 as u64, imp.stride * c.dirs as u64);
-            let second = imp.second.as_ref().map(|s| s.bind(at, range)).transpose()?;
-            return Ok((imp.first.bind(at, range)?, second));
+            let mut extra = Vec::new();
+            if let Some(s) = &imp.second {
+                extra.push(s.bind(at, range)?);
+            }
+            extra.push((&imp.check).into());
+            return Ok((imp.first.bind(at, range)?, extra));
         }
-        Ok(((&**loan.insert(self.chunk_points(req, c)?)).into(), None))
+        Ok((
+            (&**loan.insert(self.chunk_points(req, c)?)).into(),
+            Vec::new(),
+        ))
     }
 
     /// A point chunk's table in its upload buffer: written by the request's fill (the caller's
