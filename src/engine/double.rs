@@ -421,10 +421,13 @@ impl Evaluator {
         )
     }
 
-    /// Evaluates a material at direction pairs as the caller holds them, checked as they are
-    /// copied: each chunk's pairs go from `pairs` straight into the device's upload buffer
-    /// ([`crate::grid::PairArrays::check_into`]), with no copy between. Returns the run and how
-    /// many pairs had a vector normalised. Values as [`Evaluator::eval_vectors`].
+    /// Evaluates a material at direction pairs as the caller holds them. Where the device
+    /// imports host memory and the arrays are f32 on a 16-byte start, the kernel reads them
+    /// where they lie and checks each vector itself ([`GpuRun::read_in_place`](super::GpuRun));
+    /// otherwise, or where a vector is not finite and unit, each chunk's pairs are checked as
+    /// they are copied straight into the device's upload buffer
+    /// ([`crate::grid::PairArrays::check_into`]). The two give the same bits. Returns the run and
+    /// how many pairs had a vector normalised. Values as [`Evaluator::eval_vectors`].
     ///
     /// ```no_run
     /// use vkbrdf::{EvalOptions, Evaluator, Model, grid::PairArrays};
@@ -441,13 +444,24 @@ impl Evaluator {
         pairs: &crate::grid::PairArrays<'_, T>,
         rough: &[[f32; 4]],
     ) -> Result<(super::GpuRun, usize)> {
-        let n = pairs.len();
-        let user = m.is_user();
-        if !user && !self.device().float64 {
+        if !m.is_user() && !self.device().float64 {
             // The records are made on the host (eval_vectors).
             let (v, normalised) = pairs.to_vectors()?;
             return Ok((self.eval_vectors(m, &v, rough)?, normalised));
         }
+        self.run_pairs(m, pairs, rough, super::run::Target::Own)
+    }
+
+    /// The pairs' run into `target`: read where they lie where the device can
+    /// ([`Evaluator::pairs_in_place`]), else checked chunk by chunk into the upload buffer.
+    fn run_pairs<T: crate::grid::PairScalar>(
+        &self,
+        m: &Material,
+        pairs: &crate::grid::PairArrays<'_, T>,
+        rough: &[[f32; 4]],
+        mut target: super::run::Target<'_, '_>,
+    ) -> Result<(super::GpuRun, usize)> {
+        let n = pairs.len();
         if let Some(imp) = self.pairs_in_place(m, pairs)
             && let Some(run) = self.run_imported(
                 &super::Kernel::pairs(false),
@@ -455,7 +469,7 @@ impl Evaluator {
                 &imp,
                 Layout::Points(n),
                 rough,
-                super::run::Target::Own,
+                target.reborrow(),
             )?
         {
             return Ok((run, 0));
@@ -466,15 +480,14 @@ impl Evaluator {
             normalised.fetch_add(k, std::sync::atomic::Ordering::Relaxed);
             Ok(())
         };
-        let kernel = super::Kernel::pairs(user);
         let run = self.run_filled(
-            &kernel,
+            &super::Kernel::pairs(m.is_user()),
             m,
             &[],
             Some(&fill),
             Layout::Points(n),
             rough,
-            super::run::Target::Own,
+            target,
         )?;
         Ok((run, normalised.into_inner()))
     }
@@ -531,34 +544,7 @@ impl Evaluator {
                 normalised,
             ));
         }
-        if let Some(imp) = self.pairs_in_place(m, pairs)
-            && let Some(run) = self.run_imported(
-                &super::Kernel::pairs(false),
-                m,
-                &imp,
-                Layout::Points(n),
-                rough,
-                super::run::Target::InPlace(&mut *out),
-            )?
-        {
-            return Ok((run, 0));
-        }
-        let normalised = std::sync::atomic::AtomicUsize::new(0);
-        let fill = |first: usize, buf: &mut [f32]| -> Result<()> {
-            let k = pairs.check_into(first, buf)?;
-            normalised.fetch_add(k, std::sync::atomic::Ordering::Relaxed);
-            Ok(())
-        };
-        let run = self.run_filled(
-            &super::Kernel::pairs(user),
-            m,
-            &[],
-            Some(&fill),
-            Layout::Points(n),
-            rough,
-            super::run::Target::InPlace(out),
-        )?;
-        Ok((run, normalised.into_inner()))
+        self.run_pairs(m, pairs, rough, super::run::Target::InPlace(out))
     }
 }
 

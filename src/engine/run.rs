@@ -29,6 +29,18 @@ pub(super) enum Target<'s, 'f> {
     Sink(&'s mut ChunkSink<'f>),
 }
 
+impl Target<'_, '_> {
+    /// The same target, borrowed for one run that may be followed by another.
+    pub(super) fn reborrow(&mut self) -> Target<'_, '_> {
+        match self {
+            Target::Own => Target::Own,
+            Target::Into(o) => Target::Into(o),
+            Target::InPlace(a) => Target::InPlace(a),
+            Target::Sink(s) => Target::Sink(s),
+        }
+    }
+}
+
 /// What one evaluation asks for.
 struct Request<'a> {
     m: &'a Material,
