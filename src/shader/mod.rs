@@ -164,7 +164,10 @@ pub fn compile(
     let full = format!("{version}\n{}#line 2\n{body}", preamble.text());
     let words = if preamble.source_text(user::USER_INCLUDE).is_some() {
         // A user file: compiled in a child process whose memory and time are bounded, so no
-        // input grows this process without end or overflows its stack.
+        // input grows this process without end or overflows its stack. The child is forked
+        // while no other thread is inside the compiler: a lock glslang held at the fork would
+        // stay held in the child, whose compile would then wait on it until killed.
+        let _alone = compiler_turn();
         let bytes = crate::vk::child::isolated(USER_COMPILE_LIMITS, || {
             match user_compile(entry, &full, preamble, optimize) {
                 Ok(w) => std::iter::once(0u8)
@@ -193,12 +196,21 @@ pub fn compile(
             }
         }
     } else {
+        let _turn = compiler_turn();
         shaderc_compile(entry, &full, preamble, optimize).map_err(err)?
     };
     if let Some(c) = cache {
         c.store(key, &words);
     }
     Ok(words)
+}
+
+/// Held by every compile in this process and across a user compile's child: no child is forked
+/// while another thread holds one of glslang's locks.
+fn compiler_turn() -> std::sync::MutexGuard<'static, ()> {
+    static COMPILER: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    // A compile that panicked leaves nothing to repair: the lock guards no data.
+    COMPILER.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 /// What compiling one user file may use: 2 GiB beyond what the process holds, 30 s of processor
