@@ -462,6 +462,11 @@ fn polar(w: glam::DVec3) -> (f64, f64, (f64, f64)) {
     (w.z * r, sxy * r, az)
 }
 
+/// |v| within 1e-6 of 1, as bounds on |v|² (no square root on the common path): the vectors the
+/// check keeps as given. eval.comp's `POINT_CHECK` tests the same bounds.
+const UNIT_SQ: std::ops::RangeInclusive<f64> =
+    (1.0 - 1e-6) * (1.0 - 1e-6)..=(1.0 + 1e-6) * (1.0 + 1e-6);
+
 /// One vector checked and made unit length into `out`: whether it had to be normalised.
 #[inline(always)]
 fn one_vector(
@@ -470,11 +475,9 @@ fn one_vector(
     v: [f64; 3],
     out: &mut [f32],
 ) -> std::result::Result<bool, String> {
-    // |v| within 1e-6 of 1, as bounds on |v|² (no square root on the common path).
-    const UNIT: (f64, f64) = ((1.0 - 1e-6) * (1.0 - 1e-6), (1.0 + 1e-6) * (1.0 + 1e-6));
     let s2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
     // Unit vectors are kept as given (their records are made in f64 from them).
-    if (UNIT.0..=UNIT.1).contains(&s2) {
+    if UNIT_SQ.contains(&s2) {
         for c in 0..3 {
             out[c] = v[c] as f32;
         }
@@ -654,8 +657,6 @@ impl<T: Copy + Into<f64> + Sync> PairArrays<'_, T> {
     /// into `out` as f32, and whether every vector was finite and unit (within 1e-6), so that
     /// nothing needs the checked path's normalisation or error.
     fn all_unit_into(&self, k0: usize, out: &mut [f32]) -> bool {
-        const LO: f64 = (1.0 - 1e-6) * (1.0 - 1e-6);
-        const HI: f64 = (1.0 + 1e-6) * (1.0 + 1e-6);
         let m = out.len() / 6;
         let (a, b) = (self.step * k0, self.step * (k0 + m - 1) + 3);
         let mut ok = true;
@@ -669,7 +670,7 @@ impl<T: Copy + Into<f64> + Sync> PairArrays<'_, T> {
             let sp = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
             let sq = q[0] * q[0] + q[1] * q[1] + q[2] * q[2];
             // NaN fails both bounds, ∞ the upper one.
-            ok &= (LO..=HI).contains(&sp) & (LO..=HI).contains(&sq);
+            ok &= UNIT_SQ.contains(&sp) & UNIT_SQ.contains(&sq);
             for c in 0..3 {
                 o[c] = p[c] as f32;
                 o[3 + c] = q[c] as f32;
@@ -1104,6 +1105,7 @@ impl Grid {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
 
     #[test]
     fn checked_pairs_take_the_fast_path_only_where_every_vector_is_unit() {
@@ -1138,7 +1140,7 @@ mod tests {
         let e = PairArrays::split(&wi, &wo).unwrap().check_into(0, &mut out);
         assert!(e.unwrap_err().to_string().contains("pair 7: ω_i"));
     }
-    use super::*;
+
     #[test]
     fn exact_quadrants() {
         assert_eq!(cos_sin_deg(90.0), (0.0, 1.0));

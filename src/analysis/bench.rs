@@ -486,8 +486,8 @@ pub struct PairsBench {
     pub end_to_end_evals_per_s: f64,
     /// Vectors to values written in place into a kept device array
     /// ([`crate::Evaluator::eval_pairs_in_place`], what Python's `eval_points` does in a loop
-    /// over pairs of one count): the check, upload and dispatch, no readback. 0 where the kernel
-    /// does not make the records.
+    /// over pairs of one count): the check (the kernel's, where it reads the arrays where they
+    /// lie) and dispatch, no readback. 0 where the kernel does not make the records.
     pub in_place_evals_per_s: f64,
     /// Bytes the kernel moves per evaluation: the record read and the RGB written.
     pub bytes_per_eval: u32,

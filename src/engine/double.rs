@@ -444,16 +444,13 @@ impl Evaluator {
         pairs: &crate::grid::PairArrays<'_, T>,
         rough: &[[f32; 4]],
     ) -> Result<(super::GpuRun, usize)> {
-        if !m.is_user() && !self.device().float64 {
-            // The records are made on the host (eval_vectors).
-            let (v, normalised) = pairs.to_vectors()?;
-            return Ok((self.eval_vectors(m, &v, rough)?, normalised));
-        }
         self.run_pairs(m, pairs, rough, super::run::Target::Own)
     }
 
     /// The pairs' run into `target`: read where they lie where the device can
-    /// ([`Evaluator::pairs_in_place`]), else checked chunk by chunk into the upload buffer.
+    /// ([`Evaluator::pairs_in_place`]), else checked chunk by chunk into the upload buffer; on a
+    /// device without shaderFloat64 the catalogue's records are made on the host
+    /// ([`vectors_to_records`]), as [`Evaluator::eval_vectors`] makes them.
     fn run_pairs<T: crate::grid::PairScalar>(
         &self,
         m: &Material,
@@ -462,6 +459,19 @@ impl Evaluator {
         mut target: super::run::Target<'_, '_>,
     ) -> Result<(super::GpuRun, usize)> {
         let n = pairs.len();
+        if !m.is_user() && !self.device().float64 {
+            let (v, normalised) = pairs.to_vectors()?;
+            let records = vectors_to_records(&v);
+            let run = self.run(
+                &super::Kernel::default(),
+                m,
+                &records,
+                Layout::Points(n),
+                rough,
+                target,
+            )?;
+            return Ok((run, normalised));
+        }
         if let Some(imp) = self.pairs_in_place(m, pairs)
             && let Some(run) = self.run_imported(
                 &super::Kernel::pairs(false),
@@ -529,19 +539,6 @@ impl Evaluator {
         if !self.gpu.owns(&out.buf) {
             return Err(Error::invalid(
                 "eval_pairs_in_place: the device array belongs to another evaluator's device",
-            ));
-        }
-        let user = m.is_user();
-        if !user && !self.device().float64 {
-            // The records are made on the host (eval_vectors), then copied in.
-            let (run, normalised) = self.eval_pairs(m, pairs, rough)?;
-            out.values_mut().copy_from_slice(&run.values);
-            return Ok((
-                super::GpuRun {
-                    values: Vec::new(),
-                    ..run
-                },
-                normalised,
             ));
         }
         self.run_pairs(m, pairs, rough, super::run::Target::InPlace(out))

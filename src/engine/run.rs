@@ -205,19 +205,24 @@ impl Evaluator {
         wo: &'a [f32],
         step: usize,
     ) -> Option<PairImports<'a>> {
+        // A binding starts at the slice's start plus a whole number of invocations' pairs. Both
+        // alignments are powers of two, so a start aligned to this one also has an aligned
+        // offset from its import's aligned base: checked before anything is imported.
         let align = self.device().min_storage_buffer_offset_alignment.max(16);
-        let (first, second, stride) = if step == 6 {
-            (self.gpu.import_host(bytemuck::cast_slice(wi))?, None, 24)
-        } else {
-            let a = self.gpu.import_host(bytemuck::cast_slice(wi))?;
-            (a, Some(self.gpu.import_host(bytemuck::cast_slice(wo))?), 12)
-        };
-        let starts = std::iter::once(&first).chain(second.as_ref());
-        let aligned = (stride * DIRS_PER_INVOCATION as u64).is_multiple_of(align)
-            && starts.into_iter().all(|i| i.offset().is_multiple_of(align));
-        if !aligned {
+        let stride: u64 = if step == 6 { 24 } else { 12 };
+        let aligned = |s: &[f32]| (s.as_ptr() as u64).is_multiple_of(align);
+        if !(stride * DIRS_PER_INVOCATION as u64).is_multiple_of(align)
+            || !aligned(wi)
+            || (step != 6 && !aligned(wo))
+        {
             return None;
         }
+        let first = self.gpu.import_host(bytemuck::cast_slice(wi))?;
+        let second = if step == 6 {
+            None
+        } else {
+            Some(self.gpu.import_host(bytemuck::cast_slice(wo))?)
+        };
         let mut check = self
             .gpu
             .buffer(16, BufferUse::Readback, "pair check")

@@ -56,11 +56,6 @@ impl HostImport<'_> {
             range,
         })
     }
-
-    /// Where the slice starts in its buffer, in bytes.
-    pub fn offset(&self) -> u64 {
-        self.offset
-    }
 }
 
 impl Buffer {
