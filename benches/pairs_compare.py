@@ -5,10 +5,12 @@ The same N random f32 hemisphere pairs, GGX conductor (Mitsuba's `roughconductor
 `diffuse=none,d=ggx,g=smith-separable,f=conductor` with gold's eta and k), α 0.3, warm, in
 alternating rounds, each run after a 0.1 s pause; prints the medians and the largest relative difference of the values
 (Mitsuba's include cos θo). The anisotropic row is vkbrdf's anisotropy 0.5 on the same pairs.
+`--measured FILE` compares an RGL-EPFL `.bsdf` instead: vkbrdf's reconstruction of the file against
+Mitsuba 3's `measured` plugin on the same pairs (#32's "RGL ≥ 2× Mitsuba" figure).
 Mitsuba is not a vkbrdf dependency: install it beside the wheel; Dr.Jit's LLVM backend needs a
 libLLVM newer than Debian 12's (DRJIT_LIBLLVM_PATH=/usr/lib/x86_64-linux-gnu/libLLVM-19.so with
 Debian's libllvm19).
-    python3 benches/pairs_compare.py [--pairs 4000000] [--rounds 5]
+    python3 benches/pairs_compare.py [--pairs 4000000] [--rounds 5] [--measured FILE.bsdf]
 """
 
 import argparse
@@ -47,26 +49,33 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--pairs", type=int, default=4_000_000)
     ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--measured", default=None, help="an RGL-EPFL .bsdf file instead of the GGX conductor")
     a = ap.parse_args()
     rng = np.random.default_rng(1)
     wi, wo = hemisphere(rng, a.pairs), hemisphere(rng, a.pairs)
     ev = vkbrdf.Evaluator()
-    runs = {
-        "vkbrdf eval_points": lambda: ev.eval_points(MODEL, wi, wo, alpha=[0.3], params=PARAMS),
-        "vkbrdf eval_points, anisotropy 0.5": lambda: ev.eval_points(
-            MODEL, wi, wo, alpha=[0.3], params={**PARAMS, "anisotropy": 0.5}
-        ),
-    }
+    if a.measured:
+        runs = {"vkbrdf eval_points": lambda: ev.eval_points(a.measured, wi, wo)}
+    else:
+        runs = {
+            "vkbrdf eval_points": lambda: ev.eval_points(MODEL, wi, wo, alpha=[0.3], params=PARAMS),
+            "vkbrdf eval_points, anisotropy 0.5": lambda: ev.eval_points(
+                MODEL, wi, wo, alpha=[0.3], params={**PARAMS, "anisotropy": 0.5}
+            ),
+        }
     try:
         import drjit as dr
         import mitsuba as mi
 
         mi.set_variant("llvm_ad_rgb")
-        bsdf = mi.load_dict({
-            "type": "roughconductor", "distribution": "ggx", "alpha": 0.3,
-            "eta": {"type": "rgb", "value": PARAMS["eta"]},
-            "k": {"type": "rgb", "value": PARAMS["k"]},
-        })
+        if a.measured:
+            bsdf = mi.load_dict({"type": "measured", "filename": a.measured})
+        else:
+            bsdf = mi.load_dict({
+                "type": "roughconductor", "distribution": "ggx", "alpha": 0.3,
+                "eta": {"type": "rgb", "value": PARAMS["eta"]},
+                "k": {"type": "rgb", "value": PARAMS["k"]},
+            })
 
         def mitsuba():
             si = dr.zeros(mi.SurfaceInteraction3f)
@@ -92,8 +101,16 @@ def main():
     if mk in values:
         ours = values["vkbrdf eval_points"] * wo[:, 2:3]
         theirs = values[mk].T if values[mk].shape[0] == 3 else values[mk]
-        ok = theirs > 1e-6
-        print("largest relative difference", np.max(np.abs(ours[ok] - theirs[ok]) / theirs[ok]))
+        if a.measured:
+            # Mitsuba keeps an out-of-gamut spectrum's negative RGB, which vkbrdf (as powitacq)
+            # clips; values under 1e-4 of the largest are judged absolutely (docs/measured.md).
+            theirs = np.maximum(theirs, 0.0)
+            ok = theirs > 1e-4 * theirs.max()
+            rel = np.abs(ours[ok] - theirs[ok]) / theirs[ok]
+            print(f"relative difference p99 {np.quantile(rel, 0.99):.2e}, largest {rel.max():.2e}")
+        else:
+            ok = theirs > 1e-6
+            print("largest relative difference", np.max(np.abs(ours[ok] - theirs[ok]) / theirs[ok]))
 
 
 if __name__ == "__main__":

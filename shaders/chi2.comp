@@ -98,11 +98,18 @@ void main() {
 #ifdef MEASURED_RGL
     vkb_load_params();
 #endif
+    // The seed's own hash once per invocation (llvmpipe hoists nothing out of a loop).
+    uint seed = pcg_hash(pc.seed);
+    // NaN and rejected samples are rare: counted in registers and added once per invocation, so
+    // the loop holds one atomic site (llvmpipe runs a lane loop at every site, taken or not).
+    uint nan_count = 0u, rejected = 0u;
+    uint s0 = pc.first + id * pc.per;
+    float rc = float(pc.res_cos), rp = float(pc.res_phi);
     for (uint k = 0u; k < pc.per; ++k) {
-        uint s = pc.first + id * pc.per + k;
+        uint s = s0 + k;
         // The host's per-test seed, hashed once more: s ^ seed alone, with seeds close in value,
         // only permutes the indices (seeds 0-15 once drew one and the same sample set).
-        uint h1 = pcg_hash(s ^ pcg_hash(pc.seed));
+        uint h1 = pcg_hash(s ^ seed);
         uint h2 = pcg_hash(h1 ^ 0x9e3779b9u);
         // 24 bits: exactly representable and < 1.
         vec2 u = vec2(float(h1 >> 8), float(h2 >> 8)) * (1.0 / 16777216.0);
@@ -123,19 +130,23 @@ void main() {
             l = draw(WHICH, v, alpha, pc.second, u);
         }
 #endif
-        if (any(isnan(l)) || any(isinf(l))) {
-            atomicAdd(counts[cells], 1u);
-            continue;
+        bool bad = any(isnan(l)) || any(isinf(l));
+        bool below = !bad && l.z <= 0.0;
+        nan_count += bad ? 1u : 0u;
+        rejected += below ? 1u : 0u;
+        if (!bad && !below) {
+            float z = clamp(l.z / length(l), -1.0, 1.0);
+            float phi = atan2_(l.y, l.x);
+            phi = phi < 0.0 ? phi + 2.0 * PI : phi;
+            uint ic = min(uint((z + 1.0) * 0.5 * rc), pc.res_cos - 1u);
+            uint ip = min(uint(phi * (0.5 * INV_PI) * rp), pc.res_phi - 1u);
+            atomicAdd(counts[ic * pc.res_phi + ip], 1u);
         }
-        if (l.z <= 0.0) {
-            atomicAdd(counts[cells + 1u], 1u);
-            continue;
-        }
-        float z = clamp(l.z / length(l), -1.0, 1.0);
-        float phi = atan2_(l.y, l.x);
-        phi = phi < 0.0 ? phi + 2.0 * PI : phi;
-        uint ic = min(uint((z + 1.0) * 0.5 * float(pc.res_cos)), pc.res_cos - 1u);
-        uint ip = min(uint(phi * (0.5 * INV_PI) * float(pc.res_phi)), pc.res_phi - 1u);
-        atomicAdd(counts[ic * pc.res_phi + ip], 1u);
+    }
+    if (nan_count > 0u) {
+        atomicAdd(counts[cells], nan_count);
+    }
+    if (rejected > 0u) {
+        atomicAdd(counts[cells + 1u], rejected);
     }
 }

@@ -123,17 +123,14 @@ float atan_unit(float t) {
     return base + p;
 }
 
-// atan2(y, x) built on atan_unit (ratio reduced to [0, 1]); 0 for (0, 0).
+// atan2(y, x) built on atan_unit: one ratio in [0, 1] (lo/hi) and one atan_unit, the octant by
+// selects (llvmpipe runs both sides of a divergent branch); 0 for (0, 0), where lo/hi is 0/0.
 float atan2_(float y, float x) {
-    float ay = abs(y);
-    float ax = abs(x);
-    if (ay == 0.0 && ax == 0.0) {
-        return 0.0;
-    }
-    float r = ay <= ax ? atan_unit(ay / ax) : 0.5 * PI - atan_unit(ax / ay);
-    if (x < 0.0) {
-        r = PI - r;
-    }
+    float ay = abs(y), ax = abs(x);
+    float hi = max(ay, ax), lo = min(ay, ax);
+    float r = atan_unit(hi > 0.0 ? lo / hi : 0.0);
+    r = ay > ax ? 0.5 * PI - r : r;
+    r = x < 0.0 ? PI - r : r;
     return y < 0.0 ? -r : r;
 }
 #endif

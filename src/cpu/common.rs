@@ -122,14 +122,11 @@ pub fn atan2_<T: Real>(y: T, x: T) -> T {
         };
     }
     let (ay, ax) = (y.abs(), x.abs());
-    if ay == T::zero() && ax == T::zero() {
-        return T::zero();
+    let (hi, lo) = if ay > ax { (ay, ax) } else { (ax, ay) };
+    let mut r = atan_unit(if hi > T::zero() { lo / hi } else { T::zero() });
+    if ay > ax {
+        r = T::lit(0.5) * T::PI() - r;
     }
-    let mut r = if ay <= ax {
-        atan_unit(ay / ax)
-    } else {
-        T::lit(0.5) * T::PI() - atan_unit(ax / ay)
-    };
     if x < T::zero() {
         r = T::PI() - r;
     }
