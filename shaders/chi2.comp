@@ -105,6 +105,11 @@ void main() {
     uint nan_count = 0u, rejected = 0u;
     uint s0 = pc.first + id * pc.per;
     float rc = float(pc.res_cos), rp = float(pc.res_phi);
+    // The Beckmann VNDF's view-only parts (its erf, atan and exp) once per invocation.
+    BeckmannVndf bv;
+    if (WHICH == 6u) {
+        bv = beckmann_vndf_setup(v, alpha);
+    }
     for (uint k = 0u; k < pc.per; ++k) {
         uint s = s0 + k;
         // The host's per-test seed, hashed once more: s ^ seed alone, with seeds close in value,
@@ -126,6 +131,8 @@ void main() {
             } else {
                 l = sample_cosine(vec2(min((u.x - w) / (1.0 - w), 0.99999994), u.y));
             }
+        } else if (WHICH == 6u) {
+            l = reflect_about(v, sample_beckmann_vndf_setup(bv, u));
         } else {
             l = draw(WHICH, v, alpha, pc.second, u);
         }

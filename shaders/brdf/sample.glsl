@@ -186,28 +186,43 @@ float erf_(float x) {
     return x >= 0.0 ? 1.0 - erfc_(x) : erfc_(-x) - 1.0;
 }
 
+// What beckmann_sample11 needs of the view alone (cos θ, tan θ, the largest visible slope's erf c,
+// the first guess's exponent and the CDF's normalisation): made once per ω_i where the samples of
+// one view are many (the χ² kernel; llvmpipe hoists nothing out of a loop).
+struct BeckmannView {
+    float cos_t, tan_t, c, fit, norm;
+};
+
+BeckmannView beckmann_view(float cos_t) {
+    BeckmannView w;
+    w.cos_t = cos_t;
+    float sin_t = sqrt(max(0.0, 1.0 - cos_t * cos_t));
+    w.tan_t = sin_t / cos_t;
+    float cot_t = 1.0 / w.tan_t;
+    w.c = erf_(cot_t);
+    float theta = atan2_(sin_t, cos_t);
+    w.fit = 1.0 + theta * (-0.876 + theta * (0.4265 - 0.0594 * theta));
+    w.norm = 1.0 / (1.0 + w.c + w.tan_t * exp(-cot_t * cot_t) / SQRT_PI);
+    return w;
+}
+
 // Visible slopes of the unit Beckmann distribution seen from cos θ (Heitz & d'Eon 2014,
 // "Importance Sampling Microfacet-Based BSDFs using the Distribution of Visible Normals"; the
-// inversion with a fitted first guess and safeguarded Newton steps of pbrt-v3's BeckmannSample11).
-vec2 beckmann_sample11(float cos_t, vec2 u) {
+// inversion with a fitted first guess and safeguarded Newton steps of pbrt-v3's BeckmannSample11),
+// the view's parts from beckmann_view.
+vec2 beckmann_sample11_view(BeckmannView w, vec2 u) {
     // Normal incidence only: pbrt-v3's shortcut below cos θ = 0.9999 skewed the visible slopes
     // (the χ² test rejects it at θi = 15°, α = 0.05, where the stretched view is at 0.77°), and
     // the general inversion is exact up to cos θ = 1.
-    if (cos_t >= 1.0) {
+    if (w.cos_t >= 1.0) {
         float r = sqrt(-log(max(1.0 - u.x, 1e-30)));
         return r * vec2(cos(2.0 * PI * u.y), sin(2.0 * PI * u.y));
     }
-    float sin_t = sqrt(max(0.0, 1.0 - cos_t * cos_t));
-    float tan_t = sin_t / cos_t;
-    float cot_t = 1.0 / tan_t;
+    float tan_t = w.tan_t, c = w.c, norm = w.norm;
     float a = -1.0;
-    float c = erf_(cot_t);
     // u = 0 (one 24-bit value in 2^24) to the middle of its bin, 2^-25: the inverse CDF is -inf at 0.
     float sx = max(u.x, 2.98023224e-8);
-    float theta = atan2_(sin_t, cos_t);
-    float fit = 1.0 + theta * (-0.876 + theta * (0.4265 - 0.0594 * theta));
-    float b = c - (1.0 + c) * pow(1.0 - sx, fit);
-    float norm = 1.0 / (1.0 + c + tan_t * exp(-cot_t * cot_t) / SQRT_PI);
+    float b = c - (1.0 + c) * pow(1.0 - sx, w.fit);
     // At most 9 steps (llvmpipe's loop limiter counts these with the sample loop).
     for (int it = 0; it < 9; ++it) {
         if (!(b >= a && b <= c)) {
@@ -248,15 +263,38 @@ vec2 beckmann_sample11(float cos_t, vec2 u) {
     return vec2(x, erfinv_(2.0 * max(u.y, 2.98023224e-8) - 1.0));
 }
 
+vec2 beckmann_sample11(float cos_t, vec2 u) {
+    return beckmann_sample11_view(beckmann_view(cos_t), u);
+}
+
+// What sample_beckmann_vndf needs of ω_i and α alone: the stretched view's slope sampler and the
+// rotation back to its azimuth.
+struct BeckmannVndf {
+    BeckmannView w;
+    float cp, sp, alpha;
+};
+
+BeckmannVndf beckmann_vndf_setup(vec3 v, float alpha) {
+    BeckmannVndf s;
+    vec3 vs = normalize(vec3(alpha * v.x, alpha * v.y, v.z));
+    s.w = beckmann_view(vs.z);
+    float sl = sqrt(vs.x * vs.x + vs.y * vs.y);
+    s.cp = sl > 0.0 ? vs.x / sl : 1.0;
+    s.sp = sl > 0.0 ? vs.y / sl : 0.0;
+    s.alpha = alpha;
+    return s;
+}
+
+// A Beckmann visible normal for a prepared view (sample the unit slopes, rotate, unstretch).
+vec3 sample_beckmann_vndf_setup(BeckmannVndf b, vec2 u) {
+    vec2 s = beckmann_sample11_view(b.w, u);
+    vec2 r = vec2(b.cp * s.x - b.sp * s.y, b.sp * s.x + b.cp * s.y) * b.alpha;
+    return normalize(vec3(-r.x, -r.y, 1.0));
+}
+
 // A Beckmann visible normal for direction v (stretch, sample the unit slopes, rotate, unstretch).
 vec3 sample_beckmann_vndf(vec3 v, float alpha, vec2 u) {
-    vec3 vs = normalize(vec3(alpha * v.x, alpha * v.y, v.z));
-    vec2 s = beckmann_sample11(vs.z, u);
-    float sl = sqrt(vs.x * vs.x + vs.y * vs.y);
-    float cp = sl > 0.0 ? vs.x / sl : 1.0;
-    float sp = sl > 0.0 ? vs.y / sl : 0.0;
-    vec2 r = vec2(cp * s.x - sp * s.y, sp * s.x + cp * s.y) * alpha;
-    return normalize(vec3(-r.x, -r.y, 1.0));
+    return sample_beckmann_vndf_setup(beckmann_vndf_setup(v, alpha), u);
 }
 
 // Anisotropic Beckmann normals by D(h) cos θh (Walter 2005, "Notes on the Ward BRDF", the sampler of

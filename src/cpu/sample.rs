@@ -228,25 +228,54 @@ pub fn erf_<T: Real>(x: T) -> T {
     }
 }
 
-/// Twin of `beckmann_sample11` (Heitz & d'Eon 2014; pbrt-v3's inversion).
-pub fn beckmann_sample11<T: Real>(cos_t: T, u: [T; 2]) -> [T; 2] {
+/// Twin of `BeckmannView`: what [`beckmann_sample11`] needs of the view alone.
+#[derive(Clone, Copy, Debug)]
+pub struct BeckmannView<T> {
+    /// cos θ of the view.
+    pub cos_t: T,
+    /// tan θ.
+    pub tan_t: T,
+    /// erf(cot θ): the largest visible slope's CDF bound.
+    pub c: T,
+    /// The first guess's exponent (a cubic in θ).
+    pub fit: T,
+    /// The visible slopes' CDF normalisation.
+    pub norm: T,
+}
+
+/// Twin of `beckmann_view`.
+pub fn beckmann_view<T: Real>(cos_t: T) -> BeckmannView<T> {
+    let one = T::one();
+    let sin_t = (one - cos_t * cos_t).max(T::zero()).sqrt();
+    let tan_t = sin_t / cos_t;
+    let cot_t = one / tan_t;
+    let c = erf_(cot_t);
+    let theta = atan2_(sin_t, cos_t);
+    let fit = one + theta * (T::lit(-0.876) + theta * (T::lit(0.4265) - T::lit(0.0594) * theta));
+    let norm = one / (one + c + tan_t * (-cot_t * cot_t).exp() / T::PI().sqrt());
+    BeckmannView {
+        cos_t,
+        tan_t,
+        c,
+        fit,
+        norm,
+    }
+}
+
+/// Twin of `beckmann_sample11_view` (Heitz & d'Eon 2014; pbrt-v3's inversion).
+pub fn beckmann_sample11_view<T: Real>(w: BeckmannView<T>, u: [T; 2]) -> [T; 2] {
     let (zero, one, two) = (T::zero(), T::one(), T::lit(2.0));
     let sqrt_pi = T::PI().sqrt();
-    if cos_t >= one {
+    if w.cos_t >= one {
         let r = (-(one - u[0]).max(T::lit(1e-30)).ln()).sqrt();
         let phi = two * T::PI() * u[1];
         return [r * phi.cos(), r * phi.sin()];
     }
-    let sin_t = (one - cos_t * cos_t).max(zero).sqrt();
-    let tan_t = sin_t / cos_t;
-    let cot_t = one / tan_t;
+    let (tan_t, norm) = (w.tan_t, w.norm);
+    let mut c = w.c;
     let mut a = -one;
-    let mut c = erf_(cot_t);
     let sx = u[0].max(T::lit(2.98023224e-8));
-    let theta = atan2_(sin_t, cos_t);
-    let fit = one + theta * (T::lit(-0.876) + theta * (T::lit(0.4265) - T::lit(0.0594) * theta));
-    let mut b = c - (one + c) * (one - sx).powf(fit);
-    let norm = one / (one + c + tan_t * (-cot_t * cot_t).exp() / sqrt_pi);
+    let mut b = c - (one + c) * (one - sx).powf(w.fit);
     for _ in 0..9 {
         if !(b >= a && b <= c) {
             b = T::lit(0.5) * (a + c);
@@ -276,22 +305,55 @@ pub fn beckmann_sample11<T: Real>(cos_t: T, u: [T; 2]) -> [T; 2] {
     [x, erfinv_(two * u[1].max(T::lit(2.98023224e-8)) - one)]
 }
 
-/// Twin of `sample_beckmann_vndf` (stretch, sample the unit slopes, rotate, unstretch).
-pub fn sample_beckmann_vndf<T: Real>(v: [T; 3], alpha: T, u: [T; 2]) -> [T; 3] {
+/// Twin of `beckmann_sample11`.
+pub fn beckmann_sample11<T: Real>(cos_t: T, u: [T; 2]) -> [T; 2] {
+    beckmann_sample11_view(beckmann_view(cos_t), u)
+}
+
+/// Twin of `BeckmannVndf`: what [`sample_beckmann_vndf`] needs of ω_i and α alone.
+#[derive(Clone, Copy, Debug)]
+pub struct BeckmannVndf<T> {
+    /// The stretched view's slope sampler.
+    pub w: BeckmannView<T>,
+    /// cos and sin of the stretched view's azimuth.
+    pub cp: T,
+    /// See `cp`.
+    pub sp: T,
+    /// α.
+    pub alpha: T,
+}
+
+/// Twin of `beckmann_vndf_setup`.
+pub fn beckmann_vndf_setup<T: Real>(v: [T; 3], alpha: T) -> BeckmannVndf<T> {
     let (zero, one) = (T::zero(), T::one());
     let vs = normalize([alpha * v[0], alpha * v[1], v[2]]);
-    let s = beckmann_sample11(vs[2], u);
     let sl = (vs[0] * vs[0] + vs[1] * vs[1]).sqrt();
     let (cp, sp) = if sl > zero {
         (vs[0] / sl, vs[1] / sl)
     } else {
         (one, zero)
     };
+    BeckmannVndf {
+        w: beckmann_view(vs[2]),
+        cp,
+        sp,
+        alpha,
+    }
+}
+
+/// Twin of `sample_beckmann_vndf_setup` (sample the unit slopes, rotate, unstretch).
+pub fn sample_beckmann_vndf_setup<T: Real>(b: BeckmannVndf<T>, u: [T; 2]) -> [T; 3] {
+    let s = beckmann_sample11_view(b.w, u);
     let r = [
-        (cp * s[0] - sp * s[1]) * alpha,
-        (sp * s[0] + cp * s[1]) * alpha,
+        (b.cp * s[0] - b.sp * s[1]) * b.alpha,
+        (b.sp * s[0] + b.cp * s[1]) * b.alpha,
     ];
-    normalize([-r[0], -r[1], one])
+    normalize([-r[0], -r[1], T::one()])
+}
+
+/// Twin of `sample_beckmann_vndf` (stretch, sample the unit slopes, rotate, unstretch).
+pub fn sample_beckmann_vndf<T: Real>(v: [T; 3], alpha: T, u: [T; 2]) -> [T; 3] {
+    sample_beckmann_vndf_setup(beckmann_vndf_setup(v, alpha), u)
 }
 
 /// Twin of `sample_beckmann_ndf_aniso` (Walter 2005; the sampler of Ward's lobe).
