@@ -54,8 +54,8 @@ uint pcg_hash(uint x) {
 #endif
 
 // One sample of sampler `which` (a constant where the host specialised the kernel) for ω_i = v
-// with α and its second parameter.
-vec3 draw(uint which, vec3 v, float alpha, float second, vec2 u) {
+// with α and its second parameter; `bv` is the Beckmann VNDF's view made once per invocation.
+vec3 draw(uint which, vec3 v, float alpha, float second, vec2 u, BeckmannVndf bv) {
     if (which == 0u) {
         return sample_cosine(u);
     } else if (which == 1u) {
@@ -67,7 +67,7 @@ vec3 draw(uint which, vec3 v, float alpha, float second, vec2 u) {
     } else if (which == 4u) {
         return reflect_about(v, sample_ggx_caps(v, alpha, u));
     } else if (which == 6u) {
-        return reflect_about(v, sample_beckmann_vndf(v, alpha, u));
+        return reflect_about(v, sample_beckmann_vndf_setup(bv, u));
     } else if (which == 7u) {
         return reflect_about(v, sample_ggx_vndf_aniso(v, vec2(alpha, second), u));
     } else if (which == 8u) {
@@ -105,9 +105,10 @@ void main() {
     uint nan_count = 0u, rejected = 0u;
     uint s0 = pc.first + id * pc.per;
     float rc = float(pc.res_cos), rp = float(pc.res_phi);
-    // The Beckmann VNDF's view-only parts (its erf, atan and exp) once per invocation.
+    // The Beckmann VNDF's view-only parts (its erf, atan and exp) once per invocation, for the
+    // sampler or the mixture's lobe.
     BeckmannVndf bv;
-    if (WHICH == 6u) {
+    if (WHICH == 6u || (WHICH == 13u && MIX_LOBE == 6u)) {
         bv = beckmann_vndf_setup(v, alpha);
     }
     for (uint k = 0u; k < pc.per; ++k) {
@@ -127,14 +128,12 @@ void main() {
             // (min: the remap's rounding could reach 1, where the samplers' inversions end).
             float w = pc.second;
             if (u.x < w) {
-                l = draw(MIX_LOBE, v, alpha, pc.third, vec2(min(u.x / w, 0.99999994), u.y));
+                l = draw(MIX_LOBE, v, alpha, pc.third, vec2(min(u.x / w, 0.99999994), u.y), bv);
             } else {
                 l = sample_cosine(vec2(min((u.x - w) / (1.0 - w), 0.99999994), u.y));
             }
-        } else if (WHICH == 6u) {
-            l = reflect_about(v, sample_beckmann_vndf_setup(bv, u));
         } else {
-            l = draw(WHICH, v, alpha, pc.second, u);
+            l = draw(WHICH, v, alpha, pc.second, u, bv);
         }
 #endif
         bool bad = any(isnan(l)) || any(isinf(l));

@@ -124,12 +124,14 @@ float atan_unit(float t) {
 }
 
 // atan2(y, x) built on atan_unit: one ratio in [0, 1] (lo/hi) and one atan_unit, the octant by
-// selects (llvmpipe runs both sides of a divergent branch); 0 for (0, 0), where lo/hi is 0/0.
+// selects (llvmpipe runs both sides of a divergent branch); 0 for (0, 0), where lo/hi is 0/0. The
+// selects, not min/max, keep a NaN operand NaN (GLSL's min/max may return the other one).
 float atan2_(float y, float x) {
     float ay = abs(y), ax = abs(x);
-    float hi = max(ay, ax), lo = min(ay, ax);
-    float r = atan_unit(hi > 0.0 ? lo / hi : 0.0);
-    r = ay > ax ? 0.5 * PI - r : r;
+    bool steep = ay > ax;
+    float hi = steep ? ay : ax, lo = steep ? ax : ay;
+    float r = atan_unit(ay == 0.0 && ax == 0.0 ? 0.0 : lo / hi);
+    r = steep ? 0.5 * PI - r : r;
     r = x < 0.0 ? PI - r : r;
     return y < 0.0 ? -r : r;
 }

@@ -122,9 +122,14 @@ pub fn atan2_<T: Real>(y: T, x: T) -> T {
         };
     }
     let (ay, ax) = (y.abs(), x.abs());
-    let (hi, lo) = if ay > ax { (ay, ax) } else { (ax, ay) };
-    let mut r = atan_unit(if hi > T::zero() { lo / hi } else { T::zero() });
-    if ay > ax {
+    let steep = ay > ax;
+    let (hi, lo) = if steep { (ay, ax) } else { (ax, ay) };
+    let mut r = atan_unit(if ay == T::zero() && ax == T::zero() {
+        T::zero()
+    } else {
+        lo / hi
+    });
+    if steep {
         r = T::lit(0.5) * T::PI() - r;
     }
     if x < T::zero() {
@@ -141,6 +146,33 @@ pub fn erfc_<T: Real>(x: T) -> T {
 #[cfg(test)]
 mod tests {
     use super::*;
+    #[test]
+    fn atan2_f32_matches_the_library_keeps_nan_and_is_0_at_the_origin() {
+        for &(y, x) in &[
+            (0.3f32, 0.7f32),
+            (0.7, 0.3),
+            (-0.2, 0.9),
+            (0.5, -0.5),
+            (-1e-30, -2.0),
+            (4.0, 1e-20),
+        ] {
+            let a = atan2_(y, x);
+            assert!(
+                (a - y.atan2(x)).abs() <= 4.0 * f32::EPSILON * a.abs().max(1.0),
+                "{y} {x}"
+            );
+        }
+        assert_eq!(atan2_(0.0f32, 0.0), 0.0);
+        for &(y, x) in &[
+            (f32::NAN, 0.0f32),
+            (0.0, f32::NAN),
+            (f32::NAN, 1.0),
+            (1.0, f32::NAN),
+        ] {
+            assert!(atan2_(y, x).is_nan(), "atan2_({y}, {x})");
+        }
+    }
+
     #[test]
     fn f32_series_match_f64_library() {
         for &x in &[
