@@ -6,6 +6,7 @@
 // horizon: a reflection sampler's lost mass, which its density does not cover).
 #extension GL_GOOGLE_include_directive : require
 #include "brdf/sample.glsl"
+#include "cell.glsl"
 
 layout(local_size_x = 64) in;
 layout(std430, set = 0, binding = 0) buffer Hist { uint counts[]; };
@@ -54,22 +55,21 @@ uint pcg_hash(uint x) {
 #endif
 
 // One sample of sampler `which` (a constant where the host specialised the kernel) for ω_i = v
-// with α and its second parameter; `bv` is the Beckmann VNDF's view made once per invocation.
-vec3 draw(uint which, vec3 v, float alpha, float second, vec2 u, BeckmannVndf bv) {
+// with α and its second parameter; `bv` and `gv` are the Beckmann and GGX VNDFs' views made once
+// per invocation.
+vec3 draw(uint which, vec3 v, float alpha, float second, vec2 u, BeckmannVndf bv, GgxVndf gv) {
     if (which == 0u) {
         return sample_cosine(u);
     } else if (which == 1u) {
         return reflect_about(v, sample_ggx_ndf(alpha, u));
-    } else if (which == 2u) {
-        return reflect_about(v, sample_ggx_vndf(v, alpha, u));
+    } else if (which == 2u || which == 7u) {
+        return reflect_about(v, sample_ggx_vndf_setup(gv, u));
     } else if (which == 3u) {
         return reflect_about(v, sample_beckmann_ndf(alpha, u));
     } else if (which == 4u) {
         return reflect_about(v, sample_ggx_caps(v, alpha, u));
     } else if (which == 6u) {
         return reflect_about(v, sample_beckmann_vndf_setup(bv, u));
-    } else if (which == 7u) {
-        return reflect_about(v, sample_ggx_vndf_aniso(v, vec2(alpha, second), u));
     } else if (which == 8u) {
         return reflect_about(v, sample_beckmann_ndf_aniso(vec2(alpha, second), u));
     } else if (which == 9u) {
@@ -105,11 +105,17 @@ void main() {
     uint nan_count = 0u, rejected = 0u;
     uint s0 = pc.first + id * pc.per;
     float rc = float(pc.res_cos), rp = float(pc.res_phi);
-    // The Beckmann VNDF's view-only parts (its erf, atan and exp) once per invocation, for the
-    // sampler or the mixture's lobe.
+    // The VNDFs' view-only parts (the Beckmann's erf, atan and exp; the GGX's stretched view and
+    // its frame) once per invocation, for the sampler or the mixture's lobe.
+    uint lobe = WHICH == 13u ? MIX_LOBE : WHICH;
+    float lobe_second = WHICH == 13u ? pc.third : pc.second;
     BeckmannVndf bv;
-    if (WHICH == 6u || (WHICH == 13u && MIX_LOBE == 6u)) {
+    if (lobe == 6u) {
         bv = beckmann_vndf_setup(v, alpha);
+    }
+    GgxVndf gv;
+    if (lobe == 2u || lobe == 7u) {
+        gv = ggx_vndf_setup(v, vec2(alpha, lobe == 7u ? lobe_second : alpha));
     }
     for (uint k = 0u; k < pc.per; ++k) {
         uint s = s0 + k;
@@ -128,12 +134,12 @@ void main() {
             // (min: the remap's rounding could reach 1, where the samplers' inversions end).
             float w = pc.second;
             if (u.x < w) {
-                l = draw(MIX_LOBE, v, alpha, pc.third, vec2(min(u.x / w, 0.99999994), u.y), bv);
+                l = draw(MIX_LOBE, v, alpha, pc.third, vec2(min(u.x / w, 0.99999994), u.y), bv, gv);
             } else {
                 l = sample_cosine(vec2(min((u.x - w) / (1.0 - w), 0.99999994), u.y));
             }
         } else {
-            l = draw(WHICH, v, alpha, pc.second, u, bv);
+            l = draw(WHICH, v, alpha, pc.second, u, bv, gv);
         }
 #endif
         bool bad = any(isnan(l)) || any(isinf(l));
@@ -144,8 +150,8 @@ void main() {
             float z = clamp(l.z / length(l), -1.0, 1.0);
             float phi = atan2_(l.y, l.x);
             phi = phi < 0.0 ? phi + 2.0 * PI : phi;
-            uint ic = min(uint((z + 1.0) * 0.5 * rc), pc.res_cos - 1u);
-            uint ip = min(uint(phi * (0.5 * INV_PI) * rp), pc.res_phi - 1u);
+            uint ic = floor_index((z + 1.0) * 0.5 * rc, pc.res_cos);
+            uint ip = floor_index(phi * (0.5 * INV_PI) * rp, pc.res_phi);
             atomicAdd(counts[ic * pc.res_phi + ip], 1u);
         }
     }

@@ -10,6 +10,7 @@
 #include "brdf/phong.glsl"
 #include "brdf/ward.glsl"
 #include "brdf/sample.glsl"
+#include "cell.glsl"
 
 layout(local_size_x = 64) in;
 layout(std430, set = 0, binding = 0) readonly buffer ArgBuf { vec4 args[]; };
@@ -73,6 +74,7 @@ void main() {
     case 41u: r.x = pdf_gtr_ndf(a.x, a.y, a.z, a.w, b.x, b.w); break;
     case 42u: r.x = pdf_beckmann_ndf_aniso(1.0, a.xyz, 0.8, vec2(a.w, b.x)); break;
     case 43u: r.x = pdf_gaussian_ndf(a.x, a.y, a.z, a.w, b.x); break;
+    case 44u: r.x = float(floor_index(a.x, uint(a.y))); break;
     default: r = vec3(-1.0); break;
     }
     res[i] = vec4(r, 0.0);

@@ -63,21 +63,40 @@ float pdf_beckmann_ndf(float n_dot_l, float n_dot_h, float n_cross_h2, float v_d
     return pdf_reflected_ndf(n_dot_l, d_beckmann(n_dot_h, n_cross_h2, alpha), n_dot_h, v_dot_h);
 }
 
-// Heitz 2018 listing 1 with α_x ≠ α_y (the listing's general form): v stretched by (α_x, α_y, 1),
-// a visible normal of the hemisphere, unstretched. v and the normal in the tangent frame.
-vec3 sample_ggx_vndf_aniso(vec3 v, vec2 a, vec2 u) {
-    vec3 vh = normalize(vec3(a.x * v.x, a.y * v.y, v.z));
-    float lensq = vh.x * vh.x + vh.y * vh.y;
-    vec3 t1 = lensq > 0.0 ? vec3(-vh.y, vh.x, 0.0) * inversesqrt(lensq) : vec3(1.0, 0.0, 0.0);
-    vec3 t2 = cross(vh, t1);
+// What Heitz 2018's listing 1 needs of ω_i and (α_x, α_y) alone: the stretched view and the frame
+// about it (two square roots and two divisions a test draws once instead of once a sample).
+struct GgxVndf {
+    vec3 vh, t1, t2;
+    vec2 a;
+    float s;
+};
+
+GgxVndf ggx_vndf_setup(vec3 v, vec2 a) {
+    GgxVndf g;
+    g.vh = normalize(vec3(a.x * v.x, a.y * v.y, v.z));
+    float lensq = g.vh.x * g.vh.x + g.vh.y * g.vh.y;
+    g.t1 = lensq > 0.0 ? vec3(-g.vh.y, g.vh.x, 0.0) * inversesqrt(lensq) : vec3(1.0, 0.0, 0.0);
+    g.t2 = cross(g.vh, g.t1);
+    g.s = 0.5 * (1.0 + g.vh.z);
+    g.a = a;
+    return g;
+}
+
+// A visible normal of the hemisphere seen from the prepared view, unstretched.
+vec3 sample_ggx_vndf_setup(GgxVndf g, vec2 u) {
     float r = sqrt(u.x);
     float phi = 2.0 * PI * u.y;
     float p1 = r * cos(phi);
     float p2 = r * sin(phi);
-    float s = 0.5 * (1.0 + vh.z);
-    p2 = (1.0 - s) * sqrt(max(0.0, 1.0 - p1 * p1)) + s * p2;
-    vec3 nh = p1 * t1 + p2 * t2 + sqrt(max(0.0, 1.0 - p1 * p1 - p2 * p2)) * vh;
-    return normalize(vec3(a.x * nh.x, a.y * nh.y, max(0.0, nh.z)));
+    p2 = (1.0 - g.s) * sqrt(max(0.0, 1.0 - p1 * p1)) + g.s * p2;
+    vec3 nh = p1 * g.t1 + p2 * g.t2 + sqrt(max(0.0, 1.0 - p1 * p1 - p2 * p2)) * g.vh;
+    return normalize(vec3(g.a.x * nh.x, g.a.y * nh.y, max(0.0, nh.z)));
+}
+
+// Heitz 2018 listing 1 with α_x ≠ α_y (the listing's general form): v stretched by (α_x, α_y, 1),
+// a visible normal of the hemisphere, unstretched. v and the normal in the tangent frame.
+vec3 sample_ggx_vndf_aniso(vec3 v, vec2 a, vec2 u) {
+    return sample_ggx_vndf_setup(ggx_vndf_setup(v, a), u);
 }
 
 // Heitz 2018, "Sampling the GGX Distribution of Visible Normals", JCGT 7(4), listing 1 (isotropic):

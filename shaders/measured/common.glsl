@@ -1,5 +1,7 @@
 // What the measured reconstructions share: their table at binding 4 (user.comp's fifth buffer)
 // and the warped domain's coordinate maps (Dupuy & Jakob 2018).
+#include "../cell.glsl"
+
 layout(std430, set = 0, binding = 4) readonly buffer MeasuredBuf { float md[]; };
 
 const float MEASURED_PI = 3.14159265358979;

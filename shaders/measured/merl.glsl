@@ -41,10 +41,10 @@ VEC3 BRDF(VEC3 Lr, VEC3 Vr, VEC3 N, VEC3 X, VEC3 Y) {
 #ifdef MERL_TRILINEAR
     // A bin's value sits at its lower edge; θh, θd clamp to the last bin, φd wraps at π.
     vec2 c = clamp(b.xy, vec2(0.0), vec2(float(MERL_TH - 1u), float(MERL_TD - 1u)));
-    uint i0 = min(uint(c.x), MERL_TH - 2u), j0 = min(uint(c.y), MERL_TD - 2u);
+    uint i0 = floor_index(c.x, MERL_TH - 1u), j0 = floor_index(c.y, MERL_TD - 1u);
     float fi = c.x - float(i0), fj = c.y - float(j0);
     float kf = clamp(b.z, 0.0, float(MERL_PD));
-    uint k0 = min(uint(kf), MERL_PD - 1u), k1 = (k0 + 1u) % MERL_PD;
+    uint k0 = floor_index(kf, MERL_PD), k1 = (k0 + 1u) % MERL_PD;
     float fk = kf - float(k0);
     for (uint ch = 0u; ch < 3u; ++ch) {
         float e00 = mix(merl_at(ch, i0, j0, k0), merl_at(ch, i0, j0, k1), fk);
@@ -54,7 +54,7 @@ VEC3 BRDF(VEC3 Lr, VEC3 Vr, VEC3 N, VEC3 X, VEC3 Y) {
         f[ch] = mix(mix(e00, e01, fj), mix(e10, e11, fj), fi);
     }
 #else
-    uint i = min(uint(b.x), MERL_TH - 1u), j = min(uint(b.y), MERL_TD - 1u), k = min(uint(b.z), MERL_PD - 1u);
+    uint i = floor_index(b.x, MERL_TH), j = floor_index(b.y, MERL_TD), k = floor_index(b.z, MERL_PD);
     for (uint ch = 0u; ch < 3u; ++ch) {
         f[ch] = merl_at(ch, i, j, k);
     }

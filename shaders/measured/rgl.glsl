@@ -15,7 +15,14 @@
 #define RV3 dvec3
 #define RGL_ATAN2(y, x) vkb_atan(y, x)
 const double RGL_PI = 3.14159265358979323846LF;
+// floor_index in f64: floor(c) + 2^52 is exact, its low word the integer (a vector add, where
+// llvmpipe converts a double to an integer lane by lane).
+uint rgl_floor_index(double x, uint n) {
+    double c = x > 0.0LF ? min(x, double(n - 1u)) : 0.0LF;
+    return unpackDouble2x32(floor(c) + 4503599627370496.0LF).x;
+}
 #else
+#define rgl_floor_index(x, n) floor_index(x, n)
 #define RR float
 #define RV2 vec2
 #define RV3 vec3
@@ -79,7 +86,7 @@ RR rgl_lerp(uint base, uint stride, uint i0, RR w1, uint j) {
 // The bilinear interpolant of a w × h table at pos in [0, 1]².
 RR rgl_eval2(uint base, uint stride, uint i0, RR w1, uint w, uint h, RV2 pos) {
     RR x = pos.x * RR(w - 1u), y = pos.y * RR(h - 1u);
-    uint ox = min(uint(max(x, RR(0.0))), w - 2u), oy = min(uint(max(y, RR(0.0))), h - 2u);
+    uint ox = rgl_floor_index(x, w - 1u), oy = rgl_floor_index(y, h - 1u);
     RR bx = x - RR(ox), by = y - RR(oy);
     RR ax = RR(1.0) - bx, ay = RR(1.0) - by;
     uint i = ox + oy * w;
@@ -91,7 +98,7 @@ RR rgl_eval2(uint base, uint stride, uint i0, RR w1, uint w, uint h, RV2 pos) {
 RV2 rgl_invert(RV2 u, uint i0, RR w1) {
     uint w = rgl_vw, h = rgl_vh, size = w * h;
     RV2 s = RV2(u.x * RR(w - 1u), u.y * RR(h - 1u));
-    uint px = min(uint(max(s.x, RR(0.0))), w - 2u), py = min(uint(max(s.y, RR(0.0))), h - 2u);
+    uint px = rgl_floor_index(s.x, w - 1u), py = rgl_floor_index(s.y, h - 1u);
     s -= RV2(px, py);
     uint off = px + py * w;
     RR v00 = rgl_lerp(rgl_o_vdata, size, i0, w1, off);

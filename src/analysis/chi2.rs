@@ -242,6 +242,33 @@ impl Sampler {
     /// it) for the anisotropic samplers, (α, γ) for GTR, (α, w) for the mixture; the others take
     /// α = `a[0]`.
     pub fn pdf_aniso(self, v: [f64; 3], l: [f64; 3], a: [f64; 2]) -> f64 {
+        self.pdf_view(v, l, a, self.view_terms(v, a))
+    }
+
+    /// What the density needs of ω_i alone, made once per test: the VNDFs' G1(v) (Beckmann's an
+    /// erf and an exp, most of a node's work). NaN where the sampler needs none.
+    pub fn view_terms(self, v: [f64; 3], a: [f64; 2]) -> ViewTerms {
+        use crate::cpu::visibility::{alpha_projected, mu_lambda_beckmann, mu_lambda_ggx};
+        let g1 = match self {
+            Sampler::GgxVndf | Sampler::GgxCaps => v[2] / (v[2] + mu_lambda_ggx(v[2], a[0])),
+            Sampler::BeckmannVndf => v[2] / (v[2] + mu_lambda_beckmann(v[2], a[0])),
+            Sampler::GgxVndfAniso => {
+                let sv = (v[0] * v[0] + v[1] * v[1]).sqrt();
+                let (c, s) = if sv > 0.0 {
+                    (v[0] / sv, v[1] / sv)
+                } else {
+                    (1.0, 0.0)
+                };
+                v[2] / (v[2] + mu_lambda_ggx(v[2], alpha_projected(c, s, a[0], a[1])))
+            }
+            _ => f64::NAN,
+        };
+        ViewTerms { g1 }
+    }
+
+    /// [`Sampler::pdf_aniso`] given its [`Sampler::view_terms`] at the same v and `a`: the same
+    /// values (the twins' operations, G1(v) taken from `vt`).
+    pub fn pdf_view(self, v: [f64; 3], l: [f64; 3], a: [f64; 2], vt: ViewTerms) -> f64 {
         let alpha = a[0];
         if l[2] <= 0.0 {
             return 0.0;
@@ -268,6 +295,8 @@ impl Sampler {
         let h = [hs[0] / n, hs[1] / n, hs[2] / n];
         let (n_dot_h, n_cross_h2) = (h[2], h[0] * h[0] + h[1] * h[1]);
         let v_dot_h = v[0] * h[0] + v[1] * h[1] + v[2] * h[2];
+        // The VNDFs' G1(v) D(h) / (4 n·v), as twin::pdf_ggx_vndf and its kin form it.
+        let vndf = |d: f64| vt.g1 * d / (4.0 * v[2]);
         match self {
             Sampler::Cosine => twin::pdf_cosine(l[2]),
             Sampler::GgxNdf => twin::pdf_ggx_ndf(l[2], n_dot_h, n_cross_h2, v_dot_h, alpha),
@@ -280,12 +309,14 @@ impl Sampler {
                 twin::pdf_ggx_bounded(v[2], sv, n_dot_h, n_cross_h2, alpha, k)
             }
             Sampler::GgxVndf | Sampler::GgxCaps if n_dot_h > 0.0 => {
-                twin::pdf_ggx_vndf(v[2], n_dot_h, n_cross_h2, alpha)
+                vndf(crate::cpu::ndf::d_ggx(n_dot_h, n_cross_h2, alpha))
             }
             Sampler::BeckmannVndf if n_dot_h > 0.0 => {
-                twin::pdf_beckmann_vndf(v[2], n_dot_h, n_cross_h2, alpha)
+                vndf(crate::cpu::ndf::d_beckmann(n_dot_h, n_cross_h2, alpha))
             }
-            Sampler::GgxVndfAniso if n_dot_h > 0.0 => twin::pdf_ggx_vndf_aniso(v, h, a),
+            Sampler::GgxVndfAniso if n_dot_h > 0.0 => {
+                vndf(crate::cpu::ndf::d_ggx_aniso(h[0], h[1], h[2], a[0], a[1]))
+            }
             Sampler::BeckmannNdfAniso => twin::pdf_beckmann_ndf_aniso(l[2], h, v_dot_h, a),
             Sampler::BlinnPhong => {
                 let one_minus = n_cross_h2 / (1.0 + n_dot_h);
@@ -303,6 +334,13 @@ impl Sampler {
             | Sampler::GgxVndfAniso => 0.0,
         }
     }
+}
+
+/// What a sampler's density needs of ω_i alone ([`Sampler::view_terms`]).
+#[derive(Clone, Copy, Debug)]
+pub struct ViewTerms {
+    /// Smith's G1 at ω_i for the VNDF samplers (NaN for the others).
+    pub g1: f64,
 }
 
 /// How a test is run.
@@ -1278,9 +1316,10 @@ fn with_density<R>(
     pdf: Option<&AnisoDensity<'_>>,
     f: impl FnOnce(TestDensity<'_>) -> R,
 ) -> R {
+    let vt = sampler.view_terms(v, a);
     let d = |l: [f64; 3]| match pdf {
         Some(p) => p(v, l, a),
-        None => sampler.pdf_aniso(v, l, a),
+        None => sampler.pdf_view(v, l, a, vt),
     };
     f(TestDensity {
         pdf: &d,
@@ -1515,10 +1554,23 @@ pub struct Lobe {
 
 /// The density of the one-sample mixture of `lobe` (probability `w`) and the cosine.
 pub fn mixture_pdf(lobe: Lobe, v: [f64; 3], l: [f64; 3], alpha: f64, w: f64) -> f64 {
+    let vt = lobe.sampler.view_terms(v, [alpha, lobe.second]);
+    mixture_pdf_view(lobe, v, l, alpha, w, vt)
+}
+
+/// [`mixture_pdf`] given the lobe's [`Sampler::view_terms`] at the same v.
+pub fn mixture_pdf_view(
+    lobe: Lobe,
+    v: [f64; 3],
+    l: [f64; 3],
+    alpha: f64,
+    w: f64,
+    vt: ViewTerms,
+) -> f64 {
     if l[2] <= 0.0 {
         return 0.0;
     }
-    w * lobe.sampler.pdf_aniso(v, l, [alpha, lobe.second]) + (1.0 - w) * twin::pdf_cosine(l[2])
+    w * lobe.sampler.pdf_view(v, l, [alpha, lobe.second], vt) + (1.0 - w) * twin::pdf_cosine(l[2])
 }
 
 /// The smallest share of either strategy when a model has both lobes: f/pdf of a lobe drawn with
@@ -1669,9 +1721,10 @@ pub fn run_model(
 ) -> Result<Chi2Row> {
     let ms = model_sampler(m, rough, theta_i_deg)?;
     let v = incident(theta_i_deg)?.map(|x| f64::from(x as f32));
+    let vt = ms.lobe.sampler.view_terms(v, [ms.alpha, ms.lobe.second]);
     let density = |l: [f64; 3]| match pdf {
         Some(p) => p(v, l, [ms.alpha, ms.weight]),
-        None => mixture_pdf(ms.lobe, v, l, ms.alpha, ms.weight),
+        None => mixture_pdf_view(ms.lobe, v, l, ms.alpha, ms.weight, vt),
     };
     let mut row = judged(
         ev,
@@ -1775,6 +1828,38 @@ mod tests {
                 .iter()
                 .sum();
             assert!(i <= 1.0 + 1e-4 && i > 0.5, "{a:?}: {i}");
+        }
+    }
+
+    /// The VNDF densities with G1(v) made once per test are the twins' values, bit for bit.
+    #[test]
+    fn the_prepared_vndf_densities_are_the_twins() {
+        for theta in [0.0f64, 10.0, 45.0, 80.0, 89.5] {
+            let (s, c) = theta.to_radians().sin_cos();
+            let v = [s * 0.8, s * 0.6, c];
+            for alpha in [1e-3, 0.05, 0.5, 1.0] {
+                for k in 0..200 {
+                    let (ct, ph) = (f64::from(k) / 200.0, f64::from(k) * 0.37);
+                    let st = (1.0 - ct * ct).sqrt();
+                    let l = [st * ph.cos(), st * ph.sin(), ct];
+                    let hs = [v[0] + l[0], v[1] + l[1], v[2] + l[2]];
+                    let n = (hs[0] * hs[0] + hs[1] * hs[1] + hs[2] * hs[2]).sqrt();
+                    let h = [hs[0] / n, hs[1] / n, hs[2] / n];
+                    let (nh, nx) = (h[2], h[0] * h[0] + h[1] * h[1]);
+                    let want = |x: f64| if l[2] > 0.0 && nh > 0.0 { x } else { 0.0 };
+                    let ggx = want(twin::pdf_ggx_vndf(v[2], nh, nx, alpha));
+                    let beck = want(twin::pdf_beckmann_vndf(v[2], nh, nx, alpha));
+                    let aniso = want(twin::pdf_ggx_vndf_aniso(v, h, [alpha, 0.3]));
+                    assert_eq!(Sampler::GgxVndf.pdf(v, l, alpha).to_bits(), ggx.to_bits());
+                    assert_eq!(Sampler::GgxCaps.pdf(v, l, alpha).to_bits(), ggx.to_bits());
+                    assert_eq!(
+                        Sampler::BeckmannVndf.pdf(v, l, alpha).to_bits(),
+                        beck.to_bits()
+                    );
+                    let got = Sampler::GgxVndfAniso.pdf_aniso(v, l, [alpha, 0.3]);
+                    assert_eq!(got.to_bits(), aniso.to_bits());
+                }
+            }
         }
     }
 

@@ -291,6 +291,12 @@ pub const TERMS: &[ProbeTerm] = &[
         family: "sample",
         tolerance: 1e-5,
     },
+    ProbeTerm {
+        id: 44,
+        name: "floor_index",
+        family: "cell",
+        tolerance: 0.0,
+    },
 ];
 
 const ALPHAS: &[f64] = &[1e-4, 1e-3, 0.01, 0.05, 0.1, 0.25, 0.5, 0.75, 1.0];
@@ -319,6 +325,19 @@ pub fn inputs(t: &ProbeTerm) -> Vec<Vec<[f64; 8]>> {
         _ => t.family,
     };
     match family {
+        "cell" => {
+            // Integers, their f32 neighbours and midpoints from below 0 to past the last cell.
+            for &n in &[1u32, 2, 71, 90, 180, 4096] {
+                let mut grp = Vec::new();
+                for k in -2..=(n as i32 + 2) {
+                    let x = k as f32;
+                    for y in [x, x.next_up(), x.next_down(), x + 0.5] {
+                        grp.push([f64::from(y), f64::from(n), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+                    }
+                }
+                groups.push(grp);
+            }
+        }
         "ndf" => {
             let gammas: &[f64] = if t.id == 4 {
                 &[0.5, 1.0, 1.5, 2.0, 3.0, 10.0]
@@ -549,6 +568,10 @@ pub fn cpu_term(id: u32, a: &[f64; 8]) -> [f64; 3] {
         40 => s(sample::pdf_berry_ndf(a[0], a[1], a[2], a[3], a[4])),
         41 => s(sample::pdf_gtr_ndf(a[0], a[1], a[2], a[3], a[4], a[7])),
         43 => s(sample::pdf_gaussian_ndf(a[0], a[1], a[2], a[3], a[4])),
+        44 => s(f64::from(crate::cpu::cell::floor_index(
+            a[0] as f32,
+            a[1] as u32,
+        ))),
         42 => s(sample::pdf_beckmann_ndf_aniso(
             1.0,
             [a[0], a[1], a[2]],

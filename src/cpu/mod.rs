@@ -2,6 +2,7 @@
 //! generic over f32 (mirrors the GPU) and f64 (the reference).
 
 pub mod brdf;
+pub mod cell;
 pub mod common;
 pub mod dfg;
 pub mod diffuse;

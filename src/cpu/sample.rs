@@ -130,8 +130,23 @@ pub fn pdf_ggx_vndf<T: Real>(n_dot_v: T, n_dot_h: T, n_cross_h2: T, alpha: T) ->
     g1 * d / (T::lit(4.0) * n_dot_v)
 }
 
-/// Twin of `sample_ggx_vndf_aniso` (Heitz 2018 listing 1, α_x ≠ α_y; tangent frame).
-pub fn sample_ggx_vndf_aniso<T: Real>(v: [T; 3], a: [T; 2], u: [T; 2]) -> [T; 3] {
+/// Twin of `GgxVndf`: what [`sample_ggx_vndf_aniso`] needs of ω_i and (α_x, α_y) alone.
+#[derive(Clone, Copy, Debug)]
+pub struct GgxVndf<T> {
+    /// The stretched view (unit).
+    pub vh: [T; 3],
+    /// The frame about it: `t1` ⊥ `vh` in the tangent plane, `t2` = `vh` × `t1`.
+    pub t1: [T; 3],
+    /// See `t1`.
+    pub t2: [T; 3],
+    /// (α_x, α_y).
+    pub a: [T; 2],
+    /// (1 + vh.z) / 2, the share of the projected disc the view sees.
+    pub s: T,
+}
+
+/// Twin of `ggx_vndf_setup`.
+pub fn ggx_vndf_setup<T: Real>(v: [T; 3], a: [T; 2]) -> GgxVndf<T> {
     let (zero, one) = (T::zero(), T::one());
     let vh = normalize([a[0] * v[0], a[1] * v[1], v[2]]);
     let lensq = vh[0] * vh[0] + vh[1] * vh[1];
@@ -146,15 +161,31 @@ pub fn sample_ggx_vndf_aniso<T: Real>(v: [T; 3], a: [T; 2], u: [T; 2]) -> [T; 3]
         vh[2] * t1[0] - vh[0] * t1[2],
         vh[0] * t1[1] - vh[1] * t1[0],
     ];
+    GgxVndf {
+        vh,
+        t1,
+        t2,
+        a,
+        s: T::lit(0.5) * (one + vh[2]),
+    }
+}
+
+/// Twin of `sample_ggx_vndf_setup`: a visible normal for a prepared view, unstretched.
+pub fn sample_ggx_vndf_setup<T: Real>(g: GgxVndf<T>, u: [T; 2]) -> [T; 3] {
+    let (zero, one) = (T::zero(), T::one());
     let r = u[0].sqrt();
     let phi = T::lit(2.0) * T::PI() * u[1];
     let p1 = r * phi.cos();
     let mut p2 = r * phi.sin();
-    let s = T::lit(0.5) * (one + vh[2]);
-    p2 = (one - s) * (one - p1 * p1).max(zero).sqrt() + s * p2;
+    p2 = (one - g.s) * (one - p1 * p1).max(zero).sqrt() + g.s * p2;
     let p3 = (one - p1 * p1 - p2 * p2).max(zero).sqrt();
-    let nh: [T; 3] = std::array::from_fn(|i| p1 * t1[i] + p2 * t2[i] + p3 * vh[i]);
-    normalize([a[0] * nh[0], a[1] * nh[1], nh[2].max(zero)])
+    let nh: [T; 3] = std::array::from_fn(|i| p1 * g.t1[i] + p2 * g.t2[i] + p3 * g.vh[i]);
+    normalize([g.a[0] * nh[0], g.a[1] * nh[1], nh[2].max(zero)])
+}
+
+/// Twin of `sample_ggx_vndf_aniso` (Heitz 2018 listing 1, α_x ≠ α_y; tangent frame).
+pub fn sample_ggx_vndf_aniso<T: Real>(v: [T; 3], a: [T; 2], u: [T; 2]) -> [T; 3] {
+    sample_ggx_vndf_setup(ggx_vndf_setup(v, a), u)
 }
 
 /// Twin of `pdf_ggx_vndf_aniso`: G1(v) D(h) / (4 n·v) with α_x, α_y (tangent frame, h unit).

@@ -59,6 +59,7 @@ pub(crate) const SOURCES: &[(&str, &str)] = &[
         include_str!("../../shaders/brdf/brdf.glsl"),
     ),
     ("store.glsl", include_str!("../../shaders/store.glsl")),
+    ("cell.glsl", include_str!("../../shaders/cell.glsl")),
     ("eval.comp", include_str!("../../shaders/eval.comp")),
     ("probe.comp", include_str!("../../shaders/probe.comp")),
     ("albedo.comp", include_str!("../../shaders/albedo.comp")),
