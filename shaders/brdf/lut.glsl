@@ -6,6 +6,8 @@
 #ifndef BRDF_LUT_GLSL
 #define BRDF_LUT_GLSL
 #include "common.glsl"
+// floor_index: the table cell as vector instructions (an f32 kernel only: no f64 build has ms=).
+#include "../cell.glsl"
 
 layout(std430, set = 0, binding = 4) readonly buffer LutBuf {
     uint lut_n_mu;
@@ -21,7 +23,7 @@ layout(std430, set = 0, binding = 4) readonly buffer LutBuf {
 void lut_coord(float x, uint n, out uint i0, out float w) {
     float t = clamp(x, 0.0, 1.0) * float(n - 1u);
     float f = min(floor(t), float(n - 2u));
-    i0 = uint(f);
+    i0 = floor_index(f, n - 1u);
     w = t - f;
 }
 
@@ -45,7 +47,7 @@ float lut_x_end(float mu, float alpha) {
 void lut_coord_end(float x_end, uint n, out uint i0, out float wc) {
     float pe = clamp(x_end, 0.0, 1.0) * float(n - 1u);
     float f = min(floor(pe), float(n - 2u));
-    i0 = n - 2u - uint(f);
+    i0 = n - 2u - floor_index(f, n - 1u);
     wc = pe - f;
 }
 // Bilinear C(μ, α) = 1 - E(μ, α), each μ pair as its upper node plus the lower node's share.
