@@ -247,7 +247,7 @@ impl Sampler {
 
     /// What the density needs of ω_i alone, made once per test: the VNDFs' G1(v) (Beckmann's an
     /// erf and an exp, most of a node's work). NaN where the sampler needs none.
-    pub fn view_terms(self, v: [f64; 3], a: [f64; 2]) -> ViewTerms {
+    pub(crate) fn view_terms(self, v: [f64; 3], a: [f64; 2]) -> ViewTerms {
         use crate::cpu::visibility::{alpha_projected, mu_lambda_beckmann, mu_lambda_ggx};
         let g1 = match self {
             Sampler::GgxVndf | Sampler::GgxCaps => v[2] / (v[2] + mu_lambda_ggx(v[2], a[0])),
@@ -268,7 +268,7 @@ impl Sampler {
 
     /// [`Sampler::pdf_aniso`] given its [`Sampler::view_terms`] at the same v and `a`: the same
     /// values (the twins' operations, G1(v) taken from `vt`).
-    pub fn pdf_view(self, v: [f64; 3], l: [f64; 3], a: [f64; 2], vt: ViewTerms) -> f64 {
+    pub(crate) fn pdf_view(self, v: [f64; 3], l: [f64; 3], a: [f64; 2], vt: ViewTerms) -> f64 {
         let alpha = a[0];
         if l[2] <= 0.0 {
             return 0.0;
@@ -338,9 +338,9 @@ impl Sampler {
 
 /// What a sampler's density needs of ω_i alone ([`Sampler::view_terms`]).
 #[derive(Clone, Copy, Debug)]
-pub struct ViewTerms {
+pub(crate) struct ViewTerms {
     /// Smith's G1 at ω_i for the VNDF samplers (NaN for the others).
-    pub g1: f64,
+    g1: f64,
 }
 
 /// How a test is run.
@@ -1559,7 +1559,7 @@ pub fn mixture_pdf(lobe: Lobe, v: [f64; 3], l: [f64; 3], alpha: f64, w: f64) -> 
 }
 
 /// [`mixture_pdf`] given the lobe's [`Sampler::view_terms`] at the same v.
-pub fn mixture_pdf_view(
+pub(crate) fn mixture_pdf_view(
     lobe: Lobe,
     v: [f64; 3],
     l: [f64; 3],
