@@ -170,7 +170,7 @@ fn a_merl_file_that_measures_nothing_is_no_match() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(2000))]
+    #![proptest_config(common::proptest_config(2000))]
 
     /// The cache decoder and the MERL parser take any bytes without panicking, and accept none of
     /// these (a valid file needs a matching key and hash, or exact dimensions and length).

@@ -135,7 +135,7 @@ fn runs_killed_at_random_moments_leave_only_complete_outputs() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+    #![proptest_config(common::proptest_config(2000))]
 
     #[test]
     fn model_spec_parser_never_panics(s in "[a-z=,.\\-0-9 ]{0,60}") {

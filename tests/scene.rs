@@ -165,7 +165,7 @@ fn bad_scenes_name_the_file_line_and_key() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 1500, ..ProptestConfig::default() })]
+    #![proptest_config(common::proptest_config(1500))]
     #[test]
     fn the_scene_parser_never_panics(s in "(\\[grid\\]|\\[\\[material\\]\\]|name|model|params|= |\"ue4\"|\"d=ggx\"|\\{ |\\}|albedo|[0-9.,\\-]|\n){0,40}") {
         let _ = load_str(Path::new("f.toml"), &s);

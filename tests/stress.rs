@@ -75,7 +75,7 @@ const MODELS: &[&str] = &[
 ];
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(common::proptest_config(24))]
 
     #[test]
     fn gpu_stays_within_tolerance_near_the_corners(
@@ -87,6 +87,10 @@ proptest! {
         let Some(ev) = common::evaluator() else { return Ok(()) };
         let mut m = Model::parse(MODELS[which]).unwrap();
         m.set("gamma", &[gamma]).unwrap();
+        // The mirror at normal incidence joins the points: the lobe's peak sets the floor below
+        // which values are judged absolutely (1e-6 of the slice's maximum, as `parity` judges);
+        // 64 points in a narrow lobe's far tail alone would judge 1e-35 against 0 relatively.
+        let pts: Vec<(f64, f64, f64)> = pts.into_iter().chain([(1.0, 1.0, 0.0)]).collect();
         let recs: Vec<f32> = pts.iter().flat_map(|&(a, b, p)| record(a, b, p).map(|x| x as f32)).collect();
         let rt = rough_table(&rough_values(&[alpha], true));
         let mat = ev.prepare(&m).unwrap();
@@ -94,11 +98,16 @@ proptest! {
         let r64: Vec<f64> = recs.iter().map(|&x| f64::from(x)).collect();
         let cpu: Vec<f64> = eval_cpu_at(&mat, &r64, Layout::Points(pts.len()), &rt);
         let peak = cpu.iter().fold(0.0f64, |a, &b| a.max(b));
-        let floor = (1e-6 * peak).max(vkbrdf::analysis::stress::F32_FLOOR);
+        let f32_floor = vkbrdf::analysis::stress::F32_FLOOR;
+        let floor = (1e-6 * peak).max(f32_floor);
+        // Below f32's smallest normal both sides read as 0: the device may flush a subnormal
+        // result (a Gaussian D deep in its tail), and its relative error says nothing.
+        let flush = |x: f64| if x.abs() < f32_floor { 0.0 } else { x };
         for (g, c) in gpu.iter().zip(&cpu) {
             prop_assert!(g.is_finite() && *g >= 0.0, "gpu value {g}");
             prop_assert!(c.is_finite() && *c >= 0.0, "cpu value {c}");
-            let rel = (f64::from(*g) - c).abs() / c.abs().max(floor);
+            let (gf, cf) = (flush(f64::from(*g)), flush(*c));
+            let rel = if gf == cf { 0.0 } else { (gf - cf).abs() / cf.abs().max(floor) };
             prop_assert!(rel <= m.tolerance(), "{}: rel {rel:.3e} (gpu {g}, ref {c})", m.name);
         }
     }

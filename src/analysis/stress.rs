@@ -630,7 +630,11 @@ fn eval_end_to_end(ev: &Evaluator, m: &Model, points: &[Record], alphas: &[f64])
     Ok(Eval { gpu, cpu })
 }
 
+/// |a − b| / max(|b|, floor), with a value below f32's smallest normal read as 0 on either side
+/// (the device may flush it: [`F32_FLOOR`]).
 fn floored_rel(a: f64, b: f64, floor: f64) -> f64 {
+    let flush = |x: f64| if x.abs() < F32_FLOOR { 0.0 } else { x };
+    let (a, b) = (flush(a), flush(b));
     if a == b {
         0.0
     } else {

@@ -84,3 +84,21 @@ pub fn vkbrdf(args: &[&str]) -> std::process::Output {
         .output()
         .unwrap()
 }
+
+/// Property tests' configuration: `cases` cases drawn from a fixed stream, so every run (CI's
+/// included) tries the same inputs and a pass is not luck; `PROPTEST_RNG_SEED` names another
+/// stream to explore with. A failure found is kept in the file's `.proptest-regressions` and
+/// replayed first.
+pub fn proptest_config(cases: u32) -> proptest::test_runner::Config {
+    use proptest::test_runner::{Config, RngSeed};
+    let base = Config::default();
+    let rng_seed = match base.rng_seed {
+        RngSeed::Random => RngSeed::Fixed(0x5eed_b4df),
+        named => named,
+    };
+    Config {
+        cases,
+        rng_seed,
+        ..base
+    }
+}
