@@ -98,16 +98,12 @@ proptest! {
         let r64: Vec<f64> = recs.iter().map(|&x| f64::from(x)).collect();
         let cpu: Vec<f64> = eval_cpu_at(&mat, &r64, Layout::Points(pts.len()), &rt);
         let peak = cpu.iter().fold(0.0f64, |a, &b| a.max(b));
-        let f32_floor = vkbrdf::analysis::stress::F32_FLOOR;
-        let floor = (1e-6 * peak).max(f32_floor);
-        // Below f32's smallest normal both sides read as 0: the device may flush a subnormal
-        // result (a Gaussian D deep in its tail), and its relative error says nothing.
-        let flush = |x: f64| if x.abs() < f32_floor { 0.0 } else { x };
+        let floor = (1e-6 * peak).max(vkbrdf::analysis::stress::F32_FLOOR);
         for (g, c) in gpu.iter().zip(&cpu) {
             prop_assert!(g.is_finite() && *g >= 0.0, "gpu value {g}");
             prop_assert!(c.is_finite() && *c >= 0.0, "cpu value {c}");
-            let (gf, cf) = (flush(f64::from(*g)), flush(*c));
-            let rel = if gf == cf { 0.0 } else { (gf - cf).abs() / cf.abs().max(floor) };
+            // As the stress suite judges: a subnormal the device flushes reads as 0 on both sides.
+            let rel = vkbrdf::analysis::stress::floored_rel(f64::from(*g), *c, floor);
             prop_assert!(rel <= m.tolerance(), "{}: rel {rel:.3e} (gpu {g}, ref {c})", m.name);
         }
     }

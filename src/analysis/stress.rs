@@ -630,9 +630,17 @@ fn eval_end_to_end(ev: &Evaluator, m: &Model, points: &[Record], alphas: &[f64])
     Ok(Eval { gpu, cpu })
 }
 
-/// |a − b| / max(|b|, floor), with a value below f32's smallest normal read as 0 on either side
-/// (the device may flush it: [`F32_FLOOR`]).
-fn floored_rel(a: f64, b: f64, floor: f64) -> f64 {
+/// |a − b| / max(|b|, floor): the relative error of a device value `a` against its reference `b`,
+/// judged absolutely below `floor`, with a value below f32's smallest normal read as 0 on either
+/// side (the device may flush it: [`F32_FLOOR`]).
+///
+/// ```
+/// use vkbrdf::analysis::stress::{F32_FLOOR, floored_rel};
+/// assert_eq!(floored_rel(1.5, 1.0, F32_FLOOR), 0.5);
+/// assert_eq!(floored_rel(0.0, 5e-39, F32_FLOOR), 0.0); // a flushed subnormal
+/// assert_eq!(floored_rel(1e-3, 0.0, 1e-2), 0.1); // judged against the floor
+/// ```
+pub fn floored_rel(a: f64, b: f64, floor: f64) -> f64 {
     let flush = |x: f64| if x.abs() < F32_FLOOR { 0.0 } else { x };
     let (a, b) = (flush(a), flush(b));
     if a == b {
